@@ -1,0 +1,145 @@
+//! The algebra of λ-circulants with one λ: ℂ[z]/(z^N − λ).
+//!
+//! Φ(m) = m(Z) where Z is the λ-shift (ones on the superdiagonal, λ in the lower-left corner,
+//! Z^N = λI). Hence λ-circulants of one size and one λ commute, and
+//!
+//! * sum and scalar multiple act on first rows;
+//! * the product Φ(a)Φ(b) = Φ(a·b mod (z^N − λ)). Its first row is e₀ᵀΦ(a)Φ(b) = aᵀΦ(b), i.e.
+//!   Φ(b)ᵀa, which the accurate product of [`crate::operator`] computes as one linear
+//!   convolution folded with λ — no eigenvector scaling, so it is accurate for every λ;
+//! * Φ^k for k ≥ 0 by repeated squaring (⌈log₂k⌉ products), Φ^{−k} = (Φ⁻¹)^k;
+//! * Φ⁻¹ is a λ-circulant whose first row r satisfies rᵀ = e₀ᵀΦ⁻¹, i.e. r = Φ⁻ᵀe₀ = JΦ⁻¹Je₀:
+//!   one accurate solve ([`crate::solve`]) with the last unit vector, reversed.
+
+use crate::error::{Error, Result};
+use crate::operator::{LambdaCirculant, Op};
+use num_complex::Complex64;
+
+type C = Complex64;
+
+impl LambdaCirculant {
+    fn same_algebra(&self, other: &LambdaCirculant) -> Result<()> {
+        if self.n() != other.n() {
+            return Err(Error::SizeMismatch {
+                left: self.n(),
+                right: other.n(),
+            });
+        }
+        if self.lambda() != other.lambda() {
+            let (a, b) = (self.lambda(), other.lambda());
+            return Err(Error::LambdaMismatch {
+                left: (a.re, a.im),
+                right: (b.re, b.im),
+            });
+        }
+        Ok(())
+    }
+
+    fn finite_row(row: Vec<C>, lambda: C, what: &'static str) -> Result<Self> {
+        if row.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+            return Err(Error::Overflow { what });
+        }
+        LambdaCirculant::new(row, lambda)
+    }
+
+    /// The product Φ(self)·Φ(other) (they commute). Errors on different N or λ.
+    ///
+    /// ```
+    /// use lambdacirc::{Complex64, LambdaCirculant};
+    /// let c = |re: f64| Complex64::new(re, 0.0);
+    /// let a = LambdaCirculant::new(vec![c(1.0), c(2.0), c(0.0)], c(-1.0))?;
+    /// let b = LambdaCirculant::new(vec![c(0.0), c(1.0), c(3.0)], c(-1.0))?;
+    /// // (1 + 2z)(z + 3z²) = z + 5z² + 6z³ and z³ = −1: first row (−6, 1, 5).
+    /// let p = a.product(&b)?;
+    /// assert!((p.first_row()[0] - c(-6.0)).norm() < 1e-14);
+    /// # Ok::<(), lambdacirc::Error>(())
+    /// ```
+    pub fn product(&self, other: &LambdaCirculant) -> Result<Self> {
+        self.same_algebra(other)?;
+        let mut row = vec![C::new(0.0, 0.0); self.n()];
+        other.apply_unchecked(self.first_row(), &mut row, Op::T);
+        Self::finite_row(row, self.lambda(), "the product")
+    }
+
+    /// The sum Φ(self) + Φ(other).
+    pub fn sum(&self, other: &LambdaCirculant) -> Result<Self> {
+        self.same_algebra(other)?;
+        let row = self
+            .first_row()
+            .iter()
+            .zip(other.first_row())
+            .map(|(a, b)| a + b)
+            .collect();
+        Self::finite_row(row, self.lambda(), "the sum")
+    }
+
+    /// The difference Φ(self) − Φ(other).
+    pub fn difference(&self, other: &LambdaCirculant) -> Result<Self> {
+        self.same_algebra(other)?;
+        let row = self
+            .first_row()
+            .iter()
+            .zip(other.first_row())
+            .map(|(a, b)| a - b)
+            .collect();
+        Self::finite_row(row, self.lambda(), "the difference")
+    }
+
+    /// The scalar multiple s·Φ.
+    pub fn scale(&self, s: C) -> Result<Self> {
+        crate::error::check_finite("scalar", &[s])?;
+        let row = self.first_row().iter().map(|a| a * s).collect();
+        Self::finite_row(row, self.lambda(), "the scalar multiple")
+    }
+
+    /// Φ + s·I.
+    pub fn shift(&self, s: C) -> Result<Self> {
+        crate::error::check_finite("scalar", &[s])?;
+        let mut row = self.first_row().to_vec();
+        row[0] += s;
+        Self::finite_row(row, self.lambda(), "the shifted operator")
+    }
+
+    /// The identity in this algebra (same N and λ).
+    pub fn identity(n: usize, lambda: C) -> Result<Self> {
+        if n == 0 {
+            return Err(Error::Empty);
+        }
+        let mut row = vec![C::new(0.0, 0.0); n];
+        row[0] = C::new(1.0, 0.0);
+        LambdaCirculant::new(row, lambda)
+    }
+
+    /// Φ^k for any integer k (k < 0 needs an invertible Φ). Repeated squaring; an
+    /// [`Error::Overflow`] if an intermediate row overflows.
+    pub fn powi(&self, k: i64) -> Result<Self> {
+        if k < 0 {
+            return self.inverse()?.powi(k.checked_neg().ok_or_else(|| {
+                Error::InvalidArgument("power exponent i64::MIN is out of range".into())
+            })?);
+        }
+        let mut result = LambdaCirculant::identity(self.n(), self.lambda())?;
+        let mut base = self.clone();
+        let mut e = k as u64;
+        while e > 0 {
+            if e & 1 == 1 {
+                result = result.product(&base)?;
+            }
+            e >>= 1;
+            if e > 0 {
+                base = base.product(&base)?;
+            }
+        }
+        Ok(result)
+    }
+
+    /// Φ⁻¹ as a λ-circulant; [`Error::Singular`] if Φ is singular.
+    pub fn inverse(&self) -> Result<Self> {
+        let n = self.n();
+        let mut e = vec![C::new(0.0, 0.0); n];
+        e[n - 1] = C::new(1.0, 0.0);
+        let mut x = self.solve(&e)?;
+        x.reverse();
+        Self::finite_row(x, self.lambda(), "the inverse")
+    }
+}

@@ -1,0 +1,111 @@
+//! The crate's error type.
+
+use std::fmt;
+
+/// Everything that can go wrong in `lambdacirc`. Variants carry the sizes or values involved,
+/// so a message says exactly what was wrong.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Error {
+    /// The first row was empty (an operator needs N ≥ 1).
+    Empty,
+    /// A vector had the wrong length.
+    LengthMismatch {
+        /// The length the operator needs (N, or a multiple of N for batches).
+        expected: usize,
+        /// The length that was given.
+        actual: usize,
+    },
+    /// A batched buffer's length was not a multiple of N.
+    BatchShape {
+        /// The operator's size N.
+        n: usize,
+        /// The buffer's length.
+        len: usize,
+    },
+    /// An input held NaN or ±∞.
+    NonFinite {
+        /// Which input: `"first row"`, `"lambda"`, `"x"`, …
+        what: &'static str,
+        /// The index of the first offending entry (0 for scalars).
+        index: usize,
+    },
+    /// Two operators in one algebraic operation had different sizes.
+    SizeMismatch {
+        /// N of the left operand.
+        left: usize,
+        /// N of the right operand.
+        right: usize,
+    },
+    /// Two operators in one algebraic operation had different factors λ.
+    LambdaMismatch {
+        /// λ of the left operand, as (re, im).
+        left: (f64, f64),
+        /// λ of the right operand, as (re, im).
+        right: (f64, f64),
+    },
+    /// The operator is singular (to the stated tolerance): some eigenvalue μ_l is zero.
+    Singular {
+        /// The index l of the smallest eigenvalue.
+        mode: usize,
+        /// Its modulus |μ_l|.
+        modulus: f64,
+        /// The tolerance it was compared against (`n · ε · max|μ|` by default).
+        tolerance: f64,
+    },
+    /// A computation's result overflowed f64 (e.g. a huge power).
+    Overflow {
+        /// What overflowed.
+        what: &'static str,
+    },
+    /// An argument was outside its domain (with the reason).
+    InvalidArgument(String),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Empty => write!(f, "the first row is empty: a λ-circulant needs N ≥ 1 entries"),
+            Error::LengthMismatch { expected, actual } => {
+                write!(f, "length mismatch: expected a vector of length {expected}, got {actual}")
+            }
+            Error::BatchShape { n, len } => write!(
+                f,
+                "batched buffer of length {len} is not a whole number of vectors of length {n}"
+            ),
+            Error::NonFinite { what, index } => {
+                write!(f, "{what} holds a non-finite value (NaN or inf) at index {index}")
+            }
+            Error::SizeMismatch { left, right } => {
+                write!(f, "size mismatch: operators of size {left} and {right}")
+            }
+            Error::LambdaMismatch { left, right } => write!(
+                f,
+                "lambda mismatch: operators with λ = {}{:+}i and λ = {}{:+}i do not form one algebra",
+                left.0, left.1, right.0, right.1
+            ),
+            Error::Singular { mode, modulus, tolerance } => write!(
+                f,
+                "the operator is singular: eigenvalue μ_{mode} has modulus {modulus:e} ≤ tolerance {tolerance:e}"
+            ),
+            Error::Overflow { what } => write!(f, "{what} overflows double precision"),
+            Error::InvalidArgument(msg) => write!(f, "{msg}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// Shorthand for `Result<T, lambdacirc::Error>`.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// `Err(NonFinite)` for the first non-finite entry of `v`.
+pub(crate) fn check_finite(what: &'static str, v: &[num_complex::Complex64]) -> Result<()> {
+    match v
+        .iter()
+        .position(|z| !(z.re.is_finite() && z.im.is_finite()))
+    {
+        Some(index) => Err(Error::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}

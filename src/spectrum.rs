@@ -1,0 +1,139 @@
+//! The spectrum of a λ-circulant: the root γ = λ^(1/N), the scaling D = diag(γ^k) and the
+//! eigenvalues μ_l.
+//!
+//! # Conventions
+//! * γ is the **principal** N-th root, γ = |λ|^(1/N) · e^{i·arg(λ)/N} with arg λ ∈ (−π, π].
+//!   For λ = −1 this is γ = e^{iπ/N}; for λ = 0 it is γ = 0.
+//! * Mode l (0 ≤ l < N) is the point z_l = γ·e^{−2πil/N}, one of the N roots of z^N = λ. Its
+//!   eigenvalue is μ_l = m(z_l) = Σ_k m_k z_l^k and its (right) eigenvector has entries
+//!   (z_l)^k, k = 0…N−1. This is the paper's ordering: μ_l = Σ_k m_k γ^k e^{−2πikl/N}.
+//! * For λ = 0 every z_l is 0, so every μ_l = m_0 (Φ is then upper-triangular Toeplitz and,
+//!   unless it is a multiple of the identity, has no eigenbasis).
+//!
+//! # Accuracy
+//! μ is the forward DFT of c_k = m_k γ^k. The DFT's error is about ε·log₂N·‖c‖₂, and
+//! max_l |μ_l| ≥ ‖c‖₂ (Parseval), so every μ_l is accurate to a few ε **relative to max|μ|**
+//! whatever λ is — unlike a dense eigen-solver, whose accuracy degrades with the
+//! non-normality of Φ when |λ| ≠ 1. γ^k is formed as exp(k·ln|λ|/N)·cis(k·arg λ/N), never by
+//! repeated multiplication, so it carries a relative error of a few ε even for |λ| = 1e±12.
+
+use crate::fft::plan;
+use num_complex::Complex64;
+
+/// The principal N-th root γ = λ^(1/N) (see the module docs). `n` must be ≥ 1.
+pub fn principal_root(lambda: Complex64, n: usize) -> Complex64 {
+    if lambda == Complex64::new(0.0, 0.0) {
+        return Complex64::new(0.0, 0.0);
+    }
+    let nf = n as f64;
+    Complex64::from_polar(lambda.norm().powf(1.0 / nf), lambda.arg() / nf)
+}
+
+/// γ^{s·k} for k = 0…n−1 and s = ±1, each power computed directly from ln|λ| and arg λ.
+/// For λ = 0 and s = +1 this is (1, 0, …, 0); s = −1 needs λ ≠ 0.
+pub(crate) fn root_powers(lambda: Complex64, n: usize, sign: f64) -> Vec<Complex64> {
+    if lambda == Complex64::new(0.0, 0.0) {
+        debug_assert!(sign > 0.0);
+        let mut v = vec![Complex64::new(0.0, 0.0); n];
+        v[0] = Complex64::new(1.0, 0.0);
+        return v;
+    }
+    let nf = n as f64;
+    let ln_abs = lambda.norm().ln();
+    let arg = lambda.arg();
+    (0..n)
+        .map(|k| {
+            let t = sign * k as f64 / nf;
+            Complex64::from_polar((t * ln_abs).exp(), t * arg)
+        })
+        .collect()
+}
+
+/// Condition number of the scaling D = diag(γ^k): max(|λ|, 1/|λ|)^((N−1)/N), ∞ for λ = 0.
+///
+/// This is the factor by which the textbook route D·ifft(μ·fft(D⁻¹x)) can amplify rounding
+/// errors; the operator uses it to choose its product algorithm.
+pub fn scaling_condition(lambda: Complex64, n: usize) -> f64 {
+    if lambda == Complex64::new(0.0, 0.0) {
+        return f64::INFINITY;
+    }
+    let nf = n as f64;
+    (lambda.norm().ln().abs() * (nf - 1.0) / nf).exp()
+}
+
+/// The eigenvalues μ_l = Σ_k m_k γ^k e^{−2πikl/N}, l = 0…N−1 (the paper's order), of the
+/// λ-circulant with first row `row`. O(N log N).
+pub fn eigenvalues(row: &[Complex64], lambda: Complex64) -> Vec<Complex64> {
+    let n = row.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let g = root_powers(lambda, n, 1.0);
+    let mut c: Vec<Complex64> = row.iter().zip(&g).map(|(m, g)| m * g).collect();
+    plan(n, rustfft::FftDirection::Forward).process(&mut c);
+    c
+}
+
+/// The modes l whose value `key(μ_l)` ties the maximum within `rtol` (relative to the
+/// largest |key| among all modes, or absolute when that is 0), in increasing l.
+pub fn dominant_by<F: Fn(Complex64) -> f64>(mu: &[Complex64], key: F, rtol: f64) -> Vec<usize> {
+    let vals: Vec<f64> = mu.iter().map(|&z| key(z)).collect();
+    let max = vals.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let scale = vals
+        .iter()
+        .map(|v| v.abs())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    (0..vals.len())
+        .filter(|&l| max - vals[l] <= rtol * scale)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn root_of_minus_one_is_principal() {
+        let g = principal_root(Complex64::new(-1.0, 0.0), 4);
+        let want = Complex64::from_polar(1.0, std::f64::consts::PI / 4.0);
+        assert!((g - want).norm() < 1e-15);
+    }
+
+    #[test]
+    fn root_powers_match_powi() {
+        let lam = Complex64::new(0.3, -1.7);
+        let n = 9;
+        let g = principal_root(lam, n);
+        let p = root_powers(lam, n, 1.0);
+        for (k, pk) in p.iter().enumerate() {
+            assert!((pk - g.powi(k as i32)).norm() <= 1e-14 * pk.norm());
+        }
+        // γ^N = λ.
+        assert!((g.powi(n as i32) - lam).norm() < 1e-14);
+    }
+
+    #[test]
+    fn lambda_zero_spectrum_is_m0() {
+        let row = vec![
+            Complex64::new(2.0, 1.0),
+            Complex64::new(5.0, 0.0),
+            Complex64::new(-1.0, 0.0),
+        ];
+        let mu = eigenvalues(&row, Complex64::new(0.0, 0.0));
+        for z in mu {
+            assert_eq!(z, row[0]);
+        }
+    }
+
+    #[test]
+    fn ties_are_reported() {
+        let mu = [
+            Complex64::new(1.0, 0.0),
+            Complex64::new(0.0, 1.0),
+            Complex64::new(0.5, 0.0),
+        ];
+        assert_eq!(dominant_by(&mu, |z| z.norm(), 1e-12), vec![0, 1]);
+        assert_eq!(dominant_by(&mu, |z| z.re, 1e-12), vec![0]);
+    }
+}

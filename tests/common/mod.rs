@@ -1,0 +1,133 @@
+//! Shared references for the integration tests: a dense nalgebra matrix and an
+//! extended-precision (double-double, error-free transformations) direct product.
+#![allow(dead_code)]
+
+use lambdacirc::{Complex64, LambdaCirculant};
+
+pub type C = Complex64;
+
+/// Deterministic pseudo-random numbers (SplitMix64) so failures are reproducible.
+pub struct Rng(pub u64);
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [−1, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+    pub fn complex(&mut self) -> C {
+        C::new(self.unit(), self.unit())
+    }
+    pub fn vec(&mut self, n: usize) -> Vec<C> {
+        (0..n).map(|_| self.complex()).collect()
+    }
+}
+
+/// A double-double real: hi + lo with |lo| ≤ ulp(hi)/2.
+#[derive(Clone, Copy, Default)]
+pub struct Dd(pub f64, pub f64);
+
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
+}
+
+fn two_prod(a: f64, b: f64) -> (f64, f64) {
+    let p = a * b;
+    (p, a.mul_add(b, -p))
+}
+
+impl Dd {
+    pub fn add_f(self, b: f64) -> Dd {
+        let (s, e) = two_sum(self.0, b);
+        let (s, e2) = two_sum(s, e + self.1);
+        Dd(s, e2)
+    }
+    pub fn add_prod(self, a: f64, b: f64) -> Dd {
+        let (p, pe) = two_prod(a, b);
+        self.add_f(p).add_f(pe)
+    }
+    pub fn value(self) -> f64 {
+        self.0 + self.1
+    }
+}
+
+/// Σ_k a_k b_k with complex a, b in double-double (about 32 significant digits).
+pub fn dot_dd(a: impl Iterator<Item = C>, b: impl Iterator<Item = C>) -> (Dd, Dd) {
+    let (mut re, mut im) = (Dd::default(), Dd::default());
+    for (x, y) in a.zip(b) {
+        re = re.add_prod(x.re, y.re).add_prod(-x.im, y.im);
+        im = im.add_prod(x.re, y.im).add_prod(x.im, y.re);
+    }
+    (re, im)
+}
+
+/// (Φx)_j to about 1e-30 relative accuracy: the two partial sums are accumulated in
+/// double-double, and λ·(lower sum) is formed in double-double too.
+pub fn apply_component_dd(row: &[C], lam: C, x: &[C], j: usize) -> C {
+    let n = row.len();
+    let (ur, ui) = dot_dd((j..n).map(|k| row[k - j]), (j..n).map(|k| x[k]));
+    let (lr, li) = dot_dd((0..j).map(|k| row[n + k - j]), (0..j).map(|k| x[k]));
+    // λ·(lr + i li) with each double-double component: (a+ib)(c+id).
+    let mul = |d: Dd, s: f64| Dd::default().add_prod(d.0, s).add_prod(d.1, s);
+    let re = ur.add_f(mul(lr, lam.re).value()).add_f(-mul(li, lam.im).value());
+    let im = ui.add_f(mul(lr, lam.im).value()).add_f(mul(li, lam.re).value());
+    C::new(re.value(), im.value())
+}
+
+/// The extended-precision product at the given components (all of them when `idx` is None).
+pub fn apply_dd(row: &[C], lam: C, x: &[C], idx: &[usize]) -> Vec<C> {
+    idx.iter().map(|&j| apply_component_dd(row, lam, x, j)).collect()
+}
+
+pub fn norm(v: &[C]) -> f64 {
+    v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt()
+}
+
+/// Normwise relative error ‖got − want‖/‖want‖ on the components `idx` (all when N is
+/// small). For sampled components this estimates the full normwise error by scaling the
+/// sampled error energy by N/|idx| and comparing with the full ‖want‖.
+pub fn rel_err_sampled(got: &[C], want_idx: &[C], idx: &[usize], want_norm: f64) -> f64 {
+    let n = got.len() as f64;
+    let e: f64 = idx.iter().zip(want_idx).map(|(&j, w)| (got[j] - w).norm_sqr()).sum();
+    (e * n / idx.len() as f64).sqrt() / want_norm
+}
+
+pub fn rel_err(got: &[C], want: &[C]) -> f64 {
+    let e: f64 = got.iter().zip(want).map(|(a, b)| (a - b).norm_sqr()).sum();
+    e.sqrt() / norm(want)
+}
+
+/// The dense product as a reference of double precision (error ≤ N·ε‖Φ‖‖x‖).
+pub fn dense_apply(op: &LambdaCirculant, x: &[C]) -> Vec<C> {
+    let a = op.to_dense();
+    let v = nalgebra::DVector::from_column_slice(x);
+    (a * v).as_slice().to_vec()
+}
+
+/// The λ values every accuracy test sweeps: 0, tiny, huge, negative, unit-modulus, complex.
+pub fn lambdas() -> Vec<C> {
+    let mut v = vec![
+        C::new(0.0, 0.0),
+        C::new(1.0, 0.0),
+        C::new(-1.0, 0.0),
+        C::new(0.0, 1.0),
+        C::new(0.0, -1.0),
+        C::from_polar(1.0, 0.7),
+        C::from_polar(0.5, std::f64::consts::FRAC_PI_4),
+        C::new(0.1, 0.0),
+        C::new(-3.0, 2.0),
+    ];
+    for e in [-12, -8, -4, -2, 2, 4, 8, 12] {
+        v.push(C::new(10f64.powi(e), 0.0));
+        v.push(C::from_polar(10f64.powi(e), 2.0));
+        v.push(C::new(-(10f64.powi(e)), 0.0));
+    }
+    v
+}
