@@ -38,9 +38,11 @@
 #![deny(missing_docs)]
 
 pub mod algebra;
+pub mod dynamics;
 pub mod error;
 mod fft;
 pub mod operator;
+pub mod presets;
 pub mod solve;
 pub mod spectrum;
 

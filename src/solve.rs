@@ -174,6 +174,16 @@ impl LambdaCirculant {
         (tol, l, m)
     }
 
+    /// The [`Error::Singular`] describing the smallest eigenvalue.
+    pub(crate) fn singular_error(&self) -> Error {
+        let (tolerance, mode, modulus) = self.singular_mode(None);
+        Error::Singular {
+            mode,
+            modulus,
+            tolerance,
+        }
+    }
+
     /// Whether Φ is singular to the default tolerance N·ε·max|μ|.
     pub fn is_singular(&self) -> bool {
         let (tol, _, m) = self.singular_mode(None);

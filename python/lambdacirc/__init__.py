@@ -5,12 +5,50 @@ entries that wrap around below the diagonal are multiplied by ``lam``::
 
     Φ[j, k] = m[(k - j) % N] * (lam if k < j else 1)
 
-With γ = lam**(1/N) (principal root) the eigenvalues are
-``μ_l = Σ_k m_k γ^k exp(-2πi k l / N)``, l = 0…N-1. Every computation runs in the Rust core
-(``lambdacirc._core``); this package only converts arguments and reports errors.
+Conventions
+-----------
+* γ = lam**(1/N) is the principal root, |λ|^(1/N)·exp(i·arg(λ)/N), arg λ ∈ (−π, π].
+* Mode l = 0…N−1 is the configuration k ↦ z_l**k with z_l = γ·exp(−2πil/N); its eigenvalue
+  is μ_l = Σ_k m_k z_l**k (the order of ``LambdaCirculant.eigenvalues()``).
+* Modal coordinates (``modes``): P̃ = F* D⁻¹ P with D = diag(γ**k) and the unitary DFT
+  F[k, l] = exp(−2πikl/N)/√N; ``from_modes`` inverts it.
+* Arrays are numpy; operators act on the last axis, so (..., N) inputs are batches.
+
+Every computation runs in the Rust core (``lambdacirc._core``); this package only converts
+arguments and reports errors.
 """
 
-from ._core import LambdaCirculant
+from . import presets
+from ._core import (
+    Asymptotics,
+    LambdaCirculant,
+    PlanarSystem,
+    asymptotics,
+    beacon_trajectory,
+    classify,
+    evolve,
+    evolve_about_beacon,
+    evolve_modes,
+    from_modes,
+    is_similarity_invariant,
+    modes,
+    trajectory,
+)
 
-__all__ = ["LambdaCirculant"]
+__all__ = [
+    "Asymptotics",
+    "LambdaCirculant",
+    "PlanarSystem",
+    "asymptotics",
+    "beacon_trajectory",
+    "classify",
+    "evolve",
+    "evolve_about_beacon",
+    "evolve_modes",
+    "from_modes",
+    "is_similarity_invariant",
+    "modes",
+    "presets",
+    "trajectory",
+]
 __version__ = "0.1.0"

@@ -76,14 +76,20 @@ pub fn apply_component_dd(row: &[C], lam: C, x: &[C], j: usize) -> C {
     let (lr, li) = dot_dd((0..j).map(|k| row[n + k - j]), (0..j).map(|k| x[k]));
     // λ·(lr + i li) with each double-double component: (a+ib)(c+id).
     let mul = |d: Dd, s: f64| Dd::default().add_prod(d.0, s).add_prod(d.1, s);
-    let re = ur.add_f(mul(lr, lam.re).value()).add_f(-mul(li, lam.im).value());
-    let im = ui.add_f(mul(lr, lam.im).value()).add_f(mul(li, lam.re).value());
+    let re = ur
+        .add_f(mul(lr, lam.re).value())
+        .add_f(-mul(li, lam.im).value());
+    let im = ui
+        .add_f(mul(lr, lam.im).value())
+        .add_f(mul(li, lam.re).value());
     C::new(re.value(), im.value())
 }
 
 /// The extended-precision product at the given components (all of them when `idx` is None).
 pub fn apply_dd(row: &[C], lam: C, x: &[C], idx: &[usize]) -> Vec<C> {
-    idx.iter().map(|&j| apply_component_dd(row, lam, x, j)).collect()
+    idx.iter()
+        .map(|&j| apply_component_dd(row, lam, x, j))
+        .collect()
 }
 
 pub fn norm(v: &[C]) -> f64 {
@@ -95,7 +101,11 @@ pub fn norm(v: &[C]) -> f64 {
 /// sampled error energy by N/|idx| and comparing with the full ‖want‖.
 pub fn rel_err_sampled(got: &[C], want_idx: &[C], idx: &[usize], want_norm: f64) -> f64 {
     let n = got.len() as f64;
-    let e: f64 = idx.iter().zip(want_idx).map(|(&j, w)| (got[j] - w).norm_sqr()).sum();
+    let e: f64 = idx
+        .iter()
+        .zip(want_idx)
+        .map(|(&j, w)| (got[j] - w).norm_sqr())
+        .sum();
     (e * n / idx.len() as f64).sqrt() / want_norm
 }
 

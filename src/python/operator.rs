@@ -1,4 +1,4 @@
-//! Python bindings (`lambdacirc._core`), compiled only with the `python` feature.
+//! The `LambdaCirculant` Python class and the array conversions shared by the bindings.
 //!
 //! This layer converts and reports errors; every computation is a call into the Rust core.
 //! Arrays: a C-contiguous complex128 input is read in place (zero-copy); anything else that
@@ -133,9 +133,11 @@ where
                 "{what} must have at least one axis (of length {n}), got a scalar"
             )))
         }
-        Some(&last) if last != n => return Err(PyValueError::new_err(format!(
+        Some(&last) if last != n => {
+            return Err(PyValueError::new_err(format!(
             "{what} has last axis of length {last}, but the operator has N = {n} (shape {shape:?})"
-        ))),
+        )))
+        }
         _ => {}
     }
     let xs = x.as_slice()?;
@@ -566,12 +568,4 @@ impl PyLambdaCirculant {
             shown.join(", ")
         )
     }
-}
-
-#[pymodule]
-fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PyLambdaCirculant>()?;
-    m.add("DIRECT_MAX", crate::operator::DIRECT_MAX)?;
-    m.add("KAPPA_DIAGONAL", crate::operator::KAPPA_DIAGONAL)?;
-    Ok(())
 }

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The whole test suite on a fresh machine: Rust (unit, integration, doc tests, README
+# example), then the wheel built and installed into a fresh virtual environment, then pytest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-python3}
+VENV=${LAMBDACIRC_TEST_VENV:-.venv-test}
+
+echo "== cargo test (release: the accuracy tests sweep N up to 1e5) =="
+cargo test --release --all-targets
+cargo test --release --doc
+
+echo "== fresh virtual environment: build and install the wheel =="
+rm -rf "$VENV"
+"$PY" -m venv "$VENV"
+"$VENV/bin/python" -m pip install --quiet --upgrade pip
+"$VENV/bin/python" -m pip install --quiet ".[test]"
+
+echo "== pytest =="
+cd tests/python
+MPLBACKEND=Agg "../../$VENV/bin/python" -m pytest -q -p no:cacheprovider .

@@ -1,0 +1,469 @@
+//! The long-run formation of the swarm, read off the dominant modes.
+//!
+//! # What is computed
+//! * The **excited** modes: all l without `p0`; with `p0`, the l whose modal coordinate
+//!   |P̃_l| exceeds [`EXCITED_RTOL`]·max|P̃|.
+//! * The **dominant** modes: the excited l whose |μ_l| (discrete) or Re μ_l (continuous) ties
+//!   the maximum within `tie_rtol` (default [`TIE_RTOL`]); ties are exact in the mathematics
+//!   (e.g. |μ_0| = |μ_1| for Darboux with λ < 0) and are all reported.
+//! * `rate` = |μ| (per step) or Re μ (per unit time), `rotation` = arg μ or Im μ, of the first
+//!   dominant mode; `gap` = |μ_next|/|μ_dom| (discrete; the shape settles like gap^t) or
+//!   Re μ_dom − Re μ_next (continuous; like e^{−gap·t}).
+//! * The limiting configuration Q = Σ_{l dominant} P̃_l·(z_l^k)_k / √N (for no `p0`, generic
+//!   fixed amplitudes), **normalised**: centred differences scaled to unit RMS and rotated so
+//!   that agent 0's offset from the centroid lies on the positive real axis (a point
+//!   formation is normalised by its position instead).
+//! * The `formation` label is derived from Q by [`classify`], never from a table of λ values.
+//! * When the dominant modes are stationary (μ = 1 discrete, μ = 0 continuous) the swarm has
+//!   a fixed limit `limit` (with `p0`: the actual limit positions), and `arrival` describes
+//!   P(t) − limit (the remaining modes) the same way.
+
+use super::evolve::ModalBasis;
+use super::Time;
+use crate::error::{check_finite, Error, Result};
+use crate::operator::LambdaCirculant;
+use num_complex::Complex64;
+
+type C = Complex64;
+
+/// Default relative tolerance for tied dominant modes.
+pub const TIE_RTOL: f64 = 1e-9;
+/// Modal amplitudes below this fraction of the largest count as not excited.
+pub const EXCITED_RTOL: f64 = 1e-12;
+/// Default relative residual below which a formation test passes.
+pub const SHAPE_RTOL: f64 = 1e-6;
+
+/// The limiting formation (see [`classify`] for the tests, applied in this order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Formation {
+    /// All agents at one point.
+    Point,
+    /// All agents on one line.
+    Collinear,
+    /// Q_k − c = r·w^k with |w| = 1: the vertices of a regular (possibly star or repeated)
+    /// polygon.
+    RegularPolygon,
+    /// Q_k − c = A cos kθ + B sin kθ: an affine image of a regular polygon, on an ellipse
+    /// (the paper's discrete ellipse; arcs of it when θ does not divide 2π evenly).
+    Ellipse,
+    /// Q_k − c = r·a^k with |a| ≠ 1: points on a logarithmic spiral.
+    Spiral,
+    /// None of the above (e.g. several tied modes of unrelated shapes).
+    Irregular,
+}
+
+impl Formation {
+    /// The label used in Python and the CLI.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Formation::Point => "point",
+            Formation::Collinear => "collinear",
+            Formation::RegularPolygon => "regular_polygon",
+            Formation::Ellipse => "ellipse",
+            Formation::Spiral => "spiral",
+            Formation::Irregular => "irregular",
+        }
+    }
+}
+
+/// Whether the swarm converges (to the origin, or to a fixed limit), stays bounded without
+/// settling, or diverges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Convergence {
+    /// rate < 1 (discrete) / < 0 (continuous), or stationary dominant modes.
+    Converges,
+    /// rate = 1 / = 0 with non-stationary dominant modes (e.g. a rotating polygon).
+    Bounded,
+    /// rate > 1 / > 0.
+    Diverges,
+}
+
+impl Convergence {
+    /// "converges", "bounded" or "diverges".
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Convergence::Converges => "converges",
+            Convergence::Bounded => "bounded",
+            Convergence::Diverges => "diverges",
+        }
+    }
+}
+
+/// The numbers behind a [`Formation`] label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FormationFit {
+    /// Centroid of the configuration.
+    pub center: C,
+    /// RMS distance of the agents from the centroid.
+    pub spread: f64,
+    /// σ₂/σ₁ of the centred 2×N coordinates (0 for collinear points).
+    pub collinearity: f64,
+    /// Best a in Q_{k+1} = a·Q_k + b (the similarity carrying each agent to the next).
+    pub ratio: Option<C>,
+    /// Relative residual of that fit.
+    pub ratio_residual: f64,
+    /// Best real s in Q_{k+1} + Q_{k−1} = s·Q_k + d (s = 2 cos θ for an affine-regular
+    /// polygon).
+    pub affine_trace: Option<f64>,
+    /// Relative residual of that fit.
+    pub affine_residual: f64,
+}
+
+/// Label a configuration (agents in order). Tests, in order, with relative tolerance `rtol`:
+/// 1. point: spread ≤ rtol·RMS|Q|;
+/// 2. collinear: σ₂/σ₁ ≤ rtol (always for N ≤ 2);
+/// 3. regular polygon / spiral: Q_{k+1} = aQ_k + b fits with residual ≤ rtol (needs N ≥ 4 to
+///    be a test): |a| = 1 (within rtol) gives a regular polygon, else a spiral;
+/// 4. ellipse: Q_{k+1} + Q_{k−1} = sQ_k + d with real s, |s| < 2, fits (needs N ≥ 4);
+/// 5. otherwise irregular.
+pub fn classify(q: &[C], rtol: f64) -> (Formation, FormationFit) {
+    let n = q.len();
+    let nf = n as f64;
+    let center = q.iter().sum::<C>() / nf;
+    let rms_all = (q.iter().map(|z| z.norm_sqr()).sum::<f64>() / nf).sqrt();
+    let d: Vec<C> = q.iter().map(|z| z - center).collect();
+    let spread = (d.iter().map(|z| z.norm_sqr()).sum::<f64>() / nf).sqrt();
+    let mut fit = FormationFit {
+        center,
+        spread,
+        collinearity: 0.0,
+        ratio: None,
+        ratio_residual: f64::INFINITY,
+        affine_trace: None,
+        affine_residual: f64::INFINITY,
+    };
+    if n <= 1 || spread <= rtol * rms_all.max(f64::MIN_POSITIVE) {
+        return (Formation::Point, fit);
+    }
+    let (sxx, syy, sxy) = d.iter().fold((0.0, 0.0, 0.0), |(a, b, c), z| {
+        (a + z.re * z.re, b + z.im * z.im, c + z.re * z.im)
+    });
+    let tr = sxx + syy;
+    let det = sxx * syy - sxy * sxy;
+    let disc = ((tr * tr / 4.0 - det).max(0.0)).sqrt();
+    let (l1, l2) = (tr / 2.0 + disc, (tr / 2.0 - disc).max(0.0));
+    fit.collinearity = (l2 / l1).sqrt();
+    if n <= 2 || fit.collinearity <= rtol {
+        return (Formation::Collinear, fit);
+    }
+    // Similarity recurrence (complex least squares in a, b), on centred data.
+    if n >= 3 {
+        let (mut s00, mut s01, mut s11) = (0.0, C::new(0.0, 0.0), 0.0);
+        let (mut r0, mut r1) = (C::new(0.0, 0.0), C::new(0.0, 0.0));
+        for k in 0..n - 1 {
+            let (x, y) = (d[k], d[k + 1]);
+            s00 += x.norm_sqr();
+            s01 += x.conj();
+            s11 += 1.0;
+            r0 += x.conj() * y;
+            r1 += y;
+        }
+        // Normal equations [[s00, s01],[s01*, s11]] [a; b] = [r0; r1].
+        let det = s00 * s11 - s01.norm_sqr();
+        if det > 0.0 {
+            let a = (r0 * s11 - s01 * r1) / det;
+            let b = (r1 * s00 - s01.conj() * r0) / det;
+            let res: f64 = (0..n - 1)
+                .map(|k| (d[k + 1] - a * d[k] - b).norm_sqr())
+                .sum::<f64>()
+                .sqrt();
+            fit.ratio = Some(a);
+            fit.ratio_residual = res / (spread * nf.sqrt());
+        }
+    }
+    // Affine-regular recurrence (real s, complex d), least squares on centred data.
+    if n >= 3 {
+        let mut m = [[0.0f64; 3]; 3];
+        let mut rhs = [0.0f64; 3];
+        for k in 1..n - 1 {
+            let lhs = d[k + 1] + d[k - 1];
+            // Real equations: x_{k+1}+x_{k−1} = s·x_k + d_re and y_{k+1}+y_{k−1} = s·y_k + d_im.
+            for (v, y) in [([d[k].re, 1.0, 0.0], lhs.re), ([d[k].im, 0.0, 1.0], lhs.im)] {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        m[i][j] += v[i] * v[j];
+                    }
+                    rhs[i] += v[i] * y;
+                }
+            }
+        }
+        if let Some(sol) = solve3(m, rhs) {
+            let (s, dd) = (sol[0], C::new(sol[1], sol[2]));
+            let res: f64 = (1..n - 1)
+                .map(|k| (d[k + 1] + d[k - 1] - d[k] * s - dd).norm_sqr())
+                .sum::<f64>()
+                .sqrt();
+            fit.affine_trace = Some(s);
+            fit.affine_residual = res / (spread * nf.sqrt());
+        }
+    }
+    if n >= 4 {
+        if let Some(a) = fit.ratio {
+            if fit.ratio_residual <= rtol {
+                let f = if (a.norm() - 1.0).abs() <= rtol {
+                    Formation::RegularPolygon
+                } else {
+                    Formation::Spiral
+                };
+                return (f, fit);
+            }
+        }
+        if let Some(s) = fit.affine_trace {
+            if fit.affine_residual <= rtol && s.abs() < 2.0 {
+                return (Formation::Ellipse, fit);
+            }
+        }
+    }
+    (Formation::Irregular, fit)
+}
+
+fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let a = nalgebra::Matrix3::from_fn(|i, j| m[i][j]);
+    let v = nalgebra::Vector3::from_column_slice(&b);
+    a.lu().solve(&v).map(|x| [x[0], x[1], x[2]])
+}
+
+/// The asymptotic description of a swarm (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Asymptotics {
+    /// Discrete or continuous time.
+    pub time: Time,
+    /// The dominant mode indices l (paper's order), increasing.
+    pub dominant_modes: Vec<usize>,
+    /// Their eigenvalues μ_l.
+    pub dominant_eigenvalues: Vec<C>,
+    /// |μ| per step (discrete) or Re μ per unit time (continuous).
+    pub rate: f64,
+    /// arg μ per step (discrete) or Im μ per unit time (continuous), of the first dominant mode.
+    pub rotation: f64,
+    /// The next excited modes after the dominant ones.
+    pub next_modes: Vec<usize>,
+    /// |μ_next|/|μ_dom| (discrete) or Re μ_dom − Re μ_next (continuous); `None` when no
+    /// other mode is excited.
+    pub gap: Option<f64>,
+    /// Converges, bounded, diverges.
+    pub convergence: Convergence,
+    /// The limiting formation.
+    pub formation: Formation,
+    /// The numbers behind the label.
+    pub fit: FormationFit,
+    /// The normalised limiting configuration.
+    pub configuration: Vec<C>,
+    /// The fixed limit (positions; for no `p0`, those of the generic amplitudes) when the
+    /// dominant modes are stationary.
+    pub limit: Option<Vec<C>>,
+    /// The asymptotics of P(t) − limit, when there is a fixed limit and other excited modes.
+    pub arrival: Option<Box<Asymptotics>>,
+}
+
+/// Generic amplitudes for the modes when no start configuration is given (fixed, so the
+/// result is deterministic; irrational phases avoid accidental symmetry).
+fn generic_amplitude(l: usize) -> C {
+    C::from_polar(
+        1.0 + 0.37 * l as f64,
+        2.399_963_229_728_653 * (l as f64 + 1.0),
+    )
+}
+
+/// The asymptotics of `op` in `time`, for the start `p0` if given.
+pub fn asymptotics(
+    op: &LambdaCirculant,
+    time: Time,
+    p0: Option<&[C]>,
+    tie_rtol: Option<f64>,
+) -> Result<Asymptotics> {
+    let basis = ModalBasis::new(op).map_err(|_| {
+        Error::InvalidArgument(
+            "asymptotics need the modal decomposition, which lambda = 0 does not have (Φ is \
+             triangular Toeplitz with the single eigenvalue m_0); use evolve for λ = 0"
+                .into(),
+        )
+    })?;
+    let n = op.n();
+    let tie = tie_rtol.unwrap_or(TIE_RTOL);
+    if !(tie.is_finite() && tie >= 0.0) {
+        return Err(Error::InvalidArgument(format!(
+            "tie_rtol must be finite and ≥ 0, got {tie}"
+        )));
+    }
+    let amps: Vec<C> = match p0 {
+        Some(p) => {
+            if p.len() != n {
+                return Err(Error::LengthMismatch {
+                    expected: n,
+                    actual: p.len(),
+                });
+            }
+            check_finite("p0", p)?;
+            let mut out = vec![C::new(0.0, 0.0); n];
+            let mut s = vec![C::new(0.0, 0.0); basis.scratch_len()];
+            basis.to_modes(p, &mut out, &mut s);
+            out
+        }
+        None => (0..n).map(generic_amplitude).collect(),
+    };
+    let max_amp = amps.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    if max_amp == 0.0 {
+        return Err(Error::InvalidArgument(
+            "p0 is all zeros: no mode is excited".into(),
+        ));
+    }
+    let excited: Vec<usize> = (0..n)
+        .filter(|&l| amps[l].norm() > EXCITED_RTOL * max_amp)
+        .collect();
+    describe(&basis, time, &amps, excited, tie)
+}
+
+fn describe(
+    basis: &ModalBasis,
+    time: Time,
+    amps: &[C],
+    excited: Vec<usize>,
+    tie: f64,
+) -> Result<Asymptotics> {
+    let n = basis.n();
+    let mu = basis.eigenvalues();
+    let key = |l: usize| match time {
+        Time::Discrete => mu[l].norm(),
+        Time::Continuous => mu[l].re,
+    };
+    let scale = mu
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let best = excited
+        .iter()
+        .map(|&l| key(l))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let dominant: Vec<usize> = excited
+        .iter()
+        .cloned()
+        .filter(|&l| best - key(l) <= tie * scale)
+        .collect();
+    let rest: Vec<usize> = excited
+        .iter()
+        .cloned()
+        .filter(|l| !dominant.contains(l))
+        .collect();
+    let next_best = rest
+        .iter()
+        .map(|&l| key(l))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let next_modes: Vec<usize> = rest
+        .iter()
+        .cloned()
+        .filter(|&l| next_best - key(l) <= tie * scale)
+        .collect();
+    let gap = if rest.is_empty() {
+        None
+    } else {
+        Some(match time {
+            Time::Discrete => next_best / best,
+            Time::Continuous => best - next_best,
+        })
+    };
+    let first = mu[dominant[0]];
+    let (rate, rotation) = match time {
+        Time::Discrete => (first.norm(), first.arg()),
+        Time::Continuous => (first.re, first.im),
+    };
+    let stationary = dominant.iter().all(|&l| match time {
+        Time::Discrete => (mu[l] - 1.0).norm() <= tie * scale.max(1.0),
+        Time::Continuous => mu[l].norm() <= tie * scale,
+    });
+    let neutral = match time {
+        Time::Discrete => (rate - 1.0).abs() <= tie * scale.max(1.0),
+        Time::Continuous => rate.abs() <= tie * scale,
+    };
+    let convergence = if stationary {
+        Convergence::Converges
+    } else if neutral {
+        Convergence::Bounded
+    } else if (time == Time::Discrete && rate < 1.0) || (time == Time::Continuous && rate < 0.0) {
+        Convergence::Converges
+    } else {
+        Convergence::Diverges
+    };
+    // The dominant part of the configuration.
+    let mut masked = vec![C::new(0.0, 0.0); n];
+    for &l in &dominant {
+        masked[l] = amps[l];
+    }
+    let mut q = vec![C::new(0.0, 0.0); n];
+    let mut s = vec![C::new(0.0, 0.0); basis.scratch_len()];
+    basis.from_modes(&masked, &mut q, &mut s);
+    let (formation, fit) = classify(&q, SHAPE_RTOL);
+    let configuration = normalise(&q, formation);
+    let (limit, arrival) = if stationary {
+        let arrival = if rest.is_empty() {
+            None
+        } else {
+            Some(Box::new(describe(basis, time, amps, rest, tie)?))
+        };
+        (Some(q.clone()), arrival)
+    } else {
+        (None, None)
+    };
+    Ok(Asymptotics {
+        time,
+        dominant_eigenvalues: dominant.iter().map(|&l| mu[l]).collect(),
+        dominant_modes: dominant,
+        rate,
+        rotation,
+        next_modes,
+        gap,
+        convergence,
+        formation,
+        fit,
+        configuration,
+        limit,
+        arrival,
+    })
+}
+
+/// Scale and rotation removed (see the module docs).
+fn normalise(q: &[C], f: Formation) -> Vec<C> {
+    let nf = q.len() as f64;
+    let c = q.iter().sum::<C>() / nf;
+    if f == Formation::Point {
+        let r = c.norm();
+        return if r > 0.0 {
+            q.iter().map(|z| z / c).collect()
+        } else {
+            q.to_vec()
+        };
+    }
+    let d: Vec<C> = q.iter().map(|z| z - c).collect();
+    let rms = (d.iter().map(|z| z.norm_sqr()).sum::<f64>() / nf).sqrt();
+    let pivot = d
+        .iter()
+        .find(|z| z.norm() > 1e-12 * rms)
+        .cloned()
+        .unwrap_or(C::new(1.0, 0.0));
+    let rot = pivot.conj() / pivot.norm();
+    d.iter().map(|z| z * rot / rms).collect()
+}
+
+/// Whether the evolution is similarity invariant: Φ1 = 1 (discrete) or Φ1 = 0 (continuous),
+/// to within 1e-12·(Σ|m_k|)·max(1,|λ|).
+pub fn is_similarity_invariant(op: &LambdaCirculant, time: Time) -> bool {
+    let n = op.n();
+    let ones = vec![C::new(1.0, 0.0); n];
+    let y = match op.apply(&ones) {
+        Ok(y) => y,
+        Err(_) => return false,
+    };
+    let target = match time {
+        Time::Discrete => C::new(1.0, 0.0),
+        Time::Continuous => C::new(0.0, 0.0),
+    };
+    let tol = 1e-12
+        * op.first_row()
+            .iter()
+            .map(|z| z.norm())
+            .sum::<f64>()
+            .max(1.0)
+        * op.lambda().norm().max(1.0);
+    y.iter().all(|v| (v - target).norm() <= tol)
+}

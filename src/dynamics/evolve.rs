@@ -1,0 +1,286 @@
+//! Modal coordinates and evolution to any time (see the module docs of [`crate::dynamics`]).
+
+use crate::error::{check_finite, Error, Result};
+use crate::fft::plan;
+use crate::operator::LambdaCirculant;
+use crate::spectrum::root_powers;
+use num_complex::Complex64;
+use rustfft::{Fft, FftDirection};
+use std::sync::Arc;
+
+type C = Complex64;
+
+/// Largest κ(D) for which evolution takes the modal route (its error is about ε·κ(D)
+/// relative to the largest modal contribution, so ≤ 1e-13 here).
+pub const KAPPA_MODAL: f64 = 1e3;
+
+/// Which algorithm [`evolve_discrete`]/[`evolve_continuous`] use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Route {
+    /// T·diag(μ^t)·T⁻¹.
+    Modal,
+    /// Powers / exponentials in the λ-circulant algebra.
+    Algebra,
+}
+
+/// The route evolution takes for `op`.
+pub fn route(op: &LambdaCirculant) -> Route {
+    if op.lambda() == C::new(0.0, 0.0) || op.scaling_condition() > KAPPA_MODAL {
+        Route::Algebra
+    } else {
+        Route::Modal
+    }
+}
+
+/// The eigenvector matrix T = D·F of a λ-circulant (λ ≠ 0) as two O(N log N) maps.
+pub struct ModalBasis {
+    d: Vec<C>,
+    dinv: Vec<C>,
+    fwd: Arc<dyn Fft<f64>>,
+    bwd: Arc<dyn Fft<f64>>,
+    mu: Vec<C>,
+    scratch_len: usize,
+}
+
+impl ModalBasis {
+    /// The basis of `op`; [`Error::InvalidArgument`] for λ = 0 (no eigenbasis).
+    pub fn new(op: &LambdaCirculant) -> Result<Self> {
+        if op.lambda() == C::new(0.0, 0.0) {
+            return Err(Error::InvalidArgument(
+                "lambda = 0: the operator is triangular Toeplitz and has no eigenbasis, so it \
+                 has no modal coordinates"
+                    .into(),
+            ));
+        }
+        let n = op.n();
+        let fwd = plan(n, FftDirection::Forward);
+        let bwd = plan(n, FftDirection::Inverse);
+        let scratch_len = fwd
+            .get_inplace_scratch_len()
+            .max(bwd.get_inplace_scratch_len());
+        Ok(Self {
+            d: root_powers(op.lambda(), n, 1.0),
+            dinv: root_powers(op.lambda(), n, -1.0),
+            fwd,
+            bwd,
+            mu: op.eigenvalues().to_vec(),
+            scratch_len,
+        })
+    }
+
+    /// N.
+    pub fn n(&self) -> usize {
+        self.d.len()
+    }
+
+    /// The eigenvalues μ_l.
+    pub fn eigenvalues(&self) -> &[C] {
+        &self.mu
+    }
+
+    /// Scratch length for the `_with_scratch` maps.
+    pub fn scratch_len(&self) -> usize {
+        self.scratch_len
+    }
+
+    /// P̃ = F*·D⁻¹·P into `out`.
+    pub fn to_modes(&self, p: &[C], out: &mut [C], scratch: &mut [C]) {
+        let s = 1.0 / (self.n() as f64).sqrt();
+        out.iter_mut()
+            .zip(p.iter().zip(&self.dinv))
+            .for_each(|(o, (p, d))| *o = p * d * s);
+        self.bwd.process_with_scratch(out, scratch);
+    }
+
+    /// P = D·F·P̃ into `out` (overwrites `out`; `pt` is not changed).
+    pub fn from_modes(&self, pt: &[C], out: &mut [C], scratch: &mut [C]) {
+        out.copy_from_slice(pt);
+        self.fwd.process_with_scratch(out, scratch);
+        let s = 1.0 / (self.n() as f64).sqrt();
+        out.iter_mut().zip(&self.d).for_each(|(o, d)| *o *= d * s);
+    }
+}
+
+fn check_p(op: &LambdaCirculant, p: &[C], what: &'static str) -> Result<()> {
+    if p.len() != op.n() {
+        return Err(Error::LengthMismatch {
+            expected: op.n(),
+            actual: p.len(),
+        });
+    }
+    check_finite(what, p)
+}
+
+/// The modal coordinates P̃ = T⁻¹P (λ ≠ 0).
+pub fn modes(op: &LambdaCirculant, p: &[C]) -> Result<Vec<C>> {
+    check_p(op, p, "p")?;
+    let b = ModalBasis::new(op)?;
+    let mut out = vec![C::new(0.0, 0.0); op.n()];
+    let mut s = vec![C::new(0.0, 0.0); b.scratch_len()];
+    b.to_modes(p, &mut out, &mut s);
+    Ok(out)
+}
+
+/// The configuration P = T·P̃ of modal coordinates P̃ (λ ≠ 0).
+pub fn from_modes(op: &LambdaCirculant, pt: &[C]) -> Result<Vec<C>> {
+    check_p(op, pt, "modal coordinates")?;
+    let b = ModalBasis::new(op)?;
+    let mut out = vec![C::new(0.0, 0.0); op.n()];
+    let mut s = vec![C::new(0.0, 0.0); b.scratch_len()];
+    b.from_modes(pt, &mut out, &mut s);
+    Ok(out)
+}
+
+/// μ^t = |μ|^t·e^{it·arg μ} for real t (0^0 = 1, 0^t = 0 for t > 0).
+pub(crate) fn power(mu: C, t: f64) -> C {
+    if t == 0.0 {
+        return C::new(1.0, 0.0);
+    }
+    let r = mu.norm();
+    if r == 0.0 {
+        return C::new(0.0, 0.0);
+    }
+    C::from_polar(r.powf(t), mu.arg() * t)
+}
+
+fn finite_or_overflow(v: Vec<C>) -> Result<Vec<C>> {
+    if v.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+        Err(Error::Overflow {
+            what: "the evolved configuration",
+        })
+    } else {
+        Ok(v)
+    }
+}
+
+/// P(t) restricted to the modes in `keep` (all modes when `None`) with the modal
+/// multipliers `mult(μ_l)`; modal route only (λ ≠ 0).
+pub fn evolve_modes<F: Fn(C) -> C>(
+    op: &LambdaCirculant,
+    p0: &[C],
+    mult: F,
+    keep: Option<&[usize]>,
+) -> Result<Vec<C>> {
+    check_p(op, p0, "p0")?;
+    let b = ModalBasis::new(op)?;
+    let n = op.n();
+    let mut s = vec![C::new(0.0, 0.0); b.scratch_len()];
+    let mut pt = vec![C::new(0.0, 0.0); n];
+    b.to_modes(p0, &mut pt, &mut s);
+    match keep {
+        None => pt
+            .iter_mut()
+            .zip(b.eigenvalues())
+            .for_each(|(p, &m)| *p *= mult(m)),
+        Some(k) => {
+            let mut mask = vec![false; n];
+            for &l in k {
+                if l >= n {
+                    return Err(Error::InvalidArgument(format!(
+                        "mode index {l} out of range for N = {n}"
+                    )));
+                }
+                mask[l] = true;
+            }
+            for l in 0..n {
+                pt[l] = if mask[l] {
+                    pt[l] * mult(b.eigenvalues()[l])
+                } else {
+                    C::new(0.0, 0.0)
+                };
+            }
+        }
+    }
+    let mut out = vec![C::new(0.0, 0.0); n];
+    b.from_modes(&pt, &mut out, &mut s);
+    finite_or_overflow(out)
+}
+
+/// P(t) = Φ^t·P(0) for integer t (t < 0 needs an invertible Φ). O(N log N) for any t.
+pub fn evolve_discrete(op: &LambdaCirculant, p0: &[C], t: i64) -> Result<Vec<C>> {
+    check_p(op, p0, "p0")?;
+    if t == 0 {
+        return Ok(p0.to_vec());
+    }
+    if t < 0 && op.is_singular() {
+        return Err(op.singular_error());
+    }
+    match route(op) {
+        Route::Modal => evolve_modes(op, p0, |m| power(m, t as f64), None),
+        Route::Algebra => finite_or_overflow(op.powi(t)?.apply(p0)?),
+    }
+}
+
+/// P(t) = exp(tΦ)·P(0) for real t. O(N log N) for the modal route; O(N log N·log(t‖Φ‖))
+/// for the algebra route.
+pub fn evolve_continuous(op: &LambdaCirculant, p0: &[C], t: f64) -> Result<Vec<C>> {
+    check_p(op, p0, "p0")?;
+    if !t.is_finite() {
+        return Err(Error::NonFinite {
+            what: "t",
+            index: 0,
+        });
+    }
+    match route(op) {
+        Route::Modal => evolve_modes(op, p0, |m| (m * t).exp(), None),
+        Route::Algebra => finite_or_overflow(expm(op, t)?.apply(p0)?),
+    }
+}
+
+/// Φ^t applied to each of B configurations stored contiguously (B×N).
+pub fn evolve_discrete_batch(op: &LambdaCirculant, p0: &[C], t: i64) -> Result<Vec<C>> {
+    batch(op, p0, |p| evolve_discrete(op, p, t))
+}
+
+/// exp(tΦ) applied to each of B configurations stored contiguously (B×N).
+pub fn evolve_continuous_batch(op: &LambdaCirculant, p0: &[C], t: f64) -> Result<Vec<C>> {
+    batch(op, p0, |p| evolve_continuous(op, p, t))
+}
+
+fn batch<F: Fn(&[C]) -> Result<Vec<C>>>(op: &LambdaCirculant, p0: &[C], f: F) -> Result<Vec<C>> {
+    let n = op.n();
+    if p0.len() % n != 0 {
+        return Err(Error::BatchShape { n, len: p0.len() });
+    }
+    let mut out = Vec::with_capacity(p0.len());
+    for p in p0.chunks_exact(n) {
+        out.extend(f(p)?);
+    }
+    Ok(out)
+}
+
+/// exp(tΦ) as a λ-circulant, by scaling and squaring in the algebra: with
+/// B = tΦ/2^s and s chosen so that ‖B‖₁ ≤ 1/2 (‖Φ‖₁ ≤ max(1,|λ|)·Σ|m_k|), exp(B) is summed
+/// as a Taylor series until the terms fall below ε, then squared s times.
+pub fn expm(op: &LambdaCirculant, t: f64) -> Result<LambdaCirculant> {
+    if !t.is_finite() {
+        return Err(Error::NonFinite {
+            what: "t",
+            index: 0,
+        });
+    }
+    let bound = t.abs()
+        * op.lambda().norm().max(1.0)
+        * op.first_row().iter().map(|z| z.norm()).sum::<f64>();
+    let s = if bound > 0.5 {
+        (bound / 0.5).log2().ceil() as i32
+    } else {
+        0
+    };
+    let b = op.scale(C::new(t / 2f64.powi(s), 0.0))?;
+    let mut e = LambdaCirculant::identity(op.n(), op.lambda())?;
+    let mut term = e.clone();
+    for k in 1..=30 {
+        term = term.product(&b)?.scale(C::new(1.0 / k as f64, 0.0))?;
+        e = e.sum(&term)?;
+        let tn: f64 = term.first_row().iter().map(|z| z.norm()).sum();
+        let en: f64 = e.first_row().iter().map(|z| z.norm()).sum();
+        if tn <= f64::EPSILON * en * 0.1 {
+            break;
+        }
+    }
+    for _ in 0..s {
+        e = e.product(&e)?;
+    }
+    Ok(e)
+}

@@ -1,0 +1,57 @@
+//! Swarm dynamics driven by a λ-circulant: P(t+1) = ΦP(t) (discrete) or dP/dt = ΦP(t)
+//! (continuous), P ∈ ℂ^N the agents' positions.
+//!
+//! # Modes (the paper's §4, with its typos corrected — see `docs/errata.md`)
+//! Φ = T·diag(μ)·T⁻¹ with T = D·F, D = diag(γ^k), F the unitary DFT F[k,l] = e^{−2πikl/N}/√N.
+//! The modal coordinates are
+//!
+//! ```text
+//! P̃ = T⁻¹P = F*·D⁻¹·P,     P̃_l = (1/√N) Σ_k e^{+2πikl/N} γ^{−k} P_k,     P = T·P̃,
+//! ```
+//!
+//! so P_k = (1/√N) Σ_l P̃_l (z_l)^k with z_l = γe^{−2πil/N}: mode l is the geometric
+//! configuration k ↦ z_l^k and evolves as P̃_l(t) = μ_l^t P̃_l(0) (discrete) or
+//! e^{μ_l t} P̃_l(0) (continuous). See [`modes`] and [`from_modes`].
+//!
+//! # Routes
+//! [`evolve_discrete`] and [`evolve_continuous`] cost O(N log N) whatever t is:
+//! * **modal** (λ ≠ 0 and κ(D) ≤ [`KAPPA_MODAL`]): P(t) = T·diag(μ^t)·T⁻¹·P(0), with μ^t formed
+//!   as |μ|^t·e^{it·arg μ};
+//! * **algebra** (λ = 0, where Φ has no eigenbasis, or κ(D) > [`KAPPA_MODAL`], where T is
+//!   ill-conditioned): Φ^t by repeated squaring of the first row in ℂ[z]/(z^N − λ), and
+//!   exp(tΦ) by scaling and squaring with a Taylor series, each product being the accurate
+//!   λ-circulant product of [`crate::algebra`]; then one accurate product with P(0).
+//!
+//! [`Route`] and [`route`] tell which one an operator takes.
+
+mod asymptotics;
+mod beacon;
+mod evolve;
+mod planar;
+mod trajectory;
+
+pub use asymptotics::{
+    asymptotics, classify, is_similarity_invariant, Asymptotics, Convergence, Formation,
+    FormationFit,
+};
+pub use beacon::{evolve_about_beacon, BeaconTrajectory};
+pub use evolve::{
+    evolve_continuous, evolve_continuous_batch, evolve_discrete, evolve_discrete_batch,
+    evolve_modes, expm, from_modes, modes, route, ModalBasis, Route, KAPPA_MODAL,
+};
+pub use planar::PlanarSystem;
+
+/// μ^t = |μ|^t·e^{it·arg μ} for real t (0^0 = 1), the power the modal route uses.
+pub fn power_pub(mu: num_complex::Complex64, t: f64) -> num_complex::Complex64 {
+    evolve::power(mu, t)
+}
+pub use trajectory::{trajectory_at, Trajectory};
+
+/// Discrete (P(t+1) = ΦP(t)) or continuous (dP/dt = ΦP(t)) time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Time {
+    /// P(t+1) = ΦP(t), integer t.
+    Discrete,
+    /// dP/dt = ΦP(t), real t.
+    Continuous,
+}

@@ -1,0 +1,142 @@
+//! Planar real-linear dynamics (the paper's closing remark on Turing-like morphogenesis):
+//! the x and y coordinates evolve under two *different* real λ-circulants Φx, Φy,
+//!
+//! ```text
+//! X(t+1) = Φx X(t),  Y(t+1) = Φy Y(t)      (or dX/dt = Φx X, dY/dt = Φy Y),
+//! ```
+//!
+//! which is real-linear but not complex-linear in P = X + iY. Each coordinate is evolved by
+//! the routes of [`crate::dynamics`]; the asymptotic formation combines the dominant real
+//! parts: if one coordinate's rate dominates, the other collapses relative to it and the
+//! swarm flattens onto a line parallel to an axis.
+
+use super::asymptotics::{classify, Formation, FormationFit, SHAPE_RTOL};
+use super::{evolve_continuous, evolve_discrete, Time};
+use crate::error::{Error, Result};
+use crate::operator::LambdaCirculant;
+use num_complex::Complex64;
+
+type C = Complex64;
+
+/// A pair of real λ-circulants acting on the x and y coordinates.
+pub struct PlanarSystem {
+    x: LambdaCirculant,
+    y: LambdaCirculant,
+}
+
+fn is_real(op: &LambdaCirculant) -> bool {
+    op.lambda().im == 0.0 && op.first_row().iter().all(|z| z.im == 0.0)
+}
+
+impl PlanarSystem {
+    /// The system (Φx, Φy); both must be real (real first row and λ) and of one size.
+    pub fn new(x: LambdaCirculant, y: LambdaCirculant) -> Result<Self> {
+        if x.n() != y.n() {
+            return Err(Error::SizeMismatch {
+                left: x.n(),
+                right: y.n(),
+            });
+        }
+        if !is_real(&x) || !is_real(&y) {
+            return Err(Error::InvalidArgument(
+                "planar dynamics need real operators (real first rows and real lambda)".into(),
+            ));
+        }
+        Ok(Self { x, y })
+    }
+
+    /// N.
+    pub fn n(&self) -> usize {
+        self.x.n()
+    }
+
+    /// The x operator.
+    pub fn x_operator(&self) -> &LambdaCirculant {
+        &self.x
+    }
+
+    /// The y operator.
+    pub fn y_operator(&self) -> &LambdaCirculant {
+        &self.y
+    }
+
+    fn split(p: &[C]) -> (Vec<C>, Vec<C>) {
+        (
+            p.iter().map(|z| C::new(z.re, 0.0)).collect(),
+            p.iter().map(|z| C::new(z.im, 0.0)).collect(),
+        )
+    }
+
+    /// P(t) for integer (discrete) or real (continuous) t.
+    pub fn evolve(&self, p0: &[C], t: f64, time: Time) -> Result<Vec<C>> {
+        if p0.len() != self.n() {
+            return Err(Error::LengthMismatch {
+                expected: self.n(),
+                actual: p0.len(),
+            });
+        }
+        let (x0, y0) = Self::split(p0);
+        let (xt, yt) = match time {
+            Time::Discrete => {
+                if t.fract() != 0.0 || !t.is_finite() {
+                    return Err(Error::InvalidArgument(format!(
+                        "discrete time needs an integer t, got {t}"
+                    )));
+                }
+                (
+                    evolve_discrete(&self.x, &x0, t as i64)?,
+                    evolve_discrete(&self.y, &y0, t as i64)?,
+                )
+            }
+            Time::Continuous => (
+                evolve_continuous(&self.x, &x0, t)?,
+                evolve_continuous(&self.y, &y0, t)?,
+            ),
+        };
+        Ok(xt
+            .iter()
+            .zip(&yt)
+            .map(|(x, y)| C::new(x.re, y.re))
+            .collect())
+    }
+
+    /// P at each time in `times` (row-major len(times)×N).
+    pub fn trajectory(&self, p0: &[C], times: &[f64], time: Time) -> Result<Vec<C>> {
+        let mut out = Vec::with_capacity(times.len() * self.n());
+        for &t in times {
+            out.extend(self.evolve(p0, t, time)?);
+        }
+        Ok(out)
+    }
+
+    /// The asymptotic formation: each coordinate's dominant part (real, from its real
+    /// operator's modes) and growth rate; the slower coordinate vanishes relative to the
+    /// faster one. Returns (formation, fit, rate_x, rate_y, normalised configuration).
+    pub fn asymptotics(
+        &self,
+        p0: &[C],
+        time: Time,
+    ) -> Result<(Formation, FormationFit, f64, f64, Vec<C>)> {
+        let (x0, y0) = Self::split(p0);
+        let ax = super::asymptotics(&self.x, time, Some(&x0), None)?;
+        let ay = super::asymptotics(&self.y, time, Some(&y0), None)?;
+        // Limiting real parts: evolve each coordinate restricted to its dominant modes (a real
+        // operator's dominant modes come in conjugate pairs, so the restriction is real).
+        let xq = super::evolve_modes(&self.x, &x0, |_| C::new(1.0, 0.0), Some(&ax.dominant_modes))?;
+        let yq = super::evolve_modes(&self.y, &y0, |_| C::new(1.0, 0.0), Some(&ay.dominant_modes))?;
+        let (rx, ry) = (ax.rate, ay.rate);
+        let tie = 1e-9 * rx.abs().max(ry.abs()).max(1e-300);
+        let q: Vec<C> = if (rx - ry).abs() <= tie {
+            xq.iter()
+                .zip(&yq)
+                .map(|(x, y)| C::new(x.re, y.re))
+                .collect()
+        } else if rx > ry {
+            xq.iter().map(|x| C::new(x.re, 0.0)).collect()
+        } else {
+            yq.iter().map(|y| C::new(0.0, y.re)).collect()
+        };
+        let (f, fit) = classify(&q, SHAPE_RTOL);
+        Ok((f, fit, rx, ry, q))
+    }
+}

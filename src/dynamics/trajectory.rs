@@ -1,0 +1,196 @@
+//! Trajectories: every step 0…T as a streaming iterator, or the configuration at given times.
+
+use super::evolve::{expm, power, route, ModalBasis, Route};
+use super::{evolve_continuous, evolve_discrete, Time};
+use crate::error::{check_finite, Error, Result};
+use crate::operator::LambdaCirculant;
+use num_complex::Complex64;
+
+type C = Complex64;
+
+/// Steps between re-anchoring the modal multipliers: every `REANCHOR` steps the running
+/// product μ^t is recomputed as |μ|^t e^{it arg μ}, so rounding does not accumulate.
+const REANCHOR: usize = 64;
+
+enum State {
+    Modal {
+        basis: ModalBasis,
+        p0t: Vec<C>,
+        step: Vec<C>,
+        cur: Vec<C>,
+        scratch: Vec<C>,
+        continuous_dt: Option<f64>,
+    },
+    Product {
+        op: LambdaCirculant,
+        cur: Vec<C>,
+    },
+}
+
+/// The configurations P(0), P(dt), …, P(T·dt), produced one at a time (T·N need not fit in
+/// memory). On the modal route a step costs one length-N FFT and two O(N) passes (the
+/// multipliers μ or e^{μ·dt} are applied to the modal coordinates, which are mapped back);
+/// on the algebra route a step is one accurate product with Φ (discrete) or exp(dt·Φ).
+pub struct Trajectory {
+    state: State,
+    k: usize,
+    steps: usize,
+}
+
+impl Trajectory {
+    /// Discrete steps 0…`steps` of P(t+1) = ΦP(t).
+    pub fn discrete(op: &LambdaCirculant, p0: &[C], steps: usize) -> Result<Self> {
+        Self::build(op, p0, steps, None)
+    }
+
+    /// Continuous-time samples at t = 0, dt, …, steps·dt of dP/dt = ΦP.
+    pub fn continuous(op: &LambdaCirculant, p0: &[C], steps: usize, dt: f64) -> Result<Self> {
+        if !dt.is_finite() {
+            return Err(Error::NonFinite {
+                what: "dt",
+                index: 0,
+            });
+        }
+        Self::build(op, p0, steps, Some(dt))
+    }
+
+    fn build(op: &LambdaCirculant, p0: &[C], steps: usize, dt: Option<f64>) -> Result<Self> {
+        if p0.len() != op.n() {
+            return Err(Error::LengthMismatch {
+                expected: op.n(),
+                actual: p0.len(),
+            });
+        }
+        check_finite("p0", p0)?;
+        let state = match route(op) {
+            Route::Modal => {
+                let basis = ModalBasis::new(op)?;
+                let mut scratch = vec![C::new(0.0, 0.0); basis.scratch_len()];
+                let mut p0t = vec![C::new(0.0, 0.0); op.n()];
+                basis.to_modes(p0, &mut p0t, &mut scratch);
+                let step = basis
+                    .eigenvalues()
+                    .iter()
+                    .map(|&m| match dt {
+                        None => m,
+                        Some(dt) => (m * dt).exp(),
+                    })
+                    .collect();
+                State::Modal {
+                    cur: p0t.clone(),
+                    p0t,
+                    step,
+                    basis,
+                    scratch,
+                    continuous_dt: dt,
+                }
+            }
+            Route::Algebra => {
+                let step_op = match dt {
+                    None => op.clone(),
+                    Some(dt) => expm(op, dt)?,
+                };
+                State::Product {
+                    op: step_op,
+                    cur: p0.to_vec(),
+                }
+            }
+        };
+        Ok(Self { state, k: 0, steps })
+    }
+
+    /// Writes the next configuration into `out` (length N) and returns `true`, or returns
+    /// `false` when the trajectory is exhausted. Allocation-free.
+    pub fn next_into(&mut self, out: &mut [C]) -> Result<bool> {
+        if self.k > self.steps {
+            return Ok(false);
+        }
+        let k = self.k;
+        match &mut self.state {
+            State::Modal {
+                basis,
+                p0t,
+                step,
+                cur,
+                scratch,
+                continuous_dt,
+            } => {
+                if k > 0 {
+                    if k % REANCHOR == 0 {
+                        for l in 0..cur.len() {
+                            let m = match continuous_dt {
+                                None => power(basis.eigenvalues()[l], k as f64),
+                                Some(dt) => (basis.eigenvalues()[l] * (*dt * k as f64)).exp(),
+                            };
+                            cur[l] = p0t[l] * m;
+                        }
+                    } else {
+                        cur.iter_mut().zip(step.iter()).for_each(|(c, s)| *c *= s);
+                    }
+                }
+                basis.from_modes(cur, out, scratch);
+            }
+            State::Product { op, cur } => {
+                if k > 0 {
+                    let next = op.apply(cur)?;
+                    cur.copy_from_slice(&next);
+                }
+                out.copy_from_slice(cur);
+            }
+        }
+        self.k += 1;
+        if out.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+            return Err(Error::Overflow {
+                what: "the trajectory",
+            });
+        }
+        Ok(true)
+    }
+}
+
+impl Iterator for Trajectory {
+    type Item = Result<Vec<C>>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let n = match &self.state {
+            State::Modal { cur, .. } => cur.len(),
+            State::Product { cur, .. } => cur.len(),
+        };
+        let mut out = vec![C::new(0.0, 0.0); n];
+        match self.next_into(&mut out) {
+            Ok(true) => Some(Ok(out)),
+            Ok(false) => None,
+            Err(e) => {
+                self.k = self.steps + 1;
+                Some(Err(e))
+            }
+        }
+    }
+}
+
+/// The configurations at the given times (integers in discrete time), each computed
+/// independently in O(N log N); returns a row-major (len(times))×N buffer.
+pub fn trajectory_at(op: &LambdaCirculant, p0: &[C], times: &[f64], time: Time) -> Result<Vec<C>> {
+    let mut out = Vec::with_capacity(times.len() * op.n());
+    for (i, &t) in times.iter().enumerate() {
+        if !t.is_finite() {
+            return Err(Error::NonFinite {
+                what: "times",
+                index: i,
+            });
+        }
+        let p = match time {
+            Time::Discrete => {
+                if t.fract() != 0.0 || t.abs() > 9.0e15 {
+                    return Err(Error::InvalidArgument(format!(
+                        "discrete time needs integer times, got times[{i}] = {t}"
+                    )));
+                }
+                evolve_discrete(op, p0, t as i64)?
+            }
+            Time::Continuous => evolve_continuous(op, p0, t)?,
+        };
+        out.extend(p);
+    }
+    Ok(out)
+}

@@ -1,0 +1,654 @@
+//! Bindings for `crate::dynamics` and `crate::presets`.
+
+use super::operator::{complex_array, to_pyerr, PyLambdaCirculant};
+use crate::dynamics::{self as dy, Asymptotics, Time};
+use crate::presets;
+use num_complex::Complex64;
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyFloat};
+
+type C = Complex64;
+
+pub(crate) fn time_arg(time: &str) -> PyResult<Time> {
+    match time {
+        "discrete" => Ok(Time::Discrete),
+        "continuous" => Ok(Time::Continuous),
+        other => Err(PyValueError::new_err(format!(
+            "time must be 'discrete' or 'continuous', got {other:?}"
+        ))),
+    }
+}
+
+/// t as an integer for discrete time (int, numpy integer, or an integral float).
+fn discrete_t(t: &Bound<'_, PyAny>) -> PyResult<i64> {
+    if t.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err("t must be a number, got bool"));
+    }
+    if let Ok(k) = t.extract::<i64>() {
+        return Ok(k);
+    }
+    let f: f64 = t.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "t must be a number, got {}",
+            t.get_type()
+                .name()
+                .map(|s| s.to_string())
+                .unwrap_or_default()
+        ))
+    })?;
+    if !f.is_finite() || f.fract() != 0.0 || f.abs() > 9.0e15 {
+        return Err(PyValueError::new_err(format!(
+            "discrete time needs an integer t, got {f}"
+        )));
+    }
+    Ok(f as i64)
+}
+
+fn real_t(t: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
+    if t.is_instance_of::<pyo3::types::PyBool>() || t.is_none() {
+        return Err(PyTypeError::new_err(format!(
+            "{what} must be a real number"
+        )));
+    }
+    let f: f64 = t
+        .extract()
+        .map_err(|_| PyTypeError::new_err(format!("{what} must be a real number")))?;
+    if !f.is_finite() {
+        return Err(PyValueError::new_err(format!(
+            "{what} must be finite, got {f}"
+        )));
+    }
+    Ok(f)
+}
+
+fn op_of(op: &Bound<'_, PyAny>) -> PyResult<std::sync::Arc<crate::LambdaCirculant>> {
+    op.cast::<PyLambdaCirculant>()
+        .map(|o| o.get().inner.clone())
+        .map_err(|_| PyTypeError::new_err("op must be a lambdacirc.LambdaCirculant"))
+}
+
+/// Rows of length N of `p` (shape (..., N)) mapped by `f`, keeping the shape.
+fn per_row<'py>(
+    py: Python<'py>,
+    op: &crate::LambdaCirculant,
+    p: &Bound<'py, PyAny>,
+    what: &str,
+    f: impl Fn(&[C]) -> crate::Result<Vec<C>> + Send + Sync,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+    let a = complex_array(py, p, what)?;
+    super::operator::map_last_axis(py, &a, op.n(), what, |x, y| {
+        for (xi, yi) in x.chunks_exact(op.n()).zip(y.chunks_exact_mut(op.n())) {
+            yi.copy_from_slice(&f(xi)?);
+        }
+        Ok(())
+    })
+}
+
+/// P(t): Φ^t p0 (discrete, integer t) or exp(tΦ) p0 (continuous), along the last axis of p0.
+#[pyfunction]
+#[pyo3(signature = (op, p0, t, time = "discrete"))]
+fn evolve<'py>(
+    py: Python<'py>,
+    op: &Bound<'py, PyAny>,
+    p0: &Bound<'py, PyAny>,
+    t: &Bound<'py, PyAny>,
+    time: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+    let o = op_of(op)?;
+    match time_arg(time)? {
+        Time::Discrete => {
+            let t = discrete_t(t)?;
+            per_row(py, &o, p0, "p0", |p| dy::evolve_discrete(&o, p, t))
+        }
+        Time::Continuous => {
+            let t = real_t(t, "t")?;
+            per_row(py, &o, p0, "p0", |p| dy::evolve_continuous(&o, p, t))
+        }
+    }
+}
+
+/// Modal coordinates P̃ = T⁻¹P along the last axis (λ ≠ 0).
+#[pyfunction]
+fn modes<'py>(
+    py: Python<'py>,
+    op: &Bound<'py, PyAny>,
+    p: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+    let o = op_of(op)?;
+    per_row(py, &o, p, "p", |x| dy::modes(&o, x))
+}
+
+/// The configuration P = T·P̃ of modal coordinates along the last axis (λ ≠ 0).
+#[pyfunction]
+fn from_modes<'py>(
+    py: Python<'py>,
+    op: &Bound<'py, PyAny>,
+    pt: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+    let o = op_of(op)?;
+    per_row(py, &o, pt, "pt", |x| dy::from_modes(&o, x))
+}
+
+/// P(t) restricted to the given modes (modal route; λ ≠ 0).
+#[pyfunction]
+#[pyo3(signature = (op, p0, t, keep, time = "discrete"))]
+fn evolve_modes<'py>(
+    py: Python<'py>,
+    op: &Bound<'py, PyAny>,
+    p0: &Bound<'py, PyAny>,
+    t: &Bound<'py, PyAny>,
+    keep: Vec<usize>,
+    time: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+    let o = op_of(op)?;
+    match time_arg(time)? {
+        Time::Discrete => {
+            let t = discrete_t(t)? as f64;
+            per_row(py, &o, p0, "p0", |p| {
+                dy::evolve_modes(&o, p, |m| crate::dynamics::power_pub(m, t), Some(&keep))
+            })
+        }
+        Time::Continuous => {
+            let t = real_t(t, "t")?;
+            per_row(py, &o, p0, "p0", |p| {
+                dy::evolve_modes(&o, p, |m| (m * t).exp(), Some(&keep))
+            })
+        }
+    }
+}
+
+/// Trajectory as an array of shape (T+1, N) (or (T+1, B, N) for p0 of shape (B, N)).
+#[pyfunction]
+#[pyo3(signature = (op, p0, steps = None, times = None, time = "discrete", dt = 1.0))]
+fn trajectory<'py>(
+    py: Python<'py>,
+    op: &Bound<'py, PyAny>,
+    p0: &Bound<'py, PyAny>,
+    steps: Option<&Bound<'py, PyAny>>,
+    times: Option<&Bound<'py, PyAny>>,
+    time: &str,
+    dt: f64,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+    let o = op_of(op)?;
+    let tm = time_arg(time)?;
+    let a = complex_array(py, p0, "p0")?;
+    let shape = a.shape().to_vec();
+    if shape.is_empty() || *shape.last().unwrap() != o.n() || shape.len() > 2 {
+        return Err(PyValueError::new_err(format!(
+            "p0 must have shape (N,) or (B, N) with N = {}, got {:?}",
+            o.n(),
+            shape
+        )));
+    }
+    let p = a.as_slice()?.to_vec();
+    let n = o.n();
+    let b = p.len() / n;
+    let (rows, data): (usize, Vec<C>) = match (steps, times) {
+        (Some(_), Some(_)) | (None, None) => {
+            return Err(PyValueError::new_err(
+                "give exactly one of steps= or times=",
+            ));
+        }
+        (Some(s), None) => {
+            if s.is_instance_of::<PyFloat>() || s.is_instance_of::<pyo3::types::PyBool>() {
+                return Err(PyTypeError::new_err("steps must be a non-negative integer"));
+            }
+            let s: i64 = s
+                .extract()
+                .map_err(|_| PyTypeError::new_err("steps must be a non-negative integer"))?;
+            if s < 0 {
+                return Err(PyValueError::new_err(format!("steps must be ≥ 0, got {s}")));
+            }
+            let s = s as usize;
+            if tm == Time::Continuous && !(dt.is_finite() && dt > 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "dt must be finite and > 0, got {dt}"
+                )));
+            }
+            let out = py.detach(|| -> crate::Result<Vec<C>> {
+                let mut per: Vec<Vec<C>> = Vec::with_capacity(b);
+                for pi in p.chunks_exact(n) {
+                    let tr = match tm {
+                        Time::Discrete => dy::Trajectory::discrete(&o, pi, s)?,
+                        Time::Continuous => dy::Trajectory::continuous(&o, pi, s, dt)?,
+                    };
+                    let mut buf = Vec::with_capacity((s + 1) * n);
+                    for step in tr {
+                        buf.extend(step?);
+                    }
+                    per.push(buf);
+                }
+                // Interleave into (T+1, B, N).
+                let mut out = Vec::with_capacity((s + 1) * b * n);
+                for k in 0..=s {
+                    for q in &per {
+                        out.extend_from_slice(&q[k * n..(k + 1) * n]);
+                    }
+                }
+                Ok(out)
+            });
+            (s + 1, out.map_err(|e| to_pyerr(py, e))?)
+        }
+        (None, Some(ts)) => {
+            let ts: Vec<f64> = ts
+                .extract()
+                .or_else(|_| ts.call_method0("tolist").and_then(|l| l.extract()))
+                .map_err(|_| PyTypeError::new_err("times must be a sequence of real numbers"))?;
+            let out = py.detach(|| -> crate::Result<Vec<C>> {
+                let per: Vec<Vec<C>> = p
+                    .chunks_exact(n)
+                    .map(|pi| dy::trajectory_at(&o, pi, &ts, tm))
+                    .collect::<crate::Result<_>>()?;
+                let mut out = Vec::with_capacity(ts.len() * b * n);
+                for k in 0..ts.len() {
+                    for q in &per {
+                        out.extend_from_slice(&q[k * n..(k + 1) * n]);
+                    }
+                }
+                Ok(out)
+            });
+            (ts.len(), out.map_err(|e| to_pyerr(py, e))?)
+        }
+    };
+    let mut shp = vec![rows];
+    if shape.len() == 2 {
+        shp.push(b);
+    }
+    shp.push(n);
+    Ok(PyArray1::from_vec(py, data).reshape(shp)?)
+}
+
+/// The asymptotic description (see `lambdacirc.asymptotics`).
+#[pyclass(name = "Asymptotics", module = "lambdacirc._core", frozen)]
+pub struct PyAsymptotics {
+    inner: Asymptotics,
+}
+
+fn fit_dict<'py>(py: Python<'py>, a: &Asymptotics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let f = &a.fit;
+    d.set_item("center", f.center)?;
+    d.set_item("spread", f.spread)?;
+    d.set_item("collinearity", f.collinearity)?;
+    d.set_item("ratio", f.ratio)?;
+    d.set_item("ratio_residual", f.ratio_residual)?;
+    d.set_item("affine_trace", f.affine_trace)?;
+    d.set_item("affine_residual", f.affine_residual)?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyAsymptotics {
+    /// "discrete" or "continuous".
+    #[getter]
+    fn time(&self) -> &'static str {
+        match self.inner.time {
+            Time::Discrete => "discrete",
+            Time::Continuous => "continuous",
+        }
+    }
+    /// Tuple of dominant mode indices l (paper's order).
+    #[getter]
+    fn dominant_modes(&self) -> Vec<usize> {
+        self.inner.dominant_modes.clone()
+    }
+    /// Their eigenvalues.
+    #[getter]
+    fn dominant_eigenvalues<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<C>> {
+        PyArray1::from_slice(py, &self.inner.dominant_eigenvalues)
+    }
+    /// |μ| per step (discrete) or Re μ per unit time (continuous).
+    #[getter]
+    fn rate(&self) -> f64 {
+        self.inner.rate
+    }
+    /// arg μ per step (discrete) or Im μ per unit time (continuous).
+    #[getter]
+    fn rotation(&self) -> f64 {
+        self.inner.rotation
+    }
+    /// The next modes after the dominant ones.
+    #[getter]
+    fn next_modes(&self) -> Vec<usize> {
+        self.inner.next_modes.clone()
+    }
+    /// |μ_next|/|μ_dom| (discrete) or Re μ_dom − Re μ_next (continuous), or None.
+    #[getter]
+    fn gap(&self) -> Option<f64> {
+        self.inner.gap
+    }
+    /// "converges", "bounded" or "diverges".
+    #[getter]
+    fn convergence(&self) -> &'static str {
+        self.inner.convergence.as_str()
+    }
+    /// "point", "collinear", "regular_polygon", "ellipse", "spiral" or "irregular".
+    #[getter]
+    fn formation(&self) -> &'static str {
+        self.inner.formation.as_str()
+    }
+    /// The numbers behind the label (dict).
+    #[getter]
+    fn fit<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        fit_dict(py, &self.inner)
+    }
+    /// The normalised limiting configuration.
+    #[getter]
+    fn configuration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<C>> {
+        PyArray1::from_slice(py, &self.inner.configuration)
+    }
+    /// The fixed limit positions, or None.
+    #[getter]
+    fn limit<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<C>>> {
+        self.inner
+            .limit
+            .as_ref()
+            .map(|l| PyArray1::from_slice(py, l))
+    }
+    /// The asymptotics of P(t) − limit, or None.
+    #[getter]
+    fn arrival(&self) -> Option<PyAsymptotics> {
+        self.inner.arrival.as_ref().map(|a| PyAsymptotics {
+            inner: (**a).clone(),
+        })
+    }
+    fn __repr__(&self) -> String {
+        let a = &self.inner;
+        format!(
+            "Asymptotics(time={:?}, dominant_modes={:?}, rate={}, rotation={}, gap={:?}, convergence={:?}, formation={:?}, arrival={})",
+            self.time(),
+            a.dominant_modes,
+            a.rate,
+            a.rotation,
+            a.gap,
+            a.convergence.as_str(),
+            a.formation.as_str(),
+            if a.arrival.is_some() { "Asymptotics(...)" } else { "None" }
+        )
+    }
+}
+
+/// The long-run formation: asymptotics(op, time="discrete"|"continuous", p0=None, tie_rtol=None).
+#[pyfunction]
+#[pyo3(signature = (op, time = "discrete", p0 = None, tie_rtol = None))]
+fn asymptotics(
+    py: Python<'_>,
+    op: &Bound<'_, PyAny>,
+    time: &str,
+    p0: Option<&Bound<'_, PyAny>>,
+    tie_rtol: Option<f64>,
+) -> PyResult<PyAsymptotics> {
+    let o = op_of(op)?;
+    let tm = time_arg(time)?;
+    let p = match p0 {
+        Some(p) if !p.is_none() => Some(super::operator::vector_arg(py, p, "p0")?),
+        _ => None,
+    };
+    dy::asymptotics(&o, tm, p.as_deref(), tie_rtol)
+        .map(|inner| PyAsymptotics { inner })
+        .map_err(|e| to_pyerr(py, e))
+}
+
+/// Label a configuration: returns (formation, fit dict).
+#[pyfunction]
+#[pyo3(signature = (points, rtol = 1e-6))]
+fn classify<'py>(
+    py: Python<'py>,
+    points: &Bound<'py, PyAny>,
+    rtol: f64,
+) -> PyResult<(&'static str, Bound<'py, PyDict>)> {
+    let q = super::operator::vector_arg(py, points, "points")?;
+    if let Some(i) = q
+        .iter()
+        .position(|z| !(z.re.is_finite() && z.im.is_finite()))
+    {
+        return Err(PyValueError::new_err(format!(
+            "points holds a non-finite value at index {i}"
+        )));
+    }
+    let (f, fit) = dy::classify(&q, rtol);
+    let d = PyDict::new(py);
+    d.set_item("center", fit.center)?;
+    d.set_item("spread", fit.spread)?;
+    d.set_item("collinearity", fit.collinearity)?;
+    d.set_item("ratio", fit.ratio)?;
+    d.set_item("ratio_residual", fit.ratio_residual)?;
+    d.set_item("affine_trace", fit.affine_trace)?;
+    d.set_item("affine_residual", fit.affine_residual)?;
+    Ok((f.as_str(), d))
+}
+
+/// Φ1 = 1 (discrete) or Φ1 = 0 (continuous).
+#[pyfunction]
+#[pyo3(signature = (op, time = "discrete"))]
+fn is_similarity_invariant(op: &Bound<'_, PyAny>, time: &str) -> PyResult<bool> {
+    Ok(dy::is_similarity_invariant(&*op_of(op)?, time_arg(time)?))
+}
+
+/// P(t) = B1 + Φ^t(P(0) − B1) (or with exp(tΦ)): evolution about a stationary beacon.
+#[pyfunction]
+#[pyo3(signature = (op, p0, beacon, t, time = "discrete"))]
+fn evolve_about_beacon<'py>(
+    py: Python<'py>,
+    op: &Bound<'py, PyAny>,
+    p0: &Bound<'py, PyAny>,
+    beacon: C,
+    t: &Bound<'py, PyAny>,
+    time: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+    let o = op_of(op)?;
+    let tm = time_arg(time)?;
+    let t = match tm {
+        Time::Discrete => discrete_t(t)? as f64,
+        Time::Continuous => real_t(t, "t")?,
+    };
+    per_row(py, &o, p0, "p0", |p| {
+        dy::evolve_about_beacon(&o, p, beacon, t, tm)
+    })
+}
+
+/// P(0…T) for P(t+1) = ΦP(t) + (I − Φ)1·B(t), B the given path of length T: shape (T+1, N).
+#[pyfunction]
+fn beacon_trajectory<'py>(
+    py: Python<'py>,
+    op: &Bound<'py, PyAny>,
+    p0: &Bound<'py, PyAny>,
+    path: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let o = op_of(op)?;
+    let p = super::operator::vector_arg(py, p0, "p0")?;
+    let b = super::operator::vector_arg(py, path, "path")?;
+    let tr = dy::BeaconTrajectory::new(&o, &p, &b).map_err(|e| to_pyerr(py, e))?;
+    let mut out = Vec::with_capacity((b.len() + 1) * o.n());
+    for s in tr {
+        out.extend(s.map_err(|e| to_pyerr(py, e))?);
+    }
+    Ok(PyArray1::from_vec(py, out)
+        .reshape([b.len() + 1, o.n()])?
+        .into_any())
+}
+
+fn wrap(py: Python<'_>, r: crate::Result<crate::LambdaCirculant>) -> PyResult<PyLambdaCirculant> {
+    r.map(PyLambdaCirculant::wrap).map_err(|e| to_pyerr(py, e))
+}
+
+/// Generalised Darboux evolution / discrete cyclic pursuit: m = (1/2, 1/2, 0, …, 0).
+#[pyfunction]
+#[pyo3(signature = (n, lam = C::new(1.0, 0.0)))]
+fn darboux(py: Python<'_>, n: usize, lam: C) -> PyResult<PyLambdaCirculant> {
+    wrap(py, presets::darboux(n, lam))
+}
+
+/// Centroid gathering m = (α, β_F, …, β_F), β_F = (1−α)/(N−1), λ = β_B/β_F.
+#[pyfunction]
+#[pyo3(signature = (n, alpha, lam = C::new(1.0, 0.0)))]
+fn centroid_gathering(py: Python<'_>, n: usize, alpha: f64, lam: C) -> PyResult<PyLambdaCirculant> {
+    wrap(py, presets::centroid_gathering(n, alpha, lam))
+}
+
+/// Centroid gathering with free weights α, β_F, β_B (λ = β_B/β_F).
+#[pyfunction]
+fn centroid_gathering_weights(
+    py: Python<'_>,
+    n: usize,
+    alpha: C,
+    beta_f: C,
+    beta_b: C,
+) -> PyResult<PyLambdaCirculant> {
+    wrap(
+        py,
+        presets::centroid_gathering_weights(n, alpha, beta_f, beta_b),
+    )
+}
+
+/// Continuous rotated cyclic pursuit dP_k/dt = e^{i·rotation}(P_{k+1} − P_k), λ on the wrap.
+#[pyfunction]
+#[pyo3(signature = (n, lam = C::new(1.0, 0.0), rotation = 0.0))]
+fn cyclic_pursuit(py: Python<'_>, n: usize, lam: C, rotation: f64) -> PyResult<PyLambdaCirculant> {
+    wrap(py, presets::cyclic_pursuit(n, lam, rotation))
+}
+
+/// Closed-form eigenvalues of the presets: kind in {"darboux", "centroid_gathering", "cyclic_pursuit"}.
+#[pyfunction]
+#[pyo3(signature = (kind, n, lam = C::new(1.0, 0.0), alpha = 0.0, rotation = 0.0))]
+fn preset_eigenvalues<'py>(
+    py: Python<'py>,
+    kind: &str,
+    n: usize,
+    lam: C,
+    alpha: f64,
+    rotation: f64,
+) -> PyResult<Bound<'py, PyArray1<C>>> {
+    if n < 2 {
+        return Err(PyValueError::new_err(format!(
+            "presets need n ≥ 2, got {n}"
+        )));
+    }
+    let v = match kind {
+        "darboux" => presets::darboux_eigenvalues(n, lam),
+        "centroid_gathering" => presets::centroid_gathering_eigenvalues(
+            n,
+            C::new(alpha, 0.0),
+            C::new((1.0 - alpha) / (n as f64 - 1.0), 0.0),
+            lam,
+        ),
+        "cyclic_pursuit" => presets::cyclic_pursuit_eigenvalues(n, lam, rotation),
+        other => return Err(PyValueError::new_err(format!("unknown preset {other:?}"))),
+    };
+    Ok(PyArray1::from_vec(py, v))
+}
+
+/// Planar real-linear dynamics: x and y evolve under two real λ-circulants.
+#[pyclass(name = "PlanarSystem", module = "lambdacirc._core", frozen)]
+pub struct PyPlanar {
+    inner: dy::PlanarSystem,
+}
+
+#[pymethods]
+impl PyPlanar {
+    #[new]
+    fn py_new(py: Python<'_>, x_op: &Bound<'_, PyAny>, y_op: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let (x, y) = ((*op_of(x_op)?).clone(), (*op_of(y_op)?).clone());
+        dy::PlanarSystem::new(x, y)
+            .map(|inner| Self { inner })
+            .map_err(|e| to_pyerr(py, e))
+    }
+
+    /// P(t) for p0 (N,) complex positions x + iy.
+    #[pyo3(signature = (p0, t, time = "discrete"))]
+    fn evolve<'py>(
+        &self,
+        py: Python<'py>,
+        p0: &Bound<'py, PyAny>,
+        t: &Bound<'py, PyAny>,
+        time: &str,
+    ) -> PyResult<Bound<'py, PyArray1<C>>> {
+        let tm = time_arg(time)?;
+        let t = match tm {
+            Time::Discrete => discrete_t(t)? as f64,
+            Time::Continuous => real_t(t, "t")?,
+        };
+        let p = super::operator::vector_arg(py, p0, "p0")?;
+        let r = self.inner.evolve(&p, t, tm).map_err(|e| to_pyerr(py, e))?;
+        Ok(PyArray1::from_vec(py, r))
+    }
+
+    /// (T+1, N) trajectory at steps 0…steps·dt or at the given times.
+    #[pyo3(signature = (p0, steps = None, times = None, time = "discrete", dt = 1.0))]
+    fn trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        p0: &Bound<'py, PyAny>,
+        steps: Option<usize>,
+        times: Option<Vec<f64>>,
+        time: &str,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let tm = time_arg(time)?;
+        let ts: Vec<f64> = match (steps, times) {
+            (Some(s), None) => (0..=s)
+                .map(|k| k as f64 * if tm == Time::Discrete { 1.0 } else { dt })
+                .collect(),
+            (None, Some(t)) => t,
+            _ => {
+                return Err(PyValueError::new_err(
+                    "give exactly one of steps= or times=",
+                ))
+            }
+        };
+        let p = super::operator::vector_arg(py, p0, "p0")?;
+        let r = self
+            .inner
+            .trajectory(&p, &ts, tm)
+            .map_err(|e| to_pyerr(py, e))?;
+        Ok(PyArray1::from_vec(py, r)
+            .reshape([ts.len(), self.inner.n()])?
+            .into_any())
+    }
+
+    /// dict(formation, rate_x, rate_y, configuration, fit).
+    #[pyo3(signature = (p0, time = "discrete"))]
+    fn asymptotics<'py>(
+        &self,
+        py: Python<'py>,
+        p0: &Bound<'py, PyAny>,
+        time: &str,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let tm = time_arg(time)?;
+        let p = super::operator::vector_arg(py, p0, "p0")?;
+        let (f, fit, rx, ry, q) = self
+            .inner
+            .asymptotics(&p, tm)
+            .map_err(|e| to_pyerr(py, e))?;
+        let d = PyDict::new(py);
+        d.set_item("formation", f.as_str())?;
+        d.set_item("rate_x", rx)?;
+        d.set_item("rate_y", ry)?;
+        d.set_item("configuration", PyArray1::from_vec(py, q))?;
+        d.set_item("collinearity", fit.collinearity)?;
+        Ok(d)
+    }
+}
+
+pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyAsymptotics>()?;
+    m.add_class::<PyPlanar>()?;
+    m.add_function(wrap_pyfunction!(evolve, m)?)?;
+    m.add_function(wrap_pyfunction!(evolve_modes, m)?)?;
+    m.add_function(wrap_pyfunction!(modes, m)?)?;
+    m.add_function(wrap_pyfunction!(from_modes, m)?)?;
+    m.add_function(wrap_pyfunction!(trajectory, m)?)?;
+    m.add_function(wrap_pyfunction!(asymptotics, m)?)?;
+    m.add_function(wrap_pyfunction!(classify, m)?)?;
+    m.add_function(wrap_pyfunction!(is_similarity_invariant, m)?)?;
+    m.add_function(wrap_pyfunction!(evolve_about_beacon, m)?)?;
+    m.add_function(wrap_pyfunction!(beacon_trajectory, m)?)?;
+    m.add_function(wrap_pyfunction!(darboux, m)?)?;
+    m.add_function(wrap_pyfunction!(centroid_gathering, m)?)?;
+    m.add_function(wrap_pyfunction!(centroid_gathering_weights, m)?)?;
+    m.add_function(wrap_pyfunction!(cyclic_pursuit, m)?)?;
+    m.add_function(wrap_pyfunction!(preset_eigenvalues, m)?)?;
+    Ok(())
+}

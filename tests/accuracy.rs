@@ -1,0 +1,185 @@
+//! Accuracy contracts of the operator, each with its tolerance.
+//!
+//! Products: normwise relative error ≤ 1e-13 against a double-double reference (about 32
+//! digits), for every λ of `common::lambdas()` (0, ±1e±12, ±1e±8, …, unit-modulus, complex)
+//! and N from 1 to 1e5 including primes. The measured errors are ~1e-15: the tolerance leaves
+//! a margin of ~100 for unlucky data but would catch the textbook D-scaled route, whose error
+//! at |λ| = 1e±8 is ~3e-10.
+
+mod common;
+use common::*;
+use lambdacirc::LambdaCirculant;
+
+const PRODUCT_TOL: f64 = 1e-13;
+
+fn check_products(n: usize, sample: Option<usize>, seed: u64) {
+    let mut rng = Rng(seed);
+    for lam in lambdas() {
+        let row = rng.vec(n);
+        let x = rng.vec(n);
+        let op = LambdaCirculant::new(row.clone(), lam).unwrap();
+        let idx: Vec<usize> = match sample {
+            None => (0..n).collect(),
+            Some(s) => (0..s).map(|i| (i * 7919 + 13) % n).collect(),
+        };
+        let y = op.apply(&x).unwrap();
+        let want = apply_dd(&row, lam, &x, &idx);
+        let want_norm = match sample {
+            None => norm(&want),
+            // The full ‖y‖ is known to double precision from y itself.
+            Some(_) => norm(&y),
+        };
+        let e = rel_err_sampled(&y, &want, &idx, want_norm);
+        assert!(
+            e <= PRODUCT_TOL,
+            "Φx: n={n} λ={lam} method={:?} err={e:e}",
+            op.method()
+        );
+
+        // Φᵀx = (row-convention) reference through the dense transpose identity Φᵀ = JΦJ,
+        // checked independently: (Φᵀx)_k = Σ_j Φ[j,k] x_j.
+        let yt = op.apply_transpose(&x).unwrap();
+        let mut xr = x.clone();
+        xr.reverse();
+        let idx_r: Vec<usize> = idx.iter().map(|&k| n - 1 - k).collect();
+        let want_t: Vec<C> = apply_dd(&row, lam, &xr, &idx_r);
+        let e = rel_err_sampled(
+            &yt,
+            &want_t,
+            &idx,
+            match sample {
+                None => norm(&want_t),
+                Some(_) => norm(&yt),
+            },
+        );
+        assert!(e <= PRODUCT_TOL, "Φᵀx: n={n} λ={lam} err={e:e}");
+
+        let yh = op.apply_adjoint(&x).unwrap();
+        let xc: Vec<C> = xr.iter().map(|z| z.conj()).collect();
+        let want_h: Vec<C> = apply_dd(&row, lam, &xc, &idx_r)
+            .iter()
+            .map(|z| z.conj())
+            .collect();
+        let e = rel_err_sampled(
+            &yh,
+            &want_h,
+            &idx,
+            match sample {
+                None => norm(&want_h),
+                Some(_) => norm(&yh),
+            },
+        );
+        assert!(e <= PRODUCT_TOL, "Φᴴx: n={n} λ={lam} err={e:e}");
+    }
+}
+
+#[test]
+fn products_small_and_prime_sizes() {
+    for (i, n) in [
+        1usize, 2, 3, 5, 7, 8, 16, 17, 31, 64, 97, 100, 127, 128, 257, 1000, 1024,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        check_products(n, None, 100 + i as u64);
+    }
+}
+
+#[test]
+fn products_large_sizes_sampled() {
+    // Full double-double references are O(N²); for N ≥ 4096 64 components are checked and
+    // the normwise error is estimated from them (see `rel_err_sampled`).
+    for (i, n) in [4096usize, 4099, 65536, 100_003].into_iter().enumerate() {
+        check_products(n, Some(64), 200 + i as u64);
+    }
+}
+
+#[test]
+fn dense_transpose_identity() {
+    // Φᵀ = JΦJ (every Toeplitz matrix is persymmetric), which the kernels rely on.
+    let mut rng = Rng(7);
+    for lam in lambdas() {
+        let op = LambdaCirculant::new(rng.vec(9), lam).unwrap();
+        let a = op.to_dense();
+        for j in 0..9 {
+            for k in 0..9 {
+                assert_eq!(a[(k, j)], a[(8 - j, 8 - k)]);
+            }
+        }
+    }
+}
+
+/// Eigenvalues: ≤ 1e-13 relative to max|μ|, against μ_l = Σ m_k z_l^k summed in
+/// double-double with z_l^k formed from ln|λ| and arg λ in double precision (relative error
+/// of each z^k a few ε, so the reference is good to ~1e-15·N^0 relative to max|μ|·‖m‖₁/‖m‖₂).
+#[test]
+fn eigenvalues_every_lambda() {
+    let mut rng = Rng(11);
+    for n in [1usize, 2, 7, 16, 64, 127, 1000] {
+        for lam in lambdas() {
+            let row = rng.vec(n);
+            let op = LambdaCirculant::new(row.clone(), lam).unwrap();
+            let mu = op.eigenvalues();
+            let max = mu.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            let (r, th) = (lam.norm(), lam.arg());
+            for l in (0..n).step_by((n / 16).max(1)) {
+                let zk: Vec<C> = (0..n)
+                    .map(|k| {
+                        if r == 0.0 {
+                            if k == 0 {
+                                C::new(1.0, 0.0)
+                            } else {
+                                C::new(0.0, 0.0)
+                            }
+                        } else {
+                            let t = k as f64 / n as f64;
+                            let ang = t * th
+                                - 2.0 * std::f64::consts::PI * ((k * l) % n) as f64 / n as f64;
+                            C::from_polar((t * r.ln()).exp(), ang)
+                        }
+                    })
+                    .collect();
+                let (re, im) = dot_dd(row.iter().cloned(), zk.into_iter());
+                let want = C::new(re.value(), im.value());
+                let e = (mu[l] - want).norm() / max;
+                assert!(e <= 1e-13, "μ_{l}: n={n} λ={lam} err={e:e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn method_selection_is_documented() {
+    use lambdacirc::Method;
+    let c = |re: f64| C::new(re, 0.0);
+    assert_eq!(
+        LambdaCirculant::new(vec![c(1.0); 16], c(1.0))
+            .unwrap()
+            .method(),
+        Method::Direct
+    );
+    assert_eq!(
+        LambdaCirculant::new(vec![c(1.0); 64], c(1.0))
+            .unwrap()
+            .method(),
+        Method::Diagonal
+    );
+    assert_eq!(
+        LambdaCirculant::new(vec![c(1.0); 64], c(1e-8))
+            .unwrap()
+            .method(),
+        Method::Convolution
+    );
+    assert_eq!(
+        LambdaCirculant::new(vec![c(1.0); 64], c(0.0))
+            .unwrap()
+            .method(),
+        Method::Convolution
+    );
+    assert_eq!(
+        LambdaCirculant::new(vec![c(1.0); 4099], c(1.0))
+            .unwrap()
+            .method(),
+        Method::Convolution
+    );
+}

@@ -1,0 +1,534 @@
+//! Dynamics against dense references (matrix powers, the matrix exponential, the explicit
+//! beacon embedding), the presets' closed forms, and the paper's errata.
+//!
+//! Evolution tolerance: 1e-10 relative (the contract). The references are dense
+//! repeated squaring (discrete) and nalgebra's matrix exponential (continuous), both
+//! accurate to ~1e-13 here; the intrinsic conditioning of Φ^t is t·ε in the dominant
+//! eigenvalue, so t up to 1e6 fits the contract only when μ_dom is exact (|μ_dom| = 1 cases).
+
+mod common;
+use common::*;
+use lambdacirc::dynamics::{self, Formation, Time};
+use lambdacirc::presets;
+use lambdacirc::LambdaCirculant;
+use nalgebra::{DMatrix, DVector};
+
+fn dense_power(a: &DMatrix<C>, t: u64) -> DMatrix<C> {
+    let n = a.nrows();
+    let mut r = DMatrix::<C>::identity(n, n);
+    let mut b = a.clone();
+    let mut e = t;
+    while e > 0 {
+        if e & 1 == 1 {
+            r = &r * &b;
+        }
+        b = &b * &b;
+        e >>= 1;
+    }
+    r
+}
+
+fn ops() -> Vec<LambdaCirculant> {
+    let mut rng = Rng(5);
+    let mut v = Vec::new();
+    for lam in [
+        C::new(1.0, 0.0),
+        C::new(0.1, 0.0),
+        C::new(-1.0, 0.0),
+        C::i(),
+        C::from_polar(0.5, 0.785),
+        C::new(0.0, 0.0),
+        C::new(1e-8, 0.0),
+        C::new(1e6, 0.0),
+    ] {
+        v.push(presets::darboux(7, lam).unwrap());
+        v.push(presets::centroid_gathering(7, 0.1, lam).unwrap());
+        // A random contraction-ish row, scaled so that Φ^t stays representable.
+        let row: Vec<C> = rng.vec(9).iter().map(|z| z * 0.2).collect();
+        v.push(LambdaCirculant::new(row, lam).unwrap());
+    }
+    v
+}
+
+#[test]
+fn discrete_evolution_matches_dense_powers() {
+    let mut rng = Rng(9);
+    for op in ops() {
+        let p0 = rng.vec(op.n());
+        let a = op.to_dense();
+        for t in [1u64, 2, 7, 50, 333] {
+            let want = dense_power(&a, t) * DVector::from_column_slice(&p0);
+            let wn = norm(want.as_slice());
+            if !(wn.is_finite() && wn > 1e-250 && wn < 1e250) {
+                continue;
+            }
+            let got = dynamics::evolve_discrete(&op, &p0, t as i64).unwrap();
+            let e = rel_err(&got, want.as_slice());
+            assert!(
+                e <= 1e-10,
+                "λ={} t={t} route={:?} err={e:e}",
+                op.lambda(),
+                dynamics::route(&op)
+            );
+        }
+    }
+}
+
+#[test]
+fn large_t_costs_nothing_and_stays_exact() {
+    // Darboux λ = 1: μ_0 = 1 exactly, the others decay; Φ^t p0 → centroid for t = 1e6.
+    let op = presets::darboux(7, C::new(1.0, 0.0)).unwrap();
+    let mut rng = Rng(1);
+    let p0 = rng.vec(7);
+    let got = dynamics::evolve_discrete(&op, &p0, 1_000_000).unwrap();
+    let c = p0.iter().sum::<C>() / 7.0;
+    let want = vec![c; 7];
+    assert!(rel_err(&got, &want) <= 1e-12);
+    // Bounded rotation, |μ| = 1 (λ = 1, m = e_1: Φ is the cyclic shift, Φ^7 = I). Here the
+    // intrinsic double-precision floor shows: μ_l = e^{−2πil/7} is stored with an angle error
+    // of ~1e-16, so μ^t carries ~t·1e-16. At t ≈ 1e5 that is within the 1e-10 contract; at
+    // t ≈ 1e6 it is ~4e-10 (measured), which we assert as ≤ 1e-9 and document.
+    let shift = LambdaCirculant::new(
+        (0..7)
+            .map(|k| C::new(if k == 1 { 1.0 } else { 0.0 }, 0.0))
+            .collect(),
+        C::new(1.0, 0.0),
+    )
+    .unwrap();
+    let want = dynamics::evolve_discrete(&shift, &p0, 3).unwrap();
+    let t = 7 * 14_285 + 3; // = 99_998
+    let got = dynamics::evolve_discrete(&shift, &p0, t).unwrap();
+    assert!(
+        rel_err(&got, &want) <= 1e-10,
+        "t={t}: {:e}",
+        rel_err(&got, &want)
+    );
+    let t6 = 7 * 142_857 + 3; // = 1_000_002
+    let got6 = dynamics::evolve_discrete(&shift, &p0, t6).unwrap();
+    assert!(
+        rel_err(&got6, &want) <= 1e-9,
+        "t={t6}: {:e}",
+        rel_err(&got6, &want)
+    );
+    // Negative times invert.
+    let back = dynamics::evolve_discrete(&shift, &got, -t).unwrap();
+    assert!(rel_err(&back, &p0) <= 1e-10);
+}
+
+#[test]
+fn continuous_evolution_matches_expm() {
+    let mut rng = Rng(13);
+    for lam in [
+        C::new(1.0, 0.0),
+        C::new(-1.0, 0.0),
+        C::i(),
+        C::new(0.0, 0.0),
+        C::new(1e-9, 0.0),
+        C::new(0.3, 0.2),
+        C::new(1e5, 0.0),
+    ] {
+        for op in [
+            presets::cyclic_pursuit(7, lam, 0.2).unwrap(),
+            LambdaCirculant::new(rng.vec(6), lam).unwrap(),
+        ] {
+            let p0 = rng.vec(op.n());
+            for t in [0.1, 1.0, 3.7] {
+                let a = op.to_dense() * C::new(t, 0.0);
+                let want = a.exp() * DVector::from_column_slice(&p0);
+                let wn = norm(want.as_slice());
+                if !(wn.is_finite() && wn < 1e250 && wn > 1e-250) {
+                    continue;
+                }
+                let got = dynamics::evolve_continuous(&op, &p0, t).unwrap();
+                let e = rel_err(&got, want.as_slice());
+                assert!(e <= 1e-10, "λ={lam} t={t} err={e:e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn trajectory_streams_the_same_configurations() {
+    let mut rng = Rng(2);
+    for lam in [C::new(1.0, 0.0), C::i(), C::new(0.0, 0.0)] {
+        let op = presets::darboux(8, lam).unwrap();
+        let p0 = rng.vec(8);
+        let traj: Vec<Vec<C>> = dynamics::Trajectory::discrete(&op, &p0, 150)
+            .unwrap()
+            .map(|r| r.unwrap())
+            .collect();
+        assert_eq!(traj.len(), 151);
+        for (t, p) in traj.iter().enumerate().step_by(37) {
+            let want = dynamics::evolve_discrete(&op, &p0, t as i64).unwrap();
+            assert!(rel_err(p, &want) <= 1e-12, "λ={lam} t={t}");
+        }
+        let pc = presets::cyclic_pursuit(8, lam, 0.1).unwrap();
+        let tr: Vec<Vec<C>> = dynamics::Trajectory::continuous(&pc, &p0, 70, 0.05)
+            .unwrap()
+            .map(|r| r.unwrap())
+            .collect();
+        let want = dynamics::evolve_continuous(&pc, &p0, 70.0 * 0.05).unwrap();
+        assert!(rel_err(&tr[70], &want) <= 1e-11);
+    }
+}
+
+#[test]
+fn modes_round_trip_and_diagonalise() {
+    let mut rng = Rng(4);
+    let op = LambdaCirculant::new(rng.vec(10), C::new(0.4, -0.7)).unwrap();
+    let p = rng.vec(10);
+    let pt = dynamics::modes(&op, &p).unwrap();
+    assert!(rel_err(&dynamics::from_modes(&op, &pt).unwrap(), &p) <= 1e-14);
+    // P̃(ΦP) = μ ⊙ P̃(P).
+    let q = dynamics::modes(&op, &op.apply(&p).unwrap()).unwrap();
+    let want: Vec<C> = pt
+        .iter()
+        .zip(op.eigenvalues())
+        .map(|(a, m)| a * m)
+        .collect();
+    assert!(rel_err(&q, &want) <= 1e-13);
+}
+
+#[test]
+fn modal_evolution_keeps_the_ellipse_where_iteration_drifts() {
+    // λ = 1, N = 5 midpoint (Darboux) evolution, 300 steps: the deviation from the centroid is
+    // ~cos(π/5)^300 ≈ 1e-28 of the centroid, far below rounding of P itself.
+    let op = presets::darboux(5, C::new(1.0, 0.0)).unwrap();
+    let mut rng = Rng(21);
+    let p0 = rng.vec(5);
+    let mut p = p0.clone();
+    for _ in 0..300 {
+        p = op.apply(&p).unwrap();
+    }
+    let c = p0.iter().sum::<C>() / 5.0;
+    let naive: Vec<C> = p.iter().map(|z| z - c).collect();
+    let modal = dynamics::evolve_modes(
+        &op,
+        &p0,
+        |m| dynamics::power_pub(m, 300.0),
+        Some(&[1, 2, 3, 4]),
+    )
+    .unwrap();
+    assert_eq!(dynamics::classify(&modal, 1e-6).0, Formation::Ellipse);
+    assert_ne!(dynamics::classify(&naive, 1e-6).0, Formation::Ellipse);
+    // And the modal deviation is the tied pair 1, 4 only (|μ_1| = |μ_4| = cos(π/5)).
+    let a = dynamics::asymptotics(&op, Time::Discrete, Some(&p0), None).unwrap();
+    let arr = a.arrival.unwrap();
+    assert_eq!(arr.dominant_modes, vec![1, 4]);
+    assert!((arr.rate - (std::f64::consts::PI / 5.0).cos()).abs() < 1e-15);
+}
+
+#[test]
+fn beacon_matches_the_dense_embedding() {
+    let mut rng = Rng(8);
+    let n = 6;
+    let op = LambdaCirculant::new(
+        rng.vec(n).iter().map(|z| z * 0.3).collect(),
+        C::new(0.5, 0.5),
+    )
+    .unwrap();
+    let p0 = rng.vec(n);
+    let b = C::new(2.0, -1.0);
+    let a = op.to_dense();
+    let phi1 = &a * DVector::from_element(n, C::new(1.0, 0.0));
+    // Discrete: [[Φ, (I−Φ)1], [0, 1]].
+    let mut e = DMatrix::<C>::zeros(n + 1, n + 1);
+    e.view_mut((0, 0), (n, n)).copy_from(&a);
+    for j in 0..n {
+        e[(j, n)] = C::new(1.0, 0.0) - phi1[j];
+    }
+    e[(n, n)] = C::new(1.0, 0.0);
+    let mut v = DVector::from_element(n + 1, b);
+    v.rows_mut(0, n).copy_from(&DVector::from_column_slice(&p0));
+    let want = dense_power(&e, 9) * &v;
+    let got = dynamics::evolve_about_beacon(&op, &p0, b, 9.0, Time::Discrete).unwrap();
+    assert!(rel_err(&got, &want.as_slice()[..n]) <= 1e-12);
+    assert!((want[n] - b).norm() < 1e-14);
+    // Continuous: [[Φ, −Φ1], [0, 0]].
+    let mut e = DMatrix::<C>::zeros(n + 1, n + 1);
+    e.view_mut((0, 0), (n, n)).copy_from(&a);
+    for j in 0..n {
+        e[(j, n)] = -phi1[j];
+    }
+    let want = (e * C::new(1.3, 0.0)).exp() * &v;
+    let got = dynamics::evolve_about_beacon(&op, &p0, b, 1.3, Time::Continuous).unwrap();
+    assert!(rel_err(&got, &want.as_slice()[..n]) <= 1e-12);
+    // The paper's alternative z = 1, s = −Φ1 is not invariant (erratum E3): Φ̂1 ≠ 1.
+    let s_paper: Vec<C> = phi1.iter().map(|v| -v).collect();
+    let row_sum: Vec<C> = (0..n).map(|j| phi1[j] + s_paper[j]).collect();
+    assert!(row_sum.iter().all(|z| z.norm() < 1e-14)); // = 0, not the 1 invariance needs
+}
+
+#[test]
+fn moving_beacon_steers() {
+    let op = presets::darboux(5, C::new(0.5, 0.0)).unwrap();
+    let p0 = vec![C::new(0.0, 0.0); 5];
+    let path: Vec<C> = (0..200).map(|t| C::new(t as f64 * 0.01, 0.0)).collect();
+    let traj: Vec<Vec<C>> = dynamics::BeaconTrajectory::new(&op, &p0, &path)
+        .unwrap()
+        .map(|r| r.unwrap())
+        .collect();
+    assert_eq!(traj.len(), 201);
+    // Step by step against the definition.
+    let ones = vec![C::new(1.0, 0.0); 5];
+    let g: Vec<C> = op
+        .apply(&ones)
+        .unwrap()
+        .iter()
+        .map(|v| C::new(1.0, 0.0) - v)
+        .collect();
+    let mut p = p0.clone();
+    for t in 0..200 {
+        p = op
+            .apply(&p)
+            .unwrap()
+            .iter()
+            .zip(&g)
+            .map(|(a, g)| a + g * path[t])
+            .collect();
+    }
+    assert!(rel_err(&traj[200], &p) <= 1e-13);
+    // The swarm follows the beacon with a lag: its centroid ends near the last beacon point.
+    let c = traj[200].iter().sum::<C>() / 5.0;
+    assert!((c - path[199]).norm() < 0.2);
+}
+
+#[test]
+fn preset_closed_forms_match_eigenvalues_and_dense() {
+    for lam in [
+        C::new(1.0, 0.0),
+        C::new(0.1, 0.0),
+        C::new(-1.0, 0.0),
+        C::i(),
+        -C::i(),
+        C::from_polar(0.5, std::f64::consts::FRAC_PI_4),
+        C::from_polar(0.5, 5.0 * std::f64::consts::FRAC_PI_4),
+        C::new(2.0, 0.0),
+    ] {
+        for n in [5usize, 7, 8] {
+            let close = |a: &[C], b: &[C]| {
+                a.iter()
+                    .zip(b)
+                    .all(|(x, y)| (x - y).norm() <= 1e-14 * (1.0 + y.norm()))
+            };
+            let d = presets::darboux(n, lam).unwrap();
+            assert!(close(
+                d.eigenvalues(),
+                &presets::darboux_eigenvalues(n, lam)
+            ));
+            let g = presets::centroid_gathering(n, 0.1, lam).unwrap();
+            let bf = C::new(0.9 / (n as f64 - 1.0), 0.0);
+            assert!(close(
+                g.eigenvalues(),
+                &presets::centroid_gathering_eigenvalues(n, C::new(0.1, 0.0), bf, lam)
+            ));
+            let p = presets::cyclic_pursuit(n, lam, 0.3).unwrap();
+            assert!(close(
+                p.eigenvalues(),
+                &presets::cyclic_pursuit_eigenvalues(n, lam, 0.3)
+            ));
+            // And each closed form is a spectrum of the dense matrix: det(Φ − μI) ≈ 0, checked
+            // by Φv = μv for the mode vector v_k = z_l^k.
+            for op in [&d, &g, &p] {
+                let a = op.to_dense();
+                let gamma = op.gamma();
+                for l in 0..n {
+                    let z = gamma
+                        * C::from_polar(1.0, -2.0 * std::f64::consts::PI * l as f64 / n as f64);
+                    let v = DVector::from_iterator(n, (0..n).map(|k| z.powi(k as i32)));
+                    let r = &a * &v - &v * op.eigenvalues()[l];
+                    assert!(r.norm() <= 1e-13 * v.norm() * (1.0 + a.norm()));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn erratum_centroid_gathering_general_lambda() {
+    // E18: the paper's μ_l = α − β_F + β_F(λe^{−iπl} − 1)/(λ^{1/N}e^{iπl/N} − 1) is wrong for
+    // l ≠ 0; the correct form is α − β_F + β_F(λ − 1)/(z_l − 1).
+    let (n, alpha, lam) = (7usize, 0.1, C::new(0.5, 0.0));
+    let bf = (1.0 - alpha) / (n as f64 - 1.0);
+    let op = presets::centroid_gathering(n, alpha, lam).unwrap();
+    let g = op.gamma();
+    let l = 2;
+    let paper = alpha - bf
+        + bf * (lam * C::from_polar(1.0, -std::f64::consts::PI * l as f64) - 1.0)
+            / (g * C::from_polar(1.0, std::f64::consts::PI * l as f64 / n as f64) - 1.0);
+    assert!((paper - op.eigenvalues()[l]).norm() > 1e-2);
+    let fixed =
+        presets::centroid_gathering_eigenvalues(n, C::new(alpha, 0.0), C::new(bf, 0.0), lam);
+    assert!((fixed[l] - op.eigenvalues()[l]).norm() < 1e-15);
+}
+
+#[test]
+fn erratum_centroid_coefficient_and_exact_contraction() {
+    // E14/E16: with β_F = β_B = (1−α)/(N−1), P(t+1) = ρP(t) + (1−ρ)c with ρ = (Nα−1)/(N−1)
+    // (the paper writes 1 − (Nα−1)/(α−1)), and P(t) − c = ρ^t(P(0) − c) exactly.
+    let (n, alpha) = (7usize, 0.1);
+    let op = presets::centroid_gathering(n, alpha, C::new(1.0, 0.0)).unwrap();
+    let mut rng = Rng(6);
+    let p0 = rng.vec(n);
+    let c = p0.iter().sum::<C>() / n as f64;
+    let rho = (n as f64 * alpha - 1.0) / (n as f64 - 1.0);
+    let p1 = op.apply(&p0).unwrap();
+    for k in 0..n {
+        assert!((p1[k] - (p0[k] * rho + c * (1.0 - rho))).norm() < 1e-15);
+    }
+    let paper = 1.0 - (n as f64 * alpha - 1.0) / (alpha - 1.0);
+    assert!((paper - (1.0 - rho)).abs() > 0.2);
+    let p5 = dynamics::evolve_discrete(&op, &p0, 5).unwrap();
+    for k in 0..n {
+        assert!((p5[k] - c - (p0[k] - c) * rho.powi(5)).norm() < 1e-14);
+    }
+}
+
+#[test]
+fn erratum_darboux_negative_lambda_ties() {
+    // E12: the paper's "μ_0 is the dominant eigenvalue" hides an exact tie |μ_0| = |μ_1| for
+    // real λ < 0 (its own λ = −1 figure).
+    let op = presets::darboux(7, C::new(-1.0, 0.0)).unwrap();
+    let a = dynamics::asymptotics(&op, Time::Discrete, None, None).unwrap();
+    assert_eq!(a.dominant_modes, vec![0, 1]);
+    assert_eq!(a.formation, Formation::Ellipse);
+    // λ = i: a single dominant mode with |z| = 1: points on a circle.
+    let a = dynamics::asymptotics(
+        &presets::darboux(7, C::i()).unwrap(),
+        Time::Discrete,
+        None,
+        None,
+    )
+    .unwrap();
+    assert_eq!(a.dominant_modes, vec![0]);
+    assert_eq!(a.formation, Formation::RegularPolygon);
+    // λ = 0.1: collinear; λ = e^{iπ/4}/2: spiral.
+    let a = dynamics::asymptotics(
+        &presets::darboux(7, C::new(0.1, 0.0)).unwrap(),
+        Time::Discrete,
+        None,
+        None,
+    )
+    .unwrap();
+    assert_eq!(a.formation, Formation::Collinear);
+    let a = dynamics::asymptotics(
+        &presets::darboux(7, C::from_polar(0.5, 0.785398)).unwrap(),
+        Time::Discrete,
+        None,
+        None,
+    )
+    .unwrap();
+    assert_eq!(a.formation, Formation::Spiral);
+}
+
+#[test]
+fn erratum_transform_inverse_exponent() {
+    // E6: the paper's T⁻¹ = F*·diag(1, γ^{−1}, …, γ^{N−1}) (last entry with the wrong sign of
+    // the exponent) is not the inverse of T = D·F; diag(γ^{−k}) is.
+    let n = 5;
+    let op = presets::darboux(n, C::new(0.5, 0.0)).unwrap();
+    let g = op.gamma();
+    let f = DMatrix::from_fn(n, n, |k, l| {
+        C::from_polar(
+            1.0 / (n as f64).sqrt(),
+            -2.0 * std::f64::consts::PI * (k * l) as f64 / n as f64,
+        )
+    });
+    let d = DMatrix::from_fn(n, n, |i, j| {
+        if i == j {
+            g.powi(i as i32)
+        } else {
+            C::new(0.0, 0.0)
+        }
+    });
+    let t = &d * &f;
+    let mut paper_diag: Vec<C> = (0..n).map(|k| g.powi(-(k as i32))).collect();
+    paper_diag[n - 1] = g.powi(n as i32 - 1);
+    let tinv_paper = f.adjoint() * DMatrix::from_diagonal(&DVector::from_vec(paper_diag));
+    let tinv = f.adjoint()
+        * DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                g.powi(-(i as i32))
+            } else {
+                C::new(0.0, 0.0)
+            }
+        });
+    let id = DMatrix::<C>::identity(n, n);
+    assert!((&tinv * &t - &id).norm() < 1e-14);
+    assert!((&tinv_paper * &t - &id).norm() > 1e-2);
+}
+
+#[test]
+fn similarity_invariance() {
+    assert!(dynamics::is_similarity_invariant(
+        &presets::darboux(6, C::new(1.0, 0.0)).unwrap(),
+        Time::Discrete
+    ));
+    assert!(!dynamics::is_similarity_invariant(
+        &presets::darboux(6, C::new(0.5, 0.0)).unwrap(),
+        Time::Discrete
+    ));
+    assert!(dynamics::is_similarity_invariant(
+        &presets::cyclic_pursuit(6, C::new(1.0, 0.0), 0.4).unwrap(),
+        Time::Continuous
+    ));
+    assert!(!dynamics::is_similarity_invariant(
+        &presets::cyclic_pursuit(6, C::i(), 0.0).unwrap(),
+        Time::Continuous
+    ));
+}
+
+#[test]
+fn pursuit_regimes() {
+    // λ = 1: converge for |θ| < π/N, circle at θ = π/N, diverge beyond.
+    let n = 7;
+    let pi = std::f64::consts::PI;
+    let a = dynamics::asymptotics(
+        &presets::cyclic_pursuit(n, C::new(1.0, 0.0), 0.2).unwrap(),
+        Time::Continuous,
+        None,
+        None,
+    )
+    .unwrap();
+    assert_eq!(a.formation, Formation::Point);
+    assert_eq!(a.arrival.as_ref().unwrap().dominant_modes.len(), 1);
+    let a = dynamics::asymptotics(
+        &presets::cyclic_pursuit(n, C::new(1.0, 0.0), 0.6).unwrap(),
+        Time::Continuous,
+        None,
+        None,
+    )
+    .unwrap();
+    assert_eq!(a.convergence, dynamics::Convergence::Diverges);
+    assert_eq!(a.formation, Formation::RegularPolygon);
+    // At θ = π/N exactly, modes 0 and N−1... the circling mode has Re μ = 0 (ties with μ_0 = 0).
+    let a = dynamics::asymptotics(
+        &presets::cyclic_pursuit(n, C::new(1.0, 0.0), pi / n as f64).unwrap(),
+        Time::Continuous,
+        None,
+        None,
+    )
+    .unwrap();
+    assert_eq!(a.convergence, dynamics::Convergence::Bounded);
+    assert_eq!(a.rate.abs() < 1e-12, true);
+}
+
+#[test]
+fn planar_dynamics() {
+    let x = presets::darboux(6, C::new(1.0, 0.0)).unwrap();
+    let y = presets::centroid_gathering(6, 0.3, C::new(1.0, 0.0)).unwrap();
+    let sys = dynamics::PlanarSystem::new(x.clone(), y.clone()).unwrap();
+    let mut rng = Rng(12);
+    let p0 = rng.vec(6);
+    let got = sys.evolve(&p0, 4.0, Time::Discrete).unwrap();
+    let xs: Vec<C> = p0.iter().map(|z| C::new(z.re, 0.0)).collect();
+    let ys: Vec<C> = p0.iter().map(|z| C::new(z.im, 0.0)).collect();
+    let (xt, yt) = (
+        dynamics::evolve_discrete(&x, &xs, 4).unwrap(),
+        dynamics::evolve_discrete(&y, &ys, 4).unwrap(),
+    );
+    for k in 0..6 {
+        assert!((got[k] - C::new(xt[k].re, yt[k].re)).norm() < 1e-14);
+    }
+    assert!(dynamics::PlanarSystem::new(presets::darboux(6, C::i()).unwrap(), y).is_err());
+}
