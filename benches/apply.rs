@@ -1,1 +1,183 @@
-fn main() {}
+//! Product benchmarks (`cargo bench --bench apply`; filter with e.g. `cargo bench --bench apply -- fast`).
+//!
+//! Groups (throughput in elements = N per product, or B·N per batch):
+//! * `fast/{lambda=1,lambda=-1}/N`: [`LambdaCirculant::apply_into`] on the diagonalised kernel,
+//!   N = 2^6 … 2^20 (single thread).
+//! * `robust/lambda=1e-8/N`: the convolution kernel (|λ| far from 1) at the same sizes.
+//! * `floor/N`: a bare rustfft forward + inverse pair of length N, in place, reused plans and
+//!   scratch: the cost the fast kernel is compared against.
+//! * `dense/N`: the dense nalgebra product, N ≤ 1024.
+//! * `awkward/{lambda=1,floor}/N`: N = 1000, 4099 (prime), 100003 (prime): the operator (the
+//!   convolution kernel for the primes) beside rustfft's own pair of that length
+//!   (Rader/Bluestein for primes).
+//! * `batch/{serial,parallel}/BxN`: [`LambdaCirculant::apply_batch_into`] for (4096, 64) and
+//!   (64, 16384), on one rayon thread and on the default pool.
+//!
+//! The run is kept short (10 samples, 1 s each) so the whole bench finishes in a few minutes;
+//! `python3 benches/summarize.py` prints the medians as a table with ratios to the floor.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use lambdacirc::{Complex64 as C, LambdaCirculant, Method};
+use nalgebra::{DMatrix, DVector};
+use rustfft::FftPlanner;
+use std::hint::black_box;
+use std::time::Duration;
+
+/// Deterministic pseudo-random complex vector (SplitMix64).
+fn vec(n: usize, seed: u64) -> Vec<C> {
+    let mut s = seed;
+    let mut unit = move || {
+        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    };
+    (0..n).map(|_| C::new(unit(), unit())).collect()
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1))
+        .without_plots()
+}
+
+const POW2: std::ops::RangeInclusive<u32> = 6..=20;
+
+fn bench_op(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: BenchmarkId,
+    op: &LambdaCirculant,
+) {
+    let n = op.n();
+    let x = vec(n, 1);
+    let mut y = vec![C::new(0.0, 0.0); n];
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function(id, |b| {
+        b.iter(|| op.apply_into(black_box(&x), black_box(&mut y)).unwrap())
+    });
+}
+
+fn bench_floor(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: BenchmarkId,
+    n: usize,
+) {
+    let mut planner = FftPlanner::<f64>::new();
+    let fwd = planner.plan_fft_forward(n);
+    let inv = planner.plan_fft_inverse(n);
+    let mut buf = vec(n, 1);
+    let mut scratch = vec![
+        C::new(0.0, 0.0);
+        fwd.get_inplace_scratch_len()
+            .max(inv.get_inplace_scratch_len())
+    ];
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function(id, |b| {
+        b.iter(|| {
+            fwd.process_with_scratch(black_box(&mut buf), &mut scratch);
+            // Unnormalised: the values grow by N per pair and eventually overflow, which costs
+            // nothing on x86 (no inf/NaN penalty; values never become subnormal).
+            inv.process_with_scratch(black_box(&mut buf), &mut scratch);
+        })
+    });
+}
+
+fn products(c: &mut Criterion) {
+    let mut fast = c.benchmark_group("fast");
+    for p in POW2 {
+        let n = 1usize << p;
+        let m = vec(n, 7);
+        for (name, lam) in [
+            ("lambda=1", C::new(1.0, 0.0)),
+            ("lambda=-1", C::new(-1.0, 0.0)),
+        ] {
+            let op = LambdaCirculant::new(m.clone(), lam).unwrap();
+            assert_eq!(op.method(), Method::Diagonal);
+            bench_op(&mut fast, BenchmarkId::new(name, n), &op);
+        }
+    }
+    fast.finish();
+
+    let mut robust = c.benchmark_group("robust");
+    for p in POW2 {
+        let n = 1usize << p;
+        let op = LambdaCirculant::new(vec(n, 7), C::new(1e-8, 0.0)).unwrap();
+        assert_eq!(op.method(), Method::Convolution);
+        bench_op(&mut robust, BenchmarkId::new("lambda=1e-8", n), &op);
+    }
+    robust.finish();
+
+    let mut floor = c.benchmark_group("floor");
+    for p in POW2 {
+        let n = 1usize << p;
+        bench_floor(&mut floor, BenchmarkId::new("rustfft_pair", n), n);
+    }
+    floor.finish();
+}
+
+fn dense(c: &mut Criterion) {
+    let mut g = c.benchmark_group("dense");
+    for p in 6..=10 {
+        let n = 1usize << p;
+        let op = LambdaCirculant::new(vec(n, 7), C::new(-1.0, 0.0)).unwrap();
+        let a: DMatrix<C> = op.to_dense();
+        let x = DVector::from_vec(vec(n, 1));
+        let mut y = DVector::from_element(n, C::new(0.0, 0.0));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::new("nalgebra", n), |b| {
+            b.iter(|| a.mul_to(black_box(&x), black_box(&mut y)))
+        });
+    }
+    g.finish();
+}
+
+fn awkward(c: &mut Criterion) {
+    let mut g = c.benchmark_group("awkward");
+    for n in [1000usize, 4099, 100003] {
+        let op = LambdaCirculant::new(vec(n, 7), C::new(1.0, 0.0)).unwrap();
+        bench_op(&mut g, BenchmarkId::new("lambda=1", n), &op);
+        bench_floor(&mut g, BenchmarkId::new("rustfft_pair", n), n);
+    }
+    g.finish();
+}
+
+fn batches(c: &mut Criterion) {
+    let mut g = c.benchmark_group("batch");
+    let serial = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    for (rows, n) in [(4096usize, 64usize), (64, 16384)] {
+        let op = LambdaCirculant::new(vec(n, 7), C::new(1.0, 0.0)).unwrap();
+        let x = vec(rows * n, 1);
+        let mut y = vec![C::new(0.0, 0.0); rows * n];
+        let id = format!("{rows}x{n}");
+        g.throughput(Throughput::Elements((rows * n) as u64));
+        g.bench_function(BenchmarkId::new("serial", &id), |b| {
+            serial.install(|| {
+                b.iter(|| {
+                    op.apply_batch_into(black_box(&x), black_box(&mut y))
+                        .unwrap()
+                })
+            })
+        });
+        g.bench_function(BenchmarkId::new("parallel", &id), |b| {
+            b.iter(|| {
+                op.apply_batch_into(black_box(&x), black_box(&mut y))
+                    .unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = products, dense, awkward, batches
+}
+criterion_main!(benches);

@@ -8,6 +8,9 @@
 //!   Φ(b)ᵀa, which the accurate product of [`crate::operator`] computes as one linear
 //!   convolution folded with λ — no eigenvector scaling, so it is accurate for every λ;
 //! * Φ^k for k ≥ 0 by repeated squaring (⌈log₂k⌉ products), Φ^{−k} = (Φ⁻¹)^k;
+//! * for |λ| > 1 the first row holds the *small* entries (the wrapped ones are λ times
+//!   larger), so products and inverses are computed on the transposes, (1/λ)-circulants whose
+//!   first rows are the first columns, and converted back entry by entry (relative error ε);
 //! * Φ⁻¹ is a λ-circulant whose first row r satisfies rᵀ = e₀ᵀΦ⁻¹, i.e. r = Φ⁻ᵀe₀ = JΦ⁻¹Je₀:
 //!   one accurate solve ([`crate::solve`]) with the last unit vector, reversed.
 
@@ -56,9 +59,30 @@ impl LambdaCirculant {
     /// ```
     pub fn product(&self, other: &LambdaCirculant) -> Result<Self> {
         self.same_algebra(other)?;
+        if self.lambda().norm() > 1.0 {
+            // The first row holds the small entries when |λ| > 1: multiply the transposes
+            // (1/λ-circulants whose first rows are the first columns, the large entries),
+            // (AB)ᵀ = BᵀAᵀ, and read the first row back off the product's first column.
+            let p = other.transposed()?.product(&self.transposed()?)?;
+            return Self::from_column_exact(p.first_row().to_vec(), self.lambda(), "the product");
+        }
         let mut row = vec![C::new(0.0, 0.0); self.n()];
         other.apply_unchecked(self.first_row(), &mut row, Op::T);
         Self::finite_row(row, self.lambda(), "the product")
+    }
+
+    /// Φᵀ as the (1/λ)-circulant whose first row is Φ's first column (λ ≠ 0).
+    pub(crate) fn transposed(&self) -> Result<Self> {
+        LambdaCirculant::new(self.first_column(), C::new(1.0, 0.0) / self.lambda())
+    }
+
+    /// The λ-circulant whose first column is `col`: row (c_0, c_{N−1}/λ, …, c_1/λ).
+    fn from_column_exact(col: Vec<C>, lambda: C, what: &'static str) -> Result<Self> {
+        let n = col.len();
+        let mut row = Vec::with_capacity(n);
+        row.push(col[0]);
+        row.extend((1..n).map(|k| col[n - k] / lambda));
+        Self::finite_row(row, lambda, what)
     }
 
     /// The sum Φ(self) + Φ(other).
@@ -135,6 +159,11 @@ impl LambdaCirculant {
 
     /// Φ⁻¹ as a λ-circulant; [`Error::Singular`] if Φ is singular.
     pub fn inverse(&self) -> Result<Self> {
+        if self.lambda().norm() > 1.0 {
+            // (Φ⁻¹)ᵀ = (Φᵀ)⁻¹, computed where the first row holds the large entries.
+            let t = self.transposed()?.inverse()?;
+            return Self::from_column_exact(t.first_row().to_vec(), self.lambda(), "the inverse");
+        }
         let n = self.n();
         let mut e = vec![C::new(0.0, 0.0); n];
         e[n - 1] = C::new(1.0, 0.0);

@@ -53,3 +53,8 @@ pub use error::{Error, Result};
 pub use num_complex::Complex64;
 pub use operator::{LambdaCirculant, Method};
 pub use solve::{Singular, SolveOptions};
+
+/// The README's Rust example, compiled and run as a doc test.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -23,10 +23,14 @@
 //!   m_k γ^k, so Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)) with two length-N FFTs. Rounding errors are
 //!   amplified by κ(D) = max(|λ|, 1/|λ|)^((N−1)/N) ([`crate::spectrum::scaling_condition`]),
 //!   so this kernel is used only when κ(D) ≤ [`KAPPA_DIAGONAL`] and N is 7-smooth.
-//! * [`Method::Convolution`]: one linear correlation c_j = Σ_k m_{k−j} x_k (−N < j < N)
-//!   computed by a zero-padded cyclic convolution of 7-smooth length L ≥ 2N−1, then
-//!   y_j = c_j + λ·c_{j−N}. No scaling is involved, so the normwise error is a few
-//!   ε·log₂L·(1+|λ|)‖m‖‖x‖ for **every** λ, including 0 and |λ| = 1e±12.
+//! * [`Method::Convolution`], for every other case, in one of two forms. For |λ| ≤ 1 and
+//!   7-smooth N, Φ = C(a) + S(b), a circulant plus a skew-circulant with first rows
+//!   a = (1+λ)/2·m and b = (1−λ)/2·m, each diagonalised by a *unitary* scaling (four
+//!   length-N FFTs, no amplification; ‖a‖, ‖b‖ ≤ ‖m‖ ≤ ‖Φ‖). Otherwise (|λ| > 1, where a and b
+//!   would cancel on the diagonal, or N not 7-smooth) the whole Toeplitz symbol
+//!   t_d = m_d (d ≥ 0), λ·m_{N+d} (d < 0) is one cyclic convolution kernel of 7-smooth length
+//!   L ≥ 2N−1, so y = Φx is read off directly with normwise error a few ε·log₂L·‖t‖‖x‖ ≤
+//!   ε·log₂L·√2‖Φ‖_F‖x‖ for **every** λ, including 0 and |λ| = 1e±12.
 //!
 //! Transposes and adjoints reuse the same kernel: a λ-circulant is Toeplitz, hence
 //! persymmetric, Φᵀ = JΦJ with J the reversal, and Φᴴ = J·conj(Φ·conj(J·)).
@@ -37,6 +41,7 @@ use crate::spectrum;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use rustfft::{Fft, FftDirection};
+use std::sync::atomic::{AtomicPtr, Ordering};
 use std::sync::{Arc, Mutex};
 
 type C = Complex64;
@@ -72,26 +77,40 @@ pub(crate) enum Op {
 enum Kernel {
     Direct,
     Diagonal {
-        /// γ^k, or `None` when λ = 1 (D = I).
-        d: Option<Vec<C>>,
-        /// γ^{−k}.
-        dinv: Option<Vec<C>>,
+        /// D = diag(γ^k) and D⁻¹, or `None` when λ = 1 (D = I).
+        d: Option<Twiddle>,
         /// μ_l / N in the order the backward FFT produces (the paper's order).
         w: Vec<C>,
         fwd: Arc<dyn Fft<f64>>,
         bwd: Arc<dyn Fft<f64>>,
     },
+    /// [`Method::Convolution`] for 7-smooth N: the length-2N correlation split into its even
+    /// and odd frequencies, i.e. Φ = C(a) + S(b), a circulant plus a skew-circulant with first
+    /// rows a = (1+λ)/2·m and b = (1−λ)/2·m (a_k + b_k = m_k above the diagonal, a_k − b_k =
+    /// λm_k below it). Each part is diagonalised by a unitary scaling (D = I for C, diag of
+    /// e^{iπk/N} for S), so no error is amplified, and all four FFTs have length N.
+    Split {
+        /// diag(e^{iπk/N}) of the skew-circulant part.
+        d: Twiddle,
+        /// eigenvalues of C(a) / N.
+        wa: Vec<C>,
+        /// eigenvalues of S(b) / N.
+        wb: Vec<C>,
+        fwd: Arc<dyn Fft<f64>>,
+        bwd: Arc<dyn Fft<f64>>,
+    },
+    /// The zero-padded convolution of 7-smooth length L ≥ 2N−1 with the whole Toeplitz
+    /// symbol (N not 7-smooth, or |λ| > 1 where the split's parts (1±λ)/2·m would cancel on
+    /// the diagonal and lose digits relative to ‖Φ‖).
     Convolution {
         len: usize,
-        /// FFT of the correlation kernel h (h[0] = m_0, h[L−i] = m_i), divided by L.
+        /// FFT of the Toeplitz symbol as a cyclic kernel, divided by L: h[0] = m_0,
+        /// h[L−d] = m_d (the diagonals above), h[d] = λ·m_{N−d} (below), 0 < d < N.
         hhat: Vec<C>,
         fwd: Arc<dyn Fft<f64>>,
         bwd: Arc<dyn Fft<f64>>,
     },
 }
-
-/// Work space for one product. Get its size from [`LambdaCirculant::scratch_len`].
-struct Scratch(Vec<C>);
 
 /// A λ-circulant matrix Φ of size N×N, stored as its first row (O(N) memory; never dense).
 ///
@@ -103,7 +122,7 @@ pub struct LambdaCirculant {
     gamma: C,
     mu: Vec<C>,
     kernel: Kernel,
-    pool: Mutex<Vec<Scratch>>,
+    scratch: ScratchCache,
 }
 
 impl std::fmt::Debug for LambdaCirculant {
@@ -154,9 +173,25 @@ impl LambdaCirculant {
                 let one = lambda == C::new(1.0, 0.0);
                 let nf = n as f64;
                 Kernel::Diagonal {
-                    d: (!one).then(|| spectrum::root_powers(lambda, n, 1.0)),
-                    dinv: (!one).then(|| spectrum::root_powers(lambda, n, -1.0)),
+                    d: (!one).then(|| Twiddle::new(lambda, n)),
                     w: mu.iter().map(|z| z / nf).collect(),
+                    fwd: plan(n, FftDirection::Forward),
+                    bwd: plan(n, FftDirection::Inverse),
+                }
+            }
+            Method::Convolution if is_smooth(n) && lambda.norm() <= 1.0 => {
+                let one = C::new(1.0, 0.0);
+                let nf = n as f64;
+                let part = |s: C, lam: C| -> Vec<C> {
+                    let r: Vec<C> = first_row.iter().map(|m| m * s).collect();
+                    let mut e = spectrum::eigenvalues(&r, lam);
+                    e.iter_mut().for_each(|z| *z /= nf);
+                    e
+                };
+                Kernel::Split {
+                    d: Twiddle::new(-one, n),
+                    wa: part((one + lambda) * 0.5, one),
+                    wb: part((one - lambda) * 0.5, -one),
                     fwd: plan(n, FftDirection::Forward),
                     bwd: plan(n, FftDirection::Inverse),
                 }
@@ -167,6 +202,7 @@ impl LambdaCirculant {
                 h[0] = first_row[0];
                 for i in 1..n {
                     h[len - i] = first_row[i];
+                    h[i] = lambda * first_row[n - i];
                 }
                 let fwd = plan(len, FftDirection::Forward);
                 fwd.process(&mut h);
@@ -186,7 +222,7 @@ impl LambdaCirculant {
             gamma,
             mu,
             kernel,
-            pool: Mutex::new(Vec::new()),
+            scratch: ScratchCache::new(),
         })
     }
 
@@ -287,7 +323,7 @@ impl LambdaCirculant {
         match self.kernel {
             Kernel::Direct => Method::Direct,
             Kernel::Diagonal { .. } => Method::Diagonal,
-            Kernel::Convolution { .. } => Method::Convolution,
+            Kernel::Split { .. } | Kernel::Convolution { .. } => Method::Convolution,
         }
     }
 
@@ -313,7 +349,10 @@ impl LambdaCirculant {
     pub fn scratch_len(&self) -> usize {
         match &self.kernel {
             Kernel::Direct => 0,
-            Kernel::Diagonal { fwd, bwd, .. } => {
+            Kernel::Diagonal { fwd, bwd, .. } => fwd
+                .get_inplace_scratch_len()
+                .max(bwd.get_inplace_scratch_len()),
+            Kernel::Split { fwd, bwd, .. } => {
                 self.n()
                     + fwd
                         .get_inplace_scratch_len()
@@ -365,21 +404,25 @@ impl LambdaCirculant {
     }
 
     /// Φx into `y` with caller-provided scratch of length ≥ [`scratch_len`](Self::scratch_len)
-    /// (rustfft style; never allocates, never locks).
+    /// (rustfft style; never allocates, never locks). On error the contents of `y` are
+    /// unspecified.
     pub fn apply_with_scratch(&self, x: &[C], y: &mut [C], scratch: &mut [C]) -> Result<()> {
-        self.check_io(x, y)?;
+        self.check_len(x, y)?;
         if scratch.len() < self.scratch_len() {
             return Err(Error::LengthMismatch {
                 expected: self.scratch_len(),
                 actual: scratch.len(),
             });
         }
-        self.kernel_apply(x, y, scratch, Op::N);
+        if self.kernel_apply(x, y, scratch, Op::N) {
+            check_finite("x", x)?;
+        }
         Ok(())
     }
 
     /// Φ applied to each of the B vectors stored contiguously (row-major B×N) in `x`, into `y`.
-    /// Large batches are split over the rayon thread pool.
+    /// Large batches are split over the rayon thread pool. On error the contents of `y` are
+    /// unspecified.
     pub fn apply_batch_into(&self, x: &[C], y: &mut [C]) -> Result<()> {
         self.batch(x, y, Op::N)
     }
@@ -405,33 +448,38 @@ impl LambdaCirculant {
                 actual: y.len(),
             });
         }
-        check_finite("x", x)?;
         let rows = x.len() / n;
-        // Split only when each task has enough work to pay for the hand-off (~64k points).
+        // Split only when each task has enough work to pay for the hand-off (~32k points).
         const MIN_POINTS_PER_TASK: usize = 1 << 15;
         let per_task = (MIN_POINTS_PER_TASK / n).max(1);
-        if rows <= per_task || rayon::current_num_threads() == 1 {
-            let mut s = self.take_scratch();
-            for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
-                self.kernel_apply(xi, yi, &mut s.0, op);
-            }
-            self.give_scratch(s);
+        let suspect = if rows <= per_task || rayon::current_num_threads() == 1 {
+            self.rows(x, y, op)
         } else {
             use rayon::prelude::*;
             x.par_chunks(per_task * n)
                 .zip(y.par_chunks_mut(per_task * n))
-                .for_each(|(xs, ys)| {
-                    let mut s = self.take_scratch();
-                    for (xi, yi) in xs.chunks_exact(n).zip(ys.chunks_exact_mut(n)) {
-                        self.kernel_apply(xi, yi, &mut s.0, op);
-                    }
-                    self.give_scratch(s);
-                });
+                .map(|(xs, ys)| self.rows(xs, ys, op))
+                .reduce(|| false, |a, b| a | b)
+        };
+        if suspect {
+            check_finite("x", x)?;
         }
         Ok(())
     }
 
-    fn check_io(&self, x: &[C], y: &[C]) -> Result<()> {
+    /// Products of consecutive rows with one scratch buffer; whether x may be non-finite.
+    fn rows(&self, x: &[C], y: &mut [C], op: Op) -> bool {
+        let n = self.n();
+        let mut s = self.scratch.take(self.scratch_len());
+        let mut suspect = false;
+        for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
+            suspect |= self.kernel_apply(xi, yi, &mut s, op);
+        }
+        self.scratch.give(s);
+        suspect
+    }
+
+    fn check_len(&self, x: &[C], y: &[C]) -> Result<()> {
         let n = self.n();
         if x.len() != n {
             return Err(Error::LengthMismatch {
@@ -445,35 +493,101 @@ impl LambdaCirculant {
                 actual: y.len(),
             });
         }
-        check_finite("x", x)
+        Ok(())
     }
 
     fn pooled(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
-        self.check_io(x, y)?;
-        let mut s = self.take_scratch();
-        self.kernel_apply(x, y, &mut s.0, op);
-        self.give_scratch(s);
+        self.check_len(x, y)?;
+        if self.rows(x, y, op) {
+            check_finite("x", x)?;
+        }
         Ok(())
     }
 
     /// A product without input checks (callers inside the crate have checked).
     pub(crate) fn apply_unchecked(&self, x: &[C], y: &mut [C], op: Op) {
-        let mut s = self.take_scratch();
-        self.kernel_apply(x, y, &mut s.0, op);
-        self.give_scratch(s);
+        self.rows(x, y, op);
     }
 
-    fn take_scratch(&self) -> Scratch {
-        let popped = self.pool.lock().unwrap_or_else(|e| e.into_inner()).pop();
-        popped.unwrap_or_else(|| Scratch(vec![C::new(0.0, 0.0); self.scratch_len()]))
+    /// The kernels. `x`, `y` have length N, `scratch` length ≥ scratch_len(). The finiteness
+    /// check of `x` is fused into the first pass over the data: the return value is `false`
+    /// when every x_k is finite, and `true` when some x_k *may* not be (the caller then runs
+    /// [`check_finite`] to decide and to report the index).
+    fn kernel_apply(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) -> bool {
+        match (&self.kernel, op) {
+            (Kernel::Diagonal { d, w, fwd, bwd }, Op::N) => match d {
+                Some(d) => {
+                    let suspect = d.mul_inv_to(y, x);
+                    bwd.process_with_scratch(y, scratch);
+                    pw::mul_assign(y, w);
+                    fwd.process_with_scratch(y, scratch);
+                    d.mul_assign(y);
+                    suspect
+                }
+                None => {
+                    // A copy and an in-place FFT beat rustfft's immutable (x → y) FFT: measured
+                    // 1.04× vs 1.12× of an in-place pair at N = 2^16.
+                    let suspect = pw::copy_to(y, x);
+                    bwd.process_with_scratch(y, scratch);
+                    pw::mul_assign(y, w);
+                    fwd.process_with_scratch(y, scratch);
+                    suspect
+                }
+            },
+            (
+                Kernel::Split {
+                    d,
+                    wa,
+                    wb,
+                    fwd,
+                    bwd,
+                },
+                Op::N,
+            ) => {
+                let (t, s) = scratch.split_at_mut(self.n());
+                // Circulant part: y = F(wa ⊙ F⁻¹x).
+                let suspect = pw::copy_to(y, x);
+                bwd.process_with_scratch(y, s);
+                pw::mul_assign(y, wa);
+                fwd.process_with_scratch(y, s);
+                // Skew-circulant part: y += D·F(wb ⊙ F⁻¹(D⁻¹x)).
+                d.mul_inv_to(t, x);
+                bwd.process_with_scratch(t, s);
+                pw::mul_assign(t, wb);
+                fwd.process_with_scratch(t, s);
+                d.mul_add(y, t);
+                suspect
+            }
+            (
+                Kernel::Convolution {
+                    len,
+                    hhat,
+                    fwd,
+                    bwd,
+                },
+                Op::N,
+            ) => {
+                let (n, len) = (self.n(), *len);
+                let (buf, fs) = scratch.split_at_mut(len);
+                let suspect = pw::copy_to(&mut buf[..n], x);
+                buf[n..].fill(C::new(0.0, 0.0));
+                fwd.process_with_scratch(buf, fs);
+                pw::mul_assign(buf, hhat);
+                bwd.process_with_scratch(buf, fs);
+                // The kernel holds the whole Toeplitz symbol, so buf[j] = (Φx)_j.
+                y.copy_from_slice(&buf[..n]);
+                suspect
+            }
+            _ => {
+                let suspect = pw::any_nonfinite(x);
+                self.kernel_generic(x, y, scratch, op);
+                suspect
+            }
+        }
     }
 
-    fn give_scratch(&self, s: Scratch) {
-        self.pool.lock().unwrap_or_else(|e| e.into_inner()).push(s);
-    }
-
-    /// The kernels. `x`, `y` have length N, `scratch` length ≥ scratch_len().
-    fn kernel_apply(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) {
+    /// The kernels for every `op` (Φᵀ and Φᴴ, and Φ for N ≤ [`DIRECT_MAX`]).
+    fn kernel_generic(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) {
         let n = self.n();
         // Input index map and conjugation for Φᵀ = JΦJ and Φᴴ = J conj(Φ conj(J ·)).
         let rev = op != Op::N;
@@ -502,25 +616,38 @@ impl LambdaCirculant {
                     store(y, j, up + lam * lo, rev, conj);
                 }
             }
-            Kernel::Diagonal {
+            Kernel::Diagonal { d, w, fwd, bwd } => {
+                (0..n).for_each(|k| y[k] = load(k));
+                if let Some(d) = d {
+                    d.mul_inv_assign(y);
+                }
+                bwd.process_with_scratch(y, scratch);
+                pw::mul_assign(y, w);
+                fwd.process_with_scratch(y, scratch);
+                if let Some(d) = d {
+                    d.mul_assign(y);
+                }
+                finish(y, rev, conj);
+            }
+            Kernel::Split {
                 d,
-                dinv,
-                w,
+                wa,
+                wb,
                 fwd,
                 bwd,
             } => {
-                let (buf, fs) = scratch.split_at_mut(n);
-                match dinv {
-                    Some(dinv) => (0..n).for_each(|k| buf[k] = load(k) * dinv[k]),
-                    None => (0..n).for_each(|k| buf[k] = load(k)),
-                }
-                bwd.process_with_scratch(buf, fs);
-                buf.iter_mut().zip(w).for_each(|(b, w)| *b *= w);
-                fwd.process_with_scratch(buf, fs);
-                match d {
-                    Some(d) => (0..n).for_each(|j| store(y, j, buf[j] * d[j], rev, conj)),
-                    None => (0..n).for_each(|j| store(y, j, buf[j], rev, conj)),
-                }
+                let (t, s) = scratch.split_at_mut(n);
+                (0..n).for_each(|k| t[k] = load(k));
+                y.copy_from_slice(t);
+                bwd.process_with_scratch(y, s);
+                pw::mul_assign(y, wa);
+                fwd.process_with_scratch(y, s);
+                d.mul_inv_assign(t);
+                bwd.process_with_scratch(t, s);
+                pw::mul_assign(t, wb);
+                fwd.process_with_scratch(t, s);
+                d.mul_add(y, t);
+                finish(y, rev, conj);
             }
             Kernel::Convolution {
                 len,
@@ -531,18 +658,85 @@ impl LambdaCirculant {
                 let len = *len;
                 let (buf, fs) = scratch.split_at_mut(len);
                 (0..n).for_each(|k| buf[k] = load(k));
-                buf[n..].iter_mut().for_each(|z| *z = C::new(0.0, 0.0));
+                buf[n..].fill(C::new(0.0, 0.0));
                 fwd.process_with_scratch(buf, fs);
-                buf.iter_mut().zip(hhat).for_each(|(b, h)| *b *= h);
+                pw::mul_assign(buf, hhat);
                 bwd.process_with_scratch(buf, fs);
-                // buf[j] = c_j (0 ≤ j < N), buf[L−s] = c_{−s} (0 < s < N).
-                store(y, 0, buf[0], rev, conj);
-                let lam = self.lambda;
-                for j in 1..n {
-                    store(y, j, buf[j] + lam * buf[len - n + j], rev, conj);
+                // The kernel holds the whole Toeplitz symbol, so buf[j] = (Φx)_j.
+                for j in 0..n {
+                    store(y, j, buf[j], rev, conj);
                 }
             }
         }
+    }
+}
+
+/// Undo the input map of [`LambdaCirculant::kernel_generic`] on a result computed in place.
+fn finish(y: &mut [C], rev: bool, conj: bool) {
+    if rev {
+        y.reverse();
+    }
+    if conj {
+        y.iter_mut().for_each(|z| *z = z.conj());
+    }
+}
+
+/// D = diag(γ^k) and D⁻¹ = diag(γ^{−k}) (k < N) as two-level tables,
+/// γ^{±k} = hi[k / B]·lo[k mod B] with B a power of two near √N. Each table entry is formed
+/// directly from ln|λ| and arg λ (as [`spectrum::root_powers`] does), so γ^{±k} carries a
+/// relative error of a few ε; the tables take O(√N) memory and stay in L1/L2, which saves
+/// the pass over an N-long table that a full D would cost.
+struct Twiddle {
+    shift: u32,
+    hi: Vec<C>,
+    lo: Vec<C>,
+    hi_inv: Vec<C>,
+    lo_inv: Vec<C>,
+}
+
+impl Twiddle {
+    fn new(lambda: C, n: usize) -> Self {
+        // One block (a full table) while it fits in L1/L2; beyond, 2048 ≤ B ≈ √N.
+        let block = if n <= 4096 {
+            n.next_power_of_two().max(2)
+        } else {
+            ((n as f64).sqrt() as usize).next_power_of_two().max(2048)
+        };
+        let shift = block.trailing_zeros();
+        let nf = n as f64;
+        let (ln_abs, arg) = (lambda.norm().ln(), lambda.arg());
+        let pow = |k: usize, sign: f64| {
+            let t = sign * k as f64 / nf;
+            C::from_polar((t * ln_abs).exp(), t * arg)
+        };
+        let blocks = n.div_ceil(block);
+        Self {
+            shift,
+            hi: (0..blocks).map(|a| pow(a * block, 1.0)).collect(),
+            lo: (0..block).map(|b| pow(b, 1.0)).collect(),
+            hi_inv: (0..blocks).map(|a| pow(a * block, -1.0)).collect(),
+            lo_inv: (0..block).map(|b| pow(b, -1.0)).collect(),
+        }
+    }
+
+    /// dst = D⁻¹src; whether some src_k may be non-finite.
+    fn mul_inv_to(&self, dst: &mut [C], src: &[C]) -> bool {
+        pw::tw_mul_to(dst, src, &self.hi_inv, &self.lo_inv, self.shift)
+    }
+
+    /// y = D⁻¹y.
+    fn mul_inv_assign(&self, y: &mut [C]) {
+        pw::tw_mul_assign(y, &self.hi_inv, &self.lo_inv, self.shift)
+    }
+
+    /// y = Dy.
+    fn mul_assign(&self, y: &mut [C]) {
+        pw::tw_mul_assign(y, &self.hi, &self.lo, self.shift)
+    }
+
+    /// y += Dt.
+    fn mul_add(&self, y: &mut [C], t: &[C]) {
+        pw::tw_mul_add(y, t, &self.hi, &self.lo, self.shift)
     }
 }
 
@@ -554,5 +748,468 @@ fn store(y: &mut [C], j: usize, v: C, rev: bool, conj: bool) {
         y[n - 1 - j] = v;
     } else {
         y[j] = v;
+    }
+}
+
+/// A cache of scratch buffers: one lock-free slot (the common case of one product at a
+/// time costs two atomic swaps) and a mutex-guarded overflow list for concurrent products.
+struct ScratchCache {
+    slot: AtomicPtr<Vec<C>>,
+    spare: Mutex<Vec<Box<Vec<C>>>>,
+}
+
+impl ScratchCache {
+    fn new() -> Self {
+        Self {
+            slot: AtomicPtr::new(std::ptr::null_mut()),
+            spare: Mutex::new(Vec::new()),
+        }
+    }
+
+    fn take(&self, len: usize) -> Box<Vec<C>> {
+        let p = self.slot.swap(std::ptr::null_mut(), Ordering::Acquire);
+        if !p.is_null() {
+            // SAFETY: a non-null slot pointer always comes from `Box::into_raw` in `give`, and
+            // the swap transferred its unique ownership to this thread.
+            return unsafe { Box::from_raw(p) };
+        }
+        let spare = self.spare.lock().unwrap_or_else(|e| e.into_inner()).pop();
+        spare.unwrap_or_else(|| Box::new(vec![C::new(0.0, 0.0); len]))
+    }
+
+    fn give(&self, s: Box<Vec<C>>) {
+        let p = Box::into_raw(s);
+        let published = self
+            .slot
+            .compare_exchange(
+                std::ptr::null_mut(),
+                p,
+                Ordering::Release,
+                Ordering::Relaxed,
+            )
+            .is_ok();
+        if !published {
+            // SAFETY: `p` came from `Box::into_raw` just above and was not published (the
+            // exchange failed, so the slot still holds another buffer).
+            let s = unsafe { Box::from_raw(p) };
+            self.spare.lock().unwrap_or_else(|e| e.into_inner()).push(s);
+        }
+    }
+}
+
+impl Drop for ScratchCache {
+    fn drop(&mut self) {
+        let p = *self.slot.get_mut();
+        if !p.is_null() {
+            // SAFETY: as in `take`; `&mut self` means no other thread can see the slot.
+            drop(unsafe { Box::from_raw(p) });
+        }
+    }
+}
+
+/// Pointwise passes over complex vectors, vectorised with AVX2 + FMA when the CPU has them
+/// (the `avx` functions are called only after `is_x86_feature_detected!`), with portable
+/// fallbacks. The `bool` results flag a possibly non-finite input: each pass accumulates
+/// a_k·0, which is 0 for finite a_k and NaN for ±∞/NaN.
+mod pw {
+    use super::C;
+
+    #[inline]
+    fn simd() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }
+
+    /// dst = a ⊙ b; whether some a_k may be non-finite.
+    pub(super) fn mul_to(dst: &mut [C], a: &[C], b: &[C]) -> bool {
+        assert!(a.len() == dst.len() && b.len() >= dst.len());
+        #[cfg(target_arch = "x86_64")]
+        if simd() {
+            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+            return unsafe { avx::mul_to(dst, a, b) };
+        }
+        let mut acc = 0.0;
+        for ((d, a), b) in dst.iter_mut().zip(a).zip(b) {
+            acc += a.re * 0.0 + a.im * 0.0;
+            *d = a * b;
+        }
+        acc.is_nan()
+    }
+
+    /// y ⊙= w; whether some y_k (before) may be non-finite.
+    pub(super) fn mul_assign(y: &mut [C], w: &[C]) -> bool {
+        assert!(w.len() >= y.len());
+        #[cfg(target_arch = "x86_64")]
+        if simd() {
+            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+            return unsafe { avx::mul_assign(y, w) };
+        }
+        let mut acc = 0.0;
+        for (y, w) in y.iter_mut().zip(w) {
+            acc += y.re * 0.0 + y.im * 0.0;
+            *y *= w;
+        }
+        acc.is_nan()
+    }
+
+    /// y += t ⊙ w.
+    pub(super) fn mul_add(y: &mut [C], t: &[C], w: &[C]) {
+        assert!(t.len() == y.len() && w.len() >= y.len());
+        #[cfg(target_arch = "x86_64")]
+        if simd() {
+            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+            return unsafe { avx::mul_add(y, t, w) };
+        }
+        for ((y, t), w) in y.iter_mut().zip(t).zip(w) {
+            *y += t * w;
+        }
+    }
+
+    /// dst = src; whether some src_k may be non-finite.
+    pub(super) fn copy_to(dst: &mut [C], src: &[C]) -> bool {
+        assert!(dst.len() == src.len());
+        #[cfg(target_arch = "x86_64")]
+        if simd() {
+            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+            return unsafe { avx::copy_to(dst, src) };
+        }
+        dst.copy_from_slice(src);
+        any_nonfinite(src)
+    }
+
+    /// Whether some a_k may be non-finite.
+    pub(super) fn any_nonfinite(a: &[C]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if simd() {
+            // SAFETY: AVX2 and FMA were detected.
+            return unsafe { avx::any_nonfinite(a) };
+        }
+        let mut acc = 0.0;
+        for a in a {
+            acc += a.re * 0.0 + a.im * 0.0;
+        }
+        acc.is_nan()
+    }
+
+    /// dst_k = src_k·hi[k >> shift]·lo[k mod 2^shift]; whether some src_k may be non-finite.
+    pub(super) fn tw_mul_to(dst: &mut [C], src: &[C], hi: &[C], lo: &[C], shift: u32) -> bool {
+        let b = 1usize << shift;
+        assert!(src.len() == dst.len() && lo.len() == b && hi.len() * b >= dst.len());
+        if hi.len() == 1 {
+            return mul_to(dst, src, lo); // hi[0] = γ⁰ = 1 exactly
+        }
+        #[cfg(target_arch = "x86_64")]
+        if simd() {
+            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+            return unsafe { avx::tw_mul_to(dst, src, hi, lo, shift) };
+        }
+        let mut acc = 0.0;
+        for ((dc, sc), h) in dst.chunks_mut(b).zip(src.chunks(b)).zip(hi) {
+            for ((d, s), l) in dc.iter_mut().zip(sc).zip(lo) {
+                acc += s.re * 0.0 + s.im * 0.0;
+                *d = s * (h * l);
+            }
+        }
+        acc.is_nan()
+    }
+
+    /// y_k ·= hi[k >> shift]·lo[k mod 2^shift].
+    pub(super) fn tw_mul_assign(y: &mut [C], hi: &[C], lo: &[C], shift: u32) {
+        let b = 1usize << shift;
+        assert!(lo.len() == b && hi.len() * b >= y.len());
+        if hi.len() == 1 {
+            mul_assign(y, lo);
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if simd() {
+            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+            return unsafe { avx::tw_mul_assign(y, hi, lo, shift) };
+        }
+        for (yc, h) in y.chunks_mut(b).zip(hi) {
+            for (y, l) in yc.iter_mut().zip(lo) {
+                *y *= h * l;
+            }
+        }
+    }
+
+    /// y_k += t_k·hi[k >> shift]·lo[k mod 2^shift].
+    pub(super) fn tw_mul_add(y: &mut [C], t: &[C], hi: &[C], lo: &[C], shift: u32) {
+        let b = 1usize << shift;
+        assert!(t.len() == y.len() && lo.len() == b && hi.len() * b >= y.len());
+        if hi.len() == 1 {
+            mul_add(y, t, lo);
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if simd() {
+            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+            return unsafe { avx::tw_mul_add(y, t, hi, lo, shift) };
+        }
+        for ((yc, tc), h) in y.chunks_mut(b).zip(t.chunks(b)).zip(hi) {
+            for ((y, t), l) in yc.iter_mut().zip(tc).zip(lo) {
+                *y += t * (h * l);
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    mod avx {
+        use super::C;
+        use std::arch::x86_64::*;
+
+        /// Two complex products (a0·b0, a1·b1) of interleaved (re, im) pairs.
+        #[inline]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn cmul(a: __m256d, b: __m256d) -> __m256d {
+            let ar = _mm256_movedup_pd(a); // (a.re, a.re)
+            let ai = _mm256_permute_pd(a, 0b1111); // (a.im, a.im)
+            let bs = _mm256_permute_pd(b, 0b0101); // (b.im, b.re)
+            _mm256_fmaddsub_pd(ar, b, _mm256_mul_pd(ai, bs))
+        }
+
+        #[inline]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn load(p: *const C) -> __m256d {
+            _mm256_loadu_pd(p as *const f64)
+        }
+
+        #[inline]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn store(p: *mut C, v: __m256d) {
+            _mm256_storeu_pd(p as *mut f64, v)
+        }
+
+        #[inline]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn is_nan(acc: __m256d) -> bool {
+            _mm256_movemask_pd(_mm256_cmp_pd(acc, acc, _CMP_UNORD_Q)) != 0
+        }
+
+        /// Caller: AVX2+FMA present, a.len() == dst.len() ≤ b.len().
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn mul_to(dst: &mut [C], a: &[C], b: &[C]) -> bool {
+            let n = dst.len();
+            let (pd, pa, pb) = (dst.as_mut_ptr(), a.as_ptr(), b.as_ptr());
+            let zero = _mm256_setzero_pd();
+            let (mut acc0, mut acc1) = (zero, zero);
+            let mut k = 0;
+            while k + 4 <= n {
+                let a0 = load(pa.add(k));
+                let a1 = load(pa.add(k + 2));
+                acc0 = _mm256_fmadd_pd(a0, zero, acc0);
+                acc1 = _mm256_fmadd_pd(a1, zero, acc1);
+                store(pd.add(k), cmul(a0, load(pb.add(k))));
+                store(pd.add(k + 2), cmul(a1, load(pb.add(k + 2))));
+                k += 4;
+            }
+            let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
+            while k < n {
+                let a = *pa.add(k);
+                bad |= !(a.re.is_finite() && a.im.is_finite());
+                *pd.add(k) = a * *pb.add(k);
+                k += 1;
+            }
+            bad
+        }
+
+        /// Caller: AVX2+FMA present, y.len() ≤ w.len().
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn mul_assign(y: &mut [C], w: &[C]) -> bool {
+            let n = y.len();
+            let (py, pw) = (y.as_mut_ptr(), w.as_ptr());
+            let zero = _mm256_setzero_pd();
+            let (mut acc0, mut acc1) = (zero, zero);
+            let mut k = 0;
+            while k + 4 <= n {
+                let y0 = load(py.add(k));
+                let y1 = load(py.add(k + 2));
+                acc0 = _mm256_fmadd_pd(y0, zero, acc0);
+                acc1 = _mm256_fmadd_pd(y1, zero, acc1);
+                store(py.add(k), cmul(y0, load(pw.add(k))));
+                store(py.add(k + 2), cmul(y1, load(pw.add(k + 2))));
+                k += 4;
+            }
+            let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
+            while k < n {
+                let v = *py.add(k);
+                bad |= !(v.re.is_finite() && v.im.is_finite());
+                *py.add(k) = v * *pw.add(k);
+                k += 1;
+            }
+            bad
+        }
+
+        /// Caller: AVX2+FMA present, y.len() == t.len() ≤ w.len().
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn mul_add(y: &mut [C], t: &[C], w: &[C]) {
+            let n = y.len();
+            let (py, pt, pw) = (y.as_mut_ptr(), t.as_ptr(), w.as_ptr());
+            let mut k = 0;
+            while k + 2 <= n {
+                let p = py.add(k);
+                store(
+                    p,
+                    _mm256_add_pd(load(p), cmul(load(pt.add(k)), load(pw.add(k)))),
+                );
+                k += 2;
+            }
+            if k < n {
+                *py.add(k) += *pt.add(k) * *pw.add(k);
+            }
+        }
+
+        /// Caller: AVX2+FMA present, dst.len() == src.len().
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn copy_to(dst: &mut [C], src: &[C]) -> bool {
+            let n = dst.len();
+            let (pd, ps) = (dst.as_mut_ptr(), src.as_ptr());
+            let zero = _mm256_setzero_pd();
+            let (mut acc0, mut acc1) = (zero, zero);
+            let mut k = 0;
+            while k + 4 <= n {
+                let a0 = load(ps.add(k));
+                let a1 = load(ps.add(k + 2));
+                acc0 = _mm256_fmadd_pd(a0, zero, acc0);
+                acc1 = _mm256_fmadd_pd(a1, zero, acc1);
+                store(pd.add(k), a0);
+                store(pd.add(k + 2), a1);
+                k += 4;
+            }
+            let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
+            while k < n {
+                let v = *ps.add(k);
+                bad |= !(v.re.is_finite() && v.im.is_finite());
+                *pd.add(k) = v;
+                k += 1;
+            }
+            bad
+        }
+
+        /// Caller: AVX2+FMA present.
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn any_nonfinite(a: &[C]) -> bool {
+            let n = a.len();
+            let pa = a.as_ptr();
+            let zero = _mm256_setzero_pd();
+            let (mut acc0, mut acc1) = (zero, zero);
+            let mut k = 0;
+            while k + 4 <= n {
+                acc0 = _mm256_fmadd_pd(load(pa.add(k)), zero, acc0);
+                acc1 = _mm256_fmadd_pd(load(pa.add(k + 2)), zero, acc1);
+                k += 4;
+            }
+            let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
+            while k < n {
+                let v = *pa.add(k);
+                bad |= !(v.re.is_finite() && v.im.is_finite());
+                k += 1;
+            }
+            bad
+        }
+
+        #[inline]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn splat(z: C) -> __m256d {
+            _mm256_setr_pd(z.re, z.im, z.re, z.im)
+        }
+
+        /// Caller: AVX2+FMA present, dst.len() == src.len() ≤ hi.len()·2^shift,
+        /// lo.len() == 2^shift ≥ 2.
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn tw_mul_to(
+            dst: &mut [C],
+            src: &[C],
+            hi: &[C],
+            lo: &[C],
+            shift: u32,
+        ) -> bool {
+            let (n, b) = (dst.len(), 1usize << shift);
+            let (pd, ps, pl) = (dst.as_mut_ptr(), src.as_ptr(), lo.as_ptr());
+            let zero = _mm256_setzero_pd();
+            let mut acc = zero;
+            let mut bad = false;
+            let mut k0 = 0;
+            for &h in hi {
+                if k0 >= n {
+                    break;
+                }
+                let hv = splat(h);
+                let m = b.min(n - k0);
+                let mut j = 0;
+                while j + 2 <= m {
+                    let s = load(ps.add(k0 + j));
+                    acc = _mm256_fmadd_pd(s, zero, acc);
+                    store(pd.add(k0 + j), cmul(s, cmul(hv, load(pl.add(j)))));
+                    j += 2;
+                }
+                if j < m {
+                    let s = *ps.add(k0 + j);
+                    bad |= !(s.re.is_finite() && s.im.is_finite());
+                    *pd.add(k0 + j) = s * (h * *pl.add(j));
+                }
+                k0 += b;
+            }
+            bad | is_nan(acc)
+        }
+
+        /// Caller: AVX2+FMA present, y.len() ≤ hi.len()·2^shift, lo.len() == 2^shift ≥ 2.
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn tw_mul_assign(y: &mut [C], hi: &[C], lo: &[C], shift: u32) {
+            let (n, b) = (y.len(), 1usize << shift);
+            let (py, pl) = (y.as_mut_ptr(), lo.as_ptr());
+            let mut k0 = 0;
+            for &h in hi {
+                if k0 >= n {
+                    break;
+                }
+                let hv = splat(h);
+                let m = b.min(n - k0);
+                let mut j = 0;
+                while j + 2 <= m {
+                    let p = py.add(k0 + j);
+                    store(p, cmul(load(p), cmul(hv, load(pl.add(j)))));
+                    j += 2;
+                }
+                if j < m {
+                    *py.add(k0 + j) *= h * *pl.add(j);
+                }
+                k0 += b;
+            }
+        }
+
+        /// Caller: AVX2+FMA present, y.len() == t.len() ≤ hi.len()·2^shift,
+        /// lo.len() == 2^shift ≥ 2.
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn tw_mul_add(y: &mut [C], t: &[C], hi: &[C], lo: &[C], shift: u32) {
+            let (n, b) = (y.len(), 1usize << shift);
+            let (py, pt, pl) = (y.as_mut_ptr(), t.as_ptr(), lo.as_ptr());
+            let mut k0 = 0;
+            for &h in hi {
+                if k0 >= n {
+                    break;
+                }
+                let hv = splat(h);
+                let m = b.min(n - k0);
+                let mut j = 0;
+                while j + 2 <= m {
+                    let p = py.add(k0 + j);
+                    let v = cmul(load(pt.add(k0 + j)), cmul(hv, load(pl.add(j))));
+                    store(p, _mm256_add_pd(load(p), v));
+                    j += 2;
+                }
+                if j < m {
+                    *py.add(k0 + j) += *pt.add(k0 + j) * (h * *pl.add(j));
+                }
+                k0 += b;
+            }
+        }
     }
 }

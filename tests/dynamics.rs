@@ -532,3 +532,17 @@ fn planar_dynamics() {
     }
     assert!(dynamics::PlanarSystem::new(presets::darboux(6, C::i()).unwrap(), y).is_err());
 }
+
+#[test]
+fn classify_is_scale_free() {
+    // Collinear points at 1e-200 and 1e200 scale stay collinear (no underflow in the sums).
+    let q: Vec<C> = (0..7).map(|k| C::new(1.0, 2.0) * 0.7f64.powi(k)).collect();
+    for s in [1e-200, 1.0, 1e200] {
+        let qs: Vec<C> = q.iter().map(|z| z * s).collect();
+        assert_eq!(
+            dynamics::classify(&qs, 1e-6).0,
+            Formation::Collinear,
+            "scale {s}"
+        );
+    }
+}

@@ -117,6 +117,29 @@ pub struct FormationFit {
 /// 4. ellipse: Q_{k+1} + Q_{k−1} = sQ_k + d with real s, |s| < 2, fits (needs N ≥ 4);
 /// 5. otherwise irregular.
 pub fn classify(q: &[C], rtol: f64) -> (Formation, FormationFit) {
+    // Work on q/max|q_k| so that tiny (1e-200) or huge configurations do not under- or
+    // overflow in the squared sums; the fit's `center` and `spread` are scaled back.
+    let big = q.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    if big == 0.0 || !big.is_finite() {
+        let fit = FormationFit {
+            center: C::new(0.0, 0.0),
+            spread: 0.0,
+            collinearity: 0.0,
+            ratio: None,
+            ratio_residual: f64::INFINITY,
+            affine_trace: None,
+            affine_residual: f64::INFINITY,
+        };
+        return (Formation::Point, fit);
+    }
+    let scaled: Vec<C> = q.iter().map(|z| z / big).collect();
+    let (f, mut fit) = classify_unit(&scaled, rtol);
+    fit.center *= big;
+    fit.spread *= big;
+    (f, fit)
+}
+
+fn classify_unit(q: &[C], rtol: f64) -> (Formation, FormationFit) {
     let n = q.len();
     let nf = n as f64;
     let center = q.iter().sum::<C>() / nf;

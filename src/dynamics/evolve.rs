@@ -24,8 +24,15 @@ pub enum Route {
 }
 
 /// The route evolution takes for `op`.
+///
+/// Modal when λ ≠ 0 and either κ(D) ≤ [`KAPPA_MODAL`] or |λ| > 1; the algebra otherwise
+/// (λ = 0, and |λ| < 1 with κ(D) > KAPPA_MODAL). Measured (N = 7 continuous pursuit, t = 1
+/// and 4, against scipy's expm): at λ = 1e6 the modal route has error 1e-15 and the algebra
+/// 3e-10 (scaling and squaring of a strongly non-normal matrix); at λ = 1e-9 the modal
+/// route has 1e-9 and the algebra 2e-15.
 pub fn route(op: &LambdaCirculant) -> Route {
-    if op.lambda() == C::new(0.0, 0.0) || op.scaling_condition() > KAPPA_MODAL {
+    let lam = op.lambda();
+    if lam == C::new(0.0, 0.0) || (lam.norm() < 1.0 && op.scaling_condition() > KAPPA_MODAL) {
         Route::Algebra
     } else {
         Route::Modal
@@ -207,7 +214,7 @@ pub fn evolve_discrete(op: &LambdaCirculant, p0: &[C], t: i64) -> Result<Vec<C>>
     }
     match route(op) {
         Route::Modal => evolve_modes(op, p0, |m| power(m, t as f64), None),
-        Route::Algebra => finite_or_overflow(op.powi(t)?.apply(p0)?),
+        Route::Algebra => in_algebra(op, p0, |a| a.powi(t)),
     }
 }
 
@@ -223,7 +230,25 @@ pub fn evolve_continuous(op: &LambdaCirculant, p0: &[C], t: f64) -> Result<Vec<C
     }
     match route(op) {
         Route::Modal => evolve_modes(op, p0, |m| (m * t).exp(), None),
-        Route::Algebra => finite_or_overflow(expm(op, t)?.apply(p0)?),
+        Route::Algebra => in_algebra(op, p0, |a| expm(a, t)),
+    }
+}
+
+/// f(Φ)·p0 for f a power or the exponential, computed in the λ-circulant algebra.
+///
+/// A λ-circulant is stored by its first row, which for |λ| > 1 holds the *small* entries
+/// (the wrapped part is λ times larger), so products of such rows cancel badly. Then we use
+/// the transpose: Φᵀ is the (1/λ)-circulant whose first row is Φ's first column (the large
+/// entries), f(Φ) = f(Φᵀ)ᵀ, and f(Φ)p0 = f(Φᵀ).apply_transpose(p0).
+fn in_algebra<F>(op: &LambdaCirculant, p0: &[C], f: F) -> Result<Vec<C>>
+where
+    F: Fn(&LambdaCirculant) -> Result<LambdaCirculant>,
+{
+    if op.lambda().norm() > 1.0 {
+        let t = LambdaCirculant::new(op.first_column(), C::new(1.0, 0.0) / op.lambda())?;
+        finite_or_overflow(f(&t)?.apply_transpose(p0)?)
+    } else {
+        finite_or_overflow(f(op)?.apply(p0)?)
     }
 }
 

@@ -15,11 +15,12 @@
 //!
 //! # Routes
 //! [`evolve_discrete`] and [`evolve_continuous`] cost O(N log N) whatever t is:
-//! * **modal** (λ ≠ 0 and κ(D) ≤ [`KAPPA_MODAL`]): P(t) = T·diag(μ^t)·T⁻¹·P(0), with μ^t formed
-//!   as |μ|^t·e^{it·arg μ};
-//! * **algebra** (λ = 0, where Φ has no eigenbasis, or κ(D) > [`KAPPA_MODAL`], where T is
-//!   ill-conditioned): Φ^t by repeated squaring of the first row in ℂ[z]/(z^N − λ), and
-//!   exp(tΦ) by scaling and squaring with a Taylor series, each product being the accurate
+//! * **modal** (λ ≠ 0 with κ(D) ≤ [`KAPPA_MODAL`] or |λ| > 1): P(t) = T·diag(μ^t)·T⁻¹·P(0),
+//!   with μ^t formed as |μ|^t·e^{it·arg μ};
+//! * **algebra** (λ = 0, where Φ has no eigenbasis, and |λ| < 1 with κ(D) > [`KAPPA_MODAL`],
+//!   where T is ill-conditioned; see [`route`] for the measurements behind the split): Φ^t by repeated squaring of the first row in ℂ[z]/(z^N − λ), and
+//!   exp(tΦ) by scaling and squaring with a Taylor series (for |λ| > 1 applied to Φᵀ, the
+//!   (1/λ)-circulant whose first row holds the large entries), each product being the accurate
 //!   λ-circulant product of [`crate::algebra`]; then one accurate product with P(0).
 //!
 //! [`Route`] and [`route`] tell which one an operator takes.

@@ -178,6 +178,22 @@ impl PyLambdaCirculant {
     }
 }
 
+/// `lam` as passed (so that an explicit `lam=None` is an error, not the default 1).
+pub(crate) enum LamArg<'py> {
+    Given(Bound<'py, PyAny>),
+    Default,
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for LamArg<'py> {
+    type Error = PyErr;
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        Ok(LamArg::Given(obj.to_owned()))
+    }
+}
+
+#[allow(non_upper_case_globals)]
+const LamDefault: LamArg<'static> = LamArg::Default;
+
 fn scalar_arg(obj: &Bound<'_, PyAny>) -> Option<C> {
     if obj.is_instance_of::<PyString>() || obj.is_none() {
         return None;
@@ -188,16 +204,12 @@ fn scalar_arg(obj: &Bound<'_, PyAny>) -> Option<C> {
 #[pymethods]
 impl PyLambdaCirculant {
     #[new]
-    #[pyo3(signature = (m, lam = None))]
-    fn py_new(
-        py: Python<'_>,
-        m: &Bound<'_, PyAny>,
-        lam: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
+    #[pyo3(signature = (m, lam = LamDefault))]
+    fn py_new(py: Python<'_>, m: &Bound<'_, PyAny>, lam: LamArg<'_>) -> PyResult<Self> {
         let row = vector_arg(py, m, "m")?;
         let lam = match lam {
-            Some(l) => lambda_arg(l)?,
-            None => C::new(1.0, 0.0),
+            LamArg::Given(l) => lambda_arg(&l)?,
+            LamArg::Default => C::new(1.0, 0.0),
         };
         LambdaCirculant::new(row, lam)
             .map(Self::wrap)
@@ -207,20 +219,22 @@ impl PyLambdaCirculant {
     /// The column-convention operator Ψ[j,k] = c[(j-k) % N] * (lam if j < k else 1), i.e.
     /// Φ(c, lam)ᵀ — the α-circulant of parallel-in-time preconditioners (λ ≠ 0).
     #[staticmethod]
-    #[pyo3(signature = (c, lam = None))]
-    fn from_first_column(
-        py: Python<'_>,
-        c: &Bound<'_, PyAny>,
-        lam: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
+    #[pyo3(signature = (c, lam = LamDefault))]
+    fn from_first_column(py: Python<'_>, c: &Bound<'_, PyAny>, lam: LamArg<'_>) -> PyResult<Self> {
         let col = vector_arg(py, c, "c")?;
         let lam = match lam {
-            Some(l) => lambda_arg(l)?,
-            None => C::new(1.0, 0.0),
+            LamArg::Given(l) => lambda_arg(&l)?,
+            LamArg::Default => C::new(1.0, 0.0),
         };
         LambdaCirculant::from_first_column(col, lam)
             .map(Self::wrap)
             .map_err(|e| to_pyerr(py, e))
+    }
+
+    /// numpy defers `x @ op` to ``__rmatmul__`` (and ufuncs to us) when this is None.
+    #[classattr]
+    fn __array_ufunc__(py: Python<'_>) -> Py<PyAny> {
+        py.None()
     }
 
     /// The size N.
@@ -518,8 +532,13 @@ impl PyLambdaCirculant {
         let kw = PyDict::new(py);
         let n = slf.get().inner.n();
         kw.set_item("shape", (n, n))?;
-        kw.set_item("matvec", slf.getattr("matvec")?)?;
-        kw.set_item("rmatvec", slf.getattr("rmatvec")?)?;
+        let vec = py.eval(
+            c"lambda f: (lambda x: f(x.reshape(-1)).reshape(x.shape))",
+            None,
+            None,
+        )?;
+        kw.set_item("matvec", vec.call1((slf.getattr("matvec")?,))?)?;
+        kw.set_item("rmatvec", vec.call1((slf.getattr("rmatvec")?,))?)?;
         kw.set_item(
             "matmat",
             py.eval(c"lambda f: (lambda X: f(X.T).T)", None, None)?

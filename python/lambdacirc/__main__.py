@@ -1,0 +1,8 @@
+"""``python -m lambdacirc`` — the same as the ``lambdacirc`` console script."""
+
+import sys
+
+from .cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())

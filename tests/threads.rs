@@ -1,0 +1,178 @@
+//! One operator shared by several threads gives bit-identical results to serial calls, plus
+//! the accuracy and error-reporting checks of the optimised product kernels.
+
+mod common;
+
+use common::{apply_dd, dense_apply, lambdas, norm, rel_err, rel_err_sampled, Rng, C};
+use lambdacirc::{Error, LambdaCirculant, Method};
+
+const SIZES: [usize; 4] = [17, 64, 1000, 4099];
+
+fn sample_idx(n: usize) -> Vec<usize> {
+    if n <= 1000 {
+        (0..n).collect()
+    } else {
+        (0..n).step_by(n / 97).chain([n - 1]).collect()
+    }
+}
+
+#[test]
+fn products_are_accurate_for_every_lambda() {
+    let mut rng = Rng(11);
+    let mut extra = vec![
+        C::new(1e-12, 0.0),
+        C::new(1e12, 0.0),
+        C::from_polar(0.5, std::f64::consts::FRAC_PI_4),
+    ];
+    extra.extend(lambdas());
+    for n in SIZES {
+        let row = rng.vec(n);
+        let x = rng.vec(n);
+        let idx = sample_idx(n);
+        for &lam in &extra {
+            let op = LambdaCirculant::new(row.clone(), lam).unwrap();
+            let y = op.apply(&x).unwrap();
+            let want = apply_dd(&row, lam, &x, &idx);
+            // ‖Φx‖ from the sampled exact components (all of them for n ≤ 1000).
+            let want_norm = norm(&want) * (n as f64 / idx.len() as f64).sqrt();
+            let e = rel_err_sampled(&y, &want, &idx, want_norm);
+            assert!(
+                e <= 1e-13,
+                "N = {n}, λ = {lam}, {:?}: error {e:e}",
+                op.method()
+            );
+            // The batched product is the same computation, row by row.
+            let xb: Vec<C> = x.iter().chain(x.iter()).copied().collect();
+            let mut yb = vec![C::new(0.0, 0.0); 2 * n];
+            op.apply_batch_into(&xb, &mut yb).unwrap();
+            assert_eq!(&yb[..n], &y[..]);
+            assert_eq!(&yb[n..], &y[..]);
+        }
+    }
+}
+
+#[test]
+fn transposes_and_adjoints_match_dense() {
+    let mut rng = Rng(12);
+    for n in [17usize, 64, 1000] {
+        let row = rng.vec(n);
+        let x = rng.vec(n);
+        for lam in lambdas() {
+            let op = LambdaCirculant::new(row.clone(), lam).unwrap();
+            let a = op.to_dense();
+            let v = nalgebra::DVector::from_column_slice(&x);
+            let want_t = (a.transpose() * &v).as_slice().to_vec();
+            let want_h = (a.adjoint() * &v).as_slice().to_vec();
+            let et = rel_err(&op.apply_transpose(&x).unwrap(), &want_t);
+            let eh = rel_err(&op.apply_adjoint(&x).unwrap(), &want_h);
+            assert!(
+                et <= 1e-13 && eh <= 1e-13,
+                "N = {n}, λ = {lam}: {et:e} {eh:e}"
+            );
+            let e = rel_err(&op.apply(&x).unwrap(), &dense_apply(&op, &x));
+            assert!(e <= 1e-13, "N = {n}, λ = {lam}: {e:e}");
+        }
+    }
+}
+
+#[test]
+fn non_finite_inputs_are_reported_with_their_index() {
+    let mut rng = Rng(13);
+    for (n, lam) in [
+        (8usize, C::new(1.0, 0.0)),
+        (64, C::new(1.0, 0.0)),
+        (64, C::new(-1.0, 0.0)),
+        (64, C::new(1e-8, 0.0)),
+        (4099, C::new(1.0, 0.0)),
+    ] {
+        let op = LambdaCirculant::new(rng.vec(n), lam).unwrap();
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for at in [0, n / 2, n - 1] {
+                let mut x = rng.vec(n);
+                x[at] = C::new(0.5, bad);
+                let mut y = vec![C::new(0.0, 0.0); n];
+                let r = op.apply_into(&x, &mut y);
+                assert!(
+                    matches!(r, Err(Error::NonFinite { what: "x", index }) if index == at),
+                    "N = {n}, λ = {lam}, {:?}: {r:?}",
+                    op.method()
+                );
+                for r in [
+                    op.apply_transpose(&x).map(|_| ()),
+                    op.apply_adjoint(&x).map(|_| ()),
+                ] {
+                    assert!(matches!(r, Err(Error::NonFinite { index, .. }) if index == at));
+                }
+                // In a batch the index is the flat one.
+                let mut xb = rng.vec(3 * n);
+                xb[n + at] = C::new(bad, 0.0);
+                let mut yb = vec![C::new(0.0, 0.0); 3 * n];
+                let r = op.apply_batch_into(&xb, &mut yb);
+                assert!(matches!(r, Err(Error::NonFinite { index, .. }) if index == n + at));
+            }
+        }
+        // Finite inputs whose product overflows are not an error.
+        let x = vec![C::new(1e308, 1e308); n];
+        assert!(op.apply(&x).is_ok());
+    }
+}
+
+#[test]
+fn shared_operator_is_bit_identical_to_serial() {
+    let mut rng = Rng(14);
+    for (n, lam) in [
+        (12usize, C::new(0.3, 0.1)),
+        (64, C::new(1.0, 0.0)),
+        (1024, C::new(-1.0, 0.0)),
+        (4099, C::new(1e-8, 0.0)),
+        (16384, C::new(0.0, 1.0)),
+    ] {
+        let op = LambdaCirculant::new(rng.vec(n), lam).unwrap();
+        let xs: Vec<Vec<C>> = (0..8).map(|_| rng.vec(n)).collect();
+        let serial: Vec<[Vec<C>; 3]> = xs
+            .iter()
+            .map(|x| {
+                [
+                    op.apply(x).unwrap(),
+                    op.apply_transpose(x).unwrap(),
+                    op.apply_adjoint(x).unwrap(),
+                ]
+            })
+            .collect();
+        let flat: Vec<C> = xs.concat();
+        let mut serial_batch = vec![C::new(0.0, 0.0); flat.len()];
+        op.apply_batch_into(&flat, &mut serial_batch).unwrap();
+        assert_eq!(
+            serial_batch,
+            serial
+                .iter()
+                .map(|s| s[0].clone())
+                .collect::<Vec<_>>()
+                .concat()
+        );
+        std::thread::scope(|s| {
+            for t in 0..4 {
+                let (op, xs, serial, flat, serial_batch) =
+                    (&op, &xs, &serial, &flat, &serial_batch);
+                s.spawn(move || {
+                    let mut y = vec![C::new(0.0, 0.0); n];
+                    for rep in 0..20 {
+                        let i = (t + rep) % xs.len();
+                        op.apply_into(&xs[i], &mut y).unwrap();
+                        assert_eq!(y, serial[i][0], "N = {n}, thread {t}");
+                        op.apply_transpose_into(&xs[i], &mut y).unwrap();
+                        assert_eq!(y, serial[i][1]);
+                        op.apply_adjoint_into(&xs[i], &mut y).unwrap();
+                        assert_eq!(y, serial[i][2]);
+                        if rep % 5 == 0 {
+                            let mut yb = vec![C::new(0.0, 0.0); flat.len()];
+                            op.apply_batch_into(flat, &mut yb).unwrap();
+                            assert_eq!(&yb, serial_batch);
+                        }
+                    }
+                });
+            }
+        });
+        let _ = Method::Direct;
+    }
+}
