@@ -34,6 +34,18 @@
 //!
 //! Transposes and adjoints reuse the same kernel: a λ-circulant is Toeplitz, hence
 //! persymmetric, Φᵀ = JΦJ with J the reversal, and Φᴴ = J·conj(Φ·conj(J·)).
+//!
+//! # Performance
+//! The passes around the FFTs are fused: D⁻¹ and the finiteness check of x into the copy-in,
+//! μ/N into one pass, D into the copy-out; all are AVX2/FMA-vectorised when the CPU has them
+//! (portable loops otherwise), and D, D⁻¹ are two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod
+//! B]) for N > 4096, so no N-long table is streamed. For λ = 1 a copy plus in-place FFTs is
+//! used rather than rustfft's immutable FFT (1.04× vs 1.12× of an in-place pair at N = 2^16).
+//! Measured (one thread, interleaved with the floor, 2-core EPYC, noisy): the λ = 1 kernel
+//! costs 1.01–1.14× a bare rustfft forward + inverse pair of length N for 2^12 ≤ N ≤ 2^20,
+//! λ = −1 1.17–1.28×, the split robust kernel (|λ| ≤ 1) 2.2–2.5× (`benches/apply.rs`).
+//! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
+//! cache, with a mutex-guarded overflow list for concurrent products.
 
 use crate::error::{check_finite, Error, Result};
 use crate::fft::{is_smooth, next_smooth, plan};
@@ -663,8 +675,8 @@ impl LambdaCirculant {
                 pw::mul_assign(buf, hhat);
                 bwd.process_with_scratch(buf, fs);
                 // The kernel holds the whole Toeplitz symbol, so buf[j] = (Φx)_j.
-                for j in 0..n {
-                    store(y, j, buf[j], rev, conj);
+                for (j, &v) in buf[..n].iter().enumerate() {
+                    store(y, j, v, rev, conj);
                 }
             }
         }
@@ -753,11 +765,16 @@ fn store(y: &mut [C], j: usize, v: C, rev: bool, conj: bool) {
 
 /// A cache of scratch buffers: one lock-free slot (the common case of one product at a
 /// time costs two atomic swaps) and a mutex-guarded overflow list for concurrent products.
+///
+/// Buffers travel as `Box<Vec<C>>`: the box is the thin pointer the atomic slot needs, and
+/// keeping it boxed in the overflow list means moving a buffer never allocates.
+#[allow(clippy::vec_box, clippy::box_collection)]
 struct ScratchCache {
     slot: AtomicPtr<Vec<C>>,
     spare: Mutex<Vec<Box<Vec<C>>>>,
 }
 
+#[allow(clippy::box_collection)]
 impl ScratchCache {
     fn new() -> Self {
         Self {

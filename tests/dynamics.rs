@@ -84,10 +84,9 @@ fn large_t_costs_nothing_and_stays_exact() {
     let c = p0.iter().sum::<C>() / 7.0;
     let want = vec![c; 7];
     assert!(rel_err(&got, &want) <= 1e-12);
-    // Bounded rotation, |μ| = 1 (λ = 1, m = e_1: Φ is the cyclic shift, Φ^7 = I). Here the
-    // intrinsic double-precision floor shows: μ_l = e^{−2πil/7} is stored with an angle error
-    // of ~1e-16, so μ^t carries ~t·1e-16. At t ≈ 1e5 that is within the 1e-10 contract; at
-    // t ≈ 1e6 it is ~4e-10 (measured), which we assert as ≤ 1e-9 and document.
+    // Bounded rotation, |μ| = 1 (λ = 1, m = e_1: Φ is the cyclic shift, Φ^7 = I). A
+    // double-precision μ_l = e^{−2πil/7} would carry ~t·1e-16 into μ^t (4e-10 measured at
+    // t = 1e6 before the double-double refinement); the contract is 1e-10 up to t = 1e6.
     let shift = LambdaCirculant::new(
         (0..7)
             .map(|k| C::new(if k == 1 { 1.0 } else { 0.0 }, 0.0))
@@ -96,23 +95,75 @@ fn large_t_costs_nothing_and_stays_exact() {
     )
     .unwrap();
     let want = dynamics::evolve_discrete(&shift, &p0, 3).unwrap();
-    let t = 7 * 14_285 + 3; // = 99_998
+    let t = 7 * 142_857 + 3; // = 1_000_002
     let got = dynamics::evolve_discrete(&shift, &p0, t).unwrap();
     assert!(
-        rel_err(&got, &want) <= 1e-10,
+        rel_err(&got, &want) <= 1e-13,
         "t={t}: {:e}",
         rel_err(&got, &want)
     );
-    let t6 = 7 * 142_857 + 3; // = 1_000_002
-    let got6 = dynamics::evolve_discrete(&shift, &p0, t6).unwrap();
+    // A rotating, non-root-of-unity spectrum on the unit circle: Φ = e^{i}·I + 0 (m = e^{i}e_0)
+    // is trivial, so use a circulant with |μ_dom| = 1 exactly: m = (e^{0.3i}, 0, …) has
+    // μ_l = e^{0.3i} for all l; Φ^t p0 = e^{0.3it} p0.
+    let rot = LambdaCirculant::new(
+        (0..7)
+            .map(|k| {
+                if k == 0 {
+                    C::from_polar(1.0, 0.3)
+                } else {
+                    C::new(0.0, 0.0)
+                }
+            })
+            .collect(),
+        C::new(1.0, 0.0),
+    )
+    .unwrap();
+    let got = dynamics::evolve_discrete(&rot, &p0, 1_000_000).unwrap();
+    let z = C::from_polar(1.0, 0.3);
+    // Reference: (e^{0.3i})^t by binary powering in double-double inside the test oracle,
+    // i.e. the exact power of the *stored* double e^{0.3i}.
+    let mut acc = (Dd(1.0, 0.0), Dd(0.0, 0.0));
+    let mut base = (Dd(z.re, 0.0), Dd(z.im, 0.0));
+    let mut e = 1_000_000u64;
+    let cmul = |a: (Dd, Dd), b: (Dd, Dd)| {
+        let re = Dd::default()
+            .add_prod(a.0 .0, b.0 .0)
+            .add_prod(a.0 .0, b.0 .1)
+            .add_prod(a.0 .1, b.0 .0)
+            .add_prod(-a.1 .0, b.1 .0)
+            .add_prod(-a.1 .0, b.1 .1)
+            .add_prod(-a.1 .1, b.1 .0);
+        let im = Dd::default()
+            .add_prod(a.0 .0, b.1 .0)
+            .add_prod(a.0 .0, b.1 .1)
+            .add_prod(a.0 .1, b.1 .0)
+            .add_prod(a.1 .0, b.0 .0)
+            .add_prod(a.1 .0, b.0 .1)
+            .add_prod(a.1 .1, b.0 .0);
+        (re, im)
+    };
+    while e > 0 {
+        if e & 1 == 1 {
+            acc = cmul(acc, base);
+        }
+        base = cmul(base, base);
+        e >>= 1;
+    }
+    let zt = C::new(acc.0.value(), acc.1.value());
+    let want: Vec<C> = p0.iter().map(|p| p * zt).collect();
     assert!(
-        rel_err(&got6, &want) <= 1e-9,
-        "t={t6}: {:e}",
-        rel_err(&got6, &want)
+        rel_err(&got, &want) <= 1e-12,
+        "rotation t=1e6: {:e}",
+        rel_err(&got, &want)
     );
     // Negative times invert.
-    let back = dynamics::evolve_discrete(&shift, &got, -t).unwrap();
-    assert!(rel_err(&back, &p0) <= 1e-10);
+    let back = dynamics::evolve_discrete(
+        &shift,
+        &dynamics::evolve_discrete(&shift, &p0, t).unwrap(),
+        -t,
+    )
+    .unwrap();
+    assert!(rel_err(&back, &p0) <= 1e-13);
 }
 
 #[test]
@@ -545,4 +596,22 @@ fn classify_is_scale_free() {
             "scale {s}"
         );
     }
+}
+
+#[test]
+fn continuous_large_t_rotation_is_exact() {
+    // Φ = 0.25i·I with a pursuit-like non-trivial row added that keeps μ_0 = 0.25i dominant:
+    // here simply m = (0.25i, 0, …): exp(tΦ)p0 = e^{0.25it}p0, and at t = 1e6 the angle is
+    // exactly 250000 (libm's cos/sin reduce such arguments exactly). A double μ would give
+    // ~t·ε ≈ 1e-10; the double-double refinement keeps it at rounding level.
+    let n = 9;
+    let mut row = vec![C::new(0.0, 0.0); n];
+    row[0] = C::new(0.0, 0.25);
+    let op = LambdaCirculant::new(row, C::new(1.0, 0.0)).unwrap();
+    let mut rng = Rng(31);
+    let p0 = rng.vec(n);
+    let got = dynamics::evolve_continuous(&op, &p0, 1e6).unwrap();
+    let z = C::from_polar(1.0, 250_000.0);
+    let want: Vec<C> = p0.iter().map(|p| p * z).collect();
+    assert!(rel_err(&got, &want) <= 1e-13, "{:e}", rel_err(&got, &want));
 }

@@ -213,7 +213,7 @@ pub fn evolve_discrete(op: &LambdaCirculant, p0: &[C], t: i64) -> Result<Vec<C>>
         return Err(op.singular_error());
     }
     match route(op) {
-        Route::Modal => evolve_modes(op, p0, |m| power(m, t as f64), None),
+        Route::Modal => apply_multipliers(op, p0, multipliers(op, Mult::Power(t))),
         Route::Algebra => in_algebra(op, p0, |a| a.powi(t)),
     }
 }
@@ -229,9 +229,68 @@ pub fn evolve_continuous(op: &LambdaCirculant, p0: &[C], t: f64) -> Result<Vec<C
         });
     }
     match route(op) {
-        Route::Modal => evolve_modes(op, p0, |m| (m * t).exp(), None),
+        Route::Modal => apply_multipliers(op, p0, multipliers(op, Mult::Exp(t))),
         Route::Algebra => in_algebra(op, p0, |a| expm(a, t)),
     }
+}
+
+/// Above this |t| (discrete) or |t|·max|μ| (continuous) the modes that matter get their
+/// eigenvalue powers in double-double ([`super::precise`]): below it t·ε ≤ 1e-13.
+pub const PRECISE_ABOVE: f64 = 1e3;
+
+/// At most this many modes are refined (a tie of more modes than this at a huge t keeps
+/// the double-precision powers for the rest, with their t·ε error).
+pub const PRECISE_MAX_MODES: usize = 64;
+
+#[derive(Clone, Copy)]
+pub(crate) enum Mult {
+    Power(i64),
+    Exp(f64),
+}
+
+/// The modal multipliers μ_l^t or e^{tμ_l}, refined in double-double for large t.
+pub(crate) fn multipliers(op: &LambdaCirculant, kind: Mult) -> Vec<C> {
+    let mu = op.eigenvalues();
+    let mut out: Vec<C> = match kind {
+        Mult::Power(t) => mu.iter().map(|&m| power(m, t as f64)).collect(),
+        Mult::Exp(t) => mu.iter().map(|&m| (m * t).exp()).collect(),
+    };
+    let big = match kind {
+        Mult::Power(t) => (t as f64).abs() > PRECISE_ABOVE,
+        Mult::Exp(t) => t.abs() * mu.iter().map(|z| z.norm()).fold(0.0, f64::max) > PRECISE_ABOVE,
+    };
+    if !big {
+        return out;
+    }
+    // log|multiplier| of each mode; refine those within e^{−41.4} = 1e-18 of the largest.
+    let logs: Vec<f64> = match kind {
+        Mult::Power(t) => mu.iter().map(|m| t as f64 * m.norm().ln()).collect(),
+        Mult::Exp(t) => mu.iter().map(|m| t * m.re).collect(),
+    };
+    let top = logs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let mut idx: Vec<usize> = (0..mu.len()).filter(|&l| logs[l] >= top - 41.5).collect();
+    idx.sort_by(|&a, &b| logs[b].total_cmp(&logs[a]));
+    idx.truncate(PRECISE_MAX_MODES);
+    for l in idx {
+        out[l] = match kind {
+            Mult::Power(t) => super::precise::power(op.first_row(), op.lambda(), l, t),
+            Mult::Exp(t) => super::precise::exp(op.first_row(), op.lambda(), l, t),
+        };
+    }
+    out
+}
+
+/// T·diag(mult)·T⁻¹·p0.
+fn apply_multipliers(op: &LambdaCirculant, p0: &[C], mult: Vec<C>) -> Result<Vec<C>> {
+    let b = ModalBasis::new(op)?;
+    let n = op.n();
+    let mut s = vec![C::new(0.0, 0.0); b.scratch_len()];
+    let mut pt = vec![C::new(0.0, 0.0); n];
+    b.to_modes(p0, &mut pt, &mut s);
+    pt.iter_mut().zip(&mult).for_each(|(p, m)| *p *= m);
+    let mut out = vec![C::new(0.0, 0.0); n];
+    b.from_modes(&pt, &mut out, &mut s);
+    finite_or_overflow(out)
 }
 
 /// f(Φ)·p0 for f a power or the exponential, computed in the λ-circulant algebra.

@@ -16,7 +16,9 @@
 //! # Routes
 //! [`evolve_discrete`] and [`evolve_continuous`] cost O(N log N) whatever t is:
 //! * **modal** (λ ≠ 0 with κ(D) ≤ [`KAPPA_MODAL`] or |λ| > 1): P(t) = T·diag(μ^t)·T⁻¹·P(0),
-//!   with μ^t formed as |μ|^t·e^{it·arg μ};
+//!   with μ^t formed as |μ|^t·e^{it·arg μ}; for |t| > [`PRECISE_ABOVE`] the modes that matter
+//!   have μ^t (or e^{tμ}) recomputed in double-double, so the t·ε error of a double-precision
+//!   μ does not appear (module `precise`);
 //! * **algebra** (λ = 0, where Φ has no eigenbasis, and |λ| < 1 with κ(D) > [`KAPPA_MODAL`],
 //!   where T is ill-conditioned; see [`route`] for the measurements behind the split): Φ^t by repeated squaring of the first row in ℂ[z]/(z^N − λ), and
 //!   exp(tΦ) by scaling and squaring with a Taylor series (for |λ| > 1 applied to Φᵀ, the
@@ -29,6 +31,7 @@ mod asymptotics;
 mod beacon;
 mod evolve;
 mod planar;
+mod precise;
 mod trajectory;
 
 pub use asymptotics::{
@@ -38,7 +41,7 @@ pub use asymptotics::{
 pub use beacon::{evolve_about_beacon, BeaconTrajectory};
 pub use evolve::{
     evolve_continuous, evolve_continuous_batch, evolve_discrete, evolve_discrete_batch,
-    evolve_modes, expm, from_modes, modes, route, ModalBasis, Route, KAPPA_MODAL,
+    evolve_modes, expm, from_modes, modes, route, ModalBasis, Route, KAPPA_MODAL, PRECISE_ABOVE,
 };
 pub use planar::PlanarSystem;
 

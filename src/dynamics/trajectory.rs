@@ -1,6 +1,6 @@
 //! Trajectories: every step 0…T as a streaming iterator, or the configuration at given times.
 
-use super::evolve::{expm, power, route, ModalBasis, Route};
+use super::evolve::{expm, multipliers, route, ModalBasis, Mult, Route};
 use super::{evolve_continuous, evolve_discrete, Time};
 use crate::error::{check_finite, Error, Result};
 use crate::operator::LambdaCirculant;
@@ -9,11 +9,13 @@ use num_complex::Complex64;
 type C = Complex64;
 
 /// Steps between re-anchoring the modal multipliers: every `REANCHOR` steps the running
-/// product μ^t is recomputed as |μ|^t e^{it arg μ}, so rounding does not accumulate.
+/// product μ^t is recomputed directly (in double-double for large t), so rounding does not
+/// accumulate over long trajectories.
 const REANCHOR: usize = 64;
 
 enum State {
     Modal {
+        op: Box<LambdaCirculant>,
         basis: ModalBasis,
         p0t: Vec<C>,
         step: Vec<C>,
@@ -77,6 +79,7 @@ impl Trajectory {
                     })
                     .collect();
                 State::Modal {
+                    op: Box::new(op.clone()),
                     cur: p0t.clone(),
                     p0t,
                     step,
@@ -108,6 +111,7 @@ impl Trajectory {
         let k = self.k;
         match &mut self.state {
             State::Modal {
+                op,
                 basis,
                 p0t,
                 step,
@@ -117,13 +121,16 @@ impl Trajectory {
             } => {
                 if k > 0 {
                     if k % REANCHOR == 0 {
-                        for l in 0..cur.len() {
-                            let m = match continuous_dt {
-                                None => power(basis.eigenvalues()[l], k as f64),
-                                Some(dt) => (basis.eigenvalues()[l] * (*dt * k as f64)).exp(),
-                            };
-                            cur[l] = p0t[l] * m;
-                        }
+                        let m = multipliers(
+                            op,
+                            match continuous_dt {
+                                None => Mult::Power(k as i64),
+                                Some(dt) => Mult::Exp(*dt * k as f64),
+                            },
+                        );
+                        cur.iter_mut()
+                            .zip(p0t.iter().zip(&m))
+                            .for_each(|(c, (p, m))| *c = p * m);
                     } else {
                         cur.iter_mut().zip(step.iter()).for_each(|(c, s)| *c *= s);
                     }
