@@ -6,6 +6,11 @@ cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
 VENV=${LAMBDACIRC_TEST_VENV:-.venv-test}
 
+echo "== cargo fmt --check, cargo clippy -D warnings =="
+cargo fmt --check
+cargo clippy --all-targets -- -D warnings
+cargo clippy --features python -- -D warnings
+
 echo "== cargo test (release: the accuracy tests sweep N up to 1e5) =="
 cargo test --release --all-targets
 cargo test --release --doc

@@ -329,13 +329,13 @@ fn moving_beacon_steers() {
         .map(|v| C::new(1.0, 0.0) - v)
         .collect();
     let mut p = p0.clone();
-    for t in 0..200 {
+    for &b in &path {
         p = op
             .apply(&p)
             .unwrap()
             .iter()
             .zip(&g)
-            .map(|(a, g)| a + g * path[t])
+            .map(|(a, g)| a + g * b)
             .collect();
     }
     assert!(rel_err(&traj[200], &p) <= 1e-13);
@@ -463,7 +463,7 @@ fn erratum_darboux_negative_lambda_ties() {
     .unwrap();
     assert_eq!(a.formation, Formation::Collinear);
     let a = dynamics::asymptotics(
-        &presets::darboux(7, C::from_polar(0.5, 0.785398)).unwrap(),
+        &presets::darboux(7, C::from_polar(0.5, std::f64::consts::FRAC_PI_4)).unwrap(),
         Time::Discrete,
         None,
         None,
@@ -561,7 +561,7 @@ fn pursuit_regimes() {
     )
     .unwrap();
     assert_eq!(a.convergence, dynamics::Convergence::Bounded);
-    assert_eq!(a.rate.abs() < 1e-12, true);
+    assert!(a.rate.abs() < 1e-12);
 }
 
 #[test]

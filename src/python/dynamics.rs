@@ -257,7 +257,7 @@ fn trajectory<'py>(
         shp.push(b);
     }
     shp.push(n);
-    Ok(PyArray1::from_vec(py, data).reshape(shp)?)
+    PyArray1::from_vec(py, data).reshape(shp)
 }
 
 /// The asymptotic description (see `lambdacirc.asymptotics`).
