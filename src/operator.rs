@@ -135,6 +135,7 @@ pub struct LambdaCirculant {
     mu: Vec<C>,
     kernel: Kernel,
     scratch: ScratchCache,
+    modal: std::sync::OnceLock<spectrum::ModalBasis>,
 }
 
 impl std::fmt::Debug for LambdaCirculant {
@@ -235,6 +236,7 @@ impl LambdaCirculant {
             mu,
             kernel,
             scratch: ScratchCache::new(),
+            modal: std::sync::OnceLock::new(),
         })
     }
 
@@ -328,6 +330,16 @@ impl LambdaCirculant {
     /// The eigenvalues μ_l = m(γ e^{−2πil/N}), l = 0…N−1, in the paper's order.
     pub fn eigenvalues(&self) -> &[C] {
         &self.mu
+    }
+
+    /// The eigenvector basis T = D·F (built on first use and cached); an
+    /// [`Error::InvalidArgument`] for λ = 0, which has no eigenbasis.
+    pub fn modal_basis(&self) -> Result<&spectrum::ModalBasis> {
+        if let Some(b) = self.modal.get() {
+            return Ok(b);
+        }
+        let b = spectrum::ModalBasis::new(self.lambda, &self.mu)?;
+        Ok(self.modal.get_or_init(|| b))
     }
 
     /// The product kernel this operator uses.

@@ -17,8 +17,13 @@
 //! non-normality of Φ when |λ| ≠ 1. γ^k is formed as exp(k·ln|λ|/N)·cis(k·arg λ/N), never by
 //! repeated multiplication, so it carries a relative error of a few ε even for |λ| = 1e±12.
 
+use crate::error::{Error, Result};
 use crate::fft::plan;
 use num_complex::Complex64;
+use rustfft::{Fft, FftDirection};
+use std::sync::Arc;
+
+type C = Complex64;
 
 /// The principal N-th root γ = λ^(1/N) (see the module docs). `n` must be ≥ 1.
 pub fn principal_root(lambda: Complex64, n: usize) -> Complex64 {
@@ -70,7 +75,7 @@ pub fn eigenvalues(row: &[Complex64], lambda: Complex64) -> Vec<Complex64> {
     }
     let g = root_powers(lambda, n, 1.0);
     let mut c: Vec<Complex64> = row.iter().zip(&g).map(|(m, g)| m * g).collect();
-    plan(n, rustfft::FftDirection::Forward).process(&mut c);
+    plan(n, FftDirection::Forward).process(&mut c);
     c
 }
 
@@ -87,6 +92,101 @@ pub fn dominant_by<F: Fn(Complex64) -> f64>(mu: &[Complex64], key: F, rtol: f64)
     (0..vals.len())
         .filter(|&l| max - vals[l] <= rtol * scale)
         .collect()
+}
+
+/// The eigenvector matrix T = D·F of a λ-circulant (λ ≠ 0) as two O(N log N) maps.
+#[derive(Clone)]
+pub struct ModalBasis {
+    d: Vec<C>,
+    dinv: Vec<C>,
+    fwd: Arc<dyn Fft<f64>>,
+    bwd: Arc<dyn Fft<f64>>,
+    mu: Vec<C>,
+    log_abs: Vec<f64>,
+    arg: Vec<f64>,
+    scratch_len: usize,
+}
+
+impl ModalBasis {
+    /// The basis of the λ-circulant with factor `lambda` and eigenvalues `mu`;
+    /// [`Error::InvalidArgument`] for λ = 0 (no eigenbasis).
+    pub fn new(lambda: C, mu: &[C]) -> Result<Self> {
+        if lambda == C::new(0.0, 0.0) {
+            return Err(Error::InvalidArgument(
+                "lambda = 0: the operator is triangular Toeplitz and has no eigenbasis, so it \
+                 has no modal coordinates"
+                    .into(),
+            ));
+        }
+        let n = mu.len();
+        let fwd = plan(n, FftDirection::Forward);
+        let bwd = plan(n, FftDirection::Inverse);
+        let scratch_len = fwd
+            .get_inplace_scratch_len()
+            .max(bwd.get_inplace_scratch_len());
+        Ok(Self {
+            d: root_powers(lambda, n, 1.0),
+            dinv: root_powers(lambda, n, -1.0),
+            fwd,
+            bwd,
+            mu: mu.to_vec(),
+            log_abs: mu.iter().map(|z| z.norm().ln()).collect(),
+            arg: mu.iter().map(|z| z.arg()).collect(),
+            scratch_len,
+        })
+    }
+
+    /// N.
+    pub fn n(&self) -> usize {
+        self.d.len()
+    }
+
+    /// The eigenvalues μ_l.
+    pub fn eigenvalues(&self) -> &[C] {
+        &self.mu
+    }
+
+    /// μ_l^t for real t: |μ|^t·e^{it·arg μ} from the cached ln|μ_l| and arg μ_l, or binary
+    /// powering for integer |t| ≤ 64 (0^0 = 1, 0^t = 0 for t > 0).
+    pub fn power(&self, l: usize, t: f64) -> C {
+        let mu = self.mu[l];
+        if t == 0.0 {
+            return C::new(1.0, 0.0);
+        }
+        if mu == C::new(0.0, 0.0) {
+            return if t > 0.0 {
+                mu
+            } else {
+                C::new(f64::INFINITY, 0.0)
+            };
+        }
+        if t.fract() == 0.0 && t.abs() <= 64.0 {
+            return mu.powi(t as i32);
+        }
+        C::from_polar((t * self.log_abs[l]).exp(), t * self.arg[l])
+    }
+
+    /// Scratch length for the `_with_scratch` maps.
+    pub fn scratch_len(&self) -> usize {
+        self.scratch_len
+    }
+
+    /// P̃ = F*·D⁻¹·P into `out`.
+    pub fn to_modes(&self, p: &[C], out: &mut [C], scratch: &mut [C]) {
+        let s = 1.0 / (self.n() as f64).sqrt();
+        out.iter_mut()
+            .zip(p.iter().zip(&self.dinv))
+            .for_each(|(o, (p, d))| *o = p * d * s);
+        self.bwd.process_with_scratch(out, scratch);
+    }
+
+    /// P = D·F·P̃ into `out` (overwrites `out`; `pt` is not changed).
+    pub fn from_modes(&self, pt: &[C], out: &mut [C], scratch: &mut [C]) {
+        out.copy_from_slice(pt);
+        self.fwd.process_with_scratch(out, scratch);
+        let s = 1.0 / (self.n() as f64).sqrt();
+        out.iter_mut().zip(&self.d).for_each(|(o, d)| *o *= d * s);
+    }
 }
 
 #[cfg(test)]

@@ -295,7 +295,7 @@ pub fn asymptotics(
     p0: Option<&[C]>,
     tie_rtol: Option<f64>,
 ) -> Result<Asymptotics> {
-    let basis = ModalBasis::new(op).map_err(|_| {
+    let basis = op.modal_basis().map_err(|_| {
         Error::InvalidArgument(
             "asymptotics need the modal decomposition, which lambda = 0 does not have (Φ is \
              triangular Toeplitz with the single eigenvalue m_0); use evolve for λ = 0"
@@ -334,7 +334,7 @@ pub fn asymptotics(
     let excited: Vec<usize> = (0..n)
         .filter(|&l| amps[l].norm() > EXCITED_RTOL * max_amp)
         .collect();
-    describe(&basis, time, &amps, excited, tie)
+    describe(basis, time, &amps, excited, tie)
 }
 
 fn describe(

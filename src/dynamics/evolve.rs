@@ -1,12 +1,9 @@
 //! Modal coordinates and evolution to any time (see the module docs of [`crate::dynamics`]).
 
 use crate::error::{check_finite, Error, Result};
-use crate::fft::plan;
 use crate::operator::LambdaCirculant;
-use crate::spectrum::root_powers;
+pub use crate::spectrum::ModalBasis;
 use num_complex::Complex64;
-use rustfft::{Fft, FftDirection};
-use std::sync::Arc;
 
 type C = Complex64;
 
@@ -39,75 +36,6 @@ pub fn route(op: &LambdaCirculant) -> Route {
     }
 }
 
-/// The eigenvector matrix T = D·F of a λ-circulant (λ ≠ 0) as two O(N log N) maps.
-pub struct ModalBasis {
-    d: Vec<C>,
-    dinv: Vec<C>,
-    fwd: Arc<dyn Fft<f64>>,
-    bwd: Arc<dyn Fft<f64>>,
-    mu: Vec<C>,
-    scratch_len: usize,
-}
-
-impl ModalBasis {
-    /// The basis of `op`; [`Error::InvalidArgument`] for λ = 0 (no eigenbasis).
-    pub fn new(op: &LambdaCirculant) -> Result<Self> {
-        if op.lambda() == C::new(0.0, 0.0) {
-            return Err(Error::InvalidArgument(
-                "lambda = 0: the operator is triangular Toeplitz and has no eigenbasis, so it \
-                 has no modal coordinates"
-                    .into(),
-            ));
-        }
-        let n = op.n();
-        let fwd = plan(n, FftDirection::Forward);
-        let bwd = plan(n, FftDirection::Inverse);
-        let scratch_len = fwd
-            .get_inplace_scratch_len()
-            .max(bwd.get_inplace_scratch_len());
-        Ok(Self {
-            d: root_powers(op.lambda(), n, 1.0),
-            dinv: root_powers(op.lambda(), n, -1.0),
-            fwd,
-            bwd,
-            mu: op.eigenvalues().to_vec(),
-            scratch_len,
-        })
-    }
-
-    /// N.
-    pub fn n(&self) -> usize {
-        self.d.len()
-    }
-
-    /// The eigenvalues μ_l.
-    pub fn eigenvalues(&self) -> &[C] {
-        &self.mu
-    }
-
-    /// Scratch length for the `_with_scratch` maps.
-    pub fn scratch_len(&self) -> usize {
-        self.scratch_len
-    }
-
-    /// P̃ = F*·D⁻¹·P into `out`.
-    pub fn to_modes(&self, p: &[C], out: &mut [C], scratch: &mut [C]) {
-        let s = 1.0 / (self.n() as f64).sqrt();
-        out.iter_mut()
-            .zip(p.iter().zip(&self.dinv))
-            .for_each(|(o, (p, d))| *o = p * d * s);
-        self.bwd.process_with_scratch(out, scratch);
-    }
-
-    /// P = D·F·P̃ into `out` (overwrites `out`; `pt` is not changed).
-    pub fn from_modes(&self, pt: &[C], out: &mut [C], scratch: &mut [C]) {
-        out.copy_from_slice(pt);
-        self.fwd.process_with_scratch(out, scratch);
-        let s = 1.0 / (self.n() as f64).sqrt();
-        out.iter_mut().zip(&self.d).for_each(|(o, d)| *o *= d * s);
-    }
-}
-
 fn check_p(op: &LambdaCirculant, p: &[C], what: &'static str) -> Result<()> {
     if p.len() != op.n() {
         return Err(Error::LengthMismatch {
@@ -121,7 +49,7 @@ fn check_p(op: &LambdaCirculant, p: &[C], what: &'static str) -> Result<()> {
 /// The modal coordinates P̃ = T⁻¹P (λ ≠ 0).
 pub fn modes(op: &LambdaCirculant, p: &[C]) -> Result<Vec<C>> {
     check_p(op, p, "p")?;
-    let b = ModalBasis::new(op)?;
+    let b = op.modal_basis()?;
     let mut out = vec![C::new(0.0, 0.0); op.n()];
     let mut s = vec![C::new(0.0, 0.0); b.scratch_len()];
     b.to_modes(p, &mut out, &mut s);
@@ -131,7 +59,7 @@ pub fn modes(op: &LambdaCirculant, p: &[C]) -> Result<Vec<C>> {
 /// The configuration P = T·P̃ of modal coordinates P̃ (λ ≠ 0).
 pub fn from_modes(op: &LambdaCirculant, pt: &[C]) -> Result<Vec<C>> {
     check_p(op, pt, "modal coordinates")?;
-    let b = ModalBasis::new(op)?;
+    let b = op.modal_basis()?;
     let mut out = vec![C::new(0.0, 0.0); op.n()];
     let mut s = vec![C::new(0.0, 0.0); b.scratch_len()];
     b.from_modes(pt, &mut out, &mut s);
@@ -169,7 +97,7 @@ pub fn evolve_modes<F: Fn(C) -> C>(
     keep: Option<&[usize]>,
 ) -> Result<Vec<C>> {
     check_p(op, p0, "p0")?;
-    let b = ModalBasis::new(op)?;
+    let b = op.modal_basis()?;
     let n = op.n();
     let mut s = vec![C::new(0.0, 0.0); b.scratch_len()];
     let mut pt = vec![C::new(0.0, 0.0); n];
@@ -252,7 +180,10 @@ pub(crate) enum Mult {
 pub(crate) fn multipliers(op: &LambdaCirculant, kind: Mult) -> Vec<C> {
     let mu = op.eigenvalues();
     let mut out: Vec<C> = match kind {
-        Mult::Power(t) => mu.iter().map(|&m| power(m, t as f64)).collect(),
+        Mult::Power(t) => match op.modal_basis() {
+            Ok(b) => (0..mu.len()).map(|l| b.power(l, t as f64)).collect(),
+            Err(_) => mu.iter().map(|&m| power(m, t as f64)).collect(),
+        },
         Mult::Exp(t) => mu.iter().map(|&m| (m * t).exp()).collect(),
     };
     let big = match kind {
@@ -282,7 +213,7 @@ pub(crate) fn multipliers(op: &LambdaCirculant, kind: Mult) -> Vec<C> {
 
 /// T·diag(mult)·T⁻¹·p0.
 fn apply_multipliers(op: &LambdaCirculant, p0: &[C], mult: Vec<C>) -> Result<Vec<C>> {
-    let b = ModalBasis::new(op)?;
+    let b = op.modal_basis()?;
     let n = op.n();
     let mut s = vec![C::new(0.0, 0.0); b.scratch_len()];
     let mut pt = vec![C::new(0.0, 0.0); n];

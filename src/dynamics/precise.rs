@@ -9,7 +9,7 @@
 //!
 //! 1. γ = λ^(1/N) and the root of unity e^{−2πil/N} are refined by two Newton steps on
 //!    z^N = λ and z^N = 1 from their double values (each step doubles the digits);
-//! 2. μ_l = m(z_l) by Horner's rule with z_l = γ·e^{−2πil/N};
+//! 2. μ_l = m(z_l) by the compensated Horner scheme with z_l = γ·e^{−2πil/N};
 //! 3. μ_l^t by binary powering, or e^{tμ_l} = e^{t·Re μ}·cis(t·Im μ mod 2π), the reduction by
 //!    2π done in double-double.
 //!
@@ -69,6 +69,7 @@ impl Cd {
     fn one() -> Cd {
         Cd(Dd::from(1.0), Dd::from(0.0))
     }
+    #[cfg(test)]
     fn add(self, b: Cd) -> Cd {
         Cd(self.0.add(b.0), self.1.add(b.1))
     }
@@ -138,11 +139,41 @@ fn eigenvalue(row: &[C], lambda: C, l: usize) -> Cd {
         newton_root(w0, Cd::one(), n)
     };
     let z = g.mul(w);
-    let mut acc = Cd::from(row[n - 1]);
+    comp_horner(row, z)
+}
+
+/// Σ_k row_k z^k by the compensated Horner scheme (Graillat–Langlois–Louvet): the running
+/// value in double plus its exactly-computed rounding errors accumulated in a second double,
+/// which gives the accuracy of double-double Horner at about a third of its cost.
+fn comp_horner(row: &[C], z: Cd) -> Cd {
+    let n = row.len();
+    let zh = C::new(z.0 .0, z.1 .0);
+    let zl = C::new(z.0 .1, z.1 .1);
+    let mut acc = row[n - 1];
+    let mut err = C::new(0.0, 0.0);
     for k in (0..n - 1).rev() {
-        acc = acc.mul(z).add(Cd::from(row[k]));
+        let a = acc;
+        // a·zh = p + ep exactly (error-free transformation of the complex product).
+        let (p1, q1) = two_prod(a.re, zh.re);
+        let (p2, q2) = two_prod(a.im, zh.im);
+        let (p3, q3) = two_prod(a.re, zh.im);
+        let (p4, q4) = two_prod(a.im, zh.re);
+        let re = two_sum(p1, -p2);
+        let im = two_sum(p3, p4);
+        let ep = C::new(re.1 + q1 - q2, im.1 + q3 + q4);
+        // + m_k, again error-free.
+        let sr = two_sum(re.0, row[k].re);
+        let si = two_sum(im.0, row[k].im);
+        acc = C::new(sr.0, si.0);
+        let es = C::new(sr.1, si.1);
+        err = err * zh + a * zl + ep + es;
     }
-    acc
+    Cd(two_sum(acc.re, err.re), two_sum(acc.im, err.im))
+}
+
+fn two_prod(a: f64, b: f64) -> (f64, f64) {
+    let p = a * b;
+    (p, a.mul_add(b, -p))
 }
 
 /// μ_l^t for integer t, μ_l recomputed in double-double.
@@ -181,6 +212,25 @@ mod tests {
         );
         let r = w.powu(7).sub(Cd::one());
         assert!(r.0.value().abs() < 1e-30 && r.1.value().abs() < 1e-30);
+    }
+
+    #[test]
+    fn compensated_horner_matches_double_double() {
+        let row: Vec<C> = (0..300)
+            .map(|k| C::new((k as f64 * 0.37).sin(), (k as f64 * 1.1).cos()))
+            .collect();
+        let z = newton_root(
+            C::from_polar(1.0, -2.0 * std::f64::consts::PI * 7.0 / 300.0),
+            Cd::one(),
+            300,
+        );
+        let mut dd = Cd::from(row[299]);
+        for k in (0..299).rev() {
+            dd = dd.mul(z).add(Cd::from(row[k]));
+        }
+        let ch = comp_horner(&row, z);
+        let d = ch.sub(dd);
+        assert!(d.0.value().abs() + d.1.value().abs() < 1e-28 * (1.0 + dd.to_c().norm()));
     }
 
     #[test]

@@ -16,7 +16,7 @@ const REANCHOR: usize = 64;
 enum State {
     Modal {
         op: Box<LambdaCirculant>,
-        basis: ModalBasis,
+        basis: Box<ModalBasis>,
         p0t: Vec<C>,
         step: Vec<C>,
         cur: Vec<C>,
@@ -24,7 +24,7 @@ enum State {
         continuous_dt: Option<f64>,
     },
     Product {
-        op: LambdaCirculant,
+        op: Box<LambdaCirculant>,
         cur: Vec<C>,
     },
 }
@@ -66,7 +66,7 @@ impl Trajectory {
         check_finite("p0", p0)?;
         let state = match route(op) {
             Route::Modal => {
-                let basis = ModalBasis::new(op)?;
+                let basis = Box::new(op.modal_basis()?.clone());
                 let mut scratch = vec![C::new(0.0, 0.0); basis.scratch_len()];
                 let mut p0t = vec![C::new(0.0, 0.0); op.n()];
                 basis.to_modes(p0, &mut p0t, &mut scratch);
@@ -94,7 +94,7 @@ impl Trajectory {
                     Some(dt) => expm(op, dt)?,
                 };
                 State::Product {
-                    op: step_op,
+                    op: Box::new(step_op),
                     cur: p0.to_vec(),
                 }
             }

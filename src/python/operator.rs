@@ -154,6 +154,53 @@ where
     Ok(out)
 }
 
+/// As [`map_last_axis`], writing into a caller's `out` array when given (which must be a
+/// C-contiguous, writeable complex128 array of x's shape that does not share memory with x).
+pub(crate) fn map_last_axis_out<'py, F>(
+    py: Python<'py>,
+    x: &PyReadonlyArrayDyn<'py, C>,
+    n: usize,
+    what: &str,
+    out: Option<&Bound<'py, PyAny>>,
+    f: F,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>>
+where
+    F: FnOnce(&[C], &mut [C]) -> Result<(), Error> + Send,
+{
+    let Some(out) = out.filter(|o| !o.is_none()) else {
+        return map_last_axis(py, x, n, what, f);
+    };
+    let arr = out
+        .cast::<PyArrayDyn<C>>()
+        .map_err(|_| PyTypeError::new_err("out must be a numpy array of dtype complex128"))?;
+    if arr.shape() != x.shape() {
+        return Err(PyValueError::new_err(format!(
+            "out has shape {:?}, but the result has shape {:?}",
+            arr.shape(),
+            x.shape()
+        )));
+    }
+    if !arr.is_c_contiguous() {
+        return Err(PyValueError::new_err("out must be C-contiguous"));
+    }
+    if x.shape().last() != Some(&n) {
+        return map_last_axis(py, x, n, what, f);
+    }
+    let mut w = arr.try_readwrite().map_err(|_| {
+        PyValueError::new_err("out must be writeable and must not share memory with the input")
+    })?;
+    let xs = x.as_slice()?;
+    let ys = w.as_slice_mut()?;
+    let r = if xs.len() >= DETACH_MIN {
+        py.detach(|| f(xs, ys))
+    } else {
+        f(xs, ys)
+    };
+    r.map_err(|e| to_pyerr(py, e))?;
+    drop(w);
+    Ok(arr.clone())
+}
+
 /// λ-circulant matrix Φ: first row m, each later row shifted right, wrapped entries × λ.
 ///
 /// ``Φ[j, k] = m[(k - j) % N] * (lam if k < j else 1)``. Build with
@@ -309,39 +356,45 @@ impl PyLambdaCirculant {
         Ok(PyArray1::from_vec(py, v).reshape([n, n])?.into_any())
     }
 
-    /// Φx along the last axis of x.
+    /// Φx along the last axis of x (into `out` when given: complex128, C-contiguous, x's shape).
+    #[pyo3(signature = (x, out = None))]
     fn matvec<'py>(
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
         let xa = complex_array(py, x, "x")?;
         let op = &*self.inner;
-        map_last_axis(py, &xa, op.n(), "x", |x, y| op.apply_batch_into(x, y))
+        map_last_axis_out(py, &xa, op.n(), "x", out, |x, y| op.apply_batch_into(x, y))
     }
 
     /// Φᴴx (the adjoint) along the last axis of x.
+    #[pyo3(signature = (x, out = None))]
     fn rmatvec<'py>(
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
         let xa = complex_array(py, x, "x")?;
         let op = &*self.inner;
-        map_last_axis(py, &xa, op.n(), "x", |x, y| {
+        map_last_axis_out(py, &xa, op.n(), "x", out, |x, y| {
             op.apply_adjoint_batch_into(x, y)
         })
     }
 
     /// Φᵀx along the last axis of x.
+    #[pyo3(signature = (x, out = None))]
     fn tmatvec<'py>(
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
         let xa = complex_array(py, x, "x")?;
         let op = &*self.inner;
-        map_last_axis(py, &xa, op.n(), "x", |x, y| {
+        map_last_axis_out(py, &xa, op.n(), "x", out, |x, y| {
             op.apply_transpose_batch_into(x, y)
         })
     }
@@ -357,7 +410,7 @@ impl PyLambdaCirculant {
             let p = self.inner.product(&o).map_err(|e| to_pyerr(py, e))?;
             return Ok(Bound::new(py, Self::wrap(p))?.into_any());
         }
-        Ok(self.matvec(py, other)?.into_any())
+        Ok(self.matvec(py, other, None)?.into_any())
     }
 
     /// x @ Φ: the row vector xᵀΦ, i.e. Φᵀx along the last axis.
@@ -366,7 +419,7 @@ impl PyLambdaCirculant {
         py: Python<'py>,
         other: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        Ok(self.tmatvec(py, other)?.into_any())
+        Ok(self.tmatvec(py, other, None)?.into_any())
     }
 
     /// Φᵀ as a LambdaCirculant: for λ ≠ 0 it is the (1/λ)-circulant with first row

@@ -1349,3 +1349,23 @@ def test_gmres_with_linear_operator(lam):
     assert info == 0
     # Residual ≤ 1e-13‖b‖ and κ ≤ 3 ⇒ forward error ≤ 3e-13 (plus GMRES rounding).
     assert relerr(x, np.linalg.solve(dense(m, lam), b)) <= 1e-11
+
+
+def test_out_parameter_reuses_the_array():
+    rng = np.random.default_rng(12)
+    m = rng.standard_normal(64) + 1j * rng.standard_normal(64)
+    op = LC(m, lam=-1)
+    x = rng.standard_normal((3, 64)) + 0j
+    for meth in ("matvec", "rmatvec", "tmatvec"):
+        out = np.empty_like(x)
+        got = getattr(op, meth)(x, out=out)
+        assert got is out
+        assert np.array_equal(out, getattr(op, meth)(x))
+    with pytest.raises(ValueError):
+        op.matvec(x, out=np.empty((3, 63), complex))
+    with pytest.raises(ValueError):
+        op.matvec(x, out=x)  # shares memory with the input
+    with pytest.raises(TypeError):
+        op.matvec(x, out=np.empty((3, 64)))  # float64, not complex128
+    with pytest.raises(ValueError):
+        op.matvec(x, out=np.empty((64, 3), complex).T)  # not C-contiguous
