@@ -108,6 +108,10 @@ fn products(c: &mut Criterion) {
         let op = LambdaCirculant::new(vec(n, 7), C::new(1e-8, 0.0)).unwrap();
         assert_eq!(op.method(), Method::Convolution);
         bench_op(&mut robust, BenchmarkId::new("lambda=1e-8", n), &op);
+        // |λ| > 1: the whole-symbol zero-padded convolution (length 2N).
+        let op = LambdaCirculant::new(vec(n, 7), C::new(1e8, 0.0)).unwrap();
+        assert_eq!(op.method(), Method::Convolution);
+        bench_op(&mut robust, BenchmarkId::new("lambda=1e8", n), &op);
     }
     robust.finish();
 

@@ -23,14 +23,14 @@
 //!   m_k γ^k, so Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)) with two length-N FFTs. Rounding errors are
 //!   amplified by κ(D) = max(|λ|, 1/|λ|)^((N−1)/N) ([`crate::spectrum::scaling_condition`]),
 //!   so this kernel is used only when κ(D) ≤ [`KAPPA_DIAGONAL`] and N is 7-smooth.
-//! * [`Method::Convolution`], for every other case, in one of two forms. For |λ| ≤ 1 and
-//!   7-smooth N, Φ = C(a) + S(b), a circulant plus a skew-circulant with first rows
-//!   a = (1+λ)/2·m and b = (1−λ)/2·m, each diagonalised by a *unitary* scaling (four
-//!   length-N FFTs, no amplification; ‖a‖, ‖b‖ ≤ ‖m‖ ≤ ‖Φ‖). Otherwise (|λ| > 1, where a and b
-//!   would cancel on the diagonal, or N not 7-smooth) the whole Toeplitz symbol
-//!   t_d = m_d (d ≥ 0), λ·m_{N+d} (d < 0) is one cyclic convolution kernel of 7-smooth length
-//!   L ≥ 2N−1, so y = Φx is read off directly with normwise error a few ε·log₂L·‖t‖‖x‖ ≤
-//!   ε·log₂L·√2‖Φ‖_F‖x‖ for **every** λ, including 0 and |λ| = 1e±12.
+//! * [`Method::Convolution`], for every other case, in one of two forms. For 7-smooth N,
+//!   Φ = C(a) + S(b), a circulant plus a skew-circulant with first rows
+//!   a_k = (1+λ)/2·m_k, b_k = (1−λ)/2·m_k (k ≥ 1) and a_0 = b_0 = m_0/2, each diagonalised by a
+//!   *unitary* scaling (four length-N FFTs, nothing amplified). Every |a_k|, |b_k| is at most
+//!   max(|m_k|, |λm_k|), an entry of Φ, so the normwise error is a few ε·log₂N·‖t‖‖x‖ with
+//!   t the Toeplitz symbol (t_d = m_d for d ≥ 0, λm_{N+d} for d < 0); ‖t‖₂ ≤ ‖first row‖ +
+//!   ‖first column‖ ≤ 2‖Φ‖₂. This holds for **every** λ, including 0 and |λ| = 1e±12. For other N the whole symbol t is one
+//!   cyclic convolution kernel of 7-smooth length L ≥ 2N−1, with the same bound.
 //!
 //! Transposes and adjoints reuse the same kernel: a λ-circulant is Toeplitz, hence
 //! persymmetric, Φᵀ = JΦJ with J the reversal, and Φᴴ = J·conj(Φ·conj(J·)).
@@ -98,8 +98,8 @@ enum Kernel {
     },
     /// [`Method::Convolution`] for 7-smooth N: the length-2N correlation split into its even
     /// and odd frequencies, i.e. Φ = C(a) + S(b), a circulant plus a skew-circulant with first
-    /// rows a = (1+λ)/2·m and b = (1−λ)/2·m (a_k + b_k = m_k above the diagonal, a_k − b_k =
-    /// λm_k below it). Each part is diagonalised by a unitary scaling (D = I for C, diag of
+    /// rows a_k = (1+λ)/2·m_k and b_k = (1−λ)/2·m_k for k ≥ 1 (a_k + b_k = m_k above the
+    /// diagonal, a_k − b_k = λm_k below it) and a_0 = b_0 = m_0/2. Each part is diagonalised by a unitary scaling (D = I for C, diag of
     /// e^{iπk/N} for S), so no error is amplified, and all four FFTs have length N.
     Split {
         /// diag(e^{iπk/N}) of the skew-circulant part.
@@ -112,8 +112,7 @@ enum Kernel {
         bwd: Arc<dyn Fft<f64>>,
     },
     /// The zero-padded convolution of 7-smooth length L ≥ 2N−1 with the whole Toeplitz
-    /// symbol (N not 7-smooth, or |λ| > 1 where the split's parts (1±λ)/2·m would cancel on
-    /// the diagonal and lose digits relative to ‖Φ‖).
+    /// symbol (N not 7-smooth).
     Convolution {
         len: usize,
         /// FFT of the Toeplitz symbol as a cyclic kernel, divided by L: h[0] = m_0,
@@ -192,11 +191,16 @@ impl LambdaCirculant {
                     bwd: plan(n, FftDirection::Inverse),
                 }
             }
-            Method::Convolution if is_smooth(n) && lambda.norm() <= 1.0 => {
+            Method::Convolution if is_smooth(n) => {
                 let one = C::new(1.0, 0.0);
                 let nf = n as f64;
+                // Off the diagonal a_k + b_k = m_k and a_k − b_k = λm_k force
+                // a_k, b_k = (1 ± λ)/2·m_k, both bounded by max(|m_k|, |λm_k|); the diagonal
+                // is free, and m_0 = m_0/2 + m_0/2 avoids the cancellation that
+                // (1 ± λ)/2·m_0 would cause for |λ| ≫ 1.
                 let part = |s: C, lam: C| -> Vec<C> {
-                    let r: Vec<C> = first_row.iter().map(|m| m * s).collect();
+                    let mut r: Vec<C> = first_row.iter().map(|m| m * s).collect();
+                    r[0] = first_row[0] * 0.5;
                     let mut e = spectrum::eigenvalues(&r, lam);
                     e.iter_mut().for_each(|z| *z /= nf);
                     e
