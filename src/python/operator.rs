@@ -238,6 +238,16 @@ impl<'a, 'py> FromPyObject<'a, 'py> for LamArg<'py> {
     }
 }
 
+impl LamArg<'_> {
+    /// λ as a complex number (1 when not given).
+    fn value(self) -> PyResult<C> {
+        match self {
+            LamArg::Given(l) => lambda_arg(&l),
+            LamArg::Default => Ok(C::new(1.0, 0.0)),
+        }
+    }
+}
+
 #[allow(non_upper_case_globals)]
 const LamDefault: LamArg<'static> = LamArg::Default;
 
@@ -254,10 +264,7 @@ impl PyLambdaCirculant {
     #[pyo3(signature = (m, lam = LamDefault))]
     fn py_new(py: Python<'_>, m: &Bound<'_, PyAny>, lam: LamArg<'_>) -> PyResult<Self> {
         let row = vector_arg(py, m, "m")?;
-        let lam = match lam {
-            LamArg::Given(l) => lambda_arg(&l)?,
-            LamArg::Default => C::new(1.0, 0.0),
-        };
+        let lam = lam.value()?;
         LambdaCirculant::new(row, lam)
             .map(Self::wrap)
             .map_err(|e| to_pyerr(py, e))
@@ -269,10 +276,7 @@ impl PyLambdaCirculant {
     #[pyo3(signature = (c, lam = LamDefault))]
     fn from_first_column(py: Python<'_>, c: &Bound<'_, PyAny>, lam: LamArg<'_>) -> PyResult<Self> {
         let col = vector_arg(py, c, "c")?;
-        let lam = match lam {
-            LamArg::Given(l) => lambda_arg(&l)?,
-            LamArg::Default => C::new(1.0, 0.0),
-        };
+        let lam = lam.value()?;
         LambdaCirculant::from_first_column(col, lam)
             .map(Self::wrap)
             .map_err(|e| to_pyerr(py, e))
