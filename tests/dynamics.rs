@@ -615,3 +615,40 @@ fn continuous_large_t_rotation_is_exact() {
     let want: Vec<C> = p0.iter().map(|p| p * z).collect();
     assert!(rel_err(&got, &want) <= 1e-13, "{:e}", rel_err(&got, &want));
 }
+
+#[test]
+fn elliptic_spiral_for_tied_modes_off_the_unit_circle() {
+    // Darboux with real λ < 0, λ ≠ −1: modes 0 and 1 tie (z = |λ|^{1/N}e^{±iπ/N}), so the
+    // limit is ρ^k(A cos kθ + B sin kθ), an affine image of a logarithmic spiral.
+    let a = dynamics::asymptotics(
+        &presets::darboux(7, C::new(-0.5, 0.0)).unwrap(),
+        Time::Discrete,
+        None,
+        None,
+    )
+    .unwrap();
+    assert_eq!(a.dominant_modes, vec![0, 1]);
+    assert_eq!(a.formation, Formation::EllipticSpiral);
+    let (s, q) = a.fit.spiral_recurrence.unwrap();
+    let rho2 = 0.5f64.powf(2.0 / 7.0);
+    assert!(
+        (q - rho2).abs() < 1e-12
+            && (s - 2.0 * rho2.sqrt() * (std::f64::consts::PI / 7.0).cos()).abs() < 1e-12
+    );
+    // A synthetic one with an unrelated centre, and an ellipse (ρ = 1) stays an ellipse.
+    let (ca, cb, c0) = (C::new(1.0, 0.3), C::new(-0.2, 0.7), C::new(5.0, -2.0));
+    let q1: Vec<C> = (0..9)
+        .map(|k| c0 + (ca * (0.9 * k as f64).cos() + cb * (0.9 * k as f64).sin()) * 0.8f64.powi(k))
+        .collect();
+    assert_eq!(dynamics::classify(&q1, 1e-6).0, Formation::EllipticSpiral);
+    let q2: Vec<C> = (0..9)
+        .map(|k| c0 + ca * (0.9 * k as f64).cos() + cb * (0.9 * k as f64).sin())
+        .collect();
+    assert_eq!(dynamics::classify(&q2, 1e-6).0, Formation::Ellipse);
+    // Random points are irregular.
+    let mut rng = Rng(77);
+    assert_eq!(
+        dynamics::classify(&rng.vec(9), 1e-6).0,
+        Formation::Irregular
+    );
+}

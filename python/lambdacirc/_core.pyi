@@ -87,7 +87,9 @@ class Asymptotics:
     @property
     def formation(
         self,
-    ) -> Literal["point", "collinear", "regular_polygon", "ellipse", "spiral", "irregular"]: ...
+    ) -> Literal[
+        "point", "collinear", "regular_polygon", "ellipse", "spiral", "elliptic_spiral", "irregular"
+    ]: ...
     @property
     def fit(self) -> dict[str, Any]: ...
     @property

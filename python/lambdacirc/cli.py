@@ -31,7 +31,7 @@ import numpy as np
 
 import lambdacirc as lc
 
-FORMATIONS = ("point", "collinear", "regular_polygon", "ellipse", "spiral", "irregular")
+FORMATIONS = ("point", "collinear", "regular_polygon", "ellipse", "spiral", "elliptic_spiral", "irregular")
 
 # ----------------------------------------------------------------------------------------------
 # small utilities
@@ -296,11 +296,9 @@ def _geo_rate(devs):
 
 
 def _classify(points, rtol):
-    """``lc.classify`` of ``points / ‖points‖`` (a similarity, so the label is unchanged).
-
-    The rescaling matters: ``lc.classify`` itself is not scale-invariant for tiny configurations
-    (e.g. ‖P‖ ~ 1e-100 — centroid gathering λ = 0.5 after 1000 steps — underflows inside it and a
-    collinear configuration is reported as "spiral"/"irregular")."""
+    """``lc.classify`` of ``points / ‖points‖`` (a similarity, so the label is unchanged; the
+    Rust classifier also rescales internally, so tiny configurations such as ‖P‖ ~ 1e-128 —
+    centroid gathering λ = 0.5 after 1000 steps — are labelled correctly either way)."""
     z = np.asarray(points, dtype=complex)
     nz = np.linalg.norm(z)
     return lc.classify(z / nz if nz > 0 and math.isfinite(nz) else z, rtol=rtol)
@@ -451,9 +449,8 @@ def _summary_md(rows, meta):
         "P(t) − L computed from the float64 trajectory is destroyed by cancellation.",
         "* Observed rate = geometric mean of ‖D(t+1)‖/‖D(t)‖ over the last 10 steps; observed "
         "formation = `lc.classify(D(T)/‖D(T)‖, rtol)` with rtol = max(1e-6, 10·gap^T) (the shape settles "
-        "like gap^t). D(T) is divided by its norm first (a similarity): `lc.classify` is not "
-        "scale-invariant for tiny configurations (‖D‖ ~ 1e-100, e.g. centroid λ = 0.5 after 1000 "
-        "steps, is labelled spiral/irregular without it).",
+        "like gap^t). D(T) is divided by its norm first (a similarity; the label does not depend on "
+        "scale).",
         "* agree = same formation label and |rate_obs − rate_pred| ≤ 1e-3·rate_pred. "
         "'outside@T' = fraction of D at the paper's iterations outside the dominant modes.",
         "",
@@ -542,6 +539,7 @@ _FORMATION_COLOURS = {
     "regular_polygon": (0.17, 0.63, 0.17),
     "ellipse": (1.00, 0.50, 0.05),
     "spiral": (0.58, 0.40, 0.74),
+    "elliptic_spiral": (0.89, 0.47, 0.76),
     "irregular": (0.55, 0.34, 0.29),
 }
 

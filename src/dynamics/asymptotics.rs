@@ -48,6 +48,10 @@ pub enum Formation {
     Ellipse,
     /// Q_k − c = r·a^k with |a| ≠ 1: points on a logarithmic spiral.
     Spiral,
+    /// Q_k − c = ρ^k(A cos kθ + B sin kθ) with ρ ≠ 1: an affine image of a logarithmic spiral,
+    /// the agents marching along shrinking or growing elliptic arcs (e.g. two tied modes of
+    /// equal modulus ≠ 1, as for Darboux with real λ < 0, λ ≠ −1).
+    EllipticSpiral,
     /// None of the above (e.g. several tied modes of unrelated shapes).
     Irregular,
 }
@@ -61,6 +65,7 @@ impl Formation {
             Formation::RegularPolygon => "regular_polygon",
             Formation::Ellipse => "ellipse",
             Formation::Spiral => "spiral",
+            Formation::EllipticSpiral => "elliptic_spiral",
             Formation::Irregular => "irregular",
         }
     }
@@ -107,6 +112,11 @@ pub struct FormationFit {
     pub affine_trace: Option<f64>,
     /// Relative residual of that fit.
     pub affine_residual: f64,
+    /// Best real (s, q) in Q_{k+1} = s·Q_k − q·Q_{k−1} + d (q = ρ² for an affine image of a
+    /// logarithmic spiral with ratio ρ; q = 1 is the ellipse).
+    pub spiral_recurrence: Option<(f64, f64)>,
+    /// Relative residual of that fit.
+    pub spiral_residual: f64,
 }
 
 /// Label a configuration (agents in order). Tests, in order, with relative tolerance `rtol`:
@@ -115,7 +125,9 @@ pub struct FormationFit {
 /// 3. regular polygon / spiral: Q_{k+1} = aQ_k + b fits with residual ≤ rtol (needs N ≥ 4 to
 ///    be a test): |a| = 1 (within rtol) gives a regular polygon, else a spiral;
 /// 4. ellipse: Q_{k+1} + Q_{k−1} = sQ_k + d with real s, |s| < 2, fits (needs N ≥ 4);
-/// 5. otherwise irregular.
+/// 5. elliptic spiral: Q_{k+1} = sQ_k − qQ_{k−1} + d with real s, q, s² < 4q, fits (needs
+///    N ≥ 5);
+/// 6. otherwise irregular.
 pub fn classify(q: &[C], rtol: f64) -> (Formation, FormationFit) {
     // Work on q/max|q_k| so that tiny (1e-200) or huge configurations do not under- or
     // overflow in the squared sums; the fit's `center` and `spread` are scaled back.
@@ -129,6 +141,8 @@ pub fn classify(q: &[C], rtol: f64) -> (Formation, FormationFit) {
             ratio_residual: f64::INFINITY,
             affine_trace: None,
             affine_residual: f64::INFINITY,
+            spiral_recurrence: None,
+            spiral_residual: f64::INFINITY,
         };
         return (Formation::Point, fit);
     }
@@ -154,6 +168,8 @@ fn classify_unit(q: &[C], rtol: f64) -> (Formation, FormationFit) {
         ratio_residual: f64::INFINITY,
         affine_trace: None,
         affine_residual: f64::INFINITY,
+        spiral_recurrence: None,
+        spiral_residual: f64::INFINITY,
     };
     if n <= 1 || spread <= rtol * rms_all.max(f64::MIN_POSITIVE) {
         return (Formation::Point, fit);
@@ -220,6 +236,35 @@ fn classify_unit(q: &[C], rtol: f64) -> (Formation, FormationFit) {
             fit.affine_residual = res / (spread * nf.sqrt());
         }
     }
+    // Affine-spiral recurrence Q_{k+1} = s·Q_k − q·Q_{k−1} + d (real s, q; complex d).
+    if n >= 5 {
+        let mut m = [[0.0f64; 4]; 4];
+        let mut rhs = [0.0f64; 4];
+        for k in 1..n - 1 {
+            let y = d[k + 1];
+            for (v, yv) in [
+                ([d[k].re, -d[k - 1].re, 1.0, 0.0], y.re),
+                ([d[k].im, -d[k - 1].im, 0.0, 1.0], y.im),
+            ] {
+                for i in 0..4 {
+                    for j in 0..4 {
+                        m[i][j] += v[i] * v[j];
+                    }
+                    rhs[i] += v[i] * yv;
+                }
+            }
+        }
+        let a = nalgebra::Matrix4::from_fn(|i, j| m[i][j]);
+        if let Some(x) = a.lu().solve(&nalgebra::Vector4::from_column_slice(&rhs)) {
+            let (sv, qv, dd) = (x[0], x[1], C::new(x[2], x[3]));
+            let res: f64 = (1..n - 1)
+                .map(|k| (d[k + 1] - d[k] * sv + d[k - 1] * qv - dd).norm_sqr())
+                .sum::<f64>()
+                .sqrt();
+            fit.spiral_recurrence = Some((sv, qv));
+            fit.spiral_residual = res / (spread * nf.sqrt());
+        }
+    }
     if n >= 4 {
         if let Some(a) = fit.ratio {
             if fit.ratio_residual <= rtol {
@@ -234,6 +279,12 @@ fn classify_unit(q: &[C], rtol: f64) -> (Formation, FormationFit) {
         if let Some(s) = fit.affine_trace {
             if fit.affine_residual <= rtol && s.abs() < 2.0 {
                 return (Formation::Ellipse, fit);
+            }
+        }
+        if let Some((s, q)) = fit.spiral_recurrence {
+            // Complex characteristic roots ρe^{±iθ}: s² < 4q (so q > 0), ρ = √q ≠ 1.
+            if fit.spiral_residual <= rtol && s * s < 4.0 * q {
+                return (Formation::EllipticSpiral, fit);
             }
         }
     }

@@ -276,6 +276,8 @@ fn fit_dict<'py>(py: Python<'py>, a: &Asymptotics) -> PyResult<Bound<'py, PyDict
     d.set_item("ratio_residual", f.ratio_residual)?;
     d.set_item("affine_trace", f.affine_trace)?;
     d.set_item("affine_residual", f.affine_residual)?;
+    d.set_item("spiral_recurrence", f.spiral_recurrence)?;
+    d.set_item("spiral_residual", f.spiral_residual)?;
     Ok(d)
 }
 
@@ -324,7 +326,8 @@ impl PyAsymptotics {
     fn convergence(&self) -> &'static str {
         self.inner.convergence.as_str()
     }
-    /// "point", "collinear", "regular_polygon", "ellipse", "spiral" or "irregular".
+    /// "point", "collinear", "regular_polygon", "ellipse", "spiral", "elliptic_spiral" or
+    /// "irregular".
     #[getter]
     fn formation(&self) -> &'static str {
         self.inner.formation.as_str()
@@ -417,6 +420,8 @@ fn classify<'py>(
     d.set_item("ratio_residual", fit.ratio_residual)?;
     d.set_item("affine_trace", fit.affine_trace)?;
     d.set_item("affine_residual", fit.affine_residual)?;
+    d.set_item("spiral_recurrence", fit.spiral_recurrence)?;
+    d.set_item("spiral_residual", fit.spiral_residual)?;
     Ok((f.as_str(), d))
 }
 
