@@ -10,6 +10,7 @@ echo "== cargo fmt --check, cargo clippy -D warnings =="
 cargo fmt --check
 cargo clippy --all-targets -- -D warnings
 cargo clippy --features python -- -D warnings
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
 
 echo "== cargo test (release: the accuracy tests sweep N up to 1e5) =="
 cargo test --release --all-targets

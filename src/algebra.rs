@@ -1,4 +1,4 @@
-//! The algebra of λ-circulants with one λ: ℂ[z]/(z^N − λ).
+//! The algebra of λ-circulants with one λ: ℂ\[z\]/(z^N − λ).
 //!
 //! Φ(m) = m(Z) where Z is the λ-shift (ones on the superdiagonal, λ in the lower-left corner,
 //! Z^N = λI). Hence λ-circulants of one size and one λ commute, and

@@ -20,7 +20,16 @@
 //!   every λ including 0 and |λ| = 1e±12.
 //! * [`spectrum`]: γ, D, eigenvalues, dominant modes.
 //! * [`solve`]: Φx = b, accurate for every λ, with singular/least-squares handling.
-//! * [`algebra`]: products, sums, powers and inverses of λ-circulants (ℂ[z]/(z^N − λ)).
+//! * [`algebra`]: products, sums, powers and inverses of λ-circulants (ℂ\[z\]/(z^N − λ)).
+//! * [`dynamics`]: P(t+1) = ΦP(t) and dP/dt = ΦP(t): evolution to any t in O(N log N),
+//!   streaming trajectories, modal coordinates, the asymptotic formation, beacons, planar
+//!   (x/y) dynamics.
+//! * [`presets`]: the paper's interactions (Darboux / cyclic pursuit, centroid gathering,
+//!   rotated continuous pursuit) with their closed-form spectra; the paper's errata are in
+//!   `docs/errata.md`.
+//!
+//! The Python bindings (module `lambdacirc._core`, behind the `python` feature) are a thin
+//! layer over these modules.
 //!
 //! ```
 //! use lambdacirc::{Complex64, LambdaCirculant};

@@ -163,7 +163,7 @@ pub fn evolve_continuous(op: &LambdaCirculant, p0: &[C], t: f64) -> Result<Vec<C
 }
 
 /// Above this |t| (discrete) or |t|·max|μ| (continuous) the modes that matter get their
-/// eigenvalue powers in double-double ([`super::precise`]): below it t·ε ≤ 1e-13.
+/// eigenvalue powers in double-double (module `precise`): below it t·ε ≤ 1e-13.
 pub const PRECISE_ABOVE: f64 = 1e3;
 
 /// At most this many modes are refined (a tie of more modes than this at a huge t keeps
