@@ -43,7 +43,7 @@
 //! used rather than rustfft's immutable FFT (1.04× vs 1.12× of an in-place pair at N = 2^16).
 //! Measured (one thread, interleaved with the floor, 2-core EPYC, noisy): the λ = 1 kernel
 //! costs 1.01–1.14× a bare rustfft forward + inverse pair of length N for 2^12 ≤ N ≤ 2^20,
-//! λ = −1 1.17–1.28×, the split robust kernel (|λ| ≤ 1) 2.2–2.5× (`benches/apply.rs`).
+//! λ = −1 1.17–1.28×, the split robust kernel 2.2–2.5× (`benches/apply.rs`).
 //! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
 //! cache, with a mutex-guarded overflow list for concurrent products.
 
@@ -74,7 +74,8 @@ pub enum Method {
     Direct,
     /// D·F·diag(μ)·F⁻¹·D⁻¹ with two length-N FFTs.
     Diagonal,
-    /// A linear correlation of length L ≥ 2N−1 folded with λ.
+    /// Unitary-scaled FFTs only: a circulant plus a skew-circulant part (7-smooth N), or one
+    /// zero-padded convolution with the whole Toeplitz symbol (other N).
     Convolution,
 }
 
@@ -86,6 +87,7 @@ pub(crate) enum Op {
     H,
 }
 
+#[derive(Clone)]
 enum Kernel {
     Direct,
     Diagonal {
@@ -149,8 +151,18 @@ impl std::fmt::Debug for LambdaCirculant {
 }
 
 impl Clone for LambdaCirculant {
+    /// Shares the FFT plans and copies the tables (no re-planning, no FFT); the clone gets its
+    /// own scratch cache.
     fn clone(&self) -> Self {
-        Self::new(self.row.clone(), self.lambda).expect("a valid operator rebuilds")
+        Self {
+            row: self.row.clone(),
+            lambda: self.lambda,
+            gamma: self.gamma,
+            mu: self.mu.clone(),
+            kernel: self.kernel.clone(),
+            scratch: ScratchCache::new(),
+            modal: self.modal.clone(),
+        }
     }
 }
 
@@ -714,6 +726,7 @@ fn finish(y: &mut [C], rev: bool, conj: bool) {
 /// directly from ln|λ| and arg λ (as [`spectrum::root_powers`] does), so γ^{±k} carries a
 /// relative error of a few ε; the tables take O(√N) memory and stay in L1/L2, which saves
 /// the pass over an N-long table that a full D would cost.
+#[derive(Clone)]
 struct Twiddle {
     shift: u32,
     hi: Vec<C>,

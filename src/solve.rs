@@ -26,12 +26,9 @@
 //! as a dense solve and no refinement is done.
 
 use crate::error::{check_finite, Error, Result};
-use crate::fft::plan;
 use crate::operator::{LambdaCirculant, Op};
-use crate::spectrum;
+use crate::spectrum::{self, ModalBasis};
 use num_complex::Complex64;
-use rustfft::{Fft, FftDirection};
-use std::sync::Arc;
 
 type C = Complex64;
 
@@ -60,48 +57,49 @@ pub struct SolveOptions {
     pub rtol: Option<f64>,
 }
 
-/// x ↦ d ⊙ F(w ⊙ F⁻¹(dinv ⊙ x)): the inverse (or pseudo-inverse) of a diagonalised
-/// λ-circulant, with w = μ⁺/N.
+/// x ↦ T·diag(μ⁺)·T⁻¹·x: the inverse (or modal pseudo-inverse) of a diagonalised
+/// λ-circulant, through its [`ModalBasis`].
 pub(crate) struct DiagonalInverse {
-    d: Vec<C>,
-    dinv: Vec<C>,
-    w: Vec<C>,
-    fwd: Arc<dyn Fft<f64>>,
-    bwd: Arc<dyn Fft<f64>>,
+    basis: ModalBasis,
+    inv: Vec<C>,
+    scratch: Vec<C>,
 }
 
 impl DiagonalInverse {
     /// For the λ-circulant (row, λ), λ ≠ 0; modes with |μ| ≤ tol are dropped.
-    pub(crate) fn new(row: &[C], lambda: C, tol: f64) -> Self {
-        let n = row.len();
+    pub(crate) fn new(row: &[C], lambda: C, tol: f64) -> Result<Self> {
         let mu = spectrum::eigenvalues(row, lambda);
-        let nf = n as f64;
+        Ok(Self::from_basis(ModalBasis::new(lambda, &mu)?, tol))
+    }
+
+    /// From an operator's own (cached) basis.
+    pub(crate) fn of(op: &LambdaCirculant, tol: f64) -> Result<Self> {
+        Ok(Self::from_basis(op.modal_basis()?.clone(), tol))
+    }
+
+    fn from_basis(basis: ModalBasis, tol: f64) -> Self {
+        let inv = basis
+            .eigenvalues()
+            .iter()
+            .map(|&z| {
+                if z.norm() > tol {
+                    1.0 / z
+                } else {
+                    C::new(0.0, 0.0)
+                }
+            })
+            .collect();
+        let scratch = vec![C::new(0.0, 0.0); basis.scratch_len()];
         Self {
-            d: spectrum::root_powers(lambda, n, 1.0),
-            dinv: spectrum::root_powers(lambda, n, -1.0),
-            w: mu
-                .iter()
-                .map(|&z| {
-                    if z.norm() > tol {
-                        1.0 / (z * nf)
-                    } else {
-                        C::new(0.0, 0.0)
-                    }
-                })
-                .collect(),
-            fwd: plan(n, FftDirection::Forward),
-            bwd: plan(n, FftDirection::Inverse),
+            basis,
+            inv,
+            scratch,
         }
     }
 
-    pub(crate) fn apply(&self, x: &[C], y: &mut [C]) {
-        y.iter_mut()
-            .zip(x.iter().zip(&self.dinv))
-            .for_each(|(y, (x, d))| *y = x * d);
-        self.bwd.process(y);
-        y.iter_mut().zip(&self.w).for_each(|(y, w)| *y *= w);
-        self.fwd.process(y);
-        y.iter_mut().zip(&self.d).for_each(|(y, d)| *y *= d);
+    pub(crate) fn apply(&mut self, x: &[C], y: &mut [C]) {
+        self.basis
+            .apply_multipliers(x, &self.inv, y, &mut self.scratch);
     }
 }
 
@@ -114,7 +112,7 @@ enum Approx {
 }
 
 impl Approx {
-    fn new(op: &LambdaCirculant) -> Self {
+    fn new(op: &LambdaCirculant) -> Result<Self> {
         let n = op.n();
         let lam = op.lambda();
         let delta = 1.0 / KAPPA_SOLVE;
@@ -125,32 +123,32 @@ impl Approx {
                 l / l.norm() * delta
             }
         };
-        if op.scaling_condition() <= KAPPA_SOLVE {
-            Approx::Direct(DiagonalInverse::new(op.first_row(), lam, 0.0))
+        Ok(if op.scaling_condition() <= KAPPA_SOLVE {
+            Approx::Direct(DiagonalInverse::of(op, 0.0)?)
         } else if lam.norm() < 1.0 {
-            Approx::Direct(DiagonalInverse::new(op.first_row(), near(lam), 0.0))
+            Approx::Direct(DiagonalInverse::new(op.first_row(), near(lam), 0.0)?)
         } else {
             let m = op.first_row();
             let mut psi = Vec::with_capacity(n);
             psi.push(m[0] / lam);
             psi.extend((1..n).map(|k| m[n - k]));
             let inv = C::new(1.0, 0.0) / lam;
-            Approx::Flipped(DiagonalInverse::new(&psi, near(inv), 0.0), lam)
-        }
+            Approx::Flipped(DiagonalInverse::new(&psi, near(inv), 0.0)?, lam)
+        })
     }
 
-    fn apply(&self, r: &[C], y: &mut [C], tmp: &mut [C]) {
+    fn apply(&mut self, r: &[C], y: &mut [C], tmp: &mut [C]) {
         match self {
             Approx::Direct(d) => d.apply(r, y),
             Approx::Flipped(d, lam) => {
-                let n = r.len();
+                // y = (1/λ)·J·Ψ'⁻¹·J·r.
                 tmp.iter_mut()
                     .zip(r.iter().rev())
                     .for_each(|(t, r)| *t = *r);
                 d.apply(tmp, y);
-                let s = C::new(1.0, 0.0) / lam;
-                tmp.copy_from_slice(y);
-                (0..n).for_each(|j| y[j] = tmp[n - 1 - j] * s);
+                y.reverse();
+                let s = C::new(1.0, 0.0) / *lam;
+                y.iter_mut().for_each(|v| *v *= s);
             }
         }
     }
@@ -240,7 +238,7 @@ impl LambdaCirculant {
                                 .into(),
                         ));
                     }
-                    let d = DiagonalInverse::new(self.first_row(), self.lambda(), tol);
+                    let mut d = DiagonalInverse::of(self, tol)?;
                     let mut x = vec![C::new(0.0, 0.0); n];
                     d.apply(b, &mut x);
                     Ok(x)
@@ -251,7 +249,7 @@ impl LambdaCirculant {
         if let Some(lu) = self.small_dense_solve(b) {
             return Ok(lu);
         }
-        let approx = Approx::new(self);
+        let mut approx = Approx::new(self)?;
         let mut tmp = vec![C::new(0.0, 0.0); n];
         approx.apply(b, &mut x, &mut tmp);
         if self.scaling_condition() <= KAPPA_NO_REFINE {

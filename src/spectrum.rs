@@ -183,9 +183,21 @@ impl ModalBasis {
     /// P = D·F·P̃ into `out` (overwrites `out`; `pt` is not changed).
     pub fn from_modes(&self, pt: &[C], out: &mut [C], scratch: &mut [C]) {
         out.copy_from_slice(pt);
-        self.fwd.process_with_scratch(out, scratch);
+        self.synthesise_in_place(out, scratch);
+    }
+
+    fn synthesise_in_place(&self, v: &mut [C], scratch: &mut [C]) {
+        self.fwd.process_with_scratch(v, scratch);
         let s = 1.0 / (self.n() as f64).sqrt();
-        out.iter_mut().zip(&self.d).for_each(|(o, d)| *o *= d * s);
+        v.iter_mut().zip(&self.d).for_each(|(o, d)| *o *= d * s);
+    }
+
+    /// T·diag(mult)·T⁻¹·p into `out`: a function of the operator applied through its modes
+    /// (μ^t for evolution, 1/μ for a solve).
+    pub fn apply_multipliers(&self, p: &[C], mult: &[C], out: &mut [C], scratch: &mut [C]) {
+        self.to_modes(p, out, scratch);
+        out.iter_mut().zip(mult).for_each(|(o, m)| *o *= m);
+        self.synthesise_in_place(out, scratch);
     }
 }
 

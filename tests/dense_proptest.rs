@@ -38,6 +38,14 @@ fn case() -> impl Strategy<Value = (usize, C, u64)> {
     (n_strategy(), lambda_strategy(), any::<u64>())
 }
 
+/// Diagonally dominant in the (1 + |λ|)-weighted sense, so κ(Φ) ≤ ~3 for every λ.
+fn well_conditioned(rng: &mut common::Rng, n: usize, lam: C) -> LambdaCirculant {
+    let scale = (0.3 / n as f64) / (1.0 + lam.norm());
+    let mut row: Vec<C> = rng.vec(n).iter().map(|z| z * scale).collect();
+    row[0] = C::new(1.0, 0.5);
+    LambdaCirculant::new(row, lam).unwrap()
+}
+
 fn frob(a: &DMatrix<C>) -> f64 {
     a.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt()
 }
@@ -87,12 +95,7 @@ proptest! {
     #[test]
     fn solve_well_conditioned((n, lam, seed) in case()) {
         let mut rng = Rng(seed);
-        // Diagonally dominant in the (1 + |λ|)-weighted sense ⇒ κ(Φ) ≤ ~3.
-        let mut row: Vec<C> = rng.vec(n).iter().map(|z| z * (0.3 / n as f64)).collect();
-        let scale = 1.0 + lam.norm();
-        row.iter_mut().skip(1).for_each(|z| *z /= scale);
-        row[0] = C::new(1.0, 0.5);
-        let op = LambdaCirculant::new(row, lam).unwrap();
+        let op = well_conditioned(&mut rng, n, lam);
         let b = rng.vec(n);
         let x = op.solve(&b).unwrap();
         let a = op.to_dense();
@@ -103,11 +106,7 @@ proptest! {
     #[test]
     fn inverse_and_powers((n, lam, seed) in (1usize..=60, lambda_strategy(), any::<u64>())) {
         let mut rng = Rng(seed);
-        let mut row: Vec<C> = rng.vec(n).iter().map(|z| z * (0.3 / n as f64)).collect();
-        let scale = 1.0 + lam.norm();
-        row.iter_mut().skip(1).for_each(|z| *z /= scale);
-        row[0] = C::new(1.0, 0.5);
-        let op = LambdaCirculant::new(row, lam).unwrap();
+        let op = well_conditioned(&mut rng, n, lam);
         let a = op.to_dense();
         let inv = op.inverse().unwrap().to_dense();
         let id = DMatrix::<C>::identity(n, n);

@@ -85,8 +85,8 @@ fn large_t_costs_nothing_and_stays_exact() {
     let want = vec![c; 7];
     assert!(rel_err(&got, &want) <= 1e-12);
     // Bounded rotation, |μ| = 1 (λ = 1, m = e_1: Φ is the cyclic shift, Φ^7 = I). A
-    // double-precision μ_l = e^{−2πil/7} would carry ~t·1e-16 into μ^t (4e-10 measured at
-    // t = 1e6 before the double-double refinement); the contract is 1e-10 up to t = 1e6.
+    // double-precision μ_l = e^{−2πil/7} carries ~t·1e-16 into μ^t (before the double-double
+    // refinement this case failed a 1e-10 bound at t = 1e6 and passed 1e-9); here 1e-13.
     let shift = LambdaCirculant::new(
         (0..7)
             .map(|k| C::new(if k == 1 { 1.0 } else { 0.0 }, 0.0))
@@ -304,10 +304,17 @@ fn beacon_matches_the_dense_embedding() {
     let want = (e * C::new(1.3, 0.0)).exp() * &v;
     let got = dynamics::evolve_about_beacon(&op, &p0, b, 1.3, Time::Continuous).unwrap();
     assert!(rel_err(&got, &want.as_slice()[..n]) <= 1e-12);
-    // The paper's alternative z = 1, s = −Φ1 is not invariant (erratum E3): Φ̂1 ≠ 1.
-    let s_paper: Vec<C> = phi1.iter().map(|v| -v).collect();
-    let row_sum: Vec<C> = (0..n).map(|j| phi1[j] + s_paper[j]).collect();
-    assert!(row_sum.iter().all(|z| z.norm() < 1e-14)); // = 0, not the 1 invariance needs
+    // The paper's alternative z = 1, s = −Φ1 (erratum E3) is not similarity invariant: its
+    // augmented matrix does not map 1 to 1 (it maps the agents' entries to 0).
+    let mut e_paper = DMatrix::<C>::zeros(n + 1, n + 1);
+    e_paper.view_mut((0, 0), (n, n)).copy_from(&a);
+    for j in 0..n {
+        e_paper[(j, n)] = -phi1[j];
+    }
+    e_paper[(n, n)] = C::new(1.0, 0.0);
+    let ones = DVector::from_element(n + 1, C::new(1.0, 0.0));
+    let image = &e_paper * &ones;
+    assert!((image - &ones).norm() > 1.0);
 }
 
 #[test]

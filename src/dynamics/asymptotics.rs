@@ -185,84 +185,50 @@ fn classify_unit(q: &[C], rtol: f64) -> (Formation, FormationFit) {
     if n <= 2 || fit.collinearity <= rtol {
         return (Formation::Collinear, fit);
     }
-    // Similarity recurrence (complex least squares in a, b), on centred data.
-    if n >= 3 {
-        let (mut s00, mut s01, mut s11) = (0.0, C::new(0.0, 0.0), 0.0);
-        let (mut r0, mut r1) = (C::new(0.0, 0.0), C::new(0.0, 0.0));
-        for k in 0..n - 1 {
-            let (x, y) = (d[k], d[k + 1]);
-            s00 += x.norm_sqr();
-            s01 += x.conj();
-            s11 += 1.0;
-            r0 += x.conj() * y;
-            r1 += y;
+    // The recurrences, fitted by real least squares on the centred data; each complex
+    // equation contributes its real and imaginary parts. Residuals are relative to spread·√N.
+    let scale = spread * nf.sqrt();
+    // Similarity: d_{k+1} = a·d_k + b (complex a, b):
+    // re: a_re·x_re − a_im·x_im + b_re;  im: a_re·x_im + a_im·x_re + b_im.
+    let eqs: Vec<(C, C)> = (0..n - 1).map(|k| (d[k], d[k + 1])).collect();
+    let similarity = |x: &C, im: bool| {
+        if im {
+            [x.im, x.re, 0.0, 1.0]
+        } else {
+            [x.re, -x.im, 1.0, 0.0]
         }
-        // Normal equations [[s00, s01],[s01*, s11]] [a; b] = [r0; r1].
-        let det = s00 * s11 - s01.norm_sqr();
-        if det > 0.0 {
-            let a = (r0 * s11 - s01 * r1) / det;
-            let b = (r1 * s00 - s01.conj() * r0) / det;
-            let res: f64 = (0..n - 1)
-                .map(|k| (d[k + 1] - a * d[k] - b).norm_sqr())
-                .sum::<f64>()
-                .sqrt();
-            fit.ratio = Some(a);
-            fit.ratio_residual = res / (spread * nf.sqrt());
-        }
+    };
+    if let Some((u, res)) = real_lstsq(&eqs, similarity) {
+        fit.ratio = Some(C::new(u[0], u[1]));
+        fit.ratio_residual = res / scale;
     }
-    // Affine-regular recurrence (real s, complex d), least squares on centred data.
-    if n >= 3 {
-        let mut m = [[0.0f64; 3]; 3];
-        let mut rhs = [0.0f64; 3];
-        for k in 1..n - 1 {
-            let lhs = d[k + 1] + d[k - 1];
-            // Real equations: x_{k+1}+x_{k−1} = s·x_k + d_re and y_{k+1}+y_{k−1} = s·y_k + d_im.
-            for (v, y) in [([d[k].re, 1.0, 0.0], lhs.re), ([d[k].im, 0.0, 1.0], lhs.im)] {
-                for i in 0..3 {
-                    for j in 0..3 {
-                        m[i][j] += v[i] * v[j];
-                    }
-                    rhs[i] += v[i] * y;
-                }
-            }
+    // Affine-regular: d_{k+1} + d_{k−1} = s·d_k + c (real s, complex c).
+    let eqs: Vec<(C, C)> = (1..n - 1).map(|k| (d[k], d[k + 1] + d[k - 1])).collect();
+    let affine = |x: &C, im: bool| {
+        if im {
+            [x.im, 0.0, 1.0]
+        } else {
+            [x.re, 1.0, 0.0]
         }
-        if let Some(sol) = solve3(m, rhs) {
-            let (s, dd) = (sol[0], C::new(sol[1], sol[2]));
-            let res: f64 = (1..n - 1)
-                .map(|k| (d[k + 1] + d[k - 1] - d[k] * s - dd).norm_sqr())
-                .sum::<f64>()
-                .sqrt();
-            fit.affine_trace = Some(s);
-            fit.affine_residual = res / (spread * nf.sqrt());
-        }
+    };
+    if let Some((u, res)) = real_lstsq(&eqs, affine) {
+        fit.affine_trace = Some(u[0]);
+        fit.affine_residual = res / scale;
     }
-    // Affine-spiral recurrence Q_{k+1} = s·Q_k − q·Q_{k−1} + d (real s, q; complex d).
+    // Affine spiral: d_{k+1} = s·d_k − q·d_{k−1} + c (real s, q; complex c); N ≥ 5 so that
+    // it is a test (2(N−2) real equations for 4 unknowns).
     if n >= 5 {
-        let mut m = [[0.0f64; 4]; 4];
-        let mut rhs = [0.0f64; 4];
-        for k in 1..n - 1 {
-            let y = d[k + 1];
-            for (v, yv) in [
-                ([d[k].re, -d[k - 1].re, 1.0, 0.0], y.re),
-                ([d[k].im, -d[k - 1].im, 0.0, 1.0], y.im),
-            ] {
-                for i in 0..4 {
-                    for j in 0..4 {
-                        m[i][j] += v[i] * v[j];
-                    }
-                    rhs[i] += v[i] * yv;
-                }
+        let eqs: Vec<([C; 2], C)> = (1..n - 1).map(|k| ([d[k], d[k - 1]], d[k + 1])).collect();
+        let spiral = |v: &[C; 2], im: bool| {
+            if im {
+                [v[0].im, -v[1].im, 0.0, 1.0]
+            } else {
+                [v[0].re, -v[1].re, 1.0, 0.0]
             }
-        }
-        let a = nalgebra::Matrix4::from_fn(|i, j| m[i][j]);
-        if let Some(x) = a.lu().solve(&nalgebra::Vector4::from_column_slice(&rhs)) {
-            let (sv, qv, dd) = (x[0], x[1], C::new(x[2], x[3]));
-            let res: f64 = (1..n - 1)
-                .map(|k| (d[k + 1] - d[k] * sv + d[k - 1] * qv - dd).norm_sqr())
-                .sum::<f64>()
-                .sqrt();
-            fit.spiral_recurrence = Some((sv, qv));
-            fit.spiral_residual = res / (spread * nf.sqrt());
+        };
+        if let Some((u, res)) = real_lstsq(&eqs, spiral) {
+            fit.spiral_recurrence = Some((u[0], u[1]));
+            fit.spiral_residual = res / scale;
         }
     }
     if n >= 4 {
@@ -291,10 +257,37 @@ fn classify_unit(q: &[C], rtol: f64) -> (Formation, FormationFit) {
     (Formation::Irregular, fit)
 }
 
-fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let a = nalgebra::Matrix3::from_fn(|i, j| m[i][j]);
-    let v = nalgebra::Vector3::from_column_slice(&b);
-    a.lu().solve(&v).map(|x| [x[0], x[1], x[2]])
+/// Real least squares: each equation (v, y) gives two real rows, `row(v, false)`·u = Re y and
+/// `row(v, true)`·u = Im y. Returns u and the residual norm, or `None` when the system is
+/// rank-deficient (smallest singular value below 1e-12 of the largest).
+fn real_lstsq<V, const K: usize>(
+    eqs: &[(V, C)],
+    row: impl Fn(&V, bool) -> [f64; K],
+) -> Option<(Vec<f64>, f64)> {
+    let m = 2 * eqs.len();
+    if m < K {
+        return None;
+    }
+    let a = nalgebra::DMatrix::from_fn(m, K, |i, j| row(&eqs[i / 2].0, i % 2 == 1)[j]);
+    let b = nalgebra::DVector::from_fn(m, |i, _| {
+        let y = eqs[i / 2].1;
+        if i % 2 == 1 {
+            y.im
+        } else {
+            y.re
+        }
+    });
+    let svd = a.clone().svd(true, true);
+    let (hi, lo) = svd
+        .singular_values
+        .iter()
+        .fold((0.0f64, f64::INFINITY), |(h, l), &s| (h.max(s), l.min(s)));
+    if lo.is_nan() || lo <= 1e-12 * hi {
+        return None;
+    }
+    let u = svd.solve(&b, 0.0).ok()?;
+    let res = (&a * &u - &b).norm();
+    Some((u.iter().cloned().collect(), res))
 }
 
 /// The asymptotic description of a swarm (see the module docs).

@@ -97,38 +97,64 @@ pub fn evolve_modes<F: Fn(C) -> C>(
     keep: Option<&[usize]>,
 ) -> Result<Vec<C>> {
     check_p(op, p0, "p0")?;
-    let b = op.modal_basis()?;
-    let n = op.n();
-    let mut s = vec![C::new(0.0, 0.0); b.scratch_len()];
-    let mut pt = vec![C::new(0.0, 0.0); n];
-    b.to_modes(p0, &mut pt, &mut s);
-    match keep {
-        None => pt
-            .iter_mut()
-            .zip(b.eigenvalues())
-            .for_each(|(p, &m)| *p *= mult(m)),
-        Some(k) => {
-            let mut mask = vec![false; n];
-            for &l in k {
-                if l >= n {
-                    return Err(Error::InvalidArgument(format!(
-                        "mode index {l} out of range for N = {n}"
-                    )));
-                }
-                mask[l] = true;
+    let m = op.eigenvalues().iter().map(|&m| mult(m)).collect();
+    apply_multipliers(op, p0, masked(m, keep)?)
+}
+
+/// P(t) restricted to the modes in `keep` (all when `None`), with the same multipliers as
+/// [`evolve_discrete`]/[`evolve_continuous`] (double-double refined for large t); `t` must be
+/// integral in discrete time. Modal route only (λ ≠ 0).
+pub fn evolve_kept(
+    op: &LambdaCirculant,
+    p0: &[C],
+    time: super::Time,
+    t: f64,
+    keep: Option<&[usize]>,
+) -> Result<Vec<C>> {
+    check_p(op, p0, "p0")?;
+    let kind = match time {
+        super::Time::Discrete => {
+            if !t.is_finite() || t.fract() != 0.0 || t.abs() > 9.0e15 {
+                return Err(Error::InvalidArgument(format!(
+                    "discrete time needs an integer t, got {t}"
+                )));
             }
-            for l in 0..n {
-                pt[l] = if mask[l] {
-                    pt[l] * mult(b.eigenvalues()[l])
-                } else {
-                    C::new(0.0, 0.0)
-                };
-            }
+            Mult::Power(t as i64)
         }
+        super::Time::Continuous => {
+            if !t.is_finite() {
+                return Err(Error::NonFinite {
+                    what: "t",
+                    index: 0,
+                });
+            }
+            Mult::Exp(t)
+        }
+    };
+    op.modal_basis()?;
+    apply_multipliers(op, p0, masked(multipliers(op, kind), keep)?)
+}
+
+/// `mult` with the modes outside `keep` set to zero.
+fn masked(mut mult: Vec<C>, keep: Option<&[usize]>) -> Result<Vec<C>> {
+    let Some(keep) = keep else {
+        return Ok(mult);
+    };
+    let n = mult.len();
+    let mut on = vec![false; n];
+    for &l in keep {
+        if l >= n {
+            return Err(Error::InvalidArgument(format!(
+                "mode index {l} out of range for N = {n}"
+            )));
+        }
+        on[l] = true;
     }
-    let mut out = vec![C::new(0.0, 0.0); n];
-    b.from_modes(&pt, &mut out, &mut s);
-    finite_or_overflow(out)
+    mult.iter_mut()
+        .zip(&on)
+        .filter(|(_, &on)| !on)
+        .for_each(|(m, _)| *m = C::new(0.0, 0.0));
+    Ok(mult)
 }
 
 /// P(t) = Φ^t·P(0) for integer t (t < 0 needs an invertible Φ). O(N log N) for any t.
@@ -214,13 +240,9 @@ pub(crate) fn multipliers(op: &LambdaCirculant, kind: Mult) -> Vec<C> {
 /// T·diag(mult)·T⁻¹·p0.
 fn apply_multipliers(op: &LambdaCirculant, p0: &[C], mult: Vec<C>) -> Result<Vec<C>> {
     let b = op.modal_basis()?;
-    let n = op.n();
     let mut s = vec![C::new(0.0, 0.0); b.scratch_len()];
-    let mut pt = vec![C::new(0.0, 0.0); n];
-    b.to_modes(p0, &mut pt, &mut s);
-    pt.iter_mut().zip(&mult).for_each(|(p, m)| *p *= m);
-    let mut out = vec![C::new(0.0, 0.0); n];
-    b.from_modes(&pt, &mut out, &mut s);
+    let mut out = vec![C::new(0.0, 0.0); op.n()];
+    b.apply_multipliers(p0, &mult, &mut out, &mut s);
     finite_or_overflow(out)
 }
 

@@ -41,7 +41,8 @@ pub use asymptotics::{
 pub use beacon::{evolve_about_beacon, BeaconTrajectory};
 pub use evolve::{
     evolve_continuous, evolve_continuous_batch, evolve_discrete, evolve_discrete_batch,
-    evolve_modes, expm, from_modes, modes, route, ModalBasis, Route, KAPPA_MODAL, PRECISE_ABOVE,
+    evolve_kept, evolve_modes, expm, from_modes, modes, route, ModalBasis, Route, KAPPA_MODAL,
+    PRECISE_ABOVE,
 };
 pub use planar::PlanarSystem;
 

@@ -108,6 +108,15 @@ impl Trajectory {
         if self.k > self.steps {
             return Ok(false);
         }
+        let n = match &self.state {
+            State::Modal { cur, .. } | State::Product { cur, .. } => cur.len(),
+        };
+        if out.len() != n {
+            return Err(Error::LengthMismatch {
+                expected: n,
+                actual: out.len(),
+            });
+        }
         let k = self.k;
         match &mut self.state {
             State::Modal {
@@ -139,10 +148,11 @@ impl Trajectory {
             }
             State::Product { op, cur } => {
                 if k > 0 {
-                    let next = op.apply(cur)?;
-                    cur.copy_from_slice(&next);
+                    op.apply_into(cur, out)?;
+                    cur.copy_from_slice(out);
+                } else {
+                    out.copy_from_slice(cur);
                 }
-                out.copy_from_slice(cur);
             }
         }
         self.k += 1;
@@ -160,8 +170,7 @@ impl Iterator for Trajectory {
 
     fn next(&mut self) -> Option<Self::Item> {
         let n = match &self.state {
-            State::Modal { cur, .. } => cur.len(),
-            State::Product { cur, .. } => cur.len(),
+            State::Modal { cur, .. } | State::Product { cur, .. } => cur.len(),
         };
         let mut out = vec![C::new(0.0, 0.0); n];
         match self.next_into(&mut out) {

@@ -63,6 +63,16 @@ fn real_t(t: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
     Ok(f)
 }
 
+/// The time kind and t (an integer-valued t in discrete time).
+fn time_and_t(time: &str, t: &Bound<'_, PyAny>) -> PyResult<(Time, f64)> {
+    let tm = time_arg(time)?;
+    let t = match tm {
+        Time::Discrete => discrete_t(t)? as f64,
+        Time::Continuous => real_t(t, "t")?,
+    };
+    Ok((tm, t))
+}
+
 fn op_of(op: &Bound<'_, PyAny>) -> PyResult<std::sync::Arc<crate::LambdaCirculant>> {
     op.cast::<PyLambdaCirculant>()
         .map(|o| o.get().inner.clone())
@@ -97,16 +107,11 @@ fn evolve<'py>(
     time: &str,
 ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
     let o = op_of(op)?;
-    match time_arg(time)? {
-        Time::Discrete => {
-            let t = discrete_t(t)?;
-            per_row(py, &o, p0, "p0", |p| dy::evolve_discrete(&o, p, t))
-        }
-        Time::Continuous => {
-            let t = real_t(t, "t")?;
-            per_row(py, &o, p0, "p0", |p| dy::evolve_continuous(&o, p, t))
-        }
-    }
+    let (tm, t) = time_and_t(time, t)?;
+    per_row(py, &o, p0, "p0", |p| match tm {
+        Time::Discrete => dy::evolve_discrete(&o, p, t as i64),
+        Time::Continuous => dy::evolve_continuous(&o, p, t),
+    })
 }
 
 /// Modal coordinates P̃ = T⁻¹P along the last axis (λ ≠ 0).
@@ -143,20 +148,10 @@ fn evolve_modes<'py>(
     time: &str,
 ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
     let o = op_of(op)?;
-    match time_arg(time)? {
-        Time::Discrete => {
-            let t = discrete_t(t)? as f64;
-            per_row(py, &o, p0, "p0", |p| {
-                dy::evolve_modes(&o, p, |m| crate::dynamics::power_pub(m, t), Some(&keep))
-            })
-        }
-        Time::Continuous => {
-            let t = real_t(t, "t")?;
-            per_row(py, &o, p0, "p0", |p| {
-                dy::evolve_modes(&o, p, |m| (m * t).exp(), Some(&keep))
-            })
-        }
-    }
+    let (tm, t) = time_and_t(time, t)?;
+    per_row(py, &o, p0, "p0", |p| {
+        dy::evolve_kept(&o, p, tm, t, Some(&keep))
+    })
 }
 
 /// Trajectory as an array of shape (T+1, N) (or (T+1, B, N) for p0 of shape (B, N)).
@@ -207,24 +202,17 @@ fn trajectory<'py>(
                     "dt must be finite and > 0, got {dt}"
                 )));
             }
+            // Each step is written straight into its (k, i) slot of the (T+1, B, N) result.
             let out = py.detach(|| -> crate::Result<Vec<C>> {
-                let mut per: Vec<Vec<C>> = Vec::with_capacity(b);
-                for pi in p.chunks_exact(n) {
-                    let tr = match tm {
+                let mut out = vec![C::new(0.0, 0.0); (s + 1) * b * n];
+                for (i, pi) in p.chunks_exact(n).enumerate() {
+                    let mut tr = match tm {
                         Time::Discrete => dy::Trajectory::discrete(&o, pi, s)?,
                         Time::Continuous => dy::Trajectory::continuous(&o, pi, s, dt)?,
                     };
-                    let mut buf = Vec::with_capacity((s + 1) * n);
-                    for step in tr {
-                        buf.extend(step?);
-                    }
-                    per.push(buf);
-                }
-                // Interleave into (T+1, B, N).
-                let mut out = Vec::with_capacity((s + 1) * b * n);
-                for k in 0..=s {
-                    for q in &per {
-                        out.extend_from_slice(&q[k * n..(k + 1) * n]);
+                    for k in 0..=s {
+                        let at = (k * b + i) * n;
+                        tr.next_into(&mut out[at..at + n])?;
                     }
                 }
                 Ok(out)
@@ -266,9 +254,9 @@ pub struct PyAsymptotics {
     inner: Asymptotics,
 }
 
-fn fit_dict<'py>(py: Python<'py>, a: &Asymptotics) -> PyResult<Bound<'py, PyDict>> {
+/// The numbers behind a formation label, as a dict.
+fn fit_dict<'py>(py: Python<'py>, f: &dy::FormationFit) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let f = &a.fit;
     d.set_item("center", f.center)?;
     d.set_item("spread", f.spread)?;
     d.set_item("collinearity", f.collinearity)?;
@@ -335,7 +323,7 @@ impl PyAsymptotics {
     /// The numbers behind the label (dict).
     #[getter]
     fn fit<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        fit_dict(py, &self.inner)
+        fit_dict(py, &self.inner.fit)
     }
     /// The normalised limiting configuration.
     #[getter]
@@ -412,17 +400,7 @@ fn classify<'py>(
         )));
     }
     let (f, fit) = dy::classify(&q, rtol);
-    let d = PyDict::new(py);
-    d.set_item("center", fit.center)?;
-    d.set_item("spread", fit.spread)?;
-    d.set_item("collinearity", fit.collinearity)?;
-    d.set_item("ratio", fit.ratio)?;
-    d.set_item("ratio_residual", fit.ratio_residual)?;
-    d.set_item("affine_trace", fit.affine_trace)?;
-    d.set_item("affine_residual", fit.affine_residual)?;
-    d.set_item("spiral_recurrence", fit.spiral_recurrence)?;
-    d.set_item("spiral_residual", fit.spiral_residual)?;
-    Ok((f.as_str(), d))
+    Ok((f.as_str(), fit_dict(py, &fit)?))
 }
 
 /// Φ1 = 1 (discrete) or Φ1 = 0 (continuous).
@@ -444,11 +422,7 @@ fn evolve_about_beacon<'py>(
     time: &str,
 ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
     let o = op_of(op)?;
-    let tm = time_arg(time)?;
-    let t = match tm {
-        Time::Discrete => discrete_t(t)? as f64,
-        Time::Continuous => real_t(t, "t")?,
-    };
+    let (tm, t) = time_and_t(time, t)?;
     per_row(py, &o, p0, "p0", |p| {
         dy::evolve_about_beacon(&o, p, beacon, t, tm)
     })
@@ -570,11 +544,7 @@ impl PyPlanar {
         t: &Bound<'py, PyAny>,
         time: &str,
     ) -> PyResult<Bound<'py, PyArray1<C>>> {
-        let tm = time_arg(time)?;
-        let t = match tm {
-            Time::Discrete => discrete_t(t)? as f64,
-            Time::Continuous => real_t(t, "t")?,
-        };
+        let (tm, t) = time_and_t(time, t)?;
         let p = super::operator::vector_arg(py, p0, "p0")?;
         let r = self.inner.evolve(&p, t, tm).map_err(|e| to_pyerr(py, e))?;
         Ok(PyArray1::from_vec(py, r))
@@ -632,7 +602,7 @@ impl PyPlanar {
         d.set_item("rate_x", rx)?;
         d.set_item("rate_y", ry)?;
         d.set_item("configuration", PyArray1::from_vec(py, q))?;
-        d.set_item("collinearity", fit.collinearity)?;
+        d.set_item("fit", fit_dict(py, &fit)?)?;
         Ok(d)
     }
 }

@@ -8,7 +8,7 @@
 //! smaller products releasing and re-taking it costs more than the product).
 
 use crate::error::Error;
-use crate::operator::LambdaCirculant;
+use crate::operator::{LambdaCirculant, Op};
 use crate::solve::{Singular, SolveOptions};
 use num_complex::Complex64;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -114,8 +114,8 @@ pub(crate) fn vector_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> 
     Ok(a.as_slice()?.to_vec())
 }
 
-/// Output array of shape `shape` filled by `f(input, output)` with the GIL released for
-/// large work.
+/// A new array of x's shape filled by `f(input, output)`, with the GIL released for large
+/// work; see [`map_last_axis_out`].
 pub(crate) fn map_last_axis<'py, F>(
     py: Python<'py>,
     x: &PyReadonlyArrayDyn<'py, C>,
@@ -126,7 +126,24 @@ pub(crate) fn map_last_axis<'py, F>(
 where
     F: FnOnce(&[C], &mut [C]) -> Result<(), Error> + Send,
 {
-    let shape = x.shape().to_vec();
+    map_last_axis_out(py, x, n, what, None, f)
+}
+
+/// `f(input, output)` over x of shape (..., n), into the caller's `out` when given (a
+/// C-contiguous, writeable complex128 array of x's shape that does not share memory with x)
+/// or into a new array. The GIL is released when the work reaches [`DETACH_MIN`] points.
+pub(crate) fn map_last_axis_out<'py, F>(
+    py: Python<'py>,
+    x: &PyReadonlyArrayDyn<'py, C>,
+    n: usize,
+    what: &str,
+    out: Option<&Bound<'py, PyAny>>,
+    f: F,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>>
+where
+    F: FnOnce(&[C], &mut [C]) -> Result<(), Error> + Send,
+{
+    let shape = x.shape();
     match shape.last() {
         None => {
             return Err(PyValueError::new_err(format!(
@@ -140,10 +157,30 @@ where
         }
         _ => {}
     }
-    let xs = x.as_slice()?;
-    let out = unsafe { PyArrayDyn::<C>::new(py, shape.as_slice(), false) };
+    let arr = match out.filter(|o| !o.is_none()) {
+        None => unsafe { PyArrayDyn::<C>::new(py, shape, false) },
+        Some(o) => {
+            let arr = o.cast::<PyArrayDyn<C>>().map_err(|_| {
+                PyTypeError::new_err("out must be a numpy array of dtype complex128")
+            })?;
+            if arr.shape() != shape {
+                return Err(PyValueError::new_err(format!(
+                    "out has shape {:?}, but the result has shape {shape:?}",
+                    arr.shape()
+                )));
+            }
+            if !arr.is_c_contiguous() {
+                return Err(PyValueError::new_err("out must be C-contiguous"));
+            }
+            arr.clone()
+        }
+    };
     {
-        let ys = unsafe { out.as_slice_mut()? };
+        let mut w = arr.try_readwrite().map_err(|_| {
+            PyValueError::new_err("out must be writeable and must not share memory with the input")
+        })?;
+        let xs = x.as_slice()?;
+        let ys = w.as_slice_mut()?;
         let r = if xs.len() >= DETACH_MIN {
             py.detach(|| f(xs, ys))
         } else {
@@ -151,54 +188,7 @@ where
         };
         r.map_err(|e| to_pyerr(py, e))?;
     }
-    Ok(out)
-}
-
-/// As [`map_last_axis`], writing into a caller's `out` array when given (which must be a
-/// C-contiguous, writeable complex128 array of x's shape that does not share memory with x).
-pub(crate) fn map_last_axis_out<'py, F>(
-    py: Python<'py>,
-    x: &PyReadonlyArrayDyn<'py, C>,
-    n: usize,
-    what: &str,
-    out: Option<&Bound<'py, PyAny>>,
-    f: F,
-) -> PyResult<Bound<'py, PyArrayDyn<C>>>
-where
-    F: FnOnce(&[C], &mut [C]) -> Result<(), Error> + Send,
-{
-    let Some(out) = out.filter(|o| !o.is_none()) else {
-        return map_last_axis(py, x, n, what, f);
-    };
-    let arr = out
-        .cast::<PyArrayDyn<C>>()
-        .map_err(|_| PyTypeError::new_err("out must be a numpy array of dtype complex128"))?;
-    if arr.shape() != x.shape() {
-        return Err(PyValueError::new_err(format!(
-            "out has shape {:?}, but the result has shape {:?}",
-            arr.shape(),
-            x.shape()
-        )));
-    }
-    if !arr.is_c_contiguous() {
-        return Err(PyValueError::new_err("out must be C-contiguous"));
-    }
-    if x.shape().last() != Some(&n) {
-        return map_last_axis(py, x, n, what, f);
-    }
-    let mut w = arr.try_readwrite().map_err(|_| {
-        PyValueError::new_err("out must be writeable and must not share memory with the input")
-    })?;
-    let xs = x.as_slice()?;
-    let ys = w.as_slice_mut()?;
-    let r = if xs.len() >= DETACH_MIN {
-        py.detach(|| f(xs, ys))
-    } else {
-        f(xs, ys)
-    };
-    r.map_err(|e| to_pyerr(py, e))?;
-    drop(w);
-    Ok(arr.clone())
+    Ok(arr)
 }
 
 /// λ-circulant matrix Φ: first row m, each later row shifted right, wrapped entries × λ.
@@ -215,6 +205,19 @@ impl PyLambdaCirculant {
         Self {
             inner: Arc::new(op),
         }
+    }
+
+    /// Φx, Φᵀx or Φᴴx along the last axis of x.
+    fn product<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+        which: Op,
+    ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+        let xa = complex_array(py, x, "x")?;
+        let op = &*self.inner;
+        map_last_axis_out(py, &xa, op.n(), "x", out, |x, y| op.batch(x, y, which))
     }
 
     fn other_op(other: &Bound<'_, PyAny>) -> Option<Arc<LambdaCirculant>> {
@@ -368,12 +371,10 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        let xa = complex_array(py, x, "x")?;
-        let op = &*self.inner;
-        map_last_axis_out(py, &xa, op.n(), "x", out, |x, y| op.apply_batch_into(x, y))
+        self.product(py, x, out, Op::N)
     }
 
-    /// Φᴴx (the adjoint) along the last axis of x.
+    /// Φᴴx (the adjoint) along the last axis of x (`out` as for `matvec`).
     #[pyo3(signature = (x, out = None))]
     fn rmatvec<'py>(
         &self,
@@ -381,14 +382,10 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        let xa = complex_array(py, x, "x")?;
-        let op = &*self.inner;
-        map_last_axis_out(py, &xa, op.n(), "x", out, |x, y| {
-            op.apply_adjoint_batch_into(x, y)
-        })
+        self.product(py, x, out, Op::H)
     }
 
-    /// Φᵀx along the last axis of x.
+    /// Φᵀx along the last axis of x (`out` as for `matvec`).
     #[pyo3(signature = (x, out = None))]
     fn tmatvec<'py>(
         &self,
@@ -396,11 +393,7 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        let xa = complex_array(py, x, "x")?;
-        let op = &*self.inner;
-        map_last_axis_out(py, &xa, op.n(), "x", out, |x, y| {
-            op.apply_transpose_batch_into(x, y)
-        })
+        self.product(py, x, out, Op::T)
     }
 
     /// Φ(matrix) when other is an array (…, N); the product in the algebra when other is a

@@ -132,10 +132,10 @@ def test_bad_inputs_raise(p0):
         lc.evolve(op, p0[:5], 3)
     with pytest.raises(ValueError):
         lc.evolve(op, np.r_[p0[:6], np.nan], 3)
-    sing = lc.presets.darboux(7, -1)  # μ_l = (1 + z_l)/2 vanishes at z_l = −1
-    if np.min(np.abs(sing.eigenvalues())) < 1e-14:
-        with pytest.raises(ValueError):
-            lc.evolve(sing, p0, -2)
+    sing = lc.presets.darboux(7, -1)  # μ_4 = (1 + z_4)/2 = 0 since z_4 = −1
+    assert np.min(np.abs(sing.eigenvalues())) < 1e-14
+    with pytest.raises(ValueError):
+        lc.evolve(sing, p0, -2)
     with pytest.raises(ValueError):
         lc.asymptotics(lc.presets.darboux(7, 0), "discrete")
     with pytest.raises(ValueError):
