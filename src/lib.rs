@@ -51,6 +51,7 @@ pub mod dynamics;
 pub mod error;
 mod fft;
 pub mod operator;
+mod pointwise;
 pub mod presets;
 pub mod solve;
 pub mod spectrum;

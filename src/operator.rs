@@ -36,25 +36,35 @@
 //! persymmetric, Φᵀ = JΦJ with J the reversal, and Φᴴ = J·conj(Φ·conj(J·)).
 //!
 //! # Performance
-//! The passes around the FFTs are fused: D⁻¹ and the finiteness check of x into the copy-in,
-//! μ/N into one pass, D into the copy-out; all are AVX2/FMA-vectorised when the CPU has them
-//! (portable loops otherwise), and D, D⁻¹ are two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod
-//! B]) for N > 4096, so no N-long table is streamed. For λ = 1 a copy plus in-place FFTs is
-//! used rather than rustfft's immutable FFT (1.04× vs 1.12× of an in-place pair at N = 2^16).
-//! Measured (one thread, interleaved with the floor, 2-core EPYC, noisy): the λ = 1 kernel
-//! costs 1.01–1.14× a bare rustfft forward + inverse pair of length N for 2^12 ≤ N ≤ 2^20,
-//! λ = −1 1.17–1.28×, the split robust kernel 2.2–2.5× (`benches/apply.rs`).
+//! Every FFT kernel is one or two *spectral products* S_out ⊙ F_τ(w ⊙ F_σ(S_in ⊙ x))
+//! (`src/fft/product.rs`), so Φx, Φᵀx and Φᴴx of every kernel run through one implementation
+//! of the passes around the two rustfft plans. Those passes are fused: D⁻¹ and the finiteness
+//! check of x into the copy-in, μ/N into one pass, D into the copy-out; all are
+//! AVX2/FMA-vectorised when the CPU has them (portable loops otherwise), and D, D⁻¹ are
+//! two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod B]) for N > 4096. A copy plus in-place FFTs
+//! is used rather than rustfft's immutable FFT (1.04× vs 1.12× of an in-place pair at
+//! N = 2^16). Measured (one thread, 2-core EPYC, `benches/apply.rs`): the λ = 1 kernel costs
+//! 1.01–1.18× a bare rustfft forward + inverse pair of length N for 2^12 ≤ N ≤ 2^20, λ = −1
+//! 1.17–1.30×, the split robust kernel 2.2–2.6×.
+//!
+//! A four-step (Bailey) factorisation of each transform into length-√N rustfft transforms,
+//! with the transpose left out and D, μ and the twiddles folded into three passes, was built
+//! and measured: its transforms alone cost 0.82× the pair at N = 2^16, but the two
+//! column-tile passes cost ≈ 190 µs each (strided L3 traffic) and the product came to 1.43×
+//! the pair (1.2× at 2^20), so it was not kept.
 //! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
 //! cache, with a mutex-guarded overflow list for concurrent products.
 
 use crate::error::{check_finite, Error, Result};
+use crate::fft::product::{Dest, Scaling, SpectralProduct};
 use crate::fft::{is_smooth, next_smooth, plan};
+use crate::pointwise as pw;
 use crate::spectrum;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
-use rustfft::{Fft, FftDirection};
+use rustfft::FftDirection;
 use std::sync::atomic::{AtomicPtr, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 type C = Complex64;
 
@@ -90,38 +100,27 @@ pub(crate) enum Op {
 #[derive(Clone)]
 enum Kernel {
     Direct,
-    Diagonal {
-        /// D = diag(γ^k) and D⁻¹, or `None` when λ = 1 (D = I).
-        d: Option<Twiddle>,
-        /// μ_l / N in the order the backward FFT produces (the paper's order).
-        w: Vec<C>,
-        fwd: Arc<dyn Fft<f64>>,
-        bwd: Arc<dyn Fft<f64>>,
-    },
+    /// Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)): one spectral product with S_in = D⁻¹, S_out = D (none when
+    /// λ = 1), w = μ/N in the order the backward FFT produces (the paper's order).
+    Diagonal(SpectralProduct),
     /// [`Method::Convolution`] for 7-smooth N: the length-2N correlation split into its even
     /// and odd frequencies, i.e. Φ = C(a) + S(b), a circulant plus a skew-circulant with first
     /// rows a_k = (1+λ)/2·m_k and b_k = (1−λ)/2·m_k for k ≥ 1 (a_k + b_k = m_k above the
-    /// diagonal, a_k − b_k = λm_k below it) and a_0 = b_0 = m_0/2. Each part is diagonalised by a unitary scaling (D = I for C, diag of
-    /// e^{iπk/N} for S), so no error is amplified, and all four FFTs have length N.
+    /// diagonal, a_k − b_k = λm_k below it) and a_0 = b_0 = m_0/2. Each part is diagonalised
+    /// by a unitary scaling (D = I for C, D = diag(e^{iπk/N}) for S), so no error is
+    /// amplified, and all four FFTs have length N.
     Split {
-        /// diag(e^{iπk/N}) of the skew-circulant part.
-        d: Twiddle,
-        /// eigenvalues of C(a) / N.
-        wa: Vec<C>,
-        /// eigenvalues of S(b) / N.
-        wb: Vec<C>,
-        fwd: Arc<dyn Fft<f64>>,
-        bwd: Arc<dyn Fft<f64>>,
+        /// F(eig(C(a))/N ⊙ F⁻¹x).
+        circ: SpectralProduct,
+        /// D·F(eig(S(b))/N ⊙ F⁻¹(D⁻¹x)).
+        skew: SpectralProduct,
     },
     /// The zero-padded convolution of 7-smooth length L ≥ 2N−1 with the whole Toeplitz
-    /// symbol (N not 7-smooth).
+    /// symbol (N not 7-smooth): w = FFT(h)/L with h_0 = m_0, h_{L−d} = m_d (the diagonals
+    /// above), h_d = λ·m_{N−d} (below), 0 < d < N.
     Convolution {
         len: usize,
-        /// FFT of the Toeplitz symbol as a cyclic kernel, divided by L: h[0] = m_0,
-        /// h[L−d] = m_d (the diagonals above), h[d] = λ·m_{N−d} (below), 0 < d < N.
-        hhat: Vec<C>,
-        fwd: Arc<dyn Fft<f64>>,
-        bwd: Arc<dyn Fft<f64>>,
+        product: SpectralProduct,
     },
 }
 
@@ -194,14 +193,15 @@ impl LambdaCirculant {
         let kernel = match method {
             Method::Direct => Kernel::Direct,
             Method::Diagonal => {
-                let one = lambda == C::new(1.0, 0.0);
                 let nf = n as f64;
-                Kernel::Diagonal {
-                    d: (!one).then(|| Twiddle::new(lambda, n)),
-                    w: mu.iter().map(|z| z / nf).collect(),
-                    fwd: plan(n, FftDirection::Forward),
-                    bwd: plan(n, FftDirection::Inverse),
-                }
+                let (ln_mod, arg) = (lambda.norm().ln() / nf, lambda.arg() / nf);
+                let one = lambda == C::new(1.0, 0.0);
+                Kernel::Diagonal(SpectralProduct::new(
+                    mu.iter().map(|z| z / nf).collect(),
+                    FftDirection::Inverse,
+                    (!one).then(|| Scaling::new(-ln_mod, -arg, n)),
+                    (!one).then(|| Scaling::new(ln_mod, arg, n)),
+                ))
             }
             Method::Convolution if is_smooth(n) => {
                 let one = C::new(1.0, 0.0);
@@ -217,12 +217,23 @@ impl LambdaCirculant {
                     e.iter_mut().for_each(|z| *z /= nf);
                     e
                 };
+                // C::new(-1.0, 0.0), not -one (whose −0.0 imaginary part has arg −π): the
+                // eigenvalues and the scaling must use the same root γ = e^{iπ/N}.
+                let minus_one = C::new(-1.0, 0.0);
+                let half_turn = minus_one.arg() / nf;
                 Kernel::Split {
-                    d: Twiddle::new(-one, n),
-                    wa: part((one + lambda) * 0.5, one),
-                    wb: part((one - lambda) * 0.5, -one),
-                    fwd: plan(n, FftDirection::Forward),
-                    bwd: plan(n, FftDirection::Inverse),
+                    circ: SpectralProduct::new(
+                        part((one + lambda) * 0.5, one),
+                        FftDirection::Inverse,
+                        None,
+                        None,
+                    ),
+                    skew: SpectralProduct::new(
+                        part((one - lambda) * 0.5, minus_one),
+                        FftDirection::Inverse,
+                        Some(Scaling::new(0.0, -half_turn, n)),
+                        Some(Scaling::new(0.0, half_turn, n)),
+                    ),
                 }
             }
             Method::Convolution => {
@@ -233,15 +244,12 @@ impl LambdaCirculant {
                     h[len - i] = first_row[i];
                     h[i] = lambda * first_row[n - i];
                 }
-                let fwd = plan(len, FftDirection::Forward);
-                fwd.process(&mut h);
+                plan(len, FftDirection::Forward).process(&mut h);
                 let lf = len as f64;
                 h.iter_mut().for_each(|z| *z /= lf);
                 Kernel::Convolution {
                     len,
-                    hhat: h,
-                    fwd,
-                    bwd: plan(len, FftDirection::Inverse),
+                    product: SpectralProduct::new(h, FftDirection::Forward, None, None),
                 }
             }
         };
@@ -387,22 +395,13 @@ impl LambdaCirculant {
 
     /// Length of the scratch buffer [`apply_with_scratch`](Self::apply_with_scratch) needs.
     pub fn scratch_len(&self) -> usize {
+        // The first N hold the reversed/conjugated input of Φᵀx and Φᴴx.
+        let n = self.n();
         match &self.kernel {
             Kernel::Direct => 0,
-            Kernel::Diagonal { fwd, bwd, .. } => fwd
-                .get_inplace_scratch_len()
-                .max(bwd.get_inplace_scratch_len()),
-            Kernel::Split { fwd, bwd, .. } => {
-                self.n()
-                    + fwd
-                        .get_inplace_scratch_len()
-                        .max(bwd.get_inplace_scratch_len())
-            }
-            Kernel::Convolution { len, fwd, bwd, .. } => {
-                len + fwd
-                    .get_inplace_scratch_len()
-                    .max(bwd.get_inplace_scratch_len())
-            }
+            Kernel::Diagonal(p) => n + p.scratch_len(),
+            Kernel::Split { circ, skew } => 2 * n + circ.scratch_len().max(skew.scratch_len()),
+            Kernel::Convolution { len, product } => n + len + product.scratch_len(),
         }
     }
 
@@ -553,81 +552,50 @@ impl LambdaCirculant {
     /// check of `x` is fused into the first pass over the data: the return value is `false`
     /// when every x_k is finite, and `true` when some x_k *may* not be (the caller then runs
     /// [`check_finite`] to decide and to report the index).
+    ///
+    /// Φᵀ = JΦJ and Φᴴ = J·conj(Φ·conj(J·)) (J the reversal): the input is reversed (and
+    /// conjugated) into the first N of `scratch`, Φ is applied, and the map is undone on y.
     fn kernel_apply(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) -> bool {
-        match (&self.kernel, op) {
-            (Kernel::Diagonal { d, w, fwd, bwd }, Op::N) => match d {
-                Some(d) => {
-                    let suspect = d.mul_inv_to(y, x);
-                    bwd.process_with_scratch(y, scratch);
-                    pw::mul_assign(y, w);
-                    fwd.process_with_scratch(y, scratch);
-                    d.mul_assign(y);
-                    suspect
-                }
-                None => {
-                    // A copy and an in-place FFT beat rustfft's immutable (x → y) FFT: measured
-                    // 1.04× vs 1.12× of an in-place pair at N = 2^16.
-                    let suspect = pw::copy_to(y, x);
-                    bwd.process_with_scratch(y, scratch);
-                    pw::mul_assign(y, w);
-                    fwd.process_with_scratch(y, scratch);
-                    suspect
-                }
-            },
-            (
-                Kernel::Split {
-                    d,
-                    wa,
-                    wb,
-                    fwd,
-                    bwd,
-                },
-                Op::N,
-            ) => {
+        let n = self.n();
+        if matches!(self.kernel, Kernel::Direct) {
+            let suspect = pw::any_nonfinite(x);
+            self.direct(x, y, op);
+            return suspect;
+        }
+        let (xin, rest) = scratch.split_at_mut(n);
+        if op == Op::N {
+            return self.kernel_n(x, y, rest);
+        }
+        let conj = op == Op::H;
+        for (d, s) in xin.iter_mut().zip(x.iter().rev()) {
+            *d = if conj { s.conj() } else { *s };
+        }
+        let suspect = self.kernel_n(xin, y, rest);
+        finish(y, true, conj);
+        suspect
+    }
+
+    /// y = Φx by the FFT kernels.
+    fn kernel_n(&self, x: &[C], y: &mut [C], scratch: &mut [C]) -> bool {
+        match &self.kernel {
+            Kernel::Direct => unreachable!("the direct kernel has no FFT form"),
+            Kernel::Diagonal(p) => p.apply(x, y, Dest::Work, scratch),
+            Kernel::Split { circ, skew } => {
                 let (t, s) = scratch.split_at_mut(self.n());
-                // Circulant part: y = F(wa ⊙ F⁻¹x).
-                let suspect = pw::copy_to(y, x);
-                bwd.process_with_scratch(y, s);
-                pw::mul_assign(y, wa);
-                fwd.process_with_scratch(y, s);
-                // Skew-circulant part: y += D·F(wb ⊙ F⁻¹(D⁻¹x)).
-                d.mul_inv_to(t, x);
-                bwd.process_with_scratch(t, s);
-                pw::mul_assign(t, wb);
-                fwd.process_with_scratch(t, s);
-                d.mul_add(y, t);
+                let suspect = circ.apply(x, y, Dest::Work, s);
+                skew.apply(x, t, Dest::Add(y), s);
                 suspect
             }
-            (
-                Kernel::Convolution {
-                    len,
-                    hhat,
-                    fwd,
-                    bwd,
-                },
-                Op::N,
-            ) => {
-                let (n, len) = (self.n(), *len);
-                let (buf, fs) = scratch.split_at_mut(len);
-                let suspect = pw::copy_to(&mut buf[..n], x);
-                buf[n..].fill(C::new(0.0, 0.0));
-                fwd.process_with_scratch(buf, fs);
-                pw::mul_assign(buf, hhat);
-                bwd.process_with_scratch(buf, fs);
-                // The kernel holds the whole Toeplitz symbol, so buf[j] = (Φx)_j.
-                y.copy_from_slice(&buf[..n]);
-                suspect
-            }
-            _ => {
-                let suspect = pw::any_nonfinite(x);
-                self.kernel_generic(x, y, scratch, op);
-                suspect
+            Kernel::Convolution { len, product } => {
+                // The kernel holds the whole Toeplitz symbol, so work[j] = (Φx)_j for j < N.
+                let (work, s) = scratch.split_at_mut(*len);
+                product.apply(x, work, Dest::Store(y), s)
             }
         }
     }
 
-    /// The kernels for every `op` (Φᵀ and Φᴴ, and Φ for N ≤ [`DIRECT_MAX`]).
-    fn kernel_generic(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) {
+    /// The O(N²) sum for Φ, Φᵀ or Φᴴ (N ≤ [`DIRECT_MAX`]).
+    fn direct(&self, x: &[C], y: &mut [C], op: Op) {
         let n = self.n();
         // Input index map and conjugation for Φᵀ = JΦJ and Φᴴ = J conj(Φ conj(J ·)).
         let rev = op != Op::N;
@@ -640,144 +608,29 @@ impl LambdaCirculant {
                 v
             }
         };
-        match &self.kernel {
-            Kernel::Direct => {
-                let m = &self.row;
-                let lam = self.lambda;
-                for j in 0..n {
-                    let mut up = C::new(0.0, 0.0);
-                    for k in j..n {
-                        up += m[k - j] * load(k);
-                    }
-                    let mut lo = C::new(0.0, 0.0);
-                    for k in 0..j {
-                        lo += m[n + k - j] * load(k);
-                    }
-                    store(y, j, up + lam * lo, rev, conj);
-                }
+        let m = &self.row;
+        let lam = self.lambda;
+        for j in 0..n {
+            let mut up = C::new(0.0, 0.0);
+            for k in j..n {
+                up += m[k - j] * load(k);
             }
-            Kernel::Diagonal { d, w, fwd, bwd } => {
-                (0..n).for_each(|k| y[k] = load(k));
-                if let Some(d) = d {
-                    d.mul_inv_assign(y);
-                }
-                bwd.process_with_scratch(y, scratch);
-                pw::mul_assign(y, w);
-                fwd.process_with_scratch(y, scratch);
-                if let Some(d) = d {
-                    d.mul_assign(y);
-                }
-                finish(y, rev, conj);
+            let mut lo = C::new(0.0, 0.0);
+            for k in 0..j {
+                lo += m[n + k - j] * load(k);
             }
-            Kernel::Split {
-                d,
-                wa,
-                wb,
-                fwd,
-                bwd,
-            } => {
-                let (t, s) = scratch.split_at_mut(n);
-                (0..n).for_each(|k| t[k] = load(k));
-                y.copy_from_slice(t);
-                bwd.process_with_scratch(y, s);
-                pw::mul_assign(y, wa);
-                fwd.process_with_scratch(y, s);
-                d.mul_inv_assign(t);
-                bwd.process_with_scratch(t, s);
-                pw::mul_assign(t, wb);
-                fwd.process_with_scratch(t, s);
-                d.mul_add(y, t);
-                finish(y, rev, conj);
-            }
-            Kernel::Convolution {
-                len,
-                hhat,
-                fwd,
-                bwd,
-            } => {
-                let len = *len;
-                let (buf, fs) = scratch.split_at_mut(len);
-                (0..n).for_each(|k| buf[k] = load(k));
-                buf[n..].fill(C::new(0.0, 0.0));
-                fwd.process_with_scratch(buf, fs);
-                pw::mul_assign(buf, hhat);
-                bwd.process_with_scratch(buf, fs);
-                // The kernel holds the whole Toeplitz symbol, so buf[j] = (Φx)_j.
-                for (j, &v) in buf[..n].iter().enumerate() {
-                    store(y, j, v, rev, conj);
-                }
-            }
+            store(y, j, up + lam * lo, rev, conj);
         }
     }
 }
 
-/// Undo the input map of [`LambdaCirculant::kernel_generic`] on a result computed in place.
+/// Undo the input map of [`LambdaCirculant::kernel_apply`] (reversal, conjugation) on y.
 fn finish(y: &mut [C], rev: bool, conj: bool) {
     if rev {
         y.reverse();
     }
     if conj {
         y.iter_mut().for_each(|z| *z = z.conj());
-    }
-}
-
-/// D = diag(γ^k) and D⁻¹ = diag(γ^{−k}) (k < N) as two-level tables,
-/// γ^{±k} = hi[k / B]·lo[k mod B] with B a power of two near √N. Each table entry is formed
-/// directly from ln|λ| and arg λ (as [`spectrum::root_powers`] does), so γ^{±k} carries a
-/// relative error of a few ε; the tables take O(√N) memory and stay in L1/L2, which saves
-/// the pass over an N-long table that a full D would cost.
-#[derive(Clone)]
-struct Twiddle {
-    shift: u32,
-    hi: Vec<C>,
-    lo: Vec<C>,
-    hi_inv: Vec<C>,
-    lo_inv: Vec<C>,
-}
-
-impl Twiddle {
-    fn new(lambda: C, n: usize) -> Self {
-        // One block (a full table) while it fits in L1/L2; beyond, 2048 ≤ B ≈ √N.
-        let block = if n <= 4096 {
-            n.next_power_of_two().max(2)
-        } else {
-            ((n as f64).sqrt() as usize).next_power_of_two().max(2048)
-        };
-        let shift = block.trailing_zeros();
-        let nf = n as f64;
-        let (ln_abs, arg) = (lambda.norm().ln(), lambda.arg());
-        let pow = |k: usize, sign: f64| {
-            let t = sign * k as f64 / nf;
-            C::from_polar((t * ln_abs).exp(), t * arg)
-        };
-        let blocks = n.div_ceil(block);
-        Self {
-            shift,
-            hi: (0..blocks).map(|a| pow(a * block, 1.0)).collect(),
-            lo: (0..block).map(|b| pow(b, 1.0)).collect(),
-            hi_inv: (0..blocks).map(|a| pow(a * block, -1.0)).collect(),
-            lo_inv: (0..block).map(|b| pow(b, -1.0)).collect(),
-        }
-    }
-
-    /// dst = D⁻¹src; whether some src_k may be non-finite.
-    fn mul_inv_to(&self, dst: &mut [C], src: &[C]) -> bool {
-        pw::tw_mul_to(dst, src, &self.hi_inv, &self.lo_inv, self.shift)
-    }
-
-    /// y = D⁻¹y.
-    fn mul_inv_assign(&self, y: &mut [C]) {
-        pw::tw_mul_assign(y, &self.hi_inv, &self.lo_inv, self.shift)
-    }
-
-    /// y = Dy.
-    fn mul_assign(&self, y: &mut [C]) {
-        pw::tw_mul_assign(y, &self.hi, &self.lo, self.shift)
-    }
-
-    /// y += Dt.
-    fn mul_add(&self, y: &mut [C], t: &[C]) {
-        pw::tw_mul_add(y, t, &self.hi, &self.lo, self.shift)
     }
 }
 
@@ -849,413 +702,6 @@ impl Drop for ScratchCache {
         if !p.is_null() {
             // SAFETY: as in `take`; `&mut self` means no other thread can see the slot.
             drop(unsafe { Box::from_raw(p) });
-        }
-    }
-}
-
-/// Pointwise passes over complex vectors, vectorised with AVX2 + FMA when the CPU has them
-/// (the `avx` functions are called only after `is_x86_feature_detected!`), with portable
-/// fallbacks. The `bool` results flag a possibly non-finite input: each pass accumulates
-/// a_k·0, which is 0 for finite a_k and NaN for ±∞/NaN.
-mod pw {
-    use super::C;
-
-    #[inline]
-    fn simd() -> bool {
-        #[cfg(target_arch = "x86_64")]
-        {
-            std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            false
-        }
-    }
-
-    /// dst = a ⊙ b; whether some a_k may be non-finite.
-    pub(super) fn mul_to(dst: &mut [C], a: &[C], b: &[C]) -> bool {
-        assert!(a.len() == dst.len() && b.len() >= dst.len());
-        #[cfg(target_arch = "x86_64")]
-        if simd() {
-            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-            return unsafe { avx::mul_to(dst, a, b) };
-        }
-        let mut acc = 0.0;
-        for ((d, a), b) in dst.iter_mut().zip(a).zip(b) {
-            acc += a.re * 0.0 + a.im * 0.0;
-            *d = a * b;
-        }
-        acc.is_nan()
-    }
-
-    /// y ⊙= w; whether some y_k (before) may be non-finite.
-    pub(super) fn mul_assign(y: &mut [C], w: &[C]) -> bool {
-        assert!(w.len() >= y.len());
-        #[cfg(target_arch = "x86_64")]
-        if simd() {
-            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-            return unsafe { avx::mul_assign(y, w) };
-        }
-        let mut acc = 0.0;
-        for (y, w) in y.iter_mut().zip(w) {
-            acc += y.re * 0.0 + y.im * 0.0;
-            *y *= w;
-        }
-        acc.is_nan()
-    }
-
-    /// y += t ⊙ w.
-    pub(super) fn mul_add(y: &mut [C], t: &[C], w: &[C]) {
-        assert!(t.len() == y.len() && w.len() >= y.len());
-        #[cfg(target_arch = "x86_64")]
-        if simd() {
-            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-            return unsafe { avx::mul_add(y, t, w) };
-        }
-        for ((y, t), w) in y.iter_mut().zip(t).zip(w) {
-            *y += t * w;
-        }
-    }
-
-    /// dst = src; whether some src_k may be non-finite.
-    pub(super) fn copy_to(dst: &mut [C], src: &[C]) -> bool {
-        assert!(dst.len() == src.len());
-        #[cfg(target_arch = "x86_64")]
-        if simd() {
-            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-            return unsafe { avx::copy_to(dst, src) };
-        }
-        dst.copy_from_slice(src);
-        any_nonfinite(src)
-    }
-
-    /// Whether some a_k may be non-finite.
-    pub(super) fn any_nonfinite(a: &[C]) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if simd() {
-            // SAFETY: AVX2 and FMA were detected.
-            return unsafe { avx::any_nonfinite(a) };
-        }
-        let mut acc = 0.0;
-        for a in a {
-            acc += a.re * 0.0 + a.im * 0.0;
-        }
-        acc.is_nan()
-    }
-
-    /// dst_k = src_k·hi[k >> shift]·lo[k mod 2^shift]; whether some src_k may be non-finite.
-    pub(super) fn tw_mul_to(dst: &mut [C], src: &[C], hi: &[C], lo: &[C], shift: u32) -> bool {
-        let b = 1usize << shift;
-        assert!(src.len() == dst.len() && lo.len() == b && hi.len() * b >= dst.len());
-        if hi.len() == 1 {
-            return mul_to(dst, src, lo); // hi[0] = γ⁰ = 1 exactly
-        }
-        #[cfg(target_arch = "x86_64")]
-        if simd() {
-            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-            return unsafe { avx::tw_mul_to(dst, src, hi, lo, shift) };
-        }
-        let mut acc = 0.0;
-        for ((dc, sc), h) in dst.chunks_mut(b).zip(src.chunks(b)).zip(hi) {
-            for ((d, s), l) in dc.iter_mut().zip(sc).zip(lo) {
-                acc += s.re * 0.0 + s.im * 0.0;
-                *d = s * (h * l);
-            }
-        }
-        acc.is_nan()
-    }
-
-    /// y_k ·= hi[k >> shift]·lo[k mod 2^shift].
-    pub(super) fn tw_mul_assign(y: &mut [C], hi: &[C], lo: &[C], shift: u32) {
-        let b = 1usize << shift;
-        assert!(lo.len() == b && hi.len() * b >= y.len());
-        if hi.len() == 1 {
-            mul_assign(y, lo);
-            return;
-        }
-        #[cfg(target_arch = "x86_64")]
-        if simd() {
-            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-            return unsafe { avx::tw_mul_assign(y, hi, lo, shift) };
-        }
-        for (yc, h) in y.chunks_mut(b).zip(hi) {
-            for (y, l) in yc.iter_mut().zip(lo) {
-                *y *= h * l;
-            }
-        }
-    }
-
-    /// y_k += t_k·hi[k >> shift]·lo[k mod 2^shift].
-    pub(super) fn tw_mul_add(y: &mut [C], t: &[C], hi: &[C], lo: &[C], shift: u32) {
-        let b = 1usize << shift;
-        assert!(t.len() == y.len() && lo.len() == b && hi.len() * b >= y.len());
-        if hi.len() == 1 {
-            mul_add(y, t, lo);
-            return;
-        }
-        #[cfg(target_arch = "x86_64")]
-        if simd() {
-            // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-            return unsafe { avx::tw_mul_add(y, t, hi, lo, shift) };
-        }
-        for ((yc, tc), h) in y.chunks_mut(b).zip(t.chunks(b)).zip(hi) {
-            for ((y, t), l) in yc.iter_mut().zip(tc).zip(lo) {
-                *y += t * (h * l);
-            }
-        }
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    mod avx {
-        use super::C;
-        use std::arch::x86_64::*;
-
-        /// Two complex products (a0·b0, a1·b1) of interleaved (re, im) pairs.
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn cmul(a: __m256d, b: __m256d) -> __m256d {
-            let ar = _mm256_movedup_pd(a); // (a.re, a.re)
-            let ai = _mm256_permute_pd(a, 0b1111); // (a.im, a.im)
-            let bs = _mm256_permute_pd(b, 0b0101); // (b.im, b.re)
-            _mm256_fmaddsub_pd(ar, b, _mm256_mul_pd(ai, bs))
-        }
-
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn load(p: *const C) -> __m256d {
-            _mm256_loadu_pd(p as *const f64)
-        }
-
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn store(p: *mut C, v: __m256d) {
-            _mm256_storeu_pd(p as *mut f64, v)
-        }
-
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn is_nan(acc: __m256d) -> bool {
-            _mm256_movemask_pd(_mm256_cmp_pd(acc, acc, _CMP_UNORD_Q)) != 0
-        }
-
-        /// Caller: AVX2+FMA present, a.len() == dst.len() ≤ b.len().
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn mul_to(dst: &mut [C], a: &[C], b: &[C]) -> bool {
-            let n = dst.len();
-            let (pd, pa, pb) = (dst.as_mut_ptr(), a.as_ptr(), b.as_ptr());
-            let zero = _mm256_setzero_pd();
-            let (mut acc0, mut acc1) = (zero, zero);
-            let mut k = 0;
-            while k + 4 <= n {
-                let a0 = load(pa.add(k));
-                let a1 = load(pa.add(k + 2));
-                acc0 = _mm256_fmadd_pd(a0, zero, acc0);
-                acc1 = _mm256_fmadd_pd(a1, zero, acc1);
-                store(pd.add(k), cmul(a0, load(pb.add(k))));
-                store(pd.add(k + 2), cmul(a1, load(pb.add(k + 2))));
-                k += 4;
-            }
-            let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
-            while k < n {
-                let a = *pa.add(k);
-                bad |= !(a.re.is_finite() && a.im.is_finite());
-                *pd.add(k) = a * *pb.add(k);
-                k += 1;
-            }
-            bad
-        }
-
-        /// Caller: AVX2+FMA present, y.len() ≤ w.len().
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn mul_assign(y: &mut [C], w: &[C]) -> bool {
-            let n = y.len();
-            let (py, pw) = (y.as_mut_ptr(), w.as_ptr());
-            let zero = _mm256_setzero_pd();
-            let (mut acc0, mut acc1) = (zero, zero);
-            let mut k = 0;
-            while k + 4 <= n {
-                let y0 = load(py.add(k));
-                let y1 = load(py.add(k + 2));
-                acc0 = _mm256_fmadd_pd(y0, zero, acc0);
-                acc1 = _mm256_fmadd_pd(y1, zero, acc1);
-                store(py.add(k), cmul(y0, load(pw.add(k))));
-                store(py.add(k + 2), cmul(y1, load(pw.add(k + 2))));
-                k += 4;
-            }
-            let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
-            while k < n {
-                let v = *py.add(k);
-                bad |= !(v.re.is_finite() && v.im.is_finite());
-                *py.add(k) = v * *pw.add(k);
-                k += 1;
-            }
-            bad
-        }
-
-        /// Caller: AVX2+FMA present, y.len() == t.len() ≤ w.len().
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn mul_add(y: &mut [C], t: &[C], w: &[C]) {
-            let n = y.len();
-            let (py, pt, pw) = (y.as_mut_ptr(), t.as_ptr(), w.as_ptr());
-            let mut k = 0;
-            while k + 2 <= n {
-                let p = py.add(k);
-                store(
-                    p,
-                    _mm256_add_pd(load(p), cmul(load(pt.add(k)), load(pw.add(k)))),
-                );
-                k += 2;
-            }
-            if k < n {
-                *py.add(k) += *pt.add(k) * *pw.add(k);
-            }
-        }
-
-        /// Caller: AVX2+FMA present, dst.len() == src.len().
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn copy_to(dst: &mut [C], src: &[C]) -> bool {
-            let n = dst.len();
-            let (pd, ps) = (dst.as_mut_ptr(), src.as_ptr());
-            let zero = _mm256_setzero_pd();
-            let (mut acc0, mut acc1) = (zero, zero);
-            let mut k = 0;
-            while k + 4 <= n {
-                let a0 = load(ps.add(k));
-                let a1 = load(ps.add(k + 2));
-                acc0 = _mm256_fmadd_pd(a0, zero, acc0);
-                acc1 = _mm256_fmadd_pd(a1, zero, acc1);
-                store(pd.add(k), a0);
-                store(pd.add(k + 2), a1);
-                k += 4;
-            }
-            let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
-            while k < n {
-                let v = *ps.add(k);
-                bad |= !(v.re.is_finite() && v.im.is_finite());
-                *pd.add(k) = v;
-                k += 1;
-            }
-            bad
-        }
-
-        /// Caller: AVX2+FMA present.
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn any_nonfinite(a: &[C]) -> bool {
-            let n = a.len();
-            let pa = a.as_ptr();
-            let zero = _mm256_setzero_pd();
-            let (mut acc0, mut acc1) = (zero, zero);
-            let mut k = 0;
-            while k + 4 <= n {
-                acc0 = _mm256_fmadd_pd(load(pa.add(k)), zero, acc0);
-                acc1 = _mm256_fmadd_pd(load(pa.add(k + 2)), zero, acc1);
-                k += 4;
-            }
-            let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
-            while k < n {
-                let v = *pa.add(k);
-                bad |= !(v.re.is_finite() && v.im.is_finite());
-                k += 1;
-            }
-            bad
-        }
-
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn splat(z: C) -> __m256d {
-            _mm256_setr_pd(z.re, z.im, z.re, z.im)
-        }
-
-        /// Caller: AVX2+FMA present, dst.len() == src.len() ≤ hi.len()·2^shift,
-        /// lo.len() == 2^shift ≥ 2.
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn tw_mul_to(
-            dst: &mut [C],
-            src: &[C],
-            hi: &[C],
-            lo: &[C],
-            shift: u32,
-        ) -> bool {
-            let (n, b) = (dst.len(), 1usize << shift);
-            let (pd, ps, pl) = (dst.as_mut_ptr(), src.as_ptr(), lo.as_ptr());
-            let zero = _mm256_setzero_pd();
-            let mut acc = zero;
-            let mut bad = false;
-            let mut k0 = 0;
-            for &h in hi {
-                if k0 >= n {
-                    break;
-                }
-                let hv = splat(h);
-                let m = b.min(n - k0);
-                let mut j = 0;
-                while j + 2 <= m {
-                    let s = load(ps.add(k0 + j));
-                    acc = _mm256_fmadd_pd(s, zero, acc);
-                    store(pd.add(k0 + j), cmul(s, cmul(hv, load(pl.add(j)))));
-                    j += 2;
-                }
-                if j < m {
-                    let s = *ps.add(k0 + j);
-                    bad |= !(s.re.is_finite() && s.im.is_finite());
-                    *pd.add(k0 + j) = s * (h * *pl.add(j));
-                }
-                k0 += b;
-            }
-            bad | is_nan(acc)
-        }
-
-        /// Caller: AVX2+FMA present, y.len() ≤ hi.len()·2^shift, lo.len() == 2^shift ≥ 2.
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn tw_mul_assign(y: &mut [C], hi: &[C], lo: &[C], shift: u32) {
-            let (n, b) = (y.len(), 1usize << shift);
-            let (py, pl) = (y.as_mut_ptr(), lo.as_ptr());
-            let mut k0 = 0;
-            for &h in hi {
-                if k0 >= n {
-                    break;
-                }
-                let hv = splat(h);
-                let m = b.min(n - k0);
-                let mut j = 0;
-                while j + 2 <= m {
-                    let p = py.add(k0 + j);
-                    store(p, cmul(load(p), cmul(hv, load(pl.add(j)))));
-                    j += 2;
-                }
-                if j < m {
-                    *py.add(k0 + j) *= h * *pl.add(j);
-                }
-                k0 += b;
-            }
-        }
-
-        /// Caller: AVX2+FMA present, y.len() == t.len() ≤ hi.len()·2^shift,
-        /// lo.len() == 2^shift ≥ 2.
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn tw_mul_add(y: &mut [C], t: &[C], hi: &[C], lo: &[C], shift: u32) {
-            let (n, b) = (y.len(), 1usize << shift);
-            let (py, pt, pl) = (y.as_mut_ptr(), t.as_ptr(), lo.as_ptr());
-            let mut k0 = 0;
-            for &h in hi {
-                if k0 >= n {
-                    break;
-                }
-                let hv = splat(h);
-                let m = b.min(n - k0);
-                let mut j = 0;
-                while j + 2 <= m {
-                    let p = py.add(k0 + j);
-                    let v = cmul(load(pt.add(k0 + j)), cmul(hv, load(pl.add(j))));
-                    store(p, _mm256_add_pd(load(p), v));
-                    j += 2;
-                }
-                if j < m {
-                    *py.add(k0 + j) += *pt.add(k0 + j) * (h * *pl.add(j));
-                }
-                k0 += b;
-            }
         }
     }
 }

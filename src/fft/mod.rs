@@ -1,6 +1,8 @@
 //! Shared FFT plans (rustfft), cached process-wide so that building many operators of one
 //! size (e.g. in the algebra or a λ-plane sweep) plans each length once.
 
+pub(crate) mod product;
+
 use rustfft::{Fft, FftDirection, FftPlanner};
 use std::sync::{Arc, Mutex, OnceLock};
 

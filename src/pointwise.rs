@@ -1,0 +1,394 @@
+//! Pointwise passes over complex vectors, vectorised with AVX2 + FMA when the CPU has them
+//! (the `avx` functions are called only after `is_x86_feature_detected!`), with portable
+//! fallbacks. The `bool` results flag a possibly non-finite input: each pass accumulates
+//! a_k·0, which is 0 for finite a_k and NaN for ±∞/NaN.
+
+use num_complex::Complex64 as C;
+
+#[inline]
+fn simd() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// dst = a ⊙ b; whether some a_k may be non-finite.
+pub(crate) fn mul_to(dst: &mut [C], a: &[C], b: &[C]) -> bool {
+    assert!(a.len() == dst.len() && b.len() >= dst.len());
+    #[cfg(target_arch = "x86_64")]
+    if simd() {
+        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+        return unsafe { avx::mul_to(dst, a, b) };
+    }
+    let mut acc = 0.0;
+    for ((d, a), b) in dst.iter_mut().zip(a).zip(b) {
+        acc += a.re * 0.0 + a.im * 0.0;
+        *d = a * b;
+    }
+    acc.is_nan()
+}
+
+/// y ⊙= w; whether some y_k (before) may be non-finite.
+pub(crate) fn mul_assign(y: &mut [C], w: &[C]) -> bool {
+    assert!(w.len() >= y.len());
+    #[cfg(target_arch = "x86_64")]
+    if simd() {
+        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+        return unsafe { avx::mul_assign(y, w) };
+    }
+    let mut acc = 0.0;
+    for (y, w) in y.iter_mut().zip(w) {
+        acc += y.re * 0.0 + y.im * 0.0;
+        *y *= w;
+    }
+    acc.is_nan()
+}
+
+/// y += t ⊙ w.
+pub(crate) fn mul_add(y: &mut [C], t: &[C], w: &[C]) {
+    assert!(t.len() == y.len() && w.len() >= y.len());
+    #[cfg(target_arch = "x86_64")]
+    if simd() {
+        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+        return unsafe { avx::mul_add(y, t, w) };
+    }
+    for ((y, t), w) in y.iter_mut().zip(t).zip(w) {
+        *y += t * w;
+    }
+}
+
+/// dst = src; whether some src_k may be non-finite.
+pub(crate) fn copy_to(dst: &mut [C], src: &[C]) -> bool {
+    assert!(dst.len() == src.len());
+    #[cfg(target_arch = "x86_64")]
+    if simd() {
+        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+        return unsafe { avx::copy_to(dst, src) };
+    }
+    dst.copy_from_slice(src);
+    any_nonfinite(src)
+}
+
+/// Whether some a_k may be non-finite.
+pub(crate) fn any_nonfinite(a: &[C]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if simd() {
+        // SAFETY: AVX2 and FMA were detected.
+        return unsafe { avx::any_nonfinite(a) };
+    }
+    let mut acc = 0.0;
+    for a in a {
+        acc += a.re * 0.0 + a.im * 0.0;
+    }
+    acc.is_nan()
+}
+
+/// dst_k = src_k·hi\[k >> shift\]·lo\[k mod 2^shift\]; whether some src_k may be non-finite.
+pub(crate) fn tw_mul_to(dst: &mut [C], src: &[C], hi: &[C], lo: &[C], shift: u32) -> bool {
+    let b = 1usize << shift;
+    assert!(src.len() == dst.len() && lo.len() == b && hi.len() * b >= dst.len());
+    if hi.len() == 1 {
+        return mul_to(dst, src, lo); // hi[0] = γ⁰ = 1 exactly
+    }
+    #[cfg(target_arch = "x86_64")]
+    if simd() {
+        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+        return unsafe { avx::tw_mul_to(dst, src, hi, lo, shift) };
+    }
+    let mut acc = 0.0;
+    for ((dc, sc), h) in dst.chunks_mut(b).zip(src.chunks(b)).zip(hi) {
+        for ((d, s), l) in dc.iter_mut().zip(sc).zip(lo) {
+            acc += s.re * 0.0 + s.im * 0.0;
+            *d = s * (h * l);
+        }
+    }
+    acc.is_nan()
+}
+
+/// y_k ·= hi\[k >> shift\]·lo\[k mod 2^shift\].
+pub(crate) fn tw_mul_assign(y: &mut [C], hi: &[C], lo: &[C], shift: u32) {
+    let b = 1usize << shift;
+    assert!(lo.len() == b && hi.len() * b >= y.len());
+    if hi.len() == 1 {
+        mul_assign(y, lo);
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if simd() {
+        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+        return unsafe { avx::tw_mul_assign(y, hi, lo, shift) };
+    }
+    for (yc, h) in y.chunks_mut(b).zip(hi) {
+        for (y, l) in yc.iter_mut().zip(lo) {
+            *y *= h * l;
+        }
+    }
+}
+
+/// y_k += t_k·hi\[k >> shift\]·lo\[k mod 2^shift\].
+pub(crate) fn tw_mul_add(y: &mut [C], t: &[C], hi: &[C], lo: &[C], shift: u32) {
+    let b = 1usize << shift;
+    assert!(t.len() == y.len() && lo.len() == b && hi.len() * b >= y.len());
+    if hi.len() == 1 {
+        mul_add(y, t, lo);
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if simd() {
+        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+        return unsafe { avx::tw_mul_add(y, t, hi, lo, shift) };
+    }
+    for ((yc, tc), h) in y.chunks_mut(b).zip(t.chunks(b)).zip(hi) {
+        for ((y, t), l) in yc.iter_mut().zip(tc).zip(lo) {
+            *y += t * (h * l);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::C;
+    use std::arch::x86_64::*;
+
+    /// Two complex products (a0·b0, a1·b1) of interleaved (re, im) pairs.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn cmul(a: __m256d, b: __m256d) -> __m256d {
+        let ar = _mm256_movedup_pd(a); // (a.re, a.re)
+        let ai = _mm256_permute_pd(a, 0b1111); // (a.im, a.im)
+        let bs = _mm256_permute_pd(b, 0b0101); // (b.im, b.re)
+        _mm256_fmaddsub_pd(ar, b, _mm256_mul_pd(ai, bs))
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn load(p: *const C) -> __m256d {
+        _mm256_loadu_pd(p as *const f64)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn store(p: *mut C, v: __m256d) {
+        _mm256_storeu_pd(p as *mut f64, v)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn is_nan(acc: __m256d) -> bool {
+        _mm256_movemask_pd(_mm256_cmp_pd(acc, acc, _CMP_UNORD_Q)) != 0
+    }
+
+    /// d_k = f(a_k) for k < n, two elements at a time through `fv` (given the pair and its
+    /// index) and the odd tail through `fs`, with the finiteness check of a fused in; whether
+    /// some a_k may be non-finite. `d` may equal `a` (each element is read before it is
+    /// written). Caller: AVX2+FMA present, n elements readable at `a`, writable at `d`.
+    #[inline(always)]
+    unsafe fn map_checked(
+        d: *mut C,
+        a: *const C,
+        n: usize,
+        fv: impl Fn(__m256d, usize) -> __m256d,
+        fs: impl Fn(C, usize) -> C,
+    ) -> bool {
+        let zero = _mm256_setzero_pd();
+        let (mut acc0, mut acc1) = (zero, zero);
+        let mut k = 0;
+        while k + 4 <= n {
+            let a0 = load(a.add(k));
+            let a1 = load(a.add(k + 2));
+            acc0 = _mm256_fmadd_pd(a0, zero, acc0);
+            acc1 = _mm256_fmadd_pd(a1, zero, acc1);
+            store(d.add(k), fv(a0, k));
+            store(d.add(k + 2), fv(a1, k + 2));
+            k += 4;
+        }
+        let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
+        while k < n {
+            let v = *a.add(k);
+            bad |= !(v.re.is_finite() && v.im.is_finite());
+            *d.add(k) = fs(v, k);
+            k += 1;
+        }
+        bad
+    }
+
+    /// d_k = a_k·b_k for k < n (see [`map_checked`]); n elements readable at `b`.
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn mul_raw(d: *mut C, a: *const C, b: *const C, n: usize) -> bool {
+        map_checked(
+            d,
+            a,
+            n,
+            |v, k| cmul(v, load(b.add(k))),
+            |v, k| v * *b.add(k),
+        )
+    }
+
+    /// Caller: AVX2+FMA present, a.len() == dst.len() ≤ b.len().
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn mul_to(dst: &mut [C], a: &[C], b: &[C]) -> bool {
+        mul_raw(dst.as_mut_ptr(), a.as_ptr(), b.as_ptr(), dst.len())
+    }
+
+    /// Caller: AVX2+FMA present, y.len() ≤ w.len().
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn mul_assign(y: &mut [C], w: &[C]) -> bool {
+        let p = y.as_mut_ptr();
+        mul_raw(p, p, w.as_ptr(), y.len())
+    }
+
+    /// Caller: AVX2+FMA present, y.len() == t.len() ≤ w.len().
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn mul_add(y: &mut [C], t: &[C], w: &[C]) {
+        let n = y.len();
+        let (py, pt, pw) = (y.as_mut_ptr(), t.as_ptr(), w.as_ptr());
+        let mut k = 0;
+        while k + 2 <= n {
+            let p = py.add(k);
+            store(
+                p,
+                _mm256_add_pd(load(p), cmul(load(pt.add(k)), load(pw.add(k)))),
+            );
+            k += 2;
+        }
+        if k < n {
+            *py.add(k) += *pt.add(k) * *pw.add(k);
+        }
+    }
+
+    /// Caller: AVX2+FMA present, dst.len() == src.len().
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn copy_to(dst: &mut [C], src: &[C]) -> bool {
+        map_checked(
+            dst.as_mut_ptr(),
+            src.as_ptr(),
+            dst.len(),
+            |v, _| v,
+            |v, _| v,
+        )
+    }
+
+    /// Caller: AVX2+FMA present.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn any_nonfinite(a: &[C]) -> bool {
+        let n = a.len();
+        let pa = a.as_ptr();
+        let zero = _mm256_setzero_pd();
+        let (mut acc0, mut acc1) = (zero, zero);
+        let mut k = 0;
+        while k + 4 <= n {
+            acc0 = _mm256_fmadd_pd(load(pa.add(k)), zero, acc0);
+            acc1 = _mm256_fmadd_pd(load(pa.add(k + 2)), zero, acc1);
+            k += 4;
+        }
+        let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
+        while k < n {
+            let v = *pa.add(k);
+            bad |= !(v.re.is_finite() && v.im.is_finite());
+            k += 1;
+        }
+        bad
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn splat(z: C) -> __m256d {
+        _mm256_setr_pd(z.re, z.im, z.re, z.im)
+    }
+
+    /// Caller: AVX2+FMA present, dst.len() == src.len() ≤ hi.len()·2^shift,
+    /// lo.len() == 2^shift ≥ 2.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn tw_mul_to(
+        dst: &mut [C],
+        src: &[C],
+        hi: &[C],
+        lo: &[C],
+        shift: u32,
+    ) -> bool {
+        let (n, b) = (dst.len(), 1usize << shift);
+        let (pd, ps, pl) = (dst.as_mut_ptr(), src.as_ptr(), lo.as_ptr());
+        let zero = _mm256_setzero_pd();
+        let mut acc = zero;
+        let mut bad = false;
+        let mut k0 = 0;
+        for &h in hi {
+            if k0 >= n {
+                break;
+            }
+            let hv = splat(h);
+            let m = b.min(n - k0);
+            let mut j = 0;
+            while j + 2 <= m {
+                let s = load(ps.add(k0 + j));
+                acc = _mm256_fmadd_pd(s, zero, acc);
+                store(pd.add(k0 + j), cmul(s, cmul(hv, load(pl.add(j)))));
+                j += 2;
+            }
+            if j < m {
+                let s = *ps.add(k0 + j);
+                bad |= !(s.re.is_finite() && s.im.is_finite());
+                *pd.add(k0 + j) = s * (h * *pl.add(j));
+            }
+            k0 += b;
+        }
+        bad | is_nan(acc)
+    }
+
+    /// Caller: AVX2+FMA present, y.len() ≤ hi.len()·2^shift, lo.len() == 2^shift ≥ 2.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn tw_mul_assign(y: &mut [C], hi: &[C], lo: &[C], shift: u32) {
+        let (n, b) = (y.len(), 1usize << shift);
+        let (py, pl) = (y.as_mut_ptr(), lo.as_ptr());
+        let mut k0 = 0;
+        for &h in hi {
+            if k0 >= n {
+                break;
+            }
+            let hv = splat(h);
+            let m = b.min(n - k0);
+            let mut j = 0;
+            while j + 2 <= m {
+                let p = py.add(k0 + j);
+                store(p, cmul(load(p), cmul(hv, load(pl.add(j)))));
+                j += 2;
+            }
+            if j < m {
+                *py.add(k0 + j) *= h * *pl.add(j);
+            }
+            k0 += b;
+        }
+    }
+
+    /// Caller: AVX2+FMA present, y.len() == t.len() ≤ hi.len()·2^shift,
+    /// lo.len() == 2^shift ≥ 2.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn tw_mul_add(y: &mut [C], t: &[C], hi: &[C], lo: &[C], shift: u32) {
+        let (n, b) = (y.len(), 1usize << shift);
+        let (py, pt, pl) = (y.as_mut_ptr(), t.as_ptr(), lo.as_ptr());
+        let mut k0 = 0;
+        for &h in hi {
+            if k0 >= n {
+                break;
+            }
+            let hv = splat(h);
+            let m = b.min(n - k0);
+            let mut j = 0;
+            while j + 2 <= m {
+                let p = py.add(k0 + j);
+                let v = cmul(load(pt.add(k0 + j)), cmul(hv, load(pl.add(j))));
+                store(p, _mm256_add_pd(load(p), v));
+                j += 2;
+            }
+            if j < m {
+                *py.add(k0 + j) += *pt.add(k0 + j) * (h * *pl.add(j));
+            }
+            k0 += b;
+        }
+    }
+}
