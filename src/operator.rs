@@ -44,14 +44,15 @@
 //! two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod B]) for N > 4096. A copy plus in-place FFTs
 //! is used rather than rustfft's immutable FFT (1.04× vs 1.12× of an in-place pair at
 //! N = 2^16). Measured (one thread, 2-core EPYC, `benches/apply.rs`): the λ = 1 kernel costs
-//! 1.01–1.18× a bare rustfft forward + inverse pair of length N for 2^12 ≤ N ≤ 2^20, λ = −1
-//! 1.17–1.30×, the split robust kernel 2.2–2.6×.
+//! 1.05–1.18× a bare rustfft forward + inverse pair of length N for 2^12 ≤ N ≤ 2^20, λ = −1
+//! 1.17–1.31×, the split robust kernel 2.3–2.6×.
 //!
-//! A four-step (Bailey) factorisation of each transform into length-√N rustfft transforms,
-//! with the transpose left out and D, μ and the twiddles folded into three passes, was built
-//! and measured: its transforms alone cost 0.82× the pair at N = 2^16, but the two
-//! column-tile passes cost ≈ 190 µs each (strided L3 traffic) and the product came to 1.43×
-//! the pair (1.2× at 2^20), so it was not kept.
+//! For N ≥ 2^18 each spectral product uses the four-step (Bailey) factorisation of its DFTs
+//! into length-√N rustfft transforms, with the transpose left out and D, μ and the twiddles
+//! folded into three passes whose transforms run in L1 (see `src/fft/product.rs`): at
+//! N = 2^20 it brings λ = 1 from 1.13–1.16× to 1.05–1.09× the pair and λ = −1 from 1.21–1.28×
+//! to 1.12–1.17×; at 2^16 it is no faster than the direct form (its two column-tile passes
+//! cost ≈ 100 µs each in strided L3 traffic), so below 2^18 the direct form is kept.
 //! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
 //! cache, with a mutex-guarded overflow list for concurrent products.
 

@@ -88,9 +88,20 @@ fn products_small_and_prime_sizes() {
 #[test]
 fn products_large_sizes_sampled() {
     // Full double-double references are O(N²); for N ≥ 4096 64 components are checked and
-    // the normwise error is estimated from them (see `rel_err_sampled`).
-    for (i, n) in [4096usize, 4099, 65536, 100_003].into_iter().enumerate() {
-        check_products(n, Some(64), 200 + i as u64);
+    // the normwise error is estimated from them (see `rel_err_sampled`). N = 2^18 takes the
+    // factored (four-step) form of the FFT kernels; 16 components there keep the reference
+    // cost (samples × N per λ) near that of the other sizes.
+    for (i, (n, samples)) in [
+        (4096usize, 64),
+        (4099, 64),
+        (65536, 64),
+        (100_003, 64),
+        (1 << 18, 16),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        check_products(n, Some(samples), 200 + i as u64);
     }
 }
 

@@ -52,6 +52,9 @@ fn products_allocate_nothing_after_the_first_call() {
         (1024, c(1e-8, 0.0), Method::Convolution),
         (4099, c(1.0, 0.0), Method::Convolution),
         (4099, c(1e12, 0.0), Method::Convolution),
+        // The factored (four-step) form of the FFT kernels.
+        (1 << 18, c(-1.0, 0.0), Method::Diagonal),
+        (1 << 18, c(1e-8, 0.0), Method::Convolution),
     ];
     for (n, lam, method) in cases {
         let row: Vec<C> = (0..n)
@@ -79,11 +82,14 @@ fn products_allocate_nothing_after_the_first_call() {
             op.apply_adjoint_into(&x, &mut y).unwrap();
         });
         assert_eq!(count, 0, "transpose/adjoint, N = {n}, λ = {lam}");
-        // A small batch runs on the calling thread with the same scratch.
-        let xb: Vec<C> = x.iter().chain(&x).copied().collect();
-        let mut yb = vec![c(0.0, 0.0); 2 * n];
-        let count = allocations(|| op.apply_batch_into(&xb, &mut yb).unwrap());
-        assert_eq!(count, 0, "batch, N = {n}, λ = {lam}");
+        // A small batch (≤ 2^15 points) runs on the calling thread with the same scratch;
+        // larger ones are handed to the rayon pool, whose job hand-off allocates.
+        if 2 * n <= 1 << 15 {
+            let xb: Vec<C> = x.iter().chain(&x).copied().collect();
+            let mut yb = vec![c(0.0, 0.0); 2 * n];
+            let count = allocations(|| op.apply_batch_into(&xb, &mut yb).unwrap());
+            assert_eq!(count, 0, "batch, N = {n}, λ = {lam}");
+        }
         // Caller-provided scratch: never allocates, even on the first call.
         let mut s = vec![c(0.0, 0.0); op.scratch_len()];
         let count = allocations(|| op.apply_with_scratch(&x, &mut y, &mut s).unwrap());

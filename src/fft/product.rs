@@ -8,12 +8,34 @@
 //! The passes around the two rustfft plans are fused: S_in and the finiteness check of x into
 //! the copy-in, w into one multiply, S_out into the copy-out (or the accumulation); all are
 //! AVX2/FMA-vectorised when the CPU has them (see [`crate::pointwise`]).
+//!
+//! Two implementations, chosen once per length:
+//!
+//! * **direct**: rustfft plans of length L;
+//! * **factored** ([`FourStep`]), for L ≥ [`FACTOR_MIN`]: the four-step (Bailey)
+//!   factorisation of each DFT into length-R and length-C rustfft transforms (L = R·C), with
+//!   the transpose left out, because a product never needs the spectrum in natural order.
 
 use super::plan;
 use crate::pointwise as pw;
 use num_complex::Complex64 as C;
 use rustfft::{Fft, FftDirection};
+use std::f64::consts::PI;
 use std::sync::Arc;
+
+/// Smallest length for which products use the factored (four-step) form. Measured on the
+/// 2-core EPYC against a bare rustfft pair in the same run (λ = 1 / λ = −1): at L = 2^16 the
+/// two forms cost the same (1.14×/1.23× against 1.14×/1.26×), at 2^18 the factored one wins
+/// (1.06×/1.14× against 1.12×/1.20×) and at 2^20 more so (1.05×/1.12× against 1.13×/1.22×):
+/// its transforms stay in L1 while a length-L FFT streams through L3 or DRAM.
+pub(crate) const FACTOR_MIN: usize = 1 << 18;
+
+/// Columns per tile in the factored form's column passes, and the padding of the tile rows
+/// (a row stride that is a multiple of 4 KiB would map a tile's rows to the same cache sets).
+/// Measured at L = 2^16 for one tile round trip: 8 columns 131 µs, 16: 107 µs, 32: 98 µs;
+/// without the padding 32 columns take 678 µs.
+const TILE: usize = 32;
+const PAD: usize = 4;
 
 /// Largest length for which a [`Scaling`] is one full table (it stays in L1/L2). Measured on
 /// the 2-core EPYC: in isolation a pass with a full table at L = 2^16 is faster than with
@@ -92,11 +114,20 @@ pub(crate) enum Dest<'a> {
 /// One spectral product of length L (see the module docs).
 #[derive(Clone)]
 pub(crate) struct SpectralProduct {
-    w: Vec<C>,
-    pre: Option<Scaling>,
-    post: Option<Scaling>,
-    first: Arc<dyn Fft<f64>>,
-    second: Arc<dyn Fft<f64>>,
+    len: usize,
+    imp: Impl,
+}
+
+#[derive(Clone)]
+enum Impl {
+    Direct {
+        w: Vec<C>,
+        pre: Option<Scaling>,
+        post: Option<Scaling>,
+        first: Arc<dyn Fft<f64>>,
+        second: Arc<dyn Fft<f64>>,
+    },
+    Factored(Box<FourStep>),
 }
 
 impl SpectralProduct {
@@ -109,36 +140,61 @@ impl SpectralProduct {
         post: Option<Scaling>,
     ) -> Self {
         let len = w.len();
-        Self {
-            w,
-            pre,
-            post,
-            first: plan(len, first),
-            second: plan(len, first.opposite_direction()),
-        }
+        let imp = match FourStep::factor(len) {
+            Some(r) if len >= FACTOR_MIN => {
+                Impl::Factored(Box::new(FourStep::new(r, &w, first, pre, post)))
+            }
+            _ => Impl::Direct {
+                w,
+                pre,
+                post,
+                first: plan(len, first),
+                second: plan(len, first.opposite_direction()),
+            },
+        };
+        Self { len, imp }
     }
 
     /// Length of the scratch [`apply`](Self::apply) needs.
     pub(crate) fn scratch_len(&self) -> usize {
-        self.first
-            .get_inplace_scratch_len()
-            .max(self.second.get_inplace_scratch_len())
+        match &self.imp {
+            Impl::Direct { first, second, .. } => first
+                .get_inplace_scratch_len()
+                .max(second.get_inplace_scratch_len()),
+            Impl::Factored(f) => f.scratch_len(),
+        }
+    }
+
+    /// Whether the factored form is used.
+    #[cfg(test)]
+    pub(crate) fn is_factored(&self) -> bool {
+        matches!(self.imp, Impl::Factored(_))
     }
 
     /// The product of `x` (length ≤ L, zero-padded) into `work` (length L) and then `dest`
     /// (length ≤ L for `Store`/`Add`). Returns whether some x_k may be non-finite.
     pub(crate) fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> bool {
-        debug_assert!(x.len() <= self.w.len() && work.len() == self.w.len());
+        assert!(x.len() <= self.len && work.len() == self.len);
+        let (w, pre, post, first, second) = match &self.imp {
+            Impl::Factored(f) => return f.apply(x, work, dest, scratch),
+            Impl::Direct {
+                w,
+                pre,
+                post,
+                first,
+                second,
+            } => (w, pre, post, first, second),
+        };
         let nx = x.len();
-        let suspect = match &self.pre {
+        let suspect = match pre {
             Some(s) => s.mul_to(&mut work[..nx], x),
             None => pw::copy_to(&mut work[..nx], x),
         };
         work[nx..].fill(C::new(0.0, 0.0));
-        self.first.process_with_scratch(work, scratch);
-        pw::mul_assign(work, &self.w);
-        self.second.process_with_scratch(work, scratch);
-        match (dest, &self.post) {
+        first.process_with_scratch(work, scratch);
+        pw::mul_assign(work, w);
+        second.process_with_scratch(work, scratch);
+        match (dest, post) {
             (Dest::Work, Some(s)) => s.mul_assign(work),
             (Dest::Work, None) => {}
             (Dest::Store(y), Some(s)) => {
@@ -156,6 +212,246 @@ impl SpectralProduct {
             (Dest::Add(y), None) => {
                 let ny = y.len();
                 y.iter_mut().zip(&work[..ny]).for_each(|(y, t)| *y += t);
+            }
+        }
+        suspect
+    }
+}
+
+/// The factored form of a spectral product of length L = R·C.
+///
+/// Write n = C·n1 + n2 and k = k1 + R·k2 (n1, k1 < R; n2, k2 < C). With ω = e^{σ2πi/L},
+///
+/// ```text
+/// ω^{nk} = e^{σ2πi n1k1/R} · ω^{n2k1} · e^{σ2πi n2k2/C}        (the L-th power terms drop)
+/// ```
+///
+/// so F_σx is: length-R transforms down each column n2 (n1 → k1), the twiddle ω^{n2k1}, and
+/// length-C transforms along each row k1 (n2 → k2); the result X(k1 + R·k2) sits at row k1,
+/// column k2, i.e. transposed. The classic algorithm would now transpose; a product does not:
+/// w is stored in the same layout, w'(k1·C + k2) = w(k1 + R·k2), and F_τ, which by the same
+/// identity is row transforms (k2 → n2), the twiddle ω^{−n2k1}, and column transforms
+/// (k1 → n1), reads that layout and ends in natural order. The scalings fold in too:
+/// ρ^n = ρ^{C·n1}·ρ^{n2}, and ρ^{n2} is constant down a column, so it commutes with the
+/// column transforms and joins the twiddle; ρ^{C·n1} is applied as a column is read (S_in)
+/// or written (S_out). A product is then three passes over the data:
+///
+/// 1. tiles of [`TILE`] columns of x: scale by ρ_in^{C·n1}, length-R transforms, store;
+/// 2. each row k1 (in L1): twiddle ω^{n2k1}ρ_in^{n2}, length-C transform, w', length-C
+///    transform back, twiddle ω^{−n2k1}ρ_out^{n2};
+/// 3. tiles of columns: length-R transforms back, scale by ρ_out^{C·n1}, store y.
+///
+/// The twiddles of row k1 are the geometric sequence r^{n2}, r = ω^{k1}ρ, kept as per-row
+/// two-level tables (r^{aB} and r^b, each entry formed directly from its exact angle
+/// 2π·(k1·m mod L)/L), O(R·√C) memory in all. All butterflies are rustfft's.
+#[derive(Clone)]
+pub(crate) struct FourStep {
+    r: usize,
+    c: usize,
+    /// [σ, τ] plans of length R (columns) and C (rows).
+    col: [Arc<dyn Fft<f64>>; 2],
+    row: [Arc<dyn Fft<f64>>; 2],
+    /// w in the transposed layout.
+    w: Vec<C>,
+    /// ρ_in^{C·n1} and ρ_out^{C·n1}, n1 < R (None: ρ = 1).
+    pre: Option<Vec<C>>,
+    post: Option<Vec<C>>,
+    /// Row twiddles, [σ side, τ side]: hi(k1·nb + a) = r^{aB}, lo(k1·B + b) = r^b.
+    shift: u32,
+    nb: usize,
+    tw_hi: [Vec<C>; 2],
+    tw_lo: [Vec<C>; 2],
+}
+
+impl FourStep {
+    /// The column length R: the largest divisor of L with R ≤ √L, if it is at least 16.
+    fn factor(len: usize) -> Option<usize> {
+        let mut r = (len as f64).sqrt() as usize;
+        while r * r > len {
+            r -= 1;
+        }
+        while r >= 16 {
+            if len % r == 0 {
+                return Some(r);
+            }
+            r -= 1;
+        }
+        None
+    }
+
+    fn new(
+        r: usize,
+        w: &[C],
+        first: FftDirection,
+        pre: Option<Scaling>,
+        post: Option<Scaling>,
+    ) -> Self {
+        let len = w.len();
+        let c = len / r;
+        let dirs = [first, first.opposite_direction()];
+        let sign = |d: FftDirection| match d {
+            FftDirection::Forward => -1.0,
+            FftDirection::Inverse => 1.0,
+        };
+        let mut wp = vec![C::new(0.0, 0.0); len];
+        for k1 in 0..r {
+            for k2 in 0..c {
+                wp[k1 * c + k2] = w[k1 + r * k2];
+            }
+        }
+        let block = ((c as f64).sqrt() as usize).next_power_of_two().max(2);
+        let nb = c.div_ceil(block);
+        let mut tw_hi = [Vec::with_capacity(r * nb), Vec::with_capacity(r * nb)];
+        let mut tw_lo = [Vec::with_capacity(r * block), Vec::with_capacity(r * block)];
+        for (side, s) in [&pre, &post].into_iter().enumerate() {
+            let (ln_mod, arg) = s.as_ref().map_or((0.0, 0.0), |s| (s.ln_mod, s.arg));
+            let sg = sign(dirs[side]);
+            for k1 in 0..r {
+                // r^m = |ρ|^m·e^{i(±2π(k1·m mod L)/L + mθ)}
+                let entry = |m: usize| {
+                    let turns = ((k1 * m) % len) as f64 / len as f64;
+                    let mf = m as f64;
+                    C::from_polar((mf * ln_mod).exp(), sg * 2.0 * PI * turns + mf * arg)
+                };
+                tw_hi[side].extend((0..nb).map(|a| entry(a * block)));
+                tw_lo[side].extend((0..block).map(entry));
+            }
+        }
+        let column =
+            |s: &Option<Scaling>| s.as_ref().map(|s| (0..r).map(|n1| s.at(c * n1)).collect());
+        Self {
+            r,
+            c,
+            col: dirs.map(|d| plan(r, d)),
+            row: dirs.map(|d| plan(c, d)),
+            w: wp,
+            pre: column(&pre),
+            post: column(&post),
+            shift: block.trailing_zeros(),
+            nb,
+            tw_hi,
+            tw_lo,
+        }
+    }
+
+    fn scratch_len(&self) -> usize {
+        let fft = self
+            .col
+            .iter()
+            .chain(&self.row)
+            .map(|p| p.get_inplace_scratch_len())
+            .max()
+            .unwrap_or(0);
+        (self.r + PAD) * TILE + fft
+    }
+
+    /// See [`SpectralProduct::apply`]. A non-finite x_k reaches every row after pass 1 (the
+    /// column transforms spread it down its column, and ±∞/NaN never turn finite under + and
+    /// ×), so the finiteness flag is taken from the w pass of pass 2, in L1.
+    fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> bool {
+        let (r, c, ld) = (self.r, self.c, self.r + PAD);
+        assert!(work.len() == r * c && x.len() <= r * c && scratch.len() >= self.scratch_len());
+        let (buf, fs) = scratch.split_at_mut(ld * TILE);
+        let nx = x.len();
+        let pb = buf.as_mut_ptr();
+
+        // 1. Column tiles of x (zero beyond nx), scaled by ρ_in^{C·n1}, transformed.
+        for c0 in (0..c).step_by(TILE) {
+            let t = TILE.min(c - c0);
+            for n1 in 0..r {
+                let base = n1 * c + c0;
+                let p = self.pre.as_ref().map(|p| p[n1]);
+                let src = &x[base.min(nx)..(base + t).min(nx)];
+                // SAFETY (every `pb.add(j * ld + n1)` here and below): j < t ≤ TILE and
+                // n1 < R, so j·ld + n1 < TILE·ld = buf.len().
+                unsafe {
+                    match p {
+                        Some(p) => src
+                            .iter()
+                            .enumerate()
+                            .for_each(|(j, v)| *pb.add(j * ld + n1) = v * p),
+                        None => src
+                            .iter()
+                            .enumerate()
+                            .for_each(|(j, v)| *pb.add(j * ld + n1) = *v),
+                    }
+                    (src.len()..t).for_each(|j| *pb.add(j * ld + n1) = C::new(0.0, 0.0));
+                }
+            }
+            for j in 0..t {
+                self.col[0].process_with_scratch(&mut buf[j * ld..j * ld + r], fs);
+            }
+            for k1 in 0..r {
+                let dst = &mut work[k1 * c + c0..k1 * c + c0 + t];
+                // SAFETY: as above, with k1 < R.
+                unsafe {
+                    dst.iter_mut()
+                        .enumerate()
+                        .for_each(|(j, d)| *d = *pb.add(j * ld + k1));
+                }
+            }
+        }
+
+        // 2. Rows: twiddle, transform, w', transform back, twiddle.
+        let (bl, nb, sh) = (1usize << self.shift, self.nb, self.shift);
+        let mut suspect = false;
+        for k1 in 0..r {
+            let row = &mut work[k1 * c..(k1 + 1) * c];
+            let hi = |s: usize| &self.tw_hi[s][k1 * nb..(k1 + 1) * nb];
+            let lo = |s: usize| &self.tw_lo[s][k1 * bl..(k1 + 1) * bl];
+            pw::tw_mul_assign(row, hi(0), lo(0), sh);
+            self.row[0].process_with_scratch(row, fs);
+            suspect |= pw::mul_assign(row, &self.w[k1 * c..(k1 + 1) * c]);
+            self.row[1].process_with_scratch(row, fs);
+            pw::tw_mul_assign(row, hi(1), lo(1), sh);
+        }
+
+        // 3. Column tiles transformed back, scaled by ρ_out^{C·n1}, stored.
+        let add = matches!(dest, Dest::Add(_));
+        let ny = match &dest {
+            Dest::Work => r * c,
+            Dest::Store(y) | Dest::Add(y) => y.len(),
+        };
+        let mut dest = dest;
+        for c0 in (0..c).step_by(TILE) {
+            let t = TILE.min(c - c0);
+            for k1 in 0..r {
+                let src = &work[k1 * c + c0..k1 * c + c0 + t];
+                // SAFETY: as in pass 1.
+                unsafe {
+                    src.iter()
+                        .enumerate()
+                        .for_each(|(j, v)| *pb.add(j * ld + k1) = *v);
+                }
+            }
+            for j in 0..t {
+                self.col[1].process_with_scratch(&mut buf[j * ld..j * ld + r], fs);
+            }
+            for n1 in 0..r {
+                let base = n1 * c + c0;
+                if base >= ny {
+                    break;
+                }
+                let m = t.min(ny - base);
+                let out: &mut [C] = match &mut dest {
+                    Dest::Work => &mut work[base..base + m],
+                    Dest::Store(y) | Dest::Add(y) => &mut y[base..base + m],
+                };
+                let p = self.post.as_ref().map(|p| p[n1]);
+                // SAFETY: as in pass 1.
+                unsafe {
+                    let v = |j: usize| *pb.add(j * ld + n1);
+                    match (add, p) {
+                        (false, None) => out.iter_mut().enumerate().for_each(|(j, d)| *d = v(j)),
+                        (false, Some(p)) => {
+                            out.iter_mut().enumerate().for_each(|(j, d)| *d = v(j) * p)
+                        }
+                        (true, None) => out.iter_mut().enumerate().for_each(|(j, d)| *d += v(j)),
+                        (true, Some(p)) => {
+                            out.iter_mut().enumerate().for_each(|(j, d)| *d += v(j) * p)
+                        }
+                    }
+                }
             }
         }
         suspect
@@ -246,6 +542,7 @@ mod tests {
                     };
                     let want = reference(&x, &w, first, pre, post);
                     let p = SpectralProduct::new(w.clone(), first, scal(pre), scal(post));
+                    assert!(!p.is_factored());
                     let mut s = vec![C::default(); p.scratch_len()];
                     let mut work = vec![C::default(); len];
                     let mut y = vec![C::new(1.0, -1.0); ny];
@@ -263,6 +560,73 @@ mod tests {
                         assert!(rel(&work, &want) < 1e-13, "work");
                     }
                 }
+            }
+        }
+    }
+
+    /// The factored form against the same sums, for square and oblong factorisations (and a
+    /// last tile narrower than TILE), both directions, scalings on and off, zero padding and
+    /// truncation, every destination. Same tolerance and reasoning (L ≤ 1200).
+    #[test]
+    fn factored_matches_the_sums() {
+        for &(len, nx, ny) in &[
+            (256, 256, 256),
+            (288, 200, 150),
+            (1024, 1024, 1024),
+            (1200, 1199, 600),
+        ] {
+            let r = FourStep::factor(len).unwrap();
+            let w = vec(len, 0.37);
+            let x = vec(nx, 1.3);
+            for first in [FftDirection::Forward, FftDirection::Inverse] {
+                for (pre, post) in [((0.0, 0.0), (0.0, 0.0)), ((-0.01, -0.003), (0.01, 0.003))] {
+                    let scal = |(l, a): (f64, f64)| {
+                        (l != 0.0 || a != 0.0).then(|| Scaling::new(l, a, len))
+                    };
+                    let want = reference(&x, &w, first, pre, post);
+                    let f = FourStep::new(r, &w, first, scal(pre), scal(post));
+                    let mut s = vec![C::default(); f.scratch_len()];
+                    let mut work = vec![C::default(); len];
+                    let mut y = vec![C::new(1.0, -1.0); ny];
+                    assert!(!f.apply(&x, &mut work, Dest::Store(&mut y), &mut s));
+                    let e = rel(&y, &want[..ny]);
+                    assert!(e < 1e-13, "L={len} R={r} {first:?}: {e:e}");
+                    let mut z = y.clone();
+                    f.apply(&x, &mut work, Dest::Add(&mut z), &mut s);
+                    let twice: Vec<C> = want[..ny].iter().map(|v| v * 2.0).collect();
+                    assert!(rel(&z, &twice) < 1e-13);
+                    if nx == len {
+                        f.apply(&x, &mut work, Dest::Work, &mut s);
+                        assert!(rel(&work, &want) < 1e-13);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn factor_picks_the_largest_divisor_below_the_root() {
+        assert_eq!(FourStep::factor(1 << 16), Some(256));
+        assert_eq!(FourStep::factor(1 << 17), Some(256));
+        assert_eq!(FourStep::factor(1200), Some(30));
+        assert_eq!(FourStep::factor(2 * 4099), None);
+        let p = |len| SpectralProduct::new(vec(len, 0.1), FftDirection::Forward, None, None);
+        assert!(p(FACTOR_MIN).is_factored());
+        assert!(!p(FACTOR_MIN / 2).is_factored());
+    }
+
+    /// A non-finite x_k is flagged wherever it sits (first, middle, last tile; padding).
+    #[test]
+    fn factored_flags_non_finite_input() {
+        let len = 1200;
+        let f = FourStep::new(30, &vec(len, 0.2), FftDirection::Inverse, None, None);
+        let mut s = vec![C::default(); f.scratch_len()];
+        let mut work = vec![C::default(); len];
+        for at in [0, 777, 1198] {
+            for bad in [f64::INFINITY, f64::NAN] {
+                let mut x = vec(1199, 0.5);
+                x[at] = C::new(0.0, bad);
+                assert!(f.apply(&x, &mut work, Dest::Work, &mut s), "{at} {bad}");
             }
         }
     }
