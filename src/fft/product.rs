@@ -24,10 +24,12 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 /// Smallest length for which products use the factored (four-step) form. Measured on the
-/// 2-core EPYC against a bare rustfft pair in the same run (λ = 1 / λ = −1): at L = 2^16 the
+/// 2-core EPYC, both forms and a bare rustfft pair timed in one run of a standalone harness
+/// (λ = 1 / λ = −1, ratio to the pair): at L = 2^16 the
 /// two forms cost the same (1.14×/1.23× against 1.14×/1.26×), at 2^18 the factored one wins
 /// (1.06×/1.14× against 1.12×/1.20×) and at 2^20 more so (1.05×/1.12× against 1.13×/1.22×):
-/// its transforms stay in L1 while a length-L FFT streams through L3 or DRAM.
+/// its transforms stay in L1 while a length-L FFT streams through L3 or DRAM. (The operator's
+/// criterion bench, separate run: 1.09×/1.17× at 2^20.)
 pub(crate) const FACTOR_MIN: usize = 1 << 18;
 
 /// Columns per tile in the factored form's column passes, and the padding of the tile rows
