@@ -195,13 +195,12 @@ impl LambdaCirculant {
             Method::Direct => Kernel::Direct,
             Method::Diagonal => {
                 let nf = n as f64;
-                let (ln_mod, arg) = (lambda.norm().ln() / nf, lambda.arg() / nf);
                 let one = lambda == C::new(1.0, 0.0);
                 Kernel::Diagonal(SpectralProduct::new(
                     mu.iter().map(|z| z / nf).collect(),
                     FftDirection::Inverse,
-                    (!one).then(|| Scaling::new(-ln_mod, -arg, n)),
-                    (!one).then(|| Scaling::new(ln_mod, arg, n)),
+                    (!one).then(|| Scaling::new(lambda, n, -1.0)),
+                    (!one).then(|| Scaling::new(lambda, n, 1.0)),
                 ))
             }
             Method::Convolution if is_smooth(n) => {
@@ -218,10 +217,9 @@ impl LambdaCirculant {
                     e.iter_mut().for_each(|z| *z /= nf);
                     e
                 };
-                // C::new(-1.0, 0.0), not -one (whose −0.0 imaginary part has arg −π): the
-                // eigenvalues and the scaling must use the same root γ = e^{iπ/N}.
+                // C::new(-1.0, 0.0), not -one (whose −0.0 imaginary part has arg −π); the
+                // eigenvalues and D are both built from this one value, so they share γ.
                 let minus_one = C::new(-1.0, 0.0);
-                let half_turn = minus_one.arg() / nf;
                 Kernel::Split {
                     circ: SpectralProduct::new(
                         part((one + lambda) * 0.5, one),
@@ -232,8 +230,8 @@ impl LambdaCirculant {
                     skew: SpectralProduct::new(
                         part((one - lambda) * 0.5, minus_one),
                         FftDirection::Inverse,
-                        Some(Scaling::new(0.0, -half_turn, n)),
-                        Some(Scaling::new(0.0, half_turn, n)),
+                        Some(Scaling::new(minus_one, n, -1.0)),
+                        Some(Scaling::new(minus_one, n, 1.0)),
                     ),
                 }
             }

@@ -183,17 +183,15 @@ mod avx {
         _mm256_movemask_pd(_mm256_cmp_pd(acc, acc, _CMP_UNORD_Q)) != 0
     }
 
-    /// d_k = f(a_k) for k < n, two elements at a time through `fv` (given the pair and its
+    /// Visits a_k for k < n, two elements at a time through `fv` (given the pair and its
     /// index) and the odd tail through `fs`, with the finiteness check of a fused in; whether
-    /// some a_k may be non-finite. `d` may equal `a` (each element is read before it is
-    /// written). Caller: AVX2+FMA present, n elements readable at `a`, writable at `d`.
+    /// some a_k may be non-finite. Caller: AVX2+FMA present, n elements readable at `a`.
     #[inline(always)]
-    unsafe fn map_checked(
-        d: *mut C,
+    unsafe fn scan_checked(
         a: *const C,
         n: usize,
-        fv: impl Fn(__m256d, usize) -> __m256d,
-        fs: impl Fn(C, usize) -> C,
+        mut fv: impl FnMut(__m256d, usize),
+        mut fs: impl FnMut(C, usize),
     ) -> bool {
         let zero = _mm256_setzero_pd();
         let (mut acc0, mut acc1) = (zero, zero);
@@ -203,18 +201,36 @@ mod avx {
             let a1 = load(a.add(k + 2));
             acc0 = _mm256_fmadd_pd(a0, zero, acc0);
             acc1 = _mm256_fmadd_pd(a1, zero, acc1);
-            store(d.add(k), fv(a0, k));
-            store(d.add(k + 2), fv(a1, k + 2));
+            fv(a0, k);
+            fv(a1, k + 2);
             k += 4;
         }
         let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
         while k < n {
             let v = *a.add(k);
             bad |= !(v.re.is_finite() && v.im.is_finite());
-            *d.add(k) = fs(v, k);
+            fs(v, k);
             k += 1;
         }
         bad
+    }
+
+    /// d_k = f(a_k) for k < n (see [`scan_checked`]). `d` may equal `a` (each element is
+    /// read before it is written). Caller: as for `scan_checked`, n elements writable at `d`.
+    #[inline(always)]
+    unsafe fn map_checked(
+        d: *mut C,
+        a: *const C,
+        n: usize,
+        fv: impl Fn(__m256d, usize) -> __m256d,
+        fs: impl Fn(C, usize) -> C,
+    ) -> bool {
+        scan_checked(
+            a,
+            n,
+            |v, k| store(d.add(k), fv(v, k)),
+            |v, k| *d.add(k) = fs(v, k),
+        )
     }
 
     /// d_k = a_k·b_k for k < n (see [`map_checked`]); n elements readable at `b`.
@@ -276,23 +292,7 @@ mod avx {
     /// Caller: AVX2+FMA present.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn any_nonfinite(a: &[C]) -> bool {
-        let n = a.len();
-        let pa = a.as_ptr();
-        let zero = _mm256_setzero_pd();
-        let (mut acc0, mut acc1) = (zero, zero);
-        let mut k = 0;
-        while k + 4 <= n {
-            acc0 = _mm256_fmadd_pd(load(pa.add(k)), zero, acc0);
-            acc1 = _mm256_fmadd_pd(load(pa.add(k + 2)), zero, acc1);
-            k += 4;
-        }
-        let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
-        while k < n {
-            let v = *pa.add(k);
-            bad |= !(v.re.is_finite() && v.im.is_finite());
-            k += 1;
-        }
-        bad
+        scan_checked(a.as_ptr(), a.len(), |_, _| {}, |_, _| {})
     }
 
     #[inline]

@@ -34,7 +34,15 @@ pub fn principal_root(lambda: Complex64, n: usize) -> Complex64 {
     Complex64::from_polar(lambda.norm().powf(1.0 / nf), lambda.arg() / nf)
 }
 
-/// γ^{s·k} for k = 0…n−1 and s = ±1, each power computed directly from ln|λ| and arg λ.
+/// γ^{s·k} (γ = λ^{1/n} the principal root, λ ≠ 0) in polar form, (ln|γ^{s·k}|, arg γ^{s·k})
+/// = (t·ln|λ|, t·arg λ) with t = s·k/n: every power is formed directly from ln|λ| and arg λ,
+/// so it carries a relative error of a few ε whatever k (no accumulation).
+pub(crate) fn root_power_polar(ln_abs: f64, arg: f64, n: usize, sign: f64, k: usize) -> (f64, f64) {
+    let t = sign * k as f64 / n as f64;
+    (t * ln_abs, t * arg)
+}
+
+/// γ^{s·k} for k = 0…n−1 and s = ±1 ([`root_power_polar`]).
 /// For λ = 0 and s = +1 this is (1, 0, …, 0); s = −1 needs λ ≠ 0.
 pub(crate) fn root_powers(lambda: Complex64, n: usize, sign: f64) -> Vec<Complex64> {
     if lambda == Complex64::new(0.0, 0.0) {
@@ -43,13 +51,11 @@ pub(crate) fn root_powers(lambda: Complex64, n: usize, sign: f64) -> Vec<Complex
         v[0] = Complex64::new(1.0, 0.0);
         return v;
     }
-    let nf = n as f64;
-    let ln_abs = lambda.norm().ln();
-    let arg = lambda.arg();
+    let (ln_abs, arg) = (lambda.norm().ln(), lambda.arg());
     (0..n)
         .map(|k| {
-            let t = sign * k as f64 / nf;
-            Complex64::from_polar((t * ln_abs).exp(), t * arg)
+            let (l, a) = root_power_polar(ln_abs, arg, n, sign, k);
+            Complex64::from_polar(l.exp(), a)
         })
         .collect()
 }

@@ -399,29 +399,26 @@ fn describe(
         .map(|z| z.norm())
         .fold(0.0, f64::max)
         .max(f64::MIN_POSITIVE);
-    let best = excited
-        .iter()
-        .map(|&l| key(l))
-        .fold(f64::NEG_INFINITY, f64::max);
-    let dominant: Vec<usize> = excited
-        .iter()
-        .cloned()
-        .filter(|&l| best - key(l) <= tie * scale)
-        .collect();
+    // The modes of `set` whose key ties the largest within tie·scale, and that largest.
+    let top = |set: &[usize]| {
+        let best = set
+            .iter()
+            .map(|&l| key(l))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let members: Vec<usize> = set
+            .iter()
+            .copied()
+            .filter(|&l| best - key(l) <= tie * scale)
+            .collect();
+        (best, members)
+    };
+    let (best, dominant) = top(&excited);
     let rest: Vec<usize> = excited
         .iter()
-        .cloned()
-        .filter(|l| !dominant.contains(l))
+        .copied()
+        .filter(|&l| best - key(l) > tie * scale)
         .collect();
-    let next_best = rest
-        .iter()
-        .map(|&l| key(l))
-        .fold(f64::NEG_INFINITY, f64::max);
-    let next_modes: Vec<usize> = rest
-        .iter()
-        .cloned()
-        .filter(|&l| next_best - key(l) <= tie * scale)
-        .collect();
+    let (next_best, next_modes) = top(&rest);
     let gap = if rest.is_empty() {
         None
     } else {

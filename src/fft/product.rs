@@ -18,6 +18,7 @@
 
 use super::plan;
 use crate::pointwise as pw;
+use crate::spectrum;
 use num_complex::Complex64 as C;
 use rustfft::{Fft, FftDirection};
 use std::f64::consts::PI;
@@ -46,45 +47,55 @@ const PAD: usize = 4;
 /// pass streams from DRAM, the two-level tables win in isolation too (371 against 445 µs).
 const FULL_TABLE_MAX: usize = 4096;
 
-/// A geometric scaling s_n = ρ^n, ρ = |ρ|e^{iθ}, stored as (ln|ρ|, θ) so that every entry is
-/// formed directly as e^{n·ln|ρ|}·e^{i n θ} (a relative error of a few ε, no accumulation).
-/// The entries are kept as one table for L ≤ [`FULL_TABLE_MAX`], and beyond as two-level
-/// tables s_n = hi[n / B]·lo[n mod B] (B a power of two near √L, O(√L) memory) so that no
-/// L-long table is streamed from memory.
+/// A scaling s_k = γ^{σ·k} (k < N, σ = ±1, γ = λ^{1/N} the principal root, λ ≠ 0): D or D⁻¹.
+/// Every entry is formed directly from ln|λ| and arg λ ([`spectrum::root_power_polar`], a
+/// relative error of a few ε, no accumulation). The entries are kept as one table for
+/// N ≤ [`FULL_TABLE_MAX`], and beyond as two-level tables s_k = hi[k / B]·lo[k mod B] (B a
+/// power of two near √N, O(√N) memory) so that no N-long table is streamed from memory.
 #[derive(Clone)]
 pub(crate) struct Scaling {
-    ln_mod: f64,
+    ln_abs: f64,
     arg: f64,
+    n: usize,
+    sign: f64,
     shift: u32,
     hi: Vec<C>,
     lo: Vec<C>,
 }
 
 impl Scaling {
-    /// s_n = ρ^n with ln ρ = `ln_mod` + i·`arg`, for n < `len`.
-    pub(crate) fn new(ln_mod: f64, arg: f64, len: usize) -> Self {
-        // One block (a full table) up to FULL_TABLE_MAX; beyond, 2048 ≤ B ≈ √L.
-        let block = if len <= FULL_TABLE_MAX {
-            len.next_power_of_two().max(2)
+    /// s_k = γ^{sign·k} for the principal root γ of `lambda` (≠ 0) of order `n`.
+    pub(crate) fn new(lambda: C, n: usize, sign: f64) -> Self {
+        debug_assert!(lambda != C::new(0.0, 0.0));
+        // One block (a full table) up to FULL_TABLE_MAX; beyond, 2048 ≤ B ≈ √N.
+        let block = if n <= FULL_TABLE_MAX {
+            n.next_power_of_two().max(2)
         } else {
-            ((len as f64).sqrt() as usize).next_power_of_two().max(2048)
+            ((n as f64).sqrt() as usize).next_power_of_two().max(2048)
         };
         let mut s = Self {
-            ln_mod,
-            arg,
+            ln_abs: lambda.norm().ln(),
+            arg: lambda.arg(),
+            n,
+            sign,
             shift: block.trailing_zeros(),
             hi: Vec::new(),
             lo: Vec::new(),
         };
-        s.hi = (0..len.div_ceil(block)).map(|a| s.at(a * block)).collect();
+        s.hi = (0..n.div_ceil(block)).map(|a| s.at(a * block)).collect();
         s.lo = (0..block).map(|b| s.at(b)).collect();
         s
     }
 
-    /// s_m = ρ^m, formed directly.
+    /// s_m in polar form (ln|s_m|, arg s_m).
+    fn polar(&self, m: usize) -> (f64, f64) {
+        spectrum::root_power_polar(self.ln_abs, self.arg, self.n, self.sign, m)
+    }
+
+    /// s_m, formed directly.
     fn at(&self, m: usize) -> C {
-        let m = m as f64;
-        C::from_polar((m * self.ln_mod).exp(), m * self.arg)
+        let (l, a) = self.polar(m);
+        C::from_polar(l.exp(), a)
     }
 
     /// dst = s ⊙ src; whether some src_k may be non-finite.
@@ -124,8 +135,8 @@ pub(crate) struct SpectralProduct {
 enum Impl {
     Direct {
         w: Vec<C>,
-        pre: Option<Scaling>,
-        post: Option<Scaling>,
+        pre: Option<Box<Scaling>>,
+        post: Option<Box<Scaling>>,
         first: Arc<dyn Fft<f64>>,
         second: Arc<dyn Fft<f64>>,
     },
@@ -148,8 +159,8 @@ impl SpectralProduct {
             }
             _ => Impl::Direct {
                 w,
-                pre,
-                post,
+                pre: pre.map(Box::new),
+                post: post.map(Box::new),
                 first: plan(len, first),
                 second: plan(len, first.opposite_direction()),
             },
@@ -306,14 +317,13 @@ impl FourStep {
         let mut tw_hi = [Vec::with_capacity(r * nb), Vec::with_capacity(r * nb)];
         let mut tw_lo = [Vec::with_capacity(r * block), Vec::with_capacity(r * block)];
         for (side, s) in [&pre, &post].into_iter().enumerate() {
-            let (ln_mod, arg) = s.as_ref().map_or((0.0, 0.0), |s| (s.ln_mod, s.arg));
             let sg = sign(dirs[side]);
             for k1 in 0..r {
-                // r^m = |ρ|^m·e^{i(±2π(k1·m mod L)/L + mθ)}
+                // r^m = ω^{k1·m}ρ^m = |ρ^m|·e^{i(±2π(k1·m mod L)/L + arg ρ^m)}
                 let entry = |m: usize| {
                     let turns = ((k1 * m) % len) as f64 / len as f64;
-                    let mf = m as f64;
-                    C::from_polar((mf * ln_mod).exp(), sg * 2.0 * PI * turns + mf * arg)
+                    let (l, a) = s.as_ref().map_or((0.0, 0.0), |s| s.polar(m));
+                    C::from_polar(l.exp(), sg * 2.0 * PI * turns + a)
                 };
                 tw_hi[side].extend((0..nb).map(|a| entry(a * block)));
                 tw_lo[side].extend((0..block).map(entry));
@@ -465,6 +475,16 @@ mod tests {
     use super::*;
     use std::f64::consts::PI;
 
+    /// (ln|ρ|, arg ρ) of ρ = γ^{sign}, γ = λ^{1/len} the principal root (ρ = 1 for no λ).
+    fn geometric(lam: Option<C>, len: usize, sign: f64) -> (f64, f64) {
+        lam.map_or((0.0, 0.0), |l| {
+            (
+                sign * l.norm().ln() / len as f64,
+                sign * l.arg() / len as f64,
+            )
+        })
+    }
+
     /// y = S_out ⊙ F_τ(w ⊙ F_σ(S_in ⊙ x)) by O(L²) sums.
     fn reference(
         x: &[C],
@@ -538,12 +558,12 @@ mod tests {
             let w = vec(len, 0.37);
             let x = vec(nx, 1.3);
             for first in [FftDirection::Forward, FftDirection::Inverse] {
-                for (pre, post) in [((0.0, 0.0), (0.0, 0.0)), ((-0.01, -0.03), (0.01, 0.03))] {
-                    let scal = |(l, a): (f64, f64)| {
-                        (l != 0.0 || a != 0.0).then(|| Scaling::new(l, a, len))
-                    };
+                // No scaling, and D⁻¹ / D for λ = 1.5e^{0.7i} (κ(D) = 1.5).
+                for lam in [None, Some(C::from_polar(1.5, 0.7))] {
+                    let scal = |sign: f64| lam.map(|l| Scaling::new(l, len, sign));
+                    let (pre, post) = (geometric(lam, len, -1.0), geometric(lam, len, 1.0));
                     let want = reference(&x, &w, first, pre, post);
-                    let p = SpectralProduct::new(w.clone(), first, scal(pre), scal(post));
+                    let p = SpectralProduct::new(w.clone(), first, scal(-1.0), scal(1.0));
                     assert!(!p.is_factored());
                     let mut s = vec![C::default(); p.scratch_len()];
                     let mut work = vec![C::default(); len];
@@ -581,12 +601,12 @@ mod tests {
             let w = vec(len, 0.37);
             let x = vec(nx, 1.3);
             for first in [FftDirection::Forward, FftDirection::Inverse] {
-                for (pre, post) in [((0.0, 0.0), (0.0, 0.0)), ((-0.01, -0.003), (0.01, 0.003))] {
-                    let scal = |(l, a): (f64, f64)| {
-                        (l != 0.0 || a != 0.0).then(|| Scaling::new(l, a, len))
-                    };
+                // No scaling, and D⁻¹ / D for λ = 1.5e^{0.7i} (κ(D) = 1.5).
+                for lam in [None, Some(C::from_polar(1.5, 0.7))] {
+                    let scal = |sign: f64| lam.map(|l| Scaling::new(l, len, sign));
+                    let (pre, post) = (geometric(lam, len, -1.0), geometric(lam, len, 1.0));
                     let want = reference(&x, &w, first, pre, post);
-                    let f = FourStep::new(r, &w, first, scal(pre), scal(post));
+                    let f = FourStep::new(r, &w, first, scal(-1.0), scal(1.0));
                     let mut s = vec![C::default(); f.scratch_len()];
                     let mut work = vec![C::default(); len];
                     let mut y = vec![C::new(1.0, -1.0); ny];
