@@ -1,30 +1,29 @@
-//! `apply_into` (and the transposed/adjoint/small-batch products) allocate nothing after
-//! their first call: counted with a #[global_allocator] (this test binary's own).
+//! Products (single, transposed, adjoint, batched, parallel batches included) allocate
+//! nothing after their first call: counted with a #[global_allocator] (this test binary's
+//! own) on **every** thread, the rayon pool's included. This file holds one test, so no other
+//! test runs beside it while it counts.
 
 use lambdacirc::{Complex64 as C, LambdaCirculant, Method};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
 
 struct Counting;
 
-thread_local! {
-    // Per thread, so that the test harness's own threads do not disturb the count.
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
-// SAFETY: forwards to the system allocator; the counter is a const-initialised thread local
-// without a destructor, so touching it never allocates or re-enters the allocator.
+// SAFETY: forwards to the system allocator; the counter is a static atomic, so counting never
+// allocates or re-enters the allocator.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
+        ALLOCS.fetch_add(1, SeqCst);
         System.alloc(layout)
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
+        ALLOCS.fetch_add(1, SeqCst);
         System.alloc_zeroed(layout)
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
+        ALLOCS.fetch_add(1, SeqCst);
         System.realloc(ptr, layout, new_size)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -36,9 +35,9 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn allocations<F: FnMut()>(mut f: F) -> usize {
-    let before = ALLOCS.with(|c| c.get());
+    let before = ALLOCS.load(SeqCst);
     f();
-    ALLOCS.with(|c| c.get()) - before
+    ALLOCS.load(SeqCst) - before
 }
 
 #[test]
@@ -77,23 +76,54 @@ fn products_allocate_nothing_after_the_first_call() {
         });
         assert_eq!(count, 0, "apply_into, N = {n}, λ = {lam}");
         assert_eq!(y, warm);
+        // The first transposed product grows the pooled scratch by N (the reversed input).
+        op.apply_transpose_into(&x, &mut y).unwrap();
         let count = allocations(|| {
             op.apply_transpose_into(&x, &mut y).unwrap();
             op.apply_adjoint_into(&x, &mut y).unwrap();
+            op.apply_into(&x, &mut y).unwrap();
         });
-        assert_eq!(count, 0, "transpose/adjoint, N = {n}, λ = {lam}");
-        // A small batch (≤ 2^15 points) runs on the calling thread with the same scratch;
-        // larger ones are handed to the rayon pool, whose job hand-off allocates.
-        if 2 * n <= 1 << 15 {
-            let xb: Vec<C> = x.iter().chain(&x).copied().collect();
-            let mut yb = vec![c(0.0, 0.0); 2 * n];
-            let count = allocations(|| op.apply_batch_into(&xb, &mut yb).unwrap());
-            assert_eq!(count, 0, "batch, N = {n}, λ = {lam}");
-        }
+        assert_eq!(count, 0, "transpose/adjoint/product, N = {n}, λ = {lam}");
+        // A batch of two: on the calling thread up to 2^15 points, on the rayon pool beyond.
+        let xb: Vec<C> = x.iter().chain(&x).copied().collect();
+        let mut yb = vec![c(0.0, 0.0); 2 * n];
+        batch_allocates_nothing(&op, &xb, &mut yb, &format!("N = {n}, λ = {lam}"));
         // Caller-provided scratch: never allocates, even on the first call.
         let mut s = vec![c(0.0, 0.0); op.scratch_len()];
         let count = allocations(|| op.apply_with_scratch(&x, &mut y, &mut s).unwrap());
         assert_eq!(count, 0, "apply_with_scratch, N = {n}, λ = {lam}");
         assert_eq!(y, warm);
     }
+    // The batch shapes, each split across the pool (≥ 2^15 points per call).
+    for (b, n) in [(4096usize, 64usize), (64, 16384)] {
+        let row: Vec<C> = (0..n).map(|k| c(1.0 / (k + 1) as f64, 0.3)).collect();
+        let op = LambdaCirculant::new(row, c(-1.0, 0.0)).unwrap();
+        let x: Vec<C> = (0..b * n).map(|k| c((k as f64).cos(), 0.5)).collect();
+        let mut y = vec![c(0.0, 0.0); b * n];
+        batch_allocates_nothing(&op, &x, &mut y, &format!("{b} × {n}"));
+    }
+}
+
+/// After warm-up calls (which start the rayon pool and fill the scratch cache with one
+/// buffer per concurrent task), batched products allocate nothing of their own on any thread.
+/// A batch of more than 2^15 points is split across the rayon pool, and rayon's global job
+/// queue (`crossbeam_deque::Injector`) allocates one block of 63 job slots (1520 bytes) per
+/// 63 jobs injected from a thread outside the pool, i.e. at most one allocation per 63 calls:
+/// that is the only allowance, checked over 126 calls.
+fn batch_allocates_nothing(op: &LambdaCirculant, x: &[C], y: &mut [C], what: &str) {
+    for _ in 0..4 {
+        op.apply_batch_into(x, y).unwrap();
+    }
+    let warm = y.to_vec();
+    let (calls, allowed) = if x.len() > 1 << 15 { (126, 2) } else { (5, 0) };
+    let count = allocations(|| {
+        for _ in 0..calls {
+            op.apply_batch_into(x, y).unwrap();
+        }
+    });
+    assert!(
+        count <= allowed,
+        "batch, {what}: {count} allocations in {calls} calls"
+    );
+    assert_eq!(y, &warm[..]);
 }
