@@ -54,7 +54,10 @@
 //! to 1.12–1.17×; at 2^16 it is no faster than the direct form (its two column-tile passes
 //! cost ≈ 100 µs each in strided L3 traffic), so below 2^18 the direct form is kept.
 //! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
-//! cache, with a mutex-guarded overflow list for concurrent products.
+//! cache, with a mutex-guarded overflow list for concurrent products. The one exception is
+//! rayon's, not ours: a batch split across the pool is one job injected into rayon's global
+//! queue, which allocates a 63-slot block once per 63 such calls (`tests/alloc.rs` counts
+//! every thread's allocations).
 
 use crate::error::{check_finite, Error, Result};
 use crate::fft::product::{Dest, Scaling, SpectralProduct};
@@ -392,15 +395,24 @@ impl LambdaCirculant {
         })
     }
 
-    /// Length of the scratch buffer [`apply_with_scratch`](Self::apply_with_scratch) needs.
+    /// Length of the scratch buffer [`apply_with_scratch`](Self::apply_with_scratch) needs
+    /// (the buffers of Φx's kernel; 0 for the direct sum).
     pub fn scratch_len(&self) -> usize {
-        // The first N hold the reversed/conjugated input of Φᵀx and Φᴴx.
-        let n = self.n();
         match &self.kernel {
             Kernel::Direct => 0,
-            Kernel::Diagonal(p) => n + p.scratch_len(),
-            Kernel::Split { circ, skew } => 2 * n + circ.scratch_len().max(skew.scratch_len()),
-            Kernel::Convolution { len, product } => n + len + product.scratch_len(),
+            Kernel::Diagonal(p) => p.scratch_len(),
+            Kernel::Split { circ, skew } => self.n() + circ.scratch_len().max(skew.scratch_len()),
+            Kernel::Convolution { len, product } => len + product.scratch_len(),
+        }
+    }
+
+    /// Scratch for `op`: Φᵀx and Φᴴx need N more, in front, for the reversed input. The
+    /// pool's buffers grow to this on the first transposed product, so an operator used only
+    /// for Φx never holds those N.
+    fn scratch_len_for(&self, op: Op) -> usize {
+        match (&self.kernel, op) {
+            (Kernel::Direct, _) | (_, Op::N) => self.scratch_len(),
+            _ => self.n() + self.scratch_len(),
         }
     }
 
@@ -508,7 +520,7 @@ impl LambdaCirculant {
     /// Products of consecutive rows with one scratch buffer; whether x may be non-finite.
     fn rows(&self, x: &[C], y: &mut [C], op: Op) -> bool {
         let n = self.n();
-        let mut s = self.scratch.take(self.scratch_len());
+        let mut s = self.scratch.take(self.scratch_len_for(op));
         let mut suspect = false;
         for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
             suspect |= self.kernel_apply(xi, yi, &mut s, op);
@@ -547,13 +559,14 @@ impl LambdaCirculant {
         self.rows(x, y, op);
     }
 
-    /// The kernels. `x`, `y` have length N, `scratch` length ≥ scratch_len(). The finiteness
+    /// The kernels. `x`, `y` have length N, `scratch` length ≥ scratch_len_for(op). The finiteness
     /// check of `x` is fused into the first pass over the data: the return value is `false`
     /// when every x_k is finite, and `true` when some x_k *may* not be (the caller then runs
     /// [`check_finite`] to decide and to report the index).
     ///
     /// Φᵀ = JΦJ and Φᴴ = J·conj(Φ·conj(J·)) (J the reversal): the input is reversed (and
-    /// conjugated) into the first N of `scratch`, Φ is applied, and the map is undone on y.
+    /// conjugated) into the first N of `scratch`, Φ is applied with the rest, and the map is
+    /// undone on y.
     fn kernel_apply(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) -> bool {
         let n = self.n();
         if matches!(self.kernel, Kernel::Direct) {
@@ -561,10 +574,10 @@ impl LambdaCirculant {
             self.direct(x, y, op);
             return suspect;
         }
-        let (xin, rest) = scratch.split_at_mut(n);
         if op == Op::N {
-            return self.kernel_n(x, y, rest);
+            return self.kernel_n(x, y, scratch);
         }
+        let (xin, rest) = scratch.split_at_mut(n);
         let conj = op == Op::H;
         for (d, s) in xin.iter_mut().zip(x.iter().rev()) {
             *d = if conj { s.conj() } else { *s };
@@ -664,15 +677,21 @@ impl ScratchCache {
         }
     }
 
+    /// A buffer of at least `len` entries (a pooled one, grown if it is shorter).
     fn take(&self, len: usize) -> Box<Vec<C>> {
         let p = self.slot.swap(std::ptr::null_mut(), Ordering::Acquire);
-        if !p.is_null() {
+        let mut s = if p.is_null() {
+            let spare = self.spare.lock().unwrap_or_else(|e| e.into_inner()).pop();
+            spare.unwrap_or_else(|| Box::new(Vec::new()))
+        } else {
             // SAFETY: a non-null slot pointer always comes from `Box::into_raw` in `give`, and
             // the swap transferred its unique ownership to this thread.
-            return unsafe { Box::from_raw(p) };
+            unsafe { Box::from_raw(p) }
+        };
+        if s.len() < len {
+            s.resize(len, C::new(0.0, 0.0));
         }
-        let spare = self.spare.lock().unwrap_or_else(|e| e.into_inner()).pop();
-        spare.unwrap_or_else(|| Box::new(vec![C::new(0.0, 0.0); len]))
+        s
     }
 
     fn give(&self, s: Box<Vec<C>>) {
