@@ -85,24 +85,31 @@ fn products_small_and_prime_sizes() {
     }
 }
 
+// Full double-double references are O(N²); for N ≥ 4096 64 components are checked and the
+// normwise error is estimated from them (see `rel_err_sampled`). N = 2^18 takes the factored
+// (four-step) form of the FFT kernels; 16 components there keep the reference cost
+// (samples × N per λ) near that of the other sizes. One test per size, so that the harness
+// runs them in parallel.
+
 #[test]
-fn products_large_sizes_sampled() {
-    // Full double-double references are O(N²); for N ≥ 4096 64 components are checked and
-    // the normwise error is estimated from them (see `rel_err_sampled`). N = 2^18 takes the
-    // factored (four-step) form of the FFT kernels; 16 components there keep the reference
-    // cost (samples × N per λ) near that of the other sizes.
-    for (i, (n, samples)) in [
-        (4096usize, 64),
-        (4099, 64),
-        (65536, 64),
-        (100_003, 64),
-        (1 << 18, 16),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        check_products(n, Some(samples), 200 + i as u64);
-    }
+fn products_4096_and_prime_4099_sampled() {
+    check_products(4096, Some(64), 200);
+    check_products(4099, Some(64), 201);
+}
+
+#[test]
+fn products_65536_sampled() {
+    check_products(65536, Some(64), 202);
+}
+
+#[test]
+fn products_prime_100003_sampled() {
+    check_products(100_003, Some(64), 203);
+}
+
+#[test]
+fn products_factored_2_pow_18_sampled() {
+    check_products(1 << 18, Some(16), 204);
 }
 
 #[test]
