@@ -63,7 +63,7 @@ impl LambdaCirculant {
             // The first row holds the small entries when |λ| > 1: multiply the transposes
             // (1/λ-circulants whose first rows are the first columns, the large entries),
             // (AB)ᵀ = BᵀAᵀ, and read the first row back off the product's first column.
-            let p = other.transposed()?.product(&self.transposed()?)?;
+            let p = other.transpose()?.product(&self.transpose()?)?;
             return Self::from_column_exact(p.first_row().to_vec(), self.lambda(), "the product");
         }
         let mut row = vec![C::new(0.0, 0.0); self.n()];
@@ -71,9 +71,52 @@ impl LambdaCirculant {
         Self::finite_row(row, self.lambda(), "the product")
     }
 
-    /// Φᵀ as the (1/λ)-circulant whose first row is Φ's first column (λ ≠ 0).
-    pub(crate) fn transposed(&self) -> Result<Self> {
-        LambdaCirculant::new(self.first_column(), C::new(1.0, 0.0) / self.lambda())
+    /// Φᵀ as a λ-circulant: for λ ≠ 0 the (1/λ)-circulant whose first row is Φ's first
+    /// column (m_0, λm_{N−1}, …, λm_1), each entry and 1/λ rounded once. For λ = 0, Φ is
+    /// upper-triangular Toeplitz and Φᵀ lower-triangular, which no row-convention λ-circulant
+    /// is: an [`Error::InvalidArgument`] (apply Φᵀ with
+    /// [`apply_transpose`](Self::apply_transpose) instead, which works for every λ).
+    ///
+    /// ```
+    /// use lambdacirc::{Complex64, LambdaCirculant};
+    /// let c = |re: f64| Complex64::new(re, 0.0);
+    /// let t = LambdaCirculant::new(vec![c(1.0), c(2.0), c(3.0)], c(2.0))?.transpose()?;
+    /// assert_eq!(t.first_row(), &[c(1.0), c(6.0), c(4.0)][..]);
+    /// assert_eq!(t.lambda(), c(0.5));
+    /// # Ok::<(), lambdacirc::Error>(())
+    /// ```
+    pub fn transpose(&self) -> Result<Self> {
+        if self.lambda() == C::new(0.0, 0.0) {
+            return Err(Error::InvalidArgument(
+                "the transpose of a λ = 0 operator (upper-triangular Toeplitz) is \
+                 lower-triangular Toeplitz, which is not a row-convention λ-circulant; apply it \
+                 with apply_transpose (Python: tmatvec, or x @ op)"
+                    .into(),
+            ));
+        }
+        let inv = C::new(1.0, 0.0) / self.lambda();
+        if !(inv.re.is_finite() && inv.im.is_finite()) {
+            return Err(Error::Overflow {
+                what: "1/λ of the transpose",
+            });
+        }
+        Self::finite_row(self.first_column(), inv, "the transpose")
+    }
+
+    /// Φᴴ = conj(Φ)ᵀ as a λ-circulant (the conjugate first row and λ̄, transposed as in
+    /// [`transpose`](Self::transpose)); for λ = 0 an [`Error::InvalidArgument`] (use
+    /// [`apply_adjoint`](Self::apply_adjoint)).
+    pub fn adjoint(&self) -> Result<Self> {
+        if self.lambda() == C::new(0.0, 0.0) {
+            return Err(Error::InvalidArgument(
+                "the adjoint of a λ = 0 operator (upper-triangular Toeplitz) is \
+                 lower-triangular Toeplitz, which is not a row-convention λ-circulant; apply it \
+                 with apply_adjoint (Python: rmatvec)"
+                    .into(),
+            ));
+        }
+        let row = self.first_row().iter().map(|z| z.conj()).collect();
+        LambdaCirculant::new(row, self.lambda().conj())?.transpose()
     }
 
     /// The λ-circulant whose first column is `col`: row (c_0, c_{N−1}/λ, …, c_1/λ).
@@ -161,7 +204,7 @@ impl LambdaCirculant {
     pub fn inverse(&self) -> Result<Self> {
         if self.lambda().norm() > 1.0 {
             // (Φ⁻¹)ᵀ = (Φᵀ)⁻¹, computed where the first row holds the large entries.
-            let t = self.transposed()?.inverse()?;
+            let t = self.transpose()?.inverse()?;
             return Self::from_column_exact(t.first_row().to_vec(), self.lambda(), "the inverse");
         }
         let n = self.n();

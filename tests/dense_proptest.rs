@@ -222,6 +222,42 @@ fn column_convention_is_the_transpose() {
 }
 
 #[test]
+fn transpose_and_adjoint_operators() {
+    let mut rng = Rng(5);
+    for lam in lambdas().into_iter().filter(|l| l.norm() != 0.0) {
+        let phi = LambdaCirculant::new(rng.vec(9), lam).unwrap();
+        let d = phi.to_dense();
+        let scale = frob(&d);
+        // Each entry of Φᵀ's stored form is λ·m_k rounded once, and 1/λ is rounded once, so
+        // the dense forms agree to a few ulps of ‖Φ‖.
+        let t = phi.transpose().unwrap();
+        assert!(t.lambda() == C::new(1.0, 0.0) / lam);
+        assert!(
+            frob(&(t.to_dense() - d.transpose())) <= 4e-16 * scale,
+            "Φᵀ, λ={lam}"
+        );
+        let h = phi.adjoint().unwrap();
+        assert!(
+            frob(&(h.to_dense() - d.adjoint())) <= 4e-16 * scale,
+            "Φᴴ, λ={lam}"
+        );
+    }
+    let c = |re: f64| C::new(re, 0.0);
+    let zero = LambdaCirculant::new(vec![c(1.0), c(2.0), c(3.0)], c(0.0)).unwrap();
+    for e in [zero.transpose().unwrap_err(), zero.adjoint().unwrap_err()] {
+        assert!(
+            matches!(&e, Error::InvalidArgument(m) if m.contains("apply_")),
+            "{e}"
+        );
+    }
+    // 1/λ overflows for a subnormal λ; λ·m_k overflows for a huge λ.
+    let tiny = LambdaCirculant::new(vec![c(1.0), c(2.0)], c(1e-310)).unwrap();
+    assert!(matches!(tiny.transpose(), Err(Error::Overflow { .. })));
+    let huge = LambdaCirculant::new(vec![c(1.0), c(1e300)], c(1e300)).unwrap();
+    assert!(matches!(huge.transpose(), Err(Error::Overflow { .. })));
+}
+
+#[test]
 fn dense_has_the_definition() {
     // Φ[j,k] = m_{(k−j) mod N} (k ≥ j), λ·m_{(k−j) mod N} (k < j).
     let row: Vec<C> = (0..4).map(|k| C::new(k as f64 + 1.0, 0.0)).collect();

@@ -420,10 +420,11 @@ impl PyLambdaCirculant {
     }
 
     /// Φᵀ as a LambdaCirculant: for λ ≠ 0 it is the (1/λ)-circulant with first row
-    /// (m_0, λm_{N−1}, …, λm_1). λ = 0 raises ValueError (use tmatvec).
+    /// (m_0, λm_{N−1}, …, λm_1). λ = 0 raises ValueError (use tmatvec or x @ op).
     #[getter(T)]
     fn transpose(&self, py: Python<'_>) -> PyResult<Self> {
-        LambdaCirculant::from_first_column(self.inner.first_row().to_vec(), self.inner.lambda())
+        self.inner
+            .transpose()
             .map(Self::wrap)
             .map_err(|e| to_pyerr(py, e))
     }
@@ -431,8 +432,8 @@ impl PyLambdaCirculant {
     /// Φᴴ as a LambdaCirculant (λ ≠ 0; use rmatvec for λ = 0).
     #[getter(H)]
     fn adjoint(&self, py: Python<'_>) -> PyResult<Self> {
-        let row: Vec<C> = self.inner.first_row().iter().map(|z| z.conj()).collect();
-        LambdaCirculant::from_first_column(row, self.inner.lambda().conj())
+        self.inner
+            .adjoint()
             .map(Self::wrap)
             .map_err(|e| to_pyerr(py, e))
     }

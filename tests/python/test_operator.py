@@ -1059,11 +1059,23 @@ def test_transpose_and_adjoint(n, lam):
     assert relerr(t.T.to_dense(), d) <= 8 * EPS
 
 
-@pytest.mark.parametrize("attr", ["T", "H"])
-def test_transpose_adjoint_lambda_zero_raises(attr):
-    op = LC([1.0, 2.0, 3.0], lam=0)
-    with pytest.raises(ValueError):
+@pytest.mark.parametrize("attr, use", [("T", "tmatvec"), ("H", "rmatvec")])
+def test_transpose_adjoint_lambda_zero_raises(attr, use):
+    # Φᵀ of an upper-triangular Toeplitz matrix is lower-triangular: no λ-circulant; the
+    # error names the product that works, and that product is right.
+    m = np.array([1.0, 2.0, 3.0])
+    op = LC(m, lam=0)
+    with pytest.raises(ValueError, match=use):
         getattr(op, attr)
+    x = np.array([1.0, -2.0, 0.5j])
+    d = dense(m, 0)
+    want = d.T @ x if attr == "T" else d.conj().T @ x
+    assert relerr(getattr(op, use)(x), want) <= PROD_TOL
+
+
+def test_transpose_overflow_raises():
+    with pytest.raises(ValueError, match="overflows"):
+        LC([1.0, 2.0], lam=1e-310).T
 
 
 def _psi_reference(c, lam):
