@@ -28,11 +28,18 @@ def p0():
 @pytest.mark.parametrize("lam", LAMS)
 @pytest.mark.parametrize("t", [1, 5, 64, 300])
 def test_discrete_matches_matrix_power(lam, t, p0):
+    checked = 0
     for op in (lc.presets.darboux(7, lam), lc.presets.centroid_gathering(7, 0.1, lam)):
-        want = np.linalg.matrix_power(op.to_dense(), t) @ p0
-        if not (1e-250 < np.linalg.norm(want) < 1e250):
+        # The dense reference over/underflows for large |λ|^t: those cases are skipped.
+        with np.errstate(over="ignore", invalid="ignore"):
+            want = np.linalg.matrix_power(op.to_dense(), t) @ p0
+            size = np.linalg.norm(want)
+        if not (1e-250 < size < 1e250):
             continue
         assert rel(lc.evolve(op, p0, t), want) <= 1e-10
+        checked += 1
+    if not checked:
+        pytest.skip("the dense reference is not representable")
 
 
 @pytest.mark.parametrize("lam", LAMS)
