@@ -116,7 +116,8 @@ enum Kernel {
     Split {
         /// F(eig(C(a))/N ⊙ F⁻¹x).
         circ: SpectralProduct,
-        /// D·F(eig(S(b))/N ⊙ F⁻¹(D⁻¹x)).
+        /// D·F(eig(S(b))/N ⊙ F⁻¹(D⁻¹x)); added to the circulant part's result, with the
+        /// input pass shared ([`SpectralProduct::apply_sum`]).
         skew: SpectralProduct,
     },
     /// The zero-padded convolution of 7-smooth length L ≥ 2N−1 with the whole Toeplitz
@@ -594,9 +595,7 @@ impl LambdaCirculant {
             Kernel::Diagonal(p) => p.apply(x, y, Dest::Work, scratch),
             Kernel::Split { circ, skew } => {
                 let (t, s) = scratch.split_at_mut(self.n());
-                let suspect = circ.apply(x, y, Dest::Work, s);
-                skew.apply(x, t, Dest::Add(y), s);
-                suspect
+                SpectralProduct::apply_sum(circ, skew, x, y, t, s)
             }
             Kernel::Convolution { len, product } => {
                 // The kernel holds the whole Toeplitz symbol, so work[j] = (Φx)_j for j < N.

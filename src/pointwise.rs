@@ -89,6 +89,10 @@ pub(crate) fn any_nonfinite(a: &[C]) -> bool {
 }
 
 /// dst_k = src_k·hi\[k >> shift\]·lo\[k mod 2^shift\]; whether some src_k may be non-finite.
+///
+/// The two-level tables of these `tw_` passes are those of a geometric sequence r^k
+/// (hi\[a\] = r^{a·2^shift}, lo\[b\] = r^b), so hi\[0\] = 1, which a single-block table relies
+/// on (it is applied as lo alone).
 pub(crate) fn tw_mul_to(dst: &mut [C], src: &[C], hi: &[C], lo: &[C], shift: u32) -> bool {
     let b = 1usize << shift;
     assert!(src.len() == dst.len() && lo.len() == b && hi.len() * b >= dst.len());
@@ -108,6 +112,28 @@ pub(crate) fn tw_mul_to(dst: &mut [C], src: &[C], hi: &[C], lo: &[C], shift: u32
         }
     }
     acc.is_nan()
+}
+
+/// copy = src and dst_k = src_k·hi\[k >> shift\]·lo\[k mod 2^shift\] in one pass; whether some
+/// src_k may be non-finite.
+pub(crate) fn copy_and_tw_mul_to(
+    copy: &mut [C],
+    dst: &mut [C],
+    src: &[C],
+    hi: &[C],
+    lo: &[C],
+    shift: u32,
+) -> bool {
+    let b = 1usize << shift;
+    assert!(src.len() == dst.len() && copy.len() == src.len());
+    assert!(lo.len() == b && hi.len() * b >= dst.len());
+    #[cfg(target_arch = "x86_64")]
+    if simd() {
+        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+        return unsafe { avx::copy_and_tw_mul_to(copy, dst, src, hi, lo, shift) };
+    }
+    copy.copy_from_slice(src);
+    tw_mul_to(dst, src, hi, lo, shift)
 }
 
 /// y_k ·= hi\[k >> shift\]·lo\[k mod 2^shift\].
@@ -340,6 +366,49 @@ mod avx {
         bad | is_nan(acc)
     }
 
+    /// Caller: AVX2+FMA present, copy.len() == dst.len() == src.len() ≤ hi.len()·2^shift,
+    /// lo.len() == 2^shift.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn copy_and_tw_mul_to(
+        copy: &mut [C],
+        dst: &mut [C],
+        src: &[C],
+        hi: &[C],
+        lo: &[C],
+        shift: u32,
+    ) -> bool {
+        let (n, b) = (dst.len(), 1usize << shift);
+        let (pc, pd, ps, pl) = (
+            copy.as_mut_ptr(),
+            dst.as_mut_ptr(),
+            src.as_ptr(),
+            lo.as_ptr(),
+        );
+        let mut bad = false;
+        let mut k0 = 0;
+        for &h in hi {
+            if k0 >= n {
+                break;
+            }
+            let hv = splat(h);
+            let (c, d) = (pc.add(k0), pd.add(k0));
+            bad |= scan_checked(
+                ps.add(k0),
+                b.min(n - k0),
+                |v, j| {
+                    store(c.add(j), v);
+                    store(d.add(j), cmul(v, cmul(hv, load(pl.add(j)))));
+                },
+                |v, j| {
+                    *c.add(j) = v;
+                    *d.add(j) = v * (h * *pl.add(j));
+                },
+            );
+            k0 += b;
+        }
+        bad
+    }
+
     /// Caller: AVX2+FMA present, y.len() ≤ hi.len()·2^shift, lo.len() == 2^shift ≥ 2.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn tw_mul_assign(y: &mut [C], hi: &[C], lo: &[C], shift: u32) {
@@ -389,6 +458,107 @@ mod avx {
                 *py.add(k0 + j) += *pt.add(k0 + j) * (h * *pl.add(j));
             }
             k0 += b;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(n: usize, seed: f64) -> Vec<C> {
+        (0..n)
+            .map(|k| {
+                C::new(
+                    (seed * (k as f64 + 1.0)).sin(),
+                    (seed * 0.7 * k as f64).cos(),
+                )
+            })
+            .collect()
+    }
+
+    /// Elementwise within 8ε of the scale of the product (the AVX path rounds with FMA, the
+    /// reference without: each complex product differs by a few ulps of |a||b|).
+    fn close(got: &[C], want: &[C], scale: f64) {
+        assert_eq!(got.len(), want.len());
+        for (k, (g, w)) in got.iter().zip(want).enumerate() {
+            assert!(
+                (g - w).norm() <= 8.0 * f64::EPSILON * scale,
+                "k={k}: {g} vs {w}"
+            );
+        }
+    }
+
+    /// Every pass against its scalar definition, for every length up to 40 (the 8/4/2-wide
+    /// loops and their tails) and two-level tables of block 4 (many blocks, a partial last one).
+    #[test]
+    fn passes_match_their_definitions() {
+        let shift = 2;
+        for n in 0..=40 {
+            let (a, b, t) = (data(n, 0.3), data(n.max(1), 1.1), data(n, 2.3));
+            let lo = data(4, 0.9);
+            let mut hi = data(n.div_ceil(4).max(1), 1.7);
+            hi[0] = C::new(1.0, 0.0); // the tables' precondition
+            let s = |k: usize| hi[k >> shift] * lo[k & 3];
+            let mut d = vec![C::new(9.0, 9.0); n];
+
+            assert!(!mul_to(&mut d, &a, &b));
+            close(&d, &(0..n).map(|k| a[k] * b[k]).collect::<Vec<_>>(), 4.0);
+            let mut y = a.clone();
+            assert!(!mul_assign(&mut y, &b));
+            close(&y, &d, 4.0);
+            let mut y = t.clone();
+            mul_add(&mut y, &a, &b);
+            close(
+                &y,
+                &(0..n).map(|k| t[k] + a[k] * b[k]).collect::<Vec<_>>(),
+                8.0,
+            );
+            assert!(!copy_to(&mut d, &a));
+            assert_eq!(d, a);
+
+            let want: Vec<C> = (0..n).map(|k| a[k] * s(k)).collect();
+            assert!(!tw_mul_to(&mut d, &a, &hi, &lo, shift));
+            close(&d, &want, 16.0);
+            let mut y = a.clone();
+            tw_mul_assign(&mut y, &hi, &lo, shift);
+            close(&y, &want, 16.0);
+            let mut y = t.clone();
+            tw_mul_add(&mut y, &a, &hi, &lo, shift);
+            close(
+                &y,
+                &(0..n).map(|k| t[k] + want[k]).collect::<Vec<_>>(),
+                16.0,
+            );
+            let mut c = vec![C::new(9.0, 9.0); n];
+            assert!(!copy_and_tw_mul_to(&mut c, &mut d, &a, &hi, &lo, shift));
+            assert_eq!(c, a);
+            close(&d, &want, 16.0);
+        }
+    }
+
+    /// A non-finite entry is flagged wherever it sits, by every checked pass.
+    #[test]
+    fn passes_flag_non_finite_inputs() {
+        let n = 37;
+        let (b, lo, mut hi) = (data(n, 1.1), data(4, 0.9), data(10, 1.7));
+        hi[0] = C::new(1.0, 0.0);
+        for at in 0..n {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut a = data(n, 0.3);
+                a[at] = if at % 2 == 0 {
+                    C::new(bad, 0.0)
+                } else {
+                    C::new(0.5, bad)
+                };
+                let (mut d, mut c) = (vec![C::default(); n], vec![C::default(); n]);
+                assert!(any_nonfinite(&a), "{at}");
+                assert!(mul_to(&mut d, &a, &b), "{at}");
+                assert!(mul_assign(&mut a.clone(), &b), "{at}");
+                assert!(copy_to(&mut d, &a), "{at}");
+                assert!(tw_mul_to(&mut d, &a, &hi, &lo, 2), "{at}");
+                assert!(copy_and_tw_mul_to(&mut c, &mut d, &a, &hi, &lo, 2), "{at}");
+            }
         }
     }
 }

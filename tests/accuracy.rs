@@ -76,7 +76,8 @@ fn check_products(n: usize, sample: Option<usize>, seed: u64) {
 #[test]
 fn products_small_and_prime_sizes() {
     for (i, n) in [
-        1usize, 2, 3, 5, 7, 8, 16, 17, 31, 64, 97, 100, 127, 128, 257, 1000, 1024,
+        // 45 and 135: odd 7-smooth lengths (the FFT kernels' odd tails).
+        1usize, 2, 3, 5, 7, 8, 16, 17, 31, 45, 64, 97, 100, 127, 128, 135, 257, 1000, 1024,
     ]
     .into_iter()
     .enumerate()

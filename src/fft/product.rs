@@ -7,7 +7,10 @@
 //!
 //! The passes around the two rustfft plans are fused: S_in and the finiteness check of x into
 //! the copy-in, w into one multiply, S_out into the copy-out (or the accumulation); all are
-//! AVX2/FMA-vectorised when the CPU has them (see [`crate::pointwise`]).
+//! AVX2/FMA-vectorised when the CPU has them (see [`crate::pointwise`]). The split kernel's
+//! two products share their input pass ([`SpectralProduct::apply_sum`]): one read of x writes
+//! both the circulant part's copy and the skew part's S_in ⊙ x (at N = 2^16 the robust product
+//! went from 2.53× to 2.46× the rustfft pair, criterion, one run each).
 //!
 //! Two implementations, chosen once per length:
 //!
@@ -188,15 +191,9 @@ impl SpectralProduct {
     /// (length ≤ L for `Store`/`Add`). Returns whether some x_k may be non-finite.
     pub(crate) fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> bool {
         assert!(x.len() <= self.len && work.len() == self.len);
-        let (w, pre, post, first, second) = match &self.imp {
+        let pre = match &self.imp {
             Impl::Factored(f) => return f.apply(x, work, dest, scratch),
-            Impl::Direct {
-                w,
-                pre,
-                post,
-                first,
-                second,
-            } => (w, pre, post, first, second),
+            Impl::Direct { pre, .. } => pre,
         };
         let nx = x.len();
         let suspect = match pre {
@@ -204,6 +201,51 @@ impl SpectralProduct {
             None => pw::copy_to(&mut work[..nx], x),
         };
         work[nx..].fill(C::new(0.0, 0.0));
+        self.transform(work, dest, scratch);
+        suspect
+    }
+
+    /// y = a(x) + b(x) for two products of length N = x.len() = y.len() = t.len(), where `a`
+    /// has no input scaling (the split kernel's circulant part and skew part): with the
+    /// direct form, x is read once, by one pass that writes x into y and S_in ⊙ x into t.
+    /// Returns whether some x_k may be non-finite.
+    pub(crate) fn apply_sum(
+        a: &Self,
+        b: &Self,
+        x: &[C],
+        y: &mut [C],
+        t: &mut [C],
+        scratch: &mut [C],
+    ) -> bool {
+        let n = x.len();
+        assert!(a.len == n && b.len == n && y.len() == n && t.len() == n);
+        match (&a.imp, &b.imp) {
+            (Impl::Direct { pre: None, .. }, Impl::Direct { pre: Some(s), .. }) => {
+                let suspect = pw::copy_and_tw_mul_to(y, t, x, &s.hi, &s.lo, s.shift);
+                a.transform(y, Dest::Work, scratch);
+                b.transform(t, Dest::Add(y), scratch);
+                suspect
+            }
+            _ => {
+                let suspect = a.apply(x, y, Dest::Work, scratch);
+                b.apply(x, t, Dest::Add(y), scratch);
+                suspect
+            }
+        }
+    }
+
+    /// The direct form after the input pass: `work` holds S_in ⊙ x, zero-padded.
+    fn transform(&self, work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) {
+        let Impl::Direct {
+            w,
+            post,
+            first,
+            second,
+            ..
+        } = &self.imp
+        else {
+            unreachable!("transform is the direct form's");
+        };
         first.process_with_scratch(work, scratch);
         pw::mul_assign(work, w);
         second.process_with_scratch(work, scratch);
@@ -227,7 +269,6 @@ impl SpectralProduct {
                 y.iter_mut().zip(&work[..ny]).for_each(|(y, t)| *y += t);
             }
         }
-        suspect
     }
 }
 
