@@ -43,9 +43,9 @@
 //! AVX2/FMA-vectorised when the CPU has them (portable loops otherwise), and D, D⁻¹ are
 //! two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod B]) for N > 4096. A copy plus in-place FFTs
 //! is used rather than rustfft's immutable FFT (1.04× vs 1.12× of an in-place pair at
-//! N = 2^16). Measured (one thread, 2-core EPYC, `benches/apply.rs`): the λ = 1 kernel costs
-//! 1.05–1.18× a bare rustfft forward + inverse pair of length N for 2^12 ≤ N ≤ 2^20, λ = −1
-//! 1.17–1.31×, the split robust kernel 2.3–2.6×.
+//! N = 2^16). Measured (one thread, 2-core EPYC, `benches/apply.rs`, one run): the λ = 1
+//! kernel costs 1.02–1.22× a bare rustfft forward + inverse pair of length N for
+//! 2^12 ≤ N ≤ 2^20, λ = −1 1.06–1.32×, the split robust kernel 2.14–2.61×.
 //!
 //! For N ≥ 2^18 each spectral product uses the four-step (Bailey) factorisation of its DFTs
 //! into length-√N rustfft transforms, with the transpose left out and D, μ and the twiddles
