@@ -34,6 +34,13 @@ use std::sync::Arc;
 /// (1.06×/1.14× against 1.12×/1.20×) and at 2^20 more so (1.05×/1.12× against 1.13×/1.22×):
 /// its transforms stay in L1 while a length-L FFT streams through L3 or DRAM. (The operator's
 /// criterion bench, separate run: 1.09×/1.17× at 2^20.)
+///
+/// Also measured at 2^16 and not kept: splitting the algebra by the Chinese remainder
+/// theorem, z^N − λ = ∏_r (z^{N/4} − λ^{1/4}i^r), into four products of length N/4 (their
+/// FFTs fit L2) with the combinations fused into the input and output passes. The four
+/// quarter-length FFT pairs with their w passes alone took 1139 µs against 1175 µs for one
+/// full-length pair, and the whole prototype 1.25–1.29× the pair against 1.25–1.28× for the
+/// operator's λ = −1 product (standalone harness, one run).
 pub(crate) const FACTOR_MIN: usize = 1 << 18;
 
 /// Columns per tile in the factored form's column passes, and the padding of the tile rows
