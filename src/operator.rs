@@ -54,7 +54,9 @@
 //! to 1.12–1.17×; at 2^16 it is no faster than the direct form (its two column-tile passes
 //! cost ≈ 100 µs each in strided L3 traffic), so below 2^18 the direct form is kept.
 //! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
-//! cache, with a mutex-guarded overflow list for concurrent products. The one exception is
+//! cache, with a mutex-guarded overflow list for concurrent products; a parallel batch takes
+//! one buffer with a region per rayon worker, so it does not depend on which workers run its
+//! tasks. The one exception is
 //! rayon's, not ours: a batch split across the pool is one job injected into rayon's global
 //! queue, which allocates a 63-slot block once per 63 such calls (`tests/alloc.rs` counts
 //! every thread's allocations).
@@ -507,10 +509,37 @@ impl LambdaCirculant {
             self.rows(x, y, op)
         } else {
             use rayon::prelude::*;
-            x.par_chunks(per_task * n)
+            // One pooled buffer holds a scratch region for each worker of the current pool,
+            // so that a warm operator's parallel batches allocate nothing, whichever workers
+            // happen to run their tasks.
+            // Regions start 128 bytes apart at least (padding `GAP`), so that no cache line
+            // is written by two workers (with adjacent regions, (4096, 64) batches ran at the
+            // serial speed: 1.70 against 0.91 ms).
+            const GAP: usize = 8;
+            let (workers, len) = (rayon::current_num_threads(), self.scratch_len_for(op));
+            let stride = len.next_multiple_of(GAP) + GAP;
+            let mut all = self.scratch.take(workers * stride);
+            let regions = Regions(all.as_mut_ptr());
+            let suspect = x
+                .par_chunks(per_task * n)
                 .zip(y.par_chunks_mut(per_task * n))
-                .map(|(xs, ys)| self.rows(xs, ys, op))
-                .reduce(|| false, |a, b| a | b)
+                .map(|(xs, ys)| match rayon::current_thread_index() {
+                    Some(i) if i < workers => {
+                        // SAFETY: `all` holds workers·stride entries and outlives the parallel
+                        // iterator. Worker i of the pool uses only region i; a worker runs one
+                        // task at a time to completion (`rows_with` never calls into rayon, so
+                        // no other task is stolen onto this thread while it runs), and the
+                        // index of a thread is unique within its pool, so tasks that run at
+                        // the same time have disjoint regions (len ≤ stride).
+                        let s =
+                            unsafe { std::slice::from_raw_parts_mut(regions.at(i * stride), len) };
+                        self.rows_with(xs, ys, s, op)
+                    }
+                    _ => self.rows(xs, ys, op),
+                })
+                .reduce(|| false, |a, b| a | b);
+            self.scratch.give(all);
+            suspect
         };
         if suspect {
             check_finite("x", x)?;
@@ -518,15 +547,22 @@ impl LambdaCirculant {
         Ok(())
     }
 
-    /// Products of consecutive rows with one scratch buffer; whether x may be non-finite.
+    /// Products of consecutive rows with one pooled scratch buffer; whether x may be
+    /// non-finite.
     fn rows(&self, x: &[C], y: &mut [C], op: Op) -> bool {
-        let n = self.n();
         let mut s = self.scratch.take(self.scratch_len_for(op));
+        let suspect = self.rows_with(x, y, &mut s, op);
+        self.scratch.give(s);
+        suspect
+    }
+
+    /// Products of consecutive rows with the given scratch (≥ scratch_len_for(op)).
+    fn rows_with(&self, x: &[C], y: &mut [C], s: &mut [C], op: Op) -> bool {
+        let n = self.n();
         let mut suspect = false;
         for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
-            suspect |= self.kernel_apply(xi, yi, &mut s, op);
+            suspect |= self.kernel_apply(xi, yi, s, op);
         }
-        self.scratch.give(s);
         suspect
     }
 
@@ -653,6 +689,22 @@ fn store(y: &mut [C], j: usize, v: C, rev: bool, conj: bool) {
         y[n - 1 - j] = v;
     } else {
         y[j] = v;
+    }
+}
+
+/// The base of a scratch buffer shared by the tasks of a parallel batch, each of which uses
+/// its own region (see `batch`).
+struct Regions(*mut C);
+
+// SAFETY: the pointer is only used to form disjoint regions, one per rayon worker (see the
+// SAFETY comment in `batch`).
+unsafe impl Sync for Regions {}
+unsafe impl Send for Regions {}
+
+impl Regions {
+    /// The pointer to entry `offset`.
+    fn at(&self, offset: usize) -> *mut C {
+        self.0.wrapping_add(offset)
     }
 }
 

@@ -104,16 +104,14 @@ fn products_allocate_nothing_after_the_first_call() {
     }
 }
 
-/// After warm-up calls (which start the rayon pool and fill the scratch cache with one
-/// buffer per concurrent task), batched products allocate nothing of their own on any thread.
-/// A batch of more than 2^15 points is split across the rayon pool, and rayon's global job
-/// queue (`crossbeam_deque::Injector`) allocates one block of 63 job slots (1520 bytes) per
-/// 63 jobs injected from a thread outside the pool, i.e. at most one allocation per 63 calls:
-/// that is the only allowance, checked over 126 calls.
+/// After their first call (which starts the rayon pool and takes one scratch buffer with a
+/// region per worker), batched products allocate nothing of their own on any thread,
+/// whichever workers run the tasks. A batch of more than 2^15 points is split across the rayon
+/// pool, and rayon's global job queue (`crossbeam_deque::Injector`) allocates one block of 63
+/// job slots (1520 bytes) per 63 jobs injected from a thread outside the pool, i.e. at most
+/// one allocation per 63 calls: that is the only allowance, checked over 126 calls.
 fn batch_allocates_nothing(op: &LambdaCirculant, x: &[C], y: &mut [C], what: &str) {
-    for _ in 0..4 {
-        op.apply_batch_into(x, y).unwrap();
-    }
+    op.apply_batch_into(x, y).unwrap();
     let warm = y.to_vec();
     let (calls, allowed) = if x.len() > 1 << 15 { (126, 2) } else { (5, 0) };
     let count = allocations(|| {
