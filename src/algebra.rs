@@ -86,14 +86,7 @@ impl LambdaCirculant {
     /// # Ok::<(), lambdacirc::Error>(())
     /// ```
     pub fn transpose(&self) -> Result<Self> {
-        if self.lambda() == C::new(0.0, 0.0) {
-            return Err(Error::InvalidArgument(
-                "the transpose of a λ = 0 operator (upper-triangular Toeplitz) is \
-                 lower-triangular Toeplitz, which is not a row-convention λ-circulant; apply it \
-                 with apply_transpose (Python: tmatvec, or x @ op)"
-                    .into(),
-            ));
-        }
+        self.has_row_form("transpose", "apply_transpose (Python: tmatvec, or x @ op)")?;
         let inv = C::new(1.0, 0.0) / self.lambda();
         if !(inv.re.is_finite() && inv.im.is_finite()) {
             return Err(Error::Overflow {
@@ -107,16 +100,21 @@ impl LambdaCirculant {
     /// [`transpose`](Self::transpose)); for λ = 0 an [`Error::InvalidArgument`] (use
     /// [`apply_adjoint`](Self::apply_adjoint)).
     pub fn adjoint(&self) -> Result<Self> {
-        if self.lambda() == C::new(0.0, 0.0) {
-            return Err(Error::InvalidArgument(
-                "the adjoint of a λ = 0 operator (upper-triangular Toeplitz) is \
-                 lower-triangular Toeplitz, which is not a row-convention λ-circulant; apply it \
-                 with apply_adjoint (Python: rmatvec)"
-                    .into(),
-            ));
-        }
+        self.has_row_form("adjoint", "apply_adjoint (Python: rmatvec)")?;
         let row = self.first_row().iter().map(|z| z.conj()).collect();
         LambdaCirculant::new(row, self.lambda().conj())?.transpose()
+    }
+
+    /// Whether Φ's `what` (transpose or adjoint) is a row-convention λ-circulant, i.e. λ ≠ 0;
+    /// otherwise the error names the product to `use_instead`.
+    fn has_row_form(&self, what: &str, use_instead: &str) -> Result<()> {
+        if self.lambda() != C::new(0.0, 0.0) {
+            return Ok(());
+        }
+        Err(Error::InvalidArgument(format!(
+            "the {what} of a λ = 0 operator (upper-triangular Toeplitz) is lower-triangular \
+             Toeplitz, which is not a row-convention λ-circulant; apply it with {use_instead}"
+        )))
     }
 
     /// The λ-circulant whose first column is `col`: row (c_0, c_{N−1}/λ, …, c_1/λ).

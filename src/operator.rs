@@ -56,10 +56,9 @@
 //! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
 //! cache, with a mutex-guarded overflow list for concurrent products; a parallel batch takes
 //! one buffer with a region per rayon worker, so it does not depend on which workers run its
-//! tasks. The one exception is
-//! rayon's, not ours: a batch split across the pool is one job injected into rayon's global
-//! queue, which allocates a 63-slot block once per 63 such calls (`tests/alloc.rs` counts
-//! every thread's allocations).
+//! tasks. The one exception is rayon's, not ours: a batch split across the pool is one job
+//! injected into rayon's global queue, which allocates a 63-slot block once per 63 such calls
+//! (`tests/alloc.rs` counts every thread's allocations).
 
 use crate::error::{check_finite, Error, Result};
 use crate::fft::product::{Dest, Scaling, SpectralProduct};
@@ -505,7 +504,8 @@ impl LambdaCirculant {
         // Split only when each task has enough work to pay for the hand-off (~32k points).
         const MIN_POINTS_PER_TASK: usize = 1 << 15;
         let per_task = (MIN_POINTS_PER_TASK / n).max(1);
-        let suspect = if rows <= per_task || rayon::current_num_threads() == 1 {
+        let workers = rayon::current_num_threads();
+        let suspect = if rows <= per_task || workers == 1 {
             self.rows(x, y, op)
         } else {
             use rayon::prelude::*;
@@ -516,7 +516,7 @@ impl LambdaCirculant {
             // is written by two workers (with adjacent regions, (4096, 64) batches ran at the
             // serial speed: 1.70 against 0.91 ms).
             const GAP: usize = 8;
-            let (workers, len) = (rayon::current_num_threads(), self.scratch_len_for(op));
+            let len = self.scratch_len_for(op);
             let stride = len.next_multiple_of(GAP) + GAP;
             let mut all = self.scratch.take(workers * stride);
             let regions = Regions(all.as_mut_ptr());
@@ -620,7 +620,7 @@ impl LambdaCirculant {
             *d = if conj { s.conj() } else { *s };
         }
         let suspect = self.kernel_n(xin, y, rest);
-        finish(y, true, conj);
+        finish(y, conj);
         suspect
     }
 
@@ -671,11 +671,10 @@ impl LambdaCirculant {
     }
 }
 
-/// Undo the input map of [`LambdaCirculant::kernel_apply`] (reversal, conjugation) on y.
-fn finish(y: &mut [C], rev: bool, conj: bool) {
-    if rev {
-        y.reverse();
-    }
+/// Undo the input map of Φᵀ/Φᴴ in [`LambdaCirculant::kernel_apply`] on y: reverse, and
+/// conjugate for Φᴴ.
+fn finish(y: &mut [C], conj: bool) {
+    y.reverse();
     if conj {
         y.iter_mut().for_each(|z| *z = z.conj());
     }

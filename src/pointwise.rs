@@ -259,6 +259,40 @@ mod avx {
         )
     }
 
+    /// d_k = f(a_k) for k < n, two elements at a time and the odd tail, without the
+    /// finiteness check. `d` may equal `a`, and `fv`/`fs` may read d_k before it is written.
+    #[inline(always)]
+    unsafe fn map(
+        d: *mut C,
+        a: *const C,
+        n: usize,
+        fv: impl Fn(__m256d, usize) -> __m256d,
+        fs: impl Fn(C, usize) -> C,
+    ) {
+        let mut k = 0;
+        while k + 2 <= n {
+            store(d.add(k), fv(load(a.add(k)), k));
+            k += 2;
+        }
+        if k < n {
+            *d.add(k) = fs(*a.add(k), k);
+        }
+    }
+
+    /// Calls `f(k0, m, hv, h)` for each block of a two-level table over n entries: entries
+    /// k0 … k0 + m − 1 share hi = h (`hv` its splat), and entry k0 + j uses lo\[j\].
+    #[inline(always)]
+    unsafe fn blocks(n: usize, hi: &[C], shift: u32, mut f: impl FnMut(usize, usize, __m256d, C)) {
+        let b = 1usize << shift;
+        for (a, &h) in hi.iter().enumerate() {
+            let k0 = a << shift;
+            if k0 >= n {
+                break;
+            }
+            f(k0, b.min(n - k0), splat(h), h);
+        }
+    }
+
     /// d_k = a_k·b_k for k < n (see [`map_checked`]); n elements readable at `b`.
     #[target_feature(enable = "avx2,fma")]
     unsafe fn mul_raw(d: *mut C, a: *const C, b: *const C, n: usize) -> bool {
@@ -287,20 +321,14 @@ mod avx {
     /// Caller: AVX2+FMA present, y.len() == t.len() ≤ w.len().
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn mul_add(y: &mut [C], t: &[C], w: &[C]) {
-        let n = y.len();
-        let (py, pt, pw) = (y.as_mut_ptr(), t.as_ptr(), w.as_ptr());
-        let mut k = 0;
-        while k + 2 <= n {
-            let p = py.add(k);
-            store(
-                p,
-                _mm256_add_pd(load(p), cmul(load(pt.add(k)), load(pw.add(k)))),
-            );
-            k += 2;
-        }
-        if k < n {
-            *py.add(k) += *pt.add(k) * *pw.add(k);
-        }
+        let (py, pw) = (y.as_mut_ptr(), w.as_ptr());
+        map(
+            py,
+            t.as_ptr(),
+            y.len(),
+            |v, k| _mm256_add_pd(load(py.add(k)), cmul(v, load(pw.add(k)))),
+            |v, k| *py.add(k) + v * *pw.add(k),
+        )
     }
 
     /// Caller: AVX2+FMA present, dst.len() == src.len().
@@ -327,8 +355,10 @@ mod avx {
         _mm256_setr_pd(z.re, z.im, z.re, z.im)
     }
 
+    // The two-level passes: in block (k0, m, h), s_{k0+j} = h·lo[j].
+
     /// Caller: AVX2+FMA present, dst.len() == src.len() ≤ hi.len()·2^shift,
-    /// lo.len() == 2^shift ≥ 2.
+    /// lo.len() == 2^shift.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn tw_mul_to(
         dst: &mut [C],
@@ -337,33 +367,18 @@ mod avx {
         lo: &[C],
         shift: u32,
     ) -> bool {
-        let (n, b) = (dst.len(), 1usize << shift);
         let (pd, ps, pl) = (dst.as_mut_ptr(), src.as_ptr(), lo.as_ptr());
-        let zero = _mm256_setzero_pd();
-        let mut acc = zero;
         let mut bad = false;
-        let mut k0 = 0;
-        for &h in hi {
-            if k0 >= n {
-                break;
-            }
-            let hv = splat(h);
-            let m = b.min(n - k0);
-            let mut j = 0;
-            while j + 2 <= m {
-                let s = load(ps.add(k0 + j));
-                acc = _mm256_fmadd_pd(s, zero, acc);
-                store(pd.add(k0 + j), cmul(s, cmul(hv, load(pl.add(j)))));
-                j += 2;
-            }
-            if j < m {
-                let s = *ps.add(k0 + j);
-                bad |= !(s.re.is_finite() && s.im.is_finite());
-                *pd.add(k0 + j) = s * (h * *pl.add(j));
-            }
-            k0 += b;
-        }
-        bad | is_nan(acc)
+        blocks(dst.len(), hi, shift, |k0, m, hv, h| {
+            bad |= map_checked(
+                pd.add(k0),
+                ps.add(k0),
+                m,
+                |v, j| cmul(v, cmul(hv, load(pl.add(j)))),
+                |v, j| v * (h * *pl.add(j)),
+            );
+        });
+        bad
     }
 
     /// Caller: AVX2+FMA present, copy.len() == dst.len() == src.len() ≤ hi.len()·2^shift,
@@ -377,7 +392,6 @@ mod avx {
         lo: &[C],
         shift: u32,
     ) -> bool {
-        let (n, b) = (dst.len(), 1usize << shift);
         let (pc, pd, ps, pl) = (
             copy.as_mut_ptr(),
             dst.as_mut_ptr(),
@@ -385,16 +399,11 @@ mod avx {
             lo.as_ptr(),
         );
         let mut bad = false;
-        let mut k0 = 0;
-        for &h in hi {
-            if k0 >= n {
-                break;
-            }
-            let hv = splat(h);
+        blocks(dst.len(), hi, shift, |k0, m, hv, h| {
             let (c, d) = (pc.add(k0), pd.add(k0));
             bad |= scan_checked(
                 ps.add(k0),
-                b.min(n - k0),
+                m,
                 |v, j| {
                     store(c.add(j), v);
                     store(d.add(j), cmul(v, cmul(hv, load(pl.add(j)))));
@@ -404,61 +413,40 @@ mod avx {
                     *d.add(j) = v * (h * *pl.add(j));
                 },
             );
-            k0 += b;
-        }
+        });
         bad
     }
 
-    /// Caller: AVX2+FMA present, y.len() ≤ hi.len()·2^shift, lo.len() == 2^shift ≥ 2.
+    /// Caller: AVX2+FMA present, y.len() ≤ hi.len()·2^shift, lo.len() == 2^shift.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn tw_mul_assign(y: &mut [C], hi: &[C], lo: &[C], shift: u32) {
-        let (n, b) = (y.len(), 1usize << shift);
         let (py, pl) = (y.as_mut_ptr(), lo.as_ptr());
-        let mut k0 = 0;
-        for &h in hi {
-            if k0 >= n {
-                break;
-            }
-            let hv = splat(h);
-            let m = b.min(n - k0);
-            let mut j = 0;
-            while j + 2 <= m {
-                let p = py.add(k0 + j);
-                store(p, cmul(load(p), cmul(hv, load(pl.add(j)))));
-                j += 2;
-            }
-            if j < m {
-                *py.add(k0 + j) *= h * *pl.add(j);
-            }
-            k0 += b;
-        }
+        blocks(y.len(), hi, shift, |k0, m, hv, h| {
+            let d = py.add(k0);
+            map(
+                d,
+                d,
+                m,
+                |v, j| cmul(v, cmul(hv, load(pl.add(j)))),
+                |v, j| v * (h * *pl.add(j)),
+            );
+        });
     }
 
-    /// Caller: AVX2+FMA present, y.len() == t.len() ≤ hi.len()·2^shift,
-    /// lo.len() == 2^shift ≥ 2.
+    /// Caller: AVX2+FMA present, y.len() == t.len() ≤ hi.len()·2^shift, lo.len() == 2^shift.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn tw_mul_add(y: &mut [C], t: &[C], hi: &[C], lo: &[C], shift: u32) {
-        let (n, b) = (y.len(), 1usize << shift);
         let (py, pt, pl) = (y.as_mut_ptr(), t.as_ptr(), lo.as_ptr());
-        let mut k0 = 0;
-        for &h in hi {
-            if k0 >= n {
-                break;
-            }
-            let hv = splat(h);
-            let m = b.min(n - k0);
-            let mut j = 0;
-            while j + 2 <= m {
-                let p = py.add(k0 + j);
-                let v = cmul(load(pt.add(k0 + j)), cmul(hv, load(pl.add(j))));
-                store(p, _mm256_add_pd(load(p), v));
-                j += 2;
-            }
-            if j < m {
-                *py.add(k0 + j) += *pt.add(k0 + j) * (h * *pl.add(j));
-            }
-            k0 += b;
-        }
+        blocks(y.len(), hi, shift, |k0, m, hv, h| {
+            let d = py.add(k0);
+            map(
+                d,
+                pt.add(k0),
+                m,
+                |v, j| _mm256_add_pd(load(d.add(j)), cmul(v, cmul(hv, load(pl.add(j))))),
+                |v, j| *d.add(j) + v * (h * *pl.add(j)),
+            );
+        });
     }
 }
 

@@ -122,6 +122,11 @@ impl Scaling {
     fn mul_add(&self, y: &mut [C], t: &[C]) {
         pw::tw_mul_add(y, t, &self.hi, &self.lo, self.shift)
     }
+
+    /// copy = src and dst = s ⊙ src in one pass; whether some src_k may be non-finite.
+    fn copy_and_mul_to(&self, copy: &mut [C], dst: &mut [C], src: &[C]) -> bool {
+        pw::copy_and_tw_mul_to(copy, dst, src, &self.hi, &self.lo, self.shift)
+    }
 }
 
 /// Where a product's result goes.
@@ -143,14 +148,18 @@ pub(crate) struct SpectralProduct {
 
 #[derive(Clone)]
 enum Impl {
-    Direct {
-        w: Vec<C>,
-        pre: Option<Box<Scaling>>,
-        post: Option<Box<Scaling>>,
-        first: Arc<dyn Fft<f64>>,
-        second: Arc<dyn Fft<f64>>,
-    },
+    Direct(Direct),
     Factored(Box<FourStep>),
+}
+
+/// The direct form: rustfft plans of length L.
+#[derive(Clone)]
+struct Direct {
+    w: Vec<C>,
+    pre: Option<Box<Scaling>>,
+    post: Option<Box<Scaling>>,
+    first: Arc<dyn Fft<f64>>,
+    second: Arc<dyn Fft<f64>>,
 }
 
 impl SpectralProduct {
@@ -167,13 +176,13 @@ impl SpectralProduct {
             Some(r) if len >= FACTOR_MIN => {
                 Impl::Factored(Box::new(FourStep::new(r, &w, first, pre, post)))
             }
-            _ => Impl::Direct {
+            _ => Impl::Direct(Direct {
                 w,
                 pre: pre.map(Box::new),
                 post: post.map(Box::new),
                 first: plan(len, first),
                 second: plan(len, first.opposite_direction()),
-            },
+            }),
         };
         Self { len, imp }
     }
@@ -181,9 +190,10 @@ impl SpectralProduct {
     /// Length of the scratch [`apply`](Self::apply) needs.
     pub(crate) fn scratch_len(&self) -> usize {
         match &self.imp {
-            Impl::Direct { first, second, .. } => first
+            Impl::Direct(d) => d
+                .first
                 .get_inplace_scratch_len()
-                .max(second.get_inplace_scratch_len()),
+                .max(d.second.get_inplace_scratch_len()),
             Impl::Factored(f) => f.scratch_len(),
         }
     }
@@ -198,18 +208,19 @@ impl SpectralProduct {
     /// (length ≤ L for `Store`/`Add`). Returns whether some x_k may be non-finite.
     pub(crate) fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> bool {
         assert!(x.len() <= self.len && work.len() == self.len);
-        let pre = match &self.imp {
-            Impl::Factored(f) => return f.apply(x, work, dest, scratch),
-            Impl::Direct { pre, .. } => pre,
-        };
-        let nx = x.len();
-        let suspect = match pre {
-            Some(s) => s.mul_to(&mut work[..nx], x),
-            None => pw::copy_to(&mut work[..nx], x),
-        };
-        work[nx..].fill(C::new(0.0, 0.0));
-        self.transform(work, dest, scratch);
-        suspect
+        match &self.imp {
+            Impl::Factored(f) => f.apply(x, work, dest, scratch),
+            Impl::Direct(d) => {
+                let nx = x.len();
+                let suspect = match &d.pre {
+                    Some(s) => s.mul_to(&mut work[..nx], x),
+                    None => pw::copy_to(&mut work[..nx], x),
+                };
+                work[nx..].fill(C::new(0.0, 0.0));
+                d.transform(work, dest, scratch);
+                suspect
+            }
+        }
     }
 
     /// y = a(x) + b(x) for two products of length N = x.len() = y.len() = t.len(), where `a`
@@ -227,10 +238,13 @@ impl SpectralProduct {
         let n = x.len();
         assert!(a.len == n && b.len == n && y.len() == n && t.len() == n);
         match (&a.imp, &b.imp) {
-            (Impl::Direct { pre: None, .. }, Impl::Direct { pre: Some(s), .. }) => {
-                let suspect = pw::copy_and_tw_mul_to(y, t, x, &s.hi, &s.lo, s.shift);
-                a.transform(y, Dest::Work, scratch);
-                b.transform(t, Dest::Add(y), scratch);
+            (
+                Impl::Direct(da @ Direct { pre: None, .. }),
+                Impl::Direct(db @ Direct { pre: Some(s), .. }),
+            ) => {
+                let suspect = s.copy_and_mul_to(y, t, x);
+                da.transform(y, Dest::Work, scratch);
+                db.transform(t, Dest::Add(y), scratch);
                 suspect
             }
             _ => {
@@ -240,23 +254,15 @@ impl SpectralProduct {
             }
         }
     }
+}
 
-    /// The direct form after the input pass: `work` holds S_in ⊙ x, zero-padded.
+impl Direct {
+    /// Everything after the input pass: `work` holds S_in ⊙ x, zero-padded.
     fn transform(&self, work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) {
-        let Impl::Direct {
-            w,
-            post,
-            first,
-            second,
-            ..
-        } = &self.imp
-        else {
-            unreachable!("transform is the direct form's");
-        };
-        first.process_with_scratch(work, scratch);
-        pw::mul_assign(work, w);
-        second.process_with_scratch(work, scratch);
-        match (dest, post) {
+        self.first.process_with_scratch(work, scratch);
+        pw::mul_assign(work, &self.w);
+        self.second.process_with_scratch(work, scratch);
+        match (dest, &self.post) {
             (Dest::Work, Some(s)) => s.mul_assign(work),
             (Dest::Work, None) => {}
             (Dest::Store(y), Some(s)) => {
@@ -597,46 +603,61 @@ mod tests {
         (d / n).sqrt()
     }
 
-    /// Against the O(L²) sums, for every destination, with and without scalings, with zero
-    /// padding and truncation. Tolerance 1e-13: the FFT error is a few ε·log₂L and the sums
-    /// add ε·√L (L ≤ 90 here).
-    #[test]
-    fn direct_matches_the_sums() {
-        for &(len, nx, ny) in &[(64, 64, 64), (90, 50, 45)] {
-            let w = vec(len, 0.37);
-            let x = vec(nx, 1.3);
-            for first in [FftDirection::Forward, FftDirection::Inverse] {
-                // No scaling, and D⁻¹ / D for λ = 1.5e^{0.7i} (κ(D) = 1.5).
-                for lam in [None, Some(C::from_polar(1.5, 0.7))] {
-                    let scal = |sign: f64| lam.map(|l| Scaling::new(l, len, sign));
-                    let (pre, post) = (geometric(lam, len, -1.0), geometric(lam, len, 1.0));
-                    let want = reference(&x, &w, first, pre, post);
-                    let p = SpectralProduct::new(w.clone(), first, scal(-1.0), scal(1.0));
-                    assert!(!p.is_factored());
-                    let mut s = vec![C::default(); p.scratch_len()];
-                    let mut work = vec![C::default(); len];
-                    let mut y = vec![C::new(1.0, -1.0); ny];
-                    p.apply(&x, &mut work, Dest::Store(&mut y), &mut s);
-                    assert!(
-                        rel(&y, &want[..ny]) < 1e-13,
-                        "store {len} {first:?} {pre:?}"
-                    );
-                    let mut z = y.clone();
-                    p.apply(&x, &mut work, Dest::Add(&mut z), &mut s);
-                    let twice: Vec<C> = want[..ny].iter().map(|v| v * 2.0).collect();
-                    assert!(rel(&z, &twice) < 1e-13, "add {len} {first:?} {pre:?}");
-                    if nx == len {
-                        p.apply(&x, &mut work, Dest::Work, &mut s);
-                        assert!(rel(&work, &want) < 1e-13, "work");
-                    }
+    /// A product under test: x, work, destination, scratch → whether x may be non-finite.
+    type Apply<'a> = Box<dyn Fn(&[C], &mut [C], Dest<'_>, &mut [C]) -> bool + 'a>;
+
+    /// One product form against the O(L²) sums, for both directions, without scalings and
+    /// with D⁻¹ / D for λ = 1.5e^{0.7i} (κ(D) = 1.5), into every destination (Work only when
+    /// x is not zero-padded). `build(w, first, pre, post)` returns the product and its scratch
+    /// length. Tolerance 1e-13: the FFT error is a few ε·log₂L and the sums add ε·√L
+    /// (L ≤ 1200 here).
+    fn check_against_sums(
+        len: usize,
+        nx: usize,
+        ny: usize,
+        build: impl Fn(&[C], FftDirection, Option<Scaling>, Option<Scaling>) -> (Apply<'static>, usize),
+    ) {
+        let w = vec(len, 0.37);
+        let x = vec(nx, 1.3);
+        for first in [FftDirection::Forward, FftDirection::Inverse] {
+            for lam in [None, Some(C::from_polar(1.5, 0.7))] {
+                let scal = |sign: f64| lam.map(|l| Scaling::new(l, len, sign));
+                let (pre, post) = (geometric(lam, len, -1.0), geometric(lam, len, 1.0));
+                let want = reference(&x, &w, first, pre, post);
+                let (apply, scratch_len) = build(&w, first, scal(-1.0), scal(1.0));
+                let mut s = vec![C::default(); scratch_len];
+                let mut work = vec![C::default(); len];
+                let mut y = vec![C::new(1.0, -1.0); ny];
+                assert!(!apply(&x, &mut work, Dest::Store(&mut y), &mut s));
+                let e = rel(&y, &want[..ny]);
+                assert!(e < 1e-13, "store L={len} {first:?} {pre:?}: {e:e}");
+                let mut z = y.clone();
+                apply(&x, &mut work, Dest::Add(&mut z), &mut s);
+                let twice: Vec<C> = want[..ny].iter().map(|v| v * 2.0).collect();
+                assert!(rel(&z, &twice) < 1e-13, "add L={len} {first:?} {pre:?}");
+                if nx == len {
+                    apply(&x, &mut work, Dest::Work, &mut s);
+                    assert!(rel(&work, &want) < 1e-13, "work L={len} {first:?} {pre:?}");
                 }
             }
         }
     }
 
-    /// The factored form against the same sums, for square and oblong factorisations (and a
-    /// last tile narrower than TILE), both directions, scalings on and off, zero padding and
-    /// truncation, every destination. Same tolerance and reasoning (L ≤ 1200).
+    /// The direct form, with zero padding and truncation.
+    #[test]
+    fn direct_matches_the_sums() {
+        for &(len, nx, ny) in &[(64, 64, 64), (90, 50, 45)] {
+            check_against_sums(len, nx, ny, |w, first, pre, post| {
+                let p = SpectralProduct::new(w.to_vec(), first, pre, post);
+                assert!(!p.is_factored());
+                let sl = p.scratch_len();
+                (Box::new(move |x, work, d, s| p.apply(x, work, d, s)), sl)
+            });
+        }
+    }
+
+    /// The factored form, for square and oblong factorisations (and a last tile narrower than
+    /// TILE), with zero padding and truncation.
     #[test]
     fn factored_matches_the_sums() {
         for &(len, nx, ny) in &[
@@ -646,31 +667,11 @@ mod tests {
             (1200, 1199, 600),
         ] {
             let r = FourStep::factor(len).unwrap();
-            let w = vec(len, 0.37);
-            let x = vec(nx, 1.3);
-            for first in [FftDirection::Forward, FftDirection::Inverse] {
-                // No scaling, and D⁻¹ / D for λ = 1.5e^{0.7i} (κ(D) = 1.5).
-                for lam in [None, Some(C::from_polar(1.5, 0.7))] {
-                    let scal = |sign: f64| lam.map(|l| Scaling::new(l, len, sign));
-                    let (pre, post) = (geometric(lam, len, -1.0), geometric(lam, len, 1.0));
-                    let want = reference(&x, &w, first, pre, post);
-                    let f = FourStep::new(r, &w, first, scal(-1.0), scal(1.0));
-                    let mut s = vec![C::default(); f.scratch_len()];
-                    let mut work = vec![C::default(); len];
-                    let mut y = vec![C::new(1.0, -1.0); ny];
-                    assert!(!f.apply(&x, &mut work, Dest::Store(&mut y), &mut s));
-                    let e = rel(&y, &want[..ny]);
-                    assert!(e < 1e-13, "L={len} R={r} {first:?}: {e:e}");
-                    let mut z = y.clone();
-                    f.apply(&x, &mut work, Dest::Add(&mut z), &mut s);
-                    let twice: Vec<C> = want[..ny].iter().map(|v| v * 2.0).collect();
-                    assert!(rel(&z, &twice) < 1e-13);
-                    if nx == len {
-                        f.apply(&x, &mut work, Dest::Work, &mut s);
-                        assert!(rel(&work, &want) < 1e-13);
-                    }
-                }
-            }
+            check_against_sums(len, nx, ny, |w, first, pre, post| {
+                let f = FourStep::new(r, w, first, pre, post);
+                let sl = f.scratch_len();
+                (Box::new(move |x, work, d, s| f.apply(x, work, d, s)), sl)
+            });
         }
     }
 
