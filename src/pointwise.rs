@@ -1,7 +1,7 @@
 //! Pointwise passes over complex vectors, vectorised with AVX2 + FMA when the CPU has them
 //! (the `avx` functions are called only after `is_x86_feature_detected!`), with portable
 //! fallbacks. The `bool` results flag a possibly non-finite input: each pass accumulates
-//! a_k·0, which is 0 for finite a_k and NaN for ±∞/NaN.
+//! a_k·0 (or, in the two-level passes, a_k − a_k), which is 0 for finite a_k and NaN for ±∞/NaN.
 
 use num_complex::Complex64 as C;
 
@@ -15,22 +15,6 @@ fn simd() -> bool {
     {
         false
     }
-}
-
-/// dst = a ⊙ b; whether some a_k may be non-finite.
-pub(crate) fn mul_to(dst: &mut [C], a: &[C], b: &[C]) -> bool {
-    assert!(a.len() == dst.len() && b.len() >= dst.len());
-    #[cfg(target_arch = "x86_64")]
-    if simd() {
-        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-        return unsafe { avx::mul_to(dst, a, b) };
-    }
-    let mut acc = 0.0;
-    for ((d, a), b) in dst.iter_mut().zip(a).zip(b) {
-        acc += a.re * 0.0 + a.im * 0.0;
-        *d = a * b;
-    }
-    acc.is_nan()
 }
 
 /// y ⊙= w; whether some y_k (before) may be non-finite.
@@ -47,19 +31,6 @@ pub(crate) fn mul_assign(y: &mut [C], w: &[C]) -> bool {
         *y *= w;
     }
     acc.is_nan()
-}
-
-/// y += t ⊙ w.
-pub(crate) fn mul_add(y: &mut [C], t: &[C], w: &[C]) {
-    assert!(t.len() == y.len() && w.len() >= y.len());
-    #[cfg(target_arch = "x86_64")]
-    if simd() {
-        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-        return unsafe { avx::mul_add(y, t, w) };
-    }
-    for ((y, t), w) in y.iter_mut().zip(t).zip(w) {
-        *y += t * w;
-    }
 }
 
 /// dst = src; whether some src_k may be non-finite.
@@ -88,97 +59,172 @@ pub(crate) fn any_nonfinite(a: &[C]) -> bool {
     acc.is_nan()
 }
 
-/// dst_k = src_k·hi\[k >> shift\]·lo\[k mod 2^shift\]; whether some src_k may be non-finite.
+/// The two-level table of a geometric sequence r^k (k < hi.len()·B, B = 2^shift a power of
+/// two ≥ 4): r^k = hi\[k >> shift\]·lo\[k mod B\], with hi\[a\] = r^{a·B} and lo\[b\] = r^b
+/// formed directly by the caller (no recurrence), O(hi.len() + B) memory.
 ///
-/// The two-level tables of these `tw_` passes are those of a geometric sequence r^k
-/// (hi\[a\] = r^{a·2^shift}, lo\[b\] = r^b), so hi\[0\] = 1, which a single-block table relies
-/// on (it is applied as lo alone).
-pub(crate) fn tw_mul_to(dst: &mut [C], src: &[C], hi: &[C], lo: &[C], shift: u32) -> bool {
-    let b = 1usize << shift;
-    assert!(src.len() == dst.len() && lo.len() == b && hi.len() * b >= dst.len());
-    if hi.len() == 1 {
-        return mul_to(dst, src, lo); // hi[0] = γ⁰ = 1 exactly
+/// lo is stored split into real and imaginary parts, each group of four in the order 0, 2, 1, 3:
+/// the order in which the AVX passes hold four complex values in two registers after one
+/// in-lane unpack (re of (0, 2, 1, 3) and im of (0, 2, 1, 3)), so a product with the table needs
+/// no shuffle of the table and two per four values of the data, against three per two with
+/// interleaved tables. Measured on the 2-core EPYC, one D pass x_k·hi·lo at N = 2^16:
+/// 69 µs split against 94 µs interleaved (a copy takes 33 µs).
+#[derive(Clone)]
+pub(crate) struct Geometric {
+    hi: Vec<C>,
+    lo_re: Vec<f64>,
+    lo_im: Vec<f64>,
+    shift: u32,
+}
+
+/// Where lo\[j\] is stored: groups of four in the order 0, 2, 1, 3.
+#[inline(always)]
+fn slot(j: usize) -> usize {
+    (j & !3) | ((j & 1) << 1) | ((j >> 1) & 1)
+}
+
+impl Geometric {
+    /// From hi\[a\] = r^{a·B} and lo\[b\] = r^b (B = lo.len()). hi\[0\] = r⁰ = 1 is
+    /// required (a single-block table is applied as lo alone).
+    pub(crate) fn new(hi: Vec<C>, lo: &[C]) -> Self {
+        let b = lo.len();
+        assert!(b.is_power_of_two() && b >= 4 && !hi.is_empty());
+        debug_assert!(hi[0] == C::new(1.0, 0.0));
+        let (mut lo_re, mut lo_im) = (vec![0.0; b], vec![0.0; b]);
+        for (j, l) in lo.iter().enumerate() {
+            lo_re[slot(j)] = l.re;
+            lo_im[slot(j)] = l.im;
+        }
+        Self {
+            hi,
+            lo_re,
+            lo_im,
+            shift: b.trailing_zeros(),
+        }
     }
+
+    /// How many entries the table covers (hi.len()·B).
+    pub(crate) fn len(&self) -> usize {
+        self.hi.len() << self.shift
+    }
+
+    /// lo\[j\].
+    #[inline(always)]
+    fn lo(&self, j: usize) -> C {
+        C::new(self.lo_re[slot(j)], self.lo_im[slot(j)])
+    }
+
+    /// r^k = hi\[k >> shift\]·lo\[k mod B\], as the passes form it.
+    #[inline(always)]
+    fn at(&self, k: usize) -> C {
+        let l = self.lo(k & ((1 << self.shift) - 1));
+        if self.hi.len() == 1 {
+            l
+        } else {
+            self.hi[k >> self.shift] * l
+        }
+    }
+}
+
+/// dst_k = src_k·r^k for the table `g`; whether some src_k may be non-finite.
+pub(crate) fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> bool {
+    assert!(src.len() == dst.len() && g.len() >= dst.len());
     #[cfg(target_arch = "x86_64")]
     if simd() {
         // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-        return unsafe { avx::tw_mul_to(dst, src, hi, lo, shift) };
+        return unsafe { avx::tw_mul_to(dst, src, g) };
     }
     let mut acc = 0.0;
-    for ((dc, sc), h) in dst.chunks_mut(b).zip(src.chunks(b)).zip(hi) {
-        for ((d, s), l) in dc.iter_mut().zip(sc).zip(lo) {
-            acc += s.re * 0.0 + s.im * 0.0;
-            *d = s * (h * l);
-        }
+    for (k, (d, s)) in dst.iter_mut().zip(src).enumerate() {
+        acc += s.re * 0.0 + s.im * 0.0;
+        *d = s * g.at(k);
     }
     acc.is_nan()
 }
 
-/// copy = src and dst_k = src_k·hi\[k >> shift\]·lo\[k mod 2^shift\] in one pass; whether some
-/// src_k may be non-finite.
-pub(crate) fn copy_and_tw_mul_to(
-    copy: &mut [C],
-    dst: &mut [C],
-    src: &[C],
-    hi: &[C],
-    lo: &[C],
-    shift: u32,
-) -> bool {
-    let b = 1usize << shift;
-    assert!(src.len() == dst.len() && copy.len() == src.len());
-    assert!(lo.len() == b && hi.len() * b >= dst.len());
+/// copy = src and dst_k = src_k·r^k in one pass; whether some src_k may be non-finite.
+pub(crate) fn copy_and_tw_mul_to(copy: &mut [C], dst: &mut [C], src: &[C], g: &Geometric) -> bool {
+    assert!(src.len() == dst.len() && copy.len() == src.len() && g.len() >= dst.len());
     #[cfg(target_arch = "x86_64")]
     if simd() {
         // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-        return unsafe { avx::copy_and_tw_mul_to(copy, dst, src, hi, lo, shift) };
+        return unsafe { avx::copy_and_tw_mul_to(copy, dst, src, g) };
     }
     copy.copy_from_slice(src);
-    tw_mul_to(dst, src, hi, lo, shift)
+    tw_mul_to(dst, src, g)
 }
 
-/// y_k ·= hi\[k >> shift\]·lo\[k mod 2^shift\].
-pub(crate) fn tw_mul_assign(y: &mut [C], hi: &[C], lo: &[C], shift: u32) {
-    let b = 1usize << shift;
-    assert!(lo.len() == b && hi.len() * b >= y.len());
-    if hi.len() == 1 {
-        mul_assign(y, lo);
-        return;
-    }
+/// y_k ·= r^k.
+pub(crate) fn tw_mul_assign(y: &mut [C], g: &Geometric) {
+    assert!(g.len() >= y.len());
     #[cfg(target_arch = "x86_64")]
     if simd() {
         // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-        return unsafe { avx::tw_mul_assign(y, hi, lo, shift) };
+        return unsafe { avx::tw_mul_assign(y, g) };
     }
-    for (yc, h) in y.chunks_mut(b).zip(hi) {
-        for (y, l) in yc.iter_mut().zip(lo) {
-            *y *= h * l;
+    for (k, y) in y.iter_mut().enumerate() {
+        *y *= g.at(k);
+    }
+}
+
+/// y_k += t_k·r^k.
+pub(crate) fn tw_mul_add(y: &mut [C], t: &[C], g: &Geometric) {
+    assert!(t.len() == y.len() && g.len() >= y.len());
+    #[cfg(target_arch = "x86_64")]
+    if simd() {
+        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
+        return unsafe { avx::tw_mul_add(y, t, g) };
+    }
+    for (k, (y, t)) in y.iter_mut().zip(t).enumerate() {
+        *y += t * g.at(k);
+    }
+}
+
+/// dst\[j·stride\] = p·src\[j\] for j < src.len() (p = None: a plain copy): a row written
+/// into a column of a tile.
+pub(crate) fn to_strided(dst: &mut [C], stride: usize, src: &[C], p: Option<C>) {
+    assert!(src.is_empty() || (src.len() - 1) * stride < dst.len());
+    match p {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: AVX2 and FMA were detected; bounds are checked above.
+        Some(p) if simd() && stride > 0 => unsafe { avx::to_strided(dst, stride, src, p) },
+        Some(p) => (0..src.len()).for_each(|j| dst[j * stride] = p * src[j]),
+        None => {
+            let d = dst.as_mut_ptr();
+            // SAFETY: j·stride < dst.len() for j < src.len(), checked above.
+            src.iter()
+                .enumerate()
+                .for_each(|(j, v)| unsafe { *d.add(j * stride) = *v });
         }
     }
 }
 
-/// y_k += t_k·hi\[k >> shift\]·lo\[k mod 2^shift\].
-pub(crate) fn tw_mul_add(y: &mut [C], t: &[C], hi: &[C], lo: &[C], shift: u32) {
-    let b = 1usize << shift;
-    assert!(t.len() == y.len() && lo.len() == b && hi.len() * b >= y.len());
-    if hi.len() == 1 {
-        mul_add(y, t, lo);
-        return;
-    }
-    #[cfg(target_arch = "x86_64")]
-    if simd() {
-        // SAFETY: AVX2 and FMA were detected; lengths are checked above.
-        return unsafe { avx::tw_mul_add(y, t, hi, lo, shift) };
-    }
-    for ((yc, tc), h) in y.chunks_mut(b).zip(t.chunks(b)).zip(hi) {
-        for ((y, t), l) in yc.iter_mut().zip(tc).zip(lo) {
-            *y += t * (h * l);
+/// dst\[j\] = p·src\[j·stride\] for j < dst.len(), or dst\[j\] += p·src\[j·stride\] if `add`
+/// (p = None: ·1): a column of a tile written into a row.
+pub(crate) fn from_strided(dst: &mut [C], src: &[C], stride: usize, p: Option<C>, add: bool) {
+    assert!(dst.is_empty() || (dst.len() - 1) * stride < src.len());
+    match p {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: AVX2 and FMA were detected; bounds are checked above.
+        Some(p) if simd() && stride > 0 => unsafe { avx::from_strided(dst, src, stride, p, add) },
+        Some(p) if add => (0..dst.len()).for_each(|j| dst[j] += p * src[j * stride]),
+        Some(p) => (0..dst.len()).for_each(|j| dst[j] = p * src[j * stride]),
+        None => {
+            let s = src.as_ptr();
+            // SAFETY: j·stride < src.len() for j < dst.len(), checked above.
+            let at = |j: usize| unsafe { *s.add(j * stride) };
+            if add {
+                dst.iter_mut().enumerate().for_each(|(j, d)| *d += at(j));
+            } else {
+                dst.iter_mut().enumerate().for_each(|(j, d)| *d = at(j));
+            }
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 mod avx {
-    use super::C;
+    use super::{Geometric, C};
     use std::arch::x86_64::*;
 
     /// Two complex products (a0·b0, a1·b1) of interleaved (re, im) pairs.
@@ -259,40 +305,6 @@ mod avx {
         )
     }
 
-    /// d_k = f(a_k) for k < n, two elements at a time and the odd tail, without the
-    /// finiteness check. `d` may equal `a`, and `fv`/`fs` may read d_k before it is written.
-    #[inline(always)]
-    unsafe fn map(
-        d: *mut C,
-        a: *const C,
-        n: usize,
-        fv: impl Fn(__m256d, usize) -> __m256d,
-        fs: impl Fn(C, usize) -> C,
-    ) {
-        let mut k = 0;
-        while k + 2 <= n {
-            store(d.add(k), fv(load(a.add(k)), k));
-            k += 2;
-        }
-        if k < n {
-            *d.add(k) = fs(*a.add(k), k);
-        }
-    }
-
-    /// Calls `f(k0, m, hv, h)` for each block of a two-level table over n entries: entries
-    /// k0 … k0 + m − 1 share hi = h (`hv` its splat), and entry k0 + j uses lo\[j\].
-    #[inline(always)]
-    unsafe fn blocks(n: usize, hi: &[C], shift: u32, mut f: impl FnMut(usize, usize, __m256d, C)) {
-        let b = 1usize << shift;
-        for (a, &h) in hi.iter().enumerate() {
-            let k0 = a << shift;
-            if k0 >= n {
-                break;
-            }
-            f(k0, b.min(n - k0), splat(h), h);
-        }
-    }
-
     /// d_k = a_k·b_k for k < n (see [`map_checked`]); n elements readable at `b`.
     #[target_feature(enable = "avx2,fma")]
     unsafe fn mul_raw(d: *mut C, a: *const C, b: *const C, n: usize) -> bool {
@@ -305,30 +317,11 @@ mod avx {
         )
     }
 
-    /// Caller: AVX2+FMA present, a.len() == dst.len() ≤ b.len().
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn mul_to(dst: &mut [C], a: &[C], b: &[C]) -> bool {
-        mul_raw(dst.as_mut_ptr(), a.as_ptr(), b.as_ptr(), dst.len())
-    }
-
     /// Caller: AVX2+FMA present, y.len() ≤ w.len().
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn mul_assign(y: &mut [C], w: &[C]) -> bool {
         let p = y.as_mut_ptr();
         mul_raw(p, p, w.as_ptr(), y.len())
-    }
-
-    /// Caller: AVX2+FMA present, y.len() == t.len() ≤ w.len().
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn mul_add(y: &mut [C], t: &[C], w: &[C]) {
-        let (py, pw) = (y.as_mut_ptr(), w.as_ptr());
-        map(
-            py,
-            t.as_ptr(),
-            y.len(),
-            |v, k| _mm256_add_pd(load(py.add(k)), cmul(v, load(pw.add(k)))),
-            |v, k| *py.add(k) + v * *pw.add(k),
-        )
     }
 
     /// Caller: AVX2+FMA present, dst.len() == src.len().
@@ -349,104 +342,197 @@ mod avx {
         scan_checked(a.as_ptr(), a.len(), |_, _| {}, |_, _| {})
     }
 
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn splat(z: C) -> __m256d {
-        _mm256_setr_pd(z.re, z.im, z.re, z.im)
-    }
+    // The two-level passes. Four values at a time are held split, (re, im) of entries
+    // (0, 2, 1, 3) after one unpack of two registers, the order of the split lo table.
 
-    // The two-level passes: in block (k0, m, h), s_{k0+j} = h·lo[j].
-
-    /// Caller: AVX2+FMA present, dst.len() == src.len() ≤ hi.len()·2^shift,
-    /// lo.len() == 2^shift.
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn tw_mul_to(
-        dst: &mut [C],
-        src: &[C],
-        hi: &[C],
-        lo: &[C],
-        shift: u32,
+    /// Visits s_k = src_k for k < n with y_k = s_k·r^k: groups of four (within a block) through
+    /// `fv(k, s0, s1, y0, y1)` (entries k, k+1 in s0/y0 and k+2, k+3 in s1/y1), the rest
+    /// through `fs(k, s_k, y_k)`, with the finiteness check of s fused in (s − s is 0 for finite
+    /// s, NaN otherwise; an add, off the FMA ports this pass is bound by); whether some s_k may
+    /// be non-finite. Caller: AVX2+FMA present, n ≤ g.len() elements readable at `src`.
+    #[inline(always)]
+    unsafe fn tw_scan(
+        src: *const C,
+        n: usize,
+        g: &Geometric,
+        fv: impl FnMut(usize, __m256d, __m256d, __m256d, __m256d),
+        fs: impl FnMut(usize, C, C),
     ) -> bool {
-        let (pd, ps, pl) = (dst.as_mut_ptr(), src.as_ptr(), lo.as_ptr());
-        let mut bad = false;
-        blocks(dst.len(), hi, shift, |k0, m, hv, h| {
-            bad |= map_checked(
-                pd.add(k0),
-                ps.add(k0),
-                m,
-                |v, j| cmul(v, cmul(hv, load(pl.add(j)))),
-                |v, j| v * (h * *pl.add(j)),
-            );
-        });
-        bad
+        // A single block (hi = [1]) is lo alone.
+        if g.hi.len() == 1 {
+            tw_scan_blocks::<false>(src, n, g, fv, fs)
+        } else {
+            tw_scan_blocks::<true>(src, n, g, fv, fs)
+        }
     }
 
-    /// Caller: AVX2+FMA present, copy.len() == dst.len() == src.len() ≤ hi.len()·2^shift,
-    /// lo.len() == 2^shift.
+    #[inline(always)]
+    unsafe fn tw_scan_blocks<const HI: bool>(
+        src: *const C,
+        n: usize,
+        g: &Geometric,
+        mut fv: impl FnMut(usize, __m256d, __m256d, __m256d, __m256d),
+        mut fs: impl FnMut(usize, C, C),
+    ) -> bool {
+        let (pr, pi) = (g.lo_re.as_ptr(), g.lo_im.as_ptr());
+        let mut acc = _mm256_setzero_pd();
+        let mut bad = false;
+        for (a, &h) in g.hi.iter().enumerate() {
+            let k0 = a << g.shift;
+            if k0 >= n {
+                break;
+            }
+            let m = (1usize << g.shift).min(n - k0);
+            let (hr, hi) = (_mm256_set1_pd(h.re), _mm256_set1_pd(h.im));
+            let mut j = 0;
+            while j + 4 <= m {
+                let k = k0 + j;
+                let (s0, s1) = (load(src.add(k)), load(src.add(k + 2)));
+                acc = _mm256_add_pd(
+                    acc,
+                    _mm256_add_pd(_mm256_sub_pd(s0, s0), _mm256_sub_pd(s1, s1)),
+                );
+                let (mut tr, mut ti) = (_mm256_loadu_pd(pr.add(j)), _mm256_loadu_pd(pi.add(j)));
+                if HI {
+                    (tr, ti) = (
+                        _mm256_fmsub_pd(tr, hr, _mm256_mul_pd(ti, hi)),
+                        _mm256_fmadd_pd(tr, hi, _mm256_mul_pd(ti, hr)),
+                    );
+                }
+                let (sr, si) = (_mm256_unpacklo_pd(s0, s1), _mm256_unpackhi_pd(s0, s1));
+                let yr = _mm256_fmsub_pd(sr, tr, _mm256_mul_pd(si, ti));
+                let yi = _mm256_fmadd_pd(sr, ti, _mm256_mul_pd(si, tr));
+                fv(
+                    k,
+                    s0,
+                    s1,
+                    _mm256_unpacklo_pd(yr, yi),
+                    _mm256_unpackhi_pd(yr, yi),
+                );
+                j += 4;
+            }
+            while j < m {
+                let s = *src.add(k0 + j);
+                bad |= !(s.re.is_finite() && s.im.is_finite());
+                let t = if HI { h * g.lo(j) } else { g.lo(j) };
+                fs(k0 + j, s, s * t);
+                j += 1;
+            }
+        }
+        bad || is_nan(acc)
+    }
+
+    /// d_k = s_k·r^k for k < n (see [`tw_scan`]); `d` may equal `s`, n elements writable at `d`.
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn tw_mul_raw(d: *mut C, s: *const C, n: usize, g: &Geometric) -> bool {
+        tw_scan(
+            s,
+            n,
+            g,
+            |k, _, _, y0, y1| {
+                store(d.add(k), y0);
+                store(d.add(k + 2), y1);
+            },
+            |k, _, y| *d.add(k) = y,
+        )
+    }
+
+    /// Caller: AVX2+FMA present, dst.len() == src.len() ≤ g.len().
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> bool {
+        tw_mul_raw(dst.as_mut_ptr(), src.as_ptr(), dst.len(), g)
+    }
+
+    /// Caller: AVX2+FMA present, copy.len() == dst.len() == src.len() ≤ g.len().
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn copy_and_tw_mul_to(
         copy: &mut [C],
         dst: &mut [C],
         src: &[C],
-        hi: &[C],
-        lo: &[C],
-        shift: u32,
+        g: &Geometric,
     ) -> bool {
-        let (pc, pd, ps, pl) = (
-            copy.as_mut_ptr(),
-            dst.as_mut_ptr(),
+        let (c, d) = (copy.as_mut_ptr(), dst.as_mut_ptr());
+        tw_scan(
             src.as_ptr(),
-            lo.as_ptr(),
+            dst.len(),
+            g,
+            |k, s0, s1, y0, y1| {
+                store(c.add(k), s0);
+                store(c.add(k + 2), s1);
+                store(d.add(k), y0);
+                store(d.add(k + 2), y1);
+            },
+            |k, s, y| {
+                *c.add(k) = s;
+                *d.add(k) = y;
+            },
+        )
+    }
+
+    /// Caller: AVX2+FMA present, y.len() ≤ g.len().
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn tw_mul_assign(y: &mut [C], g: &Geometric) {
+        let p = y.as_mut_ptr();
+        tw_mul_raw(p, p, y.len(), g);
+    }
+
+    /// Caller: AVX2+FMA present, y.len() == t.len() ≤ g.len().
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn tw_mul_add(y: &mut [C], t: &[C], g: &Geometric) {
+        let d = y.as_mut_ptr();
+        tw_scan(
+            t.as_ptr(),
+            y.len(),
+            g,
+            |k, _, _, y0, y1| {
+                store(d.add(k), _mm256_add_pd(load(d.add(k)), y0));
+                store(d.add(k + 2), _mm256_add_pd(load(d.add(k + 2)), y1));
+            },
+            |k, _, y| *d.add(k) += y,
         );
-        let mut bad = false;
-        blocks(dst.len(), hi, shift, |k0, m, hv, h| {
-            let (c, d) = (pc.add(k0), pd.add(k0));
-            bad |= scan_checked(
-                ps.add(k0),
-                m,
-                |v, j| {
-                    store(c.add(j), v);
-                    store(d.add(j), cmul(v, cmul(hv, load(pl.add(j)))));
-                },
-                |v, j| {
-                    *c.add(j) = v;
-                    *d.add(j) = v * (h * *pl.add(j));
-                },
-            );
-        });
-        bad
     }
 
-    /// Caller: AVX2+FMA present, y.len() ≤ hi.len()·2^shift, lo.len() == 2^shift.
+    /// Caller: AVX2+FMA present, stride > 0, (src.len() − 1)·stride < dst.len().
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn tw_mul_assign(y: &mut [C], hi: &[C], lo: &[C], shift: u32) {
-        let (py, pl) = (y.as_mut_ptr(), lo.as_ptr());
-        blocks(y.len(), hi, shift, |k0, m, hv, h| {
-            let d = py.add(k0);
-            map(
-                d,
-                d,
-                m,
-                |v, j| cmul(v, cmul(hv, load(pl.add(j)))),
-                |v, j| v * (h * *pl.add(j)),
-            );
-        });
+    pub(super) unsafe fn to_strided(dst: &mut [C], stride: usize, src: &[C], p: C) {
+        let (d, pv) = (dst.as_mut_ptr() as *mut f64, splat(p));
+        let mut j = 0;
+        while j + 2 <= src.len() {
+            let v = cmul(pv, load(src.as_ptr().add(j)));
+            _mm_storeu_pd(d.add(2 * j * stride), _mm256_castpd256_pd128(v));
+            _mm_storeu_pd(d.add(2 * (j + 1) * stride), _mm256_extractf128_pd(v, 1));
+            j += 2;
+        }
+        if j < src.len() {
+            *dst.as_mut_ptr().add(j * stride) = p * src[j];
+        }
     }
 
-    /// Caller: AVX2+FMA present, y.len() == t.len() ≤ hi.len()·2^shift, lo.len() == 2^shift.
+    /// Caller: AVX2+FMA present, stride > 0, (dst.len() − 1)·stride < src.len().
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn tw_mul_add(y: &mut [C], t: &[C], hi: &[C], lo: &[C], shift: u32) {
-        let (py, pt, pl) = (y.as_mut_ptr(), t.as_ptr(), lo.as_ptr());
-        blocks(y.len(), hi, shift, |k0, m, hv, h| {
-            let d = py.add(k0);
-            map(
-                d,
-                pt.add(k0),
-                m,
-                |v, j| _mm256_add_pd(load(d.add(j)), cmul(v, cmul(hv, load(pl.add(j))))),
-                |v, j| *d.add(j) + v * (h * *pl.add(j)),
-            );
-        });
+    pub(super) unsafe fn from_strided(dst: &mut [C], src: &[C], stride: usize, p: C, add: bool) {
+        let (d, s, pv) = (dst.as_mut_ptr(), src.as_ptr() as *const f64, splat(p));
+        let mut j = 0;
+        while j + 2 <= dst.len() {
+            let lo = _mm_loadu_pd(s.add(2 * j * stride));
+            let hi = _mm_loadu_pd(s.add(2 * (j + 1) * stride));
+            let mut v = cmul(pv, _mm256_insertf128_pd(_mm256_castpd128_pd256(lo), hi, 1));
+            if add {
+                v = _mm256_add_pd(load(d.add(j)), v);
+            }
+            store(d.add(j), v);
+            j += 2;
+        }
+        if j < dst.len() {
+            let v = p * *src.as_ptr().add(j * stride);
+            *d.add(j) = if add { *d.add(j) + v } else { v };
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn splat(z: C) -> __m256d {
+        _mm256_setr_pd(z.re, z.im, z.re, z.im)
     }
 }
 
@@ -478,50 +564,84 @@ mod tests {
     }
 
     /// Every pass against its scalar definition, for every length up to 40 (the 8/4/2-wide
-    /// loops and their tails) and two-level tables of block 4 (many blocks, a partial last one).
+    /// loops and their tails) and two-level tables of blocks 4 and 8 (one and two groups of
+    /// four per block, many blocks, a partial last one) and of a single block.
     #[test]
     fn passes_match_their_definitions() {
-        let shift = 2;
         for n in 0..=40 {
             let (a, b, t) = (data(n, 0.3), data(n.max(1), 1.1), data(n, 2.3));
-            let lo = data(4, 0.9);
-            let mut hi = data(n.div_ceil(4).max(1), 1.7);
-            hi[0] = C::new(1.0, 0.0); // the tables' precondition
-            let s = |k: usize| hi[k >> shift] * lo[k & 3];
             let mut d = vec![C::new(9.0, 9.0); n];
 
-            assert!(!mul_to(&mut d, &a, &b));
-            close(&d, &(0..n).map(|k| a[k] * b[k]).collect::<Vec<_>>(), 4.0);
             let mut y = a.clone();
             assert!(!mul_assign(&mut y, &b));
-            close(&y, &d, 4.0);
-            let mut y = t.clone();
-            mul_add(&mut y, &a, &b);
-            close(
-                &y,
-                &(0..n).map(|k| t[k] + a[k] * b[k]).collect::<Vec<_>>(),
-                8.0,
-            );
+            close(&y, &(0..n).map(|k| a[k] * b[k]).collect::<Vec<_>>(), 4.0);
             assert!(!copy_to(&mut d, &a));
             assert_eq!(d, a);
 
-            let want: Vec<C> = (0..n).map(|k| a[k] * s(k)).collect();
-            assert!(!tw_mul_to(&mut d, &a, &hi, &lo, shift));
-            close(&d, &want, 16.0);
-            let mut y = a.clone();
-            tw_mul_assign(&mut y, &hi, &lo, shift);
-            close(&y, &want, 16.0);
-            let mut y = t.clone();
-            tw_mul_add(&mut y, &a, &hi, &lo, shift);
-            close(
-                &y,
-                &(0..n).map(|k| t[k] + want[k]).collect::<Vec<_>>(),
-                16.0,
-            );
-            let mut c = vec![C::new(9.0, 9.0); n];
-            assert!(!copy_and_tw_mul_to(&mut c, &mut d, &a, &hi, &lo, shift));
-            assert_eq!(c, a);
-            close(&d, &want, 16.0);
+            let single = n.next_power_of_two().max(4).trailing_zeros();
+            for shift in [2, 3, single] {
+                let bl = 1usize << shift;
+                let lo = data(bl, 0.9);
+                let mut hi = data(n.div_ceil(bl).max(1), 1.7);
+                hi[0] = C::new(1.0, 0.0); // the tables' precondition
+                let g = Geometric::new(hi.clone(), &lo);
+                let want: Vec<C> = (0..n)
+                    .map(|k| a[k] * (hi[k >> shift] * lo[k % bl]))
+                    .collect();
+                assert!(!tw_mul_to(&mut d, &a, &g));
+                close(&d, &want, 16.0);
+                let mut y = a.clone();
+                tw_mul_assign(&mut y, &g);
+                close(&y, &want, 16.0);
+                let mut y = t.clone();
+                tw_mul_add(&mut y, &a, &g);
+                close(
+                    &y,
+                    &(0..n).map(|k| t[k] + want[k]).collect::<Vec<_>>(),
+                    16.0,
+                );
+                let mut c = vec![C::new(9.0, 9.0); n];
+                assert!(!copy_and_tw_mul_to(&mut c, &mut d, &a, &g));
+                assert_eq!(c, a);
+                close(&d, &want, 16.0);
+            }
+        }
+    }
+
+    /// The strided copies against their definitions: every length up to 12, strides 1 … 5,
+    /// with and without a factor, storing and accumulating; nothing outside the strided
+    /// positions is written.
+    #[test]
+    fn strided_copies_match_their_definitions() {
+        let p = C::new(0.6, -0.8);
+        for n in 0..=12 {
+            for stride in 1..=5 {
+                let len = if n == 0 { 0 } else { (n - 1) * stride + 1 };
+                let (row, col) = (data(n, 0.4), data(len, 1.3));
+                for f in [None, Some(p)] {
+                    let g = |v: C| f.map_or(v, |p| p * v);
+                    let mut d = vec![C::new(9.0, 9.0); len];
+                    to_strided(&mut d, stride, &row, f);
+                    for (i, v) in d.iter().enumerate() {
+                        let want = if i % stride == 0 {
+                            g(row[i / stride])
+                        } else {
+                            C::new(9.0, 9.0)
+                        };
+                        assert!((v - want).norm() <= 4.0 * f64::EPSILON, "{n} {stride} {i}");
+                    }
+                    for add in [false, true] {
+                        let mut d = data(n, 2.1);
+                        from_strided(&mut d, &col, stride, f, add);
+                        let base = data(n, 2.1);
+                        for (j, v) in d.iter().enumerate() {
+                            let t = g(col[j * stride]);
+                            let want = if add { base[j] + t } else { t };
+                            assert!((v - want).norm() <= 8.0 * f64::EPSILON, "{n} {stride} {j}");
+                        }
+                    }
+                }
+            }
         }
     }
 
@@ -529,8 +649,13 @@ mod tests {
     #[test]
     fn passes_flag_non_finite_inputs() {
         let n = 37;
-        let (b, lo, mut hi) = (data(n, 1.1), data(4, 0.9), data(10, 1.7));
+        let b = data(n, 1.1);
+        let mut hi = data(10, 1.7);
         hi[0] = C::new(1.0, 0.0);
+        let tables = [
+            Geometric::new(hi, &data(4, 0.9)),
+            Geometric::new(vec![C::new(1.0, 0.0)], &data(64, 0.9)),
+        ];
         for at in 0..n {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let mut a = data(n, 0.3);
@@ -541,11 +666,12 @@ mod tests {
                 };
                 let (mut d, mut c) = (vec![C::default(); n], vec![C::default(); n]);
                 assert!(any_nonfinite(&a), "{at}");
-                assert!(mul_to(&mut d, &a, &b), "{at}");
                 assert!(mul_assign(&mut a.clone(), &b), "{at}");
                 assert!(copy_to(&mut d, &a), "{at}");
-                assert!(tw_mul_to(&mut d, &a, &hi, &lo, 2), "{at}");
-                assert!(copy_and_tw_mul_to(&mut c, &mut d, &a, &hi, &lo, 2), "{at}");
+                for g in &tables {
+                    assert!(tw_mul_to(&mut d, &a, g), "{at}");
+                    assert!(copy_and_tw_mul_to(&mut c, &mut d, &a, g), "{at}");
+                }
             }
         }
     }

@@ -1,7 +1,9 @@
 //! Products (single, transposed, adjoint, batched, parallel batches included) allocate
 //! nothing after their first call: counted with a #[global_allocator] (this test binary's
-//! own) on **every** thread, the rayon pool's included. This file holds one test, so no other
-//! test runs beside it while it counts.
+//! own) on **every** thread, the rayon pool's included. The file runs without the libtest
+//! harness (`harness = false`): libtest's main thread allocates while a test runs (it reports
+//! and times the test), which, counted, failed this check now and then (2 allocations in the
+//! first milliseconds). Here `main` is the only thread besides the rayon pool.
 
 use lambdacirc::{Complex64 as C, LambdaCirculant, Method};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -40,7 +42,11 @@ fn allocations<F: FnMut()>(mut f: F) -> usize {
     ALLOCS.load(SeqCst) - before
 }
 
-#[test]
+fn main() {
+    products_allocate_nothing_after_the_first_call();
+    println!("alloc: products allocate nothing after their first call: ok");
+}
+
 fn products_allocate_nothing_after_the_first_call() {
     let c = |re: f64, im: f64| C::new(re, im);
     let cases = [

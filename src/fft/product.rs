@@ -52,7 +52,8 @@ const PAD: usize = 4;
 
 /// Largest length for which a [`Scaling`] is one full table (it stays in L1/L2). Measured on
 /// the 2-core EPYC: in isolation a pass with a full table at L = 2^16 is faster than with
-/// two-level tables (62 against 92 µs), but inside the λ = −1 product it was not (1.46 against
+/// two-level tables (62 against 92 µs, both interleaved; the split two-level table of
+/// [`pw::Geometric`] takes 69 µs), but inside the λ = −1 product it was not (1.46 against
 /// 1.44 ms: the extra tables compete with the FFT's data for L3), and from 2^18 on, where the
 /// pass streams from DRAM, the two-level tables win in isolation too (371 against 445 µs).
 const FULL_TABLE_MAX: usize = 4096;
@@ -61,16 +62,15 @@ const FULL_TABLE_MAX: usize = 4096;
 /// Every entry is formed directly from ln|λ| and arg λ ([`spectrum::root_power_polar`], a
 /// relative error of a few ε, no accumulation). The entries are kept as one table for
 /// N ≤ [`FULL_TABLE_MAX`], and beyond as two-level tables s_k = hi[k / B]·lo[k mod B] (B a
-/// power of two near √N, O(√N) memory) so that no N-long table is streamed from memory.
+/// power of two near √N, O(√N) memory) so that no N-long table is streamed from memory; both
+/// are a [`pw::Geometric`] (one block or many).
 #[derive(Clone)]
 pub(crate) struct Scaling {
     ln_abs: f64,
     arg: f64,
     n: usize,
     sign: f64,
-    shift: u32,
-    hi: Vec<C>,
-    lo: Vec<C>,
+    table: pw::Geometric,
 }
 
 impl Scaling {
@@ -79,7 +79,7 @@ impl Scaling {
         debug_assert!(lambda != C::new(0.0, 0.0));
         // One block (a full table) up to FULL_TABLE_MAX; beyond, 2048 ≤ B ≈ √N.
         let block = if n <= FULL_TABLE_MAX {
-            n.next_power_of_two().max(2)
+            n.next_power_of_two().max(4)
         } else {
             ((n as f64).sqrt() as usize).next_power_of_two().max(2048)
         };
@@ -88,12 +88,13 @@ impl Scaling {
             arg: lambda.arg(),
             n,
             sign,
-            shift: block.trailing_zeros(),
-            hi: Vec::new(),
-            lo: Vec::new(),
+            table: pw::Geometric::new(vec![C::new(1.0, 0.0)], &[C::new(1.0, 0.0); 4]),
         };
-        s.hi = (0..n.div_ceil(block)).map(|a| s.at(a * block)).collect();
-        s.lo = (0..block).map(|b| s.at(b)).collect();
+        let lo: Vec<C> = (0..block).map(|b| s.at(b)).collect();
+        s.table = pw::Geometric::new(
+            (0..n.div_ceil(block)).map(|a| s.at(a * block)).collect(),
+            &lo,
+        );
         s
     }
 
@@ -110,22 +111,22 @@ impl Scaling {
 
     /// dst = s ⊙ src; whether some src_k may be non-finite.
     fn mul_to(&self, dst: &mut [C], src: &[C]) -> bool {
-        pw::tw_mul_to(dst, src, &self.hi, &self.lo, self.shift)
+        pw::tw_mul_to(dst, src, &self.table)
     }
 
     /// y = s ⊙ y.
     fn mul_assign(&self, y: &mut [C]) {
-        pw::tw_mul_assign(y, &self.hi, &self.lo, self.shift)
+        pw::tw_mul_assign(y, &self.table)
     }
 
     /// y += s ⊙ t.
     fn mul_add(&self, y: &mut [C], t: &[C]) {
-        pw::tw_mul_add(y, t, &self.hi, &self.lo, self.shift)
+        pw::tw_mul_add(y, t, &self.table)
     }
 
     /// copy = src and dst = s ⊙ src in one pass; whether some src_k may be non-finite.
     fn copy_and_mul_to(&self, copy: &mut [C], dst: &mut [C], src: &[C]) -> bool {
-        pw::copy_and_tw_mul_to(copy, dst, src, &self.hi, &self.lo, self.shift)
+        pw::copy_and_tw_mul_to(copy, dst, src, &self.table)
     }
 }
 
@@ -303,7 +304,8 @@ impl Direct {
 /// column transforms and joins the twiddle; ρ^{C·n1} is applied as a column is read (S_in)
 /// or written (S_out). A product is then three passes over the data:
 ///
-/// 1. tiles of [`TILE`] columns of x: scale by ρ_in^{C·n1}, length-R transforms, store;
+/// 1. tiles of [`TILE`] columns of x: scale by ρ_in^{C·n1} (vectorised, as each row of x is
+///    written into a column of the tile), length-R transforms, store;
 /// 2. each row k1 (in L1): twiddle ω^{n2k1}ρ_in^{n2}, length-C transform, w', length-C
 ///    transform back, twiddle ω^{−n2k1}ρ_out^{n2};
 /// 3. tiles of columns: length-R transforms back, scale by ρ_out^{C·n1}, store y.
@@ -323,11 +325,8 @@ pub(crate) struct FourStep {
     /// ρ_in^{C·n1} and ρ_out^{C·n1}, n1 < R (None: ρ = 1).
     pre: Option<Vec<C>>,
     post: Option<Vec<C>>,
-    /// Row twiddles, [σ side, τ side]: hi(k1·nb + a) = r^{aB}, lo(k1·B + b) = r^b.
-    shift: u32,
-    nb: usize,
-    tw_hi: [Vec<C>; 2],
-    tw_lo: [Vec<C>; 2],
+    /// Row twiddles r^{n2} of row k1, [σ side, τ side].
+    tw: [Vec<pw::Geometric>; 2],
 }
 
 impl FourStep {
@@ -366,10 +365,9 @@ impl FourStep {
                 wp[k1 * c + k2] = w[k1 + r * k2];
             }
         }
-        let block = ((c as f64).sqrt() as usize).next_power_of_two().max(2);
+        let block = ((c as f64).sqrt() as usize).next_power_of_two().max(4);
         let nb = c.div_ceil(block);
-        let mut tw_hi = [Vec::with_capacity(r * nb), Vec::with_capacity(r * nb)];
-        let mut tw_lo = [Vec::with_capacity(r * block), Vec::with_capacity(r * block)];
+        let mut tw = [Vec::with_capacity(r), Vec::with_capacity(r)];
         for (side, s) in [&pre, &post].into_iter().enumerate() {
             let sg = sign(dirs[side]);
             for k1 in 0..r {
@@ -379,8 +377,11 @@ impl FourStep {
                     let (l, a) = s.as_ref().map_or((0.0, 0.0), |s| s.polar(m));
                     C::from_polar(l.exp(), sg * 2.0 * PI * turns + a)
                 };
-                tw_hi[side].extend((0..nb).map(|a| entry(a * block)));
-                tw_lo[side].extend((0..block).map(entry));
+                let lo: Vec<C> = (0..block).map(entry).collect();
+                tw[side].push(pw::Geometric::new(
+                    (0..nb).map(|a| entry(a * block)).collect(),
+                    &lo,
+                ));
             }
         }
         let column =
@@ -393,10 +394,7 @@ impl FourStep {
             w: wp,
             pre: column(&pre),
             post: column(&post),
-            shift: block.trailing_zeros(),
-            nb,
-            tw_hi,
-            tw_lo,
+            tw,
         }
     }
 
@@ -419,57 +417,35 @@ impl FourStep {
         assert!(work.len() == r * c && x.len() <= r * c && scratch.len() >= self.scratch_len());
         let (buf, fs) = scratch.split_at_mut(ld * TILE);
         let nx = x.len();
-        let pb = buf.as_mut_ptr();
 
         // 1. Column tiles of x (zero beyond nx), scaled by ρ_in^{C·n1}, transformed.
         for c0 in (0..c).step_by(TILE) {
             let t = TILE.min(c - c0);
             for n1 in 0..r {
                 let base = n1 * c + c0;
-                let p = self.pre.as_ref().map(|p| p[n1]);
                 let src = &x[base.min(nx)..(base + t).min(nx)];
-                // SAFETY (every `pb.add(j * ld + n1)` here and below): j < t ≤ TILE and
-                // n1 < R, so j·ld + n1 < TILE·ld = buf.len().
-                unsafe {
-                    match p {
-                        Some(p) => src
-                            .iter()
-                            .enumerate()
-                            .for_each(|(j, v)| *pb.add(j * ld + n1) = v * p),
-                        None => src
-                            .iter()
-                            .enumerate()
-                            .for_each(|(j, v)| *pb.add(j * ld + n1) = *v),
-                    }
-                    (src.len()..t).for_each(|j| *pb.add(j * ld + n1) = C::new(0.0, 0.0));
-                }
+                let p = self.pre.as_ref().map(|p| p[n1]);
+                pw::to_strided(&mut buf[n1..], ld, src, p);
+                (src.len()..t).for_each(|j| buf[j * ld + n1] = C::new(0.0, 0.0));
             }
             for j in 0..t {
                 self.col[0].process_with_scratch(&mut buf[j * ld..j * ld + r], fs);
             }
             for k1 in 0..r {
-                let dst = &mut work[k1 * c + c0..k1 * c + c0 + t];
-                // SAFETY: as above, with k1 < R.
-                unsafe {
-                    dst.iter_mut()
-                        .enumerate()
-                        .for_each(|(j, d)| *d = *pb.add(j * ld + k1));
-                }
+                let row = &mut work[k1 * c + c0..k1 * c + c0 + t];
+                pw::from_strided(row, &buf[k1..], ld, None, false);
             }
         }
 
         // 2. Rows: twiddle, transform, w', transform back, twiddle.
-        let (bl, nb, sh) = (1usize << self.shift, self.nb, self.shift);
         let mut suspect = false;
         for k1 in 0..r {
             let row = &mut work[k1 * c..(k1 + 1) * c];
-            let hi = |s: usize| &self.tw_hi[s][k1 * nb..(k1 + 1) * nb];
-            let lo = |s: usize| &self.tw_lo[s][k1 * bl..(k1 + 1) * bl];
-            pw::tw_mul_assign(row, hi(0), lo(0), sh);
+            pw::tw_mul_assign(row, &self.tw[0][k1]);
             self.row[0].process_with_scratch(row, fs);
             suspect |= pw::mul_assign(row, &self.w[k1 * c..(k1 + 1) * c]);
             self.row[1].process_with_scratch(row, fs);
-            pw::tw_mul_assign(row, hi(1), lo(1), sh);
+            pw::tw_mul_assign(row, &self.tw[1][k1]);
         }
 
         // 3. Column tiles transformed back, scaled by ρ_out^{C·n1}, stored.
@@ -482,13 +458,12 @@ impl FourStep {
         for c0 in (0..c).step_by(TILE) {
             let t = TILE.min(c - c0);
             for k1 in 0..r {
-                let src = &work[k1 * c + c0..k1 * c + c0 + t];
-                // SAFETY: as in pass 1.
-                unsafe {
-                    src.iter()
-                        .enumerate()
-                        .for_each(|(j, v)| *pb.add(j * ld + k1) = *v);
-                }
+                pw::to_strided(
+                    &mut buf[k1..],
+                    ld,
+                    &work[k1 * c + c0..k1 * c + c0 + t],
+                    None,
+                );
             }
             for j in 0..t {
                 self.col[1].process_with_scratch(&mut buf[j * ld..j * ld + r], fs);
@@ -504,20 +479,7 @@ impl FourStep {
                     Dest::Store(y) | Dest::Add(y) => &mut y[base..base + m],
                 };
                 let p = self.post.as_ref().map(|p| p[n1]);
-                // SAFETY: as in pass 1.
-                unsafe {
-                    let v = |j: usize| *pb.add(j * ld + n1);
-                    match (add, p) {
-                        (false, None) => out.iter_mut().enumerate().for_each(|(j, d)| *d = v(j)),
-                        (false, Some(p)) => {
-                            out.iter_mut().enumerate().for_each(|(j, d)| *d = v(j) * p)
-                        }
-                        (true, None) => out.iter_mut().enumerate().for_each(|(j, d)| *d += v(j)),
-                        (true, Some(p)) => {
-                            out.iter_mut().enumerate().for_each(|(j, d)| *d += v(j) * p)
-                        }
-                    }
-                }
+                pw::from_strided(out, &buf[n1..], ld, p, add);
             }
         }
         suspect
