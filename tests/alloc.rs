@@ -1,9 +1,7 @@
 //! Products (single, transposed, adjoint, batched, parallel batches included) allocate
 //! nothing after their first call: counted with a #[global_allocator] (this test binary's
-//! own) on **every** thread, the rayon pool's included. The file runs without the libtest
-//! harness (`harness = false`): libtest's main thread allocates while a test runs (it reports
-//! and times the test), which, counted, failed this check now and then (2 allocations in the
-//! first milliseconds). Here `main` is the only thread besides the rayon pool.
+//! own) on **every** thread, the rayon pool's included. This file holds one test, so no other
+//! test runs beside it while it counts.
 
 use lambdacirc::{Complex64 as C, LambdaCirculant, Method};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -42,12 +40,11 @@ fn allocations<F: FnMut()>(mut f: F) -> usize {
     ALLOCS.load(SeqCst) - before
 }
 
-fn main() {
-    products_allocate_nothing_after_the_first_call();
-    println!("alloc: products allocate nothing after their first call: ok");
-}
-
+#[test]
 fn products_allocate_nothing_after_the_first_call() {
+    // Start the rayon pool and wait until every worker has run: a worker that is still
+    // starting allocates, concurrently with whatever is being counted.
+    rayon::broadcast(|_| ());
     let c = |re: f64, im: f64| C::new(re, im);
     let cases = [
         (12usize, c(0.3, 0.2), Method::Direct),
