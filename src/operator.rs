@@ -226,13 +226,13 @@ impl LambdaCirculant {
                 // eigenvalues and D are both built from this one value, so they share γ.
                 let minus_one = C::new(-1.0, 0.0);
                 Kernel::Split {
-                    circ: SpectralProduct::new(
+                    circ: SpectralProduct::new_summed(
                         part((one + lambda) * 0.5, one),
                         FftDirection::Inverse,
                         None,
                         None,
                     ),
-                    skew: SpectralProduct::new(
+                    skew: SpectralProduct::new_summed(
                         part((one - lambda) * 0.5, minus_one),
                         FftDirection::Inverse,
                         Some(Scaling::new(minus_one, n, -1.0)),

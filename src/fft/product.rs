@@ -33,7 +33,11 @@ use std::sync::Arc;
 /// two forms cost the same (1.14×/1.23× against 1.14×/1.26×), at 2^18 the factored one wins
 /// (1.06×/1.14× against 1.12×/1.20×) and at 2^20 more so (1.05×/1.12× against 1.13×/1.22×):
 /// its transforms stay in L1 while a length-L FFT streams through L3 or DRAM. (The operator's
-/// criterion bench, separate run: 1.09×/1.17× at 2^20.)
+/// criterion bench, separate run: 1.09×/1.17× at 2^20.) At 2^17, once the factored form's
+/// scalings were vectorised, it won too (criterion, two runs each: λ = −1 3057–3078 µs against
+/// 3300–3368 µs direct, λ = 1 2924–3065 against 3094–3161 µs; the zero-padded convolution of
+/// N = 100003, length 200704, 5466–5504 against 5592–5633 µs); at 2^16 it still did not
+/// (λ = 1 1315 against 1260 µs, λ = −1 1375 against 1364–1392 µs).
 ///
 /// Also measured at 2^16 and not kept: splitting the algebra by the Chinese remainder
 /// theorem, z^N − λ = ∏_r (z^{N/4} − λ^{1/4}i^r), into four products of length N/4 (their
@@ -41,7 +45,14 @@ use std::sync::Arc;
 /// quarter-length FFT pairs with their w passes alone took 1139 µs against 1175 µs for one
 /// full-length pair, and the whole prototype 1.25–1.29× the pair against 1.25–1.28× for the
 /// operator's λ = −1 product (standalone harness, one run).
-pub(crate) const FACTOR_MIN: usize = 1 << 18;
+pub(crate) const FACTOR_MIN: usize = 1 << 17;
+
+/// [`FACTOR_MIN`] for the two products of the split kernel ([`SpectralProduct::new_summed`]).
+/// Measured at 2^17 (criterion, two runs each): factored, the products Φx with λ = ±1 took
+/// 2910–3084 µs against 3038–3307 µs direct, but the split kernel 6524–6672 µs against
+/// 6353–6546 µs, since the direct form reads x once for both products and the factored one
+/// twice.
+pub(crate) const SUM_FACTOR_MIN: usize = 1 << 18;
 
 /// Columns per tile in the factored form's column passes, and the padding of the tile rows
 /// (a row stride that is a multiple of 4 KiB would map a tile's rows to the same cache sets).
@@ -172,9 +183,31 @@ impl SpectralProduct {
         pre: Option<Scaling>,
         post: Option<Scaling>,
     ) -> Self {
+        Self::build(w, first, pre, post, FACTOR_MIN)
+    }
+
+    /// As [`new`](Self::new), for the two products of an [`apply_sum`](Self::apply_sum): they
+    /// take the factored form only from [`SUM_FACTOR_MIN`], because only the direct form
+    /// shares their input pass.
+    pub(crate) fn new_summed(
+        w: Vec<C>,
+        first: FftDirection,
+        pre: Option<Scaling>,
+        post: Option<Scaling>,
+    ) -> Self {
+        Self::build(w, first, pre, post, SUM_FACTOR_MIN)
+    }
+
+    fn build(
+        w: Vec<C>,
+        first: FftDirection,
+        pre: Option<Scaling>,
+        post: Option<Scaling>,
+        factor_min: usize,
+    ) -> Self {
         let len = w.len();
         let imp = match FourStep::factor(len) {
-            Some(r) if len >= FACTOR_MIN => {
+            Some(r) if len >= factor_min => {
                 Impl::Factored(Box::new(FourStep::new(r, &w, first, pre, post)))
             }
             _ => Impl::Direct(Direct {
@@ -646,6 +679,9 @@ mod tests {
         let p = |len| SpectralProduct::new(vec(len, 0.1), FftDirection::Forward, None, None);
         assert!(p(FACTOR_MIN).is_factored());
         assert!(!p(FACTOR_MIN / 2).is_factored());
+        let q = |len| SpectralProduct::new_summed(vec(len, 0.1), FftDirection::Forward, None, None);
+        assert!(q(SUM_FACTOR_MIN).is_factored());
+        assert!(!q(SUM_FACTOR_MIN / 2).is_factored());
     }
 
     /// A non-finite x_k is flagged wherever it sits (first, middle, last tile; padding).
