@@ -41,18 +41,20 @@
 //! of the passes around the two rustfft plans. Those passes are fused: D⁻¹ and the finiteness
 //! check of x into the copy-in, μ/N into one pass, D into the copy-out; all are
 //! AVX2/FMA-vectorised when the CPU has them (portable loops otherwise), and D, D⁻¹ are
-//! two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod B]) for N > 4096. A copy plus in-place FFTs
-//! is used rather than rustfft's immutable FFT (1.04× vs 1.12× of an in-place pair at
-//! N = 2^16). Measured (one thread, 2-core EPYC, `benches/apply.rs`, one run): the λ = 1
-//! kernel costs 1.02–1.22× a bare rustfft forward + inverse pair of length N for
-//! 2^12 ≤ N ≤ 2^20, λ = −1 1.06–1.32×, the split robust kernel 2.14–2.61×.
+//! two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for
+//! N > 4096. A copy plus in-place FFTs is used rather than rustfft's immutable FFT (1.04× vs
+//! 1.12× of an in-place pair at N = 2^16). Measured (one thread, 2-core EPYC,
+//! `benches/apply.rs`, one full run): the λ = 1 kernel costs 0.99–1.17× a bare rustfft
+//! forward + inverse pair of length N for 2^10 ≤ N ≤ 2^20, λ = −1 1.04–1.34×, the split
+//! robust kernel 2.09–2.63× (the worst at 2^17, the direct form there: λ = 1 1.24× and
+//! λ = −1 1.34×, factored since, 1.13–1.19× and 1.19× in a later run).
 //!
-//! For N ≥ 2^18 each spectral product uses the four-step (Bailey) factorisation of its DFTs
-//! into length-√N rustfft transforms, with the transpose left out and D, μ and the twiddles
-//! folded into three passes whose transforms run in L1 (see `src/fft/product.rs`): at
-//! N = 2^20 it brings λ = 1 from 1.13–1.16× to 1.05–1.09× the pair and λ = −1 from 1.21–1.28×
-//! to 1.12–1.17×; at 2^16 it is no faster than the direct form (its two column-tile passes
-//! cost ≈ 100 µs each in strided L3 traffic), so below 2^18 the direct form is kept.
+//! From N = 2^17 on (2^18 for the split kernel's two products) each spectral product uses the
+//! four-step (Bailey) factorisation of its DFTs into length-√N rustfft transforms, with the
+//! transpose left out and D, μ and the twiddles folded into three passes whose transforms run
+//! in L1 (see `src/fft/product.rs`): at N = 2^20 it brings λ = 1 from 1.13–1.16× to 1.05–1.09×
+//! the pair and λ = −1 from 1.21–1.28× to 1.11–1.17×; at 2^16 it is no faster than the direct
+//! form (λ = 1 1315 against 1260 µs), so below 2^17 the direct form is kept.
 //! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
 //! cache, with a mutex-guarded overflow list for concurrent products; a parallel batch takes
 //! one buffer with a region per rayon worker, so it does not depend on which workers run its
