@@ -56,9 +56,12 @@ pub(crate) const SUM_FACTOR_MIN: usize = 1 << 18;
 
 /// Columns per tile in the factored form's column passes, and the padding of the tile rows
 /// (a row stride that is a multiple of 4 KiB would map a tile's rows to the same cache sets).
-/// Measured at L = 2^16 for one tile round trip: 8 columns 131 µs, 16: 107 µs, 32: 98 µs;
-/// without the padding 32 columns take 678 µs.
-const TILE: usize = 32;
+/// Measured at L = 2^16 for one tile round trip: 8 columns 131 µs, 16: 107 µs, 32: 98 µs
+/// (64: 88 µs in a later harness, against 91 µs for 32); without the padding 32 columns take
+/// 678 µs. In the product (criterion, two runs each, λ = −1): at L = 2^20 16 columns took
+/// 41.3–41.8 ms, 32: 37.3–38.5 ms, 64: 36.1–36.5 ms; at 2^18 64 columns 7387–7395 µs against
+/// 7531–7643 µs for 32; λ = 1 and the split kernel the same within the run-to-run spread.
+const TILE: usize = 64;
 const PAD: usize = 4;
 
 /// Largest length for which a [`Scaling`] is one full table (it stays in L1/L2). Measured on
