@@ -61,6 +61,8 @@ pub(crate) const SUM_FACTOR_MIN: usize = 1 << 18;
 /// 678 µs. In the product (criterion, two runs each, λ = −1): at L = 2^20 16 columns took
 /// 41.3–41.8 ms, 32: 37.3–38.5 ms, 64: 36.1–36.5 ms; at 2^18 64 columns 7387–7395 µs against
 /// 7531–7643 µs for 32; λ = 1 and the split kernel the same within the run-to-run spread.
+/// 128 columns gained nothing more (2^20: 36.2–36.3 ms against 35.4–36.4 ms for 64; 2^18:
+/// 7386–7459 µs against 7291–7294 µs).
 const TILE: usize = 64;
 const PAD: usize = 4;
 
