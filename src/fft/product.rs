@@ -99,19 +99,17 @@ impl Scaling {
         } else {
             ((n as f64).sqrt() as usize).next_power_of_two().max(2048)
         };
-        let mut s = Self {
-            ln_abs: lambda.norm().ln(),
-            arg: lambda.arg(),
+        let (ln_abs, arg) = (lambda.norm().ln(), lambda.arg());
+        let at = |m| from_log_polar(spectrum::root_power_polar(ln_abs, arg, n, sign, m));
+        let lo: Vec<C> = (0..block).map(at).collect();
+        let hi = (0..n.div_ceil(block)).map(|a| at(a * block)).collect();
+        Self {
+            ln_abs,
+            arg,
             n,
             sign,
-            table: pw::Geometric::new(vec![C::new(1.0, 0.0)], &[C::new(1.0, 0.0); 4]),
-        };
-        let lo: Vec<C> = (0..block).map(|b| s.at(b)).collect();
-        s.table = pw::Geometric::new(
-            (0..n.div_ceil(block)).map(|a| s.at(a * block)).collect(),
-            &lo,
-        );
-        s
+            table: pw::Geometric::new(hi, &lo),
+        }
     }
 
     /// s_m in polar form (ln|s_m|, arg s_m).
@@ -121,8 +119,7 @@ impl Scaling {
 
     /// s_m, formed directly.
     fn at(&self, m: usize) -> C {
-        let (l, a) = self.polar(m);
-        C::from_polar(l.exp(), a)
+        from_log_polar(self.polar(m))
     }
 
     /// dst = s ⊙ src; whether some src_k may be non-finite.
@@ -154,6 +151,11 @@ pub(crate) enum Dest<'a> {
     Store(&'a mut [C]),
     /// y += result[..y.len()].
     Add(&'a mut [C]),
+}
+
+/// e^{l + ia} from (l, a).
+fn from_log_polar((l, a): (f64, f64)) -> C {
+    C::from_polar(l.exp(), a)
 }
 
 /// One spectral product of length L (see the module docs).
