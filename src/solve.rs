@@ -294,7 +294,7 @@ impl LambdaCirculant {
     /// Solve for each of the B right-hand sides stored contiguously (B×N, row-major).
     pub fn solve_batch(&self, b: &[C], opts: SolveOptions) -> Result<Vec<C>> {
         let n = self.n();
-        if b.len() % n != 0 {
+        if !b.len().is_multiple_of(n) {
             return Err(Error::BatchShape { n, len: b.len() });
         }
         let mut out = Vec::with_capacity(b.len());

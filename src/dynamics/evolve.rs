@@ -276,7 +276,7 @@ pub fn evolve_continuous_batch(op: &LambdaCirculant, p0: &[C], t: f64) -> Result
 
 fn batch<F: Fn(&[C]) -> Result<Vec<C>>>(op: &LambdaCirculant, p0: &[C], f: F) -> Result<Vec<C>> {
     let n = op.n();
-    if p0.len() % n != 0 {
+    if !p0.len().is_multiple_of(n) {
         return Err(Error::BatchShape { n, len: p0.len() });
     }
     let mut out = Vec::with_capacity(p0.len());

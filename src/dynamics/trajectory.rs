@@ -129,7 +129,7 @@ impl Trajectory {
                 continuous_dt,
             } => {
                 if k > 0 {
-                    if k % REANCHOR == 0 {
+                    if k.is_multiple_of(REANCHOR) {
                         let m = multipliers(
                             op,
                             match continuous_dt {

@@ -1,10 +1,20 @@
-//! Shared FFT plans (rustfft), cached process-wide so that building many operators of one
-//! size (e.g. in the algebra or a λ-plane sweep) plans each length once.
+//! Shared FFT plans, cached process-wide so that building many operators of one size (e.g.
+//! in the algebra or a λ-plane sweep) plans each length once: rustfft's for every length,
+//! and for powers of two from [`UNORDERED_MIN`] tfhe-fft's *unordered* plans, whose forward
+//! transform leaves the spectrum in a permuted order that its inverse transform reads back.
+//! A product never needs the spectrum in natural order, so it uses the unordered pair and
+//! stores its multiplier in the permuted order ([`Unordered::perm`]).
 
 pub(crate) mod product;
 
+use dyn_stack::PodStack;
+use num_complex::Complex64 as C;
 use rustfft::{Fft, FftDirection, FftPlanner};
+use std::collections::HashMap;
+use std::f64::consts::PI;
 use std::sync::{Arc, Mutex, OnceLock};
+use tfhe_fft::ordered::FftAlgo;
+use tfhe_fft::unordered::{Method, Plan};
 
 fn planner() -> &'static Mutex<FftPlanner<f64>> {
     static P: OnceLock<Mutex<FftPlanner<f64>>> = OnceLock::new();
@@ -17,13 +27,113 @@ pub(crate) fn plan(n: usize, dir: FftDirection) -> Arc<dyn Fft<f64>> {
     p.plan_fft(n, dir)
 }
 
+/// Smallest length transformed by an [`Unordered`] plan. Measured on the 2-core EPYC (one
+/// thread, forward + inverse pair, median of a standalone harness, one run), tfhe-fft's
+/// unordered pair against rustfft's: 2^5 1.25×, 2^6 1.09×, 2^7 1.11×, 2^8 1.01×, 2^9 0.91×,
+/// 2^10 0.89×, 2^12 0.86×, 2^14 0.86×, 2^16 0.85× (944 against 1116 µs), 2^18 0.70×,
+/// 2^20 0.68× (23.5 against 34.8 ms).
+pub(crate) const UNORDERED_MIN: usize = 512;
+
+/// A tfhe-fft unordered plan of a power-of-two length n, with the order of its spectrum.
+///
+/// `fwd` computes X_k = Σ_j x_j e^{−2πi jk/n} (rustfft's forward) but stores X_{perm[i]} in
+/// slot i; `inv` reads that order and computes Σ_k X_k e^{+2πi jk/n} in natural order. Both
+/// are unnormalised.
+pub(crate) struct Unordered {
+    plan: Plan,
+    perm: Vec<usize>,
+    scratch_len: usize,
+}
+
+impl Unordered {
+    /// The plan of length `n` (a power of two ≥ 32), or `None` if its spectrum order cannot be
+    /// read off (not expected; products then use rustfft).
+    fn new(n: usize) -> Option<Self> {
+        // The base algorithm and size were measured (unordered pair, same harness as
+        // UNORDERED_MIN): Dif8 with base 512 was the fastest at 2^9, and Dif4 with base 1024
+        // the fastest or within 3% of it for every n from 2^10 to 2^20. A fixed choice (not
+        // tfhe-fft's timed Method::Measure, ~0.4 s per plan) keeps results reproducible.
+        let method = match n {
+            512 => Method::UserProvided {
+                base_algo: FftAlgo::Dif8,
+                base_n: 512,
+            },
+            _ => Method::UserProvided {
+                base_algo: FftAlgo::Dif4,
+                base_n: n.min(1024),
+            },
+        };
+        let plan = Plan::new(n, method);
+        // Slot i of the transform of x_j = δ_{j1} holds e^{−2πi·perm[i]/n}; the entries are
+        // exact to an ulp, their spacing is 2π/n, so rounding the angle recovers perm[i].
+        let mut e1 = vec![C::new(0.0, 0.0); n];
+        plan.fwd_monomial(1, &mut e1);
+        let mut seen = vec![false; n];
+        let mut perm = Vec::with_capacity(n);
+        for z in &e1 {
+            let k = ((-z.im.atan2(z.re) * n as f64 / (2.0 * PI)).round() as i64)
+                .rem_euclid(n as i64) as usize;
+            if std::mem::replace(&mut seen[k], true) {
+                return None;
+            }
+            perm.push(k);
+        }
+        let scratch_len = plan
+            .fft_scratch()
+            .unaligned_bytes_required()
+            .div_ceil(std::mem::size_of::<C>());
+        Some(Self {
+            plan,
+            perm,
+            scratch_len,
+        })
+    }
+
+    /// Slot i of the spectrum holds frequency perm[i].
+    pub(crate) fn perm(&self) -> &[usize] {
+        &self.perm
+    }
+
+    /// Length of the scratch [`fwd`](Self::fwd) and [`inv`](Self::inv) need.
+    pub(crate) fn scratch_len(&self) -> usize {
+        self.scratch_len
+    }
+
+    /// The forward transform, in place, into the permuted order.
+    pub(crate) fn fwd(&self, buf: &mut [C], scratch: &mut [C]) {
+        self.plan.fwd(buf, PodStack::new_any(scratch));
+    }
+
+    /// The inverse transform, in place, from the permuted order.
+    pub(crate) fn inv(&self, buf: &mut [C], scratch: &mut [C]) {
+        self.plan.inv(buf, PodStack::new_any(scratch));
+    }
+}
+
+/// The shared [`Unordered`] plan of length `n`, if `n` is a power of two ≥ [`UNORDERED_MIN`].
+pub(crate) fn unordered(n: usize) -> Option<Arc<Unordered>> {
+    type Cache = Mutex<HashMap<usize, Option<Arc<Unordered>>>>;
+    static PLANS: OnceLock<Cache> = OnceLock::new();
+    if !n.is_power_of_two() || n < UNORDERED_MIN {
+        return None;
+    }
+    let mut plans = PLANS
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
+    plans
+        .entry(n)
+        .or_insert_with(|| Unordered::new(n).map(Arc::new))
+        .clone()
+}
+
 /// Whether every prime factor of `n` is at most 7 (lengths rustfft transforms fastest).
 pub(crate) fn is_smooth(mut n: usize) -> bool {
     if n == 0 {
         return false;
     }
     for p in [2, 3, 5, 7] {
-        while n % p == 0 {
+        while n.is_multiple_of(p) {
             n /= p;
         }
     }
@@ -34,7 +144,7 @@ pub(crate) fn is_smooth(mut n: usize) -> bool {
 pub(crate) fn next_smooth(n: usize) -> usize {
     let mut m = n.max(2);
     loop {
-        if m % 2 == 0 && is_smooth(m) {
+        if m.is_multiple_of(2) && is_smooth(m) {
             return m;
         }
         m += 1;
@@ -52,5 +162,43 @@ mod tests {
         assert!(!is_smooth(4099));
         assert_eq!(next_smooth(2 * 4099 - 1), 8232);
         assert_eq!(next_smooth(127), 128);
+    }
+
+    /// The unordered forward transform is rustfft's forward transform permuted by `perm`, and
+    /// the inverse undoes it (n times the identity). Tolerance: both transforms are backward
+    /// stable with errors of a few ε·log₂n relative to ‖x‖; 1e-14 at n ≤ 2^13 is 20× that.
+    #[test]
+    fn unordered_is_a_permuted_rustfft() {
+        assert!(unordered(UNORDERED_MIN / 2).is_none());
+        assert!(unordered(3 * 512).is_none());
+        for lg in 9..=13 {
+            let n = 1usize << lg;
+            let u = unordered(n).expect("a power of two");
+            let x: Vec<C> = (0..n)
+                .map(|k| C::new((0.37 * k as f64).sin(), (1.1 * k as f64 + 0.2).cos()))
+                .collect();
+            let mut want = x.clone();
+            plan(n, FftDirection::Forward).process(&mut want);
+            let mut got = x.clone();
+            let mut s = vec![C::default(); u.scratch_len()];
+            u.fwd(&mut got, &mut s);
+            let norm = want.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+            let err = got
+                .iter()
+                .zip(u.perm())
+                .map(|(g, &k)| (g - want[k]).norm_sqr())
+                .sum::<f64>()
+                .sqrt();
+            assert!(err < 1e-14 * norm, "fwd n={n}: {err:e}");
+            u.inv(&mut got, &mut s);
+            let err = got
+                .iter()
+                .zip(&x)
+                .map(|(g, x)| (g / n as f64 - x).norm_sqr())
+                .sum::<f64>()
+                .sqrt();
+            let xn = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+            assert!(err < 1e-14 * xn, "inv n={n}: {err:e}");
+        }
     }
 }

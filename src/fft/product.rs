@@ -19,7 +19,7 @@
 //!   factorisation of each DFT into length-R and length-C rustfft transforms (L = R·C), with
 //!   the transpose left out, because a product never needs the spectrum in natural order.
 
-use super::plan;
+use super::{plan, unordered, Unordered};
 use crate::pointwise as pw;
 use crate::spectrum;
 use num_complex::Complex64 as C;
@@ -171,14 +171,79 @@ enum Impl {
     Factored(Box<FourStep>),
 }
 
-/// The direct form: rustfft plans of length L.
+/// The direct form: two FFTs of length L around the w pass.
 #[derive(Clone)]
 struct Direct {
+    /// w in the order of `ffts`' spectrum.
     w: Vec<C>,
     pre: Option<Box<Scaling>>,
     post: Option<Box<Scaling>>,
-    first: Arc<dyn Fft<f64>>,
-    second: Arc<dyn Fft<f64>>,
+    ffts: Pair,
+}
+
+/// The two FFTs of a [`Direct`] product.
+#[derive(Clone)]
+enum Pair {
+    /// rustfft plans in directions σ (`first`) and τ, spectrum in natural order.
+    Ordered {
+        first: Arc<dyn Fft<f64>>,
+        second: Arc<dyn Fft<f64>>,
+    },
+    /// A tfhe-fft unordered plan (L a power of two ≥ [`UNORDERED_MIN`](super::UNORDERED_MIN)): always the forward
+    /// transform first, spectrum in the order [`Unordered::perm`]. For σ = + this is
+    /// F₊(w ⊙ F₋x) with w reversed: F₋ = F₊R with R the reversal (Rv)_k = v_{−k mod L}, so
+    /// F₋(w ⊙ F₊x) = F₊R(w ⊙ F₊x) = F₊((Rw) ⊙ RF₊x) = F₊((Rw) ⊙ F₋x).
+    Unordered(Arc<Unordered>),
+}
+
+impl Pair {
+    /// The pair for length `len` with F_σ in direction `first`, and w rearranged into the
+    /// order of its spectrum.
+    fn new(w: Vec<C>, first: FftDirection) -> (Self, Vec<C>) {
+        let len = w.len();
+        match unordered(len) {
+            Some(u) => {
+                let at = |k: usize| match first {
+                    FftDirection::Forward => w[k],
+                    FftDirection::Inverse => w[(len - k) % len],
+                };
+                let wp = u.perm().iter().map(|&k| at(k)).collect();
+                (Pair::Unordered(u), wp)
+            }
+            None => (
+                Pair::Ordered {
+                    first: plan(len, first),
+                    second: plan(len, first.opposite_direction()),
+                },
+                w,
+            ),
+        }
+    }
+
+    fn scratch_len(&self) -> usize {
+        match self {
+            Pair::Ordered { first, second } => first
+                .get_inplace_scratch_len()
+                .max(second.get_inplace_scratch_len()),
+            Pair::Unordered(u) => u.scratch_len(),
+        }
+    }
+
+    /// work = F_τ(w ⊙ F_σ work).
+    fn transform(&self, work: &mut [C], w: &[C], scratch: &mut [C]) {
+        match self {
+            Pair::Ordered { first, second } => {
+                first.process_with_scratch(work, scratch);
+                pw::mul_assign(work, w);
+                second.process_with_scratch(work, scratch);
+            }
+            Pair::Unordered(u) => {
+                u.fwd(work, scratch);
+                pw::mul_assign(work, w);
+                u.inv(work, scratch);
+            }
+        }
+    }
 }
 
 impl SpectralProduct {
@@ -214,16 +279,18 @@ impl SpectralProduct {
     ) -> Self {
         let len = w.len();
         let imp = match FourStep::factor(len) {
-            Some(r) if len >= factor_min => {
+            Some(r) if len >= factor_min && unordered(len).is_none() => {
                 Impl::Factored(Box::new(FourStep::new(r, &w, first, pre, post)))
             }
-            _ => Impl::Direct(Direct {
-                w,
-                pre: pre.map(Box::new),
-                post: post.map(Box::new),
-                first: plan(len, first),
-                second: plan(len, first.opposite_direction()),
-            }),
+            _ => {
+                let (ffts, w) = Pair::new(w, first);
+                Impl::Direct(Direct {
+                    w,
+                    pre: pre.map(Box::new),
+                    post: post.map(Box::new),
+                    ffts,
+                })
+            }
         };
         Self { len, imp }
     }
@@ -231,10 +298,7 @@ impl SpectralProduct {
     /// Length of the scratch [`apply`](Self::apply) needs.
     pub(crate) fn scratch_len(&self) -> usize {
         match &self.imp {
-            Impl::Direct(d) => d
-                .first
-                .get_inplace_scratch_len()
-                .max(d.second.get_inplace_scratch_len()),
+            Impl::Direct(d) => d.ffts.scratch_len(),
             Impl::Factored(f) => f.scratch_len(),
         }
     }
@@ -243,6 +307,18 @@ impl SpectralProduct {
     #[cfg(test)]
     pub(crate) fn is_factored(&self) -> bool {
         matches!(self.imp, Impl::Factored(_))
+    }
+
+    /// Whether the direct form with an unordered pair is used.
+    #[cfg(test)]
+    pub(crate) fn is_unordered(&self) -> bool {
+        matches!(
+            self.imp,
+            Impl::Direct(Direct {
+                ffts: Pair::Unordered(_),
+                ..
+            })
+        )
     }
 
     /// The product of `x` (length ≤ L, zero-padded) into `work` (length L) and then `dest`
@@ -300,9 +376,7 @@ impl SpectralProduct {
 impl Direct {
     /// Everything after the input pass: `work` holds S_in ⊙ x, zero-padded.
     fn transform(&self, work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) {
-        self.first.process_with_scratch(work, scratch);
-        pw::mul_assign(work, &self.w);
-        self.second.process_with_scratch(work, scratch);
+        self.ffts.transform(work, &self.w, scratch);
         match (dest, &self.post) {
             (Dest::Work, Some(s)) => s.mul_assign(work),
             (Dest::Work, None) => {}
@@ -377,7 +451,7 @@ impl FourStep {
             r -= 1;
         }
         while r >= 16 {
-            if len % r == 0 {
+            if len.is_multiple_of(r) {
                 return Some(r);
             }
             r -= 1;
@@ -528,6 +602,7 @@ impl FourStep {
 
 #[cfg(test)]
 mod tests {
+    use super::super::UNORDERED_MIN;
     use super::*;
     use std::f64::consts::PI;
 
@@ -645,13 +720,20 @@ mod tests {
         }
     }
 
-    /// The direct form, with zero padding and truncation.
+    /// The direct form, with rustfft's pair (L = 64, 90) and tfhe-fft's unordered pair
+    /// (L = 512, 1024), with zero padding and truncation.
     #[test]
     fn direct_matches_the_sums() {
-        for &(len, nx, ny) in &[(64, 64, 64), (90, 50, 45)] {
+        for &(len, nx, ny) in &[
+            (64, 64, 64),
+            (90, 50, 45),
+            (512, 512, 512),
+            (1024, 1000, 700),
+        ] {
             check_against_sums(len, nx, ny, |w, first, pre, post| {
                 let p = SpectralProduct::new(w.to_vec(), first, pre, post);
                 assert!(!p.is_factored());
+                assert_eq!(p.is_unordered(), len >= UNORDERED_MIN);
                 let sl = p.scratch_len();
                 (Box::new(move |x, work, d, s| p.apply(x, work, d, s)), sl)
             });
@@ -683,12 +765,16 @@ mod tests {
         assert_eq!(FourStep::factor(1 << 17), Some(256));
         assert_eq!(FourStep::factor(1200), Some(30));
         assert_eq!(FourStep::factor(2 * 4099), None);
+        // Powers of two take the unordered pair at every length; other smooth lengths the
+        // factored form from FACTOR_MIN (SUM_FACTOR_MIN).
         let p = |len| SpectralProduct::new(vec(len, 0.1), FftDirection::Forward, None, None);
-        assert!(p(FACTOR_MIN).is_factored());
-        assert!(!p(FACTOR_MIN / 2).is_factored());
+        assert!(p(FACTOR_MIN).is_unordered());
+        assert!(p(3 << 16).is_factored());
+        assert!(!p(3 << 15).is_factored() && !p(3 << 15).is_unordered());
         let q = |len| SpectralProduct::new_summed(vec(len, 0.1), FftDirection::Forward, None, None);
-        assert!(q(SUM_FACTOR_MIN).is_factored());
-        assert!(!q(SUM_FACTOR_MIN / 2).is_factored());
+        assert!(q(SUM_FACTOR_MIN).is_unordered());
+        assert!(q(5 << 16).is_factored());
+        assert!(!q(3 << 16).is_factored());
     }
 
     /// A non-finite x_k is flagged wherever it sits (first, middle, last tile; padding).
