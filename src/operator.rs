@@ -64,7 +64,7 @@
 
 use crate::error::{check_finite, Error, Result};
 use crate::fft::product::{Dest, Scaling, SpectralProduct};
-use crate::fft::{is_smooth, next_smooth, plan};
+use crate::fft::{is_smooth, next_smooth, plan, UNORDERED_MIN};
 use crate::pointwise as pw;
 use crate::spectrum;
 use nalgebra::DMatrix;
@@ -123,12 +123,19 @@ enum Kernel {
         /// input pass shared ([`SpectralProduct::apply_sum`]).
         skew: SpectralProduct,
     },
-    /// The zero-padded convolution of 7-smooth length L ≥ 2N−1 with the whole Toeplitz
-    /// symbol (N not 7-smooth): w = FFT(h)/L with h_0 = m_0, h_{L−d} = m_d (the diagonals
-    /// above), h_d = λ·m_{N−d} (below), 0 < d < N.
+    /// The zero-padded cyclic convolution of length L ([`convolution_len`]) with the whole
+    /// Toeplitz symbol (N not 7-smooth): w = FFT(h)/L with h_0 = m_0, h_{L−d} = m_d (the
+    /// diagonals above), h_d = λ·m_{N−d} (below), 0 < d < N. For L ≥ 2N−1 no two diagonals
+    /// share an index. For a power of two N ≤ L < 2N−1, the e = 2N−1−L indices
+    /// i ∈ [L−N+1, N−1] are shared by the diagonal i below and d = L−i above: h_i holds the
+    /// one below, and the e(e+1)/2 products with the diagonals above that this gets wrong
+    /// (rows j < e, d ∈ [L−N+1, N−1−j]) are corrected afterwards,
+    /// y_j += Σ_t corner_t·x_{j+L−N+1+t} with corner_t = m_d − λ·m_{N−L+d}, d = L−N+1+t.
     Convolution {
         len: usize,
         product: SpectralProduct,
+        /// corner_t for t < e (empty when L ≥ 2N−1).
+        corner: Vec<C>,
     },
 }
 
@@ -243,19 +250,26 @@ impl LambdaCirculant {
                 }
             }
             Method::Convolution => {
-                let len = next_smooth(2 * n - 1);
+                let len = convolution_len(n);
                 let mut h = vec![C::new(0.0, 0.0); len];
                 h[0] = first_row[0];
-                for i in 1..n {
-                    h[len - i] = first_row[i];
-                    h[i] = lambda * first_row[n - i];
+                // Above first, then below: where they share an index, below wins.
+                for d in 1..n {
+                    h[len - d] = first_row[d];
                 }
+                for d in 1..n {
+                    h[d] = lambda * first_row[n - d];
+                }
+                let corner = (len + 1 - n..n)
+                    .map(|d| first_row[d] - lambda * first_row[n + d - len])
+                    .collect();
                 plan(len, FftDirection::Forward).process(&mut h);
                 let lf = len as f64;
                 h.iter_mut().for_each(|z| *z /= lf);
                 Kernel::Convolution {
                     len,
                     product: SpectralProduct::new(h, FftDirection::Forward, None, None),
+                    corner,
                 }
             }
         };
@@ -406,7 +420,7 @@ impl LambdaCirculant {
             Kernel::Direct => 0,
             Kernel::Diagonal(p) => p.scratch_len(),
             Kernel::Split { circ, skew } => self.n() + circ.scratch_len().max(skew.scratch_len()),
-            Kernel::Convolution { len, product } => len + product.scratch_len(),
+            Kernel::Convolution { len, product, .. } => len + product.scratch_len(),
         }
     }
 
@@ -493,7 +507,7 @@ impl LambdaCirculant {
 
     pub(crate) fn batch(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
         let n = self.n();
-        if x.len() % n != 0 {
+        if !x.len().is_multiple_of(n) {
             return Err(Error::BatchShape { n, len: x.len() });
         }
         if y.len() != x.len() {
@@ -635,10 +649,25 @@ impl LambdaCirculant {
                 let (t, s) = scratch.split_at_mut(self.n());
                 SpectralProduct::apply_sum(circ, skew, x, y, t, s)
             }
-            Kernel::Convolution { len, product } => {
-                // The kernel holds the whole Toeplitz symbol, so work[j] = (Φx)_j for j < N.
+            Kernel::Convolution {
+                len,
+                product,
+                corner,
+            } => {
+                // The kernel holds the whole Toeplitz symbol, so work[j] = (Φx)_j for j < N,
+                // except in the corner of an aliased length.
                 let (work, s) = scratch.split_at_mut(*len);
-                product.apply(x, work, Dest::Store(y), s)
+                let suspect = product.apply(x, work, Dest::Store(y), s);
+                let off = *len + 1 - self.n();
+                for (j, yj) in y.iter_mut().take(corner.len()).enumerate() {
+                    let xs = &x[j + off..];
+                    *yj += corner[..corner.len() - j]
+                        .iter()
+                        .zip(xs)
+                        .map(|(c, x)| c * x)
+                        .sum::<C>();
+                }
+                suspect
             }
         }
     }
@@ -670,6 +699,31 @@ impl LambdaCirculant {
             }
             store(y, j, up + lam * lo, rev, conj);
         }
+    }
+}
+
+/// The length L of the convolution kernel for N (not 7-smooth, N > [`DIRECT_MAX`]).
+///
+/// Candidates: the smallest even 7-smooth L ≥ 2N−1 (rustfft), the power of two P ≥ 2N−1, and
+/// the power of two P/2 if P/2 ≥ N and its corner correction of e(e+1)/2 terms,
+/// e = 2N−1−P/2, is at most P/8 (a few percent of the FFTs). Measured on the 2-core EPYC
+/// (standalone harness, one run): tfhe-fft's unordered pair of length P against rustfft's
+/// pair of the 7-smooth lengths in (P/2, P): at 0.55–0.65·P 0.56–0.95× (0.99–1.08× for a few
+/// from 2^17 on, where products use the factored form instead), at 0.75·P 0.84–0.96×, at
+/// 0.85·P and above 1.13–1.77×. So P is taken when the 7-smooth length exceeds 0.8·P.
+fn convolution_len(n: usize) -> usize {
+    let need = 2 * n - 1;
+    let p = need.next_power_of_two();
+    let half = p / 2;
+    let e = need - half;
+    if half >= n && half >= UNORDERED_MIN && e * (e + 1) / 2 <= p / 8 {
+        return half;
+    }
+    let smooth = next_smooth(need);
+    if p >= UNORDERED_MIN && smooth * 5 > p * 4 {
+        p
+    } else {
+        smooth
     }
 }
 
@@ -772,6 +826,37 @@ impl Drop for ScratchCache {
         if !p.is_null() {
             // SAFETY: as in `take`; `&mut self` means no other thread can see the slot.
             drop(unsafe { Box::from_raw(p) });
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lengths the tests in `tests/accuracy.rs` rely on, and the rule's three branches.
+    #[test]
+    fn convolution_lengths() {
+        // Aliased powers of two (the corner correction), e = 2N − 1 − L.
+        assert_eq!(convolution_len(257), 512); // e = 1
+        assert_eq!(convolution_len(264), 512); // e = 15, 120 terms ≤ 1024/8
+        assert_eq!(convolution_len(1031), 2048); // e = 13
+        assert_eq!(convolution_len(4099), 8192); // e = 5
+                                                 // e = 17 is too many for 512: 7-smooth 540 ≤ 0.8·1024.
+        assert_eq!(convolution_len(265), 540);
+        // 7-smooth 2000 > 0.8·2048: the power of two.
+        assert_eq!(convolution_len(1000), 2048);
+        // 7-smooth 200704 ≤ 0.8·262144.
+        assert_eq!(convolution_len(100_003), 200_704);
+        // Below UNORDERED_MIN always 7-smooth.
+        assert_eq!(convolution_len(97), 196);
+        for n in 17..5000 {
+            let len = convolution_len(n);
+            assert!(len >= n, "{n}");
+            if len < 2 * n - 1 {
+                let e = 2 * n - 1 - len;
+                assert!(len.is_power_of_two() && e * (e + 1) / 2 <= len / 4, "{n}");
+            }
         }
     }
 }

@@ -20,7 +20,12 @@ fn check_products(n: usize, sample: Option<usize>, seed: u64) {
         let op = LambdaCirculant::new(row.clone(), lam).unwrap();
         let idx: Vec<usize> = match sample {
             None => (0..n).collect(),
-            Some(s) => (0..s).map(|i| (i * 7919 + 13) % n).collect(),
+            // The first and last 8 rows (where an aliased convolution length has its
+            // corner correction, see `convolution_len`), then a stride through the rest.
+            Some(s) => (0..8)
+                .chain(n - 8..n)
+                .chain((0..s).map(|i| (i * 7919 + 13) % n))
+                .collect(),
         };
         let y = op.apply(&x).unwrap();
         let want = apply_dd(&row, lam, &x, &idx);
@@ -76,8 +81,11 @@ fn check_products(n: usize, sample: Option<usize>, seed: u64) {
 #[test]
 fn products_small_and_prime_sizes() {
     for (i, n) in [
-        // 45 and 135: odd 7-smooth lengths (the FFT kernels' odd tails).
-        1usize, 2, 3, 5, 7, 8, 16, 17, 31, 45, 64, 97, 100, 127, 128, 135, 257, 1000, 1024,
+        // 45 and 135: odd 7-smooth lengths (the FFT kernels' odd tails). 257, 263, 264,
+        // 521, 1031: convolution lengths 512, 512, 512, 1024, 2048, shorter than 2N − 1 (the
+        // corner correction, e = 1, 13, 15, 17, 13); 265: e = 17 is too many, length 540.
+        1usize, 2, 3, 5, 7, 8, 16, 17, 31, 45, 64, 97, 100, 127, 128, 135, 257, 263, 264, 265, 521,
+        1000, 1024, 1031,
     ]
     .into_iter()
     .enumerate()
