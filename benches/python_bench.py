@@ -45,9 +45,19 @@ CASES = [
 ]
 
 
+WARMUP_SECONDS = float(os.environ.get("BENCH_WARMUP", "0.3"))
+
+
 def median_time(fn):
-    """Median seconds per call of fn()."""
-    fn()
+    """Median seconds per call of fn(), after WARMUP_SECONDS of calls.
+
+    The warm-up matters on the 2-core VM this was measured on: the first ~0.2 s of repeated
+    2-thread batch calls in a fresh process ran at 2–3× the steady time (2.4–3.4 ms against
+    1.12 ms for (4096, 64)), which moved a 7-repeat median.
+    """
+    end = timeit.default_timer() + WARMUP_SECONDS
+    while timeit.default_timer() < end:
+        fn()
     t = timeit.timeit(fn, number=1)
     number = max(1, int(TARGET_SECONDS / max(t, 1e-9)))
     times = timeit.repeat(fn, number=number, repeat=REPEAT)
