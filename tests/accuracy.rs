@@ -94,11 +94,12 @@ fn products_small_and_prime_sizes() {
     }
 }
 
-// Full double-double references are O(N²); for N ≥ 4096 64 components are checked and the
-// normwise error is estimated from them (see `rel_err_sampled`). N = 2^18 takes the factored
-// (four-step) form of the FFT kernels; 16 components there keep the reference cost
-// (samples × N per λ) near that of the other sizes. One test per size, so that the harness
-// runs them in parallel.
+// Full double-double references are O(N²); for N ≥ 4096 the first and last 8 components and
+// 64 more are checked and the normwise error is estimated from them (see `rel_err_sampled`).
+// Powers of two take tfhe-fft's unordered pair; N = 3·2^16 takes the factored (four-step)
+// form, and so does N = 100003 (its convolution has the 7-smooth length 200704). At 2^18 and
+// 3·2^16, 16 strided components keep the reference cost (samples × N per λ) near that of the
+// other sizes. One test per size, so that the harness runs them in parallel.
 
 #[test]
 fn products_4096_and_prime_4099_sampled() {
@@ -117,8 +118,13 @@ fn products_prime_100003_sampled() {
 }
 
 #[test]
-fn products_factored_2_pow_18_sampled() {
+fn products_2_pow_18_sampled() {
     check_products(1 << 18, Some(16), 204);
+}
+
+#[test]
+fn products_factored_3_times_2_pow_16_sampled() {
+    check_products(3 << 16, Some(16), 205);
 }
 
 #[test]

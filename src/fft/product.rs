@@ -12,10 +12,17 @@
 //! both the circulant part's copy and the skew part's S_in ⊙ x (at N = 2^16 the robust product
 //! went from 2.53× to 2.46× the rustfft pair, criterion, one run each).
 //!
-//! Two implementations, chosen once per length:
+//! Three implementations, chosen once per length:
 //!
-//! * **direct**: rustfft plans of length L;
-//! * **factored** ([`FourStep`]), for L ≥ [`FACTOR_MIN`]: the four-step (Bailey)
+//! * **direct, unordered** (L a power of two ≥ [`UNORDERED_MIN`](super::UNORDERED_MIN)):
+//!   tfhe-fft's unordered pair, whose forward transform leaves the spectrum permuted and whose
+//!   inverse reads it back, with w stored permuted ([`Pair::Unordered`]). It skips the
+//!   reordering an FFT in natural order needs, and its pair takes 0.68–0.91× rustfft's from
+//!   2^9 to 2^20 (see `UNORDERED_MIN`), so it replaced the other two forms for powers of two
+//!   (at 2^20 the λ = 1 product went from 1.06× to 0.82× the rustfft pair; criterion, one
+//!   run each);
+//! * **direct, ordered**: rustfft plans of length L;
+//! * **factored** ([`FourStep`]), for other L ≥ [`FACTOR_MIN`]: the four-step (Bailey)
 //!   factorisation of each DFT into length-R and length-C rustfft transforms (L = R·C), with
 //!   the transpose left out, because a product never needs the spectrum in natural order.
 
@@ -27,7 +34,8 @@ use rustfft::{Fft, FftDirection};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-/// Smallest length for which products use the factored (four-step) form. Measured on the
+/// Smallest length for which products use the factored (four-step) form, if L is not a
+/// power of two (powers of two take the unordered pair at every length). Measured on the
 /// 2-core EPYC, both forms and a bare rustfft pair timed in one run of a standalone harness
 /// (λ = 1 / λ = −1, ratio to the pair): at L = 2^16 the
 /// two forms cost the same (1.14×/1.23× against 1.14×/1.26×), at 2^18 the factored one wins
