@@ -30,7 +30,9 @@
 //!   max(|m_k|, |λm_k|), an entry of Φ, so the normwise error is a few ε·log₂N·‖t‖‖x‖ with
 //!   t the Toeplitz symbol (t_d = m_d for d ≥ 0, λm_{N+d} for d < 0); ‖t‖₂ ≤ ‖first row‖ +
 //!   ‖first column‖ ≤ 2‖Φ‖₂. This holds for **every** λ, including 0 and |λ| = 1e±12. For other N the whole symbol t is one
-//!   cyclic convolution kernel of 7-smooth length L ≥ 2N−1, with the same bound.
+//!   cyclic convolution kernel of length L ≥ 2N−1 (7-smooth or a power of two), or a power of
+//!   two N ≤ L < 2N−1 with the few products of the aliased corner corrected, with the same
+//!   bound (the corrections are sums of entries of Φ times x).
 //!
 //! Transposes and adjoints reuse the same kernel: a λ-circulant is Toeplitz, hence
 //! persymmetric, Φᵀ = JΦJ with J the reversal, and Φᴴ = J·conj(Φ·conj(J·)).
@@ -38,23 +40,22 @@
 //! # Performance
 //! Every FFT kernel is one or two *spectral products* S_out ⊙ F_τ(w ⊙ F_σ(S_in ⊙ x))
 //! (`src/fft/product.rs`), so Φx, Φᵀx and Φᴴx of every kernel run through one implementation
-//! of the passes around the two rustfft plans. Those passes are fused: D⁻¹ and the finiteness
-//! check of x into the copy-in, μ/N into one pass, D into the copy-out; all are
-//! AVX2/FMA-vectorised when the CPU has them (portable loops otherwise), and D, D⁻¹ are
-//! two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for
-//! N > 4096. A copy plus in-place FFTs is used rather than rustfft's immutable FFT (1.04× vs
-//! 1.12× of an in-place pair at N = 2^16). Measured (one thread, 2-core EPYC,
-//! `benches/apply.rs`, one full run): the λ = 1 kernel costs 0.99–1.17× a bare rustfft
-//! forward + inverse pair of length N for 2^10 ≤ N ≤ 2^20, λ = −1 1.04–1.34×, the split
-//! robust kernel 2.09–2.63× (the worst at 2^17, the direct form there: λ = 1 1.24× and
-//! λ = −1 1.34×, factored since, 1.13–1.19× and 1.19× in a later run).
+//! of the passes around the two FFTs. Those passes are fused: D⁻¹ and the finiteness check of
+//! x into the copy-in, μ/N into one pass, D into the copy-out; all are AVX2/FMA-vectorised
+//! when the CPU has them (portable loops otherwise), and D, D⁻¹ are two-level O(√N) tables
+//! (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for N > 4096.
 //!
-//! From N = 2^17 on (2^18 for the split kernel's two products) each spectral product uses the
-//! four-step (Bailey) factorisation of its DFTs into length-√N rustfft transforms, with the
-//! transpose left out and D, μ and the twiddles folded into three passes whose transforms run
-//! in L1 (see `src/fft/product.rs`): at N = 2^20 it brings λ = 1 from 1.13–1.16× to 1.05–1.09×
-//! the pair and λ = −1 from 1.21–1.28× to 1.11–1.17×; at 2^16 it is no faster than the direct
-//! form (λ = 1 1315 against 1260 µs), so below 2^17 the direct form is kept.
+//! Powers of two from 512 use tfhe-fft's unordered pair (the spectrum stays permuted and μ is
+//! stored in that order); other 7-smooth lengths use rustfft, from N = 2^17 on (2^18 for the
+//! split kernel's two products) in the four-step (Bailey) factorisation with D, μ and the
+//! twiddles folded into three passes whose transforms run in L1. The convolution kernel
+//! (N not 7-smooth) takes a power of two when that is cheaper than the 7-smooth length, and
+//! may take one shorter than 2N − 1, with the e(e+1)/2 products of the aliased corner
+//! corrected directly (e = 2N − 1 − L; `convolution_len` in this file has the rule).
+//! Measured (one thread, 2-core EPYC, `benches/apply.rs`, one full run), ratio to a bare
+//! rustfft forward + inverse pair of length N: λ = 1 0.81–1.06× for 2^10 ≤ N ≤ 2^20 (0.96× at
+//! 2^16, 0.81× at 2^20), λ = −1 0.89–1.20× (1.06×, 0.89×), the split robust kernel 1.71–2.21×.
+//!
 //! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
 //! cache, with a mutex-guarded overflow list for concurrent products; a parallel batch takes
 //! one buffer with a region per rayon worker, so it does not depend on which workers run its
