@@ -165,13 +165,15 @@ mod tests {
     }
 
     /// The unordered forward transform is rustfft's forward transform permuted by `perm`, and
-    /// the inverse undoes it (n times the identity). Tolerance: both transforms are backward
-    /// stable with errors of a few ε·log₂n relative to ‖x‖; 1e-14 at n ≤ 2^13 is 20× that.
+    /// the inverse undoes it (n times the identity). 2^9 and 2^10 are one base transform;
+    /// 2^11 … 2^16 add radix-2, 4 and 8 levels. Tolerance: both transforms are backward stable
+    /// with normwise errors below c·ε·log₂n (3.6e-15 at 2^16 for c = 1); measured, 2.5e-16
+    /// (2^9) to 4.4e-16 (2^16), so 1e-14 catches any wrong slot (an O(1) error).
     #[test]
     fn unordered_is_a_permuted_rustfft() {
         assert!(unordered(UNORDERED_MIN / 2).is_none());
         assert!(unordered(3 * 512).is_none());
-        for lg in 9..=13 {
+        for lg in 9..=16 {
             let n = 1usize << lg;
             let u = unordered(n).expect("a power of two");
             let x: Vec<C> = (0..n)
