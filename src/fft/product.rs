@@ -19,8 +19,8 @@
 //!   inverse reads it back, with w stored permuted ([`Pair::Unordered`]). It skips the
 //!   reordering an FFT in natural order needs, and its pair takes 0.68–0.91× rustfft's from
 //!   2^9 to 2^20 (see `UNORDERED_MIN`), so it replaced the other two forms for powers of two
-//!   (at 2^20 the λ = 1 product went from 1.06× to 0.82× the rustfft pair; criterion, one
-//!   run each);
+//!   (at 2^20 the λ = 1 product went from 1.06× to 0.81–0.82× the rustfft pair; criterion,
+//!   one full run and one partial run);
 //! * **direct, ordered**: rustfft plans of length L;
 //! * **factored** ([`FourStep`]), for other L ≥ [`FACTOR_MIN`]: the four-step (Bailey)
 //!   factorisation of each DFT into length-R and length-C rustfft transforms (L = R·C), with
@@ -197,8 +197,9 @@ enum Pair {
         first: Arc<dyn Fft<f64>>,
         second: Arc<dyn Fft<f64>>,
     },
-    /// A tfhe-fft unordered plan (L a power of two ≥ [`UNORDERED_MIN`](super::UNORDERED_MIN)): always the forward
-    /// transform first, spectrum in the order [`Unordered::perm`]. For σ = + this is
+    /// A tfhe-fft unordered plan (L a power of two ≥
+    /// [`UNORDERED_MIN`](super::UNORDERED_MIN)): always the forward transform first, spectrum
+    /// in the order [`Unordered::perm`]. For σ = + this is
     /// F₊(w ⊙ F₋x) with w reversed: F₋ = F₊R with R the reversal (Rv)_k = v_{−k mod L}, so
     /// F₋(w ⊙ F₊x) = F₊R(w ⊙ F₊x) = F₊((Rw) ⊙ RF₊x) = F₊((Rw) ⊙ F₋x).
     Unordered(Arc<Unordered>),
