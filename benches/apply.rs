@@ -4,8 +4,11 @@
 //! * `fast/{lambda=1,lambda=-1}/N`: [`LambdaCirculant::apply_into`] on the diagonalised kernel,
 //!   N = 2^6 … 2^20 (single thread).
 //! * `robust/lambda=1e-8/N`: the convolution kernel (|λ| far from 1) at the same sizes.
-//! * `floor/N`: a bare rustfft forward + inverse pair of length N, in place, reused plans and
-//!   scratch: the cost the fast kernel is compared against.
+//! * `floor/rustfft_pair/N`: a bare rustfft forward + inverse pair of length N, in place,
+//!   reused plans and scratch: the cost the fast kernel is compared against.
+//! * `floor/tfhe_unordered_pair/N`: the same with tfhe-fft's unordered plan (the spectrum left
+//!   permuted), the pair the kernels use for powers of two ≥ 512, N ≥ 2^9; with the plan the
+//!   crate picks (Dif8 with base 512 at 2^9, Dif4 with base 1024 above).
 //! * `dense/N`: the dense nalgebra product, N ≤ 1024.
 //! * `awkward/{lambda=1,floor}/N`: N = 1000, 4099 (prime), 100003 (prime): the operator (the
 //!   convolution kernel for the primes) beside rustfft's own pair of that length
@@ -22,6 +25,8 @@ use nalgebra::{DMatrix, DVector};
 use rustfft::FftPlanner;
 use std::hint::black_box;
 use std::time::Duration;
+use tfhe_fft::ordered::FftAlgo;
+use tfhe_fft::unordered::{Method as TfheMethod, Plan};
 
 /// Deterministic pseudo-random complex vector (SplitMix64).
 fn vec(n: usize, seed: u64) -> Vec<C> {
@@ -86,6 +91,28 @@ fn bench_floor(
     });
 }
 
+fn bench_tfhe_floor(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: BenchmarkId,
+    n: usize,
+) {
+    let (base_algo, base_n) = if n == 512 {
+        (FftAlgo::Dif8, 512)
+    } else {
+        (FftAlgo::Dif4, n.min(1024))
+    };
+    let plan = Plan::new(n, TfheMethod::UserProvided { base_algo, base_n });
+    let mut mem = dyn_stack::PodBuffer::try_new(plan.fft_scratch()).unwrap();
+    let mut buf = vec(n, 1);
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function(id, |b| {
+        b.iter(|| {
+            plan.fwd(black_box(&mut buf), dyn_stack::PodStack::new(&mut mem));
+            plan.inv(black_box(&mut buf), dyn_stack::PodStack::new(&mut mem));
+        })
+    });
+}
+
 fn products(c: &mut Criterion) {
     let mut fast = c.benchmark_group("fast");
     for p in POW2 {
@@ -119,6 +146,9 @@ fn products(c: &mut Criterion) {
     for p in POW2 {
         let n = 1usize << p;
         bench_floor(&mut floor, BenchmarkId::new("rustfft_pair", n), n);
+        if n >= 512 {
+            bench_tfhe_floor(&mut floor, BenchmarkId::new("tfhe_unordered_pair", n), n);
+        }
     }
     floor.finish();
 }

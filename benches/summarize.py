@@ -30,18 +30,20 @@ def r(a, b):
     return "–" if a is None or b is None else f"{a / b:.2f}"
 
 
-print("| N | floor (rustfft pair) | fast λ=1 | fast λ=−1 | robust λ=1e-8 | dense | "
-      "λ=1/floor | λ=−1/floor | robust/floor | dense/floor |")
-print("|---|---|---|---|---|---|---|---|---|---|")
+print("| N | floor (rustfft pair) | tfhe-fft unordered pair | fast λ=1 | fast λ=−1 | "
+      "robust λ=1e-8 | dense | λ=1/floor | λ=−1/floor | robust/floor | dense/floor | "
+      "λ=1/tfhe | λ=−1/tfhe |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for p in range(6, 21):
     n = 1 << p
     fl = median_ns("floor", "rustfft_pair", n)
+    ft = median_ns("floor", "tfhe_unordered_pair", n)
     f1 = median_ns("fast", "lambda=1", n)
     fm = median_ns("fast", "lambda=-1", n)
     rb = median_ns("robust", "lambda=1e-8", n)
     de = median_ns("dense", "nalgebra", n)
-    print(f"| 2^{p} | {fmt(fl)} | {fmt(f1)} | {fmt(fm)} | {fmt(rb)} | {fmt(de)} "
-          f"| {r(f1, fl)} | {r(fm, fl)} | {r(rb, fl)} | {r(de, fl)} |")
+    print(f"| 2^{p} | {fmt(fl)} | {fmt(ft)} | {fmt(f1)} | {fmt(fm)} | {fmt(rb)} | {fmt(de)} "
+          f"| {r(f1, fl)} | {r(fm, fl)} | {r(rb, fl)} | {r(de, fl)} | {r(f1, ft)} | {r(fm, ft)} |")
 
 print("\n| awkward N | op (λ=1) | rustfft pair of N | op / pair | nearest 2^k | op / fast(2^k, λ=1) |")
 print("|---|---|---|---|---|---|")
