@@ -707,7 +707,8 @@ impl LambdaCirculant {
 ///
 /// Candidates: the smallest even 7-smooth L ≥ 2N−1 (rustfft), the power of two P ≥ 2N−1, and
 /// the power of two P/2 if P/2 ≥ N and its corner correction of e(e+1)/2 terms,
-/// e = 2N−1−P/2, is at most P/8 (a few percent of the FFTs). Measured on the 2-core EPYC
+/// e = 2N−1−P/2, is at most P/8 (a few percent of the FFTs). Powers of two are candidates
+/// only from [`UNORDERED_MIN`], where products use tfhe-fft's unordered pair. Measured on the 2-core EPYC
 /// (standalone harness, one run): tfhe-fft's unordered pair of length P against rustfft's
 /// pair of the 7-smooth lengths in (P/2, P): at 0.55–0.65·P 0.56–0.95× (0.99–1.08× for a few
 /// from 2^17 on, where products use the factored form instead), at 0.75·P 0.84–0.96×, at
@@ -843,7 +844,8 @@ mod tests {
         assert_eq!(convolution_len(264), 512); // e = 15, 120 terms ≤ 1024/8
         assert_eq!(convolution_len(1031), 2048); // e = 13
         assert_eq!(convolution_len(4099), 8192); // e = 5
-                                                 // e = 17 is too many for 512: 7-smooth 540 ≤ 0.8·1024.
+
+        // e = 17 is too many for 512: 7-smooth 540 ≤ 0.8·1024.
         assert_eq!(convolution_len(265), 540);
         // 7-smooth 2000 > 0.8·2048: the power of two.
         assert_eq!(convolution_len(1000), 2048);

@@ -29,8 +29,9 @@ pub(crate) fn plan(n: usize, dir: FftDirection) -> Arc<dyn Fft<f64>> {
 
 /// Smallest length transformed by an [`Unordered`] plan. Measured on the 2-core EPYC (one
 /// thread, forward + inverse pair, median of a standalone harness, one run), tfhe-fft's
-/// unordered pair against rustfft's: 2^5 1.25×, 2^6 1.09×, 2^7 1.11×, 2^8 1.01×, 2^9 0.91×,
-/// 2^10 0.89×, 2^12 0.86×, 2^14 0.86×, 2^16 0.85× (944 against 1116 µs), 2^18 0.70×,
+/// unordered pair against rustfft's: below 2^9 its fastest plan was slower (2^5 1.25×,
+/// 2^6 1.09×, 2^7 1.11×, 2^8 1.01×); with the plans [`Unordered::new`] picks, 2^9 0.91×,
+/// 2^10 0.89×, 2^12 0.86×, 2^14 0.87×, 2^16 0.85× (944 against 1116 µs), 2^18 0.70×,
 /// 2^20 0.68× (23.5 against 34.8 ms).
 pub(crate) const UNORDERED_MIN: usize = 512;
 

@@ -35,7 +35,10 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 /// Smallest length for which products use the factored (four-step) form, if L is not a
-/// power of two (powers of two take the unordered pair at every length). Measured on the
+/// power of two (powers of two take the unordered pair at every length). The figures below
+/// were measured on powers of two, before they moved to the unordered pair; the one
+/// non-power-of-two length measured is 200704 (below), which the threshold still serves.
+/// Measured on the
 /// 2-core EPYC, both forms and a bare rustfft pair timed in one run of a standalone harness
 /// (λ = 1 / λ = −1, ratio to the pair): at L = 2^16 the
 /// two forms cost the same (1.14×/1.23× against 1.14×/1.26×), at 2^18 the factored one wins
@@ -208,9 +211,10 @@ enum Pair {
 impl Pair {
     /// The pair for length `len` with F_σ in direction `first`, and w rearranged into the
     /// order of its spectrum.
-    fn new(w: Vec<C>, first: FftDirection) -> (Self, Vec<C>) {
+    /// `u` is [`unordered`]`(len)`, looked up once by the caller.
+    fn new(w: Vec<C>, first: FftDirection, u: Option<Arc<Unordered>>) -> (Self, Vec<C>) {
         let len = w.len();
-        match unordered(len) {
+        match u {
             Some(u) => {
                 let at = |k: usize| match first {
                     FftDirection::Forward => w[k],
@@ -287,12 +291,13 @@ impl SpectralProduct {
         factor_min: usize,
     ) -> Self {
         let len = w.len();
+        let u = unordered(len);
         let imp = match FourStep::factor(len) {
-            Some(r) if len >= factor_min && unordered(len).is_none() => {
+            Some(r) if len >= factor_min && u.is_none() => {
                 Impl::Factored(Box::new(FourStep::new(r, &w, first, pre, post)))
             }
             _ => {
-                let (ffts, w) = Pair::new(w, first);
+                let (ffts, w) = Pair::new(w, first, u);
                 Impl::Direct(Direct {
                     w,
                     pre: pre.map(Box::new),
