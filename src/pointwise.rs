@@ -5,8 +5,9 @@
 
 use num_complex::Complex64 as C;
 
+/// Whether the AVX2 + FMA passes can run on this CPU.
 #[inline]
-fn simd() -> bool {
+pub(crate) fn simd() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
@@ -71,10 +72,10 @@ pub(crate) fn any_nonfinite(a: &[C]) -> bool {
 /// 69 µs split against 94 µs interleaved (a copy takes 33 µs).
 #[derive(Clone)]
 pub(crate) struct Geometric {
-    hi: Vec<C>,
-    lo_re: Vec<f64>,
-    lo_im: Vec<f64>,
-    shift: u32,
+    pub(crate) hi: Vec<C>,
+    pub(crate) lo_re: Vec<f64>,
+    pub(crate) lo_im: Vec<f64>,
+    pub(crate) shift: u32,
 }
 
 /// Where lo\[j\] is stored: groups of four in the order 0, 2, 1, 3.
@@ -116,7 +117,7 @@ impl Geometric {
 
     /// r^k = hi\[k >> shift\]·lo\[k mod B\], as the passes form it.
     #[inline(always)]
-    fn at(&self, k: usize) -> C {
+    pub(crate) fn at(&self, k: usize) -> C {
         let l = self.lo(k & ((1 << self.shift) - 1));
         if self.hi.len() == 1 {
             l
@@ -537,10 +538,11 @@ mod avx {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn data(n: usize, seed: f64) -> Vec<C> {
+    /// Deterministic test data of length n.
+    pub(crate) fn data(n: usize, seed: f64) -> Vec<C> {
         (0..n)
             .map(|k| {
                 C::new(

@@ -96,8 +96,9 @@ fn products_small_and_prime_sizes() {
 
 // Full double-double references are O(N²); for N ≥ 4096 the first and last 8 components and
 // 64 more are checked and the normwise error is estimated from them (see `rel_err_sampled`).
-// Powers of two take tfhe-fft's unordered pair; N = 3·2^16 takes the factored (four-step)
-// form, and so does N = 100003 (its convolution has the 7-smooth length 200704). At 2^18 and
+// Powers of two take tfhe-fft's unordered pair or, for λ ≠ 1 from 2^13 and every λ from
+// 2^17, the radix-4 form (four quarter-length products); N = 3·2^16 takes the factored
+// (four-step) form, and so does N = 100003 (its convolution has the 7-smooth length 200704). At 2^18 and
 // 3·2^16, 16 strided components keep the reference cost (samples × N per λ) near that of the
 // other sizes. One test per size, so that the harness runs them in parallel.
 

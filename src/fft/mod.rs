@@ -5,6 +5,7 @@
 //! A product never needs the spectrum in natural order, so it uses the unordered pair and
 //! stores its multiplier in the permuted order ([`Unordered::perm`]).
 
+mod crt;
 pub(crate) mod product;
 
 use dyn_stack::PodStack;

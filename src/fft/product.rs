@@ -12,9 +12,13 @@
 //! both the circulant part's copy and the skew part's S_in ⊙ x (at N = 2^16 the robust product
 //! went from 2.53× to 2.46× the rustfft pair, criterion, one run each).
 //!
-//! Three implementations, chosen once per length:
+//! Four implementations, chosen once per length:
 //!
-//! * **direct, unordered** (L a power of two ≥ [`UNORDERED_MIN`](super::UNORDERED_MIN)):
+//! * **radix-4** ([`Crt4`], L a power of two from [`CRT_MIN`] with a scaling, from
+//!   [`CRT_UNSCALED_MIN`] without): four products of length L/4 on tfhe-fft's unordered pairs,
+//!   with the scalings and one radix-4 butterfly stage of each FFT fused into the input and
+//!   output passes (see [`super::crt`]);
+//! * **direct, unordered** (other powers of two ≥ [`UNORDERED_MIN`](super::UNORDERED_MIN)):
 //!   tfhe-fft's unordered pair, whose forward transform leaves the spectrum permuted and whose
 //!   inverse reads it back, with w stored permuted ([`Pair::Unordered`]). It skips the
 //!   reordering an FFT in natural order needs, and its pair takes 0.68–0.91× rustfft's from
@@ -26,6 +30,7 @@
 //!   factorisation of each DFT into length-R and length-C rustfft transforms (L = R·C), with
 //!   the transpose left out, because a product never needs the spectrum in natural order.
 
+use super::crt::{Crt4, CRT_MIN, CRT_UNSCALED_MIN};
 use super::{plan, unordered, Unordered};
 use crate::pointwise as pw;
 use crate::spectrum;
@@ -50,12 +55,12 @@ use std::sync::Arc;
 /// N = 100003, length 200704, 5466–5504 against 5592–5633 µs); at 2^16 it still did not
 /// (λ = 1 1315 against 1260 µs, λ = −1 1375 against 1364–1392 µs).
 ///
-/// Also measured at 2^16 and not kept: splitting the algebra by the Chinese remainder
-/// theorem, z^N − λ = ∏_r (z^{N/4} − λ^{1/4}i^r), into four products of length N/4 (their
-/// FFTs fit L2) with the combinations fused into the input and output passes. The four
-/// quarter-length FFT pairs with their w passes alone took 1139 µs against 1175 µs for one
-/// full-length pair, and the whole prototype 1.25–1.29× the pair against 1.25–1.28× for the
-/// operator's λ = −1 product (standalone harness, one run).
+/// Splitting the algebra by the Chinese remainder theorem into four products of length L/4
+/// (now [`Crt4`]) was first measured at 2^16 with rustfft, and not kept: the four
+/// quarter-length pairs with their w passes took 1139 µs against 1175 µs for one full-length
+/// pair, and the whole prototype 1.25–1.29× the pair against 1.25–1.28× for the operator's
+/// λ = −1 product (standalone harness, one run). With tfhe-fft's unordered plans the quarter
+/// pairs gain more (see [`CRT_MIN`]).
 pub(crate) const FACTOR_MIN: usize = 1 << 17;
 
 /// [`FACTOR_MIN`] for the two products of the split kernel ([`SpectralProduct::new_summed`]).
@@ -124,12 +129,12 @@ impl Scaling {
     }
 
     /// s_m in polar form (ln|s_m|, arg s_m).
-    fn polar(&self, m: usize) -> (f64, f64) {
+    pub(super) fn polar(&self, m: usize) -> (f64, f64) {
         spectrum::root_power_polar(self.ln_abs, self.arg, self.n, self.sign, m)
     }
 
     /// s_m, formed directly.
-    fn at(&self, m: usize) -> C {
+    pub(super) fn at(&self, m: usize) -> C {
         from_log_polar(self.polar(m))
     }
 
@@ -180,6 +185,7 @@ pub(crate) struct SpectralProduct {
 enum Impl {
     Direct(Direct),
     Factored(Box<FourStep>),
+    Radix4(Box<Crt4>),
 }
 
 /// The direct form: two FFTs of length L around the w pass.
@@ -291,6 +297,13 @@ impl SpectralProduct {
         factor_min: usize,
     ) -> Self {
         let len = w.len();
+        let scaled = pre.is_some() || post.is_some();
+        if len >= if scaled { CRT_MIN } else { CRT_UNSCALED_MIN } {
+            if let Some(c) = Crt4::new(&w, first, pre.as_ref(), post.as_ref()) {
+                let imp = Impl::Radix4(Box::new(c));
+                return Self { len, imp };
+            }
+        }
         let u = unordered(len);
         let imp = match FourStep::factor(len) {
             Some(r) if len >= factor_min && u.is_none() => {
@@ -314,6 +327,7 @@ impl SpectralProduct {
         match &self.imp {
             Impl::Direct(d) => d.ffts.scratch_len(),
             Impl::Factored(f) => f.scratch_len(),
+            Impl::Radix4(c) => c.scratch_len(),
         }
     }
 
@@ -321,6 +335,12 @@ impl SpectralProduct {
     #[cfg(test)]
     pub(crate) fn is_factored(&self) -> bool {
         matches!(self.imp, Impl::Factored(_))
+    }
+
+    /// Whether the radix-4 form is used.
+    #[cfg(test)]
+    pub(crate) fn is_radix4(&self) -> bool {
+        matches!(self.imp, Impl::Radix4(_))
     }
 
     /// Whether the direct form with an unordered pair is used.
@@ -341,6 +361,7 @@ impl SpectralProduct {
         assert!(x.len() <= self.len && work.len() == self.len);
         match &self.imp {
             Impl::Factored(f) => f.apply(x, work, dest, scratch),
+            Impl::Radix4(c) => c.apply(x, work, dest, scratch),
             Impl::Direct(d) => {
                 let nx = x.len();
                 let suspect = match &d.pre {
@@ -773,20 +794,44 @@ mod tests {
         }
     }
 
+    /// The radix-4 form at its smallest length (L/4 = UNORDERED_MIN) and above, with zero
+    /// padding and truncation (which go through its in-place passes).
+    #[test]
+    fn radix4_matches_the_sums() {
+        for &(len, nx, ny) in &[(2048, 2048, 2048), (2048, 1500, 1999), (4096, 4096, 3000)] {
+            check_against_sums(len, nx, ny, |w, first, pre, post| {
+                let c = Crt4::new(w, first, pre.as_ref(), post.as_ref()).unwrap();
+                let sl = c.scratch_len();
+                (Box::new(move |x, work, d, s| c.apply(x, work, d, s)), sl)
+            });
+        }
+    }
+
+    /// Which form a power of two takes: radix-4 from CRT_MIN with a scaling, from
+    /// CRT_UNSCALED_MIN without, the unordered pair below.
+    #[test]
+    fn radix4_thresholds() {
+        let s = |len| Some(Scaling::new(C::new(-1.0, 0.0), len, -1.0));
+        let p = |len, pre| SpectralProduct::new(vec(len, 0.1), FftDirection::Inverse, pre, None);
+        assert!(p(CRT_MIN, s(CRT_MIN)).is_radix4());
+        assert!(p(CRT_MIN / 2, s(CRT_MIN / 2)).is_unordered());
+        assert!(p(CRT_UNSCALED_MIN, None).is_radix4());
+        assert!(p(CRT_UNSCALED_MIN / 2, None).is_unordered());
+    }
+
     #[test]
     fn factor_picks_the_largest_divisor_below_the_root() {
         assert_eq!(FourStep::factor(1 << 16), Some(256));
         assert_eq!(FourStep::factor(1 << 17), Some(256));
         assert_eq!(FourStep::factor(1200), Some(30));
         assert_eq!(FourStep::factor(2 * 4099), None);
-        // Powers of two take the unordered pair at every length; other smooth lengths the
-        // factored form from FACTOR_MIN (SUM_FACTOR_MIN).
+        // Powers of two never take the factored form (see radix4_thresholds); other smooth
+        // lengths take it from FACTOR_MIN (SUM_FACTOR_MIN).
         let p = |len| SpectralProduct::new(vec(len, 0.1), FftDirection::Forward, None, None);
-        assert!(p(FACTOR_MIN).is_unordered());
+        assert!(!p(FACTOR_MIN).is_factored() && !p(SUM_FACTOR_MIN).is_factored());
         assert!(p(3 << 16).is_factored());
         assert!(!p(3 << 15).is_factored() && !p(3 << 15).is_unordered());
         let q = |len| SpectralProduct::new_summed(vec(len, 0.1), FftDirection::Forward, None, None);
-        assert!(q(SUM_FACTOR_MIN).is_unordered());
         assert!(q(5 << 16).is_factored());
         assert!(!q(3 << 16).is_factored());
     }

@@ -1,0 +1,546 @@
+//! The radix-4 form of a scaled spectral product ([`Crt4`]): four products of length L/4,
+//! with the scalings and the first butterfly stage of each FFT fused into one pass on each
+//! side.
+//!
+//! Let L = 4M, σ the direction of the first transform, τ = −σ, ω_σ = e^{σ2πi/L}, and
+//! S_in(k) = ρ^k, S_out(n) = ρ'^n (ρ = 1 or ρ' = 1 when a scaling is absent). Write
+//! k = k' + pM and j = 4r + q (k' < M; p, q < 4). Then ω_σ^{jk} = e^{σ2πi rk'/M}·ω_σ^{qk'}·(σi)^{qp},
+//! because ω_σ^{4r·pM} = 1 and ω_σ^{q·pM} = (σi)^{qp}; so
+//!
+//! ```text
+//! (F_σ(S_in ⊙ x))_{4r+q} = (F_σ,M u_q)_r,   u_q(k') = (ρω_σ^q)^{k'} · Σ_p ρ^{pM} (σi)^{qp} x_{k'+pM},
+//! ```
+//!
+//! with F_σ,M the length-M transform. In the same way, with V_q the length-M transform F_τ,M of
+//! the spectrum's entries 4r + q (r < M) times w,
+//!
+//! ```text
+//! y_{n'+pM} = ρ'^{pM} · Σ_q (τi)^{qp} (ρ'ω_τ^q)^{n'} V_q(n').
+//! ```
+//!
+//! A product is then three steps: the input pass (scale each x_{k'+pM} by ρ^{pM}, a length-4
+//! DFT across p, the twist (ρω_σ^q)^{k'}), for each q the length-M pair with its share of w in
+//! the middle (tfhe-fft's unordered plans, w stored in their order), and the output pass (the
+//! twist (ρ'ω_τ^q)^{n'}, a length-4 DFT across q, the factor ρ'^{pM}). The input pass costs
+//! about what the scaling pass S_in ⊙ x it replaces costs, and the four quarter-length pairs
+//! are faster than one full-length pair: each fits L2 while it runs, and one radix-4 stage of
+//! every FFT is done in the passes. (In algebra this is the Chinese remainder theorem for
+//! z^L − λ = ∏_q (z^M − i^q λ^{1/4}): a λ-circulant is similar to four λ^{1/4}i^q-circulants.)
+//!
+//! The twists are two-level tables ([`pw::Geometric`]), every entry formed directly from its
+//! exact angle 2π(q·k' mod L)/L and ρ^{k'} in polar form, like the scalings.
+
+use super::product::{Dest, Scaling};
+use super::{unordered, Unordered};
+use crate::pointwise::{self as pw, Geometric};
+use num_complex::Complex64 as C;
+use rustfft::FftDirection;
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+/// Smallest length of a scaled product (S_in or S_out present) that takes the radix-4 form (a
+/// power of two). Measured on the 2-core EPYC (standalone harness, operator `apply_into`,
+/// median of 9, two runs each, against the direct unordered form of the same build): the
+/// λ = −1 product at 2^12 took 54.0–55.0 µs against 53.6–54.4 (no gain), at 2^13 113.9–114.6
+/// against 120.0–121.0, 2^14 240.5–241.1 against 262.5–263.6, 2^16 1115–1129 against
+/// 1186–1199, 2^18 5314–5380 against 6132–6267, 2^20 26.2–26.3 ms against 31.4–31.8 ms. The
+/// four quarter-length tfhe-fft pairs with their w passes took 899–918 µs at 2^16 against
+/// 1017–1030 µs for one full-length pair.
+pub(crate) const CRT_MIN: usize = 1 << 13;
+
+/// The same for a product without scalings, where the radix-4 form adds two passes (same
+/// harness): λ = 1 at 2^16 took 1058–1068 µs direct against about 1115 µs for the scaled
+/// radix-4 form; at 2^17 the radix-4 form took 2405–2450 µs against 2554–2655, at 2^19
+/// 12.1–12.5 ms against 13.5–13.8 ms.
+pub(crate) const CRT_UNSCALED_MIN: usize = 1 << 17;
+
+/// One side of a [`Crt4`] product: the twists t_q(k') = (ρω^q)^{k'} (k' < M), the factors
+/// ρ^{pM} (p = 1, 2, 3) and the sign s of the length-4 DFT's (s·i)^{qp}.
+///
+/// The twists are two-level tables (t = hi·lo, B ≈ √M, at most 512; the block size did not
+/// matter: 128, 256, 512 and 1024 were within 1% at 2^16 and 2^20). Measured and not kept:
+/// full tables (4M entries a side, so no hi·lo product in the passes). One build of them ran
+/// 2^16 in 1059–1066 µs against 1091–1105 µs and 2^20 in 24.6–25.9 ms against 25.4–25.7 ms,
+/// but three cleaner builds of the same arithmetic (other loop shapes, one interleaved table)
+/// took 1073–1093 µs and 26.6–28.4 ms: the gain was in the compiler's scheduling, not in the
+/// layout, and it cost 2N more complex entries per operator (standalone harness, λ = −1).
+#[derive(Clone)]
+struct Side {
+    twist: [Geometric; 4],
+    factor: [C; 3],
+    positive: bool,
+}
+
+impl Side {
+    /// The side of a pass in direction `sign` (σ or τ) with scaling `s` (None: ρ = 1), for
+    /// L = 4m.
+    fn new(s: Option<&Scaling>, m: usize, sign: f64) -> Self {
+        let len = 4 * m;
+        // B ≈ √M, at most 512: the four lo tables (16·B bytes each) and hi stay in L1.
+        let block = ((m as f64).sqrt() as usize)
+            .next_power_of_two()
+            .clamp(4, 512);
+        let twist = [0, 1, 2, 3].map(|q| {
+            // (ρω^q)^{k'} = |ρ^{k'}|·e^{i(arg ρ^{k'} ± 2π(q·k' mod L)/L)}
+            let entry = |k: usize| {
+                let turns = ((q * k) % len) as f64 / len as f64;
+                let (l, a) = s.map_or((0.0, 0.0), |s| s.polar(k));
+                C::from_polar(l.exp(), sign * 2.0 * PI * turns + a)
+            };
+            let lo: Vec<C> = (0..block).map(entry).collect();
+            Geometric::new((0..m / block).map(|a| entry(a * block)).collect(), &lo)
+        });
+        let factor = [1, 2, 3].map(|p| s.map_or(C::new(1.0, 0.0), |s| s.at(p * m)));
+        Self {
+            twist,
+            factor,
+            positive: sign > 0.0,
+        }
+    }
+}
+
+/// A spectral product of length L = 4M in the radix-4 form (see the module docs).
+#[derive(Clone)]
+pub(crate) struct Crt4 {
+    m: usize,
+    fft: Arc<Unordered>,
+    /// Block q (entries qM … qM + M − 1): w_{4r+q} in the order of `fft`'s spectrum (r
+    /// reversed for σ = +, as in [`Pair::Unordered`](super::product)).
+    w: Vec<C>,
+    pre: Side,
+    post: Side,
+}
+
+impl Crt4 {
+    /// The radix-4 form of the product with multiplier `w` (natural order of F_σ's output,
+    /// length L), if L is a power of two and L/4 has an unordered plan.
+    pub(crate) fn new(
+        w: &[C],
+        first: FftDirection,
+        pre: Option<&Scaling>,
+        post: Option<&Scaling>,
+    ) -> Option<Self> {
+        let len = w.len();
+        if !len.is_power_of_two() {
+            return None;
+        }
+        let m = len / 4;
+        let fft = unordered(m)?;
+        let sigma = match first {
+            FftDirection::Forward => -1.0,
+            FftDirection::Inverse => 1.0,
+        };
+        let mut wp = Vec::with_capacity(len);
+        for q in 0..4 {
+            wp.extend(fft.perm().iter().map(|&r| {
+                let r = if sigma > 0.0 { (m - r) % m } else { r };
+                w[4 * r + q]
+            }));
+        }
+        Some(Self {
+            m,
+            pre: Side::new(pre, m, sigma),
+            post: Side::new(post, m, -sigma),
+            fft,
+            w: wp,
+        })
+    }
+
+    /// Length of the scratch [`apply`](Self::apply) needs.
+    pub(crate) fn scratch_len(&self) -> usize {
+        self.fft.scratch_len()
+    }
+
+    /// See [`SpectralProduct::apply`](super::product::SpectralProduct::apply).
+    pub(crate) fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> bool {
+        let (m, len) = (self.m, 4 * self.m);
+        assert!(work.len() == len && x.len() <= len);
+        if x.len() == len {
+            pass_in(Io::To(work, x), m, &self.pre);
+        } else {
+            work[..x.len()].copy_from_slice(x);
+            work[x.len()..].fill(C::new(0.0, 0.0));
+            pass_in(Io::InPlace(work), m, &self.pre);
+        }
+        // A non-finite x_k makes every u_q(k mod M) non-finite (nonzero coefficients, and
+        // ±∞/NaN never turn finite under + and ×), and the transform spreads it through the
+        // whole block; so the flag comes from the w pass, in L2, not from the input pass.
+        let mut suspect = false;
+        for (block, w) in work.chunks_exact_mut(m).zip(self.w.chunks_exact(m)) {
+            self.fft.fwd(block, scratch);
+            suspect |= pw::mul_assign(block, w);
+            self.fft.inv(block, scratch);
+        }
+        match dest {
+            Dest::Work => pass_out(Io::InPlace(work), m, &self.post, false),
+            Dest::Store(y) if y.len() == len => pass_out(Io::To(y, work), m, &self.post, false),
+            Dest::Add(y) if y.len() == len => pass_out(Io::To(y, work), m, &self.post, true),
+            Dest::Store(y) => {
+                pass_out(Io::InPlace(work), m, &self.post, false);
+                y.copy_from_slice(&work[..y.len()]);
+            }
+            Dest::Add(y) => {
+                pass_out(Io::InPlace(work), m, &self.post, false);
+                let ny = y.len();
+                y.iter_mut().zip(&work[..ny]).for_each(|(y, t)| *y += t);
+            }
+        }
+        suspect
+    }
+}
+
+/// Where a pass reads and writes (4M entries each).
+enum Io<'a> {
+    /// dst, src.
+    To(&'a mut [C], &'a [C]),
+    InPlace(&'a mut [C]),
+}
+
+impl Io<'_> {
+    /// (dst, src) pointers, equal for `InPlace`.
+    fn ptrs(&mut self, len: usize) -> (*mut C, *const C) {
+        match self {
+            Io::To(d, s) => {
+                assert!(d.len() == len && s.len() == len);
+                (d.as_mut_ptr(), s.as_ptr())
+            }
+            Io::InPlace(b) => {
+                assert!(b.len() == len);
+                let p = b.as_mut_ptr();
+                (p, p as *const C)
+            }
+        }
+    }
+}
+
+/// The input pass: dst_{qM+k'} = t_q(k')·Σ_p c_p(s·i)^{qp} src_{k'+pM} (c_0 = 1).
+fn pass_in(mut io: Io<'_>, m: usize, side: &Side) {
+    let (d, s) = io.ptrs(4 * m);
+    #[cfg(target_arch = "x86_64")]
+    if pw::simd() {
+        // SAFETY: AVX2 and FMA were detected; d and s address 4m entries each and are equal or
+        // disjoint (borrowed apart); m is a multiple of the tables' block (both powers of two).
+        return unsafe { avx::pass_in(d, s, m, side) };
+    }
+    // SAFETY: as above; each group reads its four entries before it writes them.
+    unsafe { portable::pass_in(d, s, m, side) }
+}
+
+/// The output pass: dst_{k'+pM} (+)= c_p·Σ_q (s·i)^{qp} t_q(k') src_{qM+k'}.
+fn pass_out(mut io: Io<'_>, m: usize, side: &Side, add: bool) {
+    let (d, s) = io.ptrs(4 * m);
+    #[cfg(target_arch = "x86_64")]
+    if pw::simd() {
+        // SAFETY: as in pass_in.
+        return unsafe { avx::pass_out(d, s, m, side, add) };
+    }
+    // SAFETY: as in pass_in.
+    unsafe { portable::pass_out(d, s, m, side, add) }
+}
+
+mod portable {
+    use super::{Side, C};
+
+    /// Σ_p (s·i)^{qp} x_p for q < 4.
+    #[inline(always)]
+    pub(super) fn dft4(x: [C; 4], positive: bool) -> [C; 4] {
+        let (a, b, c, d) = (x[0] + x[2], x[0] - x[2], x[1] + x[3], x[1] - x[3]);
+        let id = C::new(-d.im, d.re);
+        let (u1, u3) = if positive {
+            (b + id, b - id)
+        } else {
+            (b - id, b + id)
+        };
+        [a + c, u1, a - c, u3]
+    }
+
+    /// Caller: see [`super::pass_in`].
+    pub(super) unsafe fn pass_in(d: *mut C, s: *const C, m: usize, side: &Side) {
+        for k in 0..m {
+            let mut x = [C::new(0.0, 0.0); 4];
+            for (p, x) in x.iter_mut().enumerate() {
+                *x = *s.add(k + p * m);
+                if p > 0 {
+                    *x *= side.factor[p - 1];
+                }
+            }
+            for (q, u) in dft4(x, side.positive).into_iter().enumerate() {
+                *d.add(k + q * m) = u * side.twist[q].at(k);
+            }
+        }
+    }
+
+    /// Caller: see [`super::pass_out`].
+    pub(super) unsafe fn pass_out(d: *mut C, s: *const C, m: usize, side: &Side, add: bool) {
+        for k in 0..m {
+            let mut z = [C::new(0.0, 0.0); 4];
+            for (q, z) in z.iter_mut().enumerate() {
+                *z = *s.add(k + q * m) * side.twist[q].at(k);
+            }
+            for (p, y) in dft4(z, side.positive).into_iter().enumerate() {
+                let y = if p > 0 { y * side.factor[p - 1] } else { y };
+                let at = d.add(k + p * m);
+                *at = if add { *at + y } else { y };
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    //! Four k' at a time, each group of four complex values held split, (re, im) of entries
+    //! (0, 2, 1, 3) after one unpack of two registers: the order of the split lo tables.
+    use super::{Side, C};
+    use std::arch::x86_64::*;
+
+    #[derive(Clone, Copy)]
+    struct S(__m256d, __m256d);
+
+    #[inline(always)]
+    unsafe fn load(p: *const C) -> __m256d {
+        _mm256_loadu_pd(p as *const f64)
+    }
+
+    #[inline(always)]
+    unsafe fn store(p: *mut C, v: __m256d) {
+        _mm256_storeu_pd(p as *mut f64, v)
+    }
+
+    #[inline(always)]
+    unsafe fn split(a: __m256d, b: __m256d) -> S {
+        S(_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b))
+    }
+
+    #[inline(always)]
+    unsafe fn join(v: S) -> (__m256d, __m256d) {
+        (_mm256_unpacklo_pd(v.0, v.1), _mm256_unpackhi_pd(v.0, v.1))
+    }
+
+    #[inline(always)]
+    unsafe fn splat(z: C) -> S {
+        S(_mm256_set1_pd(z.re), _mm256_set1_pd(z.im))
+    }
+
+    #[inline(always)]
+    unsafe fn mul(a: S, b: S) -> S {
+        S(
+            _mm256_fmsub_pd(a.0, b.0, _mm256_mul_pd(a.1, b.1)),
+            _mm256_fmadd_pd(a.0, b.1, _mm256_mul_pd(a.1, b.0)),
+        )
+    }
+
+    #[inline(always)]
+    unsafe fn add(a: S, b: S) -> S {
+        S(_mm256_add_pd(a.0, b.0), _mm256_add_pd(a.1, b.1))
+    }
+
+    #[inline(always)]
+    unsafe fn sub(a: S, b: S) -> S {
+        S(_mm256_sub_pd(a.0, b.0), _mm256_sub_pd(a.1, b.1))
+    }
+
+    /// b + i·d and b − i·d.
+    #[inline(always)]
+    unsafe fn add_sub_i(b: S, d: S) -> (S, S) {
+        (
+            S(_mm256_sub_pd(b.0, d.1), _mm256_add_pd(b.1, d.0)),
+            S(_mm256_add_pd(b.0, d.1), _mm256_sub_pd(b.1, d.0)),
+        )
+    }
+
+    /// Σ_p (s·i)^{qp} x_p for q < 4.
+    #[inline(always)]
+    unsafe fn dft4(x: [S; 4], positive: bool) -> [S; 4] {
+        let (a, b, c, d) = (
+            add(x[0], x[2]),
+            sub(x[0], x[2]),
+            add(x[1], x[3]),
+            sub(x[1], x[3]),
+        );
+        let (plus, minus) = add_sub_i(b, d);
+        if positive {
+            [add(a, c), plus, sub(a, c), minus]
+        } else {
+            [add(a, c), minus, sub(a, c), plus]
+        }
+    }
+
+    /// The twists t_q(k) for k = k0 + j … k0 + j + 3 of block `a` (hi_q[a] in `h`).
+    #[inline(always)]
+    unsafe fn twists(side: &Side, h: &[S; 4], j: usize) -> [S; 4] {
+        let mut t = [S(_mm256_setzero_pd(), _mm256_setzero_pd()); 4];
+        for ((t, g), h) in t.iter_mut().zip(&side.twist).zip(h) {
+            let lo = S(
+                _mm256_loadu_pd(g.lo_re.as_ptr().add(j)),
+                _mm256_loadu_pd(g.lo_im.as_ptr().add(j)),
+            );
+            *t = mul(*h, lo);
+        }
+        t
+    }
+
+    #[inline(always)]
+    unsafe fn his(side: &Side, a: usize) -> [S; 4] {
+        let mut h = [S(_mm256_setzero_pd(), _mm256_setzero_pd()); 4];
+        for (h, g) in h.iter_mut().zip(&side.twist) {
+            *h = splat(g.hi[a]);
+        }
+        h
+    }
+
+    /// The factors ρ^{pM}, p = 1, 2, 3.
+    #[inline(always)]
+    unsafe fn factors(side: &Side) -> [S; 3] {
+        let mut c = [S(_mm256_setzero_pd(), _mm256_setzero_pd()); 3];
+        for (c, f) in c.iter_mut().zip(&side.factor) {
+            *c = splat(*f);
+        }
+        c
+    }
+
+    /// Caller: AVX2+FMA present; see [`super::pass_in`].
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn pass_in(d: *mut C, s: *const C, m: usize, side: &Side) {
+        let shift = side.twist[0].shift;
+        let c = factors(side);
+        for a in 0..m >> shift {
+            let h = his(side, a);
+            for j in (0..1usize << shift).step_by(4) {
+                let k = (a << shift) + j;
+                let mut x = [splat(C::new(0.0, 0.0)); 4];
+                for p in 0..4 {
+                    x[p] = split(load(s.add(k + p * m)), load(s.add(k + p * m + 2)));
+                    if p > 0 {
+                        x[p] = mul(x[p], c[p - 1]);
+                    }
+                }
+                let u = dft4(x, side.positive);
+                let t = twists(side, &h, j);
+                for q in 0..4 {
+                    let (y0, y1) = join(mul(u[q], t[q]));
+                    store(d.add(k + q * m), y0);
+                    store(d.add(k + q * m + 2), y1);
+                }
+            }
+        }
+    }
+
+    /// Caller: AVX2+FMA present; see [`super::pass_out`].
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn pass_out(d: *mut C, s: *const C, m: usize, side: &Side, add_to: bool) {
+        let shift = side.twist[0].shift;
+        let c = factors(side);
+        for a in 0..m >> shift {
+            let h = his(side, a);
+            for j in (0..1usize << shift).step_by(4) {
+                let k = (a << shift) + j;
+                let t = twists(side, &h, j);
+                let mut z = [splat(C::new(0.0, 0.0)); 4];
+                for q in 0..4 {
+                    let v = split(load(s.add(k + q * m)), load(s.add(k + q * m + 2)));
+                    z[q] = mul(v, t[q]);
+                }
+                let y = dft4(z, side.positive);
+                for p in 0..4 {
+                    let v = if p > 0 { mul(y[p], c[p - 1]) } else { y[p] };
+                    let (mut y0, mut y1) = join(v);
+                    let at = d.add(k + p * m);
+                    if add_to {
+                        y0 = _mm256_add_pd(load(at), y0);
+                        y1 = _mm256_add_pd(load(at.add(2)), y1);
+                    }
+                    store(at, y0);
+                    store(at.add(2), y1);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pointwise::tests::data;
+
+    fn sides(m: usize) -> Vec<Side> {
+        let s = Scaling::new(C::from_polar(1.5, 0.7), 4 * m, -1.0);
+        vec![Side::new(Some(&s), m, 1.0), Side::new(None, m, -1.0)]
+    }
+
+    /// Both passes, AVX (when the CPU has it) against the portable loops, in place and not,
+    /// storing and accumulating. They differ only in FMA rounding: a few ulps of terms of
+    /// size ≤ 4·1.5²·√2 ≈ 13 (entries ≤ √2, |ρ^{pM}|, |twists| ≤ 1.5, four terms), so 32ε
+    /// (measured: 9.9e-16, 4.5ε).
+    #[test]
+    fn passes_agree_with_the_portable_loops() {
+        if !pw::simd() {
+            return;
+        }
+        let m = 512;
+        let (x, y0) = (data(4 * m, 0.37), data(4 * m, 1.9));
+        let close = |a: &[C], b: &[C]| {
+            let e = a
+                .iter()
+                .zip(b)
+                .map(|(a, b)| (a - b).norm())
+                .fold(0.0, f64::max);
+            assert!(e <= 32.0 * f64::EPSILON, "{e:e}");
+        };
+        for side in &sides(m) {
+            let (mut a, mut b) = (vec![C::default(); 4 * m], vec![C::default(); 4 * m]);
+            // SAFETY: AVX2+FMA detected; 4m entries each, disjoint.
+            unsafe {
+                avx::pass_in(a.as_mut_ptr(), x.as_ptr(), m, side);
+                portable::pass_in(b.as_mut_ptr(), x.as_ptr(), m, side);
+            }
+            close(&a, &b);
+            let mut c = x.clone();
+            pass_in(Io::InPlace(&mut c), m, side);
+            close(&c, &b);
+            for add in [false, true] {
+                let (mut a, mut b) = (y0.clone(), y0.clone());
+                // SAFETY: as above.
+                unsafe {
+                    avx::pass_out(a.as_mut_ptr(), x.as_ptr(), m, side, add);
+                    portable::pass_out(b.as_mut_ptr(), x.as_ptr(), m, side, add);
+                }
+                close(&a, &b);
+            }
+            let mut c = x.clone();
+            pass_out(Io::InPlace(&mut c), m, side, false);
+            let mut b = vec![C::default(); 4 * m];
+            pass_out(Io::To(&mut b, &x), m, side, false);
+            close(&c, &b);
+        }
+    }
+
+    /// A product flags a non-finite entry of x wherever it sits (every quarter, every lane of
+    /// a group), also when x is zero-padded, and not a finite x.
+    #[test]
+    fn products_flag_non_finite_entries() {
+        let m = 512;
+        let s = Scaling::new(C::new(-1.0, 0.0), 4 * m, -1.0);
+        let w = data(4 * m, 0.8);
+        let c = Crt4::new(&w, FftDirection::Inverse, Some(&s), None).unwrap();
+        let mut scratch = vec![C::default(); c.scratch_len()];
+        let mut work = vec![C::default(); 4 * m];
+        for nx in [4 * m, 4 * m - 5] {
+            let x = data(nx, 0.37);
+            assert!(!c.apply(&x, &mut work, Dest::Work, &mut scratch));
+            for at in [0, 1, 2, 3, 517, 1026, 1535, nx - 1] {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut x = x.clone();
+                    x[at] = if at % 2 == 0 {
+                        C::new(bad, 0.0)
+                    } else {
+                        C::new(0.0, bad)
+                    };
+                    assert!(
+                        c.apply(&x, &mut work, Dest::Work, &mut scratch),
+                        "{nx} {at}"
+                    );
+                }
+            }
+        }
+    }
+}
