@@ -46,15 +46,18 @@
 //! (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for N > 4096.
 //!
 //! Powers of two from 512 use tfhe-fft's unordered pair (the spectrum stays permuted and μ is
-//! stored in that order); other 7-smooth lengths use rustfft, from N = 2^17 on (2^18 for the
+//! stored in that order); from 2^13 for λ ≠ 1, and from 2^17 for every λ, they take the
+//! radix-4 form of `src/fft/crt.rs`: four quarter-length products (the Chinese remainder
+//! theorem for z^N − λ), with D⁻¹, D and one radix-4 butterfly stage of each FFT fused into
+//! one pass on each side. Other 7-smooth lengths use rustfft, from N = 2^17 on (2^18 for the
 //! split kernel's two products) in the four-step (Bailey) factorisation with D, μ and the
 //! twiddles folded into three passes whose transforms run in L1. The convolution kernel
 //! (N not 7-smooth) takes a power of two when that is cheaper than the 7-smooth length, and
 //! may take one shorter than 2N − 1, with the e(e+1)/2 products of the aliased corner
 //! corrected directly (e = 2N − 1 − L; `convolution_len` in this file has the rule).
 //! Measured (one thread, 2-core EPYC, `benches/apply.rs`, one full run), ratio to a bare
-//! rustfft forward + inverse pair of length N: λ = 1 0.81–1.06× for 2^10 ≤ N ≤ 2^20 (0.96× at
-//! 2^16, 0.81× at 2^20), λ = −1 0.89–1.20× (1.06×, 0.89×), the split robust kernel 1.71–2.21×.
+//! rustfft forward + inverse pair of length N: λ = 1 0.74–1.05× for 2^10 ≤ N ≤ 2^20 (0.93× at
+//! 2^16, 0.74× at 2^20), λ = −1 0.74–1.19× (0.97×, 0.74×), the split robust kernel 1.50–2.21×.
 //!
 //! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
 //! cache, with a mutex-guarded overflow list for concurrent products; a parallel batch takes

@@ -29,6 +29,14 @@
 //!
 //! The twists are two-level tables ([`pw::Geometric`]), every entry formed directly from its
 //! exact angle 2π(q·k' mod L)/L and ρ^{k'} in polar form, like the scalings.
+//!
+//! Measured and not kept: splitting the four products again (radix-4 products of length M
+//! inside, down to tfhe-fft pairs of length M/4), whose passes then run in L2. It was slower
+//! at every size tried (λ = −1, standalone harness, one run, against one level): with
+//! sub-products split from 2^14, 2^16 took 1158 against 1093 µs, 2^18 5820 against 5227 µs
+//! and 2^20 27.6 against 26.0 ms; from 2^16, 2^18 5539 against 5323 µs and 2^20 26.4 against
+//! 25.1 ms; from 2^18, 2^20 25.4 against 25.0 ms. tfhe-fft's own radix-4 stages cost less
+//! than a pair of these passes, so one level, which keeps each quarter pair in L2, is kept.
 
 use super::product::{Dest, Scaling};
 use super::{unordered, Unordered};

@@ -40,7 +40,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 /// Smallest length for which products use the factored (four-step) form, if L is not a
-/// power of two (powers of two take the unordered pair at every length). The figures below
+/// power of two (powers of two take the unordered pair or the radix-4 form). The figures below
 /// were measured on powers of two, before they moved to the unordered pair; the one
 /// non-power-of-two length measured is 200704 (below), which the threshold still serves.
 /// Measured on the
