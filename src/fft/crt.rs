@@ -37,6 +37,10 @@
 //! and 2^20 27.6 against 26.0 ms; from 2^16, 2^18 5539 against 5323 µs and 2^20 26.4 against
 //! 25.1 ms; from 2^18, 2^20 25.4 against 25.0 ms. tfhe-fft's own radix-4 stages cost less
 //! than a pair of these passes, so one level, which keeps each quarter pair in L2, is kept.
+//! Nor a radix-8 form (eight products of length L/8, a length-8 DFT in the passes): λ = −1 took
+//! 1079–1083 against 1092–1095 µs at 2^16, 2406–2411 against 2361–2370 µs at 2^17, 5082–5095
+//! against 5115–5138 µs at 2^18 and 24.2–24.4 against 24.5–24.6 ms at 2^20 (two runs each):
+//! the heavier passes ate what the shorter FFTs saved.
 
 use super::product::{Dest, Scaling};
 use super::{unordered, Unordered};
