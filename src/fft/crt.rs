@@ -1,6 +1,5 @@
-//! The radix-4 form of a scaled spectral product ([`Crt4`]): four products of length L/4,
-//! with the scalings and the first butterfly stage of each FFT fused into one pass on each
-//! side.
+//! The radix-4 form of a spectral product ([`Crt4`]): four products of length L/4, with the
+//! scalings and the first butterfly stage of each FFT fused into one pass on each side.
 //!
 //! Let L = 4M, σ the direction of the first transform, τ = −σ, ω_σ = e^{σ2πi/L}, and
 //! S_in(k) = ρ^k, S_out(n) = ρ'^n (ρ = 1 or ρ' = 1 when a scaling is absent). Write
@@ -21,10 +20,10 @@
 //! A product is then three steps: the input pass (scale each x_{k'+pM} by ρ^{pM}, a length-4
 //! DFT across p, the twist (ρω_σ^q)^{k'}), for each q the length-M pair with its share of w in
 //! the middle (tfhe-fft's unordered plans, w stored in their order), and the output pass (the
-//! twist (ρ'ω_τ^q)^{n'}, a length-4 DFT across q, the factor ρ'^{pM}). The input pass costs
-//! about what the scaling pass S_in ⊙ x it replaces costs, and the four quarter-length pairs
-//! are faster than one full-length pair: each fits L2 while it runs, and one radix-4 stage of
-//! every FFT is done in the passes. (In algebra this is the Chinese remainder theorem for
+//! twist (ρ'ω_τ^q)^{n'}, a length-4 DFT across q, the factor ρ'^{pM}). Each pass costs more
+//! than the scaling pass it replaces (about 107 against 79 µs at 2^16 on the 2-core EPYC), but
+//! the four quarter-length pairs save more against one full-length pair: each fits L2 while it
+//! runs, and one radix-4 stage of every FFT is done in the passes. (In algebra this is the Chinese remainder theorem for
 //! z^L − λ = ∏_q (z^M − i^q λ^{1/4}): a λ-circulant is similar to four λ^{1/4}i^q-circulants.)
 //!
 //! The twists are two-level tables ([`pw::Geometric`]), every entry formed directly from its

@@ -722,7 +722,7 @@ mod tests {
     /// with D⁻¹ / D for λ = 1.5e^{0.7i} (κ(D) = 1.5), into every destination (Work only when
     /// x is not zero-padded). `build(w, first, pre, post)` returns the product and its scratch
     /// length. Tolerance 1e-13: the FFT error is a few ε·log₂L and the sums add ε·√L
-    /// (L ≤ 1200 here).
+    /// (L ≤ 4096 here).
     fn check_against_sums(
         len: usize,
         nx: usize,
