@@ -8,7 +8,7 @@
 //!   reused plans and scratch: the cost the fast kernel is compared against.
 //! * `floor/tfhe_unordered_pair/N`: the same with tfhe-fft's unordered plan (the spectrum left
 //!   permuted), the pair the kernels use for powers of two ≥ 512, N ≥ 2^9; with the plan the
-//!   crate picks (Dif8 with base 512 at 2^9, Dif4 with base 1024 above).
+//!   crate picks (Dif8 with base 512 at 2^9 and 2^14, Dif4 with base 1024 otherwise).
 //! * `dense/N`: the dense nalgebra product, N ≤ 1024.
 //! * `awkward/{lambda=1,floor}/N`: N = 1000, 4099 (prime), 100003 (prime): the operator (the
 //!   convolution kernel for the primes) beside rustfft's own pair of that length
@@ -96,7 +96,7 @@ fn bench_tfhe_floor(
     id: BenchmarkId,
     n: usize,
 ) {
-    let (base_algo, base_n) = if n == 512 {
+    let (base_algo, base_n) = if n == 512 || n == 16384 {
         (FftAlgo::Dif8, 512)
     } else {
         (FftAlgo::Dif4, n.min(1024))

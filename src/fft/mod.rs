@@ -55,8 +55,13 @@ impl Unordered {
         // UNORDERED_MIN): Dif8 with base 512 was the fastest at 2^9, and Dif4 with base 1024
         // the fastest or within 3% of it for every n from 2^10 to 2^20. A fixed choice (not
         // tfhe-fft's timed Method::Measure, ~0.4 s per plan) keeps results reproducible.
+        // At 2^14, the quarter length of N = 2^16's radix-4 products, Dif8 with base 512 was
+        // the fastest alone (208.0 against 210.4 µs) and inside the λ = −1 product at 2^16
+        // (1080–1085 against 1090–1096 µs, five runs; of ten plans tried, the others took
+        // 1112–1235 µs); as the quarter of other sizes it was no better (2^18: 5363–5396
+        // against 5276–5298 µs), so it is used at 2^14 only.
         let method = match n {
-            512 => Method::UserProvided {
+            512 | 16384 => Method::UserProvided {
                 base_algo: FftAlgo::Dif8,
                 base_n: 512,
             },
