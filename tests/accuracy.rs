@@ -98,9 +98,9 @@ fn products_small_and_prime_sizes() {
 // 64 more are checked and the normwise error is estimated from them (see `rel_err_sampled`).
 // Powers of two take tfhe-fft's unordered pair or, for λ ≠ 1 from 2^13 and every λ from
 // 2^17, the radix-4 form (four quarter-length products); N = 3·2^16 takes the factored
-// (four-step) form, and so does N = 100003 (its convolution has the 7-smooth length 200704). At 2^18 and
-// 3·2^16, 16 strided components keep the reference cost (samples × N per λ) near that of the
-// other sizes. One test per size, so that the harness runs them in parallel.
+// (four-step) form, and so does N = 100003 (its convolution has the 7-smooth length 200704).
+// At 2^18 and 3·2^16, 16 strided components keep the reference cost (samples × N per λ) near
+// that of the other sizes. One test per size, so that the harness runs them in parallel.
 
 #[test]
 fn products_4096_and_prime_4099_sampled() {

@@ -115,8 +115,8 @@ impl Side {
 pub(crate) struct Crt4 {
     m: usize,
     fft: Arc<Unordered>,
-    /// Block q (entries qM … qM + M − 1): w_{4r+q} in the order of `fft`'s spectrum (r
-    /// reversed for σ = +, as in [`Pair::Unordered`](super::product)).
+    /// Block q (entries qM … qM + M − 1): w_{4r+q} (r < M) in the order of `fft`'s spectrum
+    /// ([`Unordered::spectrum_order`]).
     w: Vec<C>,
     pre: Side,
     post: Side,
@@ -143,10 +143,7 @@ impl Crt4 {
         };
         let mut wp = Vec::with_capacity(len);
         for q in 0..4 {
-            wp.extend(fft.perm().iter().map(|&r| {
-                let r = if sigma > 0.0 { (m - r) % m } else { r };
-                w[4 * r + q]
-            }));
+            wp.extend(fft.spectrum_order(first, |r| w[4 * r + q]));
         }
         Some(Self {
             m,

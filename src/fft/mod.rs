@@ -3,7 +3,7 @@
 //! and for powers of two from [`UNORDERED_MIN`] tfhe-fft's *unordered* plans, whose forward
 //! transform leaves the spectrum in a permuted order that its inverse transform reads back.
 //! A product never needs the spectrum in natural order, so it uses the unordered pair and
-//! stores its multiplier in the permuted order ([`Unordered::perm`]).
+//! stores its multiplier in the permuted order ([`Unordered::spectrum_order`]).
 
 mod crt;
 pub(crate) mod product;
@@ -97,8 +97,26 @@ impl Unordered {
     }
 
     /// Slot i of the spectrum holds frequency perm[i].
-    pub(crate) fn perm(&self) -> &[usize] {
+    #[cfg(test)]
+    fn perm(&self) -> &[usize] {
         &self.perm
+    }
+
+    /// The multiplier of a pair F_τ(w ⊙ F_σ ·) (F_σ in direction `first`, w(j) its value at
+    /// frequency j of F_σ's output), in the order in which [`fwd`](Self::fwd) then w then
+    /// [`inv`](Self::inv) compute that pair: slot i holds w(perm\[i\]) for σ = −, and
+    /// w(−perm\[i\] mod n) for σ = +, since F₋ = F₊R with R the reversal (Rv)_k = v_{−k mod n},
+    /// so F₋(w ⊙ F₊x) = F₊R(w ⊙ F₊x) = F₊((Rw) ⊙ RF₊x) = F₊((Rw) ⊙ F₋x).
+    pub(crate) fn spectrum_order<'a>(
+        &'a self,
+        first: FftDirection,
+        w: impl Fn(usize) -> C + 'a,
+    ) -> impl Iterator<Item = C> + 'a {
+        let n = self.perm.len();
+        self.perm.iter().map(move |&k| match first {
+            FftDirection::Forward => w(k),
+            FftDirection::Inverse => w((n - k) % n),
+        })
     }
 
     /// Length of the scratch [`fwd`](Self::fwd) and [`inv`](Self::inv) need.

@@ -208,9 +208,8 @@ enum Pair {
     },
     /// A tfhe-fft unordered plan (L a power of two ≥
     /// [`UNORDERED_MIN`](super::UNORDERED_MIN)): always the forward transform first, spectrum
-    /// in the order [`Unordered::perm`]. For σ = + this is
-    /// F₊(w ⊙ F₋x) with w reversed: F₋ = F₊R with R the reversal (Rv)_k = v_{−k mod L}, so
-    /// F₋(w ⊙ F₊x) = F₊R(w ⊙ F₊x) = F₊((Rw) ⊙ RF₊x) = F₊((Rw) ⊙ F₋x).
+    /// in the plan's permuted order; for σ = + this is F₊((Rw) ⊙ F₋x) with w reversed (see
+    /// [`Unordered::spectrum_order`]).
     Unordered(Arc<Unordered>),
 }
 
@@ -222,11 +221,7 @@ impl Pair {
         let len = w.len();
         match u {
             Some(u) => {
-                let at = |k: usize| match first {
-                    FftDirection::Forward => w[k],
-                    FftDirection::Inverse => w[(len - k) % len],
-                };
-                let wp = u.perm().iter().map(|&k| at(k)).collect();
+                let wp = u.spectrum_order(first, |k| w[k]).collect();
                 (Pair::Unordered(u), wp)
             }
             None => (
@@ -297,12 +292,17 @@ impl SpectralProduct {
         factor_min: usize,
     ) -> Self {
         let len = w.len();
-        let scaled = pre.is_some() || post.is_some();
-        if len >= if scaled { CRT_MIN } else { CRT_UNSCALED_MIN } {
-            if let Some(c) = Crt4::new(&w, first, pre.as_ref(), post.as_ref()) {
-                let imp = Impl::Radix4(Box::new(c));
-                return Self { len, imp };
-            }
+        let crt_min = if pre.is_some() || post.is_some() {
+            CRT_MIN
+        } else {
+            CRT_UNSCALED_MIN
+        };
+        let crt = (len >= crt_min)
+            .then(|| Crt4::new(&w, first, pre.as_ref(), post.as_ref()))
+            .flatten();
+        if let Some(c) = crt {
+            let imp = Impl::Radix4(Box::new(c));
+            return Self { len, imp };
         }
         let u = unordered(len);
         let imp = match FourStep::factor(len) {
