@@ -54,7 +54,7 @@ pub(crate) fn complex_array<'py>(
 ) -> PyResult<PyReadonlyArrayDyn<'py, C>> {
     if let Ok(a) = obj.cast::<PyArrayDyn<C>>() {
         if a.is_c_contiguous() {
-            return Ok(a.readonly());
+            return a.try_readonly().map_err(|_| in_use(what));
         }
     }
     if obj.is_none()
@@ -81,7 +81,18 @@ pub(crate) fn complex_array<'py>(
     kw.set_item("dtype", "complex128")?;
     kw.set_item("order", "C")?;
     let conv = np.call((raw,), Some(&kw))?;
-    Ok(conv.cast_into::<PyArrayDyn<C>>()?.readonly())
+    conv.cast_into::<PyArrayDyn<C>>()?
+        .try_readonly()
+        .map_err(|_| in_use(what))
+}
+
+/// The error for an input that a call running in another thread (with the GIL released) is
+/// writing: it is, or shares memory with, that call's `out`.
+fn in_use(what: &str) -> PyErr {
+    PyValueError::new_err(format!(
+        "{what} is being written by another call: it is, or shares memory with, the out array \
+         of a product running in another thread"
+    ))
 }
 
 fn lambda_arg(obj: &Bound<'_, PyAny>) -> PyResult<C> {
@@ -157,7 +168,10 @@ where
         }
         _ => {}
     }
-    let arr = match out.filter(|o| !o.is_none()) {
+    let given = out.filter(|o| !o.is_none());
+    let arr = match given {
+        // SAFETY: `new` leaves the entries uninitialised; `f` writes every one before the
+        // array is returned (on an error the array is dropped unread).
         None => unsafe { PyArrayDyn::<C>::new(py, shape, false) },
         Some(o) => {
             let arr = o.cast::<PyArrayDyn<C>>().map_err(|_| {
@@ -176,11 +190,21 @@ where
         }
     };
     {
-        let mut w = arr.try_readwrite().map_err(|_| {
-            PyValueError::new_err("out must be writeable and must not share memory with the input")
-        })?;
+        let mut guard = None;
+        let ys = match given {
+            // SAFETY: the array was created above and not yet handed to Python, so nothing
+            // else can read or write it (rust-numpy's borrow tracking would cost ~0.1 µs).
+            None => unsafe { arr.as_slice_mut()? },
+            Some(_) => guard
+                .insert(arr.try_readwrite().map_err(|_| {
+                    PyValueError::new_err(
+                        "out must be writeable and not in use: it shares memory with the \
+                         input, or a call running in another thread reads or writes it",
+                    )
+                })?)
+                .as_slice_mut()?,
+        };
         let xs = x.as_slice()?;
-        let ys = w.as_slice_mut()?;
         let r = if xs.len() >= DETACH_MIN {
             py.detach(|| f(xs, ys))
         } else {

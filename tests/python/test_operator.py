@@ -23,6 +23,7 @@ import functools
 import math
 import pickle
 import re
+import threading
 import zlib
 from concurrent.futures import ThreadPoolExecutor
 
@@ -1381,3 +1382,45 @@ def test_out_parameter_reuses_the_array():
         op.matvec(x, out=np.empty((3, 64)))  # float64, not complex128
     with pytest.raises(ValueError):
         op.matvec(x, out=np.empty((64, 3), complex).T)  # not C-contiguous
+
+
+def test_arrays_in_use_by_another_thread_raise_value_error():
+    # Thread A writes y through out= with the GIL released (N = 2^16 ≥ the release
+    # threshold) and reads x. Meanwhile this thread reads y, writes into y, and writes into x.
+    # Each call that collides with A must raise ValueError (reading y raised pyo3's
+    # PanicException, from an unwrap in rust-numpy's borrow check); a 1 ms product in A leaves
+    # this thread hundreds of chances to collide, so every kind must collide at least once.
+    n = 1 << 16
+    rng = np.random.default_rng(13)
+    op = LC(crandn(rng, n), lam=-1)
+    x, y = crandn(rng, n), np.empty(n, complex)
+    z = op.solve(x)  # op @ z ≈ x: a write into x that does not collide leaves x about as it was
+    done = threading.Event()
+
+    def writer():
+        try:
+            for _ in range(300):
+                op.matvec(x, out=y)
+        finally:
+            done.set()
+
+    calls = {
+        "read y": lambda: op @ y,
+        "write y": lambda: op.matvec(x, out=y),
+        "write x": lambda: op.matvec(z, out=x),
+    }
+    collided = dict.fromkeys(calls, 0)
+    t = threading.Thread(target=writer)
+    t.start()
+    while not done.is_set():
+        for what, call in calls.items():
+            try:
+                call()
+            except ValueError as e:
+                assert "another thread" in str(e), str(e)
+                collided[what] += 1
+    t.join()
+    assert all(collided.values()), collided
+    # Free again: the same call gives the serial result, bit for bit.
+    op.matvec(x, out=y)
+    assert np.array_equal(y, op @ x)
