@@ -706,17 +706,47 @@ impl LambdaCirculant {
     }
 }
 
-/// The length L of the convolution kernel for N (not 7-smooth, N > [`DIRECT_MAX`]).
+/// The length L of the convolution kernel for N (not 7-smooth, N > [`DIRECT_MAX`]), on this
+/// CPU ([`convolution_len_for`]).
+fn convolution_len(n: usize) -> usize {
+    convolution_len_for(n, tfhe_uses_avx512())
+}
+
+/// Whether tfhe-fft runs its AVX-512 kernels here: the x86-v4 level of `pulp`, which it
+/// checks (AVX-512 F, BW, CD, DQ and VL; every such CPU has the x86-v3 features too).
+fn tfhe_uses_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512bw")
+            && std::arch::is_x86_feature_detected!("avx512cd")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+/// The length L of the convolution kernel for N, where `avx512` says whether tfhe-fft's
+/// power-of-two transforms use AVX-512 (rustfft's never do).
 ///
 /// Candidates: the smallest even 7-smooth L ≥ 2N−1 (rustfft), the power of two P ≥ 2N−1, and
 /// the power of two P/2 if P/2 ≥ N and its corner correction of e(e+1)/2 terms,
 /// e = 2N−1−P/2, is at most P/8 (a few percent of the FFTs). Powers of two are candidates
-/// only from [`UNORDERED_MIN`], where products use tfhe-fft's unordered pair. Measured on the 2-core EPYC
-/// (standalone harness, one run): tfhe-fft's unordered pair of length P against rustfft's
-/// pair of the 7-smooth lengths in (P/2, P): at 0.55–0.65·P 0.56–0.95× (0.99–1.08× for a few
-/// from 2^17 on, where products use the factored form instead), at 0.75·P 0.84–0.96×, at
-/// 0.85·P and above 1.13–1.77×. So P is taken when the 7-smooth length exceeds 0.8·P.
-fn convolution_len(n: usize) -> usize {
+/// only from [`UNORDERED_MIN`], where products use tfhe-fft's unordered pair. P is taken when
+/// the 7-smooth length exceeds 0.8·P without AVX-512 and 0.65·P with it:
+///
+/// * On the 2-core EPYC (AVX2; standalone harness, one run), rustfft's pair of the 7-smooth
+///   lengths in (P/2, P) against tfhe-fft's unordered pair of length P: at 0.55–0.65·P
+///   0.56–0.95× (0.99–1.08× for a few from 2^17 on, where products use the factored form
+///   instead), at 0.75·P 0.84–0.96×, at 0.85·P and above 1.13–1.77×.
+/// * On the 2-core Xeon (Skylake-SP, AVX-512; the whole λ = 1 product, interleaved rounds,
+///   median ratio to the 2^16 or 2^17 product of the same run, 7-smooth against P): at
+///   0.55·P N = 18137 0.70 against 0.83 and 72568 4.14 against 5.33 (7-smooth faster), at
+///   0.65·P 1315, 5280 and 21166 equal within 5% and 85737 6.82 against 5.36, at 0.69·P
+///   90001 2.68 against 2.20, at 0.74–0.77·P 12007 0.22 against 0.17, 25013 0.63 against
+///   0.50 and 100003 2.75–3.31 against 2.38–2.78 (three runs; P faster).
+fn convolution_len_for(n: usize, avx512: bool) -> usize {
     let need = 2 * n - 1;
     let p = need.next_power_of_two();
     let half = p / 2;
@@ -725,7 +755,8 @@ fn convolution_len(n: usize) -> usize {
         return half;
     }
     let smooth = next_smooth(need);
-    if p >= UNORDERED_MIN && smooth * 5 > p * 4 {
+    let (num, den) = if avx512 { (13, 20) } else { (4, 5) };
+    if p >= UNORDERED_MIN && smooth * den > p * num {
         p
     } else {
         smooth
@@ -848,12 +879,16 @@ mod tests {
         assert_eq!(convolution_len(1031), 2048); // e = 13
         assert_eq!(convolution_len(4099), 8192); // e = 5
 
-        // e = 17 is too many for 512: 7-smooth 540 ≤ 0.8·1024.
+        // e = 17 is too many for 512: 7-smooth 540 ≤ 0.65·1024.
         assert_eq!(convolution_len(265), 540);
         // 7-smooth 2000 > 0.8·2048: the power of two.
         assert_eq!(convolution_len(1000), 2048);
-        // 7-smooth 200704 ≤ 0.8·262144.
-        assert_eq!(convolution_len(100_003), 200_704);
+        // 7-smooth 200704 = 0.77·262144: ≤ 0.8·P, but > 0.65·P, P with AVX-512.
+        assert_eq!(convolution_len_for(100_003, false), 200_704);
+        assert_eq!(convolution_len_for(100_003, true), 262_144);
+        // 7-smooth 131712 = 0.50·262144, with and without (tests/accuracy.rs: the factored form).
+        assert_eq!(convolution_len_for(65_677, false), 131_712);
+        assert_eq!(convolution_len_for(65_677, true), 131_712);
         // Below UNORDERED_MIN always 7-smooth.
         assert_eq!(convolution_len(97), 196);
         for n in 17..5000 {

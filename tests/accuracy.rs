@@ -98,7 +98,9 @@ fn products_small_and_prime_sizes() {
 // 64 more are checked and the normwise error is estimated from them (see `rel_err_sampled`).
 // Powers of two take tfhe-fft's unordered pair or, for λ ≠ 1 from 2^13 and every λ from
 // 2^17, the radix-4 form (four quarter-length products); N = 3·2^16 takes the factored
-// (four-step) form, and so does N = 100003 (its convolution has the 7-smooth length 200704).
+// (four-step) form, and so does the convolution of the prime 65677 (7-smooth length 131712).
+// The prime 100003's convolution has length 200704 (factored) without AVX-512 and 2^18
+// (radix-4, zero-padded and truncated) with it (see `convolution_len_for`).
 // At 2^18 and 3·2^16, 16 strided components keep the reference cost (samples × N per λ) near
 // that of the other sizes. One test per size, so that the harness runs them in parallel.
 
@@ -116,6 +118,11 @@ fn products_65536_sampled() {
 #[test]
 fn products_prime_100003_sampled() {
     check_products(100_003, Some(64), 203);
+}
+
+#[test]
+fn products_prime_65677_sampled() {
+    check_products(65_677, Some(64), 206);
 }
 
 #[test]

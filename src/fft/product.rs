@@ -42,7 +42,8 @@ use std::sync::Arc;
 /// Smallest length for which products use the factored (four-step) form, if L is not a
 /// power of two (powers of two take the unordered pair or the radix-4 form). The figures below
 /// were measured on powers of two, before they moved to the unordered pair; the one
-/// non-power-of-two length measured is 200704 (below), which the threshold still serves.
+/// non-power-of-two length measured is 200704 (below), which the threshold still serves
+/// (without AVX-512; see `operator::convolution_len_for`).
 /// Measured on the
 /// 2-core EPYC, both forms and a bare rustfft pair timed in one run of a standalone harness
 /// (λ = 1 / λ = −1, ratio to the pair): at L = 2^16 the
