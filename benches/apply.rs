@@ -19,28 +19,16 @@
 //! The run is kept short (10 samples, 1 s each) so the whole bench finishes in a few minutes;
 //! `python3 benches/summarize.py` prints the medians as a table with ratios to the floor.
 
+mod common;
+
+use common::{vec, RustfftPair};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use lambdacirc::{Complex64 as C, LambdaCirculant, Method};
 use nalgebra::{DMatrix, DVector};
-use rustfft::FftPlanner;
 use std::hint::black_box;
 use std::time::Duration;
 use tfhe_fft::ordered::FftAlgo;
 use tfhe_fft::unordered::{Method as TfheMethod, Plan};
-
-/// Deterministic pseudo-random complex vector (SplitMix64).
-fn vec(n: usize, seed: u64) -> Vec<C> {
-    let mut s = seed;
-    let mut unit = move || {
-        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    };
-    (0..n).map(|_| C::new(unit(), unit())).collect()
-}
 
 fn config() -> Criterion {
     Criterion::default()
@@ -71,24 +59,10 @@ fn bench_floor(
     id: BenchmarkId,
     n: usize,
 ) {
-    let mut planner = FftPlanner::<f64>::new();
-    let fwd = planner.plan_fft_forward(n);
-    let inv = planner.plan_fft_inverse(n);
+    let mut pair = RustfftPair::new(n);
     let mut buf = vec(n, 1);
-    let mut scratch = vec![
-        C::new(0.0, 0.0);
-        fwd.get_inplace_scratch_len()
-            .max(inv.get_inplace_scratch_len())
-    ];
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(id, |b| {
-        b.iter(|| {
-            fwd.process_with_scratch(black_box(&mut buf), &mut scratch);
-            // Unnormalised: the values grow by N per pair and eventually overflow, which costs
-            // nothing on x86 (no inf/NaN penalty; values never become subnormal).
-            inv.process_with_scratch(black_box(&mut buf), &mut scratch);
-        })
-    });
+    g.bench_function(id, |b| b.iter(|| pair.run(black_box(&mut buf))));
 }
 
 fn bench_tfhe_floor(
