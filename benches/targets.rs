@@ -8,7 +8,7 @@
 //! Pairs: the fast path (λ = 1, −1) and the robust path (λ = 1e-8) against the bare rustfft
 //! pair of the same N, at 2^16 and 2^20 (targets ≤ 1.2× and ≤ 2.5×); the awkward sizes 1000,
 //! 4099 and 100003 against the λ = 1 product of the nearest power of two (target ≤ 3×).
-//! Single thread.
+//! Single thread. Under `cargo test --all-targets` (as in CI) each pair is only called once.
 
 mod common;
 
@@ -19,6 +19,12 @@ use std::time::Instant;
 
 /// Rounds per pair.
 const ROUNDS: usize = 21;
+
+/// Whether `cargo bench` runs this (it passes `--bench`); `cargo test --all-targets` runs it
+/// without, and then each pair is called once, as criterion does in that mode.
+fn measuring() -> bool {
+    std::env::args().any(|a| a == "--bench")
+}
 
 /// Seconds per call of `f`, over `reps` calls.
 fn time(reps: usize, f: &mut dyn FnMut()) -> f64 {
@@ -84,11 +90,21 @@ fn us(t: f64) -> String {
 fn main() {
     // `cargo bench` passes `--bench`; a further argument filters the rows by substring.
     let filter = std::env::args().skip(1).find(|a| !a.starts_with("--"));
-    println!("| product | baseline | ratio (median) | 10th–90th percentile | product | baseline | target |");
-    println!("|---|---|---|---|---|---|---|");
+    if measuring() {
+        println!("| product | baseline | ratio (median) | 10th–90th percentile | product | baseline | target |");
+        println!("|---|---|---|---|---|---|---|");
+    } else {
+        println!("(test mode: each pair called once; `cargo bench --bench targets` measures)");
+    }
     let row =
         |name: String, base: String, target: &str, a: &mut dyn FnMut(), b: &mut dyn FnMut(), n| {
             if filter.as_ref().is_some_and(|f| !name.contains(f.as_str())) {
+                return;
+            }
+            if !measuring() {
+                a();
+                b();
+                println!("{name} against {base}: ran");
                 return;
             }
             let ([m, lo, hi], ta, tb) = interleaved(n, a, b);
