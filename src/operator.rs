@@ -46,8 +46,8 @@
 //! (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for N > 4096.
 //!
 //! Powers of two from 512 use tfhe-fft's unordered pair (the spectrum stays permuted and μ is
-//! stored in that order); from 2^13 for λ ≠ 1, and from 2^17 for every λ, they take the
-//! radix-4 form of `src/fft/crt.rs`: four quarter-length products (the Chinese remainder
+//! stored in that order); from 2^13 for λ ≠ 1, and for every λ from 2^17 (2^16 where
+//! tfhe-fft runs AVX-512 kernels), they take the radix-4 form of `src/fft/crt.rs`: four quarter-length products (the Chinese remainder
 //! theorem for z^N − λ), with D⁻¹, D and one radix-4 butterfly stage of each FFT fused into
 //! one pass on each side. Other 7-smooth lengths use rustfft, from N = 2^17 on (2^18 for the
 //! split kernel's two products) in the four-step (Bailey) factorisation with D, μ and the
@@ -68,7 +68,7 @@
 
 use crate::error::{check_finite, Error, Result};
 use crate::fft::product::{Dest, Scaling, SpectralProduct};
-use crate::fft::{is_smooth, next_smooth, plan, UNORDERED_MIN};
+use crate::fft::{is_smooth, next_smooth, plan, tfhe_uses_avx512, UNORDERED_MIN};
 use crate::pointwise as pw;
 use crate::spectrum;
 use nalgebra::DMatrix;
@@ -710,21 +710,6 @@ impl LambdaCirculant {
 /// CPU ([`convolution_len_for`]).
 fn convolution_len(n: usize) -> usize {
     convolution_len_for(n, tfhe_uses_avx512())
-}
-
-/// Whether tfhe-fft runs its AVX-512 kernels here: the x86-v4 level of `pulp`, which it
-/// checks (AVX-512 F, BW, CD, DQ and VL; every such CPU has the x86-v3 features too).
-fn tfhe_uses_avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512bw")
-            && std::arch::is_x86_feature_detected!("avx512cd")
-            && std::arch::is_x86_feature_detected!("avx512dq")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    false
 }
 
 /// The length L of the convolution kernel for N, where `avx512` says whether tfhe-fft's

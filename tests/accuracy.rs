@@ -97,8 +97,9 @@ fn products_small_and_prime_sizes() {
 // Full double-double references are O(N²); for N ≥ 4096 the first and last 8 components and
 // 64 more are checked and the normwise error is estimated from them (see `rel_err_sampled`).
 // Powers of two take tfhe-fft's unordered pair or, for λ ≠ 1 from 2^13 and every λ from
-// 2^17, the radix-4 form (four quarter-length products); N = 3·2^16 takes the factored
-// (four-step) form, and so does the convolution of the prime 65677 (7-smooth length 131712).
+// 2^17 (2^16 with AVX-512), the radix-4 form (four quarter-length products); N = 3·2^16
+// takes the factored (four-step) form, and so does the convolution of the prime 65677
+// (7-smooth length 131712).
 // The prime 100003's convolution has length 200704 (factored) without AVX-512 and 2^18
 // (radix-4, zero-padded and truncated) with it (see `convolution_len_for`).
 // At 2^18 and 3·2^16, 16 strided components keep the reference cost (samples × N per λ) near

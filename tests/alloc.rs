@@ -54,9 +54,9 @@ fn products_allocate_nothing_after_the_first_call() {
         (1024, c(1e-8, 0.0), Method::Convolution),
         (4099, c(1.0, 0.0), Method::Convolution),
         (4099, c(1e12, 0.0), Method::Convolution),
-        // tfhe-fft's unordered pair, the radix-4 form (scaled, and unscaled from 2^17, with
-        // the split kernel's two parts), and the factored (four-step) form.
-        (1 << 16, c(1.0, 0.0), Method::Diagonal),
+        // tfhe-fft's unordered pair, the radix-4 form (scaled, and unscaled from 2^16 or 2^17,
+        // with the split kernel's two parts), and the factored (four-step) form.
+        (1 << 15, c(1.0, 0.0), Method::Diagonal),
         (1 << 18, c(-1.0, 0.0), Method::Diagonal),
         (1 << 18, c(1e-8, 0.0), Method::Convolution),
         (3 << 16, c(-1.0, 0.0), Method::Diagonal),

@@ -126,7 +126,7 @@ fn shared_operator_is_bit_identical_to_serial() {
         (1024, C::new(-1.0, 0.0)),
         (4099, C::new(1e-8, 0.0)),
         (16384, C::new(0.0, 1.0)),    // the radix-4 form (scaled)
-        (1 << 16, C::new(1.0, 0.0)),  // tfhe-fft's unordered pair
+        (1 << 15, C::new(1.0, 0.0)),  // tfhe-fft's unordered pair
         (1 << 18, C::new(-1.0, 0.0)), // the radix-4 form
         (3 << 16, C::new(-1.0, 0.0)), // the factored form
     ] {

@@ -42,7 +42,7 @@
 //! the heavier passes ate what the shorter FFTs saved.
 
 use super::product::{Dest, Scaling};
-use super::{unordered, Unordered};
+use super::{tfhe_uses_avx512, unordered, Unordered};
 use crate::pointwise::{self as pw, Geometric};
 use num_complex::Complex64 as C;
 use rustfft::FftDirection;
@@ -59,11 +59,23 @@ use std::sync::Arc;
 /// 1017–1030 µs for one full-length pair.
 pub(crate) const CRT_MIN: usize = 1 << 13;
 
-/// The same for a product without scalings, where the radix-4 form adds two passes (same
-/// harness): λ = 1 at 2^16 took 1058–1068 µs direct against about 1115 µs for the scaled
-/// radix-4 form; at 2^17 the radix-4 form took 2405–2450 µs against 2554–2655, at 2^19
-/// 12.1–12.5 ms against 13.5–13.8 ms.
-pub(crate) const CRT_UNSCALED_MIN: usize = 1 << 17;
+/// The same for a product without scalings, where the radix-4 form adds two passes: 2^16
+/// where tfhe-fft runs AVX-512 kernels ([`tfhe_uses_avx512`]), 2^17 elsewhere.
+///
+/// * On the 2-core EPYC (AVX2; same harness as [`CRT_MIN`]): λ = 1 at 2^16 took 1058–1068 µs
+///   direct against about 1115 µs for the scaled radix-4 form; at 2^17 the radix-4 form took
+///   2405–2450 µs against 2554–2655, at 2^19 12.1–12.5 ms against 13.5–13.8 ms.
+/// * On the 2-core Xeon (Skylake-SP, AVX-512; λ = 1, interleaved rounds, median ratio to the
+///   λ = −1 product at 2^16 of the same run, two runs): at 2^16 radix-4 0.87 and 0.90 against
+///   1.08 and 1.05 direct; at 2^15 0.455 and 0.488 against 0.443 and 0.447, at 2^14 0.194
+///   against 0.186, at 2^13 0.099 against 0.085 (direct faster).
+pub(crate) fn crt_unscaled_min() -> usize {
+    if tfhe_uses_avx512() {
+        1 << 16
+    } else {
+        1 << 17
+    }
+}
 
 /// One side of a [`Crt4`] product: the twists t_q(k') = (ρω^q)^{k'} (k' < M), the factors
 /// ρ^{pM} (p = 1, 2, 3) and the sign s of the length-4 DFT's (s·i)^{qp}.

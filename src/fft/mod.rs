@@ -152,6 +152,21 @@ pub(crate) fn unordered(n: usize) -> Option<Arc<Unordered>> {
         .clone()
 }
 
+/// Whether tfhe-fft runs its AVX-512 kernels here: the x86-v4 level of `pulp`, which it
+/// checks (AVX-512 F, BW, CD, DQ and VL; every such CPU has the x86-v3 features too).
+pub(crate) fn tfhe_uses_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512bw")
+            && std::arch::is_x86_feature_detected!("avx512cd")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
 /// Whether every prime factor of `n` is at most 7 (lengths rustfft transforms fastest).
 pub(crate) fn is_smooth(mut n: usize) -> bool {
     if n == 0 {

@@ -15,7 +15,7 @@
 //! Four implementations, chosen once per length:
 //!
 //! * **radix-4** ([`Crt4`], L a power of two from [`CRT_MIN`] with a scaling, from
-//!   [`CRT_UNSCALED_MIN`] without): four products of length L/4 on tfhe-fft's unordered pairs,
+//!   [`crt_unscaled_min`] without): four products of length L/4 on tfhe-fft's unordered pairs,
 //!   with the scalings and one radix-4 butterfly stage of each FFT fused into the input and
 //!   output passes (see [`super::crt`]);
 //! * **direct, unordered** (other powers of two ≥ [`UNORDERED_MIN`](super::UNORDERED_MIN)):
@@ -30,7 +30,7 @@
 //!   factorisation of each DFT into length-R and length-C rustfft transforms (L = R·C), with
 //!   the transpose left out, because a product never needs the spectrum in natural order.
 
-use super::crt::{Crt4, CRT_MIN, CRT_UNSCALED_MIN};
+use super::crt::{crt_unscaled_min, Crt4, CRT_MIN};
 use super::{plan, unordered, Unordered};
 use crate::pointwise as pw;
 use crate::spectrum;
@@ -296,7 +296,7 @@ impl SpectralProduct {
         let crt_min = if pre.is_some() || post.is_some() {
             CRT_MIN
         } else {
-            CRT_UNSCALED_MIN
+            crt_unscaled_min()
         };
         let crt = (len >= crt_min)
             .then(|| Crt4::new(&w, first, pre.as_ref(), post.as_ref()))
@@ -809,15 +809,17 @@ mod tests {
     }
 
     /// Which form a power of two takes: radix-4 from CRT_MIN with a scaling, from
-    /// CRT_UNSCALED_MIN without, the unordered pair below.
+    /// crt_unscaled_min() without, the unordered pair below.
     #[test]
     fn radix4_thresholds() {
         let s = |len| Some(Scaling::new(C::new(-1.0, 0.0), len, -1.0));
         let p = |len, pre| SpectralProduct::new(vec(len, 0.1), FftDirection::Inverse, pre, None);
         assert!(p(CRT_MIN, s(CRT_MIN)).is_radix4());
         assert!(p(CRT_MIN / 2, s(CRT_MIN / 2)).is_unordered());
-        assert!(p(CRT_UNSCALED_MIN, None).is_radix4());
-        assert!(p(CRT_UNSCALED_MIN / 2, None).is_unordered());
+        let u = crt_unscaled_min();
+        assert!(u == 1 << 16 || u == 1 << 17);
+        assert!(p(u, None).is_radix4());
+        assert!(p(u / 2, None).is_unordered());
     }
 
     #[test]
