@@ -13,6 +13,10 @@ Conventions
 * Modal coordinates (``modes``): P̃ = F* D⁻¹ P with D = diag(γ**k) and the unitary DFT
   F[k, l] = exp(−2πikl/N)/√N; ``from_modes`` inverts it.
 * Arrays are numpy; operators act on the last axis, so (..., N) inputs are batches.
+* Threads: products of at least 4096 points release the GIL, so one operator can serve a
+  ``ThreadPoolExecutor`` (results are bit-identical to serial calls). While such a call runs,
+  the array it writes (its ``out=``) cannot be another call's input or ``out=``, and the
+  arrays it reads cannot be another call's ``out=``: those calls raise ``ValueError``.
 
 Every computation runs in the Rust core (``lambdacirc._core``); this package only converts
 arguments and reports errors.
