@@ -20,12 +20,6 @@ use std::time::Instant;
 /// Rounds per pair.
 const ROUNDS: usize = 21;
 
-/// Whether `cargo bench` runs this (it passes `--bench`); `cargo test --all-targets` runs it
-/// without, and then each pair is called once, as criterion does in that mode.
-fn measuring() -> bool {
-    std::env::args().any(|a| a == "--bench")
-}
-
 /// Seconds per call of `f`, over `reps` calls.
 fn time(reps: usize, f: &mut dyn FnMut()) -> f64 {
     let t = Instant::now();
@@ -87,33 +81,59 @@ fn us(t: f64) -> String {
     }
 }
 
+/// How this run was invoked: `cargo bench` passes `--bench` (measure); `cargo test
+/// --all-targets` runs the binary without it, and then each pair is only called once, as
+/// criterion does in that mode. A further argument filters the rows by substring.
+struct Run {
+    measure: bool,
+    filter: Option<String>,
+}
+
+impl Run {
+    /// One row: `make` builds the product and its baseline (only for rows the filter keeps).
+    fn row<A: FnMut(), B: FnMut()>(
+        &self,
+        name: String,
+        base: &str,
+        target: &str,
+        n: usize,
+        make: impl FnOnce() -> (A, B),
+    ) {
+        if self
+            .filter
+            .as_ref()
+            .is_some_and(|f| !name.contains(f.as_str()))
+        {
+            return;
+        }
+        let (mut a, mut b) = make();
+        if !self.measure {
+            a();
+            b();
+            println!("{name} against {base}: ran");
+            return;
+        }
+        let ([m, lo, hi], ta, tb) = interleaved(n, &mut a, &mut b);
+        println!(
+            "| {name} | {base} | {m:.2}× | {lo:.2}–{hi:.2}× | {} | {} | {target} |",
+            us(ta),
+            us(tb)
+        );
+    }
+}
+
 fn main() {
-    // `cargo bench` passes `--bench`; a further argument filters the rows by substring.
-    let filter = std::env::args().skip(1).find(|a| !a.starts_with("--"));
-    if measuring() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let run = Run {
+        measure: args.iter().any(|a| a == "--bench"),
+        filter: args.into_iter().find(|a| !a.starts_with("--")),
+    };
+    if run.measure {
         println!("| product | baseline | ratio (median) | 10th–90th percentile | product | baseline | target |");
         println!("|---|---|---|---|---|---|---|");
     } else {
         println!("(test mode: each pair called once; `cargo bench --bench targets` measures)");
     }
-    let row =
-        |name: String, base: String, target: &str, a: &mut dyn FnMut(), b: &mut dyn FnMut(), n| {
-            if filter.as_ref().is_some_and(|f| !name.contains(f.as_str())) {
-                return;
-            }
-            if !measuring() {
-                a();
-                b();
-                println!("{name} against {base}: ran");
-                return;
-            }
-            let ([m, lo, hi], ta, tb) = interleaved(n, a, b);
-            println!(
-                "| {name} | {base} | {m:.2}× | {lo:.2}–{hi:.2}× | {} | {} | {target} |",
-                us(ta),
-                us(tb)
-            );
-        };
     for lg in [16u32, 20] {
         let n = 1usize << lg;
         for (lambda, label, target) in [
@@ -121,24 +141,22 @@ fn main() {
             (-1.0, "−1", "≤ 1.2×"),
             (1e-8, "1e-8 (robust)", "≤ 2.5×"),
         ] {
-            row(
+            run.row(
                 format!("Φx, N = 2^{lg}, λ = {label}"),
-                "rustfft pair".into(),
+                "rustfft pair",
                 target,
-                &mut product(n, lambda),
-                &mut floor(n),
                 n,
+                || (product(n, lambda), floor(n)),
             );
         }
     }
     for (n, p) in [(1000usize, 1024usize), (4099, 4096), (100_003, 131_072)] {
-        row(
+        run.row(
             format!("Φx, N = {n}, λ = 1"),
-            format!("Φx, N = {p}, λ = 1"),
+            &format!("Φx, N = {p}, λ = 1"),
             "≤ 3×",
-            &mut product(n, 1.0),
-            &mut product(p, 1.0),
             n,
+            || (product(n, 1.0), product(p, 1.0)),
         );
     }
 }
