@@ -45,8 +45,8 @@
 //! when the CPU has them (portable loops otherwise), and D, D⁻¹ are two-level O(√N) tables
 //! (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for N > 4096.
 //!
-//! Powers of two from 512 use tfhe-fft's unordered pair (the spectrum stays permuted and μ is
-//! stored in that order); from 2^13 for λ ≠ 1, and for every λ from 2^17 (2^16 where
+//! Powers of two from 512 (from 64 where tfhe-fft runs AVX-512 kernels) use tfhe-fft's
+//! unordered pair (the spectrum stays permuted and μ is stored in that order); from 2^13 for λ ≠ 1, and for every λ from 2^17 (2^16 where
 //! tfhe-fft runs AVX-512 kernels), they take the radix-4 form of `src/fft/crt.rs`: four
 //! quarter-length products (the Chinese remainder theorem for z^N − λ), with D⁻¹, D and one
 //! radix-4 butterfly stage of each FFT fused into one pass on each side. Other 7-smooth
@@ -69,7 +69,7 @@
 
 use crate::error::{check_finite, Error, Result};
 use crate::fft::product::{Dest, Scaling, SpectralProduct};
-use crate::fft::{is_smooth, next_smooth, plan, tfhe_uses_avx512, UNORDERED_MIN};
+use crate::fft::{is_smooth, next_smooth, plan, tfhe_uses_avx512, unordered_min_for};
 use crate::pointwise as pw;
 use crate::spectrum;
 use nalgebra::DMatrix;
@@ -719,8 +719,9 @@ fn convolution_len(n: usize) -> usize {
 /// Candidates: the smallest even 7-smooth L ≥ 2N−1 (rustfft), the power of two P ≥ 2N−1, and
 /// the power of two P/2 if P/2 ≥ N and its corner correction of e(e+1)/2 terms,
 /// e = 2N−1−P/2, is at most P/8 (a few percent of the FFTs). Powers of two are candidates
-/// only from [`UNORDERED_MIN`], where products use tfhe-fft's unordered pair. P is taken when
-/// the 7-smooth length exceeds 0.8·P without AVX-512 and 0.65·P with it:
+/// only from [`unordered_min_for`]`(avx512)` (512, or 64 with AVX-512), where products use
+/// tfhe-fft's unordered pair. P is taken when the 7-smooth length exceeds 0.8·P without
+/// AVX-512 and 0.65·P with it:
 ///
 /// * On the 2-core EPYC (AVX2; standalone harness, one run), rustfft's pair of the 7-smooth
 ///   lengths in (P/2, P) against tfhe-fft's unordered pair of length P: at 0.55–0.65·P
@@ -731,18 +732,23 @@ fn convolution_len(n: usize) -> usize {
 ///   0.55·P N = 18137 0.70 against 0.83 and 72568 4.14 against 5.33 (7-smooth faster), at
 ///   0.65·P 1315, 5280 and 21166 equal within 5% and 85737 6.82 against 5.36, at 0.69·P
 ///   90001 2.68 against 2.20, at 0.74–0.77·P 12007 0.22 against 0.17, 25013 0.63 against
-///   0.50 and 100003 2.75–3.31 against 2.38–2.78 (three runs; P faster).
+///   0.50 and 100003 2.75–3.31 against 2.38–2.78 (three runs; P faster). Below 512 (one
+///   run each, the product with P or P/2 against the one with the 7-smooth length, the only
+///   lengths before tfhe-fft's pair came down to 64): N = 23 (64 against 48) 0.84, 33 (64 with
+///   e = 1, against 70) 0.45, 53 (128 against 112) 0.72, 97 (256 against 196) 0.52 and 101
+///   (256 against 210) 0.48.
 fn convolution_len_for(n: usize, avx512: bool) -> usize {
     let need = 2 * n - 1;
     let p = need.next_power_of_two();
     let half = p / 2;
     let e = need - half;
-    if half >= n && half >= UNORDERED_MIN && e * (e + 1) / 2 <= p / 8 {
+    let pow2_min = unordered_min_for(avx512);
+    if half >= n && half >= pow2_min && e * (e + 1) / 2 <= p / 8 {
         return half;
     }
     let smooth = next_smooth(need);
     let (num, den) = if avx512 { (13, 20) } else { (4, 5) };
-    if p >= UNORDERED_MIN && smooth * den > p * num {
+    if p >= pow2_min && smooth * den > p * num {
         p
     } else {
         smooth
@@ -875,8 +881,12 @@ mod tests {
         // 7-smooth 131712 = 0.50·262144, with and without (tests/accuracy.rs: the factored form).
         assert_eq!(convolution_len_for(65_677, false), 131_712);
         assert_eq!(convolution_len_for(65_677, true), 131_712);
-        // Below UNORDERED_MIN always 7-smooth.
-        assert_eq!(convolution_len(97), 196);
+        // Below 512 always 7-smooth without AVX-512; with it, powers of two from 64:
+        // 7-smooth 196 = 0.77·256, and 64 = P/2 with e = 1 for N = 33 (7-smooth 70).
+        assert_eq!(convolution_len_for(97, false), 196);
+        assert_eq!(convolution_len_for(97, true), 256);
+        assert_eq!(convolution_len_for(33, false), 70);
+        assert_eq!(convolution_len_for(33, true), 64);
         for n in 17..5000 {
             let len = convolution_len(n);
             assert!(len >= n, "{n}");

@@ -84,8 +84,9 @@ fn products_small_and_prime_sizes() {
         // 45 and 135: odd 7-smooth lengths (the FFT kernels' odd tails). 257, 263, 264,
         // 521, 1031: convolution lengths 512, 512, 512, 1024, 2048, shorter than 2N − 1 (the
         // corner correction, e = 1, 13, 15, 17, 13); 265: e = 17 is too many, length 540.
-        1usize, 2, 3, 5, 7, 8, 16, 17, 31, 45, 64, 97, 100, 127, 128, 135, 257, 263, 264, 265, 521,
-        1000, 1024, 1031,
+        // With AVX-512, 33 convolves with length 64 (e = 1; 70 without) and 53 with 128 (112).
+        1usize, 2, 3, 5, 7, 8, 16, 17, 31, 33, 45, 53, 64, 97, 100, 127, 128, 135, 257, 263, 264,
+        265, 521, 1000, 1024, 1031,
     ]
     .into_iter()
     .enumerate()

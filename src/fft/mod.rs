@@ -1,6 +1,6 @@
 //! Shared FFT plans, cached process-wide so that building many operators of one size (e.g.
 //! in the algebra or a λ-plane sweep) plans each length once: rustfft's for every length,
-//! and for powers of two from [`UNORDERED_MIN`] tfhe-fft's *unordered* plans, whose forward
+//! and for powers of two from [`unordered_min`] tfhe-fft's *unordered* plans, whose forward
 //! transform leaves the spectrum in a permuted order that its inverse transform reads back.
 //! A product never needs the spectrum in natural order, so it uses the unordered pair and
 //! stores its multiplier in the permuted order ([`Unordered::spectrum_order`]).
@@ -28,13 +28,30 @@ pub(crate) fn plan(n: usize, dir: FftDirection) -> Arc<dyn Fft<f64>> {
     p.plan_fft(n, dir)
 }
 
-/// Smallest length transformed by an [`Unordered`] plan. Measured on the 2-core EPYC (one
-/// thread, forward + inverse pair, median of a standalone harness, one run), tfhe-fft's
-/// unordered pair against rustfft's: below 2^9 its fastest plan was slower (2^5 1.25×,
-/// 2^6 1.09×, 2^7 1.11×, 2^8 1.01×); with the plans [`Unordered::new`] picks, 2^9 0.91×,
-/// 2^10 0.89×, 2^12 0.86×, 2^14 0.87×, 2^16 0.85× (944 against 1116 µs), 2^18 0.70×,
-/// 2^20 0.68× (23.5 against 34.8 ms).
-pub(crate) const UNORDERED_MIN: usize = 512;
+/// Smallest length transformed by an [`Unordered`] plan on this CPU
+/// ([`unordered_min_for`]`(`[`tfhe_uses_avx512`]`())`).
+pub(crate) fn unordered_min() -> usize {
+    unordered_min_for(tfhe_uses_avx512())
+}
+
+/// Smallest length transformed by an [`Unordered`] plan, where `avx512` says whether tfhe-fft
+/// runs its AVX-512 kernels: 2^6 with them, 2^9 without. Measured (one thread, forward +
+/// inverse pair, median of a standalone harness), tfhe-fft's unordered pair against rustfft's:
+///
+/// * on the 2-core EPYC (AVX2; one run): below 2^9 its fastest plan was slower (2^5 1.25×,
+///   2^6 1.09×, 2^7 1.11×, 2^8 1.01×); with the plans [`Unordered::new`] picks, 2^9 0.91×,
+///   2^10 0.89×, 2^12 0.86×, 2^14 0.87×, 2^16 0.85× (944 against 1116 µs), 2^18 0.70×,
+///   2^20 0.68× (23.5 against 34.8 ms);
+/// * on the 2-core Xeon (Skylake-SP, AVX-512; median ratio of 21–41 interleaved rounds, two
+///   to four runs): 2^5 0.97–0.99× at best (Dif8), 2^6 0.79–0.87× (Dif8), 2^7 0.68–0.86× and
+///   2^8 0.64–0.70× (Dif16), 2^9 0.52–0.61× (Dif8).
+pub(crate) fn unordered_min_for(avx512: bool) -> usize {
+    if avx512 {
+        64
+    } else {
+        512
+    }
+}
 
 /// A tfhe-fft unordered plan of a power-of-two length n, with the order of its spectrum.
 ///
@@ -48,11 +65,11 @@ pub(crate) struct Unordered {
 }
 
 impl Unordered {
-    /// The plan of length `n` (a power of two ≥ 32), or `None` if its spectrum order cannot be
+    /// The plan of length `n` (a power of two ≥ 64), or `None` if its spectrum order cannot be
     /// read off (not expected; products then use rustfft).
     fn new(n: usize) -> Option<Self> {
         // The base algorithm and size were measured (unordered pair, same harness as
-        // UNORDERED_MIN): Dif8 with base 512 was the fastest at 2^9, and Dif4 with base 1024
+        // unordered_min_for): Dif8 with base 512 was the fastest at 2^9, and Dif4 with base 1024
         // the fastest or within 3% of it for every n from 2^10 to 2^20. A fixed choice (not
         // tfhe-fft's timed Method::Measure, ~0.4 s per plan) keeps results reproducible.
         // At 2^14, the quarter length of N = 2^16's radix-4 products, Dif8 with base 512 was
@@ -60,7 +77,17 @@ impl Unordered {
         // (1080–1085 against 1090–1096 µs, five runs; of ten plans tried, the others took
         // 1112–1235 µs); as the quarter of other sizes it was no better (2^18: 5363–5396
         // against 5276–5298 µs), so it is used at 2^14 only.
+        // Below 2^9 (planned only where tfhe-fft has AVX-512, see unordered_min_for): Dif8 at
+        // 2^6 and Dif16 at 2^7 and 2^8 were the fastest of Dif2/4/8/16 and Dit2/4.
         let method = match n {
+            64 => Method::UserProvided {
+                base_algo: FftAlgo::Dif8,
+                base_n: 64,
+            },
+            128 | 256 => Method::UserProvided {
+                base_algo: FftAlgo::Dif16,
+                base_n: n,
+            },
             512 | 16384 => Method::UserProvided {
                 base_algo: FftAlgo::Dif8,
                 base_n: 512,
@@ -135,11 +162,11 @@ impl Unordered {
     }
 }
 
-/// The shared [`Unordered`] plan of length `n`, if `n` is a power of two ≥ [`UNORDERED_MIN`].
+/// The shared [`Unordered`] plan of length `n`, if `n` is a power of two ≥ [`unordered_min`].
 pub(crate) fn unordered(n: usize) -> Option<Arc<Unordered>> {
     type Cache = Mutex<HashMap<usize, Option<Arc<Unordered>>>>;
     static PLANS: OnceLock<Cache> = OnceLock::new();
-    if !n.is_power_of_two() || n < UNORDERED_MIN {
+    if !n.is_power_of_two() || n < unordered_min() {
         return None;
     }
     let mut plans = PLANS
@@ -205,15 +232,19 @@ mod tests {
     }
 
     /// The unordered forward transform is rustfft's forward transform permuted by `perm`, and
-    /// the inverse undoes it (n times the identity). 2^9 and 2^10 are one base transform;
-    /// 2^11 … 2^16 add radix-2, 4 and 8 levels. Tolerance: both transforms are backward stable
-    /// with normwise errors below c·ε·log₂n (3.6e-15 at 2^16 for c = 1); measured, 2.5e-16
-    /// (2^9) to 4.4e-16 (2^16), so 1e-14 catches any wrong slot (an O(1) error).
+    /// the inverse undoes it (n times the identity), for every length from unordered_min()
+    /// (2^6 with AVX-512, 2^9 without) to 2^16: up to 2^10 one base transform (Dif8 or Dif16
+    /// below 2^9), 2^11 … 2^16 add radix-2, 4 and 8 levels. Tolerance: both transforms are
+    /// backward stable with normwise errors below c·ε·log₂n (3.6e-15 at 2^16 for c = 1);
+    /// measured, 2.5e-16 (2^9) to 4.4e-16 (2^16), so 1e-14 catches any wrong slot (an O(1)
+    /// error).
     #[test]
     fn unordered_is_a_permuted_rustfft() {
-        assert!(unordered(UNORDERED_MIN / 2).is_none());
+        let min = unordered_min();
+        assert!(min == 64 || min == 512);
+        assert!(unordered(min / 2).is_none());
         assert!(unordered(3 * 512).is_none());
-        for lg in 9..=16 {
+        for lg in min.trailing_zeros()..=16 {
             let n = 1usize << lg;
             let u = unordered(n).expect("a power of two");
             let x: Vec<C> = (0..n)

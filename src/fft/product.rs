@@ -18,11 +18,12 @@
 //!   [`crt_unscaled_min`] without): four products of length L/4 on tfhe-fft's unordered pairs,
 //!   with the scalings and one radix-4 butterfly stage of each FFT fused into the input and
 //!   output passes (see [`super::crt`]);
-//! * **direct, unordered** (other powers of two ≥ [`UNORDERED_MIN`](super::UNORDERED_MIN)):
+//! * **direct, unordered** (other powers of two ≥ [`unordered_min`](super::unordered_min)):
 //!   tfhe-fft's unordered pair, whose forward transform leaves the spectrum permuted and whose
 //!   inverse reads it back, with w stored permuted ([`Pair::Unordered`]). It skips the
 //!   reordering an FFT in natural order needs, and its pair takes 0.68–0.91× rustfft's from
-//!   2^9 to 2^20 (see `UNORDERED_MIN`), so it replaced the other two forms for powers of two
+//!   2^9 to 2^20 on AVX2 and 0.64–0.87× from 2^6 to 2^8 on AVX-512 (see
+//!   [`unordered_min_for`](super::unordered_min_for)), so it replaced the other two forms for powers of two
 //!   (at 2^20 the λ = 1 product went from 1.06× to 0.81–0.82× the rustfft pair; criterion,
 //!   one full run and one partial run);
 //! * **direct, ordered**: rustfft plans of length L;
@@ -208,7 +209,7 @@ enum Pair {
         second: Arc<dyn Fft<f64>>,
     },
     /// A tfhe-fft unordered plan (L a power of two ≥
-    /// [`UNORDERED_MIN`](super::UNORDERED_MIN)): always the forward transform first, spectrum
+    /// [`unordered_min`](super::unordered_min)): always the forward transform first, spectrum
     /// in the plan's permuted order; for σ = + this is F₊((Rw) ⊙ F₋x) with w reversed (see
     /// [`Unordered::spectrum_order`]).
     Unordered(Arc<Unordered>),
@@ -638,7 +639,7 @@ impl FourStep {
 
 #[cfg(test)]
 mod tests {
-    use super::super::UNORDERED_MIN;
+    use super::super::unordered_min;
     use super::*;
     use std::f64::consts::PI;
 
@@ -756,11 +757,12 @@ mod tests {
         }
     }
 
-    /// The direct form, with rustfft's pair (L = 64, 90) and tfhe-fft's unordered pair
-    /// (L = 512, 1024), with zero padding and truncation.
+    /// The direct form, with rustfft's pair (L = 32, 90, and 64 without AVX-512) and tfhe-fft's
+    /// unordered pair (L = 512, 1024, and 64 with AVX-512), with zero padding and truncation.
     #[test]
     fn direct_matches_the_sums() {
         for &(len, nx, ny) in &[
+            (32, 32, 32),
             (64, 64, 64),
             (90, 50, 45),
             (512, 512, 512),
@@ -769,7 +771,10 @@ mod tests {
             check_against_sums(len, nx, ny, |w, first, pre, post| {
                 let p = SpectralProduct::new(w.to_vec(), first, pre, post);
                 assert!(!p.is_factored());
-                assert_eq!(p.is_unordered(), len >= UNORDERED_MIN);
+                assert_eq!(
+                    p.is_unordered(),
+                    len.is_power_of_two() && len >= unordered_min()
+                );
                 let sl = p.scratch_len();
                 (Box::new(move |x, work, d, s| p.apply(x, work, d, s)), sl)
             });
@@ -795,8 +800,8 @@ mod tests {
         }
     }
 
-    /// The radix-4 form at its smallest length (L/4 = UNORDERED_MIN) and above, with zero
-    /// padding and truncation (which go through its in-place passes).
+    /// The radix-4 form at the smallest length it has on every CPU (L/4 = 512) and above, with
+    /// zero padding and truncation (which go through its in-place passes).
     #[test]
     fn radix4_matches_the_sums() {
         for &(len, nx, ny) in &[(2048, 2048, 2048), (2048, 1500, 1999), (4096, 4096, 3000)] {
