@@ -47,6 +47,7 @@
 #![deny(missing_docs)]
 
 pub mod algebra;
+mod direct;
 pub mod dynamics;
 pub mod error;
 mod fft;

@@ -18,7 +18,8 @@
 //! Every product is computed by one of three kernels, chosen once when the operator is built
 //! ([`LambdaCirculant::method`]):
 //!
-//! * [`Method::Direct`] (N ≤ 16): the O(N²) sum itself.
+//! * [`Method::Direct`] (N ≤ 16, and N ≤ 32 where the FFT kernel would be the convolution):
+//!   the O(N²) sum itself, vectorised over rows (`src/direct.rs`).
 //! * [`Method::Diagonal`]: Φ = D·C·D⁻¹ with D = diag(γ^k) and C the circulant with first row
 //!   m_k γ^k, so Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)) with two length-N FFTs. Rounding errors are
 //!   amplified by κ(D) = max(|λ|, 1/|λ|)^((N−1)/N) ([`crate::spectrum::scaling_condition`]),
@@ -67,10 +68,10 @@
 //! injected into rayon's global queue, which allocates a 63-slot block once per 63 such calls
 //! (`tests/alloc.rs` counts every thread's allocations).
 
+use crate::direct::Taps;
 use crate::error::{check_finite, Error, Result};
 use crate::fft::product::{Dest, Scaling, SpectralProduct};
 use crate::fft::{is_smooth, next_smooth, plan, tfhe_uses_avx512, unordered_min_for};
-use crate::pointwise as pw;
 use crate::spectrum;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -80,8 +81,16 @@ use std::sync::Mutex;
 
 type C = Complex64;
 
-/// Largest N for which products use the direct O(N²) sum.
+/// Largest N for which products use the direct O(N²) sum for every λ.
 pub const DIRECT_MAX: usize = 16;
+
+/// Largest N for which products use the direct O(N²) sum where the FFT kernel would be the
+/// convolution (N not 7-smooth, or κ(D) > [`KAPPA_DIAGONAL`]). Measured on the 2-core Xeon
+/// (AVX2/FMA direct sum against the FFT kernels, median ratio of 31 interleaved rounds, one
+/// run): against the convolution, N = 17 0.67, 19 0.59, 23 0.63, 29 0.95, 31 0.91, 37 0.83,
+/// 41 1.02, 47 1.06, and for λ = 1e-8 at 7-smooth N, 20 0.42, 24 0.68, 32 0.73, 40 0.76;
+/// against the diagonal kernel (λ = 1) it loses from 24 on (24 1.2, 32 1.4, 40 1.5, 64 3.3).
+pub const DIRECT_CONVOLUTION_MAX: usize = 32;
 
 /// Largest scaling condition κ(D) for which the diagonalised kernel is used. Its normwise
 /// error grows like ε·κ(D): measured at N = 4096, 2.3e-15 at κ = 100, 8e-14 at 1e4 and 3e-10
@@ -92,7 +101,8 @@ pub const KAPPA_DIAGONAL: f64 = 100.0;
 /// Which kernel an operator uses for its products (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
-    /// The O(N²) sum, for N ≤ [`DIRECT_MAX`].
+    /// The O(N²) sum, for N ≤ [`DIRECT_MAX`], and for N ≤ [`DIRECT_CONVOLUTION_MAX`] where
+    /// the FFT kernel would be [`Convolution`](Method::Convolution).
     Direct,
     /// D·F·diag(μ)·F⁻¹·D⁻¹ with two length-N FFTs.
     Diagonal,
@@ -111,7 +121,8 @@ pub(crate) enum Op {
 
 #[derive(Clone)]
 enum Kernel {
-    Direct,
+    /// The O(N²) sum with the Toeplitz symbol stored once (`src/direct.rs`).
+    Direct(Taps),
     /// Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)): one spectral product with S_in = D⁻¹, S_out = D (none when
     /// λ = 1), w = μ/N in the order the backward FFT produces (the paper's order).
     Diagonal(SpectralProduct),
@@ -211,7 +222,7 @@ impl LambdaCirculant {
         let mu = spectrum::eigenvalues(&first_row, lambda);
         let method = Self::choose_method(n, lambda);
         let kernel = match method {
-            Method::Direct => Kernel::Direct,
+            Method::Direct => Kernel::Direct(Taps::new(&first_row, lambda)),
             Method::Diagonal => {
                 let nf = n as f64;
                 let one = lambda == C::new(1.0, 0.0);
@@ -333,9 +344,10 @@ impl LambdaCirculant {
     }
 
     fn choose_method(n: usize, lambda: C) -> Method {
-        if n <= DIRECT_MAX {
+        let diagonal = is_smooth(n) && spectrum::scaling_condition(lambda, n) <= KAPPA_DIAGONAL;
+        if n <= DIRECT_MAX || (n <= DIRECT_CONVOLUTION_MAX && !diagonal) {
             Method::Direct
-        } else if is_smooth(n) && spectrum::scaling_condition(lambda, n) <= KAPPA_DIAGONAL {
+        } else if diagonal {
             Method::Diagonal
         } else {
             Method::Convolution
@@ -394,7 +406,7 @@ impl LambdaCirculant {
     /// The product kernel this operator uses.
     pub fn method(&self) -> Method {
         match self.kernel {
-            Kernel::Direct => Method::Direct,
+            Kernel::Direct(_) => Method::Direct,
             Kernel::Diagonal { .. } => Method::Diagonal,
             Kernel::Split { .. } | Kernel::Convolution { .. } => Method::Convolution,
         }
@@ -419,10 +431,10 @@ impl LambdaCirculant {
     }
 
     /// Length of the scratch buffer [`apply_with_scratch`](Self::apply_with_scratch) needs
-    /// (the buffers of Φx's kernel; 0 for the direct sum).
+    /// (the buffers of Φx's kernel; for the direct sum N rounded up to a multiple of 4).
     pub fn scratch_len(&self) -> usize {
         match &self.kernel {
-            Kernel::Direct => 0,
+            Kernel::Direct(taps) => taps.scratch_len(),
             Kernel::Diagonal(p) => p.scratch_len(),
             Kernel::Split { circ, skew } => self.n() + circ.scratch_len().max(skew.scratch_len()),
             Kernel::Convolution { len, product, .. } => len + product.scratch_len(),
@@ -434,7 +446,7 @@ impl LambdaCirculant {
     /// for Φx never holds those N.
     fn scratch_len_for(&self, op: Op) -> usize {
         match (&self.kernel, op) {
-            (Kernel::Direct, _) | (_, Op::N) => self.scratch_len(),
+            (Kernel::Direct(_), _) | (_, Op::N) => self.scratch_len(),
             _ => self.n() + self.scratch_len(),
         }
     }
@@ -627,10 +639,8 @@ impl LambdaCirculant {
     /// undone on y.
     fn kernel_apply(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) -> bool {
         let n = self.n();
-        if matches!(self.kernel, Kernel::Direct) {
-            let suspect = pw::any_nonfinite(x);
-            self.direct(x, y, op);
-            return suspect;
+        if let Kernel::Direct(taps) = &self.kernel {
+            return taps.apply(x, y, op != Op::N, op == Op::H, scratch);
         }
         if op == Op::N {
             return self.kernel_n(x, y, scratch);
@@ -648,7 +658,7 @@ impl LambdaCirculant {
     /// y = Φx by the FFT kernels.
     fn kernel_n(&self, x: &[C], y: &mut [C], scratch: &mut [C]) -> bool {
         match &self.kernel {
-            Kernel::Direct => unreachable!("the direct kernel has no FFT form"),
+            Kernel::Direct(_) => unreachable!("the direct kernel has no FFT form"),
             Kernel::Diagonal(p) => p.apply(x, y, Dest::Work, scratch),
             Kernel::Split { circ, skew } => {
                 let (t, s) = scratch.split_at_mut(self.n());
@@ -676,38 +686,9 @@ impl LambdaCirculant {
             }
         }
     }
-
-    /// The O(N²) sum for Φ, Φᵀ or Φᴴ (N ≤ [`DIRECT_MAX`]).
-    fn direct(&self, x: &[C], y: &mut [C], op: Op) {
-        let n = self.n();
-        // Input index map and conjugation for Φᵀ = JΦJ and Φᴴ = J conj(Φ conj(J ·)).
-        let rev = op != Op::N;
-        let conj = op == Op::H;
-        let load = |k: usize| -> C {
-            let v = if rev { x[n - 1 - k] } else { x[k] };
-            if conj {
-                v.conj()
-            } else {
-                v
-            }
-        };
-        let m = &self.row;
-        let lam = self.lambda;
-        for j in 0..n {
-            let mut up = C::new(0.0, 0.0);
-            for k in j..n {
-                up += m[k - j] * load(k);
-            }
-            let mut lo = C::new(0.0, 0.0);
-            for k in 0..j {
-                lo += m[n + k - j] * load(k);
-            }
-            store(y, j, up + lam * lo, rev, conj);
-        }
-    }
 }
 
-/// The length L of the convolution kernel for N (not 7-smooth, N > [`DIRECT_MAX`]), on this
+/// The length L of the convolution kernel for N (not 7-smooth, N > [`DIRECT_CONVOLUTION_MAX`]), on this
 /// CPU ([`convolution_len_for`]).
 fn convolution_len(n: usize) -> usize {
     convolution_len_for(n, tfhe_uses_avx512())
@@ -761,17 +742,6 @@ fn finish(y: &mut [C], conj: bool) {
     y.reverse();
     if conj {
         y.iter_mut().for_each(|z| *z = z.conj());
-    }
-}
-
-#[inline(always)]
-fn store(y: &mut [C], j: usize, v: C, rev: bool, conj: bool) {
-    let n = y.len();
-    let v = if conj { v.conj() } else { v };
-    if rev {
-        y[n - 1 - j] = v;
-    } else {
-        y[j] = v;
     }
 }
 

@@ -207,6 +207,18 @@ fn method_selection_is_documented() {
             .method(),
         Method::Diagonal
     );
+    // Up to DIRECT_CONVOLUTION_MAX = 32 the direct sum replaces the convolution (N = 31 not
+    // 7-smooth; κ(D) > 100 at λ = 1e-8), not the diagonal kernel (N = 32, λ = 1).
+    for (n, lam, method) in [
+        (31, 1.0, Method::Direct),
+        (32, 1e-8, Method::Direct),
+        (32, 1.0, Method::Diagonal),
+        (33, 1.0, Method::Convolution),
+        (40, 1e-8, Method::Convolution),
+    ] {
+        let op = LambdaCirculant::new(vec![c(1.0); n], c(lam)).unwrap();
+        assert_eq!(op.method(), method, "n={n} λ={lam}");
+    }
     assert_eq!(
         LambdaCirculant::new(vec![c(1.0); 64], c(1e-8))
             .unwrap()

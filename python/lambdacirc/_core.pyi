@@ -11,6 +11,7 @@ Number = Union[complex, float, int]
 TimeKind = Literal["discrete", "continuous"]
 
 DIRECT_MAX: int
+DIRECT_CONVOLUTION_MAX: int
 KAPPA_DIAGONAL: float
 KAPPA_MODAL: float
 

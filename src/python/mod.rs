@@ -10,6 +10,10 @@ use pyo3::prelude::*;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<operator::PyLambdaCirculant>()?;
     m.add("DIRECT_MAX", crate::operator::DIRECT_MAX)?;
+    m.add(
+        "DIRECT_CONVOLUTION_MAX",
+        crate::operator::DIRECT_CONVOLUTION_MAX,
+    )?;
     m.add("KAPPA_DIAGONAL", crate::operator::KAPPA_DIAGONAL)?;
     m.add("KAPPA_MODAL", crate::dynamics::KAPPA_MODAL)?;
     dynamics::register(m)?;

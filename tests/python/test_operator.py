@@ -1424,3 +1424,31 @@ def test_arrays_in_use_by_another_thread_raise_value_error():
     # Free again: the same call gives the serial result, bit for bit.
     op.matvec(x, out=y)
     assert np.array_equal(y, op @ x)
+
+
+@pytest.mark.parametrize(
+    "n, lam, method",
+    [
+        (16, 1.0, "direct"),
+        (16, 1e-8, "direct"),
+        (31, 1.0, "direct"),  # not 7-smooth: the direct sum replaces the convolution
+        (32, 1e-8, "direct"),  # κ(D) > 100: likewise
+        (32, 1.0, "diagonal"),
+        (33, 1.0, "convolution"),
+        (64, 1e-8, "convolution"),
+    ],
+)
+def test_method_selection_and_its_products(n, lam, method):
+    from lambdacirc import _core
+
+    assert (_core.DIRECT_MAX, _core.DIRECT_CONVOLUTION_MAX) == (16, 32)
+    rng = np.random.default_rng(n)
+    m = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    op = lc.LambdaCirculant(m, lam=lam)
+    assert op.method == method
+    x = rng.standard_normal((3, n)) + 1j * rng.standard_normal((3, n))
+    a = op.to_dense()
+    # Sums of N ≤ 64 terms, each ≤ max|Φ|·|x|: 1e-13 relative to ‖Φ‖‖x‖ is the contract.
+    pairs = [(op @ x, x @ a.T), (op.tmatvec(x), x @ a), (op.rmatvec(x), x @ a.conj())]
+    for got, want in pairs:
+        assert np.linalg.norm(got - want) <= 1e-13 * np.linalg.norm(a, 2) * np.linalg.norm(x)
