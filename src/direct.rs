@@ -9,8 +9,9 @@
 //! needed by four consecutive rows j, …, j + 3 are the four consecutive t_{j−k+N−1}, ….
 //! The AVX2/FMA kernel is vectorised over rows: up to 16 rows at a time keep their sums in
 //! registers while k runs over the input, one broadcast of x_k serving all of them, so it
-//! needs no horizontal sums and no shuffles. Each row is summed in order k = 0, 1, …, N − 1,
-//! with an FMA per real product pair; the portable loop sums in the same order.
+//! needs no horizontal sums, and shuffles only to store the sums. Each row is summed in order
+//! k = 0, 1, …, N − 1, with an FMA per real product pair; the portable loop sums in the same
+//! order with separate multiplies and adds.
 
 use num_complex::Complex64 as C;
 
