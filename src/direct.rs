@@ -95,7 +95,7 @@ impl Taps {
     /// the output map; conj conjugates z as well, so z = conj(Φ·conj(x'_rev))).
     fn sums(&self, x: &[C], rev: bool, conj: bool, z: &mut [C]) {
         let n = self.n;
-        debug_assert!(z.len() >= rows(n) || (z.len() == n && n.is_multiple_of(4)));
+        assert!(z.len() >= rows(n));
         #[cfg(target_arch = "x86_64")]
         if crate::pointwise::simd() {
             // SAFETY: AVX2 and FMA were detected; `re`, `im` have rows(N) + N − 1 entries, the
@@ -236,9 +236,10 @@ mod tests {
     }
 
     /// Every N up to 64 (every count of whole and partial groups of rows), Φx, Φᵀx and Φᴴx
-    /// against the entry formula. Tolerance: each sum has N ≤ 32 terms of size ≤ |λ|·1·1, so
-    /// the rounding error is below 2N·ε·|λ| ≈ 1.4e-14·|λ| (the FMA ordering differs from the
-    /// reference's by at most that); 1e-13 relative catches any wrong index (an O(1) error).
+    /// against the entry formula. Tolerance: each sum has N terms of size ≤ 2·max(|λ|, 1)
+    /// (|m_k|, |x_k| ≤ √2), so either way of rounding it is within N·ε·2N·max(|λ|, 1), below
+    /// the 1e-13·N·max(|λ|, 1) used (2N·ε = 1.4e-14 at N = 64); a wrong index is an O(1)
+    /// error.
     #[test]
     fn matches_the_entry_formula() {
         for n in 1..=64 {

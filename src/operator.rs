@@ -47,13 +47,13 @@
 //! (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for N > 4096.
 //!
 //! Powers of two from 512 (from 64 where tfhe-fft runs AVX-512 kernels) use tfhe-fft's
-//! unordered pair (the spectrum stays permuted and μ is stored in that order); from 2^13 for λ ≠ 1, and for every λ from 2^17 (2^16 where
-//! tfhe-fft runs AVX-512 kernels), they take the radix-4 form of `src/fft/crt.rs`: four
-//! quarter-length products (the Chinese remainder theorem for z^N − λ), with D⁻¹, D and one
-//! radix-4 butterfly stage of each FFT fused into one pass on each side. Other 7-smooth
-//! lengths use rustfft, from N = 2^17 on (2^18 for the split kernel's two products) in the
-//! four-step (Bailey) factorisation with D, μ and the twiddles folded into three passes
-//! whose transforms run in L1. The convolution kernel
+//! unordered pair (the spectrum stays permuted and μ is stored in that order); from 2^13 for
+//! λ ≠ 1, and for every λ from 2^17 (2^16 where tfhe-fft runs AVX-512 kernels), they take
+//! the radix-4 form of `src/fft/crt.rs`: four quarter-length products (the Chinese remainder
+//! theorem for z^N − λ), with D⁻¹, D and one radix-4 butterfly stage of each FFT fused into
+//! one pass on each side. Other 7-smooth lengths use rustfft, from N = 2^17 on (2^18 for the
+//! split kernel's two products) in the four-step (Bailey) factorisation with D, μ and the
+//! twiddles folded into three passes whose transforms run in L1. The convolution kernel
 //! (N not 7-smooth) takes a power of two when that is cheaper than the 7-smooth length, and
 //! may take one shorter than 2N − 1, with the e(e+1)/2 products of the aliased corner
 //! corrected directly (e = 2N − 1 − L; `convolution_len` in this file has the rule).
@@ -688,8 +688,8 @@ impl LambdaCirculant {
     }
 }
 
-/// The length L of the convolution kernel for N (not 7-smooth, N > [`DIRECT_CONVOLUTION_MAX`]), on this
-/// CPU ([`convolution_len_for`]).
+/// The length L of the convolution kernel for N (not 7-smooth, N > [`DIRECT_CONVOLUTION_MAX`]),
+/// on this CPU ([`convolution_len_for`]).
 fn convolution_len(n: usize) -> usize {
     convolution_len_for(n, tfhe_uses_avx512())
 }

@@ -23,9 +23,9 @@
 //!   inverse reads it back, with w stored permuted ([`Pair::Unordered`]). It skips the
 //!   reordering an FFT in natural order needs, and its pair takes 0.68–0.91× rustfft's from
 //!   2^9 to 2^20 on AVX2 and 0.64–0.87× from 2^6 to 2^8 on AVX-512 (see
-//!   [`unordered_min_for`](super::unordered_min_for)), so it replaced the other two forms for powers of two
-//!   (at 2^20 the λ = 1 product went from 1.06× to 0.81–0.82× the rustfft pair; criterion,
-//!   one full run and one partial run);
+//!   [`unordered_min_for`](super::unordered_min_for)), so it replaced the other two forms for
+//!   powers of two (at 2^20 the λ = 1 product went from 1.06× to 0.81–0.82× the rustfft
+//!   pair; criterion, one full run and one partial run);
 //! * **direct, ordered**: rustfft plans of length L;
 //! * **factored** ([`FourStep`]), for other L ≥ [`FACTOR_MIN`]: the four-step (Bailey)
 //!   factorisation of each DFT into length-R and length-C rustfft transforms (L = R·C), with
