@@ -4,7 +4,7 @@ use super::operator::{complex_array, to_pyerr, PyLambdaCirculant};
 use crate::dynamics::{self as dy, Asymptotics, Time};
 use crate::presets;
 use num_complex::Complex64;
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat};
@@ -84,11 +84,11 @@ fn per_row<'py>(
     py: Python<'py>,
     op: &crate::LambdaCirculant,
     p: &Bound<'py, PyAny>,
-    what: &str,
+    what: &'static str,
     f: impl Fn(&[C]) -> crate::Result<Vec<C>> + Send + Sync,
 ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
     let a = complex_array(py, p, what)?;
-    super::operator::map_last_axis(py, &a, op.n(), what, |x, y| {
+    super::operator::map_last_axis(py, &a, op.n(), |x, y| {
         for (xi, yi) in x.chunks_exact(op.n()).zip(y.chunks_exact_mut(op.n())) {
             yi.copy_from_slice(&f(xi)?);
         }
@@ -177,7 +177,7 @@ fn trajectory<'py>(
             shape
         )));
     }
-    let p = a.as_slice()?.to_vec();
+    let p = a.to_vec()?;
     let n = o.n();
     let b = p.len() / n;
     let (rows, data): (usize, Vec<C>) = match (steps, times) {

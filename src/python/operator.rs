@@ -4,24 +4,49 @@
 //! Arrays: a C-contiguous complex128 input is read in place (zero-copy); anything else that
 //! numpy can read as a numeric array (real, integer, float32, non-contiguous) is converted
 //! once. Products act on the last axis, so x of shape (..., N) is a batch. The GIL is
-//! released while the core runs whenever the work exceeds [`DETACH_MIN`] points (for
+//! released while the core runs whenever the work reaches [`DETACH_MIN`] points (for
 //! smaller products releasing and re-taking it costs more than the product).
+//!
+//! Thread safety: an array that a call reads or writes with the GIL released is registered
+//! with rust-numpy's borrow tracking for the duration, so another call that would write it,
+//! or read what it writes, raises `ValueError` instead of racing (see [`Input`]).
 
 use crate::error::Error;
 use crate::operator::{LambdaCirculant, Op};
 use crate::solve::{Singular, SolveOptions};
 use num_complex::Complex64;
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyString, PyTuple};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 type C = Complex64;
 
 /// Products of at least this many points release the GIL.
 const DETACH_MIN: usize = 4096;
+
+/// The number of calls now writing a caller's `out` with the GIL released (see [`Input`]).
+static DETACHED_WRITERS: AtomicUsize = AtomicUsize::new(0);
+
+/// Counts one call in [`DETACHED_WRITERS`] while it lives. Created and dropped with the GIL
+/// held, around the stretch in which the call releases it.
+struct DetachedWrite;
+
+impl DetachedWrite {
+    fn start() -> Self {
+        DETACHED_WRITERS.fetch_add(1, Ordering::SeqCst);
+        DetachedWrite
+    }
+}
+
+impl Drop for DetachedWrite {
+    fn drop(&mut self) {
+        DETACHED_WRITERS.fetch_sub(1, Ordering::SeqCst);
+    }
+}
 
 pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
     if let Error::Singular { .. } = e {
@@ -46,15 +71,73 @@ fn asarray_fn(py: Python<'_>) -> PyResult<&Bound<'_, PyAny>> {
     .map(|f| f.bind(py))
 }
 
-/// A C-contiguous complex128 view of `obj` (zero-copy when it already is one).
+/// A C-contiguous complex128 array to be read, `obj` itself when it already is one
+/// (zero-copy), else numpy's conversion of it.
+///
+/// Its entries are reached only through [`Input::read`], which registers the array with
+/// rust-numpy's borrow tracking unless the read cannot race with any call of this module:
+/// the array has fewer than [`DETACH_MIN`] entries (so the call holds the GIL throughout)
+/// and no call is writing an `out` with the GIL released (so every other call of this module
+/// is waiting for the GIL). The registration is a hash-map insert and removal keyed by the
+/// array's base; skipping it made `op @ x` at N = 64 take 0.82–0.85 of its time (λ = ±1,
+/// interleaved rounds, four runs). Writers are always registered, and free-threaded builds
+/// (no GIL) register every read.
+pub(crate) struct Input<'py> {
+    array: Bound<'py, PyArrayDyn<C>>,
+    what: &'static str,
+}
+
+impl<'py> Input<'py> {
+    /// The shape of the array.
+    pub(crate) fn shape(&self) -> &[usize] {
+        self.array.shape()
+    }
+
+    /// The byte range of the entries (C-contiguous, so exactly the memory the array covers).
+    fn span(&self) -> std::ops::Range<usize> {
+        let start = self.array.data() as usize;
+        start..start + self.array.len() * std::mem::size_of::<C>()
+    }
+
+    /// `f(entries)`. `f` must not run Python code or release the GIL unless the array has at
+    /// least [`DETACH_MIN`] entries (an unregistered read relies on the GIL being held from
+    /// the check to the end of `f`).
+    pub(crate) fn read<R>(&self, f: impl FnOnce(&[C]) -> R) -> PyResult<R> {
+        let unraced = self.array.len() < DETACH_MIN
+            && !cfg!(Py_GIL_DISABLED)
+            && DETACHED_WRITERS.load(Ordering::SeqCst) == 0;
+        if unraced {
+            // SAFETY: the array is C-contiguous. Every call of this module that writes an
+            // array either holds the GIL or is counted in DETACHED_WRITERS, which is zero;
+            // this thread holds the GIL until `f` returns (it runs no Python code and does not
+            // release it), so no such call starts, and none writes the array meanwhile. Code
+            // outside this module that writes numpy arrays without the GIL is not seen by
+            // rust-numpy's tracking either.
+            Ok(f(unsafe { self.array.as_slice()? }))
+        } else {
+            let r = self.array.try_readonly().map_err(|_| in_use(self.what))?;
+            Ok(f(r.as_slice()?))
+        }
+    }
+
+    /// The entries, copied.
+    pub(crate) fn to_vec(&self) -> PyResult<Vec<C>> {
+        self.read(<[C]>::to_vec)
+    }
+}
+
+/// `obj` as an [`Input`] named `what` in error messages.
 pub(crate) fn complex_array<'py>(
     py: Python<'py>,
     obj: &Bound<'py, PyAny>,
-    what: &str,
-) -> PyResult<PyReadonlyArrayDyn<'py, C>> {
+    what: &'static str,
+) -> PyResult<Input<'py>> {
     if let Ok(a) = obj.cast::<PyArrayDyn<C>>() {
         if a.is_c_contiguous() {
-            return a.try_readonly().map_err(|_| in_use(what));
+            return Ok(Input {
+                array: a.clone(),
+                what,
+            });
         }
     }
     if obj.is_none()
@@ -81,9 +164,10 @@ pub(crate) fn complex_array<'py>(
     kw.set_item("dtype", "complex128")?;
     kw.set_item("order", "C")?;
     let conv = np.call((raw,), Some(&kw))?;
-    conv.cast_into::<PyArrayDyn<C>>()?
-        .try_readonly()
-        .map_err(|_| in_use(what))
+    Ok(Input {
+        array: conv.cast_into::<PyArrayDyn<C>>()?,
+        what,
+    })
 }
 
 /// The error for an input that a call running in another thread (with the GIL released) is
@@ -114,30 +198,33 @@ fn lambda_arg(obj: &Bound<'_, PyAny>) -> PyResult<C> {
 }
 
 /// A 1-D complex vector of length ≥ 1 from `obj` (for first rows/columns).
-pub(crate) fn vector_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<C>> {
+pub(crate) fn vector_arg(
+    py: Python<'_>,
+    obj: &Bound<'_, PyAny>,
+    what: &'static str,
+) -> PyResult<Vec<C>> {
     let a = complex_array(py, obj, what)?;
-    if a.ndim() != 1 {
+    if a.shape().len() != 1 {
         return Err(PyValueError::new_err(format!(
             "{what} must be 1-D, got an array of shape {:?}",
             a.shape()
         )));
     }
-    Ok(a.as_slice()?.to_vec())
+    a.to_vec()
 }
 
 /// A new array of x's shape filled by `f(input, output)`, with the GIL released for large
 /// work; see [`map_last_axis_out`].
 pub(crate) fn map_last_axis<'py, F>(
     py: Python<'py>,
-    x: &PyReadonlyArrayDyn<'py, C>,
+    x: &Input<'py>,
     n: usize,
-    what: &str,
     f: F,
 ) -> PyResult<Bound<'py, PyArrayDyn<C>>>
 where
     F: FnOnce(&[C], &mut [C]) -> Result<(), Error> + Send,
 {
-    map_last_axis_out(py, x, n, what, None, f)
+    map_last_axis_out(py, x, n, None, f)
 }
 
 /// `f(input, output)` over x of shape (..., n), into the caller's `out` when given (a
@@ -145,16 +232,15 @@ where
 /// or into a new array. The GIL is released when the work reaches [`DETACH_MIN`] points.
 pub(crate) fn map_last_axis_out<'py, F>(
     py: Python<'py>,
-    x: &PyReadonlyArrayDyn<'py, C>,
+    x: &Input<'py>,
     n: usize,
-    what: &str,
     out: Option<&Bound<'py, PyAny>>,
     f: F,
 ) -> PyResult<Bound<'py, PyArrayDyn<C>>>
 where
     F: FnOnce(&[C], &mut [C]) -> Result<(), Error> + Send,
 {
-    let shape = x.shape();
+    let (shape, what) = (x.shape(), x.what);
     match shape.last() {
         None => {
             return Err(PyValueError::new_err(format!(
@@ -186,10 +272,18 @@ where
             if !arr.is_c_contiguous() {
                 return Err(PyValueError::new_err("out must be C-contiguous"));
             }
+            let start = arr.data() as usize;
+            let span = x.span();
+            if start < span.end && span.start < start + span.len() {
+                return Err(PyValueError::new_err(format!(
+                    "out shares memory with the input {what}"
+                )));
+            }
             arr.clone()
         }
     };
-    {
+    let detach = x.shape().iter().product::<usize>() >= DETACH_MIN;
+    let r = {
         let mut guard = None;
         let ys = match given {
             // SAFETY: the array was created above and not yet handed to Python, so nothing
@@ -198,20 +292,24 @@ where
             Some(_) => guard
                 .insert(arr.try_readwrite().map_err(|_| {
                     PyValueError::new_err(
-                        "out must be writeable and not in use: it shares memory with the \
-                         input, or a call running in another thread reads or writes it",
+                        "out must be writeable and not in use: a call running in another \
+                         thread reads or writes it",
                     )
                 })?)
                 .as_slice_mut()?,
         };
-        let xs = x.as_slice()?;
-        let r = if xs.len() >= DETACH_MIN {
-            py.detach(|| f(xs, ys))
-        } else {
-            f(xs, ys)
-        };
-        r.map_err(|e| to_pyerr(py, e))?;
-    }
+        // A caller's `out` written with the GIL released is counted, so that no read of a
+        // small array goes unregistered meanwhile (see `Input`).
+        let _counted = (detach && given.is_some()).then(DetachedWrite::start);
+        x.read(|xs| {
+            if detach {
+                py.detach(|| f(xs, ys))
+            } else {
+                f(xs, ys)
+            }
+        })?
+    };
+    r.map_err(|e| to_pyerr(py, e))?;
     Ok(arr)
 }
 
@@ -241,7 +339,7 @@ impl PyLambdaCirculant {
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
         let xa = complex_array(py, x, "x")?;
         let op = &*self.inner;
-        map_last_axis_out(py, &xa, op.n(), "x", out, |x, y| op.batch(x, y, which))
+        map_last_axis_out(py, &xa, op.n(), out, |x, y| op.batch(x, y, which))
     }
 
     fn other_op(other: &Bound<'_, PyAny>) -> Option<Arc<LambdaCirculant>> {
@@ -484,7 +582,7 @@ impl PyLambdaCirculant {
         let opts = SolveOptions { singular, rtol };
         let ba = complex_array(py, b, "b")?;
         let op = &*self.inner;
-        map_last_axis(py, &ba, op.n(), "b", |b, x| {
+        map_last_axis(py, &ba, op.n(), |b, x| {
             let r = op.solve_batch(b, opts)?;
             x.copy_from_slice(&r);
             Ok(())

@@ -1376,8 +1376,14 @@ def test_out_parameter_reuses_the_array():
         assert np.array_equal(out, getattr(op, meth)(x))
     with pytest.raises(ValueError):
         op.matvec(x, out=np.empty((3, 63), complex))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="shares memory"):
         op.matvec(x, out=x)  # shares memory with the input
+    # Overlapping without being the same array, below and above the size that releases the
+    # GIL (reads of small arrays skip rust-numpy's borrow tracking, so this check is ours).
+    for n in (64, 1 << 12):
+        buf = np.zeros(n + 1, complex)
+        with pytest.raises(ValueError, match="shares memory"):
+            LC(crandn(rng, n), lam=-1).matvec(buf[:n], out=buf[1:])
     with pytest.raises(TypeError):
         op.matvec(x, out=np.empty((3, 64)))  # float64, not complex128
     with pytest.raises(ValueError):
@@ -1386,7 +1392,8 @@ def test_out_parameter_reuses_the_array():
 
 def test_arrays_in_use_by_another_thread_raise_value_error():
     # Thread A writes y through out= with the GIL released (N = 2^16 ≥ the release
-    # threshold) and reads x. Meanwhile this thread reads y, writes into y, and writes into x.
+    # threshold) and reads x. Meanwhile this thread reads y (all of it, and 64 entries of it),
+    # writes into y, and writes into x.
     # Each call that collides with A must raise ValueError (reading y raised pyo3's
     # PanicException, from an unwrap in rust-numpy's borrow check); a 1 ms product in A leaves
     # this thread hundreds of chances to collide, so every kind must collide at least once.
@@ -1404,8 +1411,12 @@ def test_arrays_in_use_by_another_thread_raise_value_error():
         finally:
             done.set()
 
+    small = LC(crandn(rng, 64), lam=-1)
     calls = {
         "read y": lambda: op @ y,
+        # A small read holds the GIL throughout and would skip the borrow tracking, but not
+        # while a call writes with the GIL released.
+        "read part of y": lambda: small @ y[:64],
         "write y": lambda: op.matvec(x, out=y),
         "write x": lambda: op.matvec(z, out=x),
     }
