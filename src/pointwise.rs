@@ -2,6 +2,16 @@
 //! (the `avx` functions are called only after `is_x86_feature_detected!`), with portable
 //! fallbacks. The `bool` results flag a possibly non-finite input: each pass accumulates
 //! a_k·0 (or, in the two-level passes, a_k − a_k), which is 0 for finite a_k and NaN for ±∞/NaN.
+//!
+//! Where the CPU has AVX-512F, the passes around the FFTs of a product (the products with w
+//! and with the scaling tables, and the checked copy) run four complex values per register
+//! instead of two (`avx512`), with the same operations in the same order, so they give the
+//! AVX2 passes' results bit for bit wherever those run their vector loops. Measured on the
+//! 2-core Xeon (Skylake-SP), interleaved rounds against the AVX2 passes: alone, the scaling
+//! pass took 0.64–0.90 of their time at N = 64 and 0.75 at 256, the product with w 0.67–0.82
+//! and 0.68 (two runs); in whole products (`apply_into`, median of 7 rounds, one run) λ = −1
+//! took 0.83 at N = 64, 128 and 256, 0.86 at 1024 and 0.89 at 4096, λ = 1 0.87–0.92 at
+//! 64–256 and 0.95–0.98 at 1024–16384 (N = 1000, rustfft's lengths: 0.99).
 
 use num_complex::Complex64 as C;
 
@@ -18,9 +28,34 @@ pub(crate) fn simd() -> bool {
     }
 }
 
+/// Whether the AVX-512 passes can run on this CPU (AVX-512F, besides AVX2 + FMA).
+#[inline]
+pub(crate) fn wide() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        simd() && std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Whether the AVX-512 passes can run with the table `g` (whose blocks they read eight
+/// entries at a time).
+#[inline]
+fn wide_for(g: &Geometric) -> bool {
+    g.lo_re.len() >= 8 && wide()
+}
+
 /// y ⊙= w; whether some y_k (before) may be non-finite.
 pub(crate) fn mul_assign(y: &mut [C], w: &[C]) -> bool {
     assert!(w.len() >= y.len());
+    #[cfg(target_arch = "x86_64")]
+    if wide() {
+        // SAFETY: AVX-512F was detected; lengths are checked above.
+        return unsafe { avx512::mul_assign(y, w) };
+    }
     #[cfg(target_arch = "x86_64")]
     if simd() {
         // SAFETY: AVX2 and FMA were detected; lengths are checked above.
@@ -37,6 +72,11 @@ pub(crate) fn mul_assign(y: &mut [C], w: &[C]) -> bool {
 /// dst = src; whether some src_k may be non-finite.
 pub(crate) fn copy_to(dst: &mut [C], src: &[C]) -> bool {
     assert!(dst.len() == src.len());
+    #[cfg(target_arch = "x86_64")]
+    if wide() {
+        // SAFETY: AVX-512F was detected; lengths are checked above.
+        return unsafe { avx512::copy_to(dst, src) };
+    }
     #[cfg(target_arch = "x86_64")]
     if simd() {
         // SAFETY: AVX2 and FMA were detected; lengths are checked above.
@@ -131,6 +171,12 @@ impl Geometric {
 pub(crate) fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> bool {
     assert!(src.len() == dst.len() && g.len() >= dst.len());
     #[cfg(target_arch = "x86_64")]
+    if wide_for(g) {
+        // SAFETY: AVX-512F was detected and g's blocks hold ≥ 8 entries; lengths are checked
+        // above.
+        return unsafe { avx512::tw_mul_to(dst, src, g) };
+    }
+    #[cfg(target_arch = "x86_64")]
     if simd() {
         // SAFETY: AVX2 and FMA were detected; lengths are checked above.
         return unsafe { avx::tw_mul_to(dst, src, g) };
@@ -147,6 +193,12 @@ pub(crate) fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> bool {
 pub(crate) fn copy_and_tw_mul_to(copy: &mut [C], dst: &mut [C], src: &[C], g: &Geometric) -> bool {
     assert!(src.len() == dst.len() && copy.len() == src.len() && g.len() >= dst.len());
     #[cfg(target_arch = "x86_64")]
+    if wide_for(g) {
+        // SAFETY: AVX-512F was detected and g's blocks hold ≥ 8 entries; lengths are checked
+        // above.
+        return unsafe { avx512::copy_and_tw_mul_to(copy, dst, src, g) };
+    }
+    #[cfg(target_arch = "x86_64")]
     if simd() {
         // SAFETY: AVX2 and FMA were detected; lengths are checked above.
         return unsafe { avx::copy_and_tw_mul_to(copy, dst, src, g) };
@@ -158,6 +210,12 @@ pub(crate) fn copy_and_tw_mul_to(copy: &mut [C], dst: &mut [C], src: &[C], g: &G
 /// y_k ·= r^k.
 pub(crate) fn tw_mul_assign(y: &mut [C], g: &Geometric) {
     assert!(g.len() >= y.len());
+    #[cfg(target_arch = "x86_64")]
+    if wide_for(g) {
+        // SAFETY: AVX-512F was detected and g's blocks hold ≥ 8 entries; lengths are checked
+        // above.
+        return unsafe { avx512::tw_mul_assign(y, g) };
+    }
     #[cfg(target_arch = "x86_64")]
     if simd() {
         // SAFETY: AVX2 and FMA were detected; lengths are checked above.
@@ -171,6 +229,12 @@ pub(crate) fn tw_mul_assign(y: &mut [C], g: &Geometric) {
 /// y_k += t_k·r^k.
 pub(crate) fn tw_mul_add(y: &mut [C], t: &[C], g: &Geometric) {
     assert!(t.len() == y.len() && g.len() >= y.len());
+    #[cfg(target_arch = "x86_64")]
+    if wide_for(g) {
+        // SAFETY: AVX-512F was detected and g's blocks hold ≥ 8 entries; lengths are checked
+        // above.
+        return unsafe { avx512::tw_mul_add(y, t, g) };
+    }
     #[cfg(target_arch = "x86_64")]
     if simd() {
         // SAFETY: AVX2 and FMA were detected; lengths are checked above.
@@ -537,6 +601,248 @@ mod avx {
     }
 }
 
+/// The AVX-512 passes (see the module docs): [`avx`]'s bodies four complex values per
+/// register, with masked loads and stores for the tails.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{Geometric, C};
+    use std::arch::x86_64::*;
+
+    /// All eight doubles of a register.
+    const FULL: __mmask8 = 0xff;
+
+    /// The doubles of the first min(n, 4) complex values of a register.
+    #[inline(always)]
+    fn mask(n: usize) -> __mmask8 {
+        ((1u32 << (2 * n.min(4))) - 1) as __mmask8
+    }
+
+    /// Four complex values at `p`, the ones outside `m` read as 0 (and not accessed).
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn load(p: *const C, m: __mmask8) -> __m512d {
+        _mm512_maskz_loadu_pd(m, p as *const f64)
+    }
+
+    /// The values of `v` inside `m` stored at `p` (the others not accessed).
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn store(p: *mut C, v: __m512d, m: __mmask8) {
+        _mm512_mask_storeu_pd(p as *mut f64, m, v)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn is_nan(acc: __m512d) -> bool {
+        _mm512_cmp_pd_mask::<_CMP_UNORD_Q>(acc, acc) != 0
+    }
+
+    /// Four complex products, as `avx::cmul`.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn cmul(a: __m512d, b: __m512d) -> __m512d {
+        let ar = _mm512_movedup_pd(a);
+        let ai = _mm512_permute_pd::<0b1111_1111>(a);
+        let bs = _mm512_permute_pd::<0b0101_0101>(b);
+        _mm512_fmaddsub_pd(ar, b, _mm512_mul_pd(ai, bs))
+    }
+
+    /// d_k = f(a_k) for k < n, four at a time through `fv(a, k)` (masked in the tail), with
+    /// the finiteness check of a fused in; whether some a_k may be non-finite. `d` may equal
+    /// `a`. Caller: AVX-512F present, n elements readable at `a` and writable at `d`.
+    #[inline(always)]
+    unsafe fn map_checked(
+        d: *mut C,
+        a: *const C,
+        n: usize,
+        fv: impl Fn(__m512d, usize, __mmask8) -> __m512d,
+    ) -> bool {
+        let zero = _mm512_setzero_pd();
+        let (mut acc0, mut acc1) = (zero, zero);
+        let mut k = 0;
+        while k + 8 <= n {
+            let (a0, a1) = (load(a.add(k), FULL), load(a.add(k + 4), FULL));
+            acc0 = _mm512_fmadd_pd(a0, zero, acc0);
+            acc1 = _mm512_fmadd_pd(a1, zero, acc1);
+            store(d.add(k), fv(a0, k, FULL), FULL);
+            store(d.add(k + 4), fv(a1, k + 4, FULL), FULL);
+            k += 8;
+        }
+        while k < n {
+            let m = mask(n - k);
+            let v = load(a.add(k), m);
+            acc0 = _mm512_fmadd_pd(v, zero, acc0);
+            store(d.add(k), fv(v, k, m), m);
+            k += 4;
+        }
+        is_nan(_mm512_add_pd(acc0, acc1))
+    }
+
+    /// Caller: AVX-512F present, y.len() ≤ w.len().
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn mul_assign(y: &mut [C], w: &[C]) -> bool {
+        let (p, b) = (y.as_mut_ptr(), w.as_ptr());
+        map_checked(p, p, y.len(), |v, k, m| cmul(v, load(b.add(k), m)))
+    }
+
+    /// Caller: AVX-512F present, dst.len() == src.len().
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn copy_to(dst: &mut [C], src: &[C]) -> bool {
+        map_checked(dst.as_mut_ptr(), src.as_ptr(), dst.len(), |v, _, _| v)
+    }
+
+    // The two-level passes: eight values at a time, as two registers s0 (entries k … k+3) and
+    // s1 (k+4 … k+7), split by one two-source permute each into re and im in the table's
+    // order (0, 2, 1, 3, 4, 6, 5, 7), and the products permuted back.
+
+    /// Double indices into (s0, s1) of re and im in the table's order, and of (yr, yi) back to
+    /// interleaved entries 0–3 and 4–7.
+    const TO_RE: [i64; 8] = [0, 4, 2, 6, 8, 12, 10, 14];
+    const TO_IM: [i64; 8] = [1, 5, 3, 7, 9, 13, 11, 15];
+    const BACK_LO: [i64; 8] = [0, 8, 2, 10, 1, 9, 3, 11];
+    const BACK_HI: [i64; 8] = [4, 12, 6, 14, 5, 13, 7, 15];
+
+    /// As `avx::tw_scan`, eight values at a time: `fv(k, s0, s1, y0, y1, m0, m1)` for the
+    /// entries k … k+7 of a block (those outside the masks m0, m1 of s0, s1 are 0 and must
+    /// not be stored). Caller: AVX-512F present, g's blocks hold ≥ 8 entries, n ≤ g.len()
+    /// elements readable at `src`.
+    #[inline(always)]
+    unsafe fn tw_scan(
+        src: *const C,
+        n: usize,
+        g: &Geometric,
+        fv: impl FnMut(usize, __m512d, __m512d, __m512d, __m512d, __mmask8, __mmask8),
+    ) -> bool {
+        if g.hi.len() == 1 {
+            tw_scan_blocks::<false>(src, n, g, fv)
+        } else {
+            tw_scan_blocks::<true>(src, n, g, fv)
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn tw_scan_blocks<const HI: bool>(
+        src: *const C,
+        n: usize,
+        g: &Geometric,
+        mut fv: impl FnMut(usize, __m512d, __m512d, __m512d, __m512d, __mmask8, __mmask8),
+    ) -> bool {
+        let (pr, pi) = (g.lo_re.as_ptr(), g.lo_im.as_ptr());
+        let (to_re, to_im) = (
+            _mm512_loadu_epi64(TO_RE.as_ptr()),
+            _mm512_loadu_epi64(TO_IM.as_ptr()),
+        );
+        let (back_lo, back_hi) = (
+            _mm512_loadu_epi64(BACK_LO.as_ptr()),
+            _mm512_loadu_epi64(BACK_HI.as_ptr()),
+        );
+        let mut acc = _mm512_setzero_pd();
+        for (a, &h) in g.hi.iter().enumerate() {
+            let k0 = a << g.shift;
+            if k0 >= n {
+                break;
+            }
+            let m = (1usize << g.shift).min(n - k0);
+            let (hr, hi) = (_mm512_set1_pd(h.re), _mm512_set1_pd(h.im));
+            // Entries j … j+7 of the block, masked by (m0, m1). j runs in steps of 8 below
+            // m ≤ B, and B is a multiple of 8: the table reads at j … j+7 stay in the block.
+            // (A macro, not a closure: a closure is compiled without the caller's target
+            // features, and the pass ran 20× slower.)
+            macro_rules! step {
+                ($j:expr, $m0:expr, $m1:expr) => {{
+                    let (j, m0, m1): (usize, __mmask8, __mmask8) = ($j, $m0, $m1);
+                    let k = k0 + j;
+                    let (s0, s1) = (load(src.add(k), m0), load(src.wrapping_add(k + 4), m1));
+                    acc = _mm512_add_pd(
+                        acc,
+                        _mm512_add_pd(_mm512_sub_pd(s0, s0), _mm512_sub_pd(s1, s1)),
+                    );
+                    let (mut tr, mut ti) = (_mm512_loadu_pd(pr.add(j)), _mm512_loadu_pd(pi.add(j)));
+                    if HI {
+                        (tr, ti) = (
+                            _mm512_fmsub_pd(tr, hr, _mm512_mul_pd(ti, hi)),
+                            _mm512_fmadd_pd(tr, hi, _mm512_mul_pd(ti, hr)),
+                        );
+                    }
+                    let sr = _mm512_permutex2var_pd(s0, to_re, s1);
+                    let si = _mm512_permutex2var_pd(s0, to_im, s1);
+                    let yr = _mm512_fmsub_pd(sr, tr, _mm512_mul_pd(si, ti));
+                    let yi = _mm512_fmadd_pd(sr, ti, _mm512_mul_pd(si, tr));
+                    fv(
+                        k,
+                        s0,
+                        s1,
+                        _mm512_permutex2var_pd(yr, back_lo, yi),
+                        _mm512_permutex2var_pd(yr, back_hi, yi),
+                        m0,
+                        m1,
+                    );
+                }};
+            }
+            let mut j = 0;
+            while j + 8 <= m {
+                step!(j, FULL, FULL);
+                j += 8;
+            }
+            if j < m {
+                step!(j, mask(m - j), mask((m - j).saturating_sub(4)));
+            }
+        }
+        is_nan(acc)
+    }
+
+    /// d_k = s_k·r^k for k < n; `d` may equal `s`, n elements writable at `d`.
+    #[target_feature(enable = "avx512f")]
+    unsafe fn tw_mul_raw(d: *mut C, s: *const C, n: usize, g: &Geometric) -> bool {
+        tw_scan(s, n, g, |k, _, _, y0, y1, m0, m1| {
+            store(d.add(k), y0, m0);
+            store(d.wrapping_add(k + 4), y1, m1);
+        })
+    }
+
+    /// Caller: AVX-512F present, g's blocks hold ≥ 8 entries, dst.len() == src.len() ≤
+    /// g.len().
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> bool {
+        tw_mul_raw(dst.as_mut_ptr(), src.as_ptr(), dst.len(), g)
+    }
+
+    /// Caller: as for `tw_mul_to`, copy.len() == dst.len().
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn copy_and_tw_mul_to(
+        copy: &mut [C],
+        dst: &mut [C],
+        src: &[C],
+        g: &Geometric,
+    ) -> bool {
+        let (c, d) = (copy.as_mut_ptr(), dst.as_mut_ptr());
+        tw_scan(src.as_ptr(), dst.len(), g, |k, s0, s1, y0, y1, m0, m1| {
+            store(c.add(k), s0, m0);
+            store(c.wrapping_add(k + 4), s1, m1);
+            store(d.add(k), y0, m0);
+            store(d.wrapping_add(k + 4), y1, m1);
+        })
+    }
+
+    /// Caller: AVX-512F present, g's blocks hold ≥ 8 entries, y.len() ≤ g.len().
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn tw_mul_assign(y: &mut [C], g: &Geometric) {
+        let p = y.as_mut_ptr();
+        tw_mul_raw(p, p, y.len(), g);
+    }
+
+    /// Caller: AVX-512F present, g's blocks hold ≥ 8 entries, y.len() == t.len() ≤ g.len().
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn tw_mul_add(y: &mut [C], t: &[C], g: &Geometric) {
+        let d = y.as_mut_ptr();
+        tw_scan(t.as_ptr(), y.len(), g, |k, _, _, y0, y1, m0, m1| {
+            let (p0, p1) = (d.add(k), d.wrapping_add(k + 4));
+            store(p0, _mm512_add_pd(load(p0, m0), y0), m0);
+            store(p1, _mm512_add_pd(load(p1, m1), y1), m1);
+        });
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -655,7 +961,8 @@ pub(crate) mod tests {
         let mut hi = data(10, 1.7);
         hi[0] = C::new(1.0, 0.0);
         let tables = [
-            Geometric::new(hi, &data(4, 0.9)),
+            Geometric::new(hi.clone(), &data(4, 0.9)),
+            Geometric::new(hi[..5].to_vec(), &data(8, 0.9)),
             Geometric::new(vec![C::new(1.0, 0.0)], &data(64, 0.9)),
         ];
         for at in 0..n {
@@ -673,6 +980,51 @@ pub(crate) mod tests {
                 for g in &tables {
                     assert!(tw_mul_to(&mut d, &a, g), "{at}");
                     assert!(copy_and_tw_mul_to(&mut c, &mut d, &a, g), "{at}");
+                }
+            }
+        }
+    }
+
+    /// Where the CPU has AVX-512F, its passes give the AVX2 passes' results bit for bit on
+    /// lengths that are multiples of 4 (which the AVX2 passes run entirely in their vector
+    /// loops), for one-block and two-level tables. (Without AVX-512F there is nothing to
+    /// compare; `passes_match_their_definitions` covers whichever passes run.)
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn wide_passes_match_the_avx2_passes() {
+        if !wide() {
+            return;
+        }
+        for n in (0..=72).step_by(4) {
+            let (a, b, t) = (data(n, 0.3), data(n, 1.1), data(n, 2.3));
+            // SAFETY (every call below): AVX-512F, AVX2 and FMA were detected; the lengths
+            // match and the tables cover n with blocks of ≥ 8 entries.
+            unsafe {
+                let (mut y1, mut y2) = (a.clone(), a.clone());
+                assert_eq!(
+                    avx512::mul_assign(&mut y1, &b),
+                    avx::mul_assign(&mut y2, &b)
+                );
+                assert_eq!(y1, y2, "mul_assign, n = {n}");
+                for shift in [3, 4, n.next_power_of_two().max(8).trailing_zeros()] {
+                    let mut hi = data(n.div_ceil(1 << shift).max(1), 1.7);
+                    hi[0] = C::new(1.0, 0.0);
+                    let g = Geometric::new(hi, &data(1 << shift, 0.9));
+                    let (mut d1, mut d2) = (vec![C::default(); n], vec![C::default(); n]);
+                    avx512::tw_mul_to(&mut d1, &a, &g);
+                    avx::tw_mul_to(&mut d2, &a, &g);
+                    assert_eq!(d1, d2, "tw_mul_to, n = {n}, shift {shift}");
+                    let (mut y1, mut y2) = (t.clone(), t.clone());
+                    avx512::tw_mul_add(&mut y1, &a, &g);
+                    avx::tw_mul_add(&mut y2, &a, &g);
+                    assert_eq!(y1, y2, "tw_mul_add, n = {n}, shift {shift}");
+                    let (mut y1, mut y2) = (a.clone(), a.clone());
+                    avx512::tw_mul_assign(&mut y1, &g);
+                    avx::tw_mul_assign(&mut y2, &g);
+                    assert_eq!(y1, y2, "tw_mul_assign, n = {n}, shift {shift}");
+                    let mut c = vec![C::default(); n];
+                    avx512::copy_and_tw_mul_to(&mut c, &mut d1, &a, &g);
+                    assert_eq!((c, &d1), (a.clone(), &d2), "copy_and_tw_mul_to, n = {n}");
                 }
             }
         }
