@@ -29,20 +29,15 @@ pub(crate) fn simd() -> bool {
 }
 
 /// Whether the AVX-512 passes can run on this CPU (AVX-512F, besides AVX2 + FMA).
+#[cfg(target_arch = "x86_64")]
 #[inline]
-pub(crate) fn wide() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        simd() && std::arch::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+fn wide() -> bool {
+    simd() && std::arch::is_x86_feature_detected!("avx512f")
 }
 
 /// Whether the AVX-512 passes can run with the table `g` (whose blocks they read eight
 /// entries at a time).
+#[cfg(target_arch = "x86_64")]
 #[inline]
 fn wide_for(g: &Geometric) -> bool {
     g.lo_re.len() >= 8 && wide()

@@ -282,7 +282,7 @@ where
             arr.clone()
         }
     };
-    let detach = x.shape().iter().product::<usize>() >= DETACH_MIN;
+    let detach = x.array.len() >= DETACH_MIN;
     let r = {
         let mut guard = None;
         let ys = match given {
