@@ -485,7 +485,8 @@ impl PyLambdaCirculant {
         Ok(PyArray1::from_vec(py, v).reshape([n, n])?.into_any())
     }
 
-    /// Φx along the last axis of x (into `out` when given: complex128, C-contiguous, x's shape).
+    /// Φx along the last axis of x (into `out` when given: complex128, C-contiguous, x's shape,
+    /// not overlapping x).
     #[pyo3(signature = (x, out = None))]
     fn matvec<'py>(
         &self,
