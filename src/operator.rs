@@ -42,9 +42,10 @@
 //! Every FFT kernel is one or two *spectral products* S_out ⊙ F_τ(w ⊙ F_σ(S_in ⊙ x))
 //! (`src/fft/product.rs`), so Φx, Φᵀx and Φᴴx of every kernel run through one implementation
 //! of the passes around the two FFTs. Those passes are fused: D⁻¹ and the finiteness check of
-//! x into the copy-in, μ/N into one pass, D into the copy-out; all are AVX2/FMA-vectorised
-//! when the CPU has them (portable loops otherwise), and D, D⁻¹ are two-level O(√N) tables
-//! (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for N > 4096.
+//! x into the copy-in, μ/N into one pass, D into the copy-out; all are vectorised with
+//! AVX2/FMA, or AVX-512 where the CPU has it (portable loops otherwise), and D, D⁻¹ are
+//! two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for
+//! N > 4096.
 //!
 //! Powers of two from 512 (from 64 where tfhe-fft runs AVX-512 kernels) use tfhe-fft's
 //! unordered pair (the spectrum stays permuted and μ is stored in that order); from 2^13 for

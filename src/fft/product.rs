@@ -7,10 +7,10 @@
 //!
 //! The passes around the two rustfft plans are fused: S_in and the finiteness check of x into
 //! the copy-in, w into one multiply, S_out into the copy-out (or the accumulation); all are
-//! AVX2/FMA-vectorised when the CPU has them (see [`crate::pointwise`]). The split kernel's
-//! two products share their input pass ([`SpectralProduct::apply_sum`]): one read of x writes
-//! both the circulant part's copy and the skew part's S_in ⊙ x (at N = 2^16 the robust product
-//! went from 2.53× to 2.46× the rustfft pair, criterion, one run each).
+//! vectorised with AVX2/FMA, or AVX-512 where the CPU has it (see [`crate::pointwise`]). The
+//! split kernel's two products share their input pass ([`SpectralProduct::apply_sum`]): one
+//! read of x writes both the circulant part's copy and the skew part's S_in ⊙ x (at N = 2^16
+//! the robust product went from 2.53× to 2.46× the rustfft pair, criterion, one run each).
 //!
 //! Four implementations, chosen once per length:
 //!
