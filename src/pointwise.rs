@@ -8,10 +8,10 @@
 //! instead of two (`avx512`), with the same operations in the same order, so they give the
 //! AVX2 passes' results bit for bit wherever those run their vector loops. Measured on the
 //! 2-core Xeon (Skylake-SP), interleaved rounds against the AVX2 passes: alone, the scaling
-//! pass took 0.64–0.90 of their time at N = 64 and 0.75 at 256, the product with w 0.67–0.82
-//! and 0.68 (two runs); in whole products (`apply_into`, median of 7 rounds, one run) λ = −1
-//! took 0.83 at N = 64, 128 and 256, 0.86 at 1024 and 0.89 at 4096, λ = 1 0.87–0.92 at
-//! 64–256 and 0.95–0.98 at 1024–16384 (N = 1000, rustfft's lengths: 0.99).
+//! pass took 0.64–0.90 of their time at N = 64 (two runs) and 0.75–0.76 at 256 (one run), the
+//! product with w 0.67–0.82 and 0.68–0.69; in whole products (`apply_into`, median of 7
+//! rounds, one run) λ = −1 took 0.83 at N = 64, 128 and 256, 0.86 at 1024 and 0.89 at 4096,
+//! λ = 1 0.87–0.92 at 64–256 and 0.95–0.98 at 1024–16384 (N = 1000, rustfft's lengths: 0.99).
 
 use num_complex::Complex64 as C;
 
