@@ -525,6 +525,12 @@ impl LambdaCirculant {
 
     pub(crate) fn batch(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
         let n = self.n();
+        if x.len() == n {
+            // One vector: skip the three integer divisions below. Measured at N = 64
+            // (interleaved A/B runs): `apply_into` took 0.95–0.96 of its time without this
+            // shortcut (and the one in `rows_with`), Python's `op @ x` 0.96–0.97.
+            return self.pooled(x, y, op);
+        }
         if !x.len().is_multiple_of(n) {
             return Err(Error::BatchShape { n, len: x.len() });
         }
@@ -593,6 +599,9 @@ impl LambdaCirculant {
     /// Products of consecutive rows with the given scratch (≥ scratch_len_for(op)).
     fn rows_with(&self, x: &[C], y: &mut [C], s: &mut [C], op: Op) -> bool {
         let n = self.n();
+        if x.len() == n {
+            return self.kernel_apply(x, y, s, op);
+        }
         let mut suspect = false;
         for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
             suspect |= self.kernel_apply(xi, yi, s, op);
