@@ -3,7 +3,8 @@
 
     python benches/python_bench.py            # after `maturin develop --release`
 
-For each case it times (median of ``timeit.repeat``, one product or one batch per call):
+For each case it times (one product or one batch per call, in interleaved repeats: see
+``interleaved_times``):
 
 * ``op @ x`` for λ = −1 (the diagonalised kernel with its scaling D) and λ = 1 (D = I);
 * the numpy.fft three-liner ``D * fft(w * ifft(x / D))`` (w = μ; numpy's ifft carries 1/N);
@@ -13,8 +14,13 @@ For each case it times (median of ``timeit.repeat``, one product or one batch pe
   2 threads for batches;
 * the dense numpy product for N ≤ 1024.
 
-It prints one markdown table of medians and the ratios (baseline time / ``op @ x`` time, so
-> 1 means ``op @ x`` is faster). Every baseline is checked against ``op @ x`` first.
+It prints one markdown table of medians and the ratios (baseline time / ``op @ x`` time in
+the same round, the median over the rounds, so > 1 means ``op @ x`` is faster). Every
+baseline is checked against ``op @ x`` first.
+
+Environment: BENCH_REPEAT (rounds, 7), BENCH_SECONDS (per timed repeat, 0.05), BENCH_WARMUP
+(seconds of calls before timing, 0.3), BENCH_ROUND_WARMUP (seconds of calls before each
+timed repeat, 0.15) and BENCH_MAX_N (skip cases with a longer last axis).
 """
 
 import os
@@ -33,6 +39,7 @@ except ImportError:  # pragma: no cover - optional
     HAVE_FFTW = False
 
 REPEAT = int(os.environ.get("BENCH_REPEAT", "7"))
+MAX_N = int(os.environ.get("BENCH_MAX_N", str(1 << 20)))
 TARGET_SECONDS = float(os.environ.get("BENCH_SECONDS", "0.05"))  # per repeat
 
 CASES = [
@@ -46,22 +53,46 @@ CASES = [
 
 
 WARMUP_SECONDS = float(os.environ.get("BENCH_WARMUP", "0.3"))
+# Untimed calls before each timed repeat. OpenBLAS's threads keep spinning for a while after
+# the dense batch product returns: timed right after it, the 2-thread (4096, 64) batch of
+# `op @ x` took 3.3 ms against 1.4 ms (and 1.6 ms timed after its own calls).
+ROUND_WARMUP_SECONDS = float(os.environ.get("BENCH_ROUND_WARMUP", "0.15"))
 
 
-def median_time(fn):
-    """Median seconds per call of fn(), after WARMUP_SECONDS of calls.
+def interleaved_times(fns):
+    """Seconds per call of each fn() in `fns` (a dict), one list of REPEAT entries each.
+
+    Each fn is first called for WARMUP_SECONDS and its calls per repeat chosen to take about
+    TARGET_SECONDS. The repeats are then interleaved: round r times every fn once, in turn,
+    each after ROUND_WARMUP_SECONDS of untimed calls, so the entries r of two lists were
+    measured within about a second of each other.
 
     The warm-up matters on the 2-core VM this was measured on: the first ~0.2 s of repeated
     2-thread batch calls in a fresh process ran at 2–3× the steady time (2.4–3.4 ms against
-    1.12 ms for (4096, 64)), which moved a 7-repeat median.
+    1.12 ms for (4096, 64)), which moved a 7-repeat median. The interleaving matters because
+    that VM's speed changes by up to 2× within seconds (numpy's ``x + x`` on 64 entries took
+    0.9 µs and 1.8 µs in consecutive repeats): timed one after the other, two methods can be
+    measured in different states and their ratio be off by that factor.
     """
-    end = timeit.default_timer() + WARMUP_SECONDS
-    while timeit.default_timer() < end:
-        fn()
-    t = timeit.timeit(fn, number=1)
-    number = max(1, int(TARGET_SECONDS / max(t, 1e-9)))
-    times = timeit.repeat(fn, number=number, repeat=REPEAT)
-    return float(np.median(times)) / number
+    number = {}
+    for k, fn in fns.items():
+        end = timeit.default_timer() + WARMUP_SECONDS
+        while timeit.default_timer() < end:
+            fn()
+        t = timeit.timeit(fn, number=1)
+        number[k] = max(1, int(TARGET_SECONDS / max(t, 1e-9)))
+    times = {k: [] for k in fns}
+    for _ in range(REPEAT):
+        for k, fn in fns.items():
+            end = timeit.default_timer() + ROUND_WARMUP_SECONDS
+            while timeit.default_timer() < end:
+                fn()
+            times[k].append(timeit.timeit(fn, number=number[k]) / number[k])
+    return times
+
+
+def median(ts):
+    return None if ts is None else float(np.median(ts))
 
 
 def fmt(t):
@@ -75,7 +106,10 @@ def fmt(t):
 
 
 def ratio(base, ours):
-    return "–" if base is None else f"{base / ours:.2f}×"
+    """Median over the rounds of base/ours (the two timed seconds apart in each round)."""
+    if base is None:
+        return "–"
+    return f"{np.median(np.asarray(base) / np.asarray(ours)):.2f}×"
 
 
 def run_case(shape):
@@ -96,15 +130,13 @@ def run_case(shape):
         err = np.linalg.norm(y - ref) / scale
         assert err < 1e-10, f"{what}: relative difference {err:.2e}"
 
-    times = {}
-    times["op"] = median_time(lambda: op @ x)
-    times["op1"] = median_time(lambda: op1 @ x)
+    fns = {"op": lambda: op @ x, "op1": lambda: op1 @ x}
 
     def np_three():
         return d * np.fft.fft(mu * np.fft.ifft(x / d))
 
     check(np_three(), "numpy.fft")
-    times["numpy"] = median_time(np_three)
+    fns["numpy"] = np_three
 
     workers = 2 if batch else 1
 
@@ -112,9 +144,8 @@ def run_case(shape):
         return d * scipy.fft.fft(mu * scipy.fft.ifft(x / d, workers=workers), workers=workers)
 
     check(sp_three(), "scipy.fft")
-    times["scipy"] = median_time(sp_three)
+    fns["scipy"] = sp_three
 
-    times["fftw"] = None
     if HAVE_FFTW:
         a = pyfftw.empty_aligned(shape, dtype="complex128")
         b = pyfftw.empty_aligned(shape, dtype="complex128")
@@ -136,9 +167,8 @@ def run_case(shape):
             return c
 
         check(fftw_three(), "pyFFTW")
-        times["fftw"] = median_time(fftw_three)
+        fns["fftw"] = fftw_three
 
-    times["dense"] = None
     if n <= 1024:
         a_dense = np.asarray(op.to_dense())
         if batch:
@@ -147,22 +177,27 @@ def run_case(shape):
         else:
             dense = lambda: a_dense @ x  # noqa: E731
         check(dense(), "dense")
-        times["dense"] = median_time(dense)
-    return times
+        fns["dense"] = dense
+    times = interleaved_times(fns)
+    return {k: times.get(k) for k in ("op", "op1", "numpy", "scipy", "fftw", "dense")}
 
 
 def main():
     print(f"lambdacirc {getattr(lambdacirc, '__version__', '?')}, numpy {np.__version__}, "
           f"scipy {scipy.__version__}, pyFFTW "
           f"{pyfftw.__version__ if HAVE_FFTW else 'not installed'}; "
-          f"medians of {REPEAT} repeats; ratio = baseline / (op @ x, λ = −1)\n")
+          f"medians of {REPEAT} interleaved repeats; ratio = median of baseline / (op @ x, "
+          f"λ = −1) in the same repeat\n")
     print("| case | op @ x (λ=−1) | op @ x (λ=1) | numpy.fft | scipy.fft | pyFFTW | dense "
           "| numpy/op | scipy/op | pyFFTW/op | dense/op |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for shape, name in CASES:
+        if shape[-1] > MAX_N:
+            continue
         t = run_case(shape)
-        print(f"| {name} | {fmt(t['op'])} | {fmt(t['op1'])} | {fmt(t['numpy'])} "
-              f"| {fmt(t['scipy'])} | {fmt(t['fftw'])} | {fmt(t['dense'])} "
+        med = {k: median(v) for k, v in t.items()}
+        print(f"| {name} | {fmt(med['op'])} | {fmt(med['op1'])} | {fmt(med['numpy'])} "
+              f"| {fmt(med['scipy'])} | {fmt(med['fftw'])} | {fmt(med['dense'])} "
               f"| {ratio(t['numpy'], t['op'])} | {ratio(t['scipy'], t['op'])} "
               f"| {ratio(t['fftw'], t['op'])} | {ratio(t['dense'], t['op'])} |", flush=True)
 

@@ -1,0 +1,29 @@
+"""Smoke test of benches/python_bench.py: it runs, every baseline agrees with ``op @ x`` (the
+script asserts this before timing), and it prints one table row per case.
+
+The timings themselves are not checked (tests check correctness; speed is the benchmark's).
+"""
+
+import os
+import pathlib
+import subprocess
+import sys
+
+BENCH = pathlib.Path(__file__).resolve().parents[2] / "benches" / "python_bench.py"
+
+
+def test_python_bench_runs_and_prints_a_row_per_case():
+    env = dict(os.environ, BENCH_REPEAT="2", BENCH_SECONDS="0.001", BENCH_WARMUP="0", BENCH_ROUND_WARMUP="0",
+               BENCH_MAX_N="1024")
+    res = subprocess.run([sys.executable, str(BENCH)], env=env, capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    rows = [line for line in res.stdout.splitlines() if line.startswith("| ")]
+    names = [r.split("|")[1].strip() for r in rows[1:]]
+    assert names == ["N = 64", "N = 2^10", "(B, N) = (4096, 64)"]
+    for r in rows[1:]:
+        cells = [c.strip() for c in r.strip("|").split("|")]
+        assert len(cells) == 11
+        # op @ x for both λ, numpy.fft and scipy.fft were timed in every case.
+        assert all(c.endswith("s") for c in cells[1:5]), r
+        assert cells[7].endswith("×"), r
