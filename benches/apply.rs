@@ -1,4 +1,5 @@
-//! Product benchmarks (`cargo bench --bench apply`; filter with e.g. `cargo bench --bench apply -- fast`).
+//! Product benchmarks (`cargo bench --bench apply`; filter with e.g.
+//! `cargo bench --bench apply -- fast`).
 //!
 //! Groups (throughput in elements = N per product, or B·N per batch):
 //! * `fast/{lambda=1,lambda=-1}/N`: [`LambdaCirculant::apply_into`] on the diagonalised kernel,

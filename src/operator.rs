@@ -30,10 +30,11 @@
 //!   *unitary* scaling (four length-N FFTs, nothing amplified). Every |a_k|, |b_k| is at most
 //!   max(|m_k|, |λm_k|), an entry of Φ, so the normwise error is a few ε·log₂N·‖t‖‖x‖ with
 //!   t the Toeplitz symbol (t_d = m_d for d ≥ 0, λm_{N+d} for d < 0); ‖t‖₂ ≤ ‖first row‖ +
-//!   ‖first column‖ ≤ 2‖Φ‖₂. This holds for **every** λ, including 0 and |λ| = 1e±12. For other N the whole symbol t is one
-//!   cyclic convolution kernel of length L ≥ 2N−1 (7-smooth or a power of two), or a power of
-//!   two N ≤ L < 2N−1 with the few products of the aliased corner corrected, with the same
-//!   bound (the corrections are sums of entries of Φ times x).
+//!   ‖first column‖ ≤ 2‖Φ‖₂. This holds for **every** λ, including 0 and |λ| = 1e±12. For
+//!   other N the whole symbol t is one cyclic convolution kernel of length L ≥ 2N−1
+//!   (7-smooth or a power of two), or a power of two N ≤ L < 2N−1 with the few products of
+//!   the aliased corner corrected, with the same bound (the corrections are sums of entries
+//!   of Φ times x).
 //!
 //! Transposes and adjoints reuse the same kernel: a λ-circulant is Toeplitz, hence
 //! persymmetric, Φᵀ = JΦJ with J the reversal, and Φᴴ = J·conj(Φ·conj(J·)).

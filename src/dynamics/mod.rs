@@ -20,7 +20,8 @@
 //!   have μ^t (or e^{tμ}) recomputed in double-double, so the t·ε error of a double-precision
 //!   μ does not appear (module `precise`);
 //! * **algebra** (λ = 0, where Φ has no eigenbasis, and |λ| < 1 with κ(D) > [`KAPPA_MODAL`],
-//!   where T is ill-conditioned; see [`route`] for the measurements behind the split): Φ^t by repeated squaring of the first row in ℂ\[z\]/(z^N − λ), and
+//!   where T is ill-conditioned; see [`route`] for the measurements behind the split): Φ^t by
+//!   repeated squaring of the first row in ℂ\[z\]/(z^N − λ), and
 //!   exp(tΦ) by scaling and squaring with a Taylor series (for |λ| > 1 applied to Φᵀ, the
 //!   (1/λ)-circulant whose first row holds the large entries), each product being the accurate
 //!   λ-circulant product of [`crate::algebra`]; then one accurate product with P(0).

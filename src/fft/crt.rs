@@ -23,8 +23,9 @@
 //! twist (ρ'ω_τ^q)^{n'}, a length-4 DFT across q, the factor ρ'^{pM}). Each pass costs more
 //! than the scaling pass it replaces (about 107 against 79 µs at 2^16 on the 2-core EPYC), but
 //! the four quarter-length pairs save more against one full-length pair: each fits L2 while it
-//! runs, and one radix-4 stage of every FFT is done in the passes. (In algebra this is the Chinese remainder theorem for
-//! z^L − λ = ∏_q (z^M − i^q λ^{1/4}): a λ-circulant is similar to four λ^{1/4}i^q-circulants.)
+//! runs, and one radix-4 stage of every FFT is done in the passes. (In algebra this is the
+//! Chinese remainder theorem for z^L − λ = ∏_q (z^M − i^q λ^{1/4}): a λ-circulant is similar
+//! to four λ^{1/4}i^q-circulants.)
 //!
 //! The twists are two-level tables ([`pw::Geometric`]), every entry formed directly from its
 //! exact angle 2π(q·k' mod L)/L and ρ^{k'} in polar form, like the scalings.

@@ -489,7 +489,8 @@ fn cyclic_pursuit(py: Python<'_>, n: usize, lam: C, rotation: f64) -> PyResult<P
     wrap(py, presets::cyclic_pursuit(n, lam, rotation))
 }
 
-/// Closed-form eigenvalues of the presets: kind in {"darboux", "centroid_gathering", "cyclic_pursuit"}.
+/// Closed-form eigenvalues of the presets: kind in {"darboux", "centroid_gathering",
+/// "cyclic_pursuit"}.
 #[pyfunction]
 #[pyo3(signature = (kind, n, lam = C::new(1.0, 0.0), alpha = 0.0, rotation = 0.0))]
 fn preset_eigenvalues<'py>(
