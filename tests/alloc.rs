@@ -1,7 +1,8 @@
 //! Products (single, transposed, adjoint, batched, parallel batches included) allocate
 //! nothing after their first call: counted with a #[global_allocator] (this test binary's
-//! own) on **every** thread, the rayon pool's included. This file holds one test, so no other
-//! test runs beside it while it counts.
+//! own) on **every** thread, the rayon pool's included. The same allocator's count of live
+//! bytes shows that an operator holds O(N) memory. This file holds one test, so no other test
+//! runs beside it while it counts.
 
 use lambdacirc::{Complex64 as C, LambdaCirculant, Method};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -10,23 +11,30 @@ use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
 struct Counting;
 
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+/// Bytes allocated and not yet freed.
+static LIVE: AtomicUsize = AtomicUsize::new(0);
 
 // SAFETY: forwards to the system allocator; the counter is a static atomic, so counting never
 // allocates or re-enters the allocator.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         ALLOCS.fetch_add(1, SeqCst);
+        LIVE.fetch_add(layout.size(), SeqCst);
         System.alloc(layout)
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
         ALLOCS.fetch_add(1, SeqCst);
+        LIVE.fetch_add(layout.size(), SeqCst);
         System.alloc_zeroed(layout)
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         ALLOCS.fetch_add(1, SeqCst);
+        LIVE.fetch_add(new_size, SeqCst);
+        LIVE.fetch_sub(layout.size(), SeqCst);
         System.realloc(ptr, layout, new_size)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        LIVE.fetch_sub(layout.size(), SeqCst);
         System.dealloc(ptr, layout)
     }
 }
@@ -68,12 +76,23 @@ fn products_allocate_nothing_after_the_first_call() {
         let x: Vec<C> = (0..n).map(|k| c((k as f64).cos(), 0.5)).collect();
         let mut y = vec![c(0.0, 0.0); n];
         let mut op = None;
+        let live = LIVE.load(SeqCst);
         // The counter works: building an operator allocates.
         assert!(allocations(|| op = Some(LambdaCirculant::new(row.clone(), lam).unwrap())) > 0);
         let op = op.unwrap();
         assert_eq!(op.method(), method);
         // First calls warm the scratch cache.
         op.apply_into(&x, &mut y).unwrap();
+        // O(N) memory, never a dense matrix: the operator with its warm scratch, and the FFT
+        // plans its first build of a length adds to the process's cache, hold at most 32
+        // complex numbers per entry of the row (kernels of length L < 4N; measured: 4.3–21.8,
+        // the most for the first N = 4099, which plans length 8192), where the dense N×N
+        // matrix would hold N.
+        let held = LIVE.load(SeqCst).saturating_sub(live);
+        assert!(
+            held <= 32 * std::mem::size_of::<C>() * n + 4096,
+            "N = {n}, λ = {lam}: the operator holds {held} bytes"
+        );
         let warm = y.clone();
         let count = allocations(|| {
             for _ in 0..10 {
