@@ -54,8 +54,9 @@ CASES = [
 
 WARMUP_SECONDS = float(os.environ.get("BENCH_WARMUP", "0.3"))
 # Untimed calls before each timed repeat. OpenBLAS's threads keep spinning for a while after
-# the dense batch product returns: timed right after it, the 2-thread (4096, 64) batch of
-# `op @ x` took 3.3 ms against 1.4 ms (and 1.6 ms timed after its own calls).
+# the dense batch product returns: in the 40 calls right after it, the 2-thread (4096, 64)
+# batch of `op @ x` took 2.0–2.4 ms against 1.0–1.3 ms after its own calls (1.0–1.3 ms both
+# ways with OPENBLAS_NUM_THREADS=1; five rounds each).
 ROUND_WARMUP_SECONDS = float(os.environ.get("BENCH_ROUND_WARMUP", "0.15"))
 
 

@@ -13,8 +13,8 @@ BENCH = pathlib.Path(__file__).resolve().parents[2] / "benches" / "python_bench.
 
 
 def test_python_bench_runs_and_prints_a_row_per_case():
-    env = dict(os.environ, BENCH_REPEAT="2", BENCH_SECONDS="0.001", BENCH_WARMUP="0", BENCH_ROUND_WARMUP="0",
-               BENCH_MAX_N="1024")
+    env = dict(os.environ, BENCH_REPEAT="2", BENCH_SECONDS="0.001", BENCH_WARMUP="0",
+               BENCH_ROUND_WARMUP="0", BENCH_MAX_N="1024")
     res = subprocess.run([sys.executable, str(BENCH)], env=env, capture_output=True,
                          text=True, timeout=300)
     assert res.returncode == 0, res.stderr
