@@ -72,7 +72,7 @@ def interleaved_times(fns):
     2-thread batch calls in a fresh process ran at 2–3× the steady time (2.4–3.4 ms against
     1.12 ms for (4096, 64)), which moved a 7-repeat median. The interleaving matters because
     that VM's speed changes by up to 2× within seconds (numpy's ``x + x`` on 64 entries took
-    0.9 µs and 1.8 µs in consecutive repeats): timed one after the other, two methods can be
+    0.9 µs and 1.8 µs in consecutive measurements): timed one after the other, two methods can be
     measured in different states and their ratio be off by that factor.
     """
     number = {}

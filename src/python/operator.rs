@@ -93,17 +93,18 @@ impl<'py> Input<'py> {
         self.array.shape()
     }
 
-    /// The byte range of the entries (C-contiguous, so exactly the memory the array covers).
-    fn span(&self) -> std::ops::Range<usize> {
-        let start = self.array.data() as usize;
-        start..start + self.array.len() * std::mem::size_of::<C>()
+    /// Whether a call on this input releases the GIL while it works: from [`DETACH_MIN`]
+    /// entries. The one rule for [`map_last_axis_out`] and for [`read`](Self::read), whose
+    /// unregistered reads rely on the GIL being held.
+    fn detaches(&self) -> bool {
+        self.array.len() >= DETACH_MIN
     }
 
-    /// `f(entries)`. `f` must not run Python code or release the GIL unless the array has at
-    /// least [`DETACH_MIN`] entries (an unregistered read relies on the GIL being held from
+    /// `f(entries)`. `f` must not run Python code or release the GIL unless
+    /// [`detaches`](Self::detaches) (an unregistered read relies on the GIL being held from
     /// the check to the end of `f`).
     pub(crate) fn read<R>(&self, f: impl FnOnce(&[C]) -> R) -> PyResult<R> {
-        let unraced = self.array.len() < DETACH_MIN
+        let unraced = !self.detaches()
             && !cfg!(Py_GIL_DISABLED)
             && DETACHED_WRITERS.load(Ordering::SeqCst) == 0;
         if unraced {
@@ -124,6 +125,12 @@ impl<'py> Input<'py> {
     pub(crate) fn to_vec(&self) -> PyResult<Vec<C>> {
         self.read(<[C]>::to_vec)
     }
+}
+
+/// The bytes a C-contiguous array's entries occupy (exactly the memory it covers).
+fn byte_span(a: &Bound<'_, PyArrayDyn<C>>) -> std::ops::Range<usize> {
+    let start = a.data() as usize;
+    start..start + a.len() * std::mem::size_of::<C>()
 }
 
 /// `obj` as an [`Input`] named `what` in error messages.
@@ -272,9 +279,8 @@ where
             if !arr.is_c_contiguous() {
                 return Err(PyValueError::new_err("out must be C-contiguous"));
             }
-            let start = arr.data() as usize;
-            let span = x.span();
-            if start < span.end && span.start < start + span.len() {
+            let (o, i) = (byte_span(arr), byte_span(&x.array));
+            if o.start < i.end && i.start < o.end {
                 return Err(PyValueError::new_err(format!(
                     "out shares memory with the input {what}"
                 )));
@@ -282,7 +288,7 @@ where
             arr.clone()
         }
     };
-    let detach = x.array.len() >= DETACH_MIN;
+    let detach = x.detaches();
     let r = {
         let mut guard = None;
         let ys = match given {
