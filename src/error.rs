@@ -60,6 +60,26 @@ pub enum Error {
     },
     /// An argument was outside its domain (with the reason).
     InvalidArgument(String),
+    /// A solve could not certify its result: the backward error it reached stayed above the
+    /// bound it promises, so no iterate is returned.
+    NotConverged {
+        /// What was being computed: `"the solve"`, `"the inverse"`, …
+        what: &'static str,
+        /// The smallest backward error reached.
+        backward_error: f64,
+        /// The bound it had to meet.
+        bound: f64,
+    },
+    /// A request needs more memory than can be allocated (or than `usize` can count); checked
+    /// before any of it is allocated.
+    TooLarge {
+        /// What would have been allocated: `"the trajectory"`, `"the first row"`, …
+        what: &'static str,
+        /// The bytes it needs (u128, so that a size that overflows `usize` is still exact).
+        bytes: u128,
+        /// A streaming alternative, or `""` when there is none.
+        hint: &'static str,
+    },
 }
 
 impl fmt::Display for Error {
@@ -90,11 +110,43 @@ impl fmt::Display for Error {
             ),
             Error::Overflow { what } => write!(f, "{what} overflows double precision"),
             Error::InvalidArgument(msg) => write!(f, "{msg}"),
+            Error::NotConverged {
+                what,
+                backward_error,
+                bound,
+            } => write!(
+                f,
+                "{what} did not converge: its backward error {backward_error:e} stayed above \
+                 {bound:e}"
+            ),
+            Error::TooLarge { what, bytes, hint } => {
+                write!(
+                    f,
+                    "{what} needs {bytes} bytes ({}), more than can be allocated",
+                    human_bytes(*bytes)
+                )?;
+                if !hint.is_empty() {
+                    write!(f, "; {hint}")?;
+                }
+                Ok(())
+            }
         }
     }
 }
 
 impl std::error::Error for Error {}
+
+/// `bytes` in the largest binary unit that keeps the value ≥ 1 (e.g. "112.0 GiB").
+fn human_bytes(bytes: u128) -> String {
+    const UNITS: [&str; 7] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    let mut v = bytes as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < UNITS.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    format!("{v:.1} {}", UNITS[u])
+}
 
 /// Shorthand for `Result<T, lambdacirc::Error>`.
 pub type Result<T> = std::result::Result<T, Error>;

@@ -47,6 +47,7 @@
 #![deny(missing_docs)]
 
 pub mod algebra;
+mod alloc;
 mod direct;
 pub mod dynamics;
 pub mod error;

@@ -48,8 +48,10 @@ impl Drop for DetachedWrite {
     }
 }
 
+/// The one mapping of the core's errors to Python exceptions: `Singular`, `NotConverged` →
+/// `numpy.linalg.LinAlgError`, `TooLarge` → `MemoryError`, the rest → `ValueError`.
 pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
-    if let Error::Singular { .. } = e {
+    if let Error::Singular { .. } | Error::NotConverged { .. } = e {
         if let Ok(cls) = py
             .import("numpy.linalg")
             .and_then(|m| m.getattr("LinAlgError"))
@@ -60,7 +62,10 @@ pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
             );
         }
     }
-    PyValueError::new_err(e.to_string())
+    match e {
+        Error::TooLarge { .. } => pyo3::exceptions::PyMemoryError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
 }
 
 fn asarray_fn(py: Python<'_>) -> PyResult<&Bound<'_, PyAny>> {
