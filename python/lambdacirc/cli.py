@@ -100,47 +100,97 @@ _UNOPS = {ast.UAdd: operator.pos, ast.USub: operator.neg}
 _NAMES = {"pi": math.pi, "e": math.e, "i": 1j, "j": 1j}
 _FUNCS = {"exp": cmath.exp, "sqrt": cmath.sqrt, "cos": cmath.cos, "sin": cmath.sin,
           "cis": lambda x: cmath.exp(1j * x), "polar": lambda r, t: r * cmath.exp(1j * t)}
+# ln of the largest finite double (≈ 709.78): the bound of a power's log-magnitude
+_LOG_MAX = math.log(sys.float_info.max)
+# The longest number text accepted: bounds the parse tree (and the evaluation's recursion).
+MAX_NUMBER_CHARS = 1000
+
+
+def _log_abs(z):
+    """ln|z| without overflow in |z| (components up to the largest double); −inf for 0."""
+    a, b = abs(z.real), abs(z.imag)
+    hi, lo = max(a, b), min(a, b)
+    if hi == 0:
+        return -math.inf
+    return math.log(hi) + 0.5 * math.log1p((lo / hi) ** 2)
+
+
+def _bounded(v, text):
+    """Every intermediate value must be a finite double, or an int within the double range:
+    then each step is a float operation or a big-int one on at most 1024 bits, so no
+    expression can run long or take memory (``9**9**9`` is refused, not computed)."""
+    if isinstance(v, int):
+        if abs(v) > sys.float_info.max:  # int–float comparison is exact in Python
+            raise ValueError(f"{text!r} exceeds the double range (about 1.8e308)")
+        return v
+    c = complex(v)
+    if not (math.isfinite(c.real) and math.isfinite(c.imag)):
+        raise ValueError(f"{text!r} exceeds the double range (about 1.8e308)")
+    return v
+
+
+def _power(a, b, text):
+    """``a ** b``, refused before it is computed when |a**b| = exp(Re b·ln|a| − Im b·arg a)
+    exceeds the largest double (the magnitude comes from the operands alone)."""
+    ca, cb = complex(a), complex(b)
+    if ca != 0:
+        log_mag = cb.real * _log_abs(ca) - cb.imag * cmath.phase(ca)
+        if log_mag > _LOG_MAX:
+            raise ValueError(f"{text!r} exceeds the double range: a power has magnitude "
+                             f"about e^{log_mag:.4g} (the largest double is e^{_LOG_MAX:.5g})")
+    return a ** b
 
 
 def parse_complex(text):
     """Parse a complex number: ``1``, ``-0.5``, ``1+2j``, ``2i``, ``i``, ``exp(1j*pi/4)/2``,
     ``polar(0.5, pi/4)``. Only numbers, + − * / **, ``pi e i j`` and ``exp sqrt cos sin cis polar``
-    are allowed. Raises ValueError."""
+    are allowed. The result and every intermediate value must be finite doubles (powers are
+    bounded from their operands before they are computed); the text has at most
+    ``MAX_NUMBER_CHARS`` characters. Raises ValueError."""
     s = str(text).strip()
     if not s:
         raise ValueError("empty number")
+    if len(s) > MAX_NUMBER_CHARS:
+        raise ValueError(f"a number of {len(s)} characters (at most {MAX_NUMBER_CHARS})")
     try:
-        return complex(s.replace("i", "j").replace(" ", ""))
+        val = complex(s.replace("i", "j").replace(" ", ""))
     except ValueError:
-        pass
-    src = s.replace("^", "**")
-    # "2i" / "0.5i" -> "2j" for the expression parser
-    src = re.sub(r"(?<![A-Za-z_])(\d+(?:\.\d*)?|\.\d+)i\b", r"\1j", src)
-    try:
-        tree = ast.parse(src, mode="eval")
-    except SyntaxError as exc:
-        raise ValueError(f"cannot parse {text!r} as a complex number") from exc
+        val = None
+    if val is None:
+        src = s.replace("^", "**")
+        # "2i" / "0.5i" -> "2j" for the expression parser
+        src = re.sub(r"(?<![A-Za-z_])(\d+(?:\.\d*)?|\.\d+)i\b", r"\1j", src)
+        try:
+            tree = ast.parse(src, mode="eval")
+        except (SyntaxError, RecursionError, MemoryError) as exc:
+            raise ValueError(f"cannot parse {text!r} as a complex number") from exc
 
-    def ev(node):
-        if isinstance(node, ast.Expression):
-            return ev(node.body)
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float, complex)):
-            return node.value
-        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
-            return _BINOPS[type(node.op)](ev(node.left), ev(node.right))
-        if isinstance(node, ast.UnaryOp) and type(node.op) in _UNOPS:
-            return _UNOPS[type(node.op)](ev(node.operand))
-        if isinstance(node, ast.Name) and node.id in _NAMES:
-            return _NAMES[node.id]
-        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-                and node.func.id in _FUNCS and not node.keywords):
-            return _FUNCS[node.func.id](*[ev(a) for a in node.args])
-        raise ValueError(f"cannot parse {text!r} as a complex number")
+        def ev(node):
+            if isinstance(node, ast.Expression):
+                return ev(node.body)
+            if (isinstance(node, ast.Constant) and isinstance(node.value, (int, float, complex))
+                    and not isinstance(node.value, bool)):
+                return _bounded(node.value, text)
+            if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+                a, b = ev(node.left), ev(node.right)
+                if isinstance(node.op, ast.Pow):
+                    return _bounded(_power(a, b, text), text)
+                return _bounded(_BINOPS[type(node.op)](a, b), text)
+            if isinstance(node, ast.UnaryOp) and type(node.op) in _UNOPS:
+                return _UNOPS[type(node.op)](ev(node.operand))
+            if isinstance(node, ast.Name) and node.id in _NAMES:
+                return _NAMES[node.id]
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                    and node.func.id in _FUNCS and not node.keywords):
+                return _bounded(_FUNCS[node.func.id](*[ev(a) for a in node.args]), text)
+            raise ValueError(f"cannot parse {text!r} as a complex number")
 
-    try:
-        val = complex(ev(tree))
-    except (TypeError, ZeroDivisionError, OverflowError) as exc:
-        raise ValueError(f"cannot parse {text!r} as a complex number: {exc}") from exc
+        try:
+            val = complex(ev(tree))
+        except OverflowError as exc:
+            raise ValueError(f"{text!r} exceeds the double range (about 1.8e308)") from exc
+        except (TypeError, ZeroDivisionError, RecursionError) as exc:
+            raise ValueError(f"cannot parse {text!r} as a complex number: {exc}") from exc
     if not (math.isfinite(val.real) and math.isfinite(val.imag)):
         raise ValueError(f"{text!r} is not finite")
     return val
@@ -304,7 +354,11 @@ def _classify(points, rtol):
     return lc.classify(z / nz if nz > 0 and math.isfinite(nz) else z, rtol=rtol)
 
 
-def check_case(op, p0, iterations, settle=1e-8, last=10, max_steps=200_000):
+# The most steps check_case simulates (it bounds the memory of one figures case).
+FIGURES_MAX_STEPS = 200_000
+
+
+def check_case(op, p0, iterations, settle=1e-8, last=10, max_steps=FIGURES_MAX_STEPS):
     """Compare the spectral prediction with the simulated trajectory (discrete time).
 
     Prediction: ``a = lc.asymptotics(op, "discrete", p0)``; when ``a.arrival`` exists (a fixed
@@ -485,22 +539,39 @@ def _summary_md(rows, meta):
     return "\n".join(lines)
 
 
-def run_figures(out, n=7, seed=0, fmt="png", quiet=False, dpi=100, cases=None):
-    """Write every figure + summary.md + summary.json into ``out``; return the summary rows."""
+def figures_numerics(cases, n=7, seed=0):
+    """The numerical part of :func:`run_figures`: ``[(case, row, extras)]`` from
+    :func:`check_case` for each case (raises the core's ValueError, e.g. when a trajectory
+    overflows), computed before any file is written."""
+    p0 = random_polygon(n, seed)
+    out = []
+    for case in cases:
+        op = make_operator(case["preset"], n, lam=case["lam"], alpha=case["alpha"] or 0.0)
+        try:
+            row, ex = check_case(op, p0, case["iterations"], max_steps=FIGURES_MAX_STEPS)
+        except (ValueError, OverflowError) as exc:
+            raise type(exc)(f"case {case['name']} ({case['iterations']} iterations): {exc}") from exc
+        out.append((case, row, ex))
+    return out
+
+
+def run_figures(out, n=7, seed=0, fmt="png", quiet=False, dpi=100, cases=None, results=None):
+    """Write every figure + summary.md + summary.json into ``out``; return the summary rows.
+    ``results``: the :func:`figures_numerics` of ``cases`` when already computed."""
     from . import plot as lplot
 
     _pyplot_agg()
     import matplotlib.pyplot as plt
 
-    os.makedirs(out, exist_ok=True)
     cases = paper_cases() if cases is None else cases
     p0 = random_polygon(n, seed)
+    if results is None:
+        results = figures_numerics(cases, n=n, seed=seed)
+    os.makedirs(out, exist_ok=True)
     rows = []
     with Progress(len(cases), "figures", quiet=quiet) as bar:
-        for case in cases:
+        for case, row, ex in results:
             bar.update(0, label=case["name"])
-            op = make_operator(case["preset"], n, lam=case["lam"], alpha=case["alpha"] or 0.0)
-            row, ex = check_case(op, p0, case["iterations"])
             fname = f"{case['name']}.{fmt}"
             fig = lplot.three_panel(ex["traj"], title=_case_title(case, n, case["iterations"]),
                                     limit=ex["limit"], deviations=ex["deviations"], last=5)
@@ -523,8 +594,10 @@ def run_figures(out, n=7, seed=0, fmt="png", quiet=False, dpi=100, cases=None):
 def _pyplot_agg():
     try:
         import matplotlib
-    except ImportError:
-        raise SystemExit("lambdacirc: plotting needs matplotlib (pip install 'lambdacirc[plot]')")
+    except ImportError:  # the argument checks report this first; exit as a usage error
+        print("lambdacirc: plotting needs matplotlib (pip install 'lambdacirc[plot]')",
+              file=sys.stderr)
+        raise SystemExit(EXIT_USAGE) from None
     if "matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND"):
         matplotlib.use("Agg")
 
@@ -532,6 +605,10 @@ def _pyplot_agg():
 # ----------------------------------------------------------------------------------------------
 # phase map
 # ----------------------------------------------------------------------------------------------
+
+# The largest --res (grid points per axis) and the phase map's figure size in inches.
+MAX_PHASE_MAP_RES = 2000
+PHASE_MAP_FIGSIZE = (7.2, 6)
 
 _FORMATION_COLOURS = {
     "point": (0.55, 0.55, 0.55),
@@ -603,7 +680,7 @@ def plot_phase_map(data, path, dpi=100):
             img[i, j] = c * f + (1 - f) * 0.0
     dx = (re[1] - re[0]) / 2 if len(re) > 1 else 0.5
     dy = (im[1] - im[0]) / 2 if len(im) > 1 else 0.5
-    fig, ax = plt.subplots(figsize=(7.2, 6))
+    fig, ax = plt.subplots(figsize=PHASE_MAP_FIGSIZE)
     ax.imshow(img, origin="lower", extent=(re[0] - dx, re[-1] + dx, im[0] - dy, im[-1] + dy),
               interpolation="nearest", aspect="equal")
     main = np.asarray(data["main_rate"], dtype=float)
@@ -639,6 +716,255 @@ def plot_phase_map(data, path, dpi=100):
 
 
 # ----------------------------------------------------------------------------------------------
+# exit codes, argument types, work sizes
+# ----------------------------------------------------------------------------------------------
+
+EXIT_OK = 0
+EXIT_DISAGREE = 1  # figures: a spectral prediction disagrees with its simulation
+EXIT_USAGE = 2  # argparse's code: a bad argument, decided before any work
+EXIT_IO = 3  # an I/O error while writing the results (disk full, permission, ...)
+EXIT_MEMORY = 4  # the run needed more memory than it could get (after the size checks passed)
+EXIT_INTERRUPTED = 130  # Ctrl-C (SIGINT): 128 + 2, the shell's convention
+
+EXIT_CODES_EPILOG = (
+    "exit status:\n"
+    f"  {EXIT_OK}    success\n"
+    f"  {EXIT_DISAGREE}    figures: a spectral prediction disagrees with the simulation\n"
+    f"  {EXIT_USAGE}    usage error: a bad argument, or a run too large for this machine's "
+    "memory (decided before any work)\n"
+    f"  {EXIT_IO}    I/O error while writing the results (disk full, permission denied, ...)\n"
+    f"  {EXIT_MEMORY}    out of memory during the run\n"
+    f"  {EXIT_INTERRUPTED}  interrupted (Ctrl-C)")
+
+
+class _Formatter(argparse.HelpFormatter):
+    """argparse's formatter, but each line of a description/epilog is wrapped on its own (so
+    the exit-status table keeps its rows); continuation lines keep the line's indentation."""
+
+    def _fill_text(self, text, width, indent):
+        import textwrap
+
+        out = []
+        for line in text.splitlines():
+            pad = indent + " " * (len(line) - len(line.lstrip()))
+            out.append(textwrap.fill(" ".join(line.split()), width, initial_indent=pad,
+                                     subsequent_indent=pad + ("     " if pad != indent else "")))
+        return "\n".join(out)
+
+
+def _int_type(low, name):
+    """An argparse ``type=``: an integer ≥ ``low``."""
+    def conv(text):
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"must be {name}, got {v}")
+        return v
+
+    conv.__name__ = name
+    return conv
+
+
+positive_int = _int_type(1, "a positive integer")
+nonneg_int = _int_type(0, "a non-negative integer")
+# matplotlib cannot render text below a few dpi (FreeType: "invalid ppem value" at dpi ≤ 3)
+dpi_int = _int_type(10, "an integer >= 10")
+
+
+def _float_type(name, ok):
+    """An argparse ``type=``: a finite float with ``ok(v)``."""
+    def conv(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not (math.isfinite(v) and ok(v)):
+            raise argparse.ArgumentTypeError(f"must be {name}, got {text!r}")
+        return v
+
+    conv.__name__ = name
+    return conv
+
+
+finite_float = _float_type("a finite number", lambda v: True)
+positive_float = _float_type("a positive finite number", lambda v: v > 0)
+nonneg_float = _float_type("a non-negative finite number", lambda v: v >= 0)
+
+
+def complex_arg(text):
+    """An argparse ``type=``: :func:`parse_complex`."""
+    try:
+        return parse_complex(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def row_arg(text):
+    """An argparse ``type=``: :func:`parse_row`."""
+    try:
+        return parse_row(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _check_writable_file(path):
+    """Raise ArgumentTypeError unless ``path`` can be created or overwritten: not a directory,
+    and its parent an existing, writable directory."""
+    if os.path.isdir(path):
+        raise argparse.ArgumentTypeError(f"{path!r} is a directory; give a file name")
+    parent = os.path.dirname(path) or "."
+    if not os.path.isdir(parent):
+        why = "is not a directory" if os.path.lexists(parent) else "does not exist"
+        raise argparse.ArgumentTypeError(f"cannot write {path!r}: {parent!r} {why}")
+    if not os.access(parent, os.W_OK | os.X_OK) or (os.path.lexists(path)
+                                                    and not os.access(path, os.W_OK)):
+        raise argparse.ArgumentTypeError(f"cannot write {path!r}: permission denied")
+
+
+def writable_file(text):
+    """An argparse ``type=``: a file path that can be written (see ``_check_writable_file``)."""
+    _check_writable_file(text)
+    return text
+
+
+def writable_dir(text):
+    """An argparse ``type=``: a directory that exists and is writable, or can be created
+    (``os.makedirs``): its nearest existing ancestor is a writable directory."""
+    if os.path.isdir(text):
+        if not os.access(text, os.W_OK | os.X_OK):
+            raise argparse.ArgumentTypeError(f"cannot write into {text!r}: permission denied")
+        return text
+    if os.path.lexists(text):
+        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a directory")
+    anc = os.path.dirname(os.path.abspath(text))
+    while not os.path.lexists(anc):
+        anc = os.path.dirname(anc)
+    if not os.path.isdir(anc):
+        raise argparse.ArgumentTypeError(f"cannot create {text!r}: {anc!r} is not a directory")
+    if not os.access(anc, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"cannot create {text!r} in {anc!r}: permission denied")
+    return text
+
+
+def _have_matplotlib():
+    import importlib.util
+
+    return importlib.util.find_spec("matplotlib") is not None
+
+
+def output_file(extensions, plot_extensions=(), allow_empty=False):
+    """An argparse ``type=``: a writable file whose extension is one of ``extensions`` (a tuple
+    of ".ext", or a callable returning it, evaluated when the argument is parsed); those in
+    ``plot_extensions`` (or all when it is ``True``) need matplotlib. ``allow_empty``: "" means
+    no file."""
+    def conv(text):
+        if allow_empty and text == "":
+            return text
+        exts = extensions() if callable(extensions) else extensions
+        ext = os.path.splitext(text)[1].lower()
+        if ext not in exts:
+            raise argparse.ArgumentTypeError(
+                f"unsupported extension {ext or '(none)'!r} in {text!r}; use " + " ".join(exts))
+        if (plot_extensions is True or ext in plot_extensions) and not _have_matplotlib():
+            raise argparse.ArgumentTypeError(
+                f"writing {text!r} needs matplotlib (pip install 'lambdacirc[plot]')")
+        _check_writable_file(text)
+        return text
+
+    conv.__name__ = "output file"
+    return conv
+
+
+def _image_extensions():
+    """The extensions matplotlib's savefig can write (e.g. .png .pdf .svg .jpg), or a default
+    list when matplotlib is missing (the missing package is then reported)."""
+    try:
+        from matplotlib.backend_bases import FigureCanvasBase
+    except ImportError:
+        return (".png", ".svg", ".pdf")
+    return tuple(sorted("." + e for e in FigureCanvasBase.get_supported_filetypes()))
+
+
+SIMULATE_EXTENSIONS = (".png", ".svg", ".pdf", ".gif", ".csv", ".npz")
+
+
+def memory_budget():
+    """The bytes a run may hold: the machine's physical memory, or the process's address-space
+    limit (``ulimit -v``) when that is smaller. ``None`` where the platform reports neither."""
+    budget = None
+    try:
+        budget = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        pass
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+        if soft != resource.RLIM_INFINITY and soft > 0:
+            budget = soft if budget is None else min(budget, soft)
+    except (ImportError, OSError, ValueError):
+        pass
+    return budget
+
+
+def _fmt_bytes(b):
+    b = float(b)
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
+        if b < 1024 or unit == "EiB":
+            return f"{b:.0f} {unit}" if unit == "B" else f"{b:.1f} {unit}"
+        b /= 1024
+
+
+# Bytes a run holds per agent besides its trajectory: the operator with its scratch and FFT
+# plans (at most 32 complex per entry, tests/alloc) and the few N-vectors of the asymptotics.
+OPERATOR_BYTES_PER_AGENT = 1024
+# Bytes matplotlib holds per plotted point of a trajectory figure (its float copies, the
+# Line2D path and the transformed path at draw time; measured 67 B per point at 7e6 points).
+FIGURE_BYTES_PER_POINT = 80
+
+
+def _check_size(parser, what, nbytes, hint):
+    """``parser.error`` when ``nbytes`` (an int or inf) exceeds :func:`memory_budget`; the
+    message says what needs the memory and ``hint`` what to do instead."""
+    budget = memory_budget()
+    if budget is not None and nbytes > budget:
+        size = "more than 8 EiB" if not nbytes < 2.0 ** 63 else _fmt_bytes(nbytes)
+        parser.error(f"{what} needs {size}, more than this machine's memory "
+                     f"({_fmt_bytes(budget)}); {hint}")
+
+
+def _raster_check(parser, figsize, dpi, what):
+    """A raster image of ``figsize`` inches at ``dpi``: matplotlib's Agg renders at most
+    65535 pixels per side, and holds 4 bytes per pixel."""
+    w, h = (int(math.ceil(s * dpi)) for s in figsize)
+    if max(w, h) > 65535:
+        parser.error(f"--dpi {dpi}: {what} would be {w} x {h} pixels; matplotlib renders at most "
+                     f"65535 per side, so use --dpi <= {int(65535 // max(figsize))}")
+    _check_size(parser, f"--dpi {dpi}: {what} of {w} x {h} pixels", 4 * w * h, "use a smaller --dpi")
+
+
+def _growth_hint(op, tm, p0):
+    """Why and when the positions overflow double precision: the dominant eigenvalue (|μ| per
+    step, or Re μ per unit time) and the largest |p0| give the time the run can last."""
+    eig = np.asarray(op.eigenvalues())
+    start = float(np.max(np.abs(p0))) if len(p0) else 0.0
+    room = _LOG_MAX - (math.log(start) if start > 0 else 0.0)
+    if tm == "discrete":
+        rho = float(np.max(np.abs(eig)))
+        if rho > 1:
+            return (f"the dominant |μ| is {rho:.4g} per step, so the positions leave the double "
+                    f"range after about {room / math.log(rho):.3g} steps")
+    else:
+        rate = float(np.max(eig.real))
+        if rate > 0:
+            return (f"the dominant Re μ is {rate:.4g} per unit time, so the positions leave the "
+                    f"double range after about t = {room / rate:.4g}")
+    return "use a shorter run"
+
+
+# ----------------------------------------------------------------------------------------------
 # argument parsing
 # ----------------------------------------------------------------------------------------------
 
@@ -646,22 +972,28 @@ def plot_phase_map(data, path, dpi=100):
 def _add_operator_args(p, presets=("darboux", "centroid", "pursuit")):
     p.add_argument("--preset", choices=presets, default=None,
                    help="built-in interaction (default darboux unless --row is given)")
-    p.add_argument("--row", default=None,
+    p.add_argument("--row", type=row_arg, default=None,
                    help='custom first row, comma-separated, complex allowed: "0.5,0.5,0,0", "1+2j,0,-1"')
-    p.add_argument("--lam", default="1", help='the factor λ (complex: "-1", "i", "1+2j", "exp(1j*pi/4)/2")')
-    p.add_argument("--alpha", type=float, default=0.1, help="α of centroid gathering (default 0.1)")
-    p.add_argument("--rotation", type=float, default=0.0, help="rotation θ of cyclic pursuit (radians)")
-    p.add_argument("--n", type=int, default=None, help="number of agents N (default 7)")
+    p.add_argument("--lam", type=complex_arg, default="1",
+                   help='the factor λ (complex: "-1", "i", "1+2j", "exp(1j*pi/4)/2")')
+    p.add_argument("--alpha", type=finite_float, default=0.1,
+                   help="α of centroid gathering (default 0.1)")
+    p.add_argument("--rotation", type=finite_float, default=0.0,
+                   help="rotation θ of cyclic pursuit (radians)")
+    p.add_argument("--n", type=positive_int, default=None, help="number of agents N (default 7)")
     p.add_argument("--time", choices=("discrete", "continuous"), default=None,
                    help="time model (default: continuous for pursuit, discrete otherwise)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the random initial polygon (default 0)")
+    p.add_argument("--seed", type=nonneg_int, default=None,
+                   help="seed of the random initial polygon (default 0)")
     p.add_argument("--positions", default=None, help="CSV file of initial positions (columns x,y)")
 
 
 def build_parser():
-    """The argparse parser of the ``lambdacirc`` command."""
+    """The argparse parser of the ``lambdacirc`` command. Every argument's value is checked by
+    its ``type=`` (numbers finite and in range, output paths writable with a supported
+    extension), so a bad value is a usage error (exit 2) before any work."""
     parser = argparse.ArgumentParser(
-        prog="lambdacirc",
+        prog="lambdacirc", formatter_class=_Formatter, epilog=EXIT_CODES_EPILOG,
         description="λ-factor circulant swarm dynamics: the paper's figures, simulations, spectra "
                     "and phase maps (Oggier & Bruckstein, 'On cyclic and nearly cyclic multiagent "
                     "interactions in the plane').")
@@ -669,77 +1001,76 @@ def build_parser():
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     parser.subparsers = {}
+    common = dict(formatter_class=_Formatter, epilog=EXIT_CODES_EPILOG)
 
     f = sub.add_parser("figures", help="all figures of the paper + summary.md/summary.json",
                        description="Regenerate every figure of the paper (N agents, random "
                                    "initial polygon) and check the spectral prediction against the "
-                                   "simulation; exit 1 if a case disagrees.")
-    f.add_argument("--out", default="figures", help="output directory (default ./figures)")
-    f.add_argument("--n", type=int, default=7, help="number of agents (default 7)")
-    f.add_argument("--seed", type=int, default=0, help="seed of the initial polygon (default 0)")
+                                   "simulation; exit 1 if a case disagrees.", **common)
+    f.add_argument("--out", type=writable_dir, default="figures",
+                   help="output directory (default ./figures)")
+    f.add_argument("--n", type=positive_int, default=7, help="number of agents (default 7)")
+    f.add_argument("--seed", type=nonneg_int, default=0, help="seed of the initial polygon (default 0)")
     f.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
-    f.add_argument("--dpi", type=int, default=100)
-    f.add_argument("--alpha", type=float, default=0.1, help="α of the centroid cases (default 0.1)")
+    f.add_argument("--dpi", type=dpi_int, default=100)
+    f.add_argument("--alpha", type=finite_float, default=0.1,
+                   help="α of the centroid cases (default 0.1)")
     f.add_argument("--quiet", action="store_true", help="no progress bar")
 
     s = sub.add_parser("simulate", help="simulate one run and write a figure, GIF, CSV or NPZ",
                        description="Simulate a preset or a custom first row. Output by extension "
                                    "of --out: .png/.svg/.pdf (three-panel figure), .gif (animation), "
-                                   ".csv (step,agent,x,y), .npz (arrays t, positions).")
+                                   ".csv (step,agent,x,y), .npz (arrays t, positions).", **common)
     _add_operator_args(s)
-    s.add_argument("--steps", type=int, default=None, help="number of steps (default 100)")
-    s.add_argument("--t-end", type=float, default=None, help="continuous time: final time")
-    s.add_argument("--dt", type=float, default=None,
+    s.add_argument("--steps", type=nonneg_int, default=None, help="number of steps (default 100)")
+    s.add_argument("--t-end", type=nonneg_float, default=None, help="continuous time: final time")
+    s.add_argument("--dt", type=positive_float, default=None,
                    help="continuous time: sampling step (default 0.1; discrete: 1)")
-    s.add_argument("--out", default=None, help="output file (.png .svg .pdf .gif .csv .npz); "
-                                               "without it, a short text summary is printed")
-    s.add_argument("--fps", type=int, default=20, help="GIF frames per second")
-    s.add_argument("--last", type=int, default=5, help="steps shown rescaled in panel 3")
-    s.add_argument("--dpi", type=int, default=100)
+    s.add_argument("--out", type=output_file(SIMULATE_EXTENSIONS, (".png", ".svg", ".pdf", ".gif")),
+                   default=None, help="output file (.png .svg .pdf .gif .csv .npz); "
+                                      "without it, a short text summary is printed")
+    s.add_argument("--fps", type=positive_int, default=20, help="GIF frames per second")
+    s.add_argument("--last", type=positive_int, default=5, help="steps shown rescaled in panel 3")
+    s.add_argument("--dpi", type=dpi_int, default=100)
     s.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sp = sub.add_parser("spectrum", help="eigenvalues, dominant modes and asymptotics",
                         description="Eigenvalues, dominant modes and the asymptotic summary "
-                                    "(lc.asymptotics; generic p0 unless --seed/--positions).")
+                                    "(lc.asymptotics; generic p0 unless --seed/--positions).",
+                        **common)
     _add_operator_args(sp)
     sp.add_argument("--json", action="store_true", help="print JSON instead of text")
 
     pm = sub.add_parser("phase-map", help="limiting formation over a grid of complex λ",
                         description="Colour a grid of complex λ by the limiting formation of "
                                     "lc.asymptotics(op, 'discrete') (of the arrival when the limit "
-                                    "is a fixed point), shaded by the rate. λ = 0 is skipped.")
+                                    "is a fixed point), shaded by the rate. λ = 0 is skipped.",
+                        **common)
     pm.add_argument("--preset", choices=("darboux", "centroid"), default="darboux")
-    pm.add_argument("--alpha", type=float, default=0.1)
-    pm.add_argument("--n", type=int, default=7)
-    pm.add_argument("--re-min", type=float, default=-1.5)
-    pm.add_argument("--re-max", type=float, default=1.5)
-    pm.add_argument("--im-min", type=float, default=-1.5)
-    pm.add_argument("--im-max", type=float, default=1.5)
-    pm.add_argument("--res", type=int, default=121, help="grid points per axis (default 121)")
-    pm.add_argument("--out", default="phase_map.png", help="image file (default phase_map.png)")
-    pm.add_argument("--json", default=None, metavar="PATH", help="also write the grid as JSON")
-    pm.add_argument("--dpi", type=int, default=100)
+    pm.add_argument("--alpha", type=finite_float, default=0.1)
+    pm.add_argument("--n", type=positive_int, default=7)
+    pm.add_argument("--re-min", type=finite_float, default=-1.5)
+    pm.add_argument("--re-max", type=finite_float, default=1.5)
+    pm.add_argument("--im-min", type=finite_float, default=-1.5)
+    pm.add_argument("--im-max", type=finite_float, default=1.5)
+    pm.add_argument("--res", type=positive_int, default=121,
+                    help=f"grid points per axis, at most {MAX_PHASE_MAP_RES} (default 121)")
+    pm.add_argument("--out", type=output_file(_image_extensions, True, allow_empty=True),
+                    default="phase_map.png",
+                    help='image file (default phase_map.png; "" for none)')
+    pm.add_argument("--json", type=writable_file, default=None, metavar="PATH",
+                    help="also write the grid as JSON")
+    pm.add_argument("--dpi", type=dpi_int, default=100)
     pm.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.subparsers.update({"figures": f, "simulate": s, "spectrum": sp, "phase-map": pm})
     return parser
 
 
 def _operator_from_args(parser, args):
-    """Validate the operator arguments; return (op, time, p0 or None, description)."""
-    if args.n is not None and args.n < 1:
-        parser.error(f"--n must be a positive integer, got {args.n}")
-    try:
-        lam = parse_complex(args.lam)
-    except ValueError as exc:
-        parser.error(f"bad --lam: {exc}")
-    row = None
-    if args.row is not None:
-        if args.preset is not None:
-            parser.error("give either --preset or --row, not both")
-        try:
-            row = parse_row(args.row)
-        except ValueError as exc:
-            parser.error(f"bad --row: {exc}")
+    """Check how the operator arguments combine; return (op, time, p0 or None, description)."""
+    lam, row = args.lam, args.row
+    if row is not None and args.preset is not None:
+        parser.error("give either --preset or --row, not both")
     p0 = None
     if args.positions is not None:
         if args.seed is not None:
@@ -763,8 +1094,7 @@ def _operator_from_args(parser, args):
     preset = None if row is not None else (args.preset or "darboux")
     if preset is not None and n < 2:
         parser.error(f"--n must be at least 2 for the {preset} preset, got {n}")
-    if preset == "centroid" and not math.isfinite(args.alpha):
-        parser.error("--alpha must be finite")
+    _check_size(parser, f"--n {n}: the operator", n * OPERATOR_BYTES_PER_AGENT, "use a smaller --n")
     try:
         op = make_operator(preset, n, lam=lam, alpha=args.alpha, rotation=args.rotation, row=row)
     except (ValueError, TypeError) as exc:
@@ -779,13 +1109,9 @@ def _operator_from_args(parser, args):
     return op, tm, p0, desc
 
 
-def _cmd_simulate(parser, args):
-    op, tm, p0, desc = _operator_from_args(parser, args)
-    n = op.n
-    if p0 is None:
-        p0 = random_polygon(n, 0 if args.seed is None else args.seed)
-    if args.steps is not None and args.steps < 0:
-        parser.error(f"--steps must be >= 0, got {args.steps}")
+def _simulate_plan(parser, args, tm, n):
+    """Check how the simulate arguments combine and that the run fits in memory, before any
+    work: return (steps, dt, ext)."""
     if tm == "discrete":
         if args.t_end is not None:
             parser.error("--t-end is for --time continuous; use --steps in discrete time")
@@ -793,28 +1119,55 @@ def _cmd_simulate(parser, args):
             parser.error("--dt is for --time continuous")
         steps = 100 if args.steps is None else args.steps
         dt = 1.0
+        what = f"--steps {steps}"
+        hint = "use fewer --steps"
     else:
         dt = 0.1 if args.dt is None else args.dt
-        if not (dt > 0 and math.isfinite(dt)):
-            parser.error(f"--dt must be positive, got {dt}")
         if args.t_end is not None:
             if args.steps is not None:
                 parser.error("give either --steps or --t-end, not both")
-            if not (args.t_end >= 0 and math.isfinite(args.t_end)):
-                parser.error(f"--t-end must be >= 0, got {args.t_end}")
-            steps = int(round(args.t_end / dt))
+            ratio = args.t_end / dt  # may be inf (t_end = 1e300, dt = 1e-10)
+            steps = int(round(ratio)) if ratio < 2.0 ** 62 else math.inf
+            what = f"--t-end {args.t_end:g} with --dt {dt:g} ({ratio:.4g} samples)"
+            hint = "use a smaller --t-end or a larger --dt"
         else:
             steps = 100 if args.steps is None else args.steps
-    if args.last < 1:
-        parser.error("--last must be >= 1")
-    ext = None
-    if args.out is not None:
-        ext = os.path.splitext(args.out)[1].lower()
-        if ext not in (".png", ".svg", ".pdf", ".gif", ".csv", ".npz"):
-            parser.error(f"--out: unknown extension {ext or '(none)'!r}; use .png .svg .pdf .gif .csv .npz")
+            what = f"--steps {steps}"
+            hint = "use fewer --steps"
+    ext = None if args.out is None else os.path.splitext(args.out)[1].lower()
+    frames = steps + 1
+    # the trajectory (16 B per agent and step) and its times (8 B per step), held at once
+    nbytes = frames * (16 * n + 8)
+    if ext in (".png", ".svg", ".pdf"):
+        nbytes += frames * n * FIGURE_BYTES_PER_POINT
+        if ext == ".png":
+            from . import plot as lplot
+
+            _raster_check(parser, lplot.THREE_PANEL_FIGSIZE, args.dpi, "the figure")
+    elif ext == ".gif":
+        from . import plot as lplot
+
+        nbytes += lplot.animation_bytes(frames)
+        hint += ", or write .csv/.npz (a GIF holds every frame in memory)"
+    else:
+        hint += ", or call lc.evolve(op, p0, t) in Python for the times you need"
+    _check_size(parser, f"{what}: a run of {frames:.6g} configurations of N = {n}", nbytes, hint)
+    return steps, dt, ext
+
+
+def _cmd_simulate(parser, args):
+    op, tm, p0, desc = _operator_from_args(parser, args)
+    n = op.n
+    if p0 is None:
+        p0 = random_polygon(n, 0 if args.seed is None else args.seed)
+    steps, dt, ext = _simulate_plan(parser, args, tm, n)
 
     t = np.arange(steps + 1) * dt
-    traj = np.asarray(lc.trajectory(op, p0, steps=steps, time=tm, dt=dt))
+    try:
+        traj = np.asarray(lc.trajectory(op, p0, steps=steps, time=tm, dt=dt))
+    except (ValueError, OverflowError) as exc:  # the positions leave the double range
+        what = f"--steps {steps}" if args.t_end is None else f"--t-end {args.t_end:g}"
+        parser.error(f"{what}: {exc}; {_growth_hint(op, tm, p0)}")
     try:
         a = lc.asymptotics(op, tm, p0)
     except ValueError:
@@ -829,7 +1182,7 @@ def _cmd_simulate(parser, args):
             form = a.arrival.formation if a.arrival is not None else a.formation
             print(f"predicted: dominant modes {list(a.dominant_modes)}, rate {a.rate:.6g}, "
                   f"{a.convergence}, formation {form}")
-        return 0
+        return EXIT_OK
 
     if ext == ".csv":
         with open(args.out, "w", newline="") as fh:
@@ -863,7 +1216,7 @@ def _cmd_simulate(parser, args):
                                     limit=limit, deviations=devs, last=k)
             fig.savefig(args.out, dpi=args.dpi)
             plt.close(fig)
-    return 0
+    return EXIT_OK
 
 
 def _cmd_spectrum(parser, args):
@@ -882,7 +1235,7 @@ def _cmd_spectrum(parser, args):
         if a is None:
             out["error"] = err
         print(json.dumps(_jsonable(out), indent=1))
-        return 0
+        return EXIT_OK
     print(f"{desc}, {tm} time")
     print(f"{'l':>3}  {'mu_l':>30}  {'|mu|':>10}  {'arg mu':>10}  {'Re mu':>10}")
     dom = set(a.dominant_modes) if a is not None else set()
@@ -891,7 +1244,7 @@ def _cmd_spectrum(parser, args):
         print(f"{l:>3}  {_fmt_c(m, 8):>30}  {abs(m):10.6g}  {cmath.phase(m):10.6g}  {m.real:10.6g}{mark}")
     if a is None:
         print(f"asymptotics: not available ({err})")
-        return 0
+        return EXIT_OK
 
     def show(b, indent=""):
         rate_kind = "|μ| per step" if b.time == "discrete" else "Re μ per unit time"
@@ -912,16 +1265,38 @@ def _cmd_spectrum(parser, args):
     if a.arrival is not None:
         print("arrival (P(t) − limit):")
         show(a.arrival, "  ")
-    return 0
+    return EXIT_OK
 
 
 def _cmd_phase_map(parser, args):
     if args.n < 2:
         parser.error(f"--n must be at least 2, got {args.n}")
-    if args.res < 1 or args.res > 2000:
-        parser.error(f"--res must be in 1..2000, got {args.res}")
-    if not args.re_max >= args.re_min or not args.im_max >= args.im_min:
-        parser.error("need --re-min <= --re-max and --im-min <= --im-max")
+    if args.res > MAX_PHASE_MAP_RES:
+        parser.error(f"--res must be in 1..{MAX_PHASE_MAP_RES}, got {args.res}")
+    for ax in ("re", "im"):
+        lo, hi = getattr(args, f"{ax}_min"), getattr(args, f"{ax}_max")
+        if not lo < hi:
+            parser.error(f"need --{ax}-min < --{ax}-max, got --{ax}-min {lo:g} --{ax}-max {hi:g}")
+        if not math.isfinite(hi - lo):  # np.linspace would step by inf and give NaN
+            parser.error(f"--{ax}-min {lo:g} --{ax}-max {hi:g}: the range's width overflows "
+                         "double precision; use a narrower range")
+    _check_size(parser, f"--n {args.n}: the operator", args.n * OPERATOR_BYTES_PER_AGENT,
+                "use a smaller --n")
+    if args.out and os.path.splitext(args.out)[1].lower() not in (".svg", ".svgz", ".pdf", ".eps",
+                                                                    ".ps", ".pgf"):
+        _raster_check(parser, PHASE_MAP_FIGSIZE, args.dpi, "the phase map")
+    # every λ of the grid lies in the rectangle: its corners (the largest |λ|) are tried first,
+    # so an operator the core refuses there is a usage error before the grid is computed
+    for x in (args.re_min, args.re_max):
+        for y in (args.im_min, args.im_max):
+            lam = complex(x, y)
+            if lam == 0:
+                continue
+            try:
+                lc.asymptotics(make_operator(args.preset, args.n, lam=lam, alpha=args.alpha),
+                               "discrete")
+            except (ValueError, OverflowError) as exc:
+                parser.error(f"at the corner λ = {_fmt_c(lam)} of the --re/--im range: {exc}")
     data = phase_map_data(args.preset, args.n, args.alpha, args.re_min, args.re_max,
                           args.im_min, args.im_max, (args.res, args.res), quiet=args.quiet)
     if args.json:
@@ -929,39 +1304,84 @@ def _cmd_phase_map(parser, args):
             json.dump(_jsonable(data), fh)
     if args.out:
         plot_phase_map(data, args.out, dpi=args.dpi)
-    return 0
+    return EXIT_OK
 
 
 def _cmd_figures(parser, args):
     if args.n < 2:
         parser.error(f"--n must be at least 2, got {args.n}")
-    if args.dpi < 10:
-        parser.error("--dpi must be >= 10")
+    from . import plot as lplot
+
+    if not _have_matplotlib():
+        parser.error("figures needs matplotlib (pip install 'lambdacirc[plot]')")
+    # each case holds at most FIGURES_MAX_STEPS + 1 configurations (check_case's max_steps)
+    _check_size(parser, f"--n {args.n}: a case of up to {FIGURES_MAX_STEPS} steps",
+                (FIGURES_MAX_STEPS + 1) * args.n * 16 + args.n * OPERATOR_BYTES_PER_AGENT,
+                "use a smaller --n")
+    if args.format == "png":
+        _raster_check(parser, lplot.THREE_PANEL_FIGSIZE, args.dpi, "each figure")
+    cases = paper_cases(args.alpha)
+    try:
+        results = figures_numerics(cases, n=args.n, seed=args.seed)
+    except (ValueError, OverflowError) as exc:
+        parser.error(f"--alpha {args.alpha:g}, --n {args.n}: {exc}")
     rows = run_figures(args.out, n=args.n, seed=args.seed, fmt=args.format, quiet=args.quiet,
-                       dpi=args.dpi, cases=paper_cases(args.alpha))
+                       dpi=args.dpi, cases=cases, results=results)
     bad = [r["file"] for r in rows if not r["agree"]]
     if not args.quiet:
         print(f"wrote {len(rows)} figures, summary.md and summary.json to {args.out}")
     if bad:
         print("prediction and simulation DISAGREE for: " + ", ".join(bad), file=sys.stderr)
-        return 1
-    return 0
+        return EXIT_DISAGREE
+    return EXIT_OK
+
+
+def _say(msg):
+    """One line on stderr, prefixed by the program's name; never raises."""
+    try:
+        sys.stderr.write(f"lambdacirc: {msg}\n")
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        pass
+
+
+def _os_error_text(exc):
+    """``OSError`` as one line: "cannot write x.csv: No space left on device"."""
+    what = exc.strerror or str(exc) or type(exc).__name__
+    if exc.filename is not None:
+        return f"{exc.filename}: {what}"
+    return what
 
 
 def main(argv=None):
-    """Entry point of the ``lambdacirc`` console script; returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    cmd = {"figures": _cmd_figures, "simulate": _cmd_simulate, "spectrum": _cmd_spectrum,
-           "phase-map": _cmd_phase_map}[args.command]
+    """Entry point of the ``lambdacirc`` console script; returns the exit code (see
+    ``EXIT_CODES_EPILOG``): the one place where errors raised during a run are reported."""
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        cmd = {"figures": _cmd_figures, "simulate": _cmd_simulate, "spectrum": _cmd_spectrum,
+               "phase-map": _cmd_phase_map}[args.command]
         return cmd(parser.subparsers[args.command], args)
+    except KeyboardInterrupt:
+        try:
+            if sys.stderr.isatty():
+                sys.stderr.write("\n")  # end a progress bar's line
+        except (OSError, ValueError):
+            pass
+        _say("interrupted")
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. `lambdacirc spectrum --json | head`
         try:
             sys.stdout = open(os.devnull, "w")
         except OSError:
             pass
-        return 0
+        return EXIT_OK
+    except OSError as exc:
+        _say(f"I/O error: {_os_error_text(exc)}")
+        return EXIT_IO
+    except MemoryError as exc:
+        _say(f"out of memory{': ' + str(exc) if str(exc) else ''}; try a smaller run")
+        return EXIT_MEMORY
 
 
 if __name__ == "__main__":  # pragma: no cover

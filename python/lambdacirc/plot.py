@@ -18,11 +18,25 @@ import numpy as np
 
 __all__ = [
     "animate",
+    "animation_bytes",
     "normalised_deviation",
     "plot_configuration",
     "plot_trajectory",
     "three_panel",
 ]
+
+
+# Figure sizes in inches (pixels = inches × dpi); the CLI checks image sizes before it works.
+THREE_PANEL_FIGSIZE = (13, 4.6)
+ANIMATION_FIGSIZE = (4, 4)
+ANIMATION_DPI = 80
+
+
+def animation_bytes(frames, dpi=ANIMATION_DPI):
+    """The bytes :func:`animate` holds for ``frames`` frames: matplotlib's PillowWriter keeps
+    every frame as an image (at most 4 bytes per pixel) until the GIF is written."""
+    w, h = (int(round(s * dpi)) for s in ANIMATION_FIGSIZE)
+    return frames * w * h * 4
 
 
 def _pyplot():
@@ -149,7 +163,7 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
     """
     plt = _pyplot()
     z = _as_traj(traj)
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
+    fig, axes = plt.subplots(1, 3, figsize=THREE_PANEL_FIGSIZE)
     names = panel_titles or ("initial (red) and first iteration (blue)", "evolution",
                              None)
     ax1, ax2, ax3 = axes
@@ -186,7 +200,7 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
     return fig
 
 
-def animate(traj, path, fps=20, trail=10, dpi=80, progress_callback=None):
+def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=None):
     """Write an animated GIF of a trajectory (shape (T+1, N)) with matplotlib's PillowWriter.
 
     Each frame shows the configuration as a closed polygon plus a short trail (the previous
@@ -203,7 +217,7 @@ def animate(traj, path, fps=20, trail=10, dpi=80, progress_callback=None):
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     z = _as_traj(traj)
-    fig, ax = plt.subplots(figsize=(4, 4))
+    fig, ax = plt.subplots(figsize=ANIMATION_FIGSIZE)
     xr = (z.real.min(), z.real.max())
     yr = (z.imag.min(), z.imag.max())
     c = ((xr[0] + xr[1]) / 2, (yr[0] + yr[1]) / 2)
