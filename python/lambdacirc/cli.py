@@ -11,6 +11,27 @@ phase-map  limiting formation over a grid of complex λ, shaded by the rate
 
 Positions are complex numbers x + iy. Plotting needs matplotlib (``pip install lambdacirc[plot]``);
 the numerical work is done by the Rust core through the ``lambdacirc`` bindings.
+
+Errors and exit status
+----------------------
+Every argument is checked by its argparse ``type=`` (integers and finite numbers in range,
+``--lam``/``--row`` by :func:`parse_complex`, output paths writable with a supported extension),
+and how the arguments combine is checked before any work; both are usage errors (exit 2, the
+message names the argument and its value). So is a run whose arrays would not fit: the bytes it
+holds (trajectory, figure points, GIF frames, operator) are computed from the arguments and
+compared with :func:`memory_budget` (physical memory, or ``ulimit -v`` when smaller). A run
+whose positions leave the double range (the core refuses the trajectory) is a usage error too,
+reported before anything is written, with the steps that fit. ``main``
+is the one place that reports errors raised during a run:
+
+====  ===========================================================================
+0     success
+1     ``figures``: a spectral prediction disagrees with the simulation
+2     usage error (argparse), decided before any work
+3     I/O error while writing the results (disk full, permission): one line on stderr
+4     out of memory during the run (``MemoryError``): one line on stderr
+130   interrupted (Ctrl-C, SIGINT): ``lambdacirc: interrupted`` and no traceback
+====  ===========================================================================
 """
 
 from __future__ import annotations
@@ -201,7 +222,13 @@ def parse_row(text):
     parts = [p for p in str(text).replace(";", ",").split(",")]
     if len(parts) < 1 or any(not p.strip() for p in parts):
         raise ValueError(f"{text!r}: expected comma-separated numbers")
-    return np.array([parse_complex(p) for p in parts], dtype=complex)
+    vals = []
+    for k, p in enumerate(parts):
+        try:
+            vals.append(parse_complex(p))
+        except ValueError as exc:
+            raise ValueError(f"{text!r}: entry {k}: {exc}") from None
+    return np.array(vals, dtype=complex)
 
 
 def read_positions(path):
@@ -730,25 +757,27 @@ EXIT_CODES_EPILOG = (
     "exit status:\n"
     f"  {EXIT_OK}    success\n"
     f"  {EXIT_DISAGREE}    figures: a spectral prediction disagrees with the simulation\n"
-    f"  {EXIT_USAGE}    usage error: a bad argument, or a run too large for this machine's "
-    "memory (decided before any work)\n"
+    f"  {EXIT_USAGE}    usage error: a bad argument, or a run whose arrays would exceed the "
+    "physical memory (or ulimit -v when smaller); decided before any work\n"
     f"  {EXIT_IO}    I/O error while writing the results (disk full, permission denied, ...)\n"
     f"  {EXIT_MEMORY}    out of memory during the run\n"
     f"  {EXIT_INTERRUPTED}  interrupted (Ctrl-C)")
 
 
 class _Formatter(argparse.HelpFormatter):
-    """argparse's formatter, but each line of a description/epilog is wrapped on its own (so
-    the exit-status table keeps its rows); continuation lines keep the line's indentation."""
+    """argparse's formatter, but each line of a description/epilog is wrapped on its own, and
+    an indented line ("  2    usage error: ...") wraps under its second column (so the
+    exit-status table keeps its rows)."""
 
     def _fill_text(self, text, width, indent):
         import textwrap
 
         out = []
         for line in text.splitlines():
-            pad = indent + " " * (len(line) - len(line.lstrip()))
-            out.append(textwrap.fill(" ".join(line.split()), width, initial_indent=pad,
-                                     subsequent_indent=pad + ("     " if pad != indent else "")))
+            col = re.match(r"\s+\S+\s+", line) if line[:1].isspace() else None
+            out.append(textwrap.fill(line.strip(), width,
+                                     initial_indent=indent + line[:len(line) - len(line.lstrip())],
+                                     subsequent_indent=indent + " " * (col.end() if col else 0)))
         return "\n".join(out)
 
 
@@ -1109,6 +1138,22 @@ def _operator_from_args(parser, args):
     return op, tm, p0, desc
 
 
+def _operator_args_text(args):
+    """The operator arguments as given, e.g. "--preset centroid --alpha 1e+308 --lam 1" (for
+    messages about the run they define)."""
+    if args.row is not None:
+        parts = ["--row " + ",".join(_fmt_c(z, 6) for z in args.row)]
+    else:
+        preset = args.preset or "darboux"
+        parts = [f"--preset {preset}"]
+        if preset == "centroid":
+            parts.append(f"--alpha {args.alpha:g}")
+        if preset == "pursuit":
+            parts.append(f"--rotation {args.rotation:g}")
+    parts.append(f"--lam {_fmt_c(args.lam, 6)}")
+    return " ".join(parts)
+
+
 def _simulate_plan(parser, args, tm, n):
     """Check how the simulate arguments combine and that the run fits in memory, before any
     work: return (steps, dt, ext)."""
@@ -1167,7 +1212,8 @@ def _cmd_simulate(parser, args):
         traj = np.asarray(lc.trajectory(op, p0, steps=steps, time=tm, dt=dt))
     except (ValueError, OverflowError) as exc:  # the positions leave the double range
         what = f"--steps {steps}" if args.t_end is None else f"--t-end {args.t_end:g}"
-        parser.error(f"{what}: {exc}; {_growth_hint(op, tm, p0)}")
+        parser.error(f"{what} with {_operator_args_text(args)}: {exc}; "
+                     f"{_growth_hint(op, tm, p0)}")
     try:
         a = lc.asymptotics(op, tm, p0)
     except ValueError:
@@ -1345,17 +1391,22 @@ def _say(msg):
         pass
 
 
-def _os_error_text(exc):
-    """``OSError`` as one line: "cannot write x.csv: No space left on device"."""
+def _os_error_text(exc, args):
+    """An ``OSError`` as one line, "x.csv: No space left on device"; without a file name in
+    the error (a failed flush), the output files of the command are named instead."""
     what = exc.strerror or str(exc) or type(exc).__name__
     if exc.filename is not None:
         return f"{exc.filename}: {what}"
-    return what
+    outputs = [f"{opt} {v}" for opt, v in (("--out", getattr(args, "out", None)),
+                                            ("--json", getattr(args, "json", None)))
+               if isinstance(v, str) and v]
+    return f"{what} (writing {', '.join(outputs)})" if outputs else what
 
 
 def main(argv=None):
     """Entry point of the ``lambdacirc`` console script; returns the exit code (see
     ``EXIT_CODES_EPILOG``): the one place where errors raised during a run are reported."""
+    args = None
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -1377,7 +1428,7 @@ def main(argv=None):
             pass
         return EXIT_OK
     except OSError as exc:
-        _say(f"I/O error: {_os_error_text(exc)}")
+        _say(f"I/O error: {_os_error_text(exc, args)}")
         return EXIT_IO
     except MemoryError as exc:
         _say(f"out of memory{': ' + str(exc) if str(exc) else ''}; try a smaller run")

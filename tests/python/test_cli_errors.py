@@ -1,0 +1,237 @@
+"""The CLI's error contract (issue 17 §7): a bad argument is a usage error (exit 2) that names
+the argument, decided before any work; never a traceback, never a hang. I/O errors exit 3 with
+one line, Ctrl-C exits 130 quietly, a disagreeing prediction keeps exit 1.
+
+Every case runs ``python -m lambdacirc`` in a subprocess with a timeout (a hang fails the test
+instead of stalling the suite) and an address-space limit (a run that would take the machine's
+memory fails fast with MemoryError instead).
+"""
+
+import os
+import re
+import select
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from lambdacirc import cli
+
+# The address-space limit of every child: python + numpy + matplotlib need well under 1 GiB;
+# 4 GiB leaves room for a legitimate run and stops a runaway allocation early.
+AS_LIMIT = 4 << 30
+# A usage error is decided before any work (about a second of imports); a hang of the old
+# code (--lam '9**9**9') is stopped here.
+TIMEOUT = 60
+
+
+def _limit_memory():
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (AS_LIMIT, AS_LIMIT))
+
+
+def _env():
+    return dict(os.environ, MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1")
+
+
+def run_cli(args, cwd, timeout=TIMEOUT):
+    """``python -m lambdacirc *args`` in ``cwd``; returns the CompletedProcess (a timeout
+    raises TimeoutExpired, which fails the test)."""
+    return subprocess.run([sys.executable, "-m", "lambdacirc", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=timeout, env=_env(),
+                          preexec_fn=_limit_memory)
+
+
+@pytest.fixture
+def workdir(tmp_path):
+    """A scratch directory with a regular file ``afile`` (paths under it cannot exist)."""
+    (tmp_path / "afile").write_text("not a directory\n")
+    return tmp_path
+
+
+def _as_float_text(v):
+    try:
+        return f"{float(v):g}"
+    except ValueError:
+        return v
+
+
+USAGE_CASES = [
+    # --lam: powers that hang or take gigabytes unless bounded before they are computed
+    (["simulate", "--lam", "9**9**9"], "--lam"),
+    (["simulate", "--lam", "10**10**10"], "--lam"),
+    (["simulate", "--lam", "2**2**40"], "--lam"),
+    (["spectrum", "--row", "1,2**2**40"], "--row"),
+    # output paths
+    (["simulate", "--out", "/nonexistent/dir/x.csv"], "--out"),
+    (["simulate", "--out", "afile/x.png"], "--out"),
+    # counts and sizes
+    (["simulate", "--out", "x.gif", "--fps", "0"], "--fps"),
+    (["simulate", "--out", "x.gif", "--fps", "-5"], "--fps"),
+    (["simulate", "--out", "x.png", "--dpi", "0"], "--dpi"),
+    (["simulate", "--out", "x.png", "--dpi", "-1"], "--dpi"),
+    (["simulate", "--out", "x.png", "--dpi", "6000"], "--dpi"),  # > 65535 pixels a side
+    (["simulate", "--time", "continuous", "--t-end", "1e300"], "--t-end"),
+    (["simulate", "--steps", "1000000000"], "--steps"),  # 112 GB of trajectory
+    (["simulate", "--steps", "1000000", "--out", "x.gif"], "--steps"),  # 381 GiB of GIF frames
+    (["spectrum", "--n", "100000000000"], "--n"),
+    # a trajectory that leaves the double range
+    (["simulate", "--preset", "centroid", "--alpha", "1e308"], "--alpha"),
+    # phase map: paths, format (failed only after the whole grid), ranges
+    (["phase-map", "--out", "/nonexistent/x.png"], "--out"),
+    (["phase-map", "--json", "/nonexistent/x.json"], "--json"),
+    (["phase-map", "--out", "x.txt"], "--out"),
+    (["phase-map", "--preset", "centroid", "--alpha", "nan"], "--alpha"),
+    (["phase-map", "--re-min", "1e308", "--re-max", "1e308"], "--re-min"),
+    (["phase-map", "--im-min", "0", "--im-max", "0"], "--im-min"),  # an empty range
+    (["phase-map", "--re-min", "1", "--re-max", "0"], "--re-min"),  # inverted
+    (["phase-map", "--re-min=-1e308", "--re-max=1e308"], "--re-min"),  # width overflows
+    # figures
+    (["figures", "--out", "afile/sub"], "--out"),
+    (["figures", "--alpha", "5", "--out", "figs"], "--alpha"),  # overflows at 1000 steps
+]
+
+
+@pytest.mark.parametrize("argv,arg", USAGE_CASES, ids=[" ".join(a) for a, _ in USAGE_CASES])
+def test_usage_error(argv, arg, workdir):
+    r = run_cli(argv, workdir)
+    assert "Traceback" not in r.stderr, r.stderr
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    last = r.stderr.strip().splitlines()[-1]
+    assert "error:" in last and arg in last, last
+    # the message shows the offending value (as given, or as the float it parses to)
+    values = [v for v in argv[1:] if not v.startswith("--")] or [argv[1].split("=")[1]]
+    assert any(v in last or _as_float_text(v) in last for v in values), last
+    # nothing was written: the error came before the work
+    assert sorted(p.name for p in workdir.iterdir()) == ["afile"]
+
+
+def test_usage_errors_are_decided_before_work(workdir):
+    """--out x.txt used to fail after the whole grid (121 x 121 points) was computed: the
+    usage error must come as fast as a bare ``--help`` (the imports), not after the grid."""
+    t0 = time.monotonic()
+    run_cli(["--help"], workdir)
+    base = time.monotonic() - t0
+    t0 = time.monotonic()
+    r = run_cli(["phase-map", "--out", "x.txt"], workdir)
+    took = time.monotonic() - t0
+    assert r.returncode == 2
+    # the grid alone takes several seconds; allow generous noise over the import time
+    assert took < 3 * base + 2.0, (took, base)
+
+
+@pytest.mark.parametrize("ext", ["csv", "npz", "png"])
+def test_disk_full_is_one_line_exit_3(ext, tmp_path):
+    """An I/O error while writing (here /dev/full: ENOSPC) is one line on stderr, exit 3."""
+    if not os.path.exists("/dev/full"):
+        pytest.skip("needs /dev/full")
+    out = tmp_path / f"run.{ext}"
+    os.symlink("/dev/full", out)
+    r = run_cli(["simulate", "--steps", 5, "--out", out.name], tmp_path)
+    assert "Traceback" not in r.stderr, r.stderr
+    assert r.returncode == cli.EXIT_IO == 3, (r.returncode, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "No space left on device" in lines[0] and out.name in lines[0], lines
+
+
+def test_ctrl_c_exits_130_quietly(tmp_path):
+    """SIGINT during a long run (a 2000 x 2000 phase map, minutes of work): exit 130, no
+    traceback, at most one short line besides the progress bar. stderr is a terminal so the
+    progress bar shows when the run has started."""
+    pty = pytest.importorskip("pty")
+    master, slave = pty.openpty()
+    p = subprocess.Popen([sys.executable, "-m", "lambdacirc", "phase-map", "--res", "2000",
+                          "--out", "", "--json", "grid.json"],
+                         cwd=tmp_path, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                         stderr=slave, env=_env(), preexec_fn=_limit_memory)
+    os.close(slave)
+    buf = b""
+
+    def read_some(timeout):
+        nonlocal buf
+        r, _, _ = select.select([master], [], [], timeout)
+        if not r:
+            return False
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # EIO: the child closed the terminal
+            return False
+        buf += chunk
+        return bool(chunk)
+
+    try:
+        deadline = time.monotonic() + TIMEOUT
+        while b"phase map" not in buf:
+            assert time.monotonic() < deadline, f"the run did not start: {buf!r}"
+            read_some(deadline - time.monotonic())
+        time.sleep(0.2)
+        p.send_signal(signal.SIGINT)
+        code = p.wait(timeout=TIMEOUT)
+        while read_some(1.0):
+            pass
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        os.close(master)
+    text = buf.decode(errors="replace")
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
+    assert code == cli.EXIT_INTERRUPTED == 130, (code, text)
+    others = [ln for ln in re.split(r"[\r\n]+", text) if ln.strip() and "phase map" not in ln]
+    assert len(others) <= 1 and all(len(ln) <= 80 for ln in others), others
+    assert not (tmp_path / "grid.json").exists()
+
+
+def test_help_lists_every_exit_code():
+    r = subprocess.run([sys.executable, "-m", "lambdacirc", "--help"], capture_output=True,
+                       text=True, timeout=TIMEOUT, env=_env())
+    assert r.returncode == 0
+    epilog = r.stdout[r.stdout.index("exit status:"):]
+    for code, word in [(0, "success"), (1, "disagrees"), (2, "usage error"), (3, "I/O error"),
+                       (4, "out of memory"), (130, "interrupted")]:
+        assert re.search(rf"^\s+{code}\s+.*{word}", epilog, re.M), (code, epilog)
+
+
+# ------------------------------------------------------------------------ in-process checks
+
+
+@pytest.mark.parametrize("text", ["1e999", "nan", "-1e999j", "1+1e400i"])
+def test_parse_complex_refuses_non_finite(text):
+    """A plain number beyond the double range is refused (complex("1e999") is inf, and the
+    plain-number path used to return it)."""
+    with pytest.raises(ValueError, match="not finite"):
+        cli.parse_complex(text)
+
+
+def test_parse_complex_bounds_its_text():
+    """At most MAX_NUMBER_CHARS characters: the parse tree and its evaluation stay small."""
+    with pytest.raises(ValueError, match="characters"):
+        cli.parse_complex("1+" * 600 + "1")
+    assert cli.parse_complex("1+" * 400 + "1") == 401
+
+
+def test_parse_complex_bounds_keep_valid_values():
+    assert cli.parse_complex("2**1023") == 2.0 ** 1023
+    assert cli.parse_complex("(-2)**1023") == -(2.0 ** 1023)
+    assert cli.parse_complex("1**10**300") == 1
+    assert cli.parse_complex("2**-5000") == 0
+    assert cli.parse_complex("-" * 400 + "1") == 1
+    assert cli.parse_complex("(1e308+1e308j)**0.5") == pytest.approx((1e308 + 1e308j) ** 0.5)
+
+
+def test_size_rule_is_memory_budget(tmp_path, monkeypatch, capsys):
+    """The size rule: a run is refused exactly when the bytes it holds exceed memory_budget().
+    simulate to .npz holds (steps + 1)·(16·N + 8) bytes (trajectory and times)."""
+    n = 7
+    per_frame = 16 * n + 8
+    monkeypatch.setattr(cli, "memory_budget", lambda: 1000 * per_frame)
+    out = tmp_path / "r.npz"
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["simulate", "--steps", "1000", "--out", str(out)])  # 1001 frames
+    assert exc.value.code == 2
+    assert "--steps 1000" in capsys.readouterr().err and not out.exists()
+    assert cli.main(["simulate", "--steps", "999", "--out", str(out)]) == 0  # 1000 frames
+    assert out.exists()
