@@ -246,6 +246,8 @@ def read_positions(path):
                 if i == 0:  # header
                     continue
                 raise ValueError(f"{path}: line {i + 1}: not numbers: {row}") from None
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise ValueError(f"{path}: line {i + 1}: not finite: {row}")
             xs.append(complex(x, y))
     if not xs:
         raise ValueError(f"{path}: no positions")

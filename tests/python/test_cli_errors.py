@@ -235,3 +235,14 @@ def test_size_rule_is_memory_budget(tmp_path, monkeypatch, capsys):
     assert "--steps 1000" in capsys.readouterr().err and not out.exists()
     assert cli.main(["simulate", "--steps", "999", "--out", str(out)]) == 0  # 1000 frames
     assert out.exists()
+
+
+def test_positions_must_be_finite(tmp_path):
+    """A non-finite initial position is a usage error naming --positions and its line (it used
+    to reach the core, whose error is reported after the run started)."""
+    (tmp_path / "p0.csv").write_text("x,y\n0,0\n1,inf\n1,1\n")
+    r = run_cli(["simulate", "--positions", "p0.csv", "--steps", 3], tmp_path)
+    assert "Traceback" not in r.stderr, r.stderr
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    last = r.stderr.strip().splitlines()[-1]
+    assert "--positions" in last and "line 3" in last, last
