@@ -783,14 +783,14 @@ class _Formatter(argparse.HelpFormatter):
         return "\n".join(out)
 
 
-def _int_type(low, name):
-    """An argparse ``type=``: an integer ≥ ``low``."""
+def _int_type(low, name, high=None):
+    """An argparse ``type=``: an integer in ``low..high`` (no upper bound when ``high`` is None)."""
     def conv(text):
         try:
             v = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if v < low:
+        if v < low or (high is not None and v > high):
             raise argparse.ArgumentTypeError(f"must be {name}, got {v}")
         return v
 
@@ -800,6 +800,8 @@ def _int_type(low, name):
 
 positive_int = _int_type(1, "a positive integer")
 nonneg_int = _int_type(0, "a non-negative integer")
+agents_int = _int_type(2, "an integer >= 2")  # a preset needs two agents
+res_int = _int_type(1, f"an integer in 1..{MAX_PHASE_MAP_RES}", MAX_PHASE_MAP_RES)
 # matplotlib cannot render text below a few dpi (FreeType: "invalid ppem value" at dpi ≤ 3)
 dpi_int = _int_type(10, "an integer >= 10")
 
@@ -1040,7 +1042,7 @@ def build_parser():
                                    "simulation; exit 1 if a case disagrees.", **common)
     f.add_argument("--out", type=writable_dir, default="figures",
                    help="output directory (default ./figures)")
-    f.add_argument("--n", type=positive_int, default=7, help="number of agents (default 7)")
+    f.add_argument("--n", type=agents_int, default=7, help="number of agents (default 7)")
     f.add_argument("--seed", type=nonneg_int, default=0, help="seed of the initial polygon (default 0)")
     f.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
     f.add_argument("--dpi", type=dpi_int, default=100)
@@ -1079,12 +1081,12 @@ def build_parser():
                         **common)
     pm.add_argument("--preset", choices=("darboux", "centroid"), default="darboux")
     pm.add_argument("--alpha", type=finite_float, default=0.1)
-    pm.add_argument("--n", type=positive_int, default=7)
+    pm.add_argument("--n", type=agents_int, default=7)
     pm.add_argument("--re-min", type=finite_float, default=-1.5)
     pm.add_argument("--re-max", type=finite_float, default=1.5)
     pm.add_argument("--im-min", type=finite_float, default=-1.5)
     pm.add_argument("--im-max", type=finite_float, default=1.5)
-    pm.add_argument("--res", type=positive_int, default=121,
+    pm.add_argument("--res", type=res_int, default=121,
                     help=f"grid points per axis, at most {MAX_PHASE_MAP_RES} (default 121)")
     pm.add_argument("--out", type=output_file(_image_extensions, True, allow_empty=True),
                     default="phase_map.png",
@@ -1317,10 +1319,6 @@ def _cmd_spectrum(parser, args):
 
 
 def _cmd_phase_map(parser, args):
-    if args.n < 2:
-        parser.error(f"--n must be at least 2, got {args.n}")
-    if args.res > MAX_PHASE_MAP_RES:
-        parser.error(f"--res must be in 1..{MAX_PHASE_MAP_RES}, got {args.res}")
     for ax in ("re", "im"):
         lo, hi = getattr(args, f"{ax}_min"), getattr(args, f"{ax}_max")
         if not lo < hi:
@@ -1356,8 +1354,6 @@ def _cmd_phase_map(parser, args):
 
 
 def _cmd_figures(parser, args):
-    if args.n < 2:
-        parser.error(f"--n must be at least 2, got {args.n}")
     from . import plot as lplot
 
     if not _have_matplotlib():

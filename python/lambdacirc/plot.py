@@ -34,9 +34,10 @@ ANIMATION_DPI = 80
 
 def animation_bytes(frames, dpi=ANIMATION_DPI):
     """The bytes :func:`animate` holds for ``frames`` frames: matplotlib's PillowWriter keeps
-    every frame as an image (at most 4 bytes per pixel) until the GIF is written."""
+    every frame as an image until the GIF is written; 6 bytes per pixel bound the measured
+    5.1 (a 3-byte RGB frame and what its 4-byte RGBA rendering leaves allocated)."""
     w, h = (int(round(s * dpi)) for s in ANIMATION_FIGSIZE)
-    return frames * w * h * 4
+    return frames * w * h * 6
 
 
 def _pyplot():

@@ -246,3 +246,15 @@ def test_positions_must_be_finite(tmp_path):
     assert r.returncode == 2, (r.returncode, r.stderr)
     last = r.stderr.strip().splitlines()[-1]
     assert "--positions" in last and "line 3" in last, last
+
+
+def test_memory_error_during_run_is_one_line_exit_4(monkeypatch, capsys):
+    """A MemoryError the size checks did not foresee (here raised by the core's trajectory)
+    is one line on stderr and exit 4, not a traceback with exit 1."""
+    def no_memory(*args, **kw):
+        raise MemoryError("trajectory needs 112.0 GiB")
+
+    monkeypatch.setattr(cli.lc, "trajectory", no_memory)
+    assert cli.main(["simulate", "--steps", "10"]) == 4
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "out of memory" in err[0] and "112.0 GiB" in err[0], err
