@@ -1142,6 +1142,30 @@ def _operator_from_args(parser, args):
     return op, tm, p0, desc
 
 
+def _interruptible(fn, *args, **kw):
+    """``fn(*args, **kw)`` in a worker thread while the main thread waits: the core releases
+    the GIL during long calls but does not poll for signals, so without this Ctrl-C would act
+    only when the call returns (measured: 127 s for a 2e7-step trajectory). The result is the
+    same call's; its exception is re-raised here."""
+    import threading
+
+    box = {}
+
+    def work():
+        try:
+            box["value"] = fn(*args, **kw)
+        except BaseException as exc:  # handed to the main thread, which reports it
+            box["error"] = exc
+
+    worker = threading.Thread(target=work, name="lambdacirc-work", daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(0.25)  # a signal interrupts the wait; KeyboardInterrupt leaves here
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
+
+
 def _operator_args_text(args):
     """The operator arguments as given, e.g. "--preset centroid --alpha 1e+308 --lam 1" (for
     messages about the run they define)."""
@@ -1213,13 +1237,13 @@ def _cmd_simulate(parser, args):
 
     t = np.arange(steps + 1) * dt
     try:
-        traj = np.asarray(lc.trajectory(op, p0, steps=steps, time=tm, dt=dt))
+        traj = np.asarray(_interruptible(lc.trajectory, op, p0, steps=steps, time=tm, dt=dt))
     except (ValueError, OverflowError) as exc:  # the positions leave the double range
         what = f"--steps {steps}" if args.t_end is None else f"--t-end {args.t_end:g}"
         parser.error(f"{what} with {_operator_args_text(args)}: {exc}; "
                      f"{_growth_hint(op, tm, p0)}")
     try:
-        a = lc.asymptotics(op, tm, p0)
+        a = _interruptible(lc.asymptotics, op, tm, p0)
     except ValueError:
         a = None  # λ = 0: no modal decomposition
 
@@ -1273,9 +1297,9 @@ def _cmd_spectrum(parser, args):
     op, tm, p0, desc = _operator_from_args(parser, args)
     if p0 is None and args.seed is not None:
         p0 = random_polygon(op.n, args.seed)
-    eig = np.asarray(op.eigenvalues())
+    eig = np.asarray(_interruptible(op.eigenvalues))
     try:
-        a = lc.asymptotics(op, tm, p0)
+        a = _interruptible(lc.asymptotics, op, tm, p0)
     except ValueError as exc:
         a, err = None, str(exc)
     if args.json:

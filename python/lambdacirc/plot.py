@@ -214,6 +214,8 @@ def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=N
     str
         ``path``.
     """
+    if not (fps > 0 and dpi > 0):  # PillowWriter divides by fps only after every frame
+        raise ValueError(f"fps and dpi must be positive, got fps = {fps}, dpi = {dpi}")
     plt = _pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
 

@@ -258,3 +258,42 @@ def test_memory_error_during_run_is_one_line_exit_4(monkeypatch, capsys):
     assert cli.main(["simulate", "--steps", "10"]) == 4
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "out of memory" in err[0] and "112.0 GiB" in err[0], err
+
+
+def _rss_bytes(pid):
+    with open(f"/proc/{pid}/status") as fh:
+        for line in fh:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="needs Linux /proc")
+def test_ctrl_c_inside_a_long_core_call(tmp_path):
+    """SIGINT while the core computes a 1e7-step trajectory (1.1 GiB, tens of seconds): the
+    core does not poll for signals, so the CLI must still exit 130 at once, not when the call
+    returns. The process is interrupted once its memory shows the trajectory being written
+    (400 MB: above the imports and the 80 MB time array, a third of the trajectory's)."""
+    p = subprocess.Popen([sys.executable, "-m", "lambdacirc", "simulate", "--steps", "10000000",
+                          "--out", "run.npz"], cwd=tmp_path, stdin=subprocess.DEVNULL,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         env=_env(), preexec_fn=_limit_memory)
+    try:
+        deadline = time.monotonic() + TIMEOUT
+        while p.poll() is None and _rss_bytes(p.pid) < 400e6:
+            assert time.monotonic() < deadline, "the trajectory did not start"
+            time.sleep(0.02)
+        assert p.poll() is None, "the run ended before it could be interrupted"
+        p.send_signal(signal.SIGINT)
+        t0 = time.monotonic()
+        _, err = p.communicate(timeout=TIMEOUT)
+        took = time.monotonic() - t0
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert "Traceback" not in err, err
+    assert p.returncode == 130, (p.returncode, err)
+    # the wait is interrupted at once; 5 s covers interpreter shutdown on a loaded machine
+    assert took < 5.0, took
+    assert not (tmp_path / "run.npz").exists()
