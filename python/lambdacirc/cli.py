@@ -1166,6 +1166,13 @@ def _interruptible(fn, *args, **kw):
     return box["value"]
 
 
+def _worker_alive():
+    """Whether an :func:`_interruptible` worker is still running (after Ctrl-C)."""
+    import threading
+
+    return any(t.name == "lambdacirc-work" and t.is_alive() for t in threading.enumerate())
+
+
 def _operator_args_text(args):
     """The operator arguments as given, e.g. "--preset centroid --alpha 1e+308 --lam 1" (for
     messages about the run they define)."""
@@ -1442,6 +1449,15 @@ def main(argv=None):
         except (OSError, ValueError):
             pass
         _say("interrupted")
+        if argv is None and _worker_alive():
+            # A worker still inside the core cannot be joined, and one that returns while the
+            # interpreter finalizes is ended mid-call: as a program, leave without finalizing.
+            for stream in (sys.stdout, sys.stderr):
+                try:
+                    stream.flush()
+                except (OSError, ValueError):
+                    pass
+            os._exit(EXIT_INTERRUPTED)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. `lambdacirc spectrum --json | head`
         try:

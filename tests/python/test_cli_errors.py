@@ -297,3 +297,18 @@ def test_ctrl_c_inside_a_long_core_call(tmp_path):
     # the wait is interrupted at once; 5 s covers interpreter shutdown on a loaded machine
     assert took < 5.0, took
     assert not (tmp_path / "run.npz").exists()
+
+
+@pytest.mark.parametrize("kw", [{"fps": 0}, {"fps": -5}, {"dpi": 0}])
+def test_animate_refuses_non_positive_fps_and_dpi(kw, tmp_path):
+    """plot.animate checks fps and dpi before it renders a frame (fps = 0 used to raise
+    ZeroDivisionError only after every frame was rendered)."""
+    pytest.importorskip("matplotlib")
+    import numpy as np
+
+    from lambdacirc import plot
+
+    traj = np.exp(2j * np.pi * np.arange(5) / 5)[None, :] * np.ones((3, 1))
+    with pytest.raises(ValueError, match="fps and dpi must be positive"):
+        plot.animate(traj, tmp_path / "a.gif", **kw)
+    assert not (tmp_path / "a.gif").exists()
