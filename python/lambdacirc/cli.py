@@ -962,7 +962,9 @@ def _check_size(parser, what, nbytes, hint):
     """``parser.error`` when ``nbytes`` (an int or inf) exceeds :func:`memory_budget`; the
     message says what needs the memory and ``hint`` what to do instead."""
     budget = memory_budget()
-    if budget is not None and nbytes > budget:
+    if budget is None:
+        budget = 2 ** 63  # unknown memory: still refuse what no machine can address
+    if nbytes > budget:
         size = "more than 8 EiB" if not nbytes < 2.0 ** 63 else _fmt_bytes(nbytes)
         parser.error(f"{what} needs {size}, more than this machine's memory "
                      f"({_fmt_bytes(budget)}); {hint}")
