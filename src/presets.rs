@@ -21,6 +21,7 @@
 //!   mod N; with λ = 1 the swarm converges to the centroid for |θ| < π/N, circles as a
 //!   regular polygon for |θ| = π/N and spirals out for |θ| > π/N.
 
+use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::operator::LambdaCirculant;
 use crate::spectrum::principal_root;
@@ -37,26 +38,39 @@ fn need_n(n: usize, name: &str) -> Result<()> {
     Ok(())
 }
 
-fn roots(n: usize, lam: C) -> Vec<C> {
+/// The first row of a preset: `n` zeros, reserved fallibly ([`Error::TooLarge`] for an `n`
+/// whose row cannot be allocated).
+fn zero_row(n: usize) -> Result<Vec<C>> {
+    try_filled("the first row", "", n, C::new(0.0, 0.0))
+}
+
+/// The closed-form spectrum `f(z_l)` over the roots z_l of z^N = λ, reserved fallibly.
+fn over_roots(n: usize, lam: C, f: impl Fn(C) -> C) -> Result<Vec<C>> {
+    check_finite("lambda", &[lam])?;
     let g = principal_root(lam, n);
-    (0..n)
-        .map(|l| g * C::from_polar(1.0, -2.0 * std::f64::consts::PI * l as f64 / n as f64))
-        .collect()
+    let mut out = try_with_capacity("the eigenvalues", "", n)?;
+    out.extend(
+        (0..n)
+            .map(|l| f(g * C::from_polar(1.0, -2.0 * std::f64::consts::PI * l as f64 / n as f64))),
+    );
+    Ok(out)
 }
 
 /// Generalised Darboux polygon evolution / discrete cyclic pursuit:
 /// P_k(t+1) = ½(P_k + P_{k+1}), with λ on the wrap-around (P_{N−1} uses λP_0).
 pub fn darboux(n: usize, lam: C) -> Result<LambdaCirculant> {
     need_n(n, "darboux")?;
-    let mut m = vec![C::new(0.0, 0.0); n];
+    check_finite("lambda", &[lam])?;
+    let mut m = zero_row(n)?;
     m[0] = C::new(0.5, 0.0);
     m[1] = C::new(0.5, 0.0);
     LambdaCirculant::new(m, lam)
 }
 
-/// μ_l = ½(1 + z_l), the closed form of [`darboux`]'s spectrum.
-pub fn darboux_eigenvalues(n: usize, lam: C) -> Vec<C> {
-    roots(n, lam).into_iter().map(|z| (z + 1.0) * 0.5).collect()
+/// μ_l = ½(1 + z_l), the closed form of [`darboux`]'s spectrum; the errors of [`darboux`].
+pub fn darboux_eigenvalues(n: usize, lam: C) -> Result<Vec<C>> {
+    need_n(n, "darboux")?;
+    over_roots(n, lam, |z| (z + 1.0) * 0.5)
 }
 
 /// Centroid gathering with the paper's normalisation β_F = (1−α)/(N−1), β_B = λβ_F:
@@ -69,8 +83,9 @@ pub fn centroid_gathering(n: usize, alpha: f64, lam: C) -> Result<LambdaCirculan
             index: 0,
         });
     }
+    check_finite("lambda", &[lam])?;
     let bf = (1.0 - alpha) / (n as f64 - 1.0);
-    let mut m = vec![C::new(bf, 0.0); n];
+    let mut m = try_filled("the first row", "", n, C::new(bf, 0.0))?;
     m[0] = C::new(alpha, 0.0);
     LambdaCirculant::new(m, lam)
 }
@@ -89,24 +104,25 @@ pub fn centroid_gathering_weights(
             "beta_f = 0 makes lambda = beta_b/beta_f undefined (the matrix is then lower triangular)".into(),
         ));
     }
-    let mut m = vec![beta_f; n];
+    let mut m = try_filled("the first row", "", n, beta_f)?;
     m[0] = alpha;
     LambdaCirculant::new(m, beta_b / beta_f)
 }
 
 /// The closed form of the centroid-gathering spectrum for m = (α, β_F, …, β_F) and λ:
-/// μ_l = α − β_F + β_F(λ − 1)/(z_l − 1), and α + (N−1)β_F where z_l = 1.
-pub fn centroid_gathering_eigenvalues(n: usize, alpha: C, beta_f: C, lam: C) -> Vec<C> {
-    roots(n, lam)
-        .into_iter()
-        .map(|z| {
-            if (z - 1.0).norm() < 1e-300 {
-                alpha + beta_f * (n as f64 - 1.0)
-            } else {
-                alpha - beta_f + beta_f * (lam - 1.0) / (z - 1.0)
-            }
-        })
-        .collect()
+/// μ_l = α − β_F + β_F(λ − 1)/(z_l − 1), and α + (N−1)β_F where z_l = 1; the errors of
+/// [`centroid_gathering_weights`] (n ≥ 2, finite α, β_F, λ).
+pub fn centroid_gathering_eigenvalues(n: usize, alpha: C, beta_f: C, lam: C) -> Result<Vec<C>> {
+    need_n(n, "centroid_gathering")?;
+    check_finite("alpha", &[alpha])?;
+    check_finite("beta_f", &[beta_f])?;
+    over_roots(n, lam, |z| {
+        if (z - 1.0).norm() < 1e-300 {
+            alpha + beta_f * (n as f64 - 1.0)
+        } else {
+            alpha - beta_f + beta_f * (lam - 1.0) / (z - 1.0)
+        }
+    })
 }
 
 /// Continuous-time rotated cyclic pursuit dP_k/dt = e^{iθ}(P_{k+1} − P_k), with λ on the
@@ -119,15 +135,24 @@ pub fn cyclic_pursuit(n: usize, lam: C, rotation: f64) -> Result<LambdaCirculant
             index: 0,
         });
     }
+    check_finite("lambda", &[lam])?;
     let r = C::from_polar(1.0, rotation);
-    let mut m = vec![C::new(0.0, 0.0); n];
+    let mut m = zero_row(n)?;
     m[0] = -r;
     m[1] = r;
     LambdaCirculant::new(m, lam)
 }
 
-/// μ_l = e^{iθ}(z_l − 1), the closed form of [`cyclic_pursuit`]'s spectrum.
-pub fn cyclic_pursuit_eigenvalues(n: usize, lam: C, rotation: f64) -> Vec<C> {
+/// μ_l = e^{iθ}(z_l − 1), the closed form of [`cyclic_pursuit`]'s spectrum; the errors of
+/// [`cyclic_pursuit`].
+pub fn cyclic_pursuit_eigenvalues(n: usize, lam: C, rotation: f64) -> Result<Vec<C>> {
+    need_n(n, "cyclic_pursuit")?;
+    if !rotation.is_finite() {
+        return Err(Error::NonFinite {
+            what: "rotation",
+            index: 0,
+        });
+    }
     let r = C::from_polar(1.0, rotation);
-    roots(n, lam).into_iter().map(|z| r * (z - 1.0)).collect()
+    over_roots(n, lam, |z| r * (z - 1.0))
 }

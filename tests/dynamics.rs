@@ -260,8 +260,14 @@ fn modal_evolution_keeps_the_ellipse_where_iteration_drifts() {
         Some(&[1, 2, 3, 4]),
     )
     .unwrap();
-    assert_eq!(dynamics::classify(&modal, 1e-6).0, Formation::Ellipse);
-    assert_ne!(dynamics::classify(&naive, 1e-6).0, Formation::Ellipse);
+    assert_eq!(
+        dynamics::classify(&modal, 1e-6).unwrap().0,
+        Formation::Ellipse
+    );
+    assert_ne!(
+        dynamics::classify(&naive, 1e-6).unwrap().0,
+        Formation::Ellipse
+    );
     // And the modal deviation is the tied pair 1, 4 only (|μ_1| = |μ_4| = cos(π/5)).
     let a = dynamics::asymptotics(&op, Time::Discrete, Some(&p0), None).unwrap();
     let arr = a.arrival.unwrap();
@@ -372,18 +378,18 @@ fn preset_closed_forms_match_eigenvalues_and_dense() {
             let d = presets::darboux(n, lam).unwrap();
             assert!(close(
                 d.eigenvalues(),
-                &presets::darboux_eigenvalues(n, lam)
+                &presets::darboux_eigenvalues(n, lam).unwrap()
             ));
             let g = presets::centroid_gathering(n, 0.1, lam).unwrap();
             let bf = C::new(0.9 / (n as f64 - 1.0), 0.0);
             assert!(close(
                 g.eigenvalues(),
-                &presets::centroid_gathering_eigenvalues(n, C::new(0.1, 0.0), bf, lam)
+                &presets::centroid_gathering_eigenvalues(n, C::new(0.1, 0.0), bf, lam).unwrap()
             ));
             let p = presets::cyclic_pursuit(n, lam, 0.3).unwrap();
             assert!(close(
                 p.eigenvalues(),
-                &presets::cyclic_pursuit_eigenvalues(n, lam, 0.3)
+                &presets::cyclic_pursuit_eigenvalues(n, lam, 0.3).unwrap()
             ));
             // And each closed form is a spectrum of the dense matrix: det(Φ − μI) ≈ 0, checked
             // by Φv = μv for the mode vector v_k = z_l^k.
@@ -416,7 +422,8 @@ fn erratum_centroid_gathering_general_lambda() {
             / (g * C::from_polar(1.0, std::f64::consts::PI * l as f64 / n as f64) - 1.0);
     assert!((paper - op.eigenvalues()[l]).norm() > 1e-2);
     let fixed =
-        presets::centroid_gathering_eigenvalues(n, C::new(alpha, 0.0), C::new(bf, 0.0), lam);
+        presets::centroid_gathering_eigenvalues(n, C::new(alpha, 0.0), C::new(bf, 0.0), lam)
+            .unwrap();
     assert!((fixed[l] - op.eigenvalues()[l]).norm() < 1e-15);
 }
 
@@ -598,7 +605,7 @@ fn classify_is_scale_free() {
     for s in [1e-200, 1.0, 1e200] {
         let qs: Vec<C> = q.iter().map(|z| z * s).collect();
         assert_eq!(
-            dynamics::classify(&qs, 1e-6).0,
+            dynamics::classify(&qs, 1e-6).unwrap().0,
             Formation::Collinear,
             "scale {s}"
         );
@@ -647,15 +654,18 @@ fn elliptic_spiral_for_tied_modes_off_the_unit_circle() {
     let q1: Vec<C> = (0..9)
         .map(|k| c0 + (ca * (0.9 * k as f64).cos() + cb * (0.9 * k as f64).sin()) * 0.8f64.powi(k))
         .collect();
-    assert_eq!(dynamics::classify(&q1, 1e-6).0, Formation::EllipticSpiral);
+    assert_eq!(
+        dynamics::classify(&q1, 1e-6).unwrap().0,
+        Formation::EllipticSpiral
+    );
     let q2: Vec<C> = (0..9)
         .map(|k| c0 + ca * (0.9 * k as f64).cos() + cb * (0.9 * k as f64).sin())
         .collect();
-    assert_eq!(dynamics::classify(&q2, 1e-6).0, Formation::Ellipse);
+    assert_eq!(dynamics::classify(&q2, 1e-6).unwrap().0, Formation::Ellipse);
     // Random points are irregular.
     let mut rng = Rng(77);
     assert_eq!(
-        dynamics::classify(&rng.vec(9), 1e-6).0,
+        dynamics::classify(&rng.vec(9), 1e-6).unwrap().0,
         Formation::Irregular
     );
 }

@@ -4,19 +4,34 @@
 //! * The **excited** modes: all l without `p0`; with `p0`, the l whose modal coordinate
 //!   |P̃_l| exceeds [`EXCITED_RTOL`]·max|P̃|.
 //! * The **dominant** modes: the excited l whose |μ_l| (discrete) or Re μ_l (continuous) ties
-//!   the maximum within `tie_rtol` (default [`TIE_RTOL`]); ties are exact in the mathematics
-//!   (e.g. |μ_0| = |μ_1| for Darboux with λ < 0) and are all reported.
+//!   the maximum within `tie_rtol`·max|μ| (default [`tie_tolerance`]`(N)`, the eigenvalues'
+//!   error bound); ties are exact in the mathematics (e.g. |μ_0| = |μ_1| for Darboux with
+//!   λ < 0) and are all reported.
 //! * `rate` = |μ| (per step) or Re μ (per unit time), `rotation` = arg μ or Im μ, of the first
-//!   dominant mode; `gap` = |μ_next|/|μ_dom| (discrete; the shape settles like gap^t) or
+//!   dominant mode that is not stationary (of the first dominant mode when all are);
+//!   `gap` = |μ_next|/|μ_dom| (discrete; the shape settles like gap^t) or
 //!   Re μ_dom − Re μ_next (continuous; like e^{−gap·t}).
 //! * The limiting configuration Q = Σ_{l dominant} P̃_l·(z_l^k)_k / √N (for no `p0`, generic
 //!   fixed amplitudes), **normalised**: centred differences scaled to unit RMS and rotated so
 //!   that agent 0's offset from the centroid lies on the positive real axis (a point
 //!   formation is normalised by its position instead).
 //! * The `formation` label is derived from Q by [`classify`], never from a table of λ values.
-//! * When the dominant modes are stationary (μ = 1 discrete, μ = 0 continuous) the swarm has
-//!   a fixed limit `limit` (with `p0`: the actual limit positions), and `arrival` describes
-//!   P(t) − limit (the remaining modes) the same way.
+//! * When dominant modes are stationary (μ = 1 discrete, μ = 0 continuous) their part of the
+//!   configuration is the fixed `limit` (with `p0`: the actual positions), and `arrival`
+//!   describes P(t) − limit (all other excited modes) the same way. When every dominant mode
+//!   is stationary the swarm converges to `limit`; when moving modes of the same rate share
+//!   the dominant set (continuous pursuit at the critical rotation π/N: μ_0 = 0 and
+//!   μ_1 = −2i·sin(π/N)) the swarm keeps moving about `limit`, and `arrival` gives that
+//!   motion's formation, rate and rotation.
+//!
+//! # The tie tolerance
+//! μ is the FFT of c_k = m_k γ^k, so its error is about c·ε·log₂N·max|μ| (module
+//! [`crate::spectrum`]). Measured against 34-digit eigenvalues (mpmath; the presets, random
+//! rows with λ = 1, 0.5 + 0.3i, 10^6, 10^−6; N from 7 to 10^5) the largest error of any μ_l
+//! was 0.7·ε·log₂N·max|μ| (random row, λ = 10^6, N = 64), so [`TIE_C`] = 4 covers it with
+//! a margin of 5. Two keys closer than that bound cannot be told apart and are a tie; keys
+//! further apart are not (a fixed tolerance would merge Darboux's |μ_1| = cos(π/N) with
+//! |μ_0| = 1 from N ≈ 7·10^4 on, where 1 − cos(π/N) < 10^−9).
 
 use super::evolve::ModalBasis;
 use super::Time;
@@ -26,8 +41,14 @@ use num_complex::Complex64;
 
 type C = Complex64;
 
-/// Default relative tolerance for tied dominant modes.
-pub const TIE_RTOL: f64 = 1e-9;
+/// The constant c of the default tie tolerance c·ε·max(1, log₂N) (see the module docs).
+pub const TIE_C: f64 = 4.0;
+
+/// The default relative tolerance for tied dominant modes, relative to max|μ|: the
+/// eigenvalues' error bound [`TIE_C`]·ε·max(1, log₂N).
+pub fn tie_tolerance(n: usize) -> f64 {
+    TIE_C * f64::EPSILON * (n as f64).log2().max(1.0)
+}
 /// Modal amplitudes below this fraction of the largest count as not excited.
 pub const EXCITED_RTOL: f64 = 1e-12;
 /// Default relative residual below which a formation test passes.
@@ -75,7 +96,7 @@ impl Formation {
 /// settling, or diverges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Convergence {
-    /// rate < 1 (discrete) / < 0 (continuous), or stationary dominant modes.
+    /// rate < 1 (discrete) / < 0 (continuous), or only stationary dominant modes.
     Converges,
     /// rate = 1 / = 0 with non-stationary dominant modes (e.g. a rotating polygon).
     Bounded,
@@ -128,29 +149,68 @@ pub struct FormationFit {
 /// 5. elliptic spiral: Q_{k+1} = sQ_k − qQ_{k−1} + d with real s, q, s² < 4q, fits (needs
 ///    N ≥ 5);
 /// 6. otherwise irregular.
-pub fn classify(q: &[C], rtol: f64) -> (Formation, FormationFit) {
-    // Work on q/max|q_k| so that tiny (1e-200) or huge configurations do not under- or
-    // overflow in the squared sums; the fit's `center` and `spread` are scaled back.
-    let big = q.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    if big == 0.0 || !big.is_finite() {
-        let fit = FormationFit {
-            center: C::new(0.0, 0.0),
-            spread: 0.0,
-            collinearity: 0.0,
-            ratio: None,
-            ratio_residual: f64::INFINITY,
-            affine_trace: None,
-            affine_residual: f64::INFINITY,
-            spiral_recurrence: None,
-            spiral_residual: f64::INFINITY,
-        };
-        return (Formation::Point, fit);
+///
+/// Scale invariant: Q is scaled by the power of two 2^−e that brings its largest coordinate
+/// into [½, 1) before any sum is formed (exact, also for subnormal Q), so Q and 2^k·Q get the
+/// same label and fit for every k, and no squared sum over- or underflows; `center` and
+/// `spread` are scaled back (`spread` is +∞ only when the true spread exceeds f64::MAX).
+///
+/// Errors: [`Error::InvalidArgument`] for an `rtol` that is negative or not finite,
+/// [`Error::NonFinite`] for a non-finite point, [`Error::Empty`] for no points.
+pub fn classify(q: &[C], rtol: f64) -> Result<(Formation, FormationFit)> {
+    if !(rtol.is_finite() && rtol >= 0.0) {
+        return Err(Error::InvalidArgument(format!(
+            "rtol must be finite and ≥ 0, got {rtol}"
+        )));
     }
-    let scaled: Vec<C> = q.iter().map(|z| z / big).collect();
+    if q.is_empty() {
+        return Err(Error::Empty);
+    }
+    check_finite("points", q)?;
+    let (scaled, e) = pow2_normalised(q);
     let (f, mut fit) = classify_unit(&scaled, rtol);
-    fit.center *= big;
-    fit.spread *= big;
-    (f, fit)
+    fit.center = C::new(ldexp(fit.center.re, e), ldexp(fit.center.im, e));
+    fit.spread = ldexp(fit.spread, e);
+    Ok((f, fit))
+}
+
+/// `x·2^k`, exact whenever the result is a normal or exactly representable number (done in
+/// steps that each stay in the exponent range, so 2^k itself need not be representable).
+fn ldexp(mut x: f64, mut k: i32) -> f64 {
+    while k != 0 {
+        let step = k.clamp(-1000, 1000);
+        x *= f64::from_bits(((1023 + step) as u64) << 52);
+        k -= step;
+    }
+    x
+}
+
+/// The binary exponent e with 2^(e−1) ≤ x < 2^e, for finite x > 0 (subnormals included).
+fn exponent_of(x: f64) -> i32 {
+    let biased = ((x.to_bits() >> 52) & 0x7ff) as i32;
+    if biased == 0 {
+        // Subnormal: scale into the normal range first (exact).
+        return exponent_of(x * 2f64.powi(64)) - 64;
+    }
+    biased - 1022
+}
+
+/// `q·2^−e` with e the exponent of max_k max(|Re q_k|, |Im q_k|) (so every coordinate lies in
+/// (−1, 1) and the largest in [½, 1)), and e; `q` itself and 0 when it is all 0.
+fn pow2_normalised(q: &[C]) -> (Vec<C>, i32) {
+    let big = q
+        .iter()
+        .map(|z| z.re.abs().max(z.im.abs()))
+        .fold(0.0, f64::max);
+    if big == 0.0 {
+        return (q.to_vec(), 0);
+    }
+    let e = exponent_of(big);
+    let scaled = q
+        .iter()
+        .map(|z| C::new(ldexp(z.re, -e), ldexp(z.im, -e)))
+        .collect();
+    (scaled, e)
 }
 
 fn classify_unit(q: &[C], rtol: f64) -> (Formation, FormationFit) {
@@ -301,7 +361,8 @@ pub struct Asymptotics {
     pub dominant_eigenvalues: Vec<C>,
     /// |μ| per step (discrete) or Re μ per unit time (continuous).
     pub rate: f64,
-    /// arg μ per step (discrete) or Im μ per unit time (continuous), of the first dominant mode.
+    /// arg μ per step (discrete) or Im μ per unit time (continuous), of the first dominant mode
+    /// that is not stationary (of the first dominant mode when all are).
     pub rotation: f64,
     /// The next excited modes after the dominant ones.
     pub next_modes: Vec<usize>,
@@ -316,10 +377,12 @@ pub struct Asymptotics {
     pub fit: FormationFit,
     /// The normalised limiting configuration.
     pub configuration: Vec<C>,
-    /// The fixed limit (positions; for no `p0`, those of the generic amplitudes) when the
-    /// dominant modes are stationary.
+    /// The fixed part (positions; for no `p0`, those of the generic amplitudes) when some
+    /// dominant modes are stationary: the limit when all are, the centre of the motion when
+    /// moving modes of the same rate share the dominant set.
     pub limit: Option<Vec<C>>,
-    /// The asymptotics of P(t) − limit, when there is a fixed limit and other excited modes.
+    /// The asymptotics of P(t) − limit (every excited mode but the stationary ones), when there
+    /// is a fixed part and other excited modes.
     pub arrival: Option<Box<Asymptotics>>,
 }
 
@@ -347,7 +410,7 @@ pub fn asymptotics(
         )
     })?;
     let n = op.n();
-    let tie = tie_rtol.unwrap_or(TIE_RTOL);
+    let tie = tie_rtol.unwrap_or_else(|| tie_tolerance(n));
     if !(tie.is_finite() && tie >= 0.0) {
         return Err(Error::InvalidArgument(format!(
             "tie_rtol must be finite and ≥ 0, got {tie}"
@@ -388,7 +451,6 @@ fn describe(
     excited: Vec<usize>,
     tie: f64,
 ) -> Result<Asymptotics> {
-    let n = basis.n();
     let mu = basis.eigenvalues();
     let key = |l: usize| match time {
         Time::Discrete => mu[l].norm(),
@@ -427,15 +489,20 @@ fn describe(
             Time::Continuous => best - next_best,
         })
     };
-    let first = mu[dominant[0]];
-    let (rate, rotation) = match time {
-        Time::Discrete => (first.norm(), first.arg()),
-        Time::Continuous => (first.re, first.im),
-    };
-    let stationary = dominant.iter().all(|&l| match time {
+    // Stationary modes (μ = 1 / μ = 0 within the tolerance) stay put; the others move.
+    let is_stationary = |l: usize| match time {
         Time::Discrete => (mu[l] - 1.0).norm() <= tie * scale.max(1.0),
         Time::Continuous => mu[l].norm() <= tie * scale,
-    });
+    };
+    let (fixed, moving): (Vec<usize>, Vec<usize>) =
+        dominant.iter().partition(|&&l| is_stationary(l));
+    let stationary = moving.is_empty();
+    // Rate and rotation of the motion: of the first moving dominant mode, if any.
+    let lead = mu[*moving.first().unwrap_or(&dominant[0])];
+    let (rate, rotation) = match time {
+        Time::Discrete => (lead.norm(), lead.arg()),
+        Time::Continuous => (lead.re, lead.im),
+    };
     let neutral = match time {
         Time::Discrete => (rate - 1.0).abs() <= tie * scale.max(1.0),
         Time::Continuous => rate.abs() <= tie * scale,
@@ -449,25 +516,23 @@ fn describe(
     } else {
         Convergence::Diverges
     };
-    // The dominant part of the configuration.
-    let mut masked = vec![C::new(0.0, 0.0); n];
-    for &l in &dominant {
-        masked[l] = amps[l];
-    }
-    let mut q = vec![C::new(0.0, 0.0); n];
-    let mut s = vec![C::new(0.0, 0.0); basis.scratch_len()];
-    basis.from_modes(&masked, &mut q, &mut s);
-    let (formation, fit) = classify(&q, SHAPE_RTOL);
-    let configuration = normalise(&q, formation);
-    let (limit, arrival) = if stationary {
-        let arrival = if rest.is_empty() {
+    let (formation, fit, configuration) = shape_of(basis, amps, &dominant)?;
+    let (limit, arrival) = if fixed.is_empty() {
+        (None, None)
+    } else {
+        let limit = synthesise(basis, amps, &fixed)?;
+        // P(t) − limit: every excited mode that is not a fixed one.
+        let others: Vec<usize> = excited
+            .iter()
+            .copied()
+            .filter(|l| !fixed.contains(l))
+            .collect();
+        let arrival = if others.is_empty() {
             None
         } else {
-            Some(Box::new(describe(basis, time, amps, rest, tie)?))
+            Some(Box::new(describe(basis, time, amps, others, tie)?))
         };
-        (Some(q.clone()), arrival)
-    } else {
-        (None, None)
+        (Some(limit), arrival)
     };
     Ok(Asymptotics {
         time,
@@ -486,8 +551,37 @@ fn describe(
     })
 }
 
-/// Scale and rotation removed (see the module docs).
+/// The configuration Σ_{l ∈ keep} P̃_l·(z_l^k)_k / √N of the amplitudes `amps`.
+fn synthesise(basis: &ModalBasis, amps: &[C], keep: &[usize]) -> Result<Vec<C>> {
+    let n = basis.n();
+    let mut masked = vec![C::new(0.0, 0.0); n];
+    for &l in keep {
+        masked[l] = amps[l];
+    }
+    let mut q = vec![C::new(0.0, 0.0); n];
+    let mut s = vec![C::new(0.0, 0.0); basis.scratch_len()];
+    basis.from_modes(&masked, &mut q, &mut s);
+    Ok(q)
+}
+
+/// The formation, its fit and the normalised configuration of the modes `keep`.
+fn shape_of(
+    basis: &ModalBasis,
+    amps: &[C],
+    keep: &[usize],
+) -> Result<(Formation, FormationFit, Vec<C>)> {
+    let q = synthesise(basis, amps, keep)?;
+    let (formation, fit) = classify(&q, SHAPE_RTOL)?;
+    let configuration = normalise(&q, formation);
+    Ok((formation, fit, configuration))
+}
+
+/// Scale and rotation removed (see the module docs); a configuration that is not a point has
+/// nonzero spread, so the RMS divides safely.
 fn normalise(q: &[C], f: Formation) -> Vec<C> {
+    // Scaled by a power of two first, so that |c|² and the squared sums stay finite.
+    let (q, _) = pow2_normalised(q);
+    let q = &q[..];
     let nf = q.len() as f64;
     let c = q.iter().sum::<C>() / nf;
     if f == Formation::Point {

@@ -84,9 +84,23 @@ impl<'a> BeaconTrajectory<'a> {
     }
 }
 
+impl BeaconTrajectory<'_> {
+    /// The number of configurations produced in all, T + 1.
+    pub fn len(&self) -> usize {
+        self.path.len() + 1
+    }
+
+    /// Never: a trajectory holds at least P(0).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
 impl Iterator for BeaconTrajectory<'_> {
     type Item = Result<Vec<C>>;
 
+    /// The next configuration; an [`Error::InvalidArgument`] naming the step at which the
+    /// trajectory leaves double precision (after which the iterator is exhausted).
     fn next(&mut self) -> Option<Self::Item> {
         if self.k > self.path.len() {
             return None;
@@ -96,6 +110,18 @@ impl Iterator for BeaconTrajectory<'_> {
             match self.op.apply(&self.cur) {
                 Ok(mut next) => {
                     next.iter_mut().zip(&self.g).for_each(|(p, g)| *p += g * b);
+                    if let Some(i) = next
+                        .iter()
+                        .position(|z| !(z.re.is_finite() && z.im.is_finite()))
+                    {
+                        let k = self.k;
+                        self.k = self.path.len() + 1;
+                        return Some(Err(Error::InvalidArgument(format!(
+                            "the beacon trajectory overflows double precision at step {k}: P({k}) \
+                             has a non-finite entry at index {i} (P({}) was finite)",
+                            k - 1
+                        ))));
+                    }
                     self.cur = next;
                 }
                 Err(e) => return Some(Err(e)),

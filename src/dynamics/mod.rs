@@ -36,8 +36,8 @@ mod precise;
 mod trajectory;
 
 pub use asymptotics::{
-    asymptotics, classify, is_similarity_invariant, Asymptotics, Convergence, Formation,
-    FormationFit,
+    asymptotics, classify, is_similarity_invariant, tie_tolerance, Asymptotics, Convergence,
+    Formation, FormationFit, TIE_C,
 };
 pub use beacon::{evolve_about_beacon, BeaconTrajectory};
 pub use evolve::{
@@ -51,6 +51,7 @@ pub use planar::PlanarSystem;
 pub fn power_pub(mu: num_complex::Complex64, t: f64) -> num_complex::Complex64 {
     evolve::power(mu, t)
 }
+pub(crate) use trajectory::configuration_at;
 pub use trajectory::{trajectory_at, Trajectory};
 
 /// Discrete (P(t+1) = ΦP(t)) or continuous (dP/dt = ΦP(t)) time.

@@ -10,13 +10,17 @@
 //! parts: if one coordinate's rate dominates, the other collapses relative to it and the
 //! swarm flattens onto a line parallel to an axis.
 
-use super::asymptotics::{classify, Formation, FormationFit, SHAPE_RTOL};
+use super::asymptotics::{classify, tie_tolerance, Formation, FormationFit, SHAPE_RTOL};
 use super::{evolve_continuous, evolve_discrete, Time};
+use crate::alloc::{checked_len, try_with_capacity};
 use crate::error::{Error, Result};
 use crate::operator::LambdaCirculant;
 use num_complex::Complex64;
 
 type C = Complex64;
+
+/// What to do instead of asking for a trajectory too large to hold.
+const HINT: &str = "evolve the system to the times you need one at a time (PlanarSystem::evolve)";
 
 /// A pair of real λ-circulants acting on the x and y coordinates.
 pub struct PlanarSystem {
@@ -100,9 +104,11 @@ impl PlanarSystem {
             .collect())
     }
 
-    /// P at each time in `times` (row-major len(times)×N).
+    /// P at each time in `times` (row-major len(times)×N); [`Error::TooLarge`] when that does
+    /// not fit in memory (checked before anything is computed).
     pub fn trajectory(&self, p0: &[C], times: &[f64], time: Time) -> Result<Vec<C>> {
-        let mut out = Vec::with_capacity(times.len() * self.n());
+        let len = checked_len::<C>("the planar trajectory", HINT, times.len(), self.n())?;
+        let mut out = try_with_capacity::<C>("the planar trajectory", HINT, len)?;
         for &t in times {
             out.extend(self.evolve(p0, t, time)?);
         }
@@ -125,7 +131,14 @@ impl PlanarSystem {
         let xq = super::evolve_modes(&self.x, &x0, |_| C::new(1.0, 0.0), Some(&ax.dominant_modes))?;
         let yq = super::evolve_modes(&self.y, &y0, |_| C::new(1.0, 0.0), Some(&ay.dominant_modes))?;
         let (rx, ry) = (ax.rate, ay.rate);
-        let tie = 1e-9 * rx.abs().max(ry.abs()).max(1e-300);
+        // The rates tie within the eigenvalues' error bound (as the modes of one operator).
+        let big = |op: &LambdaCirculant| {
+            op.eigenvalues()
+                .iter()
+                .map(|z| z.norm())
+                .fold(0.0, f64::max)
+        };
+        let tie = tie_tolerance(self.n()) * big(&self.x).max(big(&self.y)).max(f64::MIN_POSITIVE);
         let q: Vec<C> = if (rx - ry).abs() <= tie {
             xq.iter()
                 .zip(&yq)
@@ -136,7 +149,7 @@ impl PlanarSystem {
         } else {
             yq.iter().map(|y| C::new(0.0, y.re)).collect()
         };
-        let (f, fit) = classify(&q, SHAPE_RTOL);
+        let (f, fit) = classify(&q, SHAPE_RTOL)?;
         Ok((f, fit, rx, ry, q))
     }
 }

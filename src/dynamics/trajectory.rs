@@ -2,6 +2,7 @@
 
 use super::evolve::{expm, multipliers, route, ModalBasis, Mult, Route};
 use super::{evolve_continuous, evolve_discrete, Time};
+use crate::alloc::{checked_len, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::operator::LambdaCirculant;
 use num_complex::Complex64;
@@ -35,7 +36,9 @@ enum State {
 /// on the algebra route a step is one accurate product with Φ (discrete) or exp(dt·Φ).
 pub struct Trajectory {
     state: State,
-    k: usize,
+    /// The index of the next configuration; `None` once the trajectory is exhausted (after
+    /// P(steps) or an error), so that no count can overflow even for steps = usize::MAX.
+    k: Option<usize>,
     steps: usize,
 }
 
@@ -99,15 +102,19 @@ impl Trajectory {
                 }
             }
         };
-        Ok(Self { state, k: 0, steps })
+        Ok(Self {
+            state,
+            k: Some(0),
+            steps,
+        })
     }
 
     /// Writes the next configuration into `out` (length N) and returns `true`, or returns
     /// `false` when the trajectory is exhausted. Allocation-free.
     pub fn next_into(&mut self, out: &mut [C]) -> Result<bool> {
-        if self.k > self.steps {
+        let Some(k) = self.k else {
             return Ok(false);
-        }
+        };
         let n = match &self.state {
             State::Modal { cur, .. } | State::Product { cur, .. } => cur.len(),
         };
@@ -117,7 +124,6 @@ impl Trajectory {
                 actual: out.len(),
             });
         }
-        let k = self.k;
         match &mut self.state {
             State::Modal {
                 op,
@@ -155,8 +161,9 @@ impl Trajectory {
                 }
             }
         }
-        self.k += 1;
+        self.k = (k < self.steps).then_some(k + 1);
         if out.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+            self.k = None;
             return Err(Error::Overflow {
                 what: "the trajectory",
             });
@@ -177,36 +184,53 @@ impl Iterator for Trajectory {
             Ok(true) => Some(Ok(out)),
             Ok(false) => None,
             Err(e) => {
-                self.k = self.steps + 1;
+                self.k = None;
                 Some(Err(e))
             }
         }
     }
 }
 
+/// What to do instead of asking for a trajectory too large to hold.
+const HINT: &str = "iterate over the steps with lambdacirc::dynamics::Trajectory, or evolve to \
+                    the times you need one at a time (evolve_discrete, evolve_continuous)";
+
 /// The configurations at the given times (integers in discrete time), each computed
-/// independently in O(N log N); returns a row-major (len(times))×N buffer.
+/// independently in O(N log N); returns a row-major (len(times))×N buffer, or
+/// [`Error::TooLarge`] (checked before anything is computed) when it does not fit in memory.
 pub fn trajectory_at(op: &LambdaCirculant, p0: &[C], times: &[f64], time: Time) -> Result<Vec<C>> {
-    let mut out = Vec::with_capacity(times.len() * op.n());
+    let len = checked_len::<C>("the trajectory", HINT, times.len(), op.n())?;
+    let mut out = try_with_capacity::<C>("the trajectory", HINT, len)?;
     for (i, &t) in times.iter().enumerate() {
-        if !t.is_finite() {
-            return Err(Error::NonFinite {
-                what: "times",
-                index: i,
-            });
-        }
-        let p = match time {
-            Time::Discrete => {
-                if t.fract() != 0.0 || t.abs() > 9.0e15 {
-                    return Err(Error::InvalidArgument(format!(
-                        "discrete time needs integer times, got times[{i}] = {t}"
-                    )));
-                }
-                evolve_discrete(op, p0, t as i64)?
-            }
-            Time::Continuous => evolve_continuous(op, p0, t)?,
-        };
-        out.extend(p);
+        out.extend(configuration_at(op, p0, i, t, time)?);
     }
     Ok(out)
+}
+
+/// P(t) for `times[i]` = `t` (named by its index in error messages): Φ^t·p0 for an integer t
+/// (discrete) or exp(tΦ)·p0 (continuous).
+pub(crate) fn configuration_at(
+    op: &LambdaCirculant,
+    p0: &[C],
+    i: usize,
+    t: f64,
+    time: Time,
+) -> Result<Vec<C>> {
+    if !t.is_finite() {
+        return Err(Error::NonFinite {
+            what: "times",
+            index: i,
+        });
+    }
+    match time {
+        Time::Discrete => {
+            if t.fract() != 0.0 || t.abs() > 9.0e15 {
+                return Err(Error::InvalidArgument(format!(
+                    "discrete time needs integer times, got times[{i}] = {t}"
+                )));
+            }
+            evolve_discrete(op, p0, t as i64)
+        }
+        Time::Continuous => evolve_continuous(op, p0, t),
+    }
 }

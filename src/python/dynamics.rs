@@ -1,13 +1,15 @@
 //! Bindings for `crate::dynamics` and `crate::presets`.
 
 use super::operator::{complex_array, to_pyerr, PyLambdaCirculant};
-use crate::dynamics::{self as dy, Asymptotics, Time};
+use crate::alloc::{checked_len, try_filled, try_with_capacity};
+use crate::dynamics::{self as dy, Asymptotics, Convergence, Formation, FormationFit, Time};
+use crate::error::Error;
 use crate::presets;
 use num_complex::Complex64;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyFloat};
+use pyo3::types::{PyDict, PyFloat, PyInt, PyTuple};
 
 type C = Complex64;
 
@@ -154,6 +156,41 @@ fn evolve_modes<'py>(
     })
 }
 
+/// What to call instead of asking for a trajectory too large to hold.
+const TRAJECTORY_HINT: &str = "compute the configurations you need one at a time with \
+                               lc.evolve(op, p0, t) (any t in O(N log N)), or fewer steps at once";
+
+/// `steps` as a count; a Python int beyond 64 bits is a request no memory can hold.
+fn steps_arg(s: &Bound<'_, PyAny>) -> PyResult<usize> {
+    match s.extract::<i64>() {
+        Ok(k) if k < 0 => Err(PyValueError::new_err(format!("steps must be ≥ 0, got {k}"))),
+        Ok(k) => usize::try_from(k)
+            .map_err(|_| PyValueError::new_err(format!("steps = {k} does not fit in a usize"))),
+        Err(_) if s.is_instance_of::<PyInt>() => {
+            if s.lt(0)? {
+                return Err(PyValueError::new_err(format!("steps must be ≥ 0, got {s}")));
+            }
+            Err(pyo3::exceptions::PyMemoryError::new_err(format!(
+                "steps = {s} needs a trajectory larger than can be allocated; \
+                 {TRAJECTORY_HINT}"
+            )))
+        }
+        Err(_) => Err(PyTypeError::new_err("steps must be a non-negative integer")),
+    }
+}
+
+/// The error for steps + 1 overflowing a usize.
+fn steps_too_large(py: Python<'_>, s: usize, per_step: usize) -> PyErr {
+    to_pyerr(
+        py,
+        Error::TooLarge {
+            what: "the trajectory",
+            bytes: (s as u128 + 1) * per_step as u128 * std::mem::size_of::<C>() as u128,
+            hint: TRAJECTORY_HINT,
+        },
+    )
+}
+
 /// Trajectory as an array of shape (T+1, N) (or (T+1, B, N) for p0 of shape (B, N)).
 #[pyfunction]
 #[pyo3(signature = (op, p0, steps = None, times = None, time = "discrete", dt = 1.0))]
@@ -190,49 +227,48 @@ fn trajectory<'py>(
             if s.is_instance_of::<PyFloat>() || s.is_instance_of::<pyo3::types::PyBool>() {
                 return Err(PyTypeError::new_err("steps must be a non-negative integer"));
             }
-            let s: i64 = s
-                .extract()
-                .map_err(|_| PyTypeError::new_err("steps must be a non-negative integer"))?;
-            if s < 0 {
-                return Err(PyValueError::new_err(format!("steps must be ≥ 0, got {s}")));
-            }
-            let s = s as usize;
+            let s = steps_arg(s)?;
             if tm == Time::Continuous && !(dt.is_finite() && dt > 0.0) {
                 return Err(PyValueError::new_err(format!(
                     "dt must be finite and > 0, got {dt}"
                 )));
             }
+            // (steps + 1)·B·N values, sized with checked arithmetic and reserved before any
+            // step is computed.
+            let rows = s
+                .checked_add(1)
+                .ok_or_else(|| steps_too_large(py, s, b * n))?;
+            let len = checked_len::<C>("the trajectory", TRAJECTORY_HINT, rows, b * n)
+                .map_err(|e| to_pyerr(py, e))?;
             // Each step is written straight into its (k, i) slot of the (T+1, B, N) result.
             let out = py.detach(|| -> crate::Result<Vec<C>> {
-                let mut out = vec![C::new(0.0, 0.0); (s + 1) * b * n];
+                let mut out = try_filled("the trajectory", TRAJECTORY_HINT, len, C::new(0.0, 0.0))?;
                 for (i, pi) in p.chunks_exact(n).enumerate() {
                     let mut tr = match tm {
                         Time::Discrete => dy::Trajectory::discrete(&o, pi, s)?,
                         Time::Continuous => dy::Trajectory::continuous(&o, pi, s, dt)?,
                     };
-                    for k in 0..=s {
+                    for k in 0..rows {
                         let at = (k * b + i) * n;
                         tr.next_into(&mut out[at..at + n])?;
                     }
                 }
                 Ok(out)
             });
-            (s + 1, out.map_err(|e| to_pyerr(py, e))?)
+            (rows, out.map_err(|e| to_pyerr(py, e))?)
         }
         (None, Some(ts)) => {
             let ts: Vec<f64> = ts
                 .extract()
                 .or_else(|_| ts.call_method0("tolist").and_then(|l| l.extract()))
                 .map_err(|_| PyTypeError::new_err("times must be a sequence of real numbers"))?;
+            let len = checked_len::<C>("the trajectory", TRAJECTORY_HINT, ts.len(), b * n)
+                .map_err(|e| to_pyerr(py, e))?;
             let out = py.detach(|| -> crate::Result<Vec<C>> {
-                let per: Vec<Vec<C>> = p
-                    .chunks_exact(n)
-                    .map(|pi| dy::trajectory_at(&o, pi, &ts, tm))
-                    .collect::<crate::Result<_>>()?;
-                let mut out = Vec::with_capacity(ts.len() * b * n);
-                for k in 0..ts.len() {
-                    for q in &per {
-                        out.extend_from_slice(&q[k * n..(k + 1) * n]);
+                let mut out = try_with_capacity("the trajectory", TRAJECTORY_HINT, len)?;
+                for (k, &t) in ts.iter().enumerate() {
+                    for pi in p.chunks_exact(n) {
+                        out.extend(dy::configuration_at(&o, pi, k, t, tm)?);
                     }
                 }
                 Ok(out)
@@ -345,20 +381,182 @@ impl PyAsymptotics {
             inner: (**a).clone(),
         })
     }
-    fn __repr__(&self) -> String {
-        let a = &self.inner;
-        format!(
-            "Asymptotics(time={:?}, dominant_modes={:?}, rate={}, rotation={}, gap={:?}, convergence={:?}, formation={:?}, arrival={})",
-            self.time(),
-            a.dominant_modes,
-            a.rate,
-            a.rotation,
-            a.gap,
-            a.convergence.as_str(),
-            a.formation.as_str(),
-            if a.arrival.is_some() { "Asymptotics(...)" } else { "None" }
+    /// A Python-style repr: the fields' own reprs, the arrival's in full.
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        asymptotics_repr(py, &self.inner)
+    }
+
+    /// Equal when every field is (the normalised configuration and the fit included).
+    fn __eq__(&self, other: PyRef<'_, PyAsymptotics>) -> bool {
+        self.inner == other.inner
+    }
+
+    /// Pickling: rebuilt from its fields by `_asymptotics_from_state`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let rebuild = py
+            .import("lambdacirc._core")?
+            .getattr("_asymptotics_from_state")?;
+        PyTuple::new(
+            py,
+            [
+                rebuild,
+                PyTuple::new(py, [state_of(py, &self.inner)?])?.into_any(),
+            ],
         )
     }
+}
+
+/// `repr` of a value as Python prints it.
+fn py_repr<'py>(py: Python<'py>, v: impl IntoPyObject<'py>) -> PyResult<String> {
+    use pyo3::IntoPyObjectExt;
+    Ok(v.into_bound_py_any(py)?.repr()?.to_string())
+}
+
+fn asymptotics_repr(py: Python<'_>, a: &Asymptotics) -> PyResult<String> {
+    let time = match a.time {
+        Time::Discrete => "discrete",
+        Time::Continuous => "continuous",
+    };
+    let arrival = match &a.arrival {
+        Some(b) => asymptotics_repr(py, b)?,
+        None => "None".into(),
+    };
+    Ok(format!(
+        "Asymptotics(time={}, dominant_modes={}, rate={}, rotation={}, gap={}, convergence={}, \
+         formation={}, arrival={arrival})",
+        py_repr(py, time)?,
+        py_repr(py, a.dominant_modes.clone())?,
+        py_repr(py, a.rate)?,
+        py_repr(py, a.rotation)?,
+        py_repr(py, a.gap)?,
+        py_repr(py, a.convergence.as_str())?,
+        py_repr(py, a.formation.as_str())?,
+    ))
+}
+
+/// The pickled form of a `FormationFit`.
+type FitState = (
+    C,
+    f64,
+    f64,
+    Option<C>,
+    f64,
+    Option<f64>,
+    f64,
+    Option<(f64, f64)>,
+    f64,
+);
+
+/// An `Asymptotics` as nested tuples of plain Python values (exact: floats are pickled as
+/// their 64 bits).
+fn state_of<'py>(py: Python<'py>, a: &Asymptotics) -> PyResult<Bound<'py, PyAny>> {
+    let f = &a.fit;
+    let fit: FitState = (
+        f.center,
+        f.spread,
+        f.collinearity,
+        f.ratio,
+        f.ratio_residual,
+        f.affine_trace,
+        f.affine_residual,
+        f.spiral_recurrence,
+        f.spiral_residual,
+    );
+    let arrival = match &a.arrival {
+        Some(b) => state_of(py, b)?,
+        None => py.None().into_bound(py),
+    };
+    let head = (
+        a.time == Time::Continuous,
+        a.dominant_modes.clone(),
+        a.dominant_eigenvalues.clone(),
+        a.rate,
+        a.rotation,
+        a.next_modes.clone(),
+        a.gap,
+        a.convergence.as_str(),
+        a.formation.as_str(),
+    );
+    let tail = (fit, a.configuration.clone(), a.limit.clone(), arrival);
+    Ok((head, tail).into_pyobject(py)?.into_any())
+}
+
+fn from_state(state: &Bound<'_, PyAny>) -> PyResult<Asymptotics> {
+    type Head = (
+        bool,
+        Vec<usize>,
+        Vec<C>,
+        f64,
+        f64,
+        Vec<usize>,
+        Option<f64>,
+        String,
+        String,
+    );
+    let bad = || PyValueError::new_err("not a pickled lambdacirc.Asymptotics state");
+    let (head, tail): (Head, Bound<'_, PyTuple>) = state.extract().map_err(|_| bad())?;
+    let (fit, configuration, limit, arrival): (FitState, Vec<C>, Option<Vec<C>>, Bound<'_, PyAny>) =
+        tail.extract().map_err(|_| bad())?;
+    let convergence = [
+        Convergence::Converges,
+        Convergence::Bounded,
+        Convergence::Diverges,
+    ]
+    .into_iter()
+    .find(|c| c.as_str() == head.7)
+    .ok_or_else(bad)?;
+    let formation = [
+        Formation::Point,
+        Formation::Collinear,
+        Formation::RegularPolygon,
+        Formation::Ellipse,
+        Formation::Spiral,
+        Formation::EllipticSpiral,
+        Formation::Irregular,
+    ]
+    .into_iter()
+    .find(|f| f.as_str() == head.8)
+    .ok_or_else(bad)?;
+    let arrival = if arrival.is_none() {
+        None
+    } else {
+        Some(Box::new(from_state(&arrival)?))
+    };
+    Ok(Asymptotics {
+        time: if head.0 {
+            Time::Continuous
+        } else {
+            Time::Discrete
+        },
+        dominant_modes: head.1,
+        dominant_eigenvalues: head.2,
+        rate: head.3,
+        rotation: head.4,
+        next_modes: head.5,
+        gap: head.6,
+        convergence,
+        formation,
+        fit: FormationFit {
+            center: fit.0,
+            spread: fit.1,
+            collinearity: fit.2,
+            ratio: fit.3,
+            ratio_residual: fit.4,
+            affine_trace: fit.5,
+            affine_residual: fit.6,
+            spiral_recurrence: fit.7,
+            spiral_residual: fit.8,
+        },
+        configuration,
+        limit,
+        arrival,
+    })
+}
+
+/// Rebuilds a pickled `Asymptotics` (the inverse of its `__reduce__`).
+#[pyfunction]
+fn _asymptotics_from_state(state: &Bound<'_, PyAny>) -> PyResult<PyAsymptotics> {
+    from_state(state).map(|inner| PyAsymptotics { inner })
 }
 
 /// The long-run formation: asymptotics(op, time="discrete"|"continuous", p0=None, tie_rtol=None).
@@ -377,7 +575,8 @@ fn asymptotics(
         Some(p) if !p.is_none() => Some(super::operator::vector_arg(py, p, "p0")?),
         _ => None,
     };
-    dy::asymptotics(&o, tm, p.as_deref(), tie_rtol)
+    // The core touches no Python object: the GIL is released for the whole analysis.
+    py.detach(|| dy::asymptotics(&o, tm, p.as_deref(), tie_rtol))
         .map(|inner| PyAsymptotics { inner })
         .map_err(|e| to_pyerr(py, e))
 }
@@ -391,15 +590,9 @@ fn classify<'py>(
     rtol: f64,
 ) -> PyResult<(&'static str, Bound<'py, PyDict>)> {
     let q = super::operator::vector_arg(py, points, "points")?;
-    if let Some(i) = q
-        .iter()
-        .position(|z| !(z.re.is_finite() && z.im.is_finite()))
-    {
-        return Err(PyValueError::new_err(format!(
-            "points holds a non-finite value at index {i}"
-        )));
-    }
-    let (f, fit) = dy::classify(&q, rtol);
+    let (f, fit) = py
+        .detach(|| dy::classify(&q, rtol))
+        .map_err(|e| to_pyerr(py, e))?;
     Ok((f.as_str(), fit_dict(py, &fit)?))
 }
 
@@ -428,6 +621,10 @@ fn evolve_about_beacon<'py>(
     })
 }
 
+/// What to call instead of asking for a beacon trajectory too large to hold.
+const BEACON_HINT: &str = "steer the swarm along shorter pieces of the path, each started from \
+                           the last configuration of the one before";
+
 /// P(0…T) for P(t+1) = ΦP(t) + (I − Φ)1·B(t), B the given path of length T: shape (T+1, N).
 #[pyfunction]
 fn beacon_trajectory<'py>(
@@ -439,32 +636,44 @@ fn beacon_trajectory<'py>(
     let o = op_of(op)?;
     let p = super::operator::vector_arg(py, p0, "p0")?;
     let b = super::operator::vector_arg(py, path, "path")?;
-    let tr = dy::BeaconTrajectory::new(&o, &p, &b).map_err(|e| to_pyerr(py, e))?;
-    let mut out = Vec::with_capacity((b.len() + 1) * o.n());
-    for s in tr {
-        out.extend(s.map_err(|e| to_pyerr(py, e))?);
-    }
+    let out = py
+        .detach(|| -> crate::Result<Vec<C>> {
+            let tr = dy::BeaconTrajectory::new(&o, &p, &b)?;
+            let len = checked_len::<C>("the beacon trajectory", BEACON_HINT, tr.len(), o.n())?;
+            let mut out = try_with_capacity("the beacon trajectory", BEACON_HINT, len)?;
+            for s in tr {
+                out.extend(s?);
+            }
+            Ok(out)
+        })
+        .map_err(|e| to_pyerr(py, e))?;
     Ok(PyArray1::from_vec(py, out)
         .reshape([b.len() + 1, o.n()])?
         .into_any())
 }
 
-fn wrap(py: Python<'_>, r: crate::Result<crate::LambdaCirculant>) -> PyResult<PyLambdaCirculant> {
-    r.map(PyLambdaCirculant::wrap).map_err(|e| to_pyerr(py, e))
+/// The preset `build` makes, built with the GIL released (its FFTs touch no Python object).
+fn wrap(
+    py: Python<'_>,
+    build: impl FnOnce() -> crate::Result<crate::LambdaCirculant> + Send,
+) -> PyResult<PyLambdaCirculant> {
+    py.detach(build)
+        .map(PyLambdaCirculant::wrap)
+        .map_err(|e| to_pyerr(py, e))
 }
 
 /// Generalised Darboux evolution / discrete cyclic pursuit: m = (1/2, 1/2, 0, …, 0).
 #[pyfunction]
 #[pyo3(signature = (n, lam = C::new(1.0, 0.0)))]
 fn darboux(py: Python<'_>, n: usize, lam: C) -> PyResult<PyLambdaCirculant> {
-    wrap(py, presets::darboux(n, lam))
+    wrap(py, || presets::darboux(n, lam))
 }
 
 /// Centroid gathering m = (α, β_F, …, β_F), β_F = (1−α)/(N−1), λ = β_B/β_F.
 #[pyfunction]
 #[pyo3(signature = (n, alpha, lam = C::new(1.0, 0.0)))]
 fn centroid_gathering(py: Python<'_>, n: usize, alpha: f64, lam: C) -> PyResult<PyLambdaCirculant> {
-    wrap(py, presets::centroid_gathering(n, alpha, lam))
+    wrap(py, || presets::centroid_gathering(n, alpha, lam))
 }
 
 /// Centroid gathering with free weights α, β_F, β_B (λ = β_B/β_F).
@@ -476,17 +685,16 @@ fn centroid_gathering_weights(
     beta_f: C,
     beta_b: C,
 ) -> PyResult<PyLambdaCirculant> {
-    wrap(
-        py,
-        presets::centroid_gathering_weights(n, alpha, beta_f, beta_b),
-    )
+    wrap(py, || {
+        presets::centroid_gathering_weights(n, alpha, beta_f, beta_b)
+    })
 }
 
 /// Continuous rotated cyclic pursuit dP_k/dt = e^{i·rotation}(P_{k+1} − P_k), λ on the wrap.
 #[pyfunction]
 #[pyo3(signature = (n, lam = C::new(1.0, 0.0), rotation = 0.0))]
 fn cyclic_pursuit(py: Python<'_>, n: usize, lam: C, rotation: f64) -> PyResult<PyLambdaCirculant> {
-    wrap(py, presets::cyclic_pursuit(n, lam, rotation))
+    wrap(py, || presets::cyclic_pursuit(n, lam, rotation))
 }
 
 /// Closed-form eigenvalues of the presets: kind in {"darboux", "centroid_gathering",
@@ -501,23 +709,22 @@ fn preset_eigenvalues<'py>(
     alpha: f64,
     rotation: f64,
 ) -> PyResult<Bound<'py, PyArray1<C>>> {
-    if n < 2 {
-        return Err(PyValueError::new_err(format!(
-            "presets need n ≥ 2, got {n}"
-        )));
-    }
+    // The same checks, in the same order, as the presets themselves (n, then the parameters,
+    // then the memory), so both raise the same error.
     let v = match kind {
-        "darboux" => presets::darboux_eigenvalues(n, lam),
-        "centroid_gathering" => presets::centroid_gathering_eigenvalues(
-            n,
-            C::new(alpha, 0.0),
-            C::new((1.0 - alpha) / (n as f64 - 1.0), 0.0),
-            lam,
-        ),
-        "cyclic_pursuit" => presets::cyclic_pursuit_eigenvalues(n, lam, rotation),
+        "darboux" => py.detach(|| presets::darboux_eigenvalues(n, lam)),
+        "centroid_gathering" => py.detach(|| {
+            presets::centroid_gathering_eigenvalues(
+                n,
+                C::new(alpha, 0.0),
+                C::new((1.0 - alpha) / (n.max(2) as f64 - 1.0), 0.0),
+                lam,
+            )
+        }),
+        "cyclic_pursuit" => py.detach(|| presets::cyclic_pursuit_eigenvalues(n, lam, rotation)),
         other => return Err(PyValueError::new_err(format!("unknown preset {other:?}"))),
     };
-    Ok(PyArray1::from_vec(py, v))
+    Ok(PyArray1::from_vec(py, v.map_err(|e| to_pyerr(py, e))?))
 }
 
 /// Planar real-linear dynamics: x and y evolve under two real λ-circulants.
@@ -547,7 +754,9 @@ impl PyPlanar {
     ) -> PyResult<Bound<'py, PyArray1<C>>> {
         let (tm, t) = time_and_t(time, t)?;
         let p = super::operator::vector_arg(py, p0, "p0")?;
-        let r = self.inner.evolve(&p, t, tm).map_err(|e| to_pyerr(py, e))?;
+        let r = py
+            .detach(|| self.inner.evolve(&p, t, tm))
+            .map_err(|e| to_pyerr(py, e))?;
         Ok(PyArray1::from_vec(py, r))
     }
 
@@ -563,10 +772,21 @@ impl PyPlanar {
         dt: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
         let tm = time_arg(time)?;
+        let n = self.inner.n();
         let ts: Vec<f64> = match (steps, times) {
-            (Some(s), None) => (0..=s)
-                .map(|k| k as f64 * if tm == Time::Discrete { 1.0 } else { dt })
-                .collect(),
+            (Some(s), None) => {
+                // The result's size is checked (and its memory found) before the times are
+                // listed, so an impossible request costs nothing.
+                let rows = s.checked_add(1).ok_or_else(|| steps_too_large(py, s, n))?;
+                let len = checked_len::<C>("the planar trajectory", PLANAR_HINT, rows, n)
+                    .map_err(|e| to_pyerr(py, e))?;
+                drop(
+                    try_with_capacity::<C>("the planar trajectory", PLANAR_HINT, len)
+                        .map_err(|e| to_pyerr(py, e))?,
+                );
+                let step = if tm == Time::Discrete { 1.0 } else { dt };
+                (0..rows).map(|k| k as f64 * step).collect()
+            }
             (None, Some(t)) => t,
             _ => {
                 return Err(PyValueError::new_err(
@@ -575,13 +795,10 @@ impl PyPlanar {
             }
         };
         let p = super::operator::vector_arg(py, p0, "p0")?;
-        let r = self
-            .inner
-            .trajectory(&p, &ts, tm)
+        let r = py
+            .detach(|| self.inner.trajectory(&p, &ts, tm))
             .map_err(|e| to_pyerr(py, e))?;
-        Ok(PyArray1::from_vec(py, r)
-            .reshape([ts.len(), self.inner.n()])?
-            .into_any())
+        Ok(PyArray1::from_vec(py, r).reshape([ts.len(), n])?.into_any())
     }
 
     /// dict(formation, rate_x, rate_y, configuration, fit).
@@ -594,9 +811,8 @@ impl PyPlanar {
     ) -> PyResult<Bound<'py, PyDict>> {
         let tm = time_arg(time)?;
         let p = super::operator::vector_arg(py, p0, "p0")?;
-        let (f, fit, rx, ry, q) = self
-            .inner
-            .asymptotics(&p, tm)
+        let (f, fit, rx, ry, q) = py
+            .detach(|| self.inner.asymptotics(&p, tm))
             .map_err(|e| to_pyerr(py, e))?;
         let d = PyDict::new(py);
         d.set_item("formation", f.as_str())?;
@@ -606,7 +822,26 @@ impl PyPlanar {
         d.set_item("fit", fit_dict(py, &fit)?)?;
         Ok(d)
     }
+
+    /// Pickling: rebuilt as PlanarSystem(x_op, y_op).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let inner = &slf.get().inner;
+        let x = Bound::new(py, PyLambdaCirculant::wrap(inner.x_operator().clone()))?;
+        let y = Bound::new(py, PyLambdaCirculant::wrap(inner.y_operator().clone()))?;
+        PyTuple::new(
+            py,
+            [
+                slf.get_type().into_any(),
+                PyTuple::new(py, [x.into_any(), y.into_any()])?.into_any(),
+            ],
+        )
+    }
 }
+
+/// What to call instead of asking for a planar trajectory too large to hold.
+const PLANAR_HINT: &str = "compute the configurations you need one at a time with \
+                           PlanarSystem.evolve(p0, t), or fewer steps at once";
 
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyAsymptotics>()?;
@@ -617,6 +852,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(from_modes, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(asymptotics, m)?)?;
+    m.add_function(wrap_pyfunction!(_asymptotics_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(classify, m)?)?;
     m.add_function(wrap_pyfunction!(is_similarity_invariant, m)?)?;
     m.add_function(wrap_pyfunction!(evolve_about_beacon, m)?)?;
