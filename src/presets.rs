@@ -48,7 +48,7 @@ fn zero_row(n: usize) -> Result<Vec<C>> {
 fn over_roots(n: usize, lam: C, f: impl Fn(C) -> C) -> Result<Vec<C>> {
     check_finite("lambda", &[lam])?;
     let g = principal_root(lam, n);
-    let mut out = try_with_capacity("the eigenvalues", "", n)?;
+    let mut out = try_with_capacity("the spectrum", "", n)?;
     out.extend(
         (0..n)
             .map(|l| f(g * C::from_polar(1.0, -2.0 * std::f64::consts::PI * l as f64 / n as f64))),

@@ -46,7 +46,7 @@ fn presets_of_impossible_sizes_are_too_large() {
     ] {
         assert_eq!(
             too_large(e),
-            ("the eigenvalues", (usize::MAX / 2) as u128 * 16)
+            ("the spectrum", (usize::MAX / 2) as u128 * 16)
         );
     }
 }
