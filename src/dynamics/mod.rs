@@ -51,6 +51,7 @@ pub use planar::PlanarSystem;
 pub fn power_pub(mu: num_complex::Complex64, t: f64) -> num_complex::Complex64 {
     evolve::power(mu, t)
 }
+#[cfg(feature = "python")]
 pub(crate) use trajectory::configuration_at;
 pub use trajectory::{trajectory_at, Trajectory};
 
