@@ -37,6 +37,7 @@ from ._core import (
     is_similarity_invariant,
     modes,
     trajectory,
+    trajectory_iter,
 )
 
 __all__ = [
@@ -54,5 +55,6 @@ __all__ = [
     "modes",
     "presets",
     "trajectory",
+    "trajectory_iter",
 ]
 __version__ = "0.1.0"

@@ -157,8 +157,9 @@ fn evolve_modes<'py>(
 }
 
 /// What to call instead of asking for a trajectory too large to hold.
-const TRAJECTORY_HINT: &str = "compute the configurations you need one at a time with \
-                               lc.evolve(op, p0, t) (any t in O(N log N)), or fewer steps at once";
+const TRAJECTORY_HINT: &str = "iterate with lc.trajectory_iter(op, p0, steps) (one (N,) array \
+                               at a time), or compute the configurations you need with \
+                               lc.evolve(op, p0, t) (any t in O(N log N))";
 
 /// `steps` as a count; a Python int beyond 64 bits is a request no memory can hold.
 fn steps_arg(s: &Bound<'_, PyAny>) -> PyResult<usize> {
@@ -282,6 +283,78 @@ fn trajectory<'py>(
     }
     shp.push(n);
     PyArray1::from_vec(py, data).reshape(shp)
+}
+
+/// An iterator over P(0), P(dt), …, P(steps·dt), one (N,) array at a time: the streaming form
+/// of `trajectory` (memory O(N) whatever the number of steps).
+#[pyclass(name = "TrajectoryIter", module = "lambdacirc._core")]
+pub struct PyTrajectoryIter {
+    inner: std::sync::Mutex<dy::Trajectory>,
+    n: usize,
+}
+
+#[pymethods]
+impl PyTrajectoryIter {
+    fn __iter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
+        slf
+    }
+
+    fn __next__<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray1<C>>>> {
+        let mut out = vec![C::new(0.0, 0.0); self.n];
+        let more = py
+            .detach(|| {
+                let mut tr = self.inner.lock().map_err(|_| {
+                    Error::InvalidArgument("the trajectory iterator is unusable".into())
+                })?;
+                tr.next_into(&mut out)
+            })
+            .map_err(|e| to_pyerr(py, e))?;
+        Ok(more.then(|| PyArray1::from_vec(py, out)))
+    }
+}
+
+/// trajectory_iter(op, p0, steps, time="discrete", dt=1.0): P(0…steps) for p0 of shape (N,),
+/// one configuration at a time.
+#[pyfunction]
+#[pyo3(signature = (op, p0, steps, time = "discrete", dt = 1.0))]
+fn trajectory_iter(
+    py: Python<'_>,
+    op: &Bound<'_, PyAny>,
+    p0: &Bound<'_, PyAny>,
+    steps: &Bound<'_, PyAny>,
+    time: &str,
+    dt: f64,
+) -> PyResult<PyTrajectoryIter> {
+    let o = op_of(op)?;
+    let tm = time_arg(time)?;
+    if steps.is_instance_of::<PyFloat>() || steps.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err("steps must be a non-negative integer"));
+    }
+    let s: usize = match steps.extract::<i64>() {
+        Ok(k) if k < 0 => return Err(PyValueError::new_err(format!("steps must be ≥ 0, got {k}"))),
+        Ok(k) => k as usize,
+        Err(_) => steps.extract::<usize>().map_err(|_| {
+            PyValueError::new_err(format!(
+                "steps must be an integer in 0 … 2^64 − 1, got {steps}"
+            ))
+        })?,
+    };
+    if tm == Time::Continuous && !(dt.is_finite() && dt > 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "dt must be finite and > 0, got {dt}"
+        )));
+    }
+    let p = super::operator::vector_arg(py, p0, "p0")?;
+    let tr = py
+        .detach(|| match tm {
+            Time::Discrete => dy::Trajectory::discrete(&o, &p, s),
+            Time::Continuous => dy::Trajectory::continuous(&o, &p, s, dt),
+        })
+        .map_err(|e| to_pyerr(py, e))?;
+    Ok(PyTrajectoryIter {
+        inner: std::sync::Mutex::new(tr),
+        n: o.n(),
+    })
 }
 
 /// The asymptotic description (see `lambdacirc.asymptotics`).
@@ -846,6 +919,8 @@ const PLANAR_HINT: &str = "compute the configurations you need one at a time wit
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyAsymptotics>()?;
     m.add_class::<PyPlanar>()?;
+    m.add_class::<PyTrajectoryIter>()?;
+    m.add_function(wrap_pyfunction!(trajectory_iter, m)?)?;
     m.add_function(wrap_pyfunction!(evolve, m)?)?;
     m.add_function(wrap_pyfunction!(evolve_modes, m)?)?;
     m.add_function(wrap_pyfunction!(modes, m)?)?;

@@ -158,6 +158,28 @@ def test_planar_trajectory_of_a_billion_steps_raises_memory_error():
     assert "PlanarSystem.evolve(p0, t)" in msg, msg
 
 
+def test_trajectory_iter_streams_any_number_of_steps():
+    # The streaming alternative the MemoryError names: O(N) memory for 2^62 steps.
+    op = lc.presets.darboux(8)
+    p0 = np.arange(8) + 1j
+    it = lc.trajectory_iter(op, p0, 2**62)
+    first = [next(it) for _ in range(4)]
+    np.testing.assert_allclose(np.array(first), lc.trajectory(op, p0, steps=3), rtol=0, atol=1e-13)
+    assert len(list(lc.trajectory_iter(op, p0, 2))) == 3
+    got = list(lc.trajectory_iter(op, p0, 3, time="continuous", dt=0.5))
+    np.testing.assert_allclose(got[3], lc.evolve(op, p0, 1.5, time="continuous"), rtol=0, atol=1e-13)
+    for bad, exc in [(-1, ValueError), (1.5, TypeError), (2**64, ValueError)]:
+        with pytest.raises(exc, match="steps"):
+            lc.trajectory_iter(op, p0, bad)
+    # Overflow ends the iterator with an error naming the trajectory.
+    it = lc.trajectory_iter(lc.presets.darboux(8, 1e300), 1e10 * np.arange(1, 9), 10)
+    next(it)
+    with pytest.raises(ValueError, match="the trajectory overflows"):
+        next(it)
+    with pytest.raises(StopIteration):
+        next(it)
+
+
 def test_small_trajectories_still_work():
     op = lc.presets.darboux(7, 1)
     p0 = np.arange(7) + 1j
