@@ -633,6 +633,9 @@ fn _asymptotics_from_state(state: &Bound<'_, PyAny>) -> PyResult<PyAsymptotics> 
 }
 
 /// The long-run formation: asymptotics(op, time="discrete"|"continuous", p0=None, tie_rtol=None).
+///
+/// Modes tie when their rates differ by at most tie_rtol·max|μ|; the default is the
+/// eigenvalues' error bound 4ε·max(1, log₂N). The GIL is released while it runs.
 #[pyfunction]
 #[pyo3(signature = (op, time = "discrete", p0 = None, tie_rtol = None))]
 fn asymptotics(
