@@ -174,15 +174,13 @@ pub fn classify(q: &[C], rtol: f64) -> Result<(Formation, FormationFit)> {
     Ok((f, fit))
 }
 
-/// `x·2^k`, exact whenever the result is a normal or exactly representable number (done in
-/// steps that each stay in the exponent range, so 2^k itself need not be representable).
-fn ldexp(mut x: f64, mut k: i32) -> f64 {
-    while k != 0 {
-        let step = k.clamp(-1000, 1000);
-        x *= f64::from_bits(((1023 + step) as u64) << 52);
-        k -= step;
-    }
-    x
+/// `x·2^k` for |k| ≤ 2000, as two multiplications by representable powers of two, the
+/// remainder first, so that only the last one can round: exact whenever the result is a
+/// normal number or exactly representable (2^k itself need not be representable).
+fn ldexp(x: f64, k: i32) -> f64 {
+    let pow2 = |j: i32| f64::from_bits(((1023 + j) as u64) << 52);
+    let last = k.clamp(-1000, 1000);
+    x * pow2(k - last) * pow2(last)
 }
 
 /// The binary exponent e with 2^(e−1) ≤ x < 2^e, for finite x > 0 (subnormals included).
