@@ -6,7 +6,9 @@
 For each case it times (one product or one batch per call, in interleaved repeats: see
 ``interleaved_times``):
 
-* ``op @ x`` for λ = −1 (the diagonalised kernel with its scaling D) and λ = 1 (D = I);
+* ``op @ x`` for λ = −1 (the diagonalised kernel with its scaling D) and λ = 1 (D = I), and
+  for the (B, N) cases ``op.apply(x)``, the product of each row (the last axis; ``op @ x``
+  would map the columns, as numpy's matmul);
 * the numpy.fft three-liner ``D * fft(w * ifft(x / D))`` (w = μ; numpy's ifft carries 1/N);
 * the same with scipy.fft (``workers=1`` for one vector, ``workers=2`` for batches);
 * pyFFTW, if installed: FFTW_MEASURE plans on preallocated aligned buffers, the pointwise
@@ -124,14 +126,18 @@ def run_case(shape):
     # D = diag(γ^k), γ = e^{iπ/N}; μ = eigenvalues (paper's order: μ_l = Σ m_k γ^k e^{−2πikl/N}).
     d = np.exp(1j * np.pi * np.arange(n) / n)
     mu = np.asarray(op.eigenvalues())
-    ref = op @ x
+    # A (B, N) batch holds its vectors as rows: op.apply maps the last axis.
+    ref = op.apply(x) if batch else op @ x
     scale = np.linalg.norm(ref)
 
     def check(y, what):
         err = np.linalg.norm(y - ref) / scale
         assert err < 1e-10, f"{what}: relative difference {err:.2e}"
 
-    fns = {"op": lambda: op @ x, "op1": lambda: op1 @ x}
+    if batch:
+        fns = {"op": lambda: op.apply(x), "op1": lambda: op1.apply(x)}
+    else:
+        fns = {"op": lambda: op @ x, "op1": lambda: op1 @ x}
 
     def np_three():
         return d * np.fft.fft(mu * np.fft.ifft(x / d))

@@ -3,9 +3,16 @@
 //! This layer converts and reports errors; every computation is a call into the Rust core.
 //! Arrays: a C-contiguous complex128 input is read in place (zero-copy); anything else that
 //! numpy can read as a numeric array (real, integer, float32, non-contiguous) is converted
-//! once. Products act on the last axis, so x of shape (..., N) is a batch. The GIL is
+//! once. `op @ x` follows numpy's matmul: Φ maps the vector x of shape (N,), and the columns
+//! of x of shape (..., N, K) (axis −2); `x @ op` maps rows (the last axis). A product along
+//! any other axis than the last ([`map_axis_out`]) copies blocks of the vectors into a
+//! contiguous batch, runs the batch kernel, and copies the results back. The GIL is
 //! released while the core runs whenever the work reaches [`DETACH_MIN`] points (for
 //! smaller products releasing and re-taking it costs more than the product).
+//!
+//! Sizes: every buffer this layer allocates is reserved fallibly (a copy of an input, the
+//! gather buffers) or created through numpy's allocator, so a request too large for memory
+//! is a `MemoryError` naming its size, never an abort.
 //!
 //! Thread safety: an array that a call reads or writes with the GIL released is registered
 //! with rust-numpy's borrow tracking for the duration, so another call that would write it,
@@ -15,8 +22,11 @@ use crate::error::Error;
 use crate::operator::{LambdaCirculant, Op};
 use crate::solve::{Singular, SolveOptions};
 use num_complex::Complex64;
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use numpy::npyffi::{npy_intp, NpyTypes, PY_ARRAY_API};
+use numpy::{
+    Element, PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyString, PyTuple};
@@ -126,9 +136,52 @@ impl<'py> Input<'py> {
         }
     }
 
-    /// The entries, copied.
+    /// The entries, copied into a vector reserved fallibly (`MemoryError` naming the size
+    /// when it cannot be allocated).
     pub(crate) fn to_vec(&self) -> PyResult<Vec<C>> {
-        self.read(<[C]>::to_vec)
+        let py = self.array.py();
+        let mut v = crate::alloc::try_with_capacity(self.what, "", self.array.len())
+            .map_err(|e| to_pyerr(py, e))?;
+        self.read(|xs| v.extend_from_slice(xs))?;
+        Ok(v)
+    }
+}
+
+/// A new, uninitialised C-contiguous complex128 array of `shape`, allocated by numpy: a shape
+/// too large for memory raises numpy's `MemoryError` ("Unable to allocate 4.00 TiB for an
+/// array with shape …"), where `PyArrayDyn::new` would panic on the null pointer.
+pub(crate) fn new_array<'py>(
+    py: Python<'py>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+    // numpy's NPY_MAXDIMS is 64; the shapes here are those of existing numpy arrays.
+    let mut dims = [0 as npy_intp; 64];
+    if shape.len() > dims.len() {
+        return Err(PyValueError::new_err(format!(
+            "an array of {} dimensions is more than numpy supports",
+            shape.len()
+        )));
+    }
+    for (d, &s) in dims.iter_mut().zip(shape) {
+        *d = s as npy_intp;
+    }
+    // SAFETY: the arguments are those of `PyArrayDyn::new` (rust-numpy's `new_uninit`): the
+    // array type, a complex128 descriptor (its reference is stolen by numpy), `shape.len()`
+    // valid dimensions, no strides or data (numpy allocates C-ordered memory). A null
+    // result carries a Python exception, which `from_owned_ptr_or_err` returns.
+    unsafe {
+        let ptr = PY_ARRAY_API.PyArray_NewFromDescr(
+            py,
+            PY_ARRAY_API.get_type_object(py, NpyTypes::PyArray_Type),
+            C::get_dtype(py).into_dtype_ptr(),
+            shape.len() as std::os::raw::c_int,
+            dims.as_mut_ptr(),
+            std::ptr::null_mut(),
+            std::ptr::null_mut(),
+            0,
+            std::ptr::null_mut(),
+        );
+        Ok(Bound::from_owned_ptr_or_err(py, ptr)?.cast_into_unchecked())
     }
 }
 
@@ -198,15 +251,39 @@ fn lambda_arg(obj: &Bound<'_, PyAny>) -> PyResult<C> {
             obj.get_type().name()?
         )));
     }
-    obj.extract::<C>().map_err(|_| {
-        PyTypeError::new_err(format!(
-            "lam must be a complex number, got {}",
-            obj.get_type()
-                .name()
-                .map(|s| s.to_string())
-                .unwrap_or_default()
-        ))
+    obj.extract::<C>().map_err(|e| {
+        if e.is_instance_of::<PyOverflowError>(obj.py()) {
+            too_large_for_double("lam", obj)
+        } else {
+            PyTypeError::new_err(format!(
+                "lam must be a complex number, got {}",
+                obj.get_type()
+                    .name()
+                    .map(|s| s.to_string())
+                    .unwrap_or_default()
+            ))
+        }
     })
+}
+
+/// `str(obj)`, its middle elided when longer than 40 characters (a 400-digit integer).
+fn short_str(obj: &Bound<'_, PyAny>) -> String {
+    let s = obj.str().map(|s| s.to_string()).unwrap_or_default();
+    let chars: Vec<char> = s.chars().collect();
+    if chars.len() <= 40 {
+        return s;
+    }
+    let head: String = chars[..12].iter().collect();
+    let tail: String = chars[chars.len() - 6..].iter().collect();
+    format!("{head}…{tail} ({} characters)", chars.len())
+}
+
+/// The `OverflowError` for a number that does not fit in a double, naming it.
+fn too_large_for_double(what: &str, obj: &Bound<'_, PyAny>) -> PyErr {
+    PyOverflowError::new_err(format!(
+        "{what} = {} is too large for a double (|{what}| must be below 1.8e308)",
+        short_str(obj)
+    ))
 }
 
 /// A 1-D complex vector of length ≥ 1 from `obj` (for first rows/columns).
@@ -218,8 +295,8 @@ pub(crate) fn vector_arg(
     let a = complex_array(py, obj, what)?;
     if a.shape().len() != 1 {
         return Err(PyValueError::new_err(format!(
-            "{what} must be 1-D, got an array of shape {:?}",
-            a.shape()
+            "{what} must be 1-D, got an array of shape {}",
+            tuple_str(a.shape())
         )));
     }
     a.to_vec()
@@ -261,28 +338,197 @@ where
         }
         Some(&last) if last != n => {
             return Err(PyValueError::new_err(format!(
-            "{what} has last axis of length {last}, but the operator has N = {n} (shape {shape:?})"
-        )))
+                "{what} has last axis of length {last}, but the operator has N = {n} (shape {})",
+                tuple_str(shape)
+            )))
         }
         _ => {}
     }
+    run_into(py, x, out, f)
+}
+
+/// `axis` (numpy's convention: negative counts from the end) of an array of `ndim`
+/// dimensions, or the `ValueError` numpy's AxisError gives.
+pub(crate) fn axis_index(axis: isize, ndim: usize, what: &str) -> PyResult<usize> {
+    let a = if axis < 0 {
+        axis.checked_add(ndim as isize)
+    } else {
+        Some(axis)
+    };
+    match a {
+        Some(a) if a >= 0 && (a as usize) < ndim => Ok(a as usize),
+        _ => Err(PyValueError::new_err(format!(
+            "axis {axis} is out of bounds for {what} of {ndim} dimension{}",
+            if ndim == 1 { "" } else { "s" }
+        ))),
+    }
+}
+
+/// Entries per block of a product along an inner axis: the gather and the result buffer
+/// each hold this many (4 MiB), enough that the batch kernel splits a block over several
+/// threads, and a bounded amount whatever the size of x.
+const BLOCK_POINTS: usize = 1 << 18;
+
+/// `f` applied to the vectors of length n along axis `axis` of x, i.e. to x[o, :, i] for x
+/// viewed as (outer, n, inner) with inner = the product of the later axes; into `out` as for
+/// [`map_last_axis_out`]. `f` is a batch kernel: it maps each row of length n of its
+/// contiguous (rows, n) input. When inner = 1 (the last axis, or only unit axes after it)
+/// the vectors are contiguous and `f` runs on x itself; otherwise blocks of vectors are
+/// copied into a contiguous batch, mapped, and copied back (see [`strided`]).
+pub(crate) fn map_axis_out<'py, F>(
+    py: Python<'py>,
+    x: &Input<'py>,
+    n: usize,
+    axis: usize,
+    out: Option<&Bound<'py, PyAny>>,
+    f: F,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>>
+where
+    F: Fn(&[C], &mut [C]) -> Result<(), Error> + Send + Sync,
+{
+    let (shape, what) = (x.shape(), x.what);
+    if shape[axis] != n {
+        return Err(PyValueError::new_err(format!(
+            "{what} has length {} along axis {axis}, but the operator has N = {n} (shape \
+             {})",
+            shape[axis],
+            tuple_str(shape)
+        )));
+    }
+    let inner: usize = shape[axis + 1..].iter().product();
+    let total = x.array.len();
+    if inner == 1 || total == 0 {
+        return run_into(py, x, out, f);
+    }
+    // Whole vectors per block; for n > BLOCK_POINTS one vector.
+    let block = (BLOCK_POINTS / n).max(1) * n;
+    let block = block.min(total);
+    let buffers = crate::alloc::try_filled(what, "", block, C::new(0.0, 0.0))
+        .and_then(|a| {
+            Ok((
+                a,
+                crate::alloc::try_filled(what, "", block, C::new(0.0, 0.0))?,
+            ))
+        })
+        .map_err(|e| to_pyerr(py, e))?;
+    run_into(py, x, out, move |xs, ys| {
+        let (mut a, mut b) = buffers;
+        strided(xs, ys, n, inner, &f, &mut a, &mut b)
+    })
+}
+
+/// The blocked gather, batch product and scatter of [`map_axis_out`]: x and y of shape
+/// (outer, n, inner) (C order), `a` and `b` buffers of a whole number of vectors. Vector c
+/// (c = o·inner + i) is x[o, :, i]; the vectors c0..c1 of a block are gathered into the rows
+/// of `a`, reading runs of consecutive i (contiguous in x), mapped into `b` by `f`, and
+/// scattered back in the same order. A non-finite entry reported by `f` at an index of the
+/// batch is reported at its index in x.
+fn strided<F>(
+    xs: &[C],
+    ys: &mut [C],
+    n: usize,
+    inner: usize,
+    f: &F,
+    a: &mut [C],
+    b: &mut [C],
+) -> Result<(), Error>
+where
+    F: Fn(&[C], &mut [C]) -> Result<(), Error>,
+{
+    let vectors = xs.len() / n;
+    let per_block = a.len() / n;
+    let mut c0 = 0;
+    while c0 < vectors {
+        let c1 = vectors.min(c0 + per_block);
+        let rows = c1 - c0;
+        runs(c0, c1, n, inner, |base, i0, i1, r0| {
+            for j in 0..n {
+                let src = &xs[base + j * inner + i0..base + j * inner + i1];
+                for (t, &v) in src.iter().enumerate() {
+                    a[(r0 + t) * n + j] = v;
+                }
+            }
+        });
+        f(&a[..rows * n], &mut b[..rows * n]).map_err(|e| match e {
+            Error::NonFinite { what, index } => {
+                let (c, j) = (c0 + index / n, index % n);
+                Error::NonFinite {
+                    what,
+                    index: (c / inner) * n * inner + j * inner + c % inner,
+                }
+            }
+            e => e,
+        })?;
+        runs(c0, c1, n, inner, |base, i0, i1, r0| {
+            for j in 0..n {
+                let dst = &mut ys[base + j * inner + i0..base + j * inner + i1];
+                for (t, v) in dst.iter_mut().enumerate() {
+                    *v = b[(r0 + t) * n + j];
+                }
+            }
+        });
+        c0 = c1;
+    }
+    Ok(())
+}
+
+/// Visits the vectors c0..c1 of [`strided`] as runs of consecutive i within one o:
+/// `visit(offset of x[o, 0, 0], i0, i1, index of vector (o, i0) in the block)`.
+fn runs(
+    c0: usize,
+    c1: usize,
+    n: usize,
+    inner: usize,
+    mut visit: impl FnMut(usize, usize, usize, usize),
+) {
+    let mut c = c0;
+    while c < c1 {
+        let (o, i0) = (c / inner, c % inner);
+        let i1 = inner.min(i0 + (c1 - c));
+        visit(o * n * inner, i0, i1, c - c0);
+        c += i1 - i0;
+    }
+}
+
+/// `f(x's entries, output)` into the caller's `out` when given (a C-contiguous, writeable
+/// complex128 array of x's shape that does not share memory with x) or into a new array
+/// ([`new_array`]). The GIL is released when x reaches [`DETACH_MIN`] points.
+fn run_into<'py, F>(
+    py: Python<'py>,
+    x: &Input<'py>,
+    out: Option<&Bound<'py, PyAny>>,
+    f: F,
+) -> PyResult<Bound<'py, PyArrayDyn<C>>>
+where
+    F: FnOnce(&[C], &mut [C]) -> Result<(), Error> + Send,
+{
+    let (shape, what) = (x.shape(), x.what);
     let given = out.filter(|o| !o.is_none());
     let arr = match given {
-        // SAFETY: `new` leaves the entries uninitialised; `f` writes every one before the
-        // array is returned (on an error the array is dropped unread).
-        None => unsafe { PyArrayDyn::<C>::new(py, shape, false) },
+        // The entries are uninitialised; `f` writes every one before the array is returned
+        // (on an error the array is dropped unread).
+        None => new_array(py, shape)?,
         Some(o) => {
             let arr = o.cast::<PyArrayDyn<C>>().map_err(|_| {
-                PyTypeError::new_err("out must be a numpy array of dtype complex128")
+                PyTypeError::new_err(format!(
+                    "out must be a numpy array of dtype complex128 and shape {}, got {}",
+                    tuple_str(shape),
+                    describe(o)
+                ))
             })?;
             if arr.shape() != shape {
                 return Err(PyValueError::new_err(format!(
-                    "out has shape {:?}, but the result has shape {shape:?}",
-                    arr.shape()
+                    "out has shape {}, but the result has shape {}",
+                    tuple_str(arr.shape()),
+                    tuple_str(shape)
                 )));
             }
             if !arr.is_c_contiguous() {
-                return Err(PyValueError::new_err("out must be C-contiguous"));
+                return Err(PyValueError::new_err(format!(
+                    "out must be C-contiguous, got an array of shape {} with strides {}",
+                    tuple_str(shape),
+                    tuple_str(arr.strides())
+                )));
             }
             let (o, i) = (byte_span(arr), byte_span(&x.array));
             if o.start < i.end && i.start < o.end {
@@ -324,6 +570,36 @@ where
     Ok(arr)
 }
 
+/// A shape (or strides) as Python prints a tuple: "(3, 4)", "(5,)", "()".
+fn tuple_str<T: std::fmt::Display>(dims: &[T]) -> String {
+    match dims {
+        [d] => format!("({d},)"),
+        _ => format!(
+            "({})",
+            dims.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// "an array of dtype float64 and shape (3, 4)", or the type of a non-array, for messages.
+fn describe(obj: &Bound<'_, PyAny>) -> String {
+    match (obj.getattr("dtype"), obj.getattr("shape")) {
+        (Ok(d), Ok(s)) => format!(
+            "an array of dtype {} and shape {}",
+            d.str().map(|s| s.to_string()).unwrap_or_default(),
+            s.str().map(|s| s.to_string()).unwrap_or_default()
+        ),
+        _ => obj
+            .get_type()
+            .name()
+            .map(|s| s.to_string())
+            .unwrap_or_default(),
+    }
+}
+
 /// λ-circulant matrix Φ: first row m, each later row shifted right, wrapped entries × λ.
 ///
 /// ``Φ[j, k] = m[(k - j) % N] * (lam if k < j else 1)``. Build with
@@ -340,17 +616,44 @@ impl PyLambdaCirculant {
         }
     }
 
-    /// Φx, Φᵀx or Φᴴx along the last axis of x.
-    fn product<'py>(
+    /// Φx, Φᵀx or Φᴴx for one vector x of shape (N,) or (N, 1), as scipy's
+    /// `LinearOperator.matvec` takes it; `name` is the method's name, for the error.
+    fn vector_product<'py>(
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
         which: Op,
+        name: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
         let xa = complex_array(py, x, "x")?;
         let op = &*self.inner;
-        map_last_axis_out(py, &xa, op.n(), out, |x, y| op.batch(x, y, which))
+        let n = op.n();
+        match xa.shape() {
+            [k] | [k, 1] if *k == n => {}
+            shape => {
+                return Err(PyValueError::new_err(format!(
+                    "{name} takes one vector x of shape (N,) or (N, 1) with N = {n} (as scipy's \
+                     LinearOperator.{name}), got shape {}; for several vectors use \
+                     op.apply(x, axis=...) (axis=-1: the rows of x) or op @ x (the columns)",
+                    tuple_str(shape)
+                )))
+            }
+        }
+        map_axis_out(py, &xa, n, 0, out, |x, y| op.batch(x, y, which))
+    }
+
+    /// Φ, Φᵀ or Φᴴ along `axis` of x.
+    fn axis_product<'py>(
+        &self,
+        py: Python<'py>,
+        xa: &Input<'py>,
+        axis: usize,
+        out: Option<&Bound<'py, PyAny>>,
+        which: Op,
+    ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+        let op = &*self.inner;
+        map_axis_out(py, xa, op.n(), axis, out, |x, y| op.batch(x, y, which))
     }
 
     fn other_op(other: &Bound<'_, PyAny>) -> Option<Arc<LambdaCirculant>> {
@@ -392,6 +695,79 @@ fn scalar_arg(obj: &Bound<'_, PyAny>) -> Option<C> {
         return None;
     }
     obj.extract::<C>().ok()
+}
+
+/// A scalar factor s of `op * s`: `None` for a non-number (Python then tries the other
+/// operand), an `OverflowError` naming s for a number too large for a double.
+fn scalar_operand(obj: &Bound<'_, PyAny>) -> PyResult<Option<C>> {
+    if obj.is_instance_of::<PyString>() || obj.is_none() {
+        return Ok(None);
+    }
+    match obj.extract::<C>() {
+        Ok(s) => Ok(Some(s)),
+        Err(e) if e.is_instance_of::<PyOverflowError>(obj.py()) => {
+            Err(too_large_for_double("s", obj))
+        }
+        Err(_) => Ok(None),
+    }
+}
+
+/// The operator a `trans` argument names: "N" (Φ), "T" (Φᵀ) or "H" (Φᴴ).
+fn trans_arg(trans: &str) -> PyResult<Op> {
+    match trans {
+        "N" => Ok(Op::N),
+        "T" => Ok(Op::T),
+        "H" => Ok(Op::H),
+        other => Err(PyValueError::new_err(format!(
+            "trans must be 'N' (Φ), 'T' (Φᵀ) or 'H' (Φᴴ), got {other:?}"
+        ))),
+    }
+}
+
+/// x with 6 significant digits, as Python's `format(x, ".6g")` (fixed notation for decimal
+/// exponents −4…5, else "1.5e+300"; trailing zeros dropped).
+fn fmt_g(x: f64) -> String {
+    if x == 0.0 {
+        return if x.is_sign_negative() { "-0" } else { "0" }.into();
+    }
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let e = format!("{x:.5e}");
+    let (mant, exp) = e.split_once('e').unwrap_or((&e, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let trim = |s: &str| -> String {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s.to_string()
+        }
+    };
+    if (-4..6).contains(&exp) {
+        trim(&format!("{x:.*}", (5 - exp) as usize))
+    } else {
+        format!(
+            "{}e{}{:02}",
+            trim(mant),
+            if exp < 0 { '-' } else { '+' },
+            exp.abs()
+        )
+    }
+}
+
+/// z as "re+imj" with [`fmt_g`] parts (the sign of a zero imaginary part shown: it decides
+/// arg λ on the negative real axis).
+fn fmt_complex(z: C) -> String {
+    let sign = if z.im.is_sign_negative() { '-' } else { '+' };
+    format!("{}{sign}{}j", fmt_g(z.re), fmt_g(z.im.abs()))
+}
+
+/// numpy's error for a 0-d operand of matmul.
+fn matmul_scalar() -> PyErr {
+    PyValueError::new_err(
+        "matmul: x is a scalar (0-d), but matmul needs at least one axis; to scale the \
+         operator use op * x",
+    )
 }
 
 #[pymethods]
@@ -487,17 +863,30 @@ impl PyLambdaCirculant {
         PyArray1::from_slice(py, self.inner.eigenvalues())
     }
 
-    /// The dense N×N matrix (O(N²) memory).
-    fn to_dense<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let n = self.inner.n();
-        let d = self.inner.to_dense();
-        // nalgebra is column-major: transpose into row-major order.
-        let v: Vec<C> = (0..n * n).map(|i| d[(i / n, i % n)]).collect();
-        Ok(PyArray1::from_vec(py, v).reshape([n, n])?.into_any())
+    /// The dense N×N matrix (O(N²) memory; `MemoryError` naming its size when it does not fit).
+    fn to_dense<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+        let op = &*self.inner;
+        let n = op.n();
+        crate::alloc::checked_len::<C>("the dense matrix", "", n, n)
+            .map_err(|e| to_pyerr(py, e))?;
+        let arr = new_array(py, &[n, n])?;
+        // SAFETY: the array was just created and not yet handed to Python.
+        let d = unsafe { arr.as_slice_mut()? };
+        let (row, lam) = (op.first_row(), op.lambda());
+        // Row j is m shifted right by j, its first j entries (wrapped, k < j) times λ.
+        for (j, dj) in d.chunks_exact_mut(n).enumerate() {
+            let (below, above) = dj.split_at_mut(j);
+            for (v, &m) in below.iter_mut().zip(&row[n - j..]) {
+                *v = lam * m;
+            }
+            above.copy_from_slice(&row[..n - j]);
+        }
+        Ok(arr)
     }
 
-    /// Φx along the last axis of x (into `out` when given: complex128, C-contiguous, x's shape,
-    /// not overlapping x).
+    /// Φx for one vector x of shape (N,) or (N, 1), the result of x's shape (scipy's
+    /// LinearOperator convention; into `out` when given: complex128, C-contiguous, x's shape,
+    /// not overlapping x). Batches: ``op @ X`` (columns) or ``op.apply(X)`` (rows).
     #[pyo3(signature = (x, out = None))]
     fn matvec<'py>(
         &self,
@@ -505,10 +894,10 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        self.product(py, x, out, Op::N)
+        self.vector_product(py, x, out, Op::N, "matvec")
     }
 
-    /// Φᴴx (the adjoint) along the last axis of x (`out` as for `matvec`).
+    /// Φᴴx (the adjoint) for one vector x of shape (N,) or (N, 1) (`out` as for `matvec`).
     #[pyo3(signature = (x, out = None))]
     fn rmatvec<'py>(
         &self,
@@ -516,10 +905,10 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        self.product(py, x, out, Op::H)
+        self.vector_product(py, x, out, Op::H, "rmatvec")
     }
 
-    /// Φᵀx along the last axis of x (`out` as for `matvec`).
+    /// Φᵀx for one vector x of shape (N,) or (N, 1) (`out` as for `matvec`).
     #[pyo3(signature = (x, out = None))]
     fn tmatvec<'py>(
         &self,
@@ -527,11 +916,29 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        self.product(py, x, out, Op::T)
+        self.vector_product(py, x, out, Op::T, "tmatvec")
     }
 
-    /// Φ(matrix) when other is an array (…, N); the product in the algebra when other is a
-    /// LambdaCirculant.
+    /// Φ (trans="N"), Φᵀ ("T") or Φᴴ ("H") applied to every vector along `axis` of x (default
+    /// the last axis: the rows of a (B, N) swarm batch), the result of x's shape (into `out`
+    /// as for `matvec`). The last axis is the fast layout; other axes are gathered in blocks.
+    #[pyo3(signature = (x, *, axis = -1, trans = "N", out = None))]
+    fn apply<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        axis: isize,
+        trans: &str,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+        let which = trans_arg(trans)?;
+        let xa = complex_array(py, x, "x")?;
+        let axis = axis_index(axis, xa.shape().len(), "x")?;
+        self.axis_product(py, &xa, axis, out, which)
+    }
+
+    /// numpy's matmul: Φx for x of shape (N,), ΦX for each matrix X of x of shape (..., N, K);
+    /// the product in the algebra when other is a LambdaCirculant.
     fn __matmul__<'py>(
         &self,
         py: Python<'py>,
@@ -541,16 +948,53 @@ impl PyLambdaCirculant {
             let p = self.inner.product(&o).map_err(|e| to_pyerr(py, e))?;
             return Ok(Bound::new(py, Self::wrap(p))?.into_any());
         }
-        Ok(self.matvec(py, other, None)?.into_any())
+        let xa = complex_array(py, other, "x")?;
+        let op = &*self.inner;
+        let n = op.n();
+        let shape = xa.shape();
+        match shape.len() {
+            0 => Err(matmul_scalar()),
+            1 if shape[0] == n => {
+                Ok(map_last_axis_out(py, &xa, n, None, |x, y| op.batch(x, y, Op::N))?.into_any())
+            }
+            1 => Err(PyValueError::new_err(format!(
+                "matmul: x has length {}, but the operator has N = {n}",
+                shape[0]
+            ))),
+            d if shape[d - 2] == n => {
+                Ok(self.axis_product(py, &xa, d - 2, None, Op::N)?.into_any())
+            }
+            d => Err(PyValueError::new_err(format!(
+                "matmul: x has {} rows along axis -2 (shape {}), but the operator has N = \
+                 {n}; for a batch of vectors as rows use op.apply(x) or x @ op.T",
+                shape[d - 2],
+                tuple_str(shape)
+            ))),
+        }
     }
 
-    /// x @ Φ: the row vector xᵀΦ, i.e. Φᵀx along the last axis.
+    /// numpy's matmul x @ Φ: the row vector xᵀΦ = Φᵀx for x of shape (N,), XΦ for each
+    /// matrix X of x of shape (..., K, N) (Φᵀ along the last axis).
     fn __rmatmul__<'py>(
         &self,
         py: Python<'py>,
         other: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        Ok(self.tmatvec(py, other, None)?.into_any())
+        let xa = complex_array(py, other, "x")?;
+        let op = &*self.inner;
+        let n = op.n();
+        let shape = xa.shape();
+        match shape.last() {
+            None => Err(matmul_scalar()),
+            Some(&k) if k != n => Err(PyValueError::new_err(format!(
+                "matmul: x has {k} columns along its last axis (shape {}), but the \
+                 operator has N = {n}",
+                tuple_str(shape)
+            ))),
+            Some(_) => {
+                Ok(map_last_axis_out(py, &xa, n, None, |x, y| op.batch(x, y, Op::T))?.into_any())
+            }
+        }
     }
 
     /// Φᵀ as a LambdaCirculant: for λ ≠ 0 it is the (1/λ)-circulant with first row
@@ -572,15 +1016,18 @@ impl PyLambdaCirculant {
             .map_err(|e| to_pyerr(py, e))
     }
 
-    /// x with Φx = b along the last axis. singular="raise" (numpy.linalg.LinAlgError) or
-    /// "lstsq" (modal pseudo-inverse); rtol: relative singularity tolerance (default N·ε).
-    #[pyo3(signature = (b, singular = "raise", rtol = None))]
+    /// x with Φx = b, as numpy.linalg.solve: b of shape (N,) is one vector, b of shape
+    /// (..., N, K) a stack of K right-hand sides each (axis −2); with `axis` given, every
+    /// vector along that axis (axis=-1: the rows). singular="raise" (numpy.linalg.LinAlgError)
+    /// or "lstsq" (modal pseudo-inverse); rtol: relative singularity tolerance (default N·ε).
+    #[pyo3(signature = (b, singular = "raise", rtol = None, *, axis = None))]
     fn solve<'py>(
         &self,
         py: Python<'py>,
         b: &Bound<'py, PyAny>,
         singular: &str,
         rtol: Option<f64>,
+        axis: Option<isize>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
         let singular = match singular {
             "raise" => Singular::Error,
@@ -591,10 +1038,39 @@ impl PyLambdaCirculant {
                 )))
             }
         };
+        if let Some(r) = rtol {
+            // Checked here as well, so that an empty b does not accept it.
+            if !(r.is_finite() && r >= 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "rtol must be finite and ≥ 0, got {r}"
+                )));
+            }
+        }
         let opts = SolveOptions { singular, rtol };
         let ba = complex_array(py, b, "b")?;
         let op = &*self.inner;
-        map_last_axis(py, &ba, op.n(), |b, x| {
+        let n = op.n();
+        let shape = ba.shape();
+        let axis = match (axis, shape.len()) {
+            (Some(a), d) => axis_index(a, d, "b")?,
+            (None, 0) => {
+                return Err(PyValueError::new_err(
+                    "b must have at least one axis (of length N), got a scalar",
+                ))
+            }
+            (None, 1) => 0,
+            (None, d) if shape[d - 2] == n => d - 2,
+            (None, d) => {
+                return Err(PyValueError::new_err(format!(
+                    "solve: b has {} rows along axis -2 (shape {}), but the operator has \
+                     N = {n} (as numpy.linalg.solve, a b of 2 or more dimensions holds its \
+                     right-hand sides as columns; for rows use solve(b, axis=-1))",
+                    shape[d - 2],
+                    tuple_str(shape)
+                )))
+            }
+        };
+        map_axis_out(py, &ba, n, axis, None, |b, x| {
             let r = op.solve_batch(b, opts)?;
             x.copy_from_slice(&r);
             Ok(())
@@ -634,7 +1110,7 @@ impl PyLambdaCirculant {
     }
 
     fn __mul__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
-        match scalar_arg(other) {
+        match scalar_operand(other)? {
             Some(s) => Ok(Bound::new(
                 py,
                 Self::wrap(self.inner.scale(s).map_err(|e| to_pyerr(py, e))?),
@@ -696,46 +1172,29 @@ impl PyLambdaCirculant {
                 k.get_type().name()?
             )));
         }
-        let k: i64 = k
-            .call_method0("__index__")?
-            .extract()
-            .map_err(|_| PyValueError::new_err("the exponent does not fit in a 64-bit integer"))?;
+        let k = k.call_method0("__index__")?;
+        let k: i64 = k.extract().map_err(|_| {
+            PyValueError::new_err(format!(
+                "the exponent k = {} does not fit in a 64-bit integer",
+                short_str(&k)
+            ))
+        })?;
         self.inner
             .powi(k)
             .map(Self::wrap)
             .map_err(|e| to_pyerr(py, e))
     }
 
-    /// A scipy.sparse.linalg.LinearOperator for this Φ (needs scipy).
+    /// A scipy.sparse.linalg.LinearOperator for this Φ (needs scipy): an instance of
+    /// ``lambdacirc._linop.LambdaCirculantOperator``, which holds this operator and pickles.
     fn aslinearoperator<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         let py = slf.py();
-        let la = py.import("scipy.sparse.linalg").map_err(|e| {
+        let m = py.import("lambdacirc._linop").map_err(|e| {
             pyo3::exceptions::PyImportError::new_err(format!(
                 "aslinearoperator needs scipy (pip install scipy): {e}"
             ))
         })?;
-        let kw = PyDict::new(py);
-        let n = slf.get().inner.n();
-        kw.set_item("shape", (n, n))?;
-        let vec = py.eval(
-            c"lambda f: (lambda x: f(x.reshape(-1)).reshape(x.shape))",
-            None,
-            None,
-        )?;
-        kw.set_item("matvec", vec.call1((slf.getattr("matvec")?,))?)?;
-        kw.set_item("rmatvec", vec.call1((slf.getattr("rmatvec")?,))?)?;
-        kw.set_item(
-            "matmat",
-            py.eval(c"lambda f: (lambda X: f(X.T).T)", None, None)?
-                .call1((slf.getattr("matvec")?,))?,
-        )?;
-        kw.set_item(
-            "rmatmat",
-            py.eval(c"lambda f: (lambda X: f(X.T).T)", None, None)?
-                .call1((slf.getattr("rmatvec")?,))?,
-        )?;
-        kw.set_item("dtype", "complex128")?;
-        la.getattr("LinearOperator")?.call((), Some(&kw))
+        m.getattr("LambdaCirculantOperator")?.call1((slf,))
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
@@ -752,23 +1211,22 @@ impl PyLambdaCirculant {
         )
     }
 
+    /// "LambdaCirculant(n=…, lam=…, first_row=[…])" with 6 significant digits per number and
+    /// at most 6 entries of the row (the first and last 3), so at most ~280 characters.
     fn __repr__(&self) -> String {
         let row = self.inner.first_row();
-        let fmt = |z: &C| format!("{}{:+}j", z.re, z.im);
-        let shown: Vec<String> = if row.len() <= 8 {
-            row.iter().map(fmt).collect()
+        let shown: Vec<String> = if row.len() <= 6 {
+            row.iter().map(|&z| fmt_complex(z)).collect()
         } else {
-            let mut v: Vec<String> = row[..3].iter().map(fmt).collect();
+            let mut v: Vec<String> = row[..3].iter().map(|&z| fmt_complex(z)).collect();
             v.push("...".into());
-            v.extend(row[row.len() - 3..].iter().map(fmt));
+            v.extend(row[row.len() - 3..].iter().map(|&z| fmt_complex(z)));
             v
         };
-        let l = self.inner.lambda();
         format!(
-            "LambdaCirculant(n={}, lam={}{:+}j, first_row=[{}])",
+            "LambdaCirculant(n={}, lam={}, first_row=[{}])",
             row.len(),
-            l.re,
-            l.im,
+            fmt_complex(self.inner.lambda()),
             shown.join(", ")
         )
     }

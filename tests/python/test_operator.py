@@ -113,7 +113,8 @@ def dense(m, lam):
 
 
 def dense_apply(a, kind, x):
-    """Reference of each product kind with the dense matrix a, acting on x's last axis."""
+    """Reference of each product kind with the dense matrix a, acting on the vectors along
+    x's last axis (x of shape (N,) or (..., N))."""
     if kind in ("matmul", "matvec"):
         return x @ a.T  # Φx
     if kind == "rmatvec":
@@ -124,12 +125,17 @@ def dense_apply(a, kind, x):
 
 
 def apply(op, kind, x):
+    """Each product kind on the vectors along x's last axis. One vector goes to ``op @ x``,
+    ``op.matvec``, ``op.rmatvec`` and ``x @ op``; a batch (..., N) of rows goes to
+    ``op @`` its columns (the stack of transposes, numpy's matmul), to ``op.apply`` for
+    matvec (trans="N") and rmatvec (trans="H"), and to ``x @ op`` (rows already)."""
+    batch = np.ndim(x) >= 2
     if kind == "matmul":
-        return op @ x
+        return np.swapaxes(op @ np.swapaxes(x, -1, -2), -1, -2) if batch else op @ x
     if kind == "matvec":
-        return op.matvec(x)
+        return op.apply(x) if batch else op.matvec(x)
     if kind == "rmatvec":
-        return op.rmatvec(x)
+        return op.apply(x, trans="H") if batch else op.rmatvec(x)
     if kind == "rmatmul":
         return x @ op
     raise AssertionError(kind)
@@ -508,7 +514,7 @@ def test_real_operator_real_vector(kind):
 
 
 # ---------------------------------------------------------------------------------------
-# batching along the last axis
+# batching (of vectors along the last axis; see `apply`)
 # ---------------------------------------------------------------------------------------
 
 
@@ -546,7 +552,7 @@ def test_batched_solve(lam, n):
     rng = rng_for("bsolve", n, lam)
     op = LC(wellcond_row(rng, n, lam), lam=lam)
     b = crandn(rng, 3, 4, n)
-    x = op.solve(b)
+    x = op.solve(b, axis=-1)
     assert x.shape == (3, 4, n) and x.dtype == np.complex128
     for i in range(3):
         for j in range(4):
@@ -592,7 +598,7 @@ def test_x_layouts_and_dtypes(kind, variant, shape):
     op = LC(wellcond_row(rng, 64, 1e4), lam=1e4)
     x = variant(crandn(rng, *shape))
     xc = np.ascontiguousarray(np.asarray(x).astype(np.complex128))
-    f = (lambda v: op.solve(v)) if kind == "solve" else (lambda v: apply(op, kind, v))
+    f = lambda v: _xcall(op, kind, v)  # noqa: E731
     y, yc = f(x), f(xc)
     assert y.shape == yc.shape and y.dtype == np.complex128
     # Identical values go through the identical kernel: agreement to rounding.
@@ -606,7 +612,7 @@ def test_inputs_are_not_modified_and_outputs_are_fresh(kind):
     for shape in [(100,), (2, 100), (64, 100)]:  # (64, 100) is large enough to drop the GIL
         x = crandn(rng, *shape)
         keep = x.copy()
-        f = (lambda v: op.solve(v)) if kind == "solve" else (lambda v: apply(op, kind, v))
+        f = lambda v: _xcall(op, kind, v)  # noqa: E731
         y1 = f(x)
         np.testing.assert_array_equal(x, keep)
         assert not np.shares_memory(y1, x)
@@ -1201,7 +1207,10 @@ XKINDS = KINDS + ["solve"]
 
 
 def _xcall(op, kind, x):
-    return op.solve(x) if kind == "solve" else apply(op, kind, x)
+    """`apply`, and solve for the vectors along x's last axis."""
+    if kind == "solve":
+        return op.solve(x, axis=-1) if np.ndim(x) >= 2 else op.solve(x)
+    return apply(op, kind, x)
 
 
 @pytest.mark.parametrize("kind", XKINDS)
@@ -1256,8 +1265,9 @@ def test_pickle_roundtrip(protocol, lam, n):
     assert type(op2) is type(op)
     assert op2.n == n and op2.lam == op.lam
     np.testing.assert_array_equal(op2.first_row, op.first_row)
-    np.testing.assert_array_equal(op2 @ x, op @ x)
-    np.testing.assert_array_equal(op2.rmatvec(x), op.rmatvec(x))
+    np.testing.assert_array_equal(op2.apply(x), op.apply(x))
+    np.testing.assert_array_equal(op2 @ x.T, op @ x.T)
+    np.testing.assert_array_equal(op2.apply(x, trans="H"), op.apply(x, trans="H"))
     np.testing.assert_array_equal(op2.eigenvalues(), op.eigenvalues())
 
 
@@ -1369,25 +1379,31 @@ def test_out_parameter_reuses_the_array():
     m = rng.standard_normal(64) + 1j * rng.standard_normal(64)
     op = LC(m, lam=-1)
     x = rng.standard_normal((3, 64)) + 0j
+    for trans in ("N", "T", "H"):
+        for axis, xx in ((-1, x), (0, x.T.copy())):  # rows, and columns (the gathered layout)
+            out = np.empty_like(xx)
+            got = op.apply(xx, axis=axis, trans=trans, out=out)
+            assert got is out
+            assert np.array_equal(out, op.apply(xx, axis=axis, trans=trans))
     for meth in ("matvec", "rmatvec", "tmatvec"):
-        out = np.empty_like(x)
-        got = getattr(op, meth)(x, out=out)
-        assert got is out
-        assert np.array_equal(out, getattr(op, meth)(x))
-    with pytest.raises(ValueError):
-        op.matvec(x, out=np.empty((3, 63), complex))
+        for xx in (x[0], x[0].reshape(64, 1)):
+            out = np.empty_like(xx)
+            assert getattr(op, meth)(xx, out=out) is out
+            assert np.array_equal(out, getattr(op, meth)(xx))
+    with pytest.raises(ValueError, match=r"\(3, 63\)"):
+        op.apply(x, out=np.empty((3, 63), complex))
     with pytest.raises(ValueError, match="shares memory"):
-        op.matvec(x, out=x)  # shares memory with the input
+        op.apply(x, out=x)  # shares memory with the input
     # Overlapping without being the same array, below and above the size that releases the
     # GIL (reads of small arrays skip rust-numpy's borrow tracking, so this check is ours).
     for n in (64, 1 << 12):
         buf = np.zeros(n + 1, complex)
         with pytest.raises(ValueError, match="shares memory"):
             LC(crandn(rng, n), lam=-1).matvec(buf[:n], out=buf[1:])
-    with pytest.raises(TypeError):
-        op.matvec(x, out=np.empty((3, 64)))  # float64, not complex128
-    with pytest.raises(ValueError):
-        op.matvec(x, out=np.empty((64, 3), complex).T)  # not C-contiguous
+    with pytest.raises(TypeError, match="float64"):
+        op.apply(x, out=np.empty((3, 64)))  # float64, not complex128
+    with pytest.raises(ValueError, match="C-contiguous"):
+        op.apply(x, out=np.empty((64, 3), complex).T)  # not C-contiguous
 
 
 def test_arrays_in_use_by_another_thread_raise_value_error():
@@ -1460,6 +1476,12 @@ def test_method_selection_and_its_products(n, lam, method):
     x = rng.standard_normal((3, n)) + 1j * rng.standard_normal((3, n))
     a = op.to_dense()
     # Sums of N ≤ 64 terms, each ≤ max|Φ|·|x|: 1e-13 relative to ‖Φ‖‖x‖ is the contract.
-    pairs = [(op @ x, x @ a.T), (op.tmatvec(x), x @ a), (op.rmatvec(x), x @ a.conj())]
+    pairs = [
+        (op.apply(x), x @ a.T),
+        (op.apply(x, trans="T"), x @ a),
+        (op.apply(x, trans="H"), x @ a.conj()),
+        (op @ x.T, a @ x.T),
+        (x @ op, x @ a),
+    ]
     for got, want in pairs:
         assert np.linalg.norm(got - want) <= 1e-13 * np.linalg.norm(a, 2) * np.linalg.norm(x)
