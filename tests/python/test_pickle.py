@@ -1,0 +1,147 @@
+"""Pickling of ``LambdaCirculant`` and of its scipy LinearOperator (issue 17 §6).
+
+``op.aslinearoperator()`` is a ``lambdacirc._linop.LambdaCirculantOperator``: it pickles by
+reference to the operator, which pickles as its first row and λ, bit for bit (a −0.0
+imaginary part of λ changes arg λ from π to −π, hence γ and every product). Results can
+leave a worker process.
+"""
+
+import cmath
+import math
+import operator
+import pickle
+import struct
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+
+import numpy as np
+import pytest
+
+import lambdacirc as lc
+
+spla = pytest.importorskip("scipy.sparse.linalg")
+
+LC = lc.LambdaCirculant
+PROD_TOL = 1e-13  # the product contract (see test_operator.py)
+
+
+def bits(z):
+    z = complex(z)
+    return struct.pack("<dd", z.real, z.imag)
+
+
+def dense(m, lam):
+    m = np.asarray(m, dtype=np.complex128)
+    n = m.shape[0]
+    j, k = np.arange(n)[:, None], np.arange(n)[None, :]
+    a = m[(k - j) % n]
+    a[k < j] *= complex(lam)
+    return a
+
+
+def relerr(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.shape == b.shape
+    return np.linalg.norm(a - b) / np.linalg.norm(b)
+
+
+LAMS = [
+    complex(-1.0, -0.0),
+    complex(-1.0, 0.0),
+    complex(-2.5, -0.0),
+    complex(0.0, -0.0),
+    complex(-0.0, 0.0),
+    5e-324,
+    -1e308,
+    cmath.exp(0.7j),
+]
+
+
+@pytest.mark.parametrize("protocol", range(2, pickle.HIGHEST_PROTOCOL + 1))
+@pytest.mark.parametrize("lam", LAMS, ids=repr)
+def test_operator_pickle_is_bit_exact(lam, protocol):
+    m = np.array([1.0, -0.0, complex(0.0, -0.0), 2.5 - 1j, 1e-310])
+    op = LC(m, lam=lam)
+    assert bits(op.lam) == bits(lam)  # the constructor keeps the signs of zeros
+    op2 = pickle.loads(pickle.dumps(op, protocol=protocol))
+    assert bits(op2.lam) == bits(op.lam)
+    assert bits(op2.gamma) == bits(op.gamma)
+    assert op2.first_row.view(np.uint64).tolist() == op.first_row.view(np.uint64).tolist()
+    np.testing.assert_array_equal(op2.eigenvalues(), op.eigenvalues())
+    x = np.arange(5) + 1j
+    np.testing.assert_array_equal(op2 @ x, op @ x)
+
+
+def test_negative_zero_matters():
+    # Why the bits matter: λ = −1 − 0j has arg −π, so γ is the conjugate of the γ of −1 + 0j.
+    a, b = LC([1.0, 2.0, 3.0], complex(-1, -0.0)), LC([1.0, 2.0, 3.0], complex(-1, 0.0))
+    assert a.gamma == b.gamma.conjugate() and a.gamma.imag < 0 < b.gamma.imag
+    assert math.copysign(1, pickle.loads(pickle.dumps(a)).lam.imag) == -1
+
+
+FORMS = {
+    "N": lambda lo: lo,
+    "H": lambda lo: lo.H,
+    "T": lambda lo: lo.T,
+    "conj": lambda lo: lo.T.H,
+}
+DENSE_FORMS = {"N": lambda a: a, "H": lambda a: a.conj().T, "T": lambda a: a.T, "conj": lambda a: a.conj()}
+
+
+@pytest.mark.parametrize("form", FORMS)
+@pytest.mark.parametrize("lam", [1.0, complex(-1, -0.0), 0.0, 1e8, 0.5j], ids=["1", "-1-0j", "0", "1e8", "0.5j"])
+def test_linear_operator_round_trip(lam, form):
+    rng = np.random.default_rng(3)
+    m = rng.standard_normal(17) + 1j * rng.standard_normal(17)
+    lo = FORMS[form](LC(m, lam=lam).aslinearoperator())
+    assert isinstance(lo, spla.LinearOperator)
+    assert type(lo).__name__ == "LambdaCirculantOperator" and lo.form == form
+    lo2 = pickle.loads(pickle.dumps(lo))
+    assert type(lo2) is type(lo) and lo2.shape == (17, 17) and lo2.dtype == np.complex128
+    assert bits(lo2.op.lam) == bits(lam)
+    a = DENSE_FORMS[form](dense(m, lam))
+    x = rng.standard_normal(17) + 1j * rng.standard_normal(17)
+    xs = rng.standard_normal((17, 3)) + 1j * rng.standard_normal((17, 3))
+    for got in (lo, lo2):
+        assert relerr(got.matvec(x), a @ x) <= PROD_TOL
+        assert got.matvec(x[:, None]).shape == (17, 1)
+        assert relerr(got.rmatvec(x), a.conj().T @ x) <= PROD_TOL
+        assert relerr(got.matmat(xs), a @ xs) <= PROD_TOL
+        assert relerr(got.rmatmat(xs), a.conj().T @ xs) <= PROD_TOL
+        assert relerr(got @ xs, a @ xs) <= PROD_TOL
+        assert relerr(got.H @ x, a.conj().T @ x) <= PROD_TOL
+        assert relerr(got.T @ x, a.T @ x) <= PROD_TOL
+    np.testing.assert_array_equal(lo2 @ xs, lo @ xs)
+
+
+def test_gmres_with_the_unpickled_operator():
+    # κ ≤ 3 (|m_0| = 2, the other row entries sum to ≤ 1/2): GMRES converges to 1e-13 in a
+    # few dozen steps; forward error ≤ κ·1e-13 plus rounding.
+    n = 100
+    rng = np.random.default_rng(4)
+    m = (rng.standard_normal(n) + 1j * rng.standard_normal(n)) / (4 * n)
+    m[0] = 2.0
+    lo = pickle.loads(pickle.dumps(LC(m, lam=-1j).aslinearoperator()))
+    b = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    x, info = spla.gmres(lo, b, rtol=1e-13, atol=0.0, restart=n, maxiter=2)
+    assert info == 0
+    assert relerr(x, np.linalg.solve(dense(m, -1j), b)) <= 1e-11
+
+
+def test_process_pool_round_trip():
+    # Operators and LinearOperators go to a worker (a fresh interpreter: "spawn") and come
+    # back; the products computed there are those of this process, bit for bit.
+    rng = np.random.default_rng(5)
+    op = LC(rng.standard_normal(64) + 1j * rng.standard_normal(64), lam=complex(-1, -0.0))
+    lo = op.aslinearoperator()
+    x = rng.standard_normal(64) + 1j * rng.standard_normal(64)
+    with ProcessPoolExecutor(1, mp_context=get_context("spawn")) as ex:
+        y_op = ex.submit(operator.matmul, op, x).result()
+        y_lo = ex.submit(operator.matmul, lo, x).result()
+        back_h = ex.submit(operator.attrgetter("H"), lo).result()
+        back_op = ex.submit(operator.pos, op).result()
+    np.testing.assert_array_equal(y_op, op @ x)
+    np.testing.assert_array_equal(y_lo, lo @ x)
+    np.testing.assert_array_equal(back_h @ x, lo.H @ x)
+    assert bits(back_op.lam) == bits(op.lam)
+    np.testing.assert_array_equal(back_op @ x, op @ x)
