@@ -12,7 +12,19 @@ Conventions
   is μ_l = Σ_k m_k z_l**k (the order of ``LambdaCirculant.eigenvalues()``).
 * Modal coordinates (``modes``): P̃ = F* D⁻¹ P with D = diag(γ**k) and the unitary DFT
   F[k, l] = exp(−2πikl/N)/√N; ``from_modes`` inverts it.
-* Arrays are numpy; operators act on the last axis, so (..., N) inputs are batches.
+* Arrays are numpy, and ``@`` is numpy's matmul: ``op @ x`` equals ``op.to_dense() @ x`` for
+  x of shape (N,) (Φx), (N, K) (ΦX: Φ maps the columns) and (..., N, K) (each matrix of the
+  stack); ``x @ op`` is xᵀΦ for (N,) and XΦ for (..., K, N). ``solve`` follows
+  ``numpy.linalg.solve`` likewise (columns). ``matvec``, ``rmatvec`` (Φᴴ) and ``tmatvec``
+  (Φᵀ) take one vector, (N,) or (N, 1), as scipy's LinearOperator, and refuse batches.
+* A swarm batch of B configurations is a (B, N) array of rows. Map it with
+  ``op.apply(P)`` (Φ along the last axis, the fast layout; ``trans="T"``/``"H"`` for Φᵀ, Φᴴ;
+  ``axis=`` for any other axis; ``out=`` to reuse an array), or ``P @ op.T``; not
+  ``op @ P``, which maps columns. The dynamics (``evolve``, ``trajectory``, ``modes``, …)
+  take (B, N) batches of rows as well.
+* ``op.aslinearoperator()`` is a ``scipy.sparse.linalg.LinearOperator`` (needs scipy; the
+  package does not import scipy otherwise). Operators and LinearOperators pickle (λ and the
+  first row bit for bit), so they and their results can cross process boundaries.
 * Threads: products of at least 4096 points release the GIL, so one operator can serve a
   ``ThreadPoolExecutor`` (results are bit-identical to serial calls). While such a call runs,
   the array it writes (its ``out=``) cannot be another call's input or ``out=``, and the
