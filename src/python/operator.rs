@@ -365,9 +365,31 @@ pub(crate) fn axis_index(axis: isize, ndim: usize, what: &str) -> PyResult<usize
 }
 
 /// Entries per block of a product along an inner axis: the gather and the result buffer
-/// each hold this many (4 MiB), enough that the batch kernel splits a block over several
-/// threads, and a bounded amount whatever the size of x.
-const BLOCK_POINTS: usize = 1 << 18;
+/// each hold this many (2 MiB), enough that the batch kernel splits a block of short
+/// vectors over four threads, and a bounded amount whatever the size of x.
+const BLOCK_POINTS: usize = 1 << 17;
+
+thread_local! {
+    /// The gather and result buffers of the last product along an inner axis on this thread
+    /// (at most 2·[`BLOCK_POINTS`] entries, 4 MiB), kept for the next: fresh buffers cost
+    /// their page faults on every call.
+    static GATHER: std::cell::Cell<Vec<C>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// This thread's [`GATHER`] buffer with at least `len` entries (grown fallibly).
+fn take_gather(what: &'static str, len: usize) -> Result<Vec<C>, Error> {
+    let mut v = GATHER.with(|g| g.take());
+    if v.len() < len {
+        v.clear();
+        v.try_reserve_exact(len).map_err(|_| Error::TooLarge {
+            what,
+            bytes: crate::alloc::bytes_of::<C>(len as u128),
+            hint: "",
+        })?;
+        v.resize(len, C::new(0.0, 0.0));
+    }
+    Ok(v)
+}
 
 /// `f` applied to the vectors of length n along axis `axis` of x, i.e. to x[o, :, i] for x
 /// viewed as (outer, n, inner) with inner = the product of the later axes; into `out` as for
@@ -403,17 +425,14 @@ where
     // Whole vectors per block; for n > BLOCK_POINTS one vector.
     let block = (BLOCK_POINTS / n).max(1) * n;
     let block = block.min(total);
-    let buffers = crate::alloc::try_filled(what, "", block, C::new(0.0, 0.0))
-        .and_then(|a| {
-            Ok((
-                a,
-                crate::alloc::try_filled(what, "", block, C::new(0.0, 0.0))?,
-            ))
-        })
-        .map_err(|e| to_pyerr(py, e))?;
+    let mut buffers = take_gather(what, 2 * block).map_err(|e| to_pyerr(py, e))?;
+    // The closure runs on this thread (with the GIL released or not), so the buffers go back
+    // to this thread's GATHER, also after an error.
     run_into(py, x, out, move |xs, ys| {
-        let (mut a, mut b) = buffers;
-        strided(xs, ys, n, inner, &f, &mut a, &mut b)
+        let (a, b) = buffers[..2 * block].split_at_mut(block);
+        let r = strided(xs, ys, n, inner, &f, a, b);
+        GATHER.with(|g| g.set(buffers));
+        r
     })
 }
 
@@ -442,12 +461,7 @@ where
         let c1 = vectors.min(c0 + per_block);
         let rows = c1 - c0;
         runs(c0, c1, n, inner, |base, i0, i1, r0| {
-            for j in 0..n {
-                let src = &xs[base + j * inner + i0..base + j * inner + i1];
-                for (t, &v) in src.iter().enumerate() {
-                    a[(r0 + t) * n + j] = v;
-                }
-            }
+            transpose(&xs[base + i0..], inner, &mut a[r0 * n..], n, n, i1 - i0);
         });
         f(&a[..rows * n], &mut b[..rows * n]).map_err(|e| match e {
             Error::NonFinite { what, index } => {
@@ -460,16 +474,49 @@ where
             e => e,
         })?;
         runs(c0, c1, n, inner, |base, i0, i1, r0| {
-            for j in 0..n {
-                let dst = &mut ys[base + j * inner + i0..base + j * inner + i1];
-                for (t, v) in dst.iter_mut().enumerate() {
-                    *v = b[(r0 + t) * n + j];
-                }
-            }
+            transpose(&b[r0 * n..], n, &mut ys[base + i0..], inner, i1 - i0, n);
         });
         c0 = c1;
     }
     Ok(())
+}
+
+/// dst[c·dst_stride + r] = src[r·src_stride + c] for r < rows, c < cols: a transpose in
+/// tiles of 8 × 8 whose inner loop runs along the side with the larger stride, so that the
+/// side with the smaller stride is the one accessed across rows, at most 8 cache lines at a
+/// time (strides of a power of two times 4 KiB map those lines to one cache set). Entry by
+/// entry, a (64, 4096) column product took 10× the row product.
+fn transpose(
+    src: &[C],
+    src_stride: usize,
+    dst: &mut [C],
+    dst_stride: usize,
+    rows: usize,
+    cols: usize,
+) {
+    const TILE: usize = 8;
+    let along_src = src_stride >= dst_stride;
+    for r0 in (0..rows).step_by(TILE) {
+        let r1 = (r0 + TILE).min(rows);
+        for c0 in (0..cols).step_by(TILE) {
+            let c1 = (c0 + TILE).min(cols);
+            if along_src {
+                for r in r0..r1 {
+                    let s = &src[r * src_stride + c0..r * src_stride + c1];
+                    for (c, &v) in (c0..c1).zip(s) {
+                        dst[c * dst_stride + r] = v;
+                    }
+                }
+            } else {
+                for c in c0..c1 {
+                    let d = &mut dst[c * dst_stride + r0..c * dst_stride + r1];
+                    for (r, v) in (r0..r1).zip(d) {
+                        *v = src[r * src_stride + c];
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// Visits the vectors c0..c1 of [`strided`] as runs of consecutive i within one o:
