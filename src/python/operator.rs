@@ -12,7 +12,8 @@
 //!
 //! Sizes: every buffer this layer allocates is reserved fallibly (a copy of an input, the
 //! gather buffers) or created through numpy's allocator, so a request too large for memory
-//! is a `MemoryError` naming its size, never an abort.
+//! is a `MemoryError` naming its size, never an abort. A thread that ran a product along an
+//! inner axis keeps its gather buffers (at most 4 MiB) for the next one.
 //!
 //! Thread safety: an array that a call reads or writes with the GIL released is registered
 //! with rust-numpy's borrow tracking for the duration, so another call that would write it,
