@@ -24,9 +24,7 @@ use crate::operator::{LambdaCirculant, Op};
 use crate::solve::{Singular, SolveOptions};
 use num_complex::Complex64;
 use numpy::npyffi::{npy_intp, NpyTypes, PY_ARRAY_API};
-use numpy::{
-    Element, PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods,
-};
+use numpy::{Element, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -632,6 +630,15 @@ fn tuple_str<T: std::fmt::Display>(dims: &[T]) -> String {
     }
 }
 
+/// A new 1-D array holding a copy of `v` ([`new_array`]: `MemoryError`, not a panic, when it
+/// cannot be allocated).
+pub(crate) fn array_of<'py>(py: Python<'py>, v: &[C]) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+    let arr = new_array(py, &[v.len()])?;
+    // SAFETY: the array was just created and not yet handed to Python.
+    unsafe { arr.as_slice_mut()? }.copy_from_slice(v);
+    Ok(arr)
+}
+
 /// "an array of dtype float64 and shape (3, 4)", or the type of a non-array, for messages.
 fn describe(obj: &Bound<'_, PyAny>) -> String {
     match (obj.getattr("dtype"), obj.getattr("shape")) {
@@ -880,14 +887,14 @@ impl PyLambdaCirculant {
 
     /// The first row m (a copy).
     #[getter]
-    fn first_row<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<C>> {
-        PyArray1::from_slice(py, self.inner.first_row())
+    fn first_row<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+        array_of(py, self.inner.first_row())
     }
 
     /// The first column (m_0, λ m_{N-1}, …, λ m_1).
     #[getter]
-    fn first_column<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<C>> {
-        PyArray1::from_vec(py, self.inner.first_column())
+    fn first_column<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+        array_of(py, &self.inner.first_column())
     }
 
     /// Product kernel: "direct", "diagonal" or "convolution".
@@ -907,8 +914,8 @@ impl PyLambdaCirculant {
     }
 
     /// Eigenvalues μ_l = m(γ e^{−2πil/N}), l = 0…N−1 (the paper's order).
-    fn eigenvalues<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<C>> {
-        PyArray1::from_slice(py, self.inner.eigenvalues())
+    fn eigenvalues<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
+        array_of(py, self.inner.eigenvalues())
     }
 
     /// The dense N×N matrix (O(N²) memory; `MemoryError` naming its size when it does not fit).
@@ -996,9 +1003,23 @@ impl PyLambdaCirculant {
             let p = self.inner.product(&o).map_err(|e| to_pyerr(py, e))?;
             return Ok(Bound::new(py, Self::wrap(p))?.into_any());
         }
-        let xa = complex_array(py, other, "x")?;
         let op = &*self.inner;
         let n = op.n();
+        // A Fortran-ordered complex128 (N, K) matrix (such as P.T for a C-ordered P of
+        // shape (K, N)) holds its columns contiguously: its transpose is a row batch, mapped
+        // in place of a gather, and the result is returned as the transpose of that batch.
+        if let Ok(a) = other.cast::<PyArrayDyn<C>>() {
+            if a.ndim() == 2
+                && a.shape()[0] == n
+                && !a.is_c_contiguous()
+                && a.is_fortran_contiguous()
+            {
+                let rows = complex_array(py, &a.getattr("T")?, "x")?;
+                let y = map_last_axis_out(py, &rows, n, None, |x, y| op.batch(x, y, Op::N))?;
+                return y.getattr("T");
+            }
+        }
+        let xa = complex_array(py, other, "x")?;
         let shape = xa.shape();
         match shape.len() {
             0 => Err(matmul_scalar()),
@@ -1248,7 +1269,7 @@ impl PyLambdaCirculant {
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
         let py = slf.py();
         let cls = slf.get_type();
-        let row = PyArray1::from_slice(py, slf.get().inner.first_row());
+        let row = array_of(py, slf.get().inner.first_row())?;
         let lam = slf.get().inner.lambda();
         PyTuple::new(
             py,

@@ -298,3 +298,13 @@ def test_solve_rows_need_axis():
     with pytest.raises(ValueError, match=r"3 rows along axis -2.*axis=-1"):
         op.solve(b)
     assert op.solve(b, axis=-1).shape == (3, 5)
+
+
+@pytest.mark.parametrize("lam", [1.0, -1j], ids=["1", "-1j"])
+def test_matmul_of_a_transposed_row_batch(lam):
+    # P.T of a C-ordered (K, N) batch is Fortran-ordered: mapped as the rows of P, bit for bit.
+    op, a, rng = case(64, lam, 10)
+    p = crandn(rng, 300, 64)
+    got = op @ p.T
+    np.testing.assert_array_equal(got, op.apply(p).T)
+    assert relerr(got, a @ p.T) <= PROD_TOL
