@@ -481,10 +481,11 @@ where
 }
 
 /// dst[c·dst_stride + r] = src[r·src_stride + c] for r < rows, c < cols: a transpose in
-/// tiles of 8 × 8 whose inner loop runs along the side with the larger stride, so that the
-/// side with the smaller stride is the one accessed across rows, at most 8 cache lines at a
-/// time (strides of a power of two times 4 KiB map those lines to one cache set). Entry by
-/// entry, a (64, 4096) column product took 10× the row product.
+/// tiles of 8 × 8. The tiles sweep the shorter dimension within the longer one, so the
+/// entries in play (8 × the shorter dimension: 8 KiB for N = 64) stay in cache; within a
+/// tile the inner loop runs along the side with the larger stride, so at most 8 lines of the
+/// other side are in play (strides of a power of two times 4 KiB map them to one cache set).
+/// Entry by entry, a (64, 4096) column product took 10× the row product.
 fn transpose(
     src: &[C],
     src_stride: usize,
@@ -495,24 +496,34 @@ fn transpose(
 ) {
     const TILE: usize = 8;
     let along_src = src_stride >= dst_stride;
-    for r0 in (0..rows).step_by(TILE) {
-        let r1 = (r0 + TILE).min(rows);
+    let mut tile = |r0: usize, c0: usize| {
+        let (r1, c1) = ((r0 + TILE).min(rows), (c0 + TILE).min(cols));
+        if along_src {
+            for r in r0..r1 {
+                let s = &src[r * src_stride + c0..r * src_stride + c1];
+                for (c, &v) in (c0..c1).zip(s) {
+                    dst[c * dst_stride + r] = v;
+                }
+            }
+        } else {
+            for c in c0..c1 {
+                let d = &mut dst[c * dst_stride + r0..c * dst_stride + r1];
+                for (r, v) in (r0..r1).zip(d) {
+                    *v = src[r * src_stride + c];
+                }
+            }
+        }
+    };
+    if cols >= rows {
         for c0 in (0..cols).step_by(TILE) {
-            let c1 = (c0 + TILE).min(cols);
-            if along_src {
-                for r in r0..r1 {
-                    let s = &src[r * src_stride + c0..r * src_stride + c1];
-                    for (c, &v) in (c0..c1).zip(s) {
-                        dst[c * dst_stride + r] = v;
-                    }
-                }
-            } else {
-                for c in c0..c1 {
-                    let d = &mut dst[c * dst_stride + r0..c * dst_stride + r1];
-                    for (r, v) in (r0..r1).zip(d) {
-                        *v = src[r * src_stride + c];
-                    }
-                }
+            for r0 in (0..rows).step_by(TILE) {
+                tile(r0, c0);
+            }
+        }
+    } else {
+        for r0 in (0..rows).step_by(TILE) {
+            for c0 in (0..cols).step_by(TILE) {
+                tile(r0, c0);
             }
         }
     }
