@@ -67,7 +67,7 @@ impl LambdaCirculant {
             return Self::from_column_exact(p.first_row().to_vec(), self.lambda(), "the product");
         }
         let mut row = vec![C::new(0.0, 0.0); self.n()];
-        other.apply_unchecked(self.first_row(), &mut row, Op::T);
+        other.apply_unchecked(self.first_row(), &mut row, Op::T)?;
         Self::finite_row(row, self.lambda(), "the product")
     }
 
@@ -157,6 +157,31 @@ impl LambdaCirculant {
         Self::finite_row(row, self.lambda(), "the scalar multiple")
     }
 
+    /// The quotient Φ/s, each entry m_k/s divided directly (never formed as m_k·(1/s),
+    /// which overflows for |s| < 1/f64::MAX, 5.6e−309, where m_k/s may fit), by Smith's
+    /// algorithm for complex s, which neither overflows nor underflows in |s|².
+    /// Errors: [`Error::InvalidArgument`] for s = 0, [`Error::NonFinite`] for a non-finite s,
+    /// [`Error::Overflow`] naming the division when an entry overflows.
+    ///
+    /// ```
+    /// use lambdacirc::{Complex64, LambdaCirculant};
+    /// let c = |re: f64| Complex64::new(re, 0.0);
+    /// let phi = LambdaCirculant::new(vec![c(1e-300), c(-2e-300)], c(1.0))?;
+    /// let q = phi.div_scalar(c(1e-320))?; // 1/s = 1e320 would overflow
+    /// assert!((q.first_row()[1] - c(-2e20)).norm() < 1e-13 * 2e20);
+    /// # Ok::<(), lambdacirc::Error>(())
+    /// ```
+    pub fn div_scalar(&self, s: C) -> Result<Self> {
+        crate::error::check_finite("scalar", &[s])?;
+        if s == C::new(0.0, 0.0) {
+            return Err(Error::InvalidArgument(
+                "division of an operator by the scalar 0".into(),
+            ));
+        }
+        let row = self.first_row().iter().map(|m| divide(*m, s)).collect();
+        Self::finite_row(row, self.lambda(), "the operator divided by the scalar")
+    }
+
     /// Φ + s·I.
     pub fn shift(&self, s: C) -> Result<Self> {
         crate::error::check_finite("scalar", &[s])?;
@@ -213,3 +238,26 @@ impl LambdaCirculant {
         Self::finite_row(x, self.lambda(), "the inverse")
     }
 }
+
+/// a/b for b ≠ 0: by parts for real b (each rounded once), else by Smith's algorithm
+/// (b = c + di, |c| ≥ |d|: r = d/c, a/b = (a·(1, −r))/(c + d·r), and symmetrically), which
+/// forms neither |b|² nor a·b̄ and so is finite wherever the quotient is.
+fn divide(a: C, b: C) -> C {
+    let (c, d) = (b.re, b.im);
+    if d == 0.0 {
+        return C::new(a.re / c, a.im / c);
+    }
+    if c == 0.0 {
+        return C::new(a.im / d, -a.re / d);
+    }
+    if c.abs() >= d.abs() {
+        let r = d / c;
+        let den = c + d * r;
+        C::new((a.re + a.im * r) / den, (a.im - a.re * r) / den)
+    } else {
+        let r = c / d;
+        let den = c * r + d;
+        C::new((a.re * r + a.im) / den, (a.im * r - a.re) / den)
+    }
+}
+

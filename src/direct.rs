@@ -61,10 +61,10 @@ impl Taps {
     /// stored at N − 1 − j if `rev`, conjugated if `conj`: Φx, Φᵀx = JΦJx (rev) and
     /// Φᴴx = J·conj(Φ·conj(Jx)) (rev and conj), J the reversal. x, y have length N.
     ///
-    /// Returns whether some x_k may be non-finite: y_0 (before the output map) sums a
-    /// product with every x_k, and a product with an infinite or NaN x_k is never finite
-    /// (0·∞ is NaN), nor is a sum with one, so y_0 is finite whenever x is (unless it
-    /// overflows, which the caller's check of x then tells apart).
+    /// Returns ‖x‖² ([`crate::pointwise::norm_sqr`], ∞ or NaN when some x_k is not finite),
+    /// which the operator reads to decide whether x needs rescaling. It is one scan of x, in
+    /// L1 (N ≤ 32): fusing it into the sums would cost two FMAs per x_k and row block, more
+    /// than the scan's one per two x_k.
     pub(crate) fn apply(
         &self,
         x: &[C],
@@ -72,14 +72,14 @@ impl Taps {
         rev: bool,
         conj: bool,
         scratch: &mut [C],
-    ) -> bool {
+    ) -> f64 {
         let n = self.n;
         assert!(x.len() == n && y.len() == n && scratch.len() >= rows(n));
         // The sums go straight into y when no row is padding and no output map is needed.
         let direct = !rev && n.is_multiple_of(4);
         let z: &mut [C] = if direct { y } else { &mut scratch[..rows(n)] };
         self.sums(x, rev, conj, z);
-        let suspect = !(z[0].re.is_finite() && z[0].im.is_finite());
+        let q = crate::pointwise::norm_sqr(x);
         if !direct {
             let z = &scratch[..n];
             if rev {
@@ -88,7 +88,7 @@ impl Taps {
                 y.copy_from_slice(z);
             }
         }
-        suspect
+        q
     }
 
     /// z_j = Σ_k t_{j−k+N−1}·x'_k for j < rows(N) (x' as in [`apply`](Self::apply), without
@@ -250,7 +250,8 @@ mod tests {
                 let scale = 1e-13 * lambda.norm().max(1.0) * n as f64;
                 let mut y = vec![C::new(7.0, 7.0); n];
                 let mut s = vec![C::new(7.0, 7.0); taps.scratch_len()];
-                assert!(!taps.apply(&x, &mut y, false, false, &mut s));
+                let xx: f64 = x.iter().map(|z| z.norm_sqr()).sum();
+                assert!((taps.apply(&x, &mut y, false, false, &mut s) - xx).abs() < 1e-14 * xx);
                 let want = reference(&row, lambda, &x);
                 for (a, b) in y.iter().zip(&want) {
                     assert!((a - b).norm() < scale, "Φx n={n} λ={lambda}");
@@ -259,7 +260,7 @@ mod tests {
                 let jx: Vec<C> = x.iter().rev().copied().collect();
                 let mut want_t = reference(&row, lambda, &jx);
                 want_t.reverse();
-                assert!(!taps.apply(&x, &mut y, true, false, &mut s));
+                taps.apply(&x, &mut y, true, false, &mut s);
                 for (a, b) in y.iter().zip(&want_t) {
                     assert!((a - b).norm() < scale, "Φᵀx n={n} λ={lambda}");
                 }
@@ -269,7 +270,7 @@ mod tests {
                     .rev()
                     .map(|z| z.conj())
                     .collect();
-                assert!(!taps.apply(&x, &mut y, true, true, &mut s));
+                taps.apply(&x, &mut y, true, true, &mut s);
                 for (a, b) in y.iter().zip(&want_h) {
                     assert!((a - b).norm() < scale, "Φᴴx n={n} λ={lambda}");
                 }
@@ -298,8 +299,8 @@ mod tests {
         }
     }
 
-    /// A NaN or infinite x_k at any position, with zero or non-zero taps, makes `apply`
-    /// report that x may be non-finite (through y_0); finite x does not.
+    /// A NaN or infinite x_k at any position, with zero or non-zero taps, makes the squared
+    /// norm `apply` returns non-finite.
     #[test]
     fn flags_non_finite_inputs() {
         for n in [1usize, 3, 4, 13, 32] {
@@ -321,7 +322,8 @@ mod tests {
                         let mut x = data(n, 0.9);
                         x[k] = bad;
                         for (rev, conj) in [(false, false), (true, false), (true, true)] {
-                            assert!(taps.apply(&x, &mut y, rev, conj, &mut s), "n={n} k={k}");
+                            let q = taps.apply(&x, &mut y, rev, conj, &mut s);
+                            assert!(!q.is_finite(), "n={n} k={k}");
                         }
                     }
                 }

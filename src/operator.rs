@@ -39,6 +39,31 @@
 //! Transposes and adjoints reuse the same kernel: a λ-circulant is Toeplitz, hence
 //! persymmetric, Φᵀ = JΦJ with J the reversal, and Φᴴ = J·conj(Φ·conj(J·)).
 //!
+//! # Range: overflow and underflow
+//! For finite m, λ and x a product is never NaN. Each component of Φx (Φᵀx, Φᴴx) is ±∞ where
+//! its exact value overflows f64 (beyond f64::MAX, to within the normwise error), as in
+//! numpy's dense product, and otherwise finite with the normwise accuracy above, for entries
+//! and inputs anywhere in the double range, subnormals included; a component whose exact
+//! value is subnormal or zero is additionally off by at most half a subnormal ulp
+//! (2^−1075) from the final rounding. This costs the common case nothing:
+//!
+//! * Kernel data: when the largest entry of Φ lies outside [2^−256, 2^256), the kernels
+//!   are built from 2^−s·Φ (s its exponent, from the exponents of m and λ alone, so no λ·m_k
+//!   is ever formed unscaled; [`crate::spectrum::scale_exponent`]) and every product is
+//!   scaled back by 2^s, one pass over y (only for such operators).
+//! * Inputs: the pass of each kernel that already checked x for non-finite entries (fused
+//!   into a pass it makes anyway) now accumulates ‖x‖² with the same one FMA per register
+//!   (or the spectrum's squared norm, L·‖S_in ⊙ x‖²). Only when it lies outside
+//!   [2^−740, 2^780) does the product take a slow path: x is checked for non-finite
+//!   entries (an error with the index), and if its largest part lies outside
+//!   [2^−400, 2^400) the product is recomputed on x·2^−t (t that part's exponent) and
+//!   scaled back by 2^(s+t), each part rounded once; otherwise the result already computed
+//!   stands. The two ranges are nested with margins for N < 2^42 and |S_in|² ≤ κ(D)² < 2^14
+//!   (see [`NORM_SQR_MIN`]), so every x beyond [2^−400, 2^400) is caught.
+//!
+//! Between those ranges no intermediate comes within 2^250 of f64::MAX, nor close enough to
+//! the subnormals to matter against ε·‖Φ‖‖x‖.
+//!
 //! # Performance
 //! Every FFT kernel is one or two *spectral products* S_out ⊙ F_τ(w ⊙ F_σ(S_in ⊙ x))
 //! (`src/fft/product.rs`), so Φx, Φᵀx and Φᴴx of every kernel run through one implementation
@@ -70,10 +95,12 @@
 //! injected into rayon's global queue, which allocates a 63-slot block once per 63 such calls
 //! (`tests/alloc.rs` counts every thread's allocations).
 
+use crate::alloc::{checked_len, try_filled, try_with_capacity};
 use crate::direct::Taps;
 use crate::error::{check_finite, Error, Result};
 use crate::fft::product::{Dest, Scaling, SpectralProduct};
 use crate::fft::{is_smooth, next_smooth, plan, tfhe_uses_avx512, unordered_min_for};
+use crate::pointwise::{max_exponent, pow2, scale_pow2};
 use crate::spectrum;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -99,6 +126,27 @@ pub const DIRECT_CONVOLUTION_MAX: usize = 32;
 /// at 1e8. At κ ≤ 100 it stays 40× inside the 1e-13 contract; beyond it the convolution
 /// kernel is used.
 pub const KAPPA_DIAGONAL: f64 = 100.0;
+
+/// Inputs whose largest part has an exponent in [−X_EXP_SAFE, X_EXP_SAFE) are used as they
+/// are (see the module docs, "Range").
+const X_EXP_SAFE: i32 = 400;
+
+/// Below this squared norm returned by a kernel's input check, the product takes the slow
+/// path (see the module docs). A kernel returns q within [κ⁻², κ²]·‖x‖² (κ² < 2^14), and an
+/// x whose parts are all below 2^−400 has ‖x‖² < 2N·2^−800 < 2^−757 for N < 2^42, so
+/// q < 2^−743 < 2^−740: every such x is caught, and any x with ‖x‖ ≥ 2^−363 is not.
+const NORM_SQR_MIN: f64 = pow2(-740);
+
+/// At or above this squared norm the product takes the slow path: an x with a part of at
+/// least 2^400 has ‖x‖² ≥ 2^800, so q ≥ 2^786 > 2^780 (and q is ∞ or NaN for a non-finite
+/// or overflowing x).
+const NORM_SQR_MAX: f64 = pow2(780);
+
+/// Whether a kernel's squared norm of x sends the product to the slow path.
+#[inline(always)]
+fn suspect(q: f64) -> bool {
+    !(q >= NORM_SQR_MIN && q < NORM_SQR_MAX)
+}
 
 /// Which kernel an operator uses for its products (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -166,6 +214,8 @@ pub struct LambdaCirculant {
     lambda: C,
     gamma: C,
     mu: Vec<C>,
+    /// The kernel holds 2^−exp·Φ (0 unless Φ's entries are extreme; see "Range").
+    exp: i32,
     kernel: Kernel,
     scratch: ScratchCache,
     modal: std::sync::OnceLock<spectrum::ModalBasis>,
@@ -191,6 +241,7 @@ impl Clone for LambdaCirculant {
             lambda: self.lambda,
             gamma: self.gamma,
             mu: self.mu.clone(),
+            exp: self.exp,
             kernel: self.kernel.clone(),
             scratch: ScratchCache::new(),
             modal: self.modal.clone(),
@@ -221,15 +272,25 @@ impl LambdaCirculant {
         check_finite("lambda", &[lambda])?;
         let n = first_row.len();
         let gamma = spectrum::principal_root(lambda, n);
-        let mu = spectrum::eigenvalues(&first_row, lambda);
+        // The kernels are built from 2^−exp·m (see "Range"); exp = 0 for all but extreme
+        // entries, and then nothing is copied.
+        let exp = spectrum::scale_exponent(&first_row, lambda);
+        let scaled;
+        let row: &[C] = if exp == 0 {
+            &first_row
+        } else {
+            scaled = spectrum::scaled_row(&first_row, exp);
+            &scaled
+        };
+        let mu_k = spectrum::eigenvalues_of(row, lambda);
         let method = Self::choose_method(n, lambda);
         let kernel = match method {
-            Method::Direct => Kernel::Direct(Taps::new(&first_row, lambda)),
+            Method::Direct => Kernel::Direct(Taps::new(row, lambda)),
             Method::Diagonal => {
                 let nf = n as f64;
                 let one = lambda == C::new(1.0, 0.0);
                 Kernel::Diagonal(SpectralProduct::new(
-                    mu.iter().map(|z| z / nf).collect(),
+                    mu_k.iter().map(|z| z / nf).collect(),
                     FftDirection::Inverse,
                     (!one).then(|| Scaling::new(lambda, n, -1.0)),
                     (!one).then(|| Scaling::new(lambda, n, 1.0)),
@@ -243,9 +304,9 @@ impl LambdaCirculant {
                 // is free, and m_0 = m_0/2 + m_0/2 avoids the cancellation that
                 // (1 ± λ)/2·m_0 would cause for |λ| ≫ 1.
                 let part = |s: C, lam: C| -> Vec<C> {
-                    let mut r: Vec<C> = first_row.iter().map(|m| m * s).collect();
-                    r[0] = first_row[0] * 0.5;
-                    let mut e = spectrum::eigenvalues(&r, lam);
+                    let mut r: Vec<C> = row.iter().map(|m| m * s).collect();
+                    r[0] = row[0] * 0.5;
+                    let mut e = spectrum::eigenvalues_of(&r, lam);
                     e.iter_mut().for_each(|z| *z /= nf);
                     e
                 };
@@ -269,17 +330,17 @@ impl LambdaCirculant {
             }
             Method::Convolution => {
                 let len = convolution_len(n);
-                let mut h = vec![C::new(0.0, 0.0); len];
-                h[0] = first_row[0];
+                let mut h = try_filled("the convolution kernel", "", len, C::new(0.0, 0.0))?;
+                h[0] = row[0];
                 // Above first, then below: where they share an index, below wins.
                 for d in 1..n {
-                    h[len - d] = first_row[d];
+                    h[len - d] = row[d];
                 }
                 for d in 1..n {
-                    h[d] = lambda * first_row[n - d];
+                    h[d] = lambda * row[n - d];
                 }
                 let corner = (len + 1 - n..n)
-                    .map(|d| first_row[d] - lambda * first_row[n + d - len])
+                    .map(|d| row[d] - lambda * row[n + d - len])
                     .collect();
                 plan(len, FftDirection::Forward).process(&mut h);
                 let lf = len as f64;
@@ -291,11 +352,19 @@ impl LambdaCirculant {
                 }
             }
         };
+        let mu = if exp == 0 {
+            mu_k
+        } else {
+            let mut mu = mu_k;
+            scale_pow2(&mut mu, exp);
+            mu
+        };
         Ok(Self {
             row: first_row,
             lambda,
             gamma,
             mu,
+            exp,
             kernel,
             scratch: ScratchCache::new(),
             modal: std::sync::OnceLock::new(),
@@ -338,11 +407,35 @@ impl LambdaCirculant {
                     .into(),
             ));
         }
+        let inv = reciprocal(lambda);
+        if !(inv.re.is_finite() && inv.im.is_finite()) {
+            return Err(Error::InvalidArgument(format!(
+                "from_first_column: the column-convention operator with lambda = {lambda} is the \
+                 row-convention (1/lambda)-circulant, and 1/lambda overflows double precision \
+                 (|lambda| = {:e} < 1/f64::MAX = 5.56e-309); build LambdaCirculant::new(c, lambda) \
+                 and use its transposed products (apply_transpose; Python: x @ op) instead",
+                lambda.norm()
+            )));
+        }
         let n = first_column.len();
-        let mut row = Vec::with_capacity(n);
+        let mut row = try_with_capacity("the first row", "", n)?;
         row.push(first_column[0]);
         row.extend((1..n).map(|k| lambda * first_column[n - k]));
-        Self::new(row, C::new(1.0, 0.0) / lambda)
+        Self::new(row, inv)
+    }
+
+    /// The dense N×N matrix, or [`Error::TooLarge`] when its N² entries cannot be allocated
+    /// (checked before anything is allocated).
+    pub fn try_to_dense(&self) -> Result<DMatrix<C>> {
+        let n = self.n();
+        let len = checked_len::<C>("the dense matrix", "apply the operator instead", n, n)?;
+        // Reserve (and release) the buffer first: DMatrix allocates infallibly.
+        drop(try_with_capacity::<C>(
+            "the dense matrix",
+            "apply the operator instead",
+            len,
+        )?);
+        Ok(self.to_dense())
     }
 
     fn choose_method(n: usize, lambda: C) -> Method {
@@ -419,7 +512,9 @@ impl LambdaCirculant {
         spectrum::scaling_condition(self.lambda, self.n())
     }
 
-    /// The dense N×N matrix (for tests and small N only: O(N²) memory).
+    /// The dense N×N matrix (for tests and small N only: O(N²) memory). For an N whose N²
+    /// entries may not fit in memory use [`try_to_dense`](Self::try_to_dense), which reports
+    /// that as an error where this aborts.
     pub fn to_dense(&self) -> DMatrix<C> {
         let n = self.n();
         DMatrix::from_fn(n, n, |j, k| {
@@ -501,10 +596,8 @@ impl LambdaCirculant {
                 actual: scratch.len(),
             });
         }
-        if self.kernel_apply(x, y, scratch, Op::N) {
-            check_finite("x", x)?;
-        }
-        Ok(())
+        let q = self.kernel_apply(x, y, scratch, Op::N);
+        self.finish(x, y, Op::N, suspect(q), Some(scratch))
     }
 
     /// Φ applied to each of the B vectors stored contiguously (row-major B×N) in `x`, into `y`.
@@ -547,7 +640,7 @@ impl LambdaCirculant {
         let per_task = (MIN_POINTS_PER_TASK / n).max(1);
         let workers = rayon::current_num_threads();
         let suspect = if rows <= per_task || workers == 1 {
-            self.rows(x, y, op)
+            self.rows(x, y, op)?
         } else {
             use rayon::prelude::*;
             // One pooled buffer holds a scratch region for each worker of the current pool,
@@ -559,7 +652,8 @@ impl LambdaCirculant {
             const GAP: usize = 8;
             let len = self.scratch_len_for(op);
             let stride = len.next_multiple_of(GAP) + GAP;
-            let mut all = self.scratch.take(workers * stride);
+            let all_len = checked_len::<C>("the batch's scratch", "", workers, stride)?;
+            let mut all = self.scratch.take(all_len)?;
             let regions = Regions(all.as_mut_ptr());
             let suspect = x
                 .par_chunks(per_task * n)
@@ -574,40 +668,90 @@ impl LambdaCirculant {
                         // the same time have disjoint regions (len ≤ stride).
                         let s =
                             unsafe { std::slice::from_raw_parts_mut(regions.at(i * stride), len) };
-                        self.rows_with(xs, ys, s, op)
+                        Ok(self.rows_with(xs, ys, s, op))
                     }
                     _ => self.rows(xs, ys, op),
                 })
-                .reduce(|| false, |a, b| a | b);
+                .reduce(|| Ok(false), |a, b| Ok(a? | b?));
             self.scratch.give(all);
-            suspect
+            suspect?
         };
-        if suspect {
-            check_finite("x", x)?;
-        }
-        Ok(())
+        self.finish(x, y, op, suspect, None)
     }
 
-    /// Products of consecutive rows with one pooled scratch buffer; whether x may be
-    /// non-finite.
-    fn rows(&self, x: &[C], y: &mut [C], op: Op) -> bool {
-        let mut s = self.scratch.take(self.scratch_len_for(op));
+    /// Products of consecutive rows with one pooled scratch buffer; whether some row needs
+    /// the slow path ([`finish`](Self::finish)).
+    fn rows(&self, x: &[C], y: &mut [C], op: Op) -> Result<bool> {
+        let mut s = self.scratch.take(self.scratch_len_for(op))?;
         let suspect = self.rows_with(x, y, &mut s, op);
         self.scratch.give(s);
-        suspect
+        Ok(suspect)
     }
 
-    /// Products of consecutive rows with the given scratch (≥ scratch_len_for(op)).
+    /// Products of consecutive rows with the given scratch (≥ scratch_len_for(op)); whether
+    /// some row needs the slow path.
     fn rows_with(&self, x: &[C], y: &mut [C], s: &mut [C], op: Op) -> bool {
         let n = self.n();
         if x.len() == n {
-            return self.kernel_apply(x, y, s, op);
+            return suspect(self.kernel_apply(x, y, s, op));
         }
-        let mut suspect = false;
+        let mut any = false;
         for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
-            suspect |= self.kernel_apply(xi, yi, s, op);
+            any |= suspect(self.kernel_apply(xi, yi, s, op));
         }
-        suspect
+        any
+    }
+
+    /// After the kernels ran on every row of x into y: the scaling back by 2^exp of an
+    /// operator with extreme entries, and the slow path of "Range" when some row was
+    /// `suspect`: x is checked for non-finite entries ([`Error::NonFinite`] with the index),
+    /// and each row whose largest part lies outside [2^−X_EXP_SAFE, 2^X_EXP_SAFE) is
+    /// recomputed on x·2^−t and scaled by 2^(exp+t). `scratch`: the caller's, or None for a
+    /// pooled one.
+    fn finish(
+        &self,
+        x: &[C],
+        y: &mut [C],
+        op: Op,
+        suspect: bool,
+        scratch: Option<&mut [C]>,
+    ) -> Result<()> {
+        if !suspect {
+            scale_pow2(y, self.exp);
+            return Ok(());
+        }
+        check_finite("x", x)?;
+        let n = self.n();
+        let mut pooled: Option<Box<Vec<C>>> = None;
+        let mut scaled: Vec<C> = Vec::new();
+        let mut scratch = scratch;
+        for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
+            match max_exponent(xi) {
+                Some(t) if !(-X_EXP_SAFE..X_EXP_SAFE).contains(&t) => {
+                    if scaled.is_empty() {
+                        scaled = try_with_capacity("the rescaled x", "", n)?;
+                    }
+                    scaled.clear();
+                    scaled.extend_from_slice(xi);
+                    scale_pow2(&mut scaled, -t);
+                    let s: &mut [C] = match (scratch.as_deref_mut(), &mut pooled) {
+                        (Some(s), _) => s,
+                        (None, Some(b)) => b.as_mut_slice(),
+                        (None, p @ None) => p
+                            .insert(self.scratch.take(self.scratch_len_for(op))?)
+                            .as_mut_slice(),
+                    };
+                    self.kernel_apply(&scaled, yi, s, op);
+                    // exp + t cannot overflow: both are exponents of doubles.
+                    scale_pow2(yi, self.exp + t);
+                }
+                _ => scale_pow2(yi, self.exp),
+            }
+        }
+        if let Some(s) = pooled {
+            self.scratch.give(s);
+        }
+        Ok(())
     }
 
     fn check_len(&self, x: &[C], y: &[C]) -> Result<()> {
@@ -629,26 +773,26 @@ impl LambdaCirculant {
 
     fn pooled(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
         self.check_len(x, y)?;
-        if self.rows(x, y, op) {
-            check_finite("x", x)?;
-        }
-        Ok(())
+        let suspect = self.rows(x, y, op)?;
+        self.finish(x, y, op, suspect, None)
     }
 
-    /// A product without input checks (callers inside the crate have checked).
-    pub(crate) fn apply_unchecked(&self, x: &[C], y: &mut [C], op: Op) {
-        self.rows(x, y, op);
+    /// A product without the length checks (callers inside the crate have checked); errors
+    /// only for a non-finite x or when the scratch cannot be allocated.
+    pub(crate) fn apply_unchecked(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
+        let suspect = self.rows(x, y, op)?;
+        self.finish(x, y, op, suspect, None)
     }
 
-    /// The kernels. `x`, `y` have length N, `scratch` length ≥ scratch_len_for(op). The finiteness
-    /// check of `x` is fused into the first pass over the data: the return value is `false`
-    /// when every x_k is finite, and `true` when some x_k *may* not be (the caller then runs
-    /// [`check_finite`] to decide and to report the index).
+    /// The kernels, on the kernel data 2^−exp·Φ. `x`, `y` have length N, `scratch` length ≥
+    /// scratch_len_for(op). Returns a squared norm q of x accumulated alongside a pass the
+    /// kernel makes anyway, within [κ⁻², κ²]·‖x‖² and non-finite for a non-finite x (see
+    /// [`SpectralProduct::apply`]); [`suspect`] reads it.
     ///
     /// Φᵀ = JΦJ and Φᴴ = J·conj(Φ·conj(J·)) (J the reversal): the input is reversed (and
     /// conjugated) into the first N of `scratch`, Φ is applied with the rest, and the map is
     /// undone on y.
-    fn kernel_apply(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) -> bool {
+    fn kernel_apply(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) -> f64 {
         let n = self.n();
         if let Kernel::Direct(taps) = &self.kernel {
             return taps.apply(x, y, op != Op::N, op == Op::H, scratch);
@@ -661,13 +805,13 @@ impl LambdaCirculant {
         for (d, s) in xin.iter_mut().zip(x.iter().rev()) {
             *d = if conj { s.conj() } else { *s };
         }
-        let suspect = self.kernel_n(xin, y, rest);
-        finish(y, conj);
-        suspect
+        let q = self.kernel_n(xin, y, rest);
+        unmap(y, conj);
+        q
     }
 
     /// y = Φx by the FFT kernels.
-    fn kernel_n(&self, x: &[C], y: &mut [C], scratch: &mut [C]) -> bool {
+    fn kernel_n(&self, x: &[C], y: &mut [C], scratch: &mut [C]) -> f64 {
         match &self.kernel {
             Kernel::Direct(_) => unreachable!("the direct kernel has no FFT form"),
             Kernel::Diagonal(p) => p.apply(x, y, Dest::Work, scratch),
@@ -683,7 +827,7 @@ impl LambdaCirculant {
                 // The kernel holds the whole Toeplitz symbol, so work[j] = (Φx)_j for j < N,
                 // except in the corner of an aliased length.
                 let (work, s) = scratch.split_at_mut(*len);
-                let suspect = product.apply(x, work, Dest::Store(y), s);
+                let q = product.apply(x, work, Dest::Store(y), s);
                 let off = *len + 1 - self.n();
                 for (j, yj) in y.iter_mut().take(corner.len()).enumerate() {
                     let xs = &x[j + off..];
@@ -693,7 +837,7 @@ impl LambdaCirculant {
                         .map(|(c, x)| c * x)
                         .sum::<C>();
                 }
-                suspect
+                q
             }
         }
     }
@@ -747,9 +891,30 @@ fn convolution_len_for(n: usize, avx512: bool) -> usize {
     }
 }
 
+/// 1/λ, as `1/λ` in complex arithmetic where that is safe (|λ| ∈ [2^−500, 2^500], so the
+/// result is bit-identical to it), and by Smith's algorithm elsewhere, which forms no |λ|²
+/// and so neither overflows nor underflows where 1/λ fits (λ = 1e−200: 1e200, where
+/// 1/λ gives ∞). λ ≠ 0.
+pub(crate) fn reciprocal(lambda: C) -> C {
+    let (a, b) = (lambda.re, lambda.im);
+    let m = a.abs().max(b.abs());
+    if (pow2(-500)..=pow2(500)).contains(&m) {
+        return C::new(1.0, 0.0) / lambda;
+    }
+    if a.abs() >= b.abs() {
+        let r = b / a;
+        let d = a + b * r;
+        C::new(1.0 / d, -r / d)
+    } else {
+        let r = a / b;
+        let d = a * r + b;
+        C::new(r / d, -1.0 / d)
+    }
+}
+
 /// Undo the input map of Φᵀ/Φᴴ in [`LambdaCirculant::kernel_apply`] on y: reverse, and
 /// conjugate for Φᴴ.
-fn finish(y: &mut [C], conj: bool) {
+fn unmap(y: &mut [C], conj: bool) {
     y.reverse();
     if conj {
         y.iter_mut().for_each(|z| *z = z.conj());
@@ -792,8 +957,9 @@ impl ScratchCache {
         }
     }
 
-    /// A buffer of at least `len` entries (a pooled one, grown if it is shorter).
-    fn take(&self, len: usize) -> Box<Vec<C>> {
+    /// A buffer of at least `len` entries (a pooled one, grown if it is shorter), or
+    /// [`Error::TooLarge`] if it cannot be grown (the pooled buffer is kept).
+    fn take(&self, len: usize) -> Result<Box<Vec<C>>> {
         let p = self.slot.swap(std::ptr::null_mut(), Ordering::Acquire);
         let mut s = if p.is_null() {
             let spare = self.spare.lock().unwrap_or_else(|e| e.into_inner()).pop();
@@ -804,9 +970,17 @@ impl ScratchCache {
             unsafe { Box::from_raw(p) }
         };
         if s.len() < len {
+            if s.try_reserve_exact(len - s.len()).is_err() {
+                self.give(s);
+                return Err(Error::TooLarge {
+                    what: "the product's scratch",
+                    bytes: crate::alloc::bytes_of::<C>(len as u128),
+                    hint: "",
+                });
+            }
             s.resize(len, C::new(0.0, 0.0));
         }
-        s
+        Ok(s)
     }
 
     fn give(&self, s: Box<Vec<C>>) {

@@ -1,7 +1,10 @@
 //! Pointwise passes over complex vectors, vectorised with AVX2 + FMA when the CPU has them
 //! (the `avx` functions are called only after `is_x86_feature_detected!`), with portable
-//! fallbacks. The `bool` results flag a possibly non-finite input: each pass accumulates
-//! a_k·0 (or, in the two-level passes, a_k − a_k), which is 0 for finite a_k and NaN for ±∞/NaN.
+//! fallbacks. The checked passes return the squared norm Σ|a_k|² of their input a (one FMA per
+//! register, accumulated alongside the pass): it is ∞ or NaN when some a_k is non-finite, and
+//! it tells the operator whether a product may have overflowed or underflowed
+//! ([`crate::operator`] rescales x then). The vector and portable loops sum in different
+//! orders, so these sums agree to rounding only; the passes' results agree bit for bit.
 //!
 //! Where the CPU has AVX-512F, the passes around the FFTs of a product (the products with w
 //! and with the scaling tables, and the checked copy) run four complex values per register
@@ -43,8 +46,8 @@ fn wide_for(g: &Geometric) -> bool {
     g.lo_re.len() >= 8 && wide()
 }
 
-/// y ⊙= w; whether some y_k (before) may be non-finite.
-pub(crate) fn mul_assign(y: &mut [C], w: &[C]) -> bool {
+/// y ⊙= w; Σ|y_k|² (before).
+pub(crate) fn mul_assign(y: &mut [C], w: &[C]) -> f64 {
     assert!(w.len() >= y.len());
     #[cfg(target_arch = "x86_64")]
     if wide() {
@@ -58,14 +61,14 @@ pub(crate) fn mul_assign(y: &mut [C], w: &[C]) -> bool {
     }
     let mut acc = 0.0;
     for (y, w) in y.iter_mut().zip(w) {
-        acc += y.re * 0.0 + y.im * 0.0;
+        acc += y.norm_sqr();
         *y *= w;
     }
-    acc.is_nan()
+    acc
 }
 
-/// dst = src; whether some src_k may be non-finite.
-pub(crate) fn copy_to(dst: &mut [C], src: &[C]) -> bool {
+/// dst = src; Σ|src_k|².
+pub(crate) fn copy_to(dst: &mut [C], src: &[C]) -> f64 {
     assert!(dst.len() == src.len());
     #[cfg(target_arch = "x86_64")]
     if wide() {
@@ -78,21 +81,78 @@ pub(crate) fn copy_to(dst: &mut [C], src: &[C]) -> bool {
         return unsafe { avx::copy_to(dst, src) };
     }
     dst.copy_from_slice(src);
-    any_nonfinite(src)
+    norm_sqr(src)
 }
 
-/// Whether some a_k may be non-finite.
-pub(crate) fn any_nonfinite(a: &[C]) -> bool {
+/// Σ|a_k|².
+pub(crate) fn norm_sqr(a: &[C]) -> f64 {
     #[cfg(target_arch = "x86_64")]
     if simd() {
         // SAFETY: AVX2 and FMA were detected.
-        return unsafe { avx::any_nonfinite(a) };
+        return unsafe { avx::norm_sqr(a) };
     }
-    let mut acc = 0.0;
-    for a in a {
-        acc += a.re * 0.0 + a.im * 0.0;
+    a.iter().map(|a| a.norm_sqr()).sum()
+}
+
+/// 2^e for −1022 ≤ e ≤ 1023 (a normal power of two; exact).
+pub(crate) const fn pow2(e: i32) -> f64 {
+    assert!(e >= -1022 && e <= 1023);
+    f64::from_bits(((1023 + e) as u64) << 52)
+}
+
+/// ⌊log₂|v|⌋ for finite v ≠ 0 (subnormals included), from the bits.
+pub(crate) fn ilogb(v: f64) -> i32 {
+    let bits = v.to_bits() & !(1u64 << 63);
+    let e = (bits >> 52) as i32;
+    if e == 0 {
+        // Subnormal: 2^(p − 1074) for the top set bit p of the mantissa.
+        (63 - bits.leading_zeros() as i32) - 1074
+    } else {
+        e - 1023
     }
-    acc.is_nan()
+}
+
+/// v·2^n rounded once (the scaling of C's `scalbn`): exact unless the result overflows (±∞)
+/// or is subnormal. For |n| beyond one power of two it multiplies in steps that stay exact
+/// (toward the subnormal range keeping 53 bits in hand, so that only the last step rounds).
+pub(crate) fn scalbn(v: f64, mut n: i32) -> f64 {
+    let mut y = v;
+    if n > 1023 {
+        y *= pow2(1023);
+        n -= 1023;
+        if n > 1023 {
+            y *= pow2(1023);
+            n = (n - 1023).min(1023);
+        }
+    } else if n < -1022 {
+        let down = pow2(-1022) * pow2(53);
+        y *= down;
+        n += 1022 - 53;
+        if n < -1022 {
+            y *= down;
+            n = (n + 1022 - 53).max(-1022);
+        }
+    }
+    y * pow2(n)
+}
+
+/// v_k ·= 2^e for every k, each part rounded once ([`scalbn`]); nothing for e = 0. Parts are
+/// scaled separately, so a part that overflows is ±∞ and never turns the other into NaN.
+pub(crate) fn scale_pow2(v: &mut [C], e: i32) {
+    if e == 0 {
+    } else if (-1022..=1023).contains(&e) {
+        let f = pow2(e);
+        v.iter_mut().for_each(|z| *z = C::new(z.re * f, z.im * f));
+    } else {
+        v.iter_mut()
+            .for_each(|z| *z = C::new(scalbn(z.re, e), scalbn(z.im, e)));
+    }
+}
+
+/// ⌊log₂ max_k max(|re v_k|, |im v_k|)⌋, `None` when every v_k is 0 (v finite).
+pub(crate) fn max_exponent(v: &[C]) -> Option<i32> {
+    let m = v.iter().fold(0.0f64, |m, z| m.max(z.re.abs()).max(z.im.abs()));
+    (m > 0.0).then(|| ilogb(m))
 }
 
 /// The two-level table of a geometric sequence r^k (k < hi.len()·B, B = 2^shift a power of
@@ -162,8 +222,8 @@ impl Geometric {
     }
 }
 
-/// dst_k = src_k·r^k for the table `g`; whether some src_k may be non-finite.
-pub(crate) fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> bool {
+/// dst_k = src_k·r^k for the table `g`; Σ|src_k|².
+pub(crate) fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> f64 {
     assert!(src.len() == dst.len() && g.len() >= dst.len());
     #[cfg(target_arch = "x86_64")]
     if wide_for(g) {
@@ -178,14 +238,14 @@ pub(crate) fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> bool {
     }
     let mut acc = 0.0;
     for (k, (d, s)) in dst.iter_mut().zip(src).enumerate() {
-        acc += s.re * 0.0 + s.im * 0.0;
+        acc += s.norm_sqr();
         *d = s * g.at(k);
     }
-    acc.is_nan()
+    acc
 }
 
-/// copy = src and dst_k = src_k·r^k in one pass; whether some src_k may be non-finite.
-pub(crate) fn copy_and_tw_mul_to(copy: &mut [C], dst: &mut [C], src: &[C], g: &Geometric) -> bool {
+/// copy = src and dst_k = src_k·r^k in one pass; Σ|src_k|².
+pub(crate) fn copy_and_tw_mul_to(copy: &mut [C], dst: &mut [C], src: &[C], g: &Geometric) -> f64 {
     assert!(src.len() == dst.len() && copy.len() == src.len() && g.len() >= dst.len());
     #[cfg(target_arch = "x86_64")]
     if wide_for(g) {
@@ -309,42 +369,44 @@ mod avx {
         _mm256_storeu_pd(p as *mut f64, v)
     }
 
+    /// The sum of the four lanes.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn is_nan(acc: __m256d) -> bool {
-        _mm256_movemask_pd(_mm256_cmp_pd(acc, acc, _CMP_UNORD_Q)) != 0
+    unsafe fn sum(acc: __m256d) -> f64 {
+        let s = _mm_add_pd(_mm256_castpd256_pd128(acc), _mm256_extractf128_pd(acc, 1));
+        _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(s, s)))
     }
 
     /// Visits a_k for k < n, two elements at a time through `fv` (given the pair and its
-    /// index) and the odd tail through `fs`, with the finiteness check of a fused in; whether
-    /// some a_k may be non-finite. Caller: AVX2+FMA present, n elements readable at `a`.
+    /// index) and the odd tail through `fs`, with Σ|a_k|² accumulated alongside (returned).
+    /// Caller: AVX2+FMA present, n elements readable at `a`.
     #[inline(always)]
     unsafe fn scan_checked(
         a: *const C,
         n: usize,
         mut fv: impl FnMut(__m256d, usize),
         mut fs: impl FnMut(C, usize),
-    ) -> bool {
+    ) -> f64 {
         let zero = _mm256_setzero_pd();
         let (mut acc0, mut acc1) = (zero, zero);
         let mut k = 0;
         while k + 4 <= n {
             let a0 = load(a.add(k));
             let a1 = load(a.add(k + 2));
-            acc0 = _mm256_fmadd_pd(a0, zero, acc0);
-            acc1 = _mm256_fmadd_pd(a1, zero, acc1);
+            acc0 = _mm256_fmadd_pd(a0, a0, acc0);
+            acc1 = _mm256_fmadd_pd(a1, a1, acc1);
             fv(a0, k);
             fv(a1, k + 2);
             k += 4;
         }
-        let mut bad = is_nan(_mm256_add_pd(acc0, acc1));
+        let mut total = sum(_mm256_add_pd(acc0, acc1));
         while k < n {
             let v = *a.add(k);
-            bad |= !(v.re.is_finite() && v.im.is_finite());
+            total += v.norm_sqr();
             fs(v, k);
             k += 1;
         }
-        bad
+        total
     }
 
     /// d_k = f(a_k) for k < n (see [`scan_checked`]). `d` may equal `a` (each element is
@@ -356,7 +418,7 @@ mod avx {
         n: usize,
         fv: impl Fn(__m256d, usize) -> __m256d,
         fs: impl Fn(C, usize) -> C,
-    ) -> bool {
+    ) -> f64 {
         scan_checked(
             a,
             n,
@@ -367,7 +429,7 @@ mod avx {
 
     /// d_k = a_k·b_k for k < n (see [`map_checked`]); n elements readable at `b`.
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn mul_raw(d: *mut C, a: *const C, b: *const C, n: usize) -> bool {
+    unsafe fn mul_raw(d: *mut C, a: *const C, b: *const C, n: usize) -> f64 {
         map_checked(
             d,
             a,
@@ -379,14 +441,14 @@ mod avx {
 
     /// Caller: AVX2+FMA present, y.len() ≤ w.len().
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn mul_assign(y: &mut [C], w: &[C]) -> bool {
+    pub(super) unsafe fn mul_assign(y: &mut [C], w: &[C]) -> f64 {
         let p = y.as_mut_ptr();
         mul_raw(p, p, w.as_ptr(), y.len())
     }
 
     /// Caller: AVX2+FMA present, dst.len() == src.len().
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn copy_to(dst: &mut [C], src: &[C]) -> bool {
+    pub(super) unsafe fn copy_to(dst: &mut [C], src: &[C]) -> f64 {
         map_checked(
             dst.as_mut_ptr(),
             src.as_ptr(),
@@ -398,7 +460,7 @@ mod avx {
 
     /// Caller: AVX2+FMA present.
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn any_nonfinite(a: &[C]) -> bool {
+    pub(super) unsafe fn norm_sqr(a: &[C]) -> f64 {
         scan_checked(a.as_ptr(), a.len(), |_, _| {}, |_, _| {})
     }
 
@@ -407,9 +469,8 @@ mod avx {
 
     /// Visits s_k = src_k for k < n with y_k = s_k·r^k: groups of four (within a block) through
     /// `fv(k, s0, s1, y0, y1)` (entries k, k+1 in s0/y0 and k+2, k+3 in s1/y1), the rest
-    /// through `fs(k, s_k, y_k)`, with the finiteness check of s fused in (s − s is 0 for finite
-    /// s, NaN otherwise; an add, off the FMA ports this pass is bound by); whether some s_k may
-    /// be non-finite. Caller: AVX2+FMA present, n ≤ g.len() elements readable at `src`.
+    /// through `fs(k, s_k, y_k)`, with Σ|s_k|² accumulated alongside (returned). Caller:
+    /// AVX2+FMA present, n ≤ g.len() elements readable at `src`.
     #[inline(always)]
     unsafe fn tw_scan(
         src: *const C,
@@ -417,7 +478,7 @@ mod avx {
         g: &Geometric,
         fv: impl FnMut(usize, __m256d, __m256d, __m256d, __m256d),
         fs: impl FnMut(usize, C, C),
-    ) -> bool {
+    ) -> f64 {
         // A single block (hi = [1]) is lo alone.
         if g.hi.len() == 1 {
             tw_scan_blocks::<false>(src, n, g, fv, fs)
@@ -433,10 +494,10 @@ mod avx {
         g: &Geometric,
         mut fv: impl FnMut(usize, __m256d, __m256d, __m256d, __m256d),
         mut fs: impl FnMut(usize, C, C),
-    ) -> bool {
+    ) -> f64 {
         let (pr, pi) = (g.lo_re.as_ptr(), g.lo_im.as_ptr());
-        let mut acc = _mm256_setzero_pd();
-        let mut bad = false;
+        let (mut acc0, mut acc1) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        let mut tail = 0.0;
         for (a, &h) in g.hi.iter().enumerate() {
             let k0 = a << g.shift;
             if k0 >= n {
@@ -448,10 +509,8 @@ mod avx {
             while j + 4 <= m {
                 let k = k0 + j;
                 let (s0, s1) = (load(src.add(k)), load(src.add(k + 2)));
-                acc = _mm256_add_pd(
-                    acc,
-                    _mm256_add_pd(_mm256_sub_pd(s0, s0), _mm256_sub_pd(s1, s1)),
-                );
+                acc0 = _mm256_fmadd_pd(s0, s0, acc0);
+                acc1 = _mm256_fmadd_pd(s1, s1, acc1);
                 let (mut tr, mut ti) = (_mm256_loadu_pd(pr.add(j)), _mm256_loadu_pd(pi.add(j)));
                 if HI {
                     (tr, ti) = (
@@ -473,18 +532,18 @@ mod avx {
             }
             while j < m {
                 let s = *src.add(k0 + j);
-                bad |= !(s.re.is_finite() && s.im.is_finite());
+                tail += s.norm_sqr();
                 let t = if HI { h * g.lo(j) } else { g.lo(j) };
                 fs(k0 + j, s, s * t);
                 j += 1;
             }
         }
-        bad || is_nan(acc)
+        sum(_mm256_add_pd(acc0, acc1)) + tail
     }
 
     /// d_k = s_k·r^k for k < n (see [`tw_scan`]); `d` may equal `s`, n elements writable at `d`.
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn tw_mul_raw(d: *mut C, s: *const C, n: usize, g: &Geometric) -> bool {
+    unsafe fn tw_mul_raw(d: *mut C, s: *const C, n: usize, g: &Geometric) -> f64 {
         tw_scan(
             s,
             n,
@@ -499,7 +558,7 @@ mod avx {
 
     /// Caller: AVX2+FMA present, dst.len() == src.len() ≤ g.len().
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> bool {
+    pub(super) unsafe fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> f64 {
         tw_mul_raw(dst.as_mut_ptr(), src.as_ptr(), dst.len(), g)
     }
 
@@ -510,7 +569,7 @@ mod avx {
         dst: &mut [C],
         src: &[C],
         g: &Geometric,
-    ) -> bool {
+    ) -> f64 {
         let (c, d) = (copy.as_mut_ptr(), dst.as_mut_ptr());
         tw_scan(
             src.as_ptr(),
@@ -626,10 +685,11 @@ mod avx512 {
         _mm512_mask_storeu_pd(p as *mut f64, m, v)
     }
 
+    /// The sum of the eight lanes.
     #[inline]
     #[target_feature(enable = "avx512f")]
-    unsafe fn is_nan(acc: __m512d) -> bool {
-        _mm512_cmp_pd_mask::<_CMP_UNORD_Q>(acc, acc) != 0
+    unsafe fn sum(acc: __m512d) -> f64 {
+        _mm512_reduce_add_pd(acc)
     }
 
     /// Four complex products, as `avx::cmul`.
@@ -643,22 +703,22 @@ mod avx512 {
     }
 
     /// d_k = f(a_k) for k < n, four at a time through `fv(a, k)` (masked in the tail), with
-    /// the finiteness check of a fused in; whether some a_k may be non-finite. `d` may equal
-    /// `a`. Caller: AVX-512F present, n elements readable at `a` and writable at `d`.
+    /// Σ|a_k|² accumulated alongside (returned). `d` may equal `a`. Caller: AVX-512F present,
+    /// n elements readable at `a` and writable at `d`.
     #[inline(always)]
     unsafe fn map_checked(
         d: *mut C,
         a: *const C,
         n: usize,
         fv: impl Fn(__m512d, usize, __mmask8) -> __m512d,
-    ) -> bool {
+    ) -> f64 {
         let zero = _mm512_setzero_pd();
         let (mut acc0, mut acc1) = (zero, zero);
         let mut k = 0;
         while k + 8 <= n {
             let (a0, a1) = (load(a.add(k), FULL), load(a.add(k + 4), FULL));
-            acc0 = _mm512_fmadd_pd(a0, zero, acc0);
-            acc1 = _mm512_fmadd_pd(a1, zero, acc1);
+            acc0 = _mm512_fmadd_pd(a0, a0, acc0);
+            acc1 = _mm512_fmadd_pd(a1, a1, acc1);
             store(d.add(k), fv(a0, k, FULL), FULL);
             store(d.add(k + 4), fv(a1, k + 4, FULL), FULL);
             k += 8;
@@ -666,23 +726,23 @@ mod avx512 {
         while k < n {
             let m = mask(n - k);
             let v = load(a.add(k), m);
-            acc0 = _mm512_fmadd_pd(v, zero, acc0);
+            acc0 = _mm512_fmadd_pd(v, v, acc0);
             store(d.add(k), fv(v, k, m), m);
             k += 4;
         }
-        is_nan(_mm512_add_pd(acc0, acc1))
+        sum(_mm512_add_pd(acc0, acc1))
     }
 
     /// Caller: AVX-512F present, y.len() ≤ w.len().
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn mul_assign(y: &mut [C], w: &[C]) -> bool {
+    pub(super) unsafe fn mul_assign(y: &mut [C], w: &[C]) -> f64 {
         let (p, b) = (y.as_mut_ptr(), w.as_ptr());
         map_checked(p, p, y.len(), |v, k, m| cmul(v, load(b.add(k), m)))
     }
 
     /// Caller: AVX-512F present, dst.len() == src.len().
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn copy_to(dst: &mut [C], src: &[C]) -> bool {
+    pub(super) unsafe fn copy_to(dst: &mut [C], src: &[C]) -> f64 {
         map_checked(dst.as_mut_ptr(), src.as_ptr(), dst.len(), |v, _, _| v)
     }
 
@@ -707,7 +767,7 @@ mod avx512 {
         n: usize,
         g: &Geometric,
         fv: impl FnMut(usize, __m512d, __m512d, __m512d, __m512d, __mmask8, __mmask8),
-    ) -> bool {
+    ) -> f64 {
         if g.hi.len() == 1 {
             tw_scan_blocks::<false>(src, n, g, fv)
         } else {
@@ -721,7 +781,7 @@ mod avx512 {
         n: usize,
         g: &Geometric,
         mut fv: impl FnMut(usize, __m512d, __m512d, __m512d, __m512d, __mmask8, __mmask8),
-    ) -> bool {
+    ) -> f64 {
         let (pr, pi) = (g.lo_re.as_ptr(), g.lo_im.as_ptr());
         let (to_re, to_im) = (
             _mm512_loadu_epi64(TO_RE.as_ptr()),
@@ -731,7 +791,7 @@ mod avx512 {
             _mm512_loadu_epi64(BACK_LO.as_ptr()),
             _mm512_loadu_epi64(BACK_HI.as_ptr()),
         );
-        let mut acc = _mm512_setzero_pd();
+        let (mut acc0, mut acc1) = (_mm512_setzero_pd(), _mm512_setzero_pd());
         for (a, &h) in g.hi.iter().enumerate() {
             let k0 = a << g.shift;
             if k0 >= n {
@@ -748,10 +808,8 @@ mod avx512 {
                     let (j, m0, m1): (usize, __mmask8, __mmask8) = ($j, $m0, $m1);
                     let k = k0 + j;
                     let (s0, s1) = (load(src.add(k), m0), load(src.wrapping_add(k + 4), m1));
-                    acc = _mm512_add_pd(
-                        acc,
-                        _mm512_add_pd(_mm512_sub_pd(s0, s0), _mm512_sub_pd(s1, s1)),
-                    );
+                    acc0 = _mm512_fmadd_pd(s0, s0, acc0);
+                    acc1 = _mm512_fmadd_pd(s1, s1, acc1);
                     let (mut tr, mut ti) = (_mm512_loadu_pd(pr.add(j)), _mm512_loadu_pd(pi.add(j)));
                     if HI {
                         (tr, ti) = (
@@ -783,12 +841,12 @@ mod avx512 {
                 step!(j, mask(m - j), mask((m - j).saturating_sub(4)));
             }
         }
-        is_nan(acc)
+        sum(_mm512_add_pd(acc0, acc1))
     }
 
     /// d_k = s_k·r^k for k < n; `d` may equal `s`, n elements writable at `d`.
     #[target_feature(enable = "avx512f")]
-    unsafe fn tw_mul_raw(d: *mut C, s: *const C, n: usize, g: &Geometric) -> bool {
+    unsafe fn tw_mul_raw(d: *mut C, s: *const C, n: usize, g: &Geometric) -> f64 {
         tw_scan(s, n, g, |k, _, _, y0, y1, m0, m1| {
             store(d.add(k), y0, m0);
             store(d.wrapping_add(k + 4), y1, m1);
@@ -798,7 +856,7 @@ mod avx512 {
     /// Caller: AVX-512F present, g's blocks hold ≥ 8 entries, dst.len() == src.len() ≤
     /// g.len().
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> bool {
+    pub(super) unsafe fn tw_mul_to(dst: &mut [C], src: &[C], g: &Geometric) -> f64 {
         tw_mul_raw(dst.as_mut_ptr(), src.as_ptr(), dst.len(), g)
     }
 
@@ -809,7 +867,7 @@ mod avx512 {
         dst: &mut [C],
         src: &[C],
         g: &Geometric,
-    ) -> bool {
+    ) -> f64 {
         let (c, d) = (copy.as_mut_ptr(), dst.as_mut_ptr());
         tw_scan(src.as_ptr(), dst.len(), g, |k, s0, s1, y0, y1, m0, m1| {
             store(c.add(k), s0, m0);
@@ -875,11 +933,15 @@ pub(crate) mod tests {
             let (a, b, t) = (data(n, 0.3), data(n.max(1), 1.1), data(n, 2.3));
             let mut d = vec![C::new(9.0, 9.0); n];
 
+            // The squared norm the checked passes return (summed in another order).
+            let sq: f64 = a.iter().map(|z| z.norm_sqr()).sum();
+            let norm_ok = |v: f64| assert!((v - sq).abs() <= 1e-14 * sq.max(1.0), "n={n}: {v}");
             let mut y = a.clone();
-            assert!(!mul_assign(&mut y, &b));
+            norm_ok(mul_assign(&mut y, &b));
             close(&y, &(0..n).map(|k| a[k] * b[k]).collect::<Vec<_>>(), 4.0);
-            assert!(!copy_to(&mut d, &a));
+            norm_ok(copy_to(&mut d, &a));
             assert_eq!(d, a);
+            norm_ok(norm_sqr(&a));
 
             let single = n.next_power_of_two().max(4).trailing_zeros();
             for shift in [2, 3, single] {
@@ -891,7 +953,7 @@ pub(crate) mod tests {
                 let want: Vec<C> = (0..n)
                     .map(|k| a[k] * (hi[k >> shift] * lo[k % bl]))
                     .collect();
-                assert!(!tw_mul_to(&mut d, &a, &g));
+                norm_ok(tw_mul_to(&mut d, &a, &g));
                 close(&d, &want, 16.0);
                 let mut y = a.clone();
                 tw_mul_assign(&mut y, &g);
@@ -904,11 +966,40 @@ pub(crate) mod tests {
                     16.0,
                 );
                 let mut c = vec![C::new(9.0, 9.0); n];
-                assert!(!copy_and_tw_mul_to(&mut c, &mut d, &a, &g));
+                norm_ok(copy_and_tw_mul_to(&mut c, &mut d, &a, &g));
                 assert_eq!(c, a);
                 close(&d, &want, 16.0);
             }
         }
+    }
+
+    /// ilogb, scalbn and max_exponent against their definitions, subnormals and the extremes
+    /// of the exponent range included.
+    #[test]
+    fn powers_of_two() {
+        for (v, e) in [(1.0, 0), (1.5, 0), (0.75, -1), (-8.0, 3), (f64::MAX, 1023)] {
+            assert_eq!(ilogb(v), e, "{v}");
+        }
+        assert_eq!(ilogb(f64::MIN_POSITIVE), -1022);
+        assert_eq!(ilogb(5e-324), -1074);
+        assert_eq!(ilogb(3.0 * 5e-324), -1073);
+        assert_eq!(scalbn(1.0, 1023), f64::MAX / (2.0 - f64::EPSILON));
+        assert_eq!(scalbn(1.0, 1024), f64::INFINITY);
+        assert_eq!(scalbn(-3.0, 2000), f64::NEG_INFINITY);
+        assert_eq!(scalbn(1.0, -1074), 5e-324);
+        assert_eq!(scalbn(1.0, -1075), 0.0);
+        // Rounded once into the subnormals: 1.5·2^-1074 is a tie, to even 2^-1073; exact
+        // both ways where the result is normal.
+        assert_eq!(scalbn(1.5, -1074), 1e-323);
+        assert_eq!(scalbn(scalbn(0.3, 1000), -1000), 0.3);
+        assert_eq!(scalbn(f64::MIN_POSITIVE, 2000), pow2(978));
+        assert_eq!(scalbn(pow2(1000), -2000), pow2(-1000));
+        assert_eq!(scalbn(scalbn(0.3, -900), 900), 0.3);
+        let mut v = vec![C::new(1e308, -3.0), C::new(0.0, 1e-300)];
+        scale_pow2(&mut v, 10);
+        assert_eq!(v[0], C::new(f64::INFINITY, -3072.0));
+        assert_eq!(max_exponent(&[C::new(0.0, 0.0)]), None);
+        assert_eq!(max_exponent(&[C::new(0.5, -4.0), C::new(3.0, 0.0)]), Some(2));
     }
 
     /// The strided copies against their definitions: every length up to 12, strides 1 … 5,
@@ -948,7 +1039,7 @@ pub(crate) mod tests {
         }
     }
 
-    /// A non-finite entry is flagged wherever it sits, by every checked pass.
+    /// A non-finite entry makes every checked pass's squared norm non-finite, wherever it sits.
     #[test]
     fn passes_flag_non_finite_inputs() {
         let n = 37;
@@ -969,12 +1060,13 @@ pub(crate) mod tests {
                     C::new(0.5, bad)
                 };
                 let (mut d, mut c) = (vec![C::default(); n], vec![C::default(); n]);
-                assert!(any_nonfinite(&a), "{at}");
-                assert!(mul_assign(&mut a.clone(), &b), "{at}");
-                assert!(copy_to(&mut d, &a), "{at}");
+                let bad = |v: f64| !v.is_finite();
+                assert!(bad(norm_sqr(&a)), "{at}");
+                assert!(bad(mul_assign(&mut a.clone(), &b)), "{at}");
+                assert!(bad(copy_to(&mut d, &a)), "{at}");
                 for g in &tables {
-                    assert!(tw_mul_to(&mut d, &a, g), "{at}");
-                    assert!(copy_and_tw_mul_to(&mut c, &mut d, &a, g), "{at}");
+                    assert!(bad(tw_mul_to(&mut d, &a, g)), "{at}");
+                    assert!(bad(copy_and_tw_mul_to(&mut c, &mut d, &a, g)), "{at}");
                 }
             }
         }
@@ -996,10 +1088,9 @@ pub(crate) mod tests {
             // match and the tables cover n with blocks of ≥ 8 entries.
             unsafe {
                 let (mut y1, mut y2) = (a.clone(), a.clone());
-                assert_eq!(
-                    avx512::mul_assign(&mut y1, &b),
-                    avx::mul_assign(&mut y2, &b)
-                );
+                // The squared norms are summed in other orders: equal to rounding.
+                let (q1, q2) = (avx512::mul_assign(&mut y1, &b), avx::mul_assign(&mut y2, &b));
+                assert!((q1 - q2).abs() <= 1e-14 * q2.max(1.0), "n = {n}");
                 assert_eq!(y1, y2, "mul_assign, n = {n}");
                 for shift in [3, 4, n.next_power_of_two().max(8).trailing_zeros()] {
                     let mut hi = data(n.div_ceil(1 << shift).max(1), 1.7);

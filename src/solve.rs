@@ -259,7 +259,7 @@ impl LambdaCirculant {
         let mut dx = vec![C::new(0.0, 0.0); n];
         let mut last = f64::INFINITY;
         for _ in 0..50 {
-            self.apply_unchecked(&x, &mut r, Op::N);
+            self.apply_unchecked(&x, &mut r, Op::N)?;
             r.iter_mut().zip(b).for_each(|(r, b)| *r = b - *r);
             approx.apply(&r, &mut dx, &mut tmp);
             let ndx = norm(&dx);

@@ -16,6 +16,14 @@
 //! whatever λ is — unlike a dense eigen-solver, whose accuracy degrades with the
 //! non-normality of Φ when |λ| ≠ 1. γ^k is formed as exp(k·ln|λ|/N)·cis(k·arg λ/N), never by
 //! repeated multiplication, so it carries a relative error of a few ε even for |λ| = 1e±12.
+//!
+//! # Scale
+//! Where the entries of Φ are extreme (the largest |m_k|, |λm_k| above 2^256 or below
+//! 2^−256, [`scale_exponent`]), the FFT runs on c_k·2^−s with s the exponent of the largest
+//! entry, formed as (m_k·2^−s)·γ^k so that no λ·m_k is formed unscaled, and μ is scaled back
+//! by 2^s, each part rounded once. So μ_l is ±∞ only where it overflows (a part beyond
+//! f64::MAX, to the accuracy above), never NaN for finite m and λ, and entries down to the
+//! subnormals keep the accuracy above.
 
 use crate::error::{Error, Result};
 use crate::fft::plan;
@@ -72,9 +80,61 @@ pub fn scaling_condition(lambda: Complex64, n: usize) -> f64 {
     (lambda.norm().ln().abs() * (nf - 1.0) / nf).exp()
 }
 
+/// Largest exponent of the entries of the λ-circulant with first row `row` for which it is
+/// used as it is: the products and the spectrum use the kernel data of Φ itself when every
+/// entry's magnitude is below 2^KERNEL_EXP_MAX and the largest is at least 2^−KERNEL_EXP_MAX,
+/// and those of 2^−s·Φ otherwise ([`scale_exponent`]). With entries up to 2^256 and inputs
+/// up to 2^400 (see [`crate::operator`]), no intermediate of a product or of the spectrum
+/// comes near f64::MAX (they exceed the entries by at most N²·κ(D)² < 2^100), and down to
+/// 2^−256 none comes near the subnormals relative to its sum.
+pub(crate) const KERNEL_EXP_MAX: i32 = 256;
+
+/// The exponent s by which Φ(row, λ) is scaled internally (Φ = 2^s·Φ_s): 0 when its largest
+/// entry e = max(|m_0|, |m_k|·max(1, |λ|)) lies in [2^−KERNEL_EXP_MAX, 2^KERNEL_EXP_MAX)
+/// (or Φ = 0), else ⌊log₂ e⌋ (to within a bit, from the exponents alone, so that no λ·m_k
+/// is formed unscaled).
+pub(crate) fn scale_exponent(row: &[Complex64], lambda: Complex64) -> i32 {
+    use crate::pointwise::ilogb;
+    let lam = lambda.re.abs().max(lambda.im.abs());
+    // |λ·m| ≤ 2·max(|λ.re|, |λ.im|)·max(|m.re|, |m.im|): at most one bit above this exponent.
+    let lam_exp = if lam > 0.0 { ilogb(lam) + 1 } else { i32::MIN };
+    let e = row
+        .iter()
+        .enumerate()
+        .filter_map(|(k, m)| {
+            let a = m.re.abs().max(m.im.abs());
+            (a > 0.0).then(|| ilogb(a) + if k > 0 { lam_exp.max(0) } else { 0 })
+        })
+        .max();
+    match e {
+        Some(e) if !(-KERNEL_EXP_MAX..KERNEL_EXP_MAX).contains(&e) => e,
+        _ => 0,
+    }
+}
+
 /// The eigenvalues μ_l = Σ_k m_k γ^k e^{−2πikl/N}, l = 0…N−1 (the paper's order), of the
-/// λ-circulant with first row `row`. O(N log N).
+/// λ-circulant with first row `row`. O(N log N). Extreme entries are scaled internally (see
+/// the module docs): μ_l is ±∞ only where it overflows, never NaN for finite input.
 pub fn eigenvalues(row: &[Complex64], lambda: Complex64) -> Vec<Complex64> {
+    let s = scale_exponent(row, lambda);
+    if s == 0 {
+        return eigenvalues_of(row, lambda);
+    }
+    let scaled = scaled_row(row, s);
+    let mut mu = eigenvalues_of(&scaled, lambda);
+    crate::pointwise::scale_pow2(&mut mu, s);
+    mu
+}
+
+/// 2^−s·row, each part rounded once (exact unless it falls into the subnormals).
+pub(crate) fn scaled_row(row: &[Complex64], s: i32) -> Vec<Complex64> {
+    let mut r = row.to_vec();
+    crate::pointwise::scale_pow2(&mut r, -s);
+    r
+}
+
+/// μ of `row` as it is (no internal scaling): the FFT of m_k·γ^k.
+pub(crate) fn eigenvalues_of(row: &[Complex64], lambda: Complex64) -> Vec<Complex64> {
     let n = row.len();
     if n == 0 {
         return Vec::new();

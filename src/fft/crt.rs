@@ -173,7 +173,7 @@ impl Crt4 {
     }
 
     /// See [`SpectralProduct::apply`](super::product::SpectralProduct::apply).
-    pub(crate) fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> bool {
+    pub(crate) fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> f64 {
         let (m, len) = (self.m, 4 * self.m);
         assert!(work.len() == len && x.len() <= len);
         if x.len() == len {
@@ -183,13 +183,15 @@ impl Crt4 {
             work[x.len()..].fill(C::new(0.0, 0.0));
             pass_in(Io::InPlace(work), m, &self.pre);
         }
+        // The four blocks hold the spectrum of S_in ⊙ x, so their squared norms sum to
+        // L·‖S_in ⊙ x‖² (Parseval); it is taken in the w pass, in L2, not in the input pass.
         // A non-finite x_k makes every u_q(k mod M) non-finite (nonzero coefficients, and
         // ±∞/NaN never turn finite under + and ×), and the transform spreads it through the
-        // whole block; so the flag comes from the w pass, in L2, not from the input pass.
-        let mut suspect = false;
+        // whole block, so it makes the sum non-finite.
+        let mut q = 0.0;
         for (block, w) in work.chunks_exact_mut(m).zip(self.w.chunks_exact(m)) {
             self.fft.fwd(block, scratch);
-            suspect |= pw::mul_assign(block, w);
+            q += pw::mul_assign(block, w);
             self.fft.inv(block, scratch);
         }
         match dest {
@@ -206,7 +208,7 @@ impl Crt4 {
                 y.iter_mut().zip(&work[..ny]).for_each(|(y, t)| *y += t);
             }
         }
-        suspect
+        q / len as f64
     }
 }
 
@@ -547,7 +549,10 @@ mod tests {
         let mut work = vec![C::default(); 4 * m];
         for nx in [4 * m, 4 * m - 5] {
             let x = data(nx, 0.37);
-            assert!(!c.apply(&x, &mut work, Dest::Work, &mut scratch));
+            // ‖S_in ⊙ x‖² = ‖x‖² (|S_in| = 1 for λ = −1), to rounding.
+            let q = c.apply(&x, &mut work, Dest::Work, &mut scratch);
+            let xx: f64 = x.iter().map(|z| z.norm_sqr()).sum();
+            assert!((q - xx).abs() <= 1e-12 * xx, "{q} against {xx}");
             for at in [0, 1, 2, 3, 517, 1026, 1535, nx - 1] {
                 for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                     let mut x = x.clone();
@@ -556,10 +561,8 @@ mod tests {
                     } else {
                         C::new(0.0, bad)
                     };
-                    assert!(
-                        c.apply(&x, &mut work, Dest::Work, &mut scratch),
-                        "{nx} {at}"
-                    );
+                    let q = c.apply(&x, &mut work, Dest::Work, &mut scratch);
+                    assert!(!q.is_finite(), "{nx} {at}");
                 }
             }
         }

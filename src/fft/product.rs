@@ -140,8 +140,8 @@ impl Scaling {
         from_log_polar(self.polar(m))
     }
 
-    /// dst = s ⊙ src; whether some src_k may be non-finite.
-    fn mul_to(&self, dst: &mut [C], src: &[C]) -> bool {
+    /// dst = s ⊙ src; Σ|src_k|².
+    fn mul_to(&self, dst: &mut [C], src: &[C]) -> f64 {
         pw::tw_mul_to(dst, src, &self.table)
     }
 
@@ -155,8 +155,8 @@ impl Scaling {
         pw::tw_mul_add(y, t, &self.table)
     }
 
-    /// copy = src and dst = s ⊙ src in one pass; whether some src_k may be non-finite.
-    fn copy_and_mul_to(&self, copy: &mut [C], dst: &mut [C], src: &[C]) -> bool {
+    /// copy = src and dst = s ⊙ src in one pass; Σ|src_k|².
+    fn copy_and_mul_to(&self, copy: &mut [C], dst: &mut [C], src: &[C]) -> f64 {
         pw::copy_and_tw_mul_to(copy, dst, src, &self.table)
     }
 }
@@ -358,21 +358,25 @@ impl SpectralProduct {
     }
 
     /// The product of `x` (length ≤ L, zero-padded) into `work` (length L) and then `dest`
-    /// (length ≤ L for `Store`/`Add`). Returns whether some x_k may be non-finite.
-    pub(crate) fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> bool {
+    /// (length ≤ L for `Store`/`Add`). Returns a squared norm q of the input, accumulated
+    /// alongside a pass the product makes anyway: ‖x‖² (the direct form, from its input
+    /// pass) or ‖S_in ⊙ x‖² (the factored and radix-4 forms, from the spectrum's squared norm
+    /// L·‖S_in ⊙ x‖² in their w pass, by Parseval). So q lies within the factors
+    /// min|S_in|², max|S_in|² of ‖x‖², and it is ∞ or NaN when some x_k is non-finite.
+    pub(crate) fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> f64 {
         assert!(x.len() <= self.len && work.len() == self.len);
         match &self.imp {
             Impl::Factored(f) => f.apply(x, work, dest, scratch),
             Impl::Radix4(c) => c.apply(x, work, dest, scratch),
             Impl::Direct(d) => {
                 let nx = x.len();
-                let suspect = match &d.pre {
+                let q = match &d.pre {
                     Some(s) => s.mul_to(&mut work[..nx], x),
                     None => pw::copy_to(&mut work[..nx], x),
                 };
                 work[nx..].fill(C::new(0.0, 0.0));
                 d.transform(work, dest, scratch);
-                suspect
+                q
             }
         }
     }
@@ -380,7 +384,7 @@ impl SpectralProduct {
     /// y = a(x) + b(x) for two products of length N = x.len() = y.len() = t.len(), where `a`
     /// has no input scaling (the split kernel's circulant part and skew part): with the
     /// direct form, x is read once, by one pass that writes x into y and S_in ⊙ x into t.
-    /// Returns whether some x_k may be non-finite.
+    /// Returns `a`'s squared norm of x ([`apply`](Self::apply); ‖x‖², a has no scaling).
     pub(crate) fn apply_sum(
         a: &Self,
         b: &Self,
@@ -388,7 +392,7 @@ impl SpectralProduct {
         y: &mut [C],
         t: &mut [C],
         scratch: &mut [C],
-    ) -> bool {
+    ) -> f64 {
         let n = x.len();
         assert!(a.len == n && b.len == n && y.len() == n && t.len() == n);
         match (&a.imp, &b.imp) {
@@ -396,15 +400,15 @@ impl SpectralProduct {
                 Impl::Direct(da @ Direct { pre: None, .. }),
                 Impl::Direct(db @ Direct { pre: Some(s), .. }),
             ) => {
-                let suspect = s.copy_and_mul_to(y, t, x);
+                let q = s.copy_and_mul_to(y, t, x);
                 da.transform(y, Dest::Work, scratch);
                 db.transform(t, Dest::Add(y), scratch);
-                suspect
+                q
             }
             _ => {
-                let suspect = a.apply(x, y, Dest::Work, scratch);
+                let q = a.apply(x, y, Dest::Work, scratch);
                 b.apply(x, t, Dest::Add(y), scratch);
-                suspect
+                q
             }
         }
     }
@@ -560,10 +564,11 @@ impl FourStep {
         (self.r + PAD) * TILE + fft
     }
 
-    /// See [`SpectralProduct::apply`]. A non-finite x_k reaches every row after pass 1 (the
+    /// See [`SpectralProduct::apply`]. The squared norm is the spectrum's, taken in the w pass
+    /// of pass 2 (in L1), divided by L. A non-finite x_k reaches every row after pass 1 (the
     /// column transforms spread it down its column, and ±∞/NaN never turn finite under + and
-    /// ×), so the finiteness flag is taken from the w pass of pass 2, in L1.
-    fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> bool {
+    /// ×), so it makes the sum non-finite.
+    fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> f64 {
         let (r, c, ld) = (self.r, self.c, self.r + PAD);
         assert!(work.len() == r * c && x.len() <= r * c && scratch.len() >= self.scratch_len());
         let (buf, fs) = scratch.split_at_mut(ld * TILE);
@@ -589,12 +594,12 @@ impl FourStep {
         }
 
         // 2. Rows: twiddle, transform, w', transform back, twiddle.
-        let mut suspect = false;
+        let mut q = 0.0;
         for k1 in 0..r {
             let row = &mut work[k1 * c..(k1 + 1) * c];
             pw::tw_mul_assign(row, &self.tw[0][k1]);
             self.row[0].process_with_scratch(row, fs);
-            suspect |= pw::mul_assign(row, &self.w[k1 * c..(k1 + 1) * c]);
+            q += pw::mul_assign(row, &self.w[k1 * c..(k1 + 1) * c]);
             self.row[1].process_with_scratch(row, fs);
             pw::tw_mul_assign(row, &self.tw[1][k1]);
         }
@@ -633,7 +638,7 @@ impl FourStep {
                 pw::from_strided(out, &buf[n1..], ld, p, add);
             }
         }
-        suspect
+        q / (r * c) as f64
     }
 }
 
@@ -717,8 +722,8 @@ mod tests {
         (d / n).sqrt()
     }
 
-    /// A product under test: x, work, destination, scratch → whether x may be non-finite.
-    type Apply<'a> = Box<dyn Fn(&[C], &mut [C], Dest<'_>, &mut [C]) -> bool + 'a>;
+    /// A product under test: x, work, destination, scratch → its squared norm of x.
+    type Apply<'a> = Box<dyn Fn(&[C], &mut [C], Dest<'_>, &mut [C]) -> f64 + 'a>;
 
     /// One product form against the O(L²) sums, for both directions, without scalings and
     /// with D⁻¹ / D for λ = 1.5e^{0.7i} (κ(D) = 1.5), into every destination (Work only when
@@ -742,7 +747,11 @@ mod tests {
                 let mut s = vec![C::default(); scratch_len];
                 let mut work = vec![C::default(); len];
                 let mut y = vec![C::new(1.0, -1.0); ny];
-                assert!(!apply(&x, &mut work, Dest::Store(&mut y), &mut s));
+                // The squared norm: ‖x‖² (direct form) or ‖S_in ⊙ x‖², within
+                // |S_in|² ∈ [1/2.25, 2.25] (|ρ| = 1.5^{1/L}, L ≥ 32: within 1.5^{±2}) of it.
+                let q = apply(&x, &mut work, Dest::Store(&mut y), &mut s);
+                let xx: f64 = x.iter().map(|z| z.norm_sqr()).sum();
+                assert!(q >= xx / 2.25 && q <= xx * 2.25, "L={len}: {q} against {xx}");
                 let e = rel(&y, &want[..ny]);
                 assert!(e < 1e-13, "store L={len} {first:?} {pre:?}: {e:e}");
                 let mut z = y.clone();
@@ -855,7 +864,8 @@ mod tests {
             for bad in [f64::INFINITY, f64::NAN] {
                 let mut x = vec(1199, 0.5);
                 x[at] = C::new(0.0, bad);
-                assert!(f.apply(&x, &mut work, Dest::Work, &mut s), "{at} {bad}");
+                let q = f.apply(&x, &mut work, Dest::Work, &mut s);
+                assert!(!q.is_finite(), "{at} {bad}");
             }
         }
     }
