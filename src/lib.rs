@@ -62,6 +62,7 @@ pub mod spectrum;
 mod python;
 
 pub use error::{Error, Result};
+pub use fft::plans;
 pub use num_complex::Complex64;
 pub use operator::{LambdaCirculant, Method};
 pub use solve::{Singular, SolveOptions};

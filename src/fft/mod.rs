@@ -4,6 +4,12 @@
 //! transform leaves the spectrum in a permuted order that its inverse transform reads back.
 //! A product never needs the spectrum in natural order, so it uses the unordered pair and
 //! stores its multiplier in the permuted order ([`Unordered::spectrum_order`]).
+//!
+//! The cache is bounded ([`plans`]): a byte budget with least-recently-used eviction. Plans
+//! are `Arc`s, shared by every operator built while they are cached; evicting one drops only
+//! the cache's reference, so the operators that hold it keep it. rustfft's own planner
+//! caches every plan it makes and cannot evict, so each length is planned with a fresh
+//! planner (its sub-plans live as long as the plan that uses them).
 
 mod crt;
 pub(crate) mod product;
@@ -11,21 +17,179 @@ pub(crate) mod product;
 use dyn_stack::PodStack;
 use num_complex::Complex64 as C;
 use rustfft::{Fft, FftDirection, FftPlanner};
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::f64::consts::PI;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 use tfhe_fft::ordered::FftAlgo;
 use tfhe_fft::unordered::{Method, Plan};
 
-fn planner() -> &'static Mutex<FftPlanner<f64>> {
-    static P: OnceLock<Mutex<FftPlanner<f64>>> = OnceLock::new();
-    P.get_or_init(|| Mutex::new(FftPlanner::new()))
+pub mod plans {
+    //! The process-wide cache of FFT plans (see `src/fft/mod.rs`): a byte budget with
+    //! least-recently-used eviction. A plan stays alive as long as an operator holds it;
+    //! the budget bounds what the cache keeps for operators yet to be built, so a long-lived
+    //! process that builds operators of many sizes holds at most the budget (plus the plans
+    //! of its live operators).
+    //!
+    //! A plan's bytes are estimated from its length n (checked against the allocator's
+    //! live bytes in `tests/plan_cache.rs`): rustfft's 20·(n + s) + 1280, s its scratch
+    //! length (measured for every n < 600 and 18 lengths to 10⁶: at most 1.25 of
+    //! 16·(n + s) + 1024, its twiddles and inner plans), tfhe-fft's unordered plans
+    //! 64·n + 33792 (its twiddles, measured 56·n + 32768 from n = 2048 and below that for
+    //! n ≤ 1024, and our permutation, 8·n).
+
+    use super::{cache, DEFAULT_BUDGET};
+
+    /// Sets the cache's budget in bytes (default 64 MiB) and evicts least-recently-used
+    /// plans until the cache fits it. 0 keeps no plan beyond the operators that hold one.
+    pub fn set_cache_budget(bytes: usize) {
+        let mut c = cache();
+        c.budget = bytes;
+        c.evict();
+    }
+
+    /// The cache's budget in bytes.
+    pub fn cache_budget() -> usize {
+        cache().budget
+    }
+
+    /// The estimated bytes of the plans the cache holds now (at most the budget).
+    pub fn cache_bytes() -> usize {
+        cache().bytes
+    }
+
+    /// The most the cache has held, in estimated bytes, since the process started or the
+    /// last [`reset_cache_peak`].
+    pub fn cache_peak_bytes() -> usize {
+        cache().peak
+    }
+
+    /// Restarts [`cache_peak_bytes`] from the bytes held now.
+    pub fn reset_cache_peak() {
+        let mut c = cache();
+        c.peak = c.bytes;
+    }
+
+    /// The default budget, 64 MiB: the plans of a few products of length 2^20 (a radix-4
+    /// product of 2^20 plans 2^18, 16.8 MB) or of about 500 distinct lengths near 4096.
+    pub const DEFAULT_CACHE_BUDGET: usize = DEFAULT_BUDGET;
+}
+
+const DEFAULT_BUDGET: usize = 64 << 20;
+
+/// What the cache holds under one key.
+#[derive(Clone)]
+enum Cached {
+    Rust(Arc<dyn Fft<f64>>),
+    /// `None`: the length has no unordered plan.
+    Unordered(Option<Arc<Unordered>>),
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+enum Key {
+    Rust(usize, bool),
+    Unordered(usize),
+}
+
+struct Entry {
+    plan: Cached,
+    bytes: usize,
+    used: u64,
+}
+
+/// The cache: entries by key, and their keys by last use (oldest first).
+struct Cache {
+    budget: usize,
+    bytes: usize,
+    peak: usize,
+    tick: u64,
+    entries: HashMap<Key, Entry>,
+    lru: BTreeMap<u64, Key>,
+}
+
+impl Cache {
+    /// The cached plan for `key`, marked as just used.
+    fn get(&mut self, key: Key) -> Option<Cached> {
+        self.tick += 1;
+        let e = self.entries.get_mut(&key)?;
+        self.lru.remove(&e.used);
+        e.used = self.tick;
+        self.lru.insert(self.tick, key);
+        Some(e.plan.clone())
+    }
+
+    /// Adds `plan` (estimated at `bytes`) and evicts down to the budget, the new plan too
+    /// if it alone exceeds it (its operator still holds it).
+    fn put(&mut self, key: Key, plan: Cached, bytes: usize) {
+        self.tick += 1;
+        if let Some(old) = self.entries.insert(
+            key,
+            Entry {
+                plan,
+                bytes,
+                used: self.tick,
+            },
+        ) {
+            // Another thread planned the same length meanwhile: replace its entry.
+            self.lru.remove(&old.used);
+            self.bytes -= old.bytes;
+        }
+        self.lru.insert(self.tick, key);
+        self.bytes += bytes;
+        self.evict();
+        self.peak = self.peak.max(self.bytes);
+    }
+
+    fn evict(&mut self) {
+        while self.bytes > self.budget {
+            let Some((_, key)) = self.lru.pop_first() else {
+                break;
+            };
+            if let Some(e) = self.entries.remove(&key) {
+                self.bytes -= e.bytes;
+            }
+        }
+    }
+}
+
+fn cache() -> MutexGuard<'static, Cache> {
+    static C: OnceLock<Mutex<Cache>> = OnceLock::new();
+    C.get_or_init(|| {
+        Mutex::new(Cache {
+            budget: DEFAULT_BUDGET,
+            bytes: 0,
+            peak: 0,
+            tick: 0,
+            entries: HashMap::new(),
+            lru: BTreeMap::new(),
+        })
+    })
+    .lock()
+    .unwrap_or_else(|e| e.into_inner())
+}
+
+/// Estimated bytes of a rustfft plan of length n with scratch length s (see [`plans`]).
+fn rust_bytes(n: usize, scratch: usize) -> usize {
+    n.saturating_add(scratch).saturating_mul(20).saturating_add(1280)
+}
+
+/// Estimated bytes of an [`Unordered`] plan of length n (see [`plans`]).
+fn unordered_bytes(n: usize) -> usize {
+    n.saturating_mul(64).saturating_add(33792)
 }
 
 /// An FFT plan of length `n` (unnormalised, rustfft's sign convention: forward uses e^{−2πi jk/n}).
 pub(crate) fn plan(n: usize, dir: FftDirection) -> Arc<dyn Fft<f64>> {
-    let mut p = planner().lock().unwrap_or_else(|e| e.into_inner());
-    p.plan_fft(n, dir)
+    let key = Key::Rust(n, dir == FftDirection::Forward);
+    if let Some(Cached::Rust(p)) = cache().get(key) {
+        return p;
+    }
+    // Planned outside the lock (planning a long length takes milliseconds).
+    let p = FftPlanner::new().plan_fft(n, dir);
+    let s = p
+        .get_inplace_scratch_len()
+        .max(p.get_outofplace_scratch_len());
+    cache().put(key, Cached::Rust(p.clone()), rust_bytes(n, s));
+    p
 }
 
 /// Smallest length transformed by an [`Unordered`] plan on this CPU
@@ -164,19 +328,17 @@ impl Unordered {
 
 /// The shared [`Unordered`] plan of length `n`, if `n` is a power of two ≥ [`unordered_min`].
 pub(crate) fn unordered(n: usize) -> Option<Arc<Unordered>> {
-    type Cache = Mutex<HashMap<usize, Option<Arc<Unordered>>>>;
-    static PLANS: OnceLock<Cache> = OnceLock::new();
     if !n.is_power_of_two() || n < unordered_min() {
         return None;
     }
-    let mut plans = PLANS
-        .get_or_init(Default::default)
-        .lock()
-        .unwrap_or_else(|e| e.into_inner());
-    plans
-        .entry(n)
-        .or_insert_with(|| Unordered::new(n).map(Arc::new))
-        .clone()
+    let key = Key::Unordered(n);
+    if let Some(Cached::Unordered(u)) = cache().get(key) {
+        return u;
+    }
+    let u = Unordered::new(n).map(Arc::new);
+    let bytes = if u.is_some() { unordered_bytes(n) } else { 64 };
+    cache().put(key, Cached::Unordered(u.clone()), bytes);
+    u
 }
 
 /// Whether tfhe-fft runs its AVX-512 kernels here: the x86-v4 level of `pulp`, which it
