@@ -260,4 +260,3 @@ fn divide(a: C, b: C) -> C {
         C::new((a.re * r + a.im) / den, (a.im * r - a.re) / den)
     }
 }
-

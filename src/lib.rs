@@ -24,6 +24,7 @@
 //! * [`dynamics`]: P(t+1) = ΦP(t) and dP/dt = ΦP(t): evolution to any t in O(N log N),
 //!   streaming trajectories, modal coordinates, the asymptotic formation, beacons, planar
 //!   (x/y) dynamics.
+//! * [`plans`]: the process-wide FFT plan cache, bounded by a byte budget (LRU).
 //! * [`presets`]: the paper's interactions (Darboux / cyclic pursuit, centroid gathering,
 //!   rotated continuous pursuit) with their closed-form spectra; the paper's errata are in
 //!   `docs/errata.md`.

@@ -67,7 +67,7 @@
 //! # Performance
 //! Every FFT kernel is one or two *spectral products* S_out ⊙ F_τ(w ⊙ F_σ(S_in ⊙ x))
 //! (`src/fft/product.rs`), so Φx, Φᵀx and Φᴴx of every kernel run through one implementation
-//! of the passes around the two FFTs. Those passes are fused: D⁻¹ and the finiteness check of
+//! of the passes around the two FFTs. Those passes are fused: D⁻¹ and the range check of
 //! x into the copy-in, μ/N into one pass, D into the copy-out; all are vectorised with
 //! AVX2/FMA, or AVX-512 where the CPU has it (portable loops otherwise), and D, D⁻¹ are
 //! two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for
@@ -88,7 +88,8 @@
 //! rustfft forward + inverse pair of length N: λ = 1 0.74–1.05× for 2^10 ≤ N ≤ 2^20 (0.93× at
 //! 2^16, 0.74× at 2^20), λ = −1 0.74–1.19× (0.97×, 0.74×), the split robust kernel 1.50–2.21×.
 //!
-//! Products allocate nothing after the first call: scratch comes from a lock-free one-slot
+//! Products allocate nothing after the first call (but on the slow path of "Range", which
+//! allocates the rescaled x): scratch comes from a lock-free one-slot
 //! cache, with a mutex-guarded overflow list for concurrent products; a parallel batch takes
 //! one buffer with a region per rayon worker, so it does not depend on which workers run its
 //! tasks. The one exception is rayon's, not ours: a batch split across the pool is one job
@@ -145,7 +146,8 @@ const NORM_SQR_MAX: f64 = pow2(780);
 /// Whether a kernel's squared norm of x sends the product to the slow path.
 #[inline(always)]
 fn suspect(q: f64) -> bool {
-    !(q >= NORM_SQR_MIN && q < NORM_SQR_MAX)
+    // NaN is outside every range.
+    !(NORM_SQR_MIN..NORM_SQR_MAX).contains(&q)
 }
 
 /// Which kernel an operator uses for its products (see the module docs).
@@ -271,6 +273,8 @@ impl LambdaCirculant {
         check_finite("first row", &first_row)?;
         check_finite("lambda", &[lambda])?;
         let n = first_row.len();
+        let method = Self::choose_method(n, lambda);
+        preflight(n, method)?;
         let gamma = spectrum::principal_root(lambda, n);
         // The kernels are built from 2^−exp·m (see "Range"); exp = 0 for all but extreme
         // entries, and then nothing is copied.
@@ -283,7 +287,6 @@ impl LambdaCirculant {
             &scaled
         };
         let mu_k = spectrum::eigenvalues_of(row, lambda);
-        let method = Self::choose_method(n, lambda);
         let kernel = match method {
             Method::Direct => Kernel::Direct(Taps::new(row, lambda)),
             Method::Diagonal => {
@@ -586,7 +589,8 @@ impl LambdaCirculant {
     }
 
     /// Φx into `y` with caller-provided scratch of length ≥ [`scratch_len`](Self::scratch_len)
-    /// (rustfft style; never allocates, never locks). On error the contents of `y` are
+    /// (rustfft style; never locks, and allocates only on the slow path of "Range", for an x
+    /// whose largest part lies outside [2^−400, 2^400)). On error the contents of `y` are
     /// unspecified.
     pub fn apply_with_scratch(&self, x: &[C], y: &mut [C], scratch: &mut [C]) -> Result<()> {
         self.check_len(x, y)?;
@@ -843,6 +847,55 @@ impl LambdaCirculant {
     }
 }
 
+/// The most bytes [`LambdaCirculant::new`] allocates for N with `method` besides the row it
+/// owns (u128: exact for every N), from the buffers it builds (16 bytes per complex entry):
+/// μ and the temporary γ^k (2N), then the direct sum's taps (2N); the diagonal kernel's μ/N,
+/// its copy in the plans' order (2N) and the FFT plans (rustfft's two ≤ 5N, tfhe-fft's
+/// ≤ 4N, by the estimates of [`crate::plans`]) with D, D⁻¹ (≤ 2·4096 or O(√N) entries);
+/// the split kernel's two parts (a row, its γ^k, μ and its copy each: 8N) with their plans
+/// (5N); the convolution's symbol of length L, its spectrum's copy (2L) and the plans of L
+/// (three, 7.5L). The allocation itself is infallible in places (rustfft's plans, nalgebra),
+/// so [`preflight`] checks this total first.
+fn construction_bytes(n: usize, method: Method) -> u128 {
+    let (n, entry) = (n as u128, 16u128);
+    entry
+        * match method {
+            Method::Direct => 4 * n,
+            Method::Diagonal => 2 * n + 2 * n + 2 * n + 5 * n + 2 * 4096,
+            Method::Convolution if is_smooth(n as usize) => 2 * n + 8 * n + 5 * n + 4 * 4096,
+            Method::Convolution => {
+                let l = convolution_len(n as usize) as u128;
+                2 * n + 2 * l + 8 * l
+            }
+        }
+}
+
+/// Below this many bytes the constructor's buffers are not checked first (a failure there
+/// is an allocator out of memory altogether).
+const PREFLIGHT_MIN: u128 = 1 << 26;
+
+/// [`Error::TooLarge`] when the buffers of an operator of size N with `method`
+/// ([`construction_bytes`]) cannot be allocated: reserved fallibly and released before any
+/// of them is built (the row itself is the caller's).
+fn preflight(n: usize, method: Method) -> Result<()> {
+    let bytes = construction_bytes(n, method);
+    if bytes < PREFLIGHT_MIN {
+        return Ok(());
+    }
+    let what = "the operator's tables and FFT plans";
+    let too_large = || Error::TooLarge {
+        what,
+        bytes,
+        hint: "",
+    };
+    let len = usize::try_from(bytes).map_err(|_| too_large())?;
+    if bytes > isize::MAX as u128 {
+        return Err(too_large());
+    }
+    drop(try_with_capacity::<u8>(what, "", len).map_err(|_| too_large())?);
+    Ok(())
+}
+
 /// The length L of the convolution kernel for N (not 7-smooth, N > [`DIRECT_CONVOLUTION_MAX`]),
 /// on this CPU ([`convolution_len_for`]).
 fn convolution_len(n: usize) -> usize {
@@ -1016,6 +1069,51 @@ impl Drop for ScratchCache {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The constructor's sizes are checked before anything is built: an N whose tables
+    /// cannot exist is an Error::TooLarge with their bytes (u128, so exact beyond usize),
+    /// for every method; an ordinary N passes. (A row of such an N cannot be passed in;
+    /// `preflight` is what `new` runs first on its length.)
+    #[test]
+    fn huge_sizes_are_too_large() {
+        for method in [Method::Direct, Method::Diagonal, Method::Convolution] {
+            for n in [1usize << 40, 1 << 56, (isize::MAX as usize) / 16] {
+                let e = preflight(n, method).unwrap_err();
+                match e {
+                    Error::TooLarge { bytes, what, .. } => {
+                        assert_eq!(bytes, construction_bytes(n, method));
+                        assert!(bytes >= 16 * 4 * n as u128, "{n}");
+                        assert_eq!(what, "the operator's tables and FFT plans");
+                    }
+                    e => panic!("{e}"),
+                }
+            }
+            assert_eq!(preflight(1 << 20, method), Ok(()));
+        }
+        // 2^56 + 1 is not 7-smooth: its convolution length is computed without overflow.
+        assert!(preflight((1 << 56) + 1, Method::Convolution).is_err());
+        // N² of the dense matrix overflows usize for N = 2^32: checked, not wrapped.
+        let e = checked_len::<C>("the dense matrix", "", 1 << 32, 1 << 32).unwrap_err();
+        assert!(matches!(e, Error::TooLarge { bytes, .. } if bytes == 16u128 << 64));
+    }
+
+    /// try_to_dense of an operator whose dense matrix needs 256 GiB is an error before
+    /// anything is allocated (to_dense aborts); a small one is the dense matrix.
+    #[test]
+    fn huge_dense_matrices_are_too_large() {
+        let n = 1 << 17;
+        let op = LambdaCirculant::new(vec![C::new(1.0, 0.0); n], C::new(-1.0, 0.0)).unwrap();
+        let e = op.try_to_dense().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "the dense matrix needs 274877906944 bytes (256.0 GiB), more than can be \
+             allocated; apply the operator instead"
+        );
+        let small =
+            LambdaCirculant::new(vec![C::new(1.0, 0.0), C::new(2.0, 0.0)], C::new(3.0, 0.0))
+                .unwrap();
+        assert_eq!(small.try_to_dense().unwrap(), small.to_dense());
+    }
 
     /// The lengths the tests in `tests/accuracy.rs` rely on, and the rule's three branches.
     #[test]

@@ -151,7 +151,9 @@ pub(crate) fn scale_pow2(v: &mut [C], e: i32) {
 
 /// ⌊log₂ max_k max(|re v_k|, |im v_k|)⌋, `None` when every v_k is 0 (v finite).
 pub(crate) fn max_exponent(v: &[C]) -> Option<i32> {
-    let m = v.iter().fold(0.0f64, |m, z| m.max(z.re.abs()).max(z.im.abs()));
+    let m = v
+        .iter()
+        .fold(0.0f64, |m, z| m.max(z.re.abs()).max(z.im.abs()));
     (m > 0.0).then(|| ilogb(m))
 }
 
@@ -999,7 +1001,10 @@ pub(crate) mod tests {
         scale_pow2(&mut v, 10);
         assert_eq!(v[0], C::new(f64::INFINITY, -3072.0));
         assert_eq!(max_exponent(&[C::new(0.0, 0.0)]), None);
-        assert_eq!(max_exponent(&[C::new(0.5, -4.0), C::new(3.0, 0.0)]), Some(2));
+        assert_eq!(
+            max_exponent(&[C::new(0.5, -4.0), C::new(3.0, 0.0)]),
+            Some(2)
+        );
     }
 
     /// The strided copies against their definitions: every length up to 12, strides 1 … 5,
@@ -1089,7 +1094,10 @@ pub(crate) mod tests {
             unsafe {
                 let (mut y1, mut y2) = (a.clone(), a.clone());
                 // The squared norms are summed in other orders: equal to rounding.
-                let (q1, q2) = (avx512::mul_assign(&mut y1, &b), avx::mul_assign(&mut y2, &b));
+                let (q1, q2) = (
+                    avx512::mul_assign(&mut y1, &b),
+                    avx::mul_assign(&mut y2, &b),
+                );
                 assert!((q1 - q2).abs() <= 1e-14 * q2.max(1.0), "n = {n}");
                 assert_eq!(y1, y2, "mul_assign, n = {n}");
                 for shift in [3, 4, n.next_power_of_two().max(8).trailing_zeros()] {

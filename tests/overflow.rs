@@ -40,7 +40,10 @@ fn check_scaled(n: usize, a: i32, b: i32, seed: u64) {
     let idx: Vec<usize> = if n <= 128 {
         (0..n).collect()
     } else {
-        (0..8).chain(n - 8..n).chain((0..24).map(|i| (i * 7919 + 13) % n)).collect()
+        (0..8)
+            .chain(n - 8..n)
+            .chain((0..24).map(|i| (i * 7919 + 13) % n))
+            .collect()
     };
     for lam in lambdas() {
         let (row0, x0) = (rng.vec(n), rng.vec(n));
@@ -131,7 +134,11 @@ fn overflowing_products_are_infinite() {
     for n in [8, 64, 97, 1000, 4096] {
         let op = LambdaCirculant::new(vec![c(1e308); n], c(1.0)).unwrap();
         let y = op.apply(&vec![c(1.0); n]).unwrap();
-        assert!(y.iter().all(|z| z.re == f64::INFINITY), "n = {n}: {:?}", &y[..2]);
+        assert!(
+            y.iter().all(|z| z.re == f64::INFINITY),
+            "n = {n}: {:?}",
+            &y[..2]
+        );
         assert!(no_nan(&y), "n = {n}");
         // Negative entries overflow to −∞, and Φᵀ, Φᴴ and batches do the same.
         let op = LambdaCirculant::new(vec![c(-1e308); n], c(1.0)).unwrap();
@@ -190,15 +197,25 @@ fn non_finite_and_zero_inputs() {
         x[n / 2] = C::new(0.0, f64::INFINITY);
         assert_eq!(
             op.apply(&x).unwrap_err(),
-            Error::NonFinite { what: "x", index: n / 2 }
+            Error::NonFinite {
+                what: "x",
+                index: n / 2
+            }
         );
         let xb: Vec<C> = vec![c(1.0); n].into_iter().chain(x).collect();
         let mut yb = vec![c(0.0); 2 * n];
         assert_eq!(
             op.apply_batch_into(&xb, &mut yb).unwrap_err(),
-            Error::NonFinite { what: "x", index: n + n / 2 }
+            Error::NonFinite {
+                what: "x",
+                index: n + n / 2
+            }
         );
-        assert!(op.apply(&vec![c(0.0); n]).unwrap().iter().all(|z| *z == c(0.0)));
+        assert!(op
+            .apply(&vec![c(0.0); n])
+            .unwrap()
+            .iter()
+            .all(|z| *z == c(0.0)));
     }
 }
 
@@ -234,7 +251,10 @@ fn eigenvalues_at_extreme_scales() {
             .eigenvalues()
             .to_vec();
         assert_eq!(mu[0].re, f64::INFINITY, "n = {n}");
-        assert!(mu[1..].iter().all(|z| z.re.is_finite() && z.im.is_finite()), "n = {n}");
+        assert!(
+            mu[1..].iter().all(|z| z.re.is_finite() && z.im.is_finite()),
+            "n = {n}"
+        );
         let mut rng = Rng(n as u64 + 1);
         for lam in lambdas() {
             let row = rng.vec(n);
@@ -243,7 +263,11 @@ fn eigenvalues_at_extreme_scales() {
             // |μ| ≤ N·|λ|·max|m| < 2^47 at O(1) scale: 2^950 keeps it finite.
             for e in [950, -1000] {
                 let got = scaled(&spectrum::eigenvalues(&scaled(&row, e), lam), -e);
-                let err = got.iter().zip(&want).map(|(g, w)| (g - w).norm()).fold(0.0, f64::max);
+                let err = got
+                    .iter()
+                    .zip(&want)
+                    .map(|(g, w)| (g - w).norm())
+                    .fold(0.0, f64::max);
                 assert!(err <= 1e-13 * top, "n = {n}, λ = {lam}, 2^{e}: {err:e}");
                 let op = LambdaCirculant::new(scaled(&row, e), lam).unwrap();
                 assert!(no_nan(op.eigenvalues()), "n = {n}, λ = {lam}");
@@ -264,15 +288,20 @@ fn from_first_column_with_tiny_lambda() {
     assert!(msg.contains("1/lambda overflows"), "{msg}");
     assert!(msg.contains("apply_transpose"), "{msg}");
     for lam in [c(1e-200, 0.0), c(0.0, -1e-300), c(3e-250, 4e-250)] {
-        let psi = LambdaCirculant::from_first_column(vec![c(1.0, 0.0), c(2.0, 0.0)], lam)
-            .unwrap();
+        let psi = LambdaCirculant::from_first_column(vec![c(1.0, 0.0), c(2.0, 0.0)], lam).unwrap();
         let got = psi.lambda();
         // 1/λ = λ̄/|λ|², formed here at a scale where |λ|² does not underflow.
         let s = 1.0 / lam.norm();
         let r = lam.conj() * s * s;
-        assert!((got - r).norm() <= 4.0 * f64::EPSILON * r.norm(), "{lam}: {got} vs {r}");
+        assert!(
+            (got - r).norm() <= 4.0 * f64::EPSILON * r.norm(),
+            "{lam}: {got} vs {r}"
+        );
         let col = psi.first_column();
-        assert!((col[1] - c(2.0, 0.0)).norm() <= 8.0 * f64::EPSILON, "{lam}: {col:?}");
+        assert!(
+            (col[1] - c(2.0, 0.0)).norm() <= 8.0 * f64::EPSILON,
+            "{lam}: {col:?}"
+        );
     }
 }
 
@@ -283,7 +312,12 @@ fn from_first_column_with_tiny_lambda() {
 fn division_by_tiny_scalars() {
     let c = |re: f64, im: f64| C::new(re, im);
     let op = LambdaCirculant::new(vec![c(1e-300, 0.0), c(-2e-300, 3e-300)], c(0.5, 0.0)).unwrap();
-    for s in [c(1e-320, 0.0), c(0.0, 1e-310), c(3e-200, -4e-200), c(2.0, 0.0)] {
+    for s in [
+        c(1e-320, 0.0),
+        c(0.0, 1e-310),
+        c(3e-200, -4e-200),
+        c(2.0, 0.0),
+    ] {
         let q = op.div_scalar(s).unwrap();
         for (got, m) in q.first_row().iter().zip(op.first_row()) {
             // m/s = 2^e·m/s' with s' = 2^e·s of O(1) (powers of two: exact), and m/s' =
@@ -291,7 +325,10 @@ fn division_by_tiny_scalars() {
             let e = -s.norm().log2().round() as i32;
             let s1 = scaled(&[s], e)[0];
             let want = scaled(&[m * s1.conj() / s1.norm_sqr()], e)[0];
-            assert!((got - want).norm() <= 8.0 * f64::EPSILON * want.norm(), "{s}: {got} {want}");
+            assert!(
+                (got - want).norm() <= 8.0 * f64::EPSILON * want.norm(),
+                "{s}: {got} {want}"
+            );
         }
         assert_eq!(q.lambda(), op.lambda());
     }
@@ -301,9 +338,15 @@ fn division_by_tiny_scalars() {
     ));
     assert_eq!(
         op.div_scalar(c(f64::NAN, 0.0)).unwrap_err(),
-        Error::NonFinite { what: "scalar", index: 0 }
+        Error::NonFinite {
+            what: "scalar",
+            index: 0
+        }
     );
     let big = LambdaCirculant::new(vec![c(1e300, 0.0)], c(1.0, 0.0)).unwrap();
     let e = big.div_scalar(c(1e-10, 0.0)).unwrap_err();
-    assert!(e.to_string().contains("divided by the scalar overflows"), "{e}");
+    assert!(
+        e.to_string().contains("divided by the scalar overflows"),
+        "{e}"
+    );
 }

@@ -71,7 +71,20 @@ fn the_plan_cache_is_bounded() {
     //    with 4 KiB for the maps' growth), and over all of them at least half of it (so the
     //    estimate is not vacuous; small plans are dominated by its constant).
     plans::set_cache_budget(usize::MAX);
-    let lengths = [17, 64, 97, 100, 257, 1000, 1031, 4096, 4099, 10007, 1 << 15, 3 << 14];
+    let lengths = [
+        17,
+        64,
+        97,
+        100,
+        257,
+        1000,
+        1031,
+        4096,
+        4099,
+        10007,
+        1 << 15,
+        3 << 14,
+    ];
     let (mut all_held, mut all_est) = (0, 0);
     for &n in &lengths {
         for lam in [C::new(1.0, 0.0), C::new(-1.0, 0.0), C::new(1e-8, 0.0)] {
@@ -79,13 +92,19 @@ fn the_plan_cache_is_bounded() {
             build_and_drop(n, lam);
             let (held, est) = (live() - l0, plans::cache_bytes() as isize - c0);
             println!("N = {n}, λ = {lam}: plans {held} bytes live, {est} estimated");
-            assert!(held <= est + 4096, "N = {n}, λ = {lam}: {held} bytes live, {est} estimated");
+            assert!(
+                held <= est + 4096,
+                "N = {n}, λ = {lam}: {held} bytes live, {est} estimated"
+            );
             all_held += held;
             all_est += est;
         }
     }
     println!("all: {all_held} bytes live, {all_est} estimated");
-    assert!(2 * all_held >= all_est, "{all_held} bytes live, {all_est} estimated");
+    assert!(
+        2 * all_held >= all_est,
+        "{all_held} bytes live, {all_est} estimated"
+    );
     plans::set_cache_budget(0);
 
     // 2. 1000 distinct N under a 16 MiB budget: once every operator is dropped, the cache

@@ -36,6 +36,9 @@ from ._core import (
     from_modes,
     is_similarity_invariant,
     modes,
+    plan_cache_budget,
+    plan_cache_bytes,
+    set_plan_cache_budget,
     trajectory,
 )
 
@@ -52,7 +55,10 @@ __all__ = [
     "from_modes",
     "is_similarity_invariant",
     "modes",
+    "plan_cache_budget",
+    "plan_cache_bytes",
     "presets",
+    "set_plan_cache_budget",
     "trajectory",
 ]
 __version__ = "0.1.0"

@@ -169,7 +169,9 @@ fn cache() -> MutexGuard<'static, Cache> {
 
 /// Estimated bytes of a rustfft plan of length n with scratch length s (see [`plans`]).
 fn rust_bytes(n: usize, scratch: usize) -> usize {
-    n.saturating_add(scratch).saturating_mul(20).saturating_add(1280)
+    n.saturating_add(scratch)
+        .saturating_mul(20)
+        .saturating_add(1280)
 }
 
 /// Estimated bytes of an [`Unordered`] plan of length n (see [`plans`]).

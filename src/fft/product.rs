@@ -5,7 +5,7 @@
 //! split; the zero-padded Toeplitz convolution, where x is shorter than L and y is truncated.
 //! So the products Φx, Φᵀx, Φᴴx and every kernel share one implementation of the passes.
 //!
-//! The passes around the two rustfft plans are fused: S_in and the finiteness check of x into
+//! The passes around the two rustfft plans are fused: S_in and the check of ‖x‖² into
 //! the copy-in, w into one multiply, S_out into the copy-out (or the accumulation); all are
 //! vectorised with AVX2/FMA, or AVX-512 where the CPU has it (see [`crate::pointwise`]). The
 //! split kernel's two products share their input pass ([`SpectralProduct::apply_sum`]): one
@@ -751,7 +751,10 @@ mod tests {
                 // |S_in|² ∈ [1/2.25, 2.25] (|ρ| = 1.5^{1/L}, L ≥ 32: within 1.5^{±2}) of it.
                 let q = apply(&x, &mut work, Dest::Store(&mut y), &mut s);
                 let xx: f64 = x.iter().map(|z| z.norm_sqr()).sum();
-                assert!(q >= xx / 2.25 && q <= xx * 2.25, "L={len}: {q} against {xx}");
+                assert!(
+                    q >= xx / 2.25 && q <= xx * 2.25,
+                    "L={len}: {q} against {xx}"
+                );
                 let e = rel(&y, &want[..ny]);
                 assert!(e < 1e-13, "store L={len} {first:?} {pre:?}: {e:e}");
                 let mut z = y.clone();

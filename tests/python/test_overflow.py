@@ -1,0 +1,102 @@
+"""Issue 17 §3, §4, §8 (products): no NaN from finite input, the plan cache's knob, and the
+messages of from_first_column with a tiny λ.
+
+References: numpy's dense product where it is exact enough, or the O(1) problem scaled by
+powers of two (exact), compared normwise with the products' contract, 1e-13 relative to
+‖Φx‖ (README's accuracy table; measured ~1e-15).
+"""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import lambdacirc as lc
+
+TOL = 1e-13
+
+
+def no_nan(a):
+    return not np.isnan(a.real).any() and not np.isnan(a.imag).any()
+
+
+@pytest.mark.parametrize("n", [8, 64, 97, 1000])
+def test_overflowing_products_are_infinite(n):
+    # Was all NaN; numpy's dense product is +inf in every component (64e308).
+    y = lc.LambdaCirculant(np.full(n, 1e308)) @ np.ones(n)
+    assert no_nan(y)
+    assert np.all(y.real == np.inf)
+    # lam = 1e308 overflowed while the kernel was built: rows j >= 1 sum lam*m_d >= 1e308.
+    y = lc.LambdaCirculant(np.arange(float(n)), 1e308) @ np.ones(n)
+    assert no_nan(y)
+    assert np.isfinite(y[0]) and np.all(y[1:].real == np.inf)
+
+
+@pytest.mark.parametrize("n", [8, 64, 97, 1000])
+@pytest.mark.parametrize("lam", [1.0, -1.0, 1e-8, 1e8, 0.3 + 0.4j])
+@pytest.mark.parametrize("a,b", [(960, 0), (0, 1015), (-1000, 960), (960, -1060), (-1060, 1000)])
+def test_extreme_scales_are_accurate(n, lam, a, b):
+    rng = np.random.default_rng(n)
+    m = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    x = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    ms, xs = np.ldexp(m.real, a) + 1j * np.ldexp(m.imag, a), np.ldexp(x.real, b) + 1j * np.ldexp(x.imag, b)
+    # The operator as stored (rounded once into the subnormals) and its O(1) image, exactly.
+    m1 = np.ldexp(ms.real, -a) + 1j * np.ldexp(ms.imag, -a)
+    x1 = np.ldexp(xs.real, -b) + 1j * np.ldexp(xs.imag, -b)
+    want = lc.LambdaCirculant(m1, lam).to_dense() @ x1
+    got = lc.LambdaCirculant(ms, lam) @ xs
+    assert no_nan(got)
+    got1 = np.ldexp(got.real, -(a + b)) + 1j * np.ldexp(got.imag, -(a + b))
+    # Dense reference error ≤ N·ε·‖Φ‖‖x‖ ≈ 1e-13 relative at N = 1000 with |λ| = 1e8 rows:
+    # allow that on top of the products' own 1e-13.
+    assert np.linalg.norm(got1 - want) <= 2 * TOL * max(1.0, n / 100) * np.linalg.norm(want)
+
+
+def test_eigenvalues_of_huge_entries():
+    mu = lc.LambdaCirculant(np.full(64, 1e308)).eigenvalues()
+    assert no_nan(mu)
+    assert mu[0].real == np.inf and np.all(np.isfinite(mu[1:]))
+
+
+def test_from_first_column_with_tiny_lambda():
+    with pytest.raises(ValueError, match="1/lambda overflows"):
+        lc.LambdaCirculant.from_first_column([1, 2], 1e-320)
+    psi = lc.LambdaCirculant.from_first_column([1, 2], 1e-200)
+    assert psi.lam == pytest.approx(1e200, rel=1e-15)
+    assert np.allclose(psi.first_column(), [1, 2], rtol=1e-15, atol=0)
+
+
+def test_plan_cache_budget():
+    budget = lc.plan_cache_budget()
+    assert budget == 64 << 20
+    try:
+        lc.LambdaCirculant(np.ones(4099)) @ np.ones(4099)
+        assert 0 < lc.plan_cache_bytes() <= budget
+        lc.set_plan_cache_budget(0)
+        assert lc.plan_cache_bytes() == 0
+        # A held operator keeps its plans through eviction.
+        op = lc.LambdaCirculant(np.arange(1.0, 4100.0))
+        y = op @ np.ones(4099)
+        lc.set_plan_cache_budget(0)
+        assert np.array_equal(op @ np.ones(4099), y)
+        with pytest.raises(ValueError, match="must be ≥ 0 bytes, got -1"):
+            lc.set_plan_cache_budget(-1)
+        with pytest.raises(TypeError):
+            lc.set_plan_cache_budget(1.5)
+    finally:
+        lc.set_plan_cache_budget(budget)
+
+
+def test_many_sizes_stay_under_the_budget():
+    # In a subprocess (its own cache): 1000 distinct N under a 4 MiB budget.
+    code = (
+        "import numpy as np, lambdacirc as lc\n"
+        "lc.set_plan_cache_budget(4 << 20)\n"
+        "for n in range(33, 4033, 4):\n"
+        "    lc.LambdaCirculant(np.ones(n)) @ np.ones(n)\n"
+        "    assert lc.plan_cache_bytes() <= 4 << 20\n"
+        "print('ok')\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
