@@ -49,7 +49,7 @@
 //!
 //! * Kernel data: when the largest entry of Φ lies outside [2^−256, 2^256), the kernels
 //!   are built from 2^−s·Φ (s its exponent, from the exponents of m and λ alone, so no λ·m_k
-//!   is ever formed unscaled; [`crate::spectrum::scale_exponent`]) and every product is
+//!   is ever formed unscaled; `spectrum::scale_exponent`) and every product is
 //!   scaled back by 2^s, one pass over y (only for such operators).
 //! * Inputs: the pass of each kernel that already checked x for non-finite entries (fused
 //!   into a pass it makes anyway) now accumulates ‖x‖² with the same one FMA per register
@@ -59,7 +59,7 @@
 //!   [2^−400, 2^400) the product is recomputed on x·2^−t (t that part's exponent) and
 //!   scaled back by 2^(s+t), each part rounded once; otherwise the result already computed
 //!   stands. The two ranges are nested with margins for N < 2^42 and |S_in|² ≤ κ(D)² < 2^14
-//!   (see [`NORM_SQR_MIN`]), so every x beyond [2^−400, 2^400) is caught.
+//!   (see `NORM_SQR_MIN`), so every x beyond [2^−400, 2^400) is caught.
 //!
 //! Between those ranges no intermediate comes within 2^250 of f64::MAX, nor close enough to
 //! the subnormals to matter against ε·‖Φ‖‖x‖.

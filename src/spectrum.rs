@@ -19,7 +19,7 @@
 //!
 //! # Scale
 //! Where the entries of Φ are extreme (the largest |m_k|, |λm_k| above 2^256 or below
-//! 2^−256, [`scale_exponent`]), the FFT runs on c_k·2^−s with s the exponent of the largest
+//! 2^−256, `scale_exponent`), the FFT runs on c_k·2^−s with s the exponent of the largest
 //! entry, formed as (m_k·2^−s)·γ^k so that no λ·m_k is formed unscaled, and μ is scaled back
 //! by 2^s, each part rounded once. So μ_l is ±∞ only where it overflows (a part beyond
 //! f64::MAX, to the accuracy above), never NaN for finite m and λ, and entries down to the

@@ -35,7 +35,8 @@ def test_overflowing_products_are_infinite(n):
 
 @pytest.mark.parametrize("n", [8, 64, 97, 1000])
 @pytest.mark.parametrize("lam", [1.0, -1.0, 1e-8, 1e8, 0.3 + 0.4j])
-@pytest.mark.parametrize("a,b", [(960, 0), (0, 1015), (-1000, 960), (960, -1060), (-1060, 1000)])
+# 2^(a+b)·|λ|·N·|m||x| < 2^1000 for |λ| ≤ 1e8 (2^27): the exact results fit.
+@pytest.mark.parametrize("a,b", [(960, 0), (0, 960), (-1000, 960), (960, -1060), (-1060, 1000)])
 def test_extreme_scales_are_accurate(n, lam, a, b):
     rng = np.random.default_rng(n)
     m = rng.standard_normal(n) + 1j * rng.standard_normal(n)
@@ -64,7 +65,7 @@ def test_from_first_column_with_tiny_lambda():
         lc.LambdaCirculant.from_first_column([1, 2], 1e-320)
     psi = lc.LambdaCirculant.from_first_column([1, 2], 1e-200)
     assert psi.lam == pytest.approx(1e200, rel=1e-15)
-    assert np.allclose(psi.first_column(), [1, 2], rtol=1e-15, atol=0)
+    assert np.allclose(psi.first_column, [1, 2], rtol=1e-15, atol=0)
 
 
 def test_plan_cache_budget():
