@@ -169,15 +169,17 @@ fn overflowing_products_are_infinite() {
 /// A huge x takes the slow path, whatever the kernel, and matches the dense product scaled
 /// exactly (x in the subnormals: `SCALES` in `check_scaled`).
 #[test]
-fn huge_and_subnormal_inputs() {
+fn huge_inputs() {
     let c = |re: f64, im: f64| C::new(re, im);
     for n in [12, 64, 97, 4096] {
         let mut rng = Rng(n as u64);
         let row = rng.vec(n);
         let op = LambdaCirculant::new(row.clone(), c(-1.0, 0.0)).unwrap();
-        let x = rng.vec(n);
+        // Nearly constant x: its transform's first entry is ≈ L·x_0, which overflows at
+        // 2^1015 for every FFT length L ≥ 512 (N = 97 and 4096 here), while Φx fits.
+        let x: Vec<C> = rng.vec(n).iter().map(|z| c(1.0, 0.5) + z * 0.01).collect();
         let want = apply_dd(&row, c(-1.0, 0.0), &x, &(0..n).collect::<Vec<_>>());
-        // x·2^1015: its FFT overflowed (NaN); Φx itself fits (|Φx| < 2^8·|x|).
+        // x·2^1015: its FFT overflowed (NaN); Φx itself fits (|Φx| ≤ Σ|m_k|·|x| < 2^8·|x|).
         let xs = scaled(&x, 1015);
         let got = scaled(&op.apply(&xs).unwrap(), -1015);
         assert!(no_nan(&got), "n = {n}");
