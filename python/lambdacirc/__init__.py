@@ -48,6 +48,9 @@ from ._core import (
     from_modes,
     is_similarity_invariant,
     modes,
+    plan_cache_budget,
+    plan_cache_bytes,
+    set_plan_cache_budget,
     trajectory,
     trajectory_iter,
 )
@@ -65,7 +68,10 @@ __all__ = [
     "from_modes",
     "is_similarity_invariant",
     "modes",
+    "plan_cache_budget",
+    "plan_cache_bytes",
     "presets",
+    "set_plan_cache_budget",
     "trajectory",
     "trajectory_iter",
 ]
