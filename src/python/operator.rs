@@ -756,13 +756,6 @@ impl LamArg<'_> {
 #[allow(non_upper_case_globals)]
 const LamDefault: LamArg<'static> = LamArg::Default;
 
-fn scalar_arg(obj: &Bound<'_, PyAny>) -> Option<C> {
-    if obj.is_instance_of::<PyString>() || obj.is_none() {
-        return None;
-    }
-    obj.extract::<C>().ok()
-}
-
 /// A scalar factor s of `op * s`: `None` for a non-number (Python then tries the other
 /// operand), an `OverflowError` naming s for a number too large for a double.
 fn scalar_operand(obj: &Bound<'_, PyAny>) -> PyResult<Option<C>> {
@@ -1205,19 +1198,15 @@ impl PyLambdaCirculant {
         self.__mul__(py, other)
     }
 
+    /// op / s: each entry divided by s directly (so op / 1e-320 works where 1/s overflows).
     fn __truediv__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
-        match scalar_arg(other) {
-            Some(s) if s != C::new(0.0, 0.0) => Ok(Bound::new(
+        match scalar_operand(other)? {
+            Some(s) => Ok(Bound::new(
                 py,
-                Self::wrap(
-                    self.inner
-                        .scale(C::new(1.0, 0.0) / s)
-                        .map_err(|e| to_pyerr(py, e))?,
-                ),
+                Self::wrap(self.inner.div_scalar(s).map_err(|e| to_pyerr(py, e))?),
             )?
             .into_any()
             .unbind()),
-            Some(_) => Err(PyValueError::new_err("division of an operator by zero")),
             None => Ok(py.NotImplemented()),
         }
     }

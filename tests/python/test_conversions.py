@@ -161,6 +161,16 @@ def test_out_messages():
 
 
 def test_division_by_zero_is_named():
-    # (op / s is another helper's: only its message is checked here.)
-    with pytest.raises(ValueError, match=r"division of an operator by zero"):
+    with pytest.raises(ValueError, match=r"division of an operator by the scalar 0"):
         LC([1.0, 2.0]) / 0
+
+
+def test_division_by_a_tiny_scalar_is_exact_where_it_fits():
+    # 1/1e-320 overflows, but m_k / 1e-320 fits: each entry is divided directly, so the
+    # result is numpy's own quotient up to one rounding (1e-320 is subnormal, so the
+    # quotient is 1.0000113e20, not 1e20).
+    m = np.array([1e-300, -2e-300])
+    q = LC(m) / 1e-320
+    np.testing.assert_allclose(q.first_row, m / 1e-320, rtol=2.3e-16)
+    with pytest.raises(ValueError, match=r"the operator divided by the scalar overflows"):
+        LC([1.0, 2.0]) / 1e-320
