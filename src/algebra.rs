@@ -9,10 +9,11 @@
 //!   convolution folded with λ — no eigenvector scaling, so it is accurate for every λ;
 //! * Φ^k for k ≥ 0 by repeated squaring (⌈log₂k⌉ products), Φ^{−k} = (Φ⁻¹)^k;
 //! * for |λ| > 1 the first row holds the *small* entries (the wrapped ones are λ times
-//!   larger), so products and inverses are computed on the transposes, (1/λ)-circulants whose
+//!   larger), so products are computed on the transposes, (1/λ)-circulants whose
 //!   first rows are the first columns, and converted back entry by entry (relative error ε);
 //! * Φ⁻¹ is a λ-circulant whose first row r satisfies rᵀ = e₀ᵀΦ⁻¹, i.e. r = Φ⁻ᵀe₀ = JΦ⁻¹Je₀:
-//!   one accurate solve ([`crate::solve`]) with the last unit vector, reversed.
+//!   one backward-stable solve ([`crate::solve`]) with the last unit vector, reversed (for
+//!   |λ| > 1 the first column Φ⁻¹e₀ instead, its wrapped entries divided by λ).
 
 use crate::error::{Error, Result};
 use crate::operator::{LambdaCirculant, Op};
@@ -198,15 +199,25 @@ impl LambdaCirculant {
         Ok(result)
     }
 
-    /// Φ⁻¹ as a λ-circulant; [`Error::Singular`] if Φ is singular.
+    /// Φ⁻¹ as a λ-circulant; [`Error::Singular`] if Φ is singular, [`Error::NotConverged`]
+    /// or [`Error::Overflow`] as [`solve`](Self::solve). One solve, so backward stable and
+    /// exact under power-of-two scaling: inverse(2^k·Φ) = 2^−k·inverse(Φ) bit for bit.
     pub fn inverse(&self) -> Result<Self> {
-        if self.lambda().norm() > 1.0 {
-            // (Φ⁻¹)ᵀ = (Φᵀ)⁻¹, computed where the first row holds the large entries.
-            let t = self.transpose()?.inverse()?;
-            return Self::from_column_exact(t.first_row().to_vec(), self.lambda(), "the inverse");
-        }
         let n = self.n();
         let mut e = vec![C::new(0.0, 0.0); n];
+        if self.lambda().norm() > 1.0 {
+            // For |λ| > 1 the first row holds the small entries (the wrapped ones are λ times
+            // larger), so solve for the first column, Φ⁻¹e₀, and divide the wrapped entries
+            // by λ (relative error ε each): r_0 = c_0, r_k = c_{N−k}/λ.
+            e[0] = C::new(1.0, 0.0);
+            let col = self.solve(&e)?;
+            let lam = self.lambda();
+            let mut row = Vec::with_capacity(n);
+            row.push(col[0]);
+            row.extend((1..n).map(|k| crate::solve::scale::cdiv(col[n - k], lam)));
+            return Self::finite_row(row, lam, "the inverse");
+        }
+        // r = Φ⁻ᵀe₀ = JΦ⁻¹Je₀: the solve with the last unit vector, reversed.
         e[n - 1] = C::new(1.0, 0.0);
         let mut x = self.solve(&e)?;
         x.reverse();
