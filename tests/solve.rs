@@ -316,10 +316,13 @@ fn inverse_and_negative_powers() {
 }
 
 /// A refinement that stagnates does not return its iterate: N = 600 > DENSE_FALLBACK_MAX,
-/// λ = 0, m = (0.5, 1, 0, …): κ ≈ 2^600, x ≈ 2^600 still fits, and neither the refinement
-/// nor GMRES reaches the bound. The old code returned an x with backward error near 1.
+/// λ ≈ 0, m = (0.5, 1, 0, …): κ ≈ 2^600 and the δ-preconditioned refinement stagnates at
+/// once. The result is either certified (checked here independently, with ‖Φ‖₂ ≥ ‖Φ‖_F/√N)
+/// or NotConverged with a backward error above its bound. (At this κ a certified x says
+/// nothing about the forward error, as for a dense LU.) The old code returned an x with
+/// ‖r‖/(‖Φ‖₂‖x‖) = 2.9e-7 here (measured, real b), which the certified branch rejects.
 #[test]
-fn stagnation_raises_not_converged() {
+fn stagnation_is_certified_or_not_converged() {
     let n = 600;
     let mut m = vec![c(0.0); n];
     m[0] = c(0.5);

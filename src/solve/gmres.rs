@@ -52,7 +52,7 @@ pub(super) fn gmres(
     for _ in 0..MAX_CYCLES {
         cert.residual(op, b, x, &mut r);
         let eta = cert.eta(&r, x);
-        if !(eta < best) {
+        if eta.is_nan() || eta >= best {
             break;
         }
         let improved = eta <= 0.5 * best;

@@ -362,9 +362,8 @@ fn certified_solve(op: &LambdaCirculant, b: &[C]) -> Result<Vec<C>> {
     if b.iter().all(|z| *z == zero) {
         return Ok(vec![zero; n]);
     }
-    let cert = Certificate::new(op);
     if n <= DIRECT_MAX {
-        return dense_solve(op, b, &cert);
+        return dense_solve(op, b, &Certificate::new(op));
     }
     let mut x = vec![zero; n];
     let mut approx = Approx::new(op)?;
@@ -375,6 +374,7 @@ fn certified_solve(op: &LambdaCirculant, b: &[C]) -> Result<Vec<C>> {
     {
         return Ok(x);
     }
+    let cert = Certificate::new(op);
     let mut r = vec![zero; n];
     let mut dx = vec![zero; n];
     let mut last = f64::INFINITY;
@@ -384,7 +384,7 @@ fn certified_solve(op: &LambdaCirculant, b: &[C]) -> Result<Vec<C>> {
         if cert.accepts(eta) {
             return Ok(x);
         }
-        if !(eta <= 0.5 * last) {
+        if eta.is_nan() || eta > 0.5 * last {
             // Stagnated (or diverged): step back to the better iterate.
             if eta > last {
                 x.iter_mut().zip(&dx).for_each(|(x, d)| *x -= d);
@@ -438,7 +438,7 @@ fn dense_solve(op: &LambdaCirculant, b: &[C], cert: &Certificate) -> Result<Vec<
         if cert.accepts(eta) {
             return Ok(x);
         }
-        if !(eta < best) {
+        if eta.is_nan() || eta >= best {
             break;
         }
         best = eta;
