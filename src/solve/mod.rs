@@ -52,7 +52,7 @@
 //! 5. **Fallbacks.** If the refinement stagnates above the bound: GMRES right-preconditioned
 //!    with M⁻¹ (`src/solve/gmres.rs`), certified the same way; then, for N ≤ [`DENSE_FALLBACK_MAX`], a
 //!    dense LU with partial pivoting refined and certified the same way; otherwise
-//!    [`Error::NotConverged`]. For N ≤ [`DIRECT_MAX`](crate::operator::DIRECT_MAX) the dense
+//!    [`Error::NotConverged`]. For N ≤ [`DIRECT_MAX`] the dense
 //!    LU is the method (it is cheapest there).
 //!
 //! When κ(D) ≤ [`KAPPA_NO_REFINE`] (|λ| ≈ 1) the first approximation is returned without a
