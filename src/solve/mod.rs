@@ -216,17 +216,19 @@ impl<'a> Normalized<'a> {
 
 /// `v` scaled by 2^−f into 2^±SAFE_EXPONENT (or as it is), and f.
 fn normalized_vec(v: &[C]) -> (Cow<'_, [C]>, i32) {
+    // (For v = 0 there is no exponent: v stays as it is.)
     match exponent(max_abs(v)).filter(|f| f.abs() > SAFE_EXPONENT) {
         Some(f) => (Cow::Owned(v.iter().map(|z| cldexp(*z, -f)).collect()), f),
         None => (Cow::Borrowed(v), 0),
     }
 }
 
-/// x·2^k in place; [`Error::Overflow`] if an entry overflows.
+/// x·2^k in place for a finite x; [`Error::Overflow`] if an entry overflows.
 fn unscale(x: &mut [C], k: i32) -> Result<()> {
-    if k != 0 {
-        x.iter_mut().for_each(|z| *z = cldexp(*z, k));
+    if k == 0 {
+        return Ok(());
     }
+    x.iter_mut().for_each(|z| *z = cldexp(*z, k));
     if x.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
         return Err(Error::Overflow {
             what: "the solution",
@@ -335,6 +337,11 @@ impl LambdaCirculant {
                     let mut d = DiagonalInverse::of(op, tol)?;
                     let mut x = vec![C::new(0.0, 0.0); n];
                     d.apply(&bs, &mut x);
+                    if !x.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+                        return Err(Error::Overflow {
+                            what: "the solution",
+                        });
+                    }
                     unscale(&mut x, f - norm.exp)?;
                     Ok(x)
                 }
@@ -360,7 +367,10 @@ impl LambdaCirculant {
 }
 
 /// x with Φx = b and certified backward error, for a normalized, non-singular Φ and a
-/// normalized b (steps 3–5 of the module docs).
+/// normalized b (steps 3–5 of the module docs). The x returned is finite: a certified one
+/// has a finite η̂, and the unrefined one of |λ| ≈ 1 is bounded by
+/// κ(D)²·‖b‖/min|μ| ≤ κ(D)²·‖b‖/(N·ε·max|μ|) (every |μ| exceeds the singularity
+/// tolerance), far inside the range for normalized Φ and b.
 fn certified_solve(op: &LambdaCirculant, b: &[C]) -> Result<Vec<C>> {
     let n = op.n();
     let zero = C::new(0.0, 0.0);
@@ -374,9 +384,7 @@ fn certified_solve(op: &LambdaCirculant, b: &[C]) -> Result<Vec<C>> {
     let mut approx = Approx::new(op)?;
     let mut tmp = vec![zero; n];
     approx.apply(b, &mut x, &mut tmp);
-    if op.scaling_condition() <= KAPPA_NO_REFINE
-        && x.iter().all(|z| z.re.is_finite() && z.im.is_finite())
-    {
+    if op.scaling_condition() <= KAPPA_NO_REFINE {
         return Ok(x);
     }
     let cert = Certificate::new(op);

@@ -75,7 +75,13 @@ pub(crate) fn cabs(z: C) -> f64 {
 /// a/b without forming |b|² of the raw b (which under- or overflows for |b| outside
 /// 2^±511): b is first scaled by a power of two to 1 ≤ max(|re|, |im|) < 2.
 pub(crate) fn cdiv(a: C, b: C) -> C {
-    let Some(e) = exponent(max_part(b)) else {
+    // Inside 2^±500 the plain (a·b̄)/|b|² neither over- nor underflows, and it is the
+    // scaled form below bit for bit (the scalings are exact), so homogeneity is kept.
+    let (mb, ma) = (max_part(b), max_part(a));
+    if (2f64.powi(-500)..=2f64.powi(500)).contains(&mb) && ma <= 2f64.powi(500) {
+        return a / b;
+    }
+    let Some(e) = exponent(mb) else {
         return a / b;
     };
     let bs = cldexp(b, -e);
