@@ -2,9 +2,6 @@
 //! with checked arithmetic and reserved with `try_reserve_exact` before it is filled, so an
 //! impossible request is an [`Error::TooLarge`] instead of an abort or a panic.
 
-// Used by the size checks that land with this module's callers; removed once all are in.
-#![cfg_attr(not(test), allow(dead_code))]
-
 use crate::error::{Error, Result};
 
 /// The bytes of `count` values of `T`, exactly (u128 cannot overflow for a usize count).
