@@ -168,8 +168,9 @@ impl LambdaCirculant {
     /// use lambdacirc::{Complex64, LambdaCirculant};
     /// let c = |re: f64| Complex64::new(re, 0.0);
     /// let phi = LambdaCirculant::new(vec![c(1e-300), c(-2e-300)], c(1.0))?;
-    /// let q = phi.div_scalar(c(1e-320))?; // 1/s = 1e320 would overflow
-    /// assert!((q.first_row()[1] - c(-2e20)).norm() < 1e-13 * 2e20);
+    /// let tiny = 1e-320; // subnormal: 1/tiny overflows, m_k/tiny fits
+    /// let q = phi.div_scalar(c(tiny))?;
+    /// assert_eq!(q.first_row()[1], c(-2e-300 / tiny)); // the quotient, rounded once
     /// # Ok::<(), lambdacirc::Error>(())
     /// ```
     pub fn div_scalar(&self, s: C) -> Result<Self> {
