@@ -19,33 +19,13 @@ import numpy as np
 import pytest
 
 import lambdacirc as lc
+from reference import crandn, dense, relerr
 
 LC = lc.LambdaCirculant
 PROD_TOL = 1e-13
 EPS = np.finfo(np.float64).eps
 LAMS = [1.0, -1.0, 0.0, 1e-8, 1e8, 0.5 * cmath.exp(0.7j)]
 LAM_IDS = ["1", "-1", "0", "1e-8", "1e8", "0.5e^0.7i"]
-
-
-def crandn(rng, *shape):
-    return rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
-
-
-def dense(m, lam):
-    """Φ[j, k] = m[(k − j) % N], times λ when k < j (built here, independently)."""
-    m = np.asarray(m, dtype=np.complex128)
-    n = m.shape[0]
-    j, k = np.arange(n)[:, None], np.arange(n)[None, :]
-    a = m[(k - j) % n]
-    a[k < j] *= complex(lam)
-    return a
-
-
-def relerr(a, b):
-    a, b = np.asarray(a), np.asarray(b)
-    assert a.shape == b.shape, (a.shape, b.shape)
-    nb = np.linalg.norm(b)
-    return np.linalg.norm(a - b) / nb if nb else np.linalg.norm(a - b)
 
 
 def case(n, lam, seed=0):

@@ -35,6 +35,7 @@ from mpmath import mp
 from scipy.optimize import linear_sum_assignment
 
 import lambdacirc as lc
+from reference import crandn, dense, relerr
 
 LC = lc.LambdaCirculant
 SEED = 20240613
@@ -92,26 +93,6 @@ def rng_for(*key):
     return np.random.default_rng([SEED, zlib.crc32(repr(key).encode())])
 
 
-def crandn(rng, *shape):
-    return rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
-
-
-@functools.lru_cache(maxsize=16)
-def _index(n):
-    j = np.arange(n)[:, None]
-    k = np.arange(n)[None, :]
-    return (k - j) % n, k < j
-
-
-def dense(m, lam):
-    """The dense λ-circulant: Φ[j,k] = m[(k−j) % N], times λ when k < j."""
-    m = np.asarray(m, dtype=np.complex128)
-    idx, lower = _index(m.shape[0])
-    a = m[idx]
-    a[lower] *= complex(lam)
-    return a
-
-
 def dense_apply(a, kind, x):
     """Reference of each product kind with the dense matrix a, acting on the vectors along
     x's last axis (x of shape (N,) or (..., N))."""
@@ -139,16 +120,6 @@ def apply(op, kind, x):
     if kind == "rmatmul":
         return x @ op
     raise AssertionError(kind)
-
-
-def relerr(a, b):
-    """Normwise (Frobenius over all entries) relative error of a with respect to b."""
-    a = np.asarray(a, dtype=np.complex128)
-    b = np.asarray(b, dtype=np.complex128)
-    assert a.shape == b.shape, (a.shape, b.shape)
-    nb = np.linalg.norm(b)
-    d = np.linalg.norm(a - b)
-    return d / nb if nb > 0 else d
 
 
 def principal_root(lam, n):

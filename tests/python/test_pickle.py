@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import lambdacirc as lc
+from reference import dense, relerr
 
 spla = pytest.importorskip("scipy.sparse.linalg")
 
@@ -28,21 +29,6 @@ PROD_TOL = 1e-13  # the product contract (see test_operator.py)
 def bits(z):
     z = complex(z)
     return struct.pack("<dd", z.real, z.imag)
-
-
-def dense(m, lam):
-    m = np.asarray(m, dtype=np.complex128)
-    n = m.shape[0]
-    j, k = np.arange(n)[:, None], np.arange(n)[None, :]
-    a = m[(k - j) % n]
-    a[k < j] *= complex(lam)
-    return a
-
-
-def relerr(a, b):
-    a, b = np.asarray(a), np.asarray(b)
-    assert a.shape == b.shape
-    return np.linalg.norm(a - b) / np.linalg.norm(b)
 
 
 LAMS = [

@@ -12,18 +12,11 @@ import numpy as np
 import pytest
 
 import lambdacirc as lc
+from reference import dense
 
 LC = lc.LambdaCirculant
 EPS = np.finfo(float).eps
 C_BACKWARD = 3.0
-
-
-def dense(m, lam):
-    m = np.asarray(m, dtype=complex)
-    n = len(m)
-    j, k = np.indices((n, n))
-    a = m[(k - j) % n]
-    return np.where(k < j, lam * a, a)
 
 
 def eta(a, x, b):
