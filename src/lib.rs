@@ -55,6 +55,7 @@ pub mod error;
 mod fft;
 pub mod operator;
 mod pointwise;
+mod pow2;
 pub mod presets;
 pub mod solve;
 pub mod spectrum;

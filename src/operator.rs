@@ -101,7 +101,7 @@ use crate::direct::Taps;
 use crate::error::{check_finite, Error, Result};
 use crate::fft::product::{Dest, Scaling, SpectralProduct};
 use crate::fft::{is_smooth, next_smooth, plan, tfhe_uses_avx512, unordered_min_for};
-use crate::pointwise::{max_exponent, pow2, scale_pow2};
+use crate::pow2::{max_exponent, pow2, scale_pow2};
 use crate::spectrum;
 use nalgebra::DMatrix;
 use num_complex::Complex64;

@@ -94,7 +94,7 @@ pub(crate) const KERNEL_EXP_MAX: i32 = 256;
 /// (or Φ = 0), else ⌊log₂ e⌋ (to within a bit, from the exponents alone, so that no λ·m_k
 /// is formed unscaled).
 pub(crate) fn scale_exponent(row: &[Complex64], lambda: Complex64) -> i32 {
-    use crate::pointwise::ilogb;
+    use crate::pow2::ilogb;
     let lam = lambda.re.abs().max(lambda.im.abs());
     // |λ·m| ≤ 2·max(|λ.re|, |λ.im|)·max(|m.re|, |m.im|): at most one bit above this exponent.
     let lam_exp = if lam > 0.0 { ilogb(lam) + 1 } else { i32::MIN };
@@ -122,14 +122,14 @@ pub fn eigenvalues(row: &[Complex64], lambda: Complex64) -> Vec<Complex64> {
     }
     let scaled = scaled_row(row, s);
     let mut mu = eigenvalues_of(&scaled, lambda);
-    crate::pointwise::scale_pow2(&mut mu, s);
+    crate::pow2::scale_pow2(&mut mu, s);
     mu
 }
 
 /// 2^−s·row, each part rounded once (exact unless it falls into the subnormals).
 pub(crate) fn scaled_row(row: &[Complex64], s: i32) -> Vec<Complex64> {
     let mut r = row.to_vec();
-    crate::pointwise::scale_pow2(&mut r, -s);
+    crate::pow2::scale_pow2(&mut r, -s);
     r
 }
 

@@ -37,6 +37,7 @@ use super::evolve::ModalBasis;
 use super::Time;
 use crate::error::{check_finite, Error, Result};
 use crate::operator::LambdaCirculant;
+use crate::pow2::{ilogb, scalbn, scalbn_c};
 use num_complex::Complex64;
 
 type C = Complex64;
@@ -169,28 +170,9 @@ pub fn classify(q: &[C], rtol: f64) -> Result<(Formation, FormationFit)> {
     check_finite("points", q)?;
     let (scaled, e) = pow2_normalised(q);
     let (f, mut fit) = classify_unit(&scaled, rtol);
-    fit.center = C::new(ldexp(fit.center.re, e), ldexp(fit.center.im, e));
-    fit.spread = ldexp(fit.spread, e);
+    fit.center = scalbn_c(fit.center, e);
+    fit.spread = scalbn(fit.spread, e);
     Ok((f, fit))
-}
-
-/// `x·2^k` for |k| ≤ 2000, as two multiplications by representable powers of two, the
-/// remainder first, so that only the last one can round: exact whenever the result is a
-/// normal number or exactly representable (2^k itself need not be representable).
-fn ldexp(x: f64, k: i32) -> f64 {
-    let pow2 = |j: i32| f64::from_bits(((1023 + j) as u64) << 52);
-    let last = k.clamp(-1000, 1000);
-    x * pow2(k - last) * pow2(last)
-}
-
-/// The binary exponent e with 2^(e−1) ≤ x < 2^e, for finite x > 0 (subnormals included).
-fn exponent_of(x: f64) -> i32 {
-    let biased = ((x.to_bits() >> 52) & 0x7ff) as i32;
-    if biased == 0 {
-        // Subnormal: scale into the normal range first (exact).
-        return exponent_of(x * 2f64.powi(64)) - 64;
-    }
-    biased - 1022
 }
 
 /// `q·2^−e` with e the exponent of max_k max(|Re q_k|, |Im q_k|) (so every coordinate lies in
@@ -203,11 +185,9 @@ fn pow2_normalised(q: &[C]) -> (Vec<C>, i32) {
     if big == 0.0 {
         return (q.to_vec(), 0);
     }
-    let e = exponent_of(big);
-    let scaled = q
-        .iter()
-        .map(|z| C::new(ldexp(z.re, -e), ldexp(z.im, -e)))
-        .collect();
+    // ⌊log₂ big⌋ + 1, so that big·2^−e lies in [½, 1).
+    let e = ilogb(big) + 1;
+    let scaled = q.iter().map(|z| scalbn_c(*z, -e)).collect();
     (scaled, e)
 }
 

@@ -68,10 +68,11 @@ pub(crate) mod scale;
 
 use crate::error::{check_finite, Error, Result};
 use crate::operator::{LambdaCirculant, Op, DIRECT_MAX};
+use crate::pow2::{exponent, scalbn, scalbn_c};
 use approx::Approx;
 pub(crate) use approx::DiagonalInverse;
 use num_complex::Complex64;
-use scale::{cldexp, exponent, max_abs, max_part, norm2};
+use scale::{max_abs, max_part, norm2};
 use std::borrow::Cow;
 
 type C = Complex64;
@@ -207,7 +208,7 @@ impl<'a> Normalized<'a> {
                 exp: 0,
             });
         };
-        let scaled = row.iter().map(|z| cldexp(*z, -e)).collect();
+        let scaled = row.iter().map(|z| scalbn_c(*z, -e)).collect();
         Ok(Self {
             op: Cow::Owned(LambdaCirculant::new(scaled, lam)?),
             exp: e,
@@ -219,7 +220,7 @@ impl<'a> Normalized<'a> {
 fn normalized_vec(v: &[C]) -> (Cow<'_, [C]>, i32) {
     // (For v = 0 there is no exponent: v stays as it is.)
     match exponent(max_abs(v)).filter(|f| f.abs() > SAFE_EXPONENT) {
-        Some(f) => (Cow::Owned(v.iter().map(|z| cldexp(*z, -f)).collect()), f),
+        Some(f) => (Cow::Owned(v.iter().map(|z| scalbn_c(*z, -f)).collect()), f),
         None => (Cow::Borrowed(v), 0),
     }
 }
@@ -229,7 +230,7 @@ fn unscale(x: &mut [C], k: i32) -> Result<()> {
     if k == 0 {
         return Ok(());
     }
-    x.iter_mut().for_each(|z| *z = cldexp(*z, k));
+    x.iter_mut().for_each(|z| *z = scalbn_c(*z, k));
     if x.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
         return Err(Error::Overflow {
             what: "the solution",
@@ -262,8 +263,8 @@ impl LambdaCirculant {
             modulus <= tol,
             Error::Singular {
                 mode,
-                modulus: scale::ldexp(modulus, norm.exp),
-                tolerance: scale::ldexp(tol, norm.exp),
+                modulus: scalbn(modulus, norm.exp),
+                tolerance: scalbn(tol, norm.exp),
             },
         ))
     }
@@ -324,8 +325,8 @@ impl LambdaCirculant {
             return match opts.singular {
                 Singular::Error => Err(Error::Singular {
                     mode,
-                    modulus: scale::ldexp(modulus, norm.exp),
-                    tolerance: scale::ldexp(tol, norm.exp),
+                    modulus: scalbn(modulus, norm.exp),
+                    tolerance: scalbn(tol, norm.exp),
                 }),
                 Singular::LeastSquares => {
                     if self.lambda() == C::new(0.0, 0.0) {

@@ -5,50 +5,10 @@
 //! overflows. The solver is built from these and from products that are homogeneous too, which
 //! is what makes solve(2^k·Φ, b) = 2^−k·solve(Φ, b) exact.
 
+use crate::pow2::{exponent, scalbn, scalbn_c};
 use num_complex::Complex64;
 
 type C = Complex64;
-
-/// The binary exponent e with 2^e ≤ |v| < 2^(e+1) of a finite nonzero v; `None` for 0 and
-/// non-finite v.
-pub(crate) fn exponent(v: f64) -> Option<i32> {
-    if v == 0.0 || !v.is_finite() {
-        return None;
-    }
-    let bits = v.abs().to_bits();
-    let biased = ((bits >> 52) & 0x7ff) as i32;
-    if biased == 0 {
-        // Subnormal: |v| = mantissa·2^−1074.
-        let mantissa = bits & ((1u64 << 52) - 1);
-        Some(-1074 + (63 - mantissa.leading_zeros() as i32))
-    } else {
-        Some(biased - 1023)
-    }
-}
-
-/// 2^k for −1022 ≤ k ≤ 1023 (a normal number, built from its bits).
-fn pow2(k: i32) -> f64 {
-    debug_assert!((-1022..=1023).contains(&k));
-    f64::from_bits(((k + 1023) as u64) << 52)
-}
-
-/// v·2^k for any k, in steps that are each exact unless the result is subnormal.
-pub(crate) fn ldexp(mut v: f64, mut k: i32) -> f64 {
-    while k > 1023 {
-        v *= pow2(1023);
-        k -= 1023;
-    }
-    while k < -1022 {
-        v *= pow2(-1022);
-        k += 1022;
-    }
-    v * pow2(k)
-}
-
-/// z·2^k.
-pub(crate) fn cldexp(z: C, k: i32) -> C {
-    C::new(ldexp(z.re, k), ldexp(z.im, k))
-}
 
 /// max(|re|, |im|) of z.
 pub(crate) fn max_part(z: C) -> f64 {
@@ -84,7 +44,7 @@ pub(crate) fn cdiv(a: C, b: C) -> C {
     let Some(e) = exponent(mb) else {
         return a / b;
     };
-    let bs = cldexp(b, -e);
+    let bs = scalbn_c(b, -e);
     let d = bs.norm_sqr();
     let q = a * bs.conj();
     // |q| ≤ 2|a|·|b_s| may overflow where a/b does not: then divide first.
@@ -93,7 +53,7 @@ pub(crate) fn cdiv(a: C, b: C) -> C {
     } else {
         (a / d) * bs.conj()
     };
-    cldexp(q, -e)
+    scalbn_c(q, -e)
 }
 
 /// ‖v‖₂. One pass when Σ|v_k|² lies safely inside the normal range (then the squares that
@@ -112,11 +72,11 @@ pub(crate) fn norm2(v: &[C]) -> f64 {
     let s: f64 = v
         .iter()
         .map(|z| {
-            let w = cldexp(*z, -e);
+            let w = scalbn_c(*z, -e);
             w.re * w.re + w.im * w.im
         })
         .sum();
-    ldexp(s.sqrt(), e)
+    scalbn(s.sqrt(), e)
 }
 
 #[cfg(test)]
@@ -124,7 +84,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn exponents_and_ldexp() {
+    fn exponents_and_scalbn_as_the_solver_uses_them() {
         for &v in &[
             1.0,
             1.5,
@@ -137,13 +97,16 @@ mod tests {
             f64::MAX,
         ] {
             let e = exponent(v).unwrap();
-            let m = ldexp(v, -e);
+            let m = scalbn(v, -e);
             assert!((1.0..2.0).contains(&m), "{v}: {e} {m}");
-            assert_eq!(ldexp(m, e), v);
+            assert_eq!(scalbn(m, e), v);
         }
         assert_eq!(exponent(0.0), None);
-        assert_eq!(ldexp(1.0, 2000), f64::INFINITY);
-        assert_eq!(ldexp(f64::MAX, -2000), ldexp(ldexp(f64::MAX, -1000), -1000));
+        assert_eq!(scalbn(1.0, 2000), f64::INFINITY);
+        assert_eq!(
+            scalbn(f64::MAX, -2000),
+            scalbn(scalbn(f64::MAX, -1000), -1000)
+        );
     }
 
     #[test]
@@ -162,8 +125,8 @@ mod tests {
         // Homogeneity, bit for bit.
         let v = [C::new(0.3, -1.7), C::new(2.5, 0.1), C::new(-0.7, 0.9)];
         for k in [-1000, -600, -3, 1, 7, 600, 1000] {
-            let w: Vec<C> = v.iter().map(|z| cldexp(*z, k)).collect();
-            assert_eq!(norm2(&w), ldexp(norm2(&v), k), "k = {k}");
+            let w: Vec<C> = v.iter().map(|z| scalbn_c(*z, k)).collect();
+            assert_eq!(norm2(&w), scalbn(norm2(&v), k), "k = {k}");
         }
     }
 }
