@@ -1,6 +1,6 @@
 """Shared pytest configuration for the Python test suite.
 
-The numpy/scipy references in test_operator.py make thousands of small BLAS/LAPACK calls.
+The numpy/scipy references (reference.py) make thousands of small BLAS/LAPACK calls.
 With OpenBLAS's default thread pool, on a loaded machine with few cores, each small zgemv
 can cost ~10 ms of thread hand-off instead of microseconds, which made the suite several
 times slower. The references are single-threaded by nature, so pin BLAS to one thread

@@ -1,22 +1,15 @@
 """Dynamics from Python: against dense matrix powers, scipy.linalg.expm, closed forms, and
-the README example. Tolerance for evolution: 1e-10 relative (the issue's contract); the
+closed forms of the presets' eigenvalues. Tolerance for evolution: 1e-10 relative (the issue's contract); the
 dense references are accurate to ~1e-13 for these sizes and times."""
-
-import pathlib
-import re
 
 import numpy as np
 import pytest
 import scipy.linalg
 
 import lambdacirc as lc
+from reference import relerr as rel
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
 LAMS = [1, 0.1, -1, 1j, -1j, np.exp(1j * np.pi / 4) / 2, np.exp(1j * (np.pi / 4 + np.pi)) / 2, 0, 1e-9, 1e6]
-
-
-def rel(a, b):
-    return np.linalg.norm(a - b) / np.linalg.norm(b)
 
 
 @pytest.fixture
@@ -161,11 +154,3 @@ def test_planar_system(p0):
     assert sys.trajectory(p0, steps=4).shape == (5, 7)
     with pytest.raises(ValueError):
         lc.PlanarSystem(lc.presets.darboux(7, 1j), y)
-
-
-def test_readme_python_example():
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
-    assert blocks, "README has a Python example"
-    for code in blocks:
-        exec(compile(code, "README.md", "exec"), {})

@@ -1,22 +1,17 @@
 """Issue 17 for the dynamics and presets: sizes that cannot be allocated raise MemoryError (never
 an abort or a PanicException), ties at scale, stationary modes sharing the dominant set with
-moving ones, the GIL released during long analyses, pickling, and messages that name the
-problem.
+moving ones, the paper's figure cases, and messages that name the problem. (The GIL
+released during long analyses is in test_threads.py, pickling in test_pickle.py.)
 
 Every case that could abort the interpreter on the old code runs in a subprocess, so that an
 abort fails its test instead of killing the suite.
 """
 
-import concurrent.futures
 import json
 import math
-import operator
-import pickle
 import subprocess
 import sys
 import textwrap
-import threading
-import time
 
 import mpmath
 import numpy as np
@@ -316,108 +311,6 @@ def test_critical_pursuit_reports_the_rotation_about_the_centroid(n):
     d0, d1 = tr[0] - c, tr[1] - c
     np.testing.assert_allclose(d1, np.exp(1j * w) * d0, rtol=0, atol=1e-10 * np.abs(d0).max())
     assert np.abs(d0).max() > 0.1 * np.abs(p0 - c).max() / n  # the polygon did not collapse
-
-
-# ---------------------------------------------------------------------------------------------
-# §5: the GIL
-
-
-def test_asymptotics_releases_the_gil():
-    # A Python thread spinning a counter while asymptotics runs at N = 2^17 (≈ 0.2 s): with the
-    # GIL released it keeps most of its rate (the call runs on the other core); with the GIL
-    # held (the old code) it got 0.03–0.22 of it (measured, 6 calls). 0.3 fails the old code
-    # and leaves room for a loaded 2-core machine (the median of three calls is used).
-    n = 2**17
-    op = lc.presets.darboux(n, 1)
-    p0 = np.random.default_rng(0).standard_normal(n) + 0j
-    lc.asymptotics(op, "discrete", p0)  # warm (plans, modal basis)
-    state = {"count": 0, "stop": False}
-
-    def spin():
-        while not state["stop"]:
-            state["count"] += 1
-
-    th = threading.Thread(target=spin, daemon=True)
-    th.start()
-    try:
-        time.sleep(0.1)
-        ratios = []
-        for _ in range(3):
-            c0, t0 = state["count"], time.perf_counter()
-            time.sleep(0.3)
-            base = (state["count"] - c0) / (time.perf_counter() - t0)
-            c0, t0 = state["count"], time.perf_counter()
-            lc.asymptotics(op, "discrete", p0)
-            during = (state["count"] - c0) / (time.perf_counter() - t0)
-            ratios.append(during / base)
-    finally:
-        state["stop"] = True
-        th.join()
-    assert sorted(ratios)[1] >= 0.3, ratios
-
-
-# ---------------------------------------------------------------------------------------------
-# §6: pickling
-
-
-def _asymptotics_cases():
-    rng = np.random.default_rng(3)
-    p0 = rng.standard_normal(7) + 1j * rng.standard_normal(7)
-    return [
-        lc.asymptotics(lc.presets.darboux(7, 1), "discrete", p0),  # with an arrival
-        lc.asymptotics(lc.presets.darboux(7, -1)),
-        lc.asymptotics(lc.presets.cyclic_pursuit(7, 1, math.pi / 7), "continuous", p0),
-        lc.asymptotics(lc.presets.cyclic_pursuit(7, 1, 0.6), "continuous"),
-    ]
-
-
-def _same(a, b):
-    assert a == b
-    for name in ["time", "dominant_modes", "rate", "rotation", "next_modes", "gap", "convergence",
-                 "formation", "fit"]:
-        assert getattr(a, name) == getattr(b, name), name
-    np.testing.assert_array_equal(a.configuration, b.configuration)
-    np.testing.assert_array_equal(a.dominant_eigenvalues, b.dominant_eigenvalues)
-    assert (a.limit is None) == (b.limit is None)
-    if a.limit is not None:
-        np.testing.assert_array_equal(a.limit, b.limit)
-    assert (a.arrival is None) == (b.arrival is None)
-    if a.arrival is not None:
-        _same(a.arrival, b.arrival)
-
-
-@pytest.mark.parametrize("protocol", range(2, pickle.HIGHEST_PROTOCOL + 1))
-def test_asymptotics_pickle_roundtrip(protocol):
-    for a in _asymptotics_cases():
-        _same(pickle.loads(pickle.dumps(a, protocol=protocol)), a)
-
-
-def test_asymptotics_equality():
-    a, b, *_ = _asymptotics_cases()
-    assert a == a and a != b
-    assert (a == 3) is False
-
-
-def test_planar_pickle_roundtrip():
-    s = lc.PlanarSystem(lc.presets.darboux(6), lc.presets.centroid_gathering(6, 0.3))
-    t = pickle.loads(pickle.dumps(s))
-    assert isinstance(t, lc.PlanarSystem)
-    p0 = np.arange(6) + 0.5j * np.arange(6) ** 2
-    np.testing.assert_array_equal(t.evolve(p0, 9), s.evolve(p0, 9))
-    assert t.asymptotics(p0)["formation"] == s.asymptotics(p0)["formation"]
-
-
-def test_results_cross_process_boundaries():
-    rng = np.random.default_rng(4)
-    p0 = rng.standard_normal(7) + 1j * rng.standard_normal(7)
-    op = lc.presets.darboux(7, 1)
-    x, y = lc.presets.darboux(7), lc.presets.centroid_gathering(7, 0.3)
-    with concurrent.futures.ProcessPoolExecutor(max_workers=1) as ex:
-        a = ex.submit(lc.asymptotics, op, "discrete", p0).result(timeout=120)
-        s = ex.submit(lc.PlanarSystem, x, y).result(timeout=120)
-        e = ex.submit(operator.methodcaller("evolve", p0, 5), lc.PlanarSystem(x, y)).result(timeout=120)
-    _same(a, lc.asymptotics(op, "discrete", p0))
-    np.testing.assert_array_equal(s.evolve(p0, 5), e)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -6,7 +6,7 @@
 ``matvec``/``rmatvec``/``tmatvec`` take one vector ((N,) or (N, 1)) as scipy's
 LinearOperator, and ``solve`` follows numpy.linalg.solve.
 
-Tolerance: the product contract of test_operator.py, PROD_TOL = 1e-13 normwise relative to
+Tolerance: the products' contract, ``reference.PROD_TOL`` = 1e-13 normwise relative to
 the dense product (an FFT product's error is ≲ ε·√N·‖|Φ||x|‖, ≲ 1e-14 relative for the random
 data here, 10× inside). Products that run the same kernel on the same vectors (a column
 product against the row product of the transposed data) must agree bit for bit: the gather
@@ -19,11 +19,9 @@ import numpy as np
 import pytest
 
 import lambdacirc as lc
-from reference import crandn, dense, relerr
+from reference import PROD_TOL, crandn, dense, relerr
 
 LC = lc.LambdaCirculant
-PROD_TOL = 1e-13
-EPS = np.finfo(np.float64).eps
 LAMS = [1.0, -1.0, 0.0, 1e-8, 1e8, 0.5 * cmath.exp(0.7j)]
 LAM_IDS = ["1", "-1", "0", "1e-8", "1e8", "0.5e^0.7i"]
 

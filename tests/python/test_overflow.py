@@ -1,20 +1,16 @@
-"""Issue 17 §3, §4, §8 (products): no NaN from finite input, the plan cache's knob, and the
-messages of from_first_column with a tiny λ.
+"""Issue 17 §3, §8 (products): no NaN from finite input (overflow gives ±inf, huge entries and
+extreme scales stay accurate), and the messages of from_first_column with a tiny λ.
 
 References: numpy's dense product where it is exact enough, or the O(1) problem scaled by
 powers of two (exact), compared normwise with the products' contract, 1e-13 relative to
 ‖Φx‖ (README's accuracy table; measured ~1e-15).
 """
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
 import lambdacirc as lc
-
-TOL = 1e-13
+from reference import PROD_TOL as TOL
 
 
 def no_nan(a):
@@ -66,38 +62,3 @@ def test_from_first_column_with_tiny_lambda():
     psi = lc.LambdaCirculant.from_first_column([1, 2], 1e-200)
     assert psi.lam == pytest.approx(1e200, rel=1e-15)
     assert np.allclose(psi.first_column, [1, 2], rtol=1e-15, atol=0)
-
-
-def test_plan_cache_budget():
-    budget = lc.plan_cache_budget()
-    assert budget == 64 << 20
-    try:
-        lc.LambdaCirculant(np.ones(4099)) @ np.ones(4099)
-        assert 0 < lc.plan_cache_bytes() <= budget
-        lc.set_plan_cache_budget(0)
-        assert lc.plan_cache_bytes() == 0
-        # A held operator keeps its plans through eviction.
-        op = lc.LambdaCirculant(np.arange(1.0, 4100.0))
-        y = op @ np.ones(4099)
-        lc.set_plan_cache_budget(0)
-        assert np.array_equal(op @ np.ones(4099), y)
-        with pytest.raises(ValueError, match="must be ≥ 0 bytes, got -1"):
-            lc.set_plan_cache_budget(-1)
-        with pytest.raises(TypeError):
-            lc.set_plan_cache_budget(1.5)
-    finally:
-        lc.set_plan_cache_budget(budget)
-
-
-def test_many_sizes_stay_under_the_budget():
-    # In a subprocess (its own cache): 1000 distinct N under a 4 MiB budget.
-    code = (
-        "import numpy as np, lambdacirc as lc\n"
-        "lc.set_plan_cache_budget(4 << 20)\n"
-        "for n in range(33, 4033, 4):\n"
-        "    lc.LambdaCirculant(np.ones(n)) @ np.ones(n)\n"
-        "    assert lc.plan_cache_bytes() <= 4 << 20\n"
-        "print('ok')\n"
-    )
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr

@@ -1,12 +1,18 @@
-"""Pickling of ``LambdaCirculant`` and of its scipy LinearOperator (issue 17 §6).
+"""Pickling of ``LambdaCirculant``, of its scipy LinearOperator and of the dynamics results
+(issue 17 §6).
 
 ``op.aslinearoperator()`` is a ``lambdacirc._linop.LambdaCirculantOperator``: it pickles by
 reference to the operator, which pickles as its first row and λ, bit for bit (a −0.0
-imaginary part of λ changes arg λ from π to −π, hence γ and every product). Results can
-leave a worker process.
+imaginary part of λ changes arg λ from π to −π, hence γ and every product). ``Asymptotics``
+and ``PlanarSystem`` pickle field by field. Results can leave a worker process.
+
+References: the original object (bit for bit: the bytes of λ and γ, the first row, products
+and eigenvalues); the LinearOperator's products also against ``reference.dense`` to the
+products' ``PROD_TOL`` = 1e-13, GMRES with it against numpy's solve to 1e-11.
 """
 
 import cmath
+import concurrent.futures
 import math
 import operator
 import pickle
@@ -18,17 +24,46 @@ import numpy as np
 import pytest
 
 import lambdacirc as lc
-from reference import dense, relerr
+from cases import rng_for
+from reference import PROD_TOL, crandn, dense, relerr
 
 spla = pytest.importorskip("scipy.sparse.linalg")
-
 LC = lc.LambdaCirculant
-PROD_TOL = 1e-13  # the product contract (see test_operator.py)
 
 
 def bits(z):
     z = complex(z)
     return struct.pack("<dd", z.real, z.imag)
+
+
+# ---------------------------------------------------------------------------------------
+# LambdaCirculant
+# ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("protocol", range(2, pickle.HIGHEST_PROTOCOL + 1))
+@pytest.mark.parametrize("lam", [0.0, 1.0, -1e-12, 1e12 * cmath.exp(2j), 0.5j], ids=["0", "1", "-1e-12", "1e12e^2i", "0.5j"])
+@pytest.mark.parametrize("n", [1, 7, 100])
+def test_pickle_roundtrip(protocol, lam, n):
+    rng = rng_for("pickle", n, lam)
+    m, x = crandn(rng, n), crandn(rng, 2, n)
+    op = LC(m, lam=lam)
+    op2 = pickle.loads(pickle.dumps(op, protocol=protocol))
+    assert type(op2) is type(op)
+    assert op2.n == n and op2.lam == op.lam
+    np.testing.assert_array_equal(op2.first_row, op.first_row)
+    np.testing.assert_array_equal(op2.apply(x), op.apply(x))
+    np.testing.assert_array_equal(op2 @ x.T, op @ x.T)
+    np.testing.assert_array_equal(op2.apply(x, trans="H"), op.apply(x, trans="H"))
+    np.testing.assert_array_equal(op2.eigenvalues(), op.eigenvalues())
+
+
+def test_pickle_from_first_column_and_algebra_results():
+    rng = rng_for("pickle2")
+    a = LC.from_first_column(crandn(rng, 9), 2 - 1j)
+    for op in (a, a @ a, a.inv(), a.T, -a):
+        op2 = pickle.loads(pickle.dumps(op))
+        np.testing.assert_array_equal(op2.to_dense(), op.to_dense())
 
 
 LAMS = [
@@ -63,6 +98,11 @@ def test_negative_zero_matters():
     a, b = LC([1.0, 2.0, 3.0], complex(-1, -0.0)), LC([1.0, 2.0, 3.0], complex(-1, 0.0))
     assert a.gamma == b.gamma.conjugate() and a.gamma.imag < 0 < b.gamma.imag
     assert math.copysign(1, pickle.loads(pickle.dumps(a)).lam.imag) == -1
+
+
+# ---------------------------------------------------------------------------------------
+# its scipy LinearOperator
+# ---------------------------------------------------------------------------------------
 
 
 FORMS = {
@@ -114,6 +154,11 @@ def test_gmres_with_the_unpickled_operator():
     assert relerr(x, np.linalg.solve(dense(m, -1j), b)) <= 1e-11
 
 
+# ---------------------------------------------------------------------------------------
+# worker processes
+# ---------------------------------------------------------------------------------------
+
+
 def test_process_pool_round_trip():
     # Operators and LinearOperators go to a worker (a fresh interpreter: "spawn") and come
     # back; the products computed there are those of this process, bit for bit.
@@ -131,3 +176,68 @@ def test_process_pool_round_trip():
     np.testing.assert_array_equal(back_h @ x, lo.H @ x)
     assert bits(back_op.lam) == bits(op.lam)
     np.testing.assert_array_equal(back_op @ x, op @ x)
+
+
+# ---------------------------------------------------------------------------------------
+# dynamics results: Asymptotics and PlanarSystem
+# ---------------------------------------------------------------------------------------
+
+
+def _asymptotics_cases():
+    rng = np.random.default_rng(3)
+    p0 = rng.standard_normal(7) + 1j * rng.standard_normal(7)
+    return [
+        lc.asymptotics(lc.presets.darboux(7, 1), "discrete", p0),  # with an arrival
+        lc.asymptotics(lc.presets.darboux(7, -1)),
+        lc.asymptotics(lc.presets.cyclic_pursuit(7, 1, math.pi / 7), "continuous", p0),
+        lc.asymptotics(lc.presets.cyclic_pursuit(7, 1, 0.6), "continuous"),
+    ]
+
+
+def _same(a, b):
+    assert a == b
+    for name in ["time", "dominant_modes", "rate", "rotation", "next_modes", "gap", "convergence",
+                 "formation", "fit"]:
+        assert getattr(a, name) == getattr(b, name), name
+    np.testing.assert_array_equal(a.configuration, b.configuration)
+    np.testing.assert_array_equal(a.dominant_eigenvalues, b.dominant_eigenvalues)
+    assert (a.limit is None) == (b.limit is None)
+    if a.limit is not None:
+        np.testing.assert_array_equal(a.limit, b.limit)
+    assert (a.arrival is None) == (b.arrival is None)
+    if a.arrival is not None:
+        _same(a.arrival, b.arrival)
+
+
+@pytest.mark.parametrize("protocol", range(2, pickle.HIGHEST_PROTOCOL + 1))
+def test_asymptotics_pickle_roundtrip(protocol):
+    for a in _asymptotics_cases():
+        _same(pickle.loads(pickle.dumps(a, protocol=protocol)), a)
+
+
+def test_asymptotics_equality():
+    a, b, *_ = _asymptotics_cases()
+    assert a == a and a != b
+    assert (a == 3) is False
+
+
+def test_planar_pickle_roundtrip():
+    s = lc.PlanarSystem(lc.presets.darboux(6), lc.presets.centroid_gathering(6, 0.3))
+    t = pickle.loads(pickle.dumps(s))
+    assert isinstance(t, lc.PlanarSystem)
+    p0 = np.arange(6) + 0.5j * np.arange(6) ** 2
+    np.testing.assert_array_equal(t.evolve(p0, 9), s.evolve(p0, 9))
+    assert t.asymptotics(p0)["formation"] == s.asymptotics(p0)["formation"]
+
+
+def test_results_cross_process_boundaries():
+    rng = np.random.default_rng(4)
+    p0 = rng.standard_normal(7) + 1j * rng.standard_normal(7)
+    op = lc.presets.darboux(7, 1)
+    x, y = lc.presets.darboux(7), lc.presets.centroid_gathering(7, 0.3)
+    with concurrent.futures.ProcessPoolExecutor(max_workers=1) as ex:
+        a = ex.submit(lc.asymptotics, op, "discrete", p0).result(timeout=120)
+        s = ex.submit(lc.PlanarSystem, x, y).result(timeout=120)
+        e = ex.submit(operator.methodcaller("evolve", p0, 5), lc.PlanarSystem(x, y)).result(timeout=120)
+    _same(a, lc.asymptotics(op, "discrete", p0))
+    np.testing.assert_array_equal(s.evolve(p0, 5), e)

@@ -1,21 +1,259 @@
-"""Issue 17 §1 from Python: ``solve``, ``inv()`` and ``** -k`` are backward stable for every λ
-and every scale of the entries, exact under power-of-two scaling, and raise
-``numpy.linalg.LinAlgError`` rather than return an unfinished iterate.
+"""``op.solve(b)`` (one vector and batches along an axis), its singular options
+(``singular="raise"`` / ``"lstsq"``, ``rtol``) and argument errors, and the backward stability
+of ``solve``, ``inv()`` and ``** -k`` for every λ and every scale of the entries (issue 17
+§1). The numpy-style shapes of ``solve`` are in test_matmul.py, ``inv()`` and ``** -k`` as
+algebra in test_algebra.py.
 
-Backward error η = ‖Φx − b‖₂/(‖Φ‖₂‖x‖₂), with the residual in extended precision (the dense
-product in numpy's long double; its error ≈ ε_ld·N‖Φ‖‖x‖ is 2000× below the bound) and ‖Φ‖₂
-from numpy's SVD. The contract is η ≤ 3·N·ε (``lambdacirc.solve``'s ``BACKWARD_ERROR_C``).
-Each case failed on the code before this change (NaN, a wrong answer, or η up to 4.5e-7).
+References and tolerances:
+
+- Well-conditioned Φ (``cases.wellcond_row``, κ ≤ 3): normwise relative error ≤ ``SOLVE_TOL``
+  = 1e-12 against ``reference.ref_solve`` (numpy's LU; scipy's Levinson solver for N > 257)
+  or an mpmath LU at 40 digits.
+- Singular Φ (``cases.SINGULAR_CASES``): LinAlgError; the least-squares solution against
+  scipy's ``solve_circulant`` (λ = 1) and ``pinv`` (|λ| = 1) to 1e-12, against the modal
+  formula with a dense eigenvector matrix (|λ| ≠ 1) to 1e-10.
+- Backward error η = ‖Φx − b‖₂/(‖Φ‖₂‖x‖₂), with the residual in extended precision (the
+  dense product in numpy's long double; its error ≈ ε_ld·N‖Φ‖‖x‖ is 2000× below the bound)
+  and ‖Φ‖₂ from numpy's SVD. The contract is η ≤ 3·N·ε (``lambdacirc.solve``'s
+  ``BACKWARD_ERROR_C``). Each of those cases failed on the code before issue 17 (NaN, a
+  wrong answer, or η up to 4.5e-7). Power-of-two scaling is exact (bit for bit).
 """
+
+import cmath
+import math
 
 import numpy as np
 import pytest
+import scipy.linalg
+from mpmath import mp
 
 import lambdacirc as lc
-from reference import dense
+from cases import SINGULAR_CASES, SIZES, all_lams, assert_msg, rng_for, unit_lams, wellcond_row
+from reference import (
+    _mpc,
+    crandn,
+    dense,
+    principal_root,
+    ref_eigenvalues,
+    ref_solve,
+    relerr,
+    row_from_eigenvalues,
+)
 
 LC = lc.LambdaCirculant
 EPS = np.finfo(float).eps
+
+
+# ---------------------------------------------------------------------------------------
+# well-conditioned systems
+# ---------------------------------------------------------------------------------------
+
+
+# Contract: for well-conditioned Φ (κ ≤ 3 here, see wellcond_row) the normwise relative
+# error is ≤ 1e-12. numpy.linalg.solve (backward-stable LU) is accurate to ~κ·N·ε ≲ 1e-13 on
+# these matrices, so it is a valid reference.
+SOLVE_TOL = 1e-12
+
+
+@pytest.mark.parametrize("n", SIZES)
+@all_lams
+def test_solve_well_conditioned(n, lam):
+    rng = rng_for("solve", n, lam)
+    m = wellcond_row(rng, n, lam)
+    b = crandn(rng, n)
+    x = LC(m, lam=lam).solve(b)
+    assert isinstance(x, np.ndarray) and x.shape == (n,) and x.dtype == np.complex128
+    err = relerr(x, ref_solve(m, lam, b))
+    assert err <= SOLVE_TOL, f"normwise relative error {err:.2e}"
+
+
+@pytest.mark.parametrize("lam", [0.0, 1.0, -1j, 1e-12, 1e12], ids=["0", "1", "-1j", "1e-12", "1e12"])
+@pytest.mark.parametrize("n", [1, 7, 64, 100])
+def test_batched_solve(lam, n):
+    rng = rng_for("bsolve", n, lam)
+    op = LC(wellcond_row(rng, n, lam), lam=lam)
+    b = crandn(rng, 3, 4, n)
+    x = op.solve(b, axis=-1)
+    assert x.shape == (3, 4, n) and x.dtype == np.complex128
+    for i in range(3):
+        for j in range(4):
+            assert relerr(x[i, j], op.solve(b[i, j])) <= 4 * EPS
+    ref = ref_solve(op.first_row, lam, b.reshape(-1, n).T).T.reshape(b.shape)
+    assert relerr(x, ref) <= SOLVE_TOL
+
+
+@pytest.mark.parametrize("n,lam", [(7, 1e-12), (7, 1e12), (7, 0.0), (31, 1e12), (31, -1e-12), (31, 0.0)])
+def test_solve_against_mpmath(n, lam):
+    # Same contract, exact reference: mpmath LU at 40 digits.
+    rng = rng_for("mpsolve", n, lam)
+    m = wellcond_row(rng, n, lam)
+    b = crandn(rng, n)
+    x = LC(m, lam=lam).solve(b)
+    with mp.workdps(40):
+        a = mp.matrix([[_mpc(v) for v in row] for row in dense(m, lam)])
+        ref = mp.lu_solve(a, mp.matrix([_mpc(v) for v in b]))
+        ref = np.array([complex(ref[i]) for i in range(n)])
+    assert relerr(x, ref) <= SOLVE_TOL
+
+
+def test_solve_lambda_zero_upper_triangular():
+    # λ = 0: upper triangular Toeplitz; back substitution by hand.
+    m = np.array([2.0, 1.0, 0.5])
+    b = np.array([1.0, 1.0, 1.0])
+    x = LC(m, lam=0).solve(b)
+    want = np.linalg.solve(np.triu(dense(m, 0)), b)
+    np.testing.assert_allclose(x, want, rtol=1e-15, atol=1e-15)
+
+
+# ---------------------------------------------------------------------------------------
+# singular systems: LinAlgError or the least-squares solution
+# ---------------------------------------------------------------------------------------
+
+
+def test_solve_lstsq_on_nonsingular_equals_solve():
+    rng = rng_for("lstsq-ns")
+    op = LC(wellcond_row(rng, 17, -1j), lam=-1j)
+    b = crandn(rng, 17)
+    assert relerr(op.solve(b, singular="lstsq"), op.solve(b)) <= 1e-14
+
+
+@pytest.mark.parametrize("case", range(len(SINGULAR_CASES)))
+def test_singular_solve_raises_linalgerror(case):
+    m, lam = SINGULAR_CASES[case]
+    op = LC(m, lam=lam)
+    b = np.ones(len(m))
+    with pytest.raises(np.linalg.LinAlgError) as ei:
+        op.solve(b)
+    assert_msg(ei, r"(?i)singular")
+    with pytest.raises(np.linalg.LinAlgError):
+        op.solve(b, singular="raise")
+
+
+def test_singular_lstsq_lambda_zero_is_an_error():
+    # Nilpotent with no modal decomposition: must refuse (ValueError or its LinAlgError
+    # subclass), never return garbage.
+    with pytest.raises(ValueError):
+        LC([0.0, 1.0, 2.0], lam=0).solve([1.0, 1.0, 1.0], singular="lstsq")
+
+
+@pytest.mark.parametrize("n", [1, 4, 7, 16, 17, 64, 100, 127])
+@pytest.mark.parametrize("which", ["ones", "one-minus-z", "random-2-zero-modes"])
+def test_lstsq_matches_scipy_solve_circulant(n, which):
+    rng = rng_for("scipy-lstsq", n, which)
+    if which == "ones":
+        m, rtol = np.ones(n), None
+    elif which == "one-minus-z":
+        m, rtol = np.r_[1.0, -1.0, np.zeros(n - 2)] if n > 1 else np.zeros(1), None
+    else:
+        mu = crandn(rng, n)
+        mu[rng.choice(n, size=min(2, n), replace=False)] = 0
+        m, rtol = np.fft.ifft(mu), 1e-10  # computed zeros are ~1e-16: classify explicitly
+    b = crandn(rng, n)
+    x = LC(m, lam=1.0).solve(b, singular="lstsq", rtol=rtol)
+    # scipy's c is the FIRST COLUMN of the circulant: (m_0, m_{N−1}, …, m_1).
+    c = dense(m, 1.0)[:, 0]
+    tol = None if rtol is None else rtol * np.max(np.abs(np.fft.fft(c)))
+    ref = scipy.linalg.solve_circulant(c, b, singular="lstsq", tol=tol)
+    # Both are the min-norm least-squares solution through a unitary DFT; its condition is
+    # max|μ|/min_{μ≠0}|μ| (≤ ~1e3 for these data), hence 1e-12.
+    assert relerr(x, ref) <= 1e-12
+
+
+@pytest.mark.parametrize("n", [7, 16, 17, 64])
+@unit_lams
+def test_lstsq_unit_modulus_is_pseudoinverse(n, lam):
+    # |λ| = 1: the eigenvector matrix D·F is unitary, so the modal least-squares solution is
+    # the Moore–Penrose one, pinv(Φ) b. Singular modes are made exactly zero (up to rounding)
+    # and classified with an explicit rtol = 1e-10.
+    rng = rng_for("pinv", n, lam)
+    mu = np.exp(2j * np.pi * rng.uniform(size=n)) * rng.uniform(1, 2, size=n)
+    mu[[0, n // 2]] = 0
+    m = row_from_eigenvalues(mu, lam)
+    b = crandn(rng, n)
+    x = LC(m, lam=lam).solve(b, singular="lstsq", rtol=1e-10)
+    ref = np.linalg.pinv(dense(m, lam), rcond=1e-10) @ b
+    assert relerr(x, ref) <= 1e-12
+
+
+@pytest.mark.parametrize("n", [7, 17])
+@pytest.mark.parametrize("lam", [0.5 * cmath.exp(1j * math.pi / 4), -3 + 2j, 1e4], ids=["0.5e^ipi/4", "-3+2j", "1e4"])
+def test_lstsq_non_unit_modulus_is_modal(n, lam):
+    # |λ| ≠ 1 (documented in the core): x = T diag(μ⁺) T⁻¹ b with T = [z_l^k] the eigenvector
+    # matrix, μ⁺ = 1/μ on regular modes and 0 on singular ones. T has condition ~κ(D) ≤ 1e4
+    # here, so the dense reference is good to ~1e-12; tolerance 1e-10.
+    rng = rng_for("modal", n, lam)
+    mu = np.exp(2j * np.pi * rng.uniform(size=n)) * rng.uniform(1, 2, size=n)
+    mu[1] = 0
+    m = row_from_eigenvalues(mu, lam)
+    b = crandn(rng, n)
+    x = LC(m, lam=lam).solve(b, singular="lstsq", rtol=1e-10)
+    g = principal_root(lam, n)
+    z = g * np.exp(-2j * np.pi * np.arange(n) / n)
+    t = z[None, :] ** np.arange(n)[:, None]  # column l is v_l = (z_l^k)_k
+    mu_ref = ref_eigenvalues(m, lam)
+    mu_plus = np.where(np.arange(n) == 1, 0, 1 / mu_ref)
+    ref = t @ (mu_plus * np.linalg.solve(t, b))
+    assert relerr(x, ref) <= 1e-10
+
+
+def test_solve_rtol_controls_singularity():
+    # min|μ|/max|μ| = 1e-9: regular under the default N·ε, singular under rtol = 1e-6.
+    n = 16
+    rng = rng_for("rtol")
+    mu = np.exp(2j * np.pi * rng.uniform(size=n)) * rng.uniform(1, 2, size=n)
+    mu[3] = 1e-9 * np.max(np.abs(mu))
+    m = np.fft.ifft(mu)
+    op = LC(m, lam=1.0)
+    b = crandn(rng, n)
+    x = op.solve(b)
+    # κ = 1e9 (normal matrix): forward error ≲ κ·ε ≈ 1e-7 relative.
+    assert relerr(x, np.linalg.solve(dense(m, 1.0), b)) <= 1e-6
+    with pytest.raises(np.linalg.LinAlgError):
+        op.solve(b, rtol=1e-6)
+    xl = op.solve(b, singular="lstsq", rtol=1e-6)
+    c = dense(m, 1.0)[:, 0]
+    ref = scipy.linalg.solve_circulant(c, b, singular="lstsq", tol=1e-6 * np.max(np.abs(mu)))
+    assert relerr(xl, ref) <= 1e-12
+
+
+# ---------------------------------------------------------------------------------------
+# argument errors
+# ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("bad", ["foo", "LSTSQ", "", "ignore"])
+def test_solve_invalid_singular_option(bad):
+    op = LC([2.0, 1.0, 0.0], lam=1.0)
+    with pytest.raises(ValueError) as ei:
+        op.solve([1.0, 2.0, 3.0], singular=bad)
+    assert_msg(ei, r"(?i)singular")
+
+
+@pytest.mark.parametrize("rtol", [-1.0, float("nan"), float("inf")])
+def test_solve_invalid_rtol(rtol):
+    op = LC([2.0, 1.0, 0.0], lam=1.0)
+    with pytest.raises(ValueError) as ei:
+        op.solve([1.0, 2.0, 3.0], rtol=rtol)
+    assert_msg(ei, r"(?i)rtol")
+
+
+def test_solve_argument_messages():
+    op = LC([2.0, 1.0, 0.0])
+    with pytest.raises(ValueError, match=r"singular must be 'raise' or 'lstsq', got \"foo\""):
+        op.solve([1.0, 2.0, 3.0], singular="foo")
+    for r, shown in ((-1.0, "-1"), (float("nan"), "NaN"), (float("inf"), "inf")):
+        with pytest.raises(ValueError, match=rf"rtol must be finite and ≥ 0, got {shown}"):
+            op.solve([1.0, 2.0, 3.0], rtol=r)
+        # Also when b holds no vector (nothing reaches the solver).
+        with pytest.raises(ValueError, match=r"rtol"):
+            op.solve(np.empty((0, 3)), axis=-1, rtol=r)
+
+
+# ---------------------------------------------------------------------------------------
+# backward stability at every λ and scale (issue 17 §1)
+# ---------------------------------------------------------------------------------------
+
+
 C_BACKWARD = 3.0
 
 
