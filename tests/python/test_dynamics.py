@@ -91,11 +91,11 @@ def test_paper_cases_formations(p0):
     cases = {1: "point", 0.1: "collinear", -1: "ellipse", 1j: "regular_polygon",
              np.exp(1j * np.pi / 4) / 2: "spiral"}
     for lam, f in cases.items():
-        a = lc.asymptotics(lc.presets.darboux(7, lam), "discrete", p0)
+        a = lc.asymptotics(lc.presets.darboux(7, lam), p0=p0, time="discrete")
         assert a.formation == f, (lam, a)
-    a = lc.asymptotics(lc.presets.darboux(7, -1), "discrete", p0)
+    a = lc.asymptotics(lc.presets.darboux(7, -1), p0=p0, time="discrete")
     assert a.dominant_modes == [0, 1]  # the tie the paper misses (erratum E12)
-    a = lc.asymptotics(lc.presets.darboux(7, 1), "discrete", p0)
+    a = lc.asymptotics(lc.presets.darboux(7, 1), p0=p0, time="discrete")
     assert a.arrival.formation == "ellipse" and a.arrival.dominant_modes == [1, 6]
     assert np.allclose(a.limit, np.full(7, p0.mean()), atol=1e-14)
 
@@ -137,7 +137,7 @@ def test_bad_inputs_raise(p0):
     with pytest.raises(ValueError):
         lc.evolve(sing, p0, -2)
     with pytest.raises(ValueError):
-        lc.asymptotics(lc.presets.darboux(7, 0), "discrete")
+        lc.asymptotics(lc.presets.darboux(7, 0), time="discrete")
     with pytest.raises(ValueError):
         lc.trajectory(op, p0)
     with pytest.raises(ValueError):

@@ -211,7 +211,7 @@ def test_darboux_converges_to_the_centroid_at_every_n(n):
 def test_darboux_limit_is_the_centroid_at_scale():
     n = 10**5
     p0 = np.random.default_rng(5).standard_normal(n) * (1 + 0.5j)
-    a = lc.asymptotics(lc.presets.darboux(n, 1), "discrete", p0)
+    a = lc.asymptotics(lc.presets.darboux(n, 1), p0=p0, time="discrete")
     np.testing.assert_allclose(a.limit, np.full(n, p0.mean()), rtol=0, atol=1e-12)
 
 
@@ -278,7 +278,7 @@ def test_the_papers_figure_cases_keep_their_predictions(case):
     rng = np.random.default_rng(0)
     x = rng.standard_normal(7)
     p0 = x + 1j * rng.standard_normal(7)
-    a = lc.asymptotics(op, "discrete", p0)
+    a = lc.asymptotics(op, p0=p0, time="discrete")
     assert a.dominant_modes == modes
     assert a.formation == formation
     if arr_modes is None:
@@ -294,7 +294,7 @@ def test_critical_pursuit_reports_the_rotation_about_the_centroid(n):
     theta = math.pi / n
     op = lc.presets.cyclic_pursuit(n, 1, rotation=theta)
     p0 = np.random.default_rng(n).standard_normal(n) + 1j * np.random.default_rng(n + 1).standard_normal(n)
-    a = lc.asymptotics(op, "continuous", p0)
+    a = lc.asymptotics(op, p0=p0, time="continuous")
     w = -2 * math.sin(theta)
     assert a.dominant_modes == [0, 1]
     assert a.convergence == "bounded"

@@ -187,10 +187,10 @@ def _asymptotics_cases():
     rng = np.random.default_rng(3)
     p0 = rng.standard_normal(7) + 1j * rng.standard_normal(7)
     return [
-        lc.asymptotics(lc.presets.darboux(7, 1), "discrete", p0),  # with an arrival
+        lc.asymptotics(lc.presets.darboux(7, 1), p0=p0, time="discrete"),  # with an arrival
         lc.asymptotics(lc.presets.darboux(7, -1)),
-        lc.asymptotics(lc.presets.cyclic_pursuit(7, 1, math.pi / 7), "continuous", p0),
-        lc.asymptotics(lc.presets.cyclic_pursuit(7, 1, 0.6), "continuous"),
+        lc.asymptotics(lc.presets.cyclic_pursuit(7, 1, math.pi / 7), p0=p0, time="continuous"),
+        lc.asymptotics(lc.presets.cyclic_pursuit(7, 1, 0.6), time="continuous"),
     ]
 
 
@@ -236,8 +236,8 @@ def test_results_cross_process_boundaries():
     op = lc.presets.darboux(7, 1)
     x, y = lc.presets.darboux(7), lc.presets.centroid_gathering(7, 0.3)
     with concurrent.futures.ProcessPoolExecutor(max_workers=1) as ex:
-        a = ex.submit(lc.asymptotics, op, "discrete", p0).result(timeout=120)
+        a = ex.submit(lc.asymptotics, op, p0=p0, time="discrete").result(timeout=120)
         s = ex.submit(lc.PlanarSystem, x, y).result(timeout=120)
         e = ex.submit(operator.methodcaller("evolve", p0, 5), lc.PlanarSystem(x, y)).result(timeout=120)
-    _same(a, lc.asymptotics(op, "discrete", p0))
+    _same(a, lc.asymptotics(op, p0=p0, time="discrete"))
     np.testing.assert_array_equal(s.evolve(p0, 5), e)

@@ -117,7 +117,7 @@ def test_asymptotics_releases_the_gil():
     n = 2**17
     op = lc.presets.darboux(n, 1)
     p0 = np.random.default_rng(0).standard_normal(n) + 0j
-    lc.asymptotics(op, "discrete", p0)  # warm (plans, modal basis)
+    lc.asymptotics(op, p0=p0, time="discrete")  # warm (plans, modal basis)
     state = {"count": 0, "stop": False}
 
     def spin():
@@ -134,7 +134,7 @@ def test_asymptotics_releases_the_gil():
             time.sleep(0.3)
             base = (state["count"] - c0) / (time.perf_counter() - t0)
             c0, t0 = state["count"], time.perf_counter()
-            lc.asymptotics(op, "discrete", p0)
+            lc.asymptotics(op, p0=p0, time="discrete")
             during = (state["count"] - c0) / (time.perf_counter() - t0)
             ratios.append(during / base)
     finally:
