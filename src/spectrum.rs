@@ -26,7 +26,7 @@
 //! subnormals keep the accuracy above.
 
 use crate::error::{Error, Result};
-use crate::fft::plan;
+use crate::fft::{plan, root_power_polar};
 use num_complex::Complex64;
 use rustfft::{Fft, FftDirection};
 use std::sync::Arc;
@@ -40,14 +40,6 @@ pub fn principal_root(lambda: Complex64, n: usize) -> Complex64 {
     }
     let nf = n as f64;
     Complex64::from_polar(lambda.norm().powf(1.0 / nf), lambda.arg() / nf)
-}
-
-/// γ^{s·k} (γ = λ^{1/n} the principal root, λ ≠ 0) in polar form, (ln|γ^{s·k}|, arg γ^{s·k})
-/// = (t·ln|λ|, t·arg λ) with t = s·k/n: every power is formed directly from ln|λ| and arg λ,
-/// so it carries a relative error of a few ε whatever k (no accumulation).
-pub(crate) fn root_power_polar(ln_abs: f64, arg: f64, n: usize, sign: f64, k: usize) -> (f64, f64) {
-    let t = sign * k as f64 / n as f64;
-    (t * ln_abs, t * arg)
 }
 
 /// γ^{s·k} for k = 0…n−1 and s = ±1 ([`root_power_polar`]).

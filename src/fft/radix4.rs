@@ -1,4 +1,4 @@
-//! The radix-4 form of a spectral product ([`Crt4`]): four products of length L/4, with the
+//! The radix-4 form of a spectral product ([`Radix4`]): four products of length L/4, with the
 //! scalings and the first butterfly stage of each FFT fused into one pass on each side.
 //!
 //! Let L = 4M, σ the direction of the first transform, τ = −σ, ω_σ = e^{σ2πi/L}, and
@@ -21,73 +21,32 @@
 //! DFT across p, the twist (ρω_σ^q)^{k'}), for each q the length-M pair with its share of w in
 //! the middle (tfhe-fft's unordered plans, w stored in their order), and the output pass (the
 //! twist (ρ'ω_τ^q)^{n'}, a length-4 DFT across q, the factor ρ'^{pM}). Each pass costs more
-//! than the scaling pass it replaces (about 107 against 79 µs at 2^16 on the 2-core EPYC), but
-//! the four quarter-length pairs save more against one full-length pair: each fits L2 while it
-//! runs, and one radix-4 stage of every FFT is done in the passes. (In algebra this is the
-//! Chinese remainder theorem for z^L − λ = ∏_q (z^M − i^q λ^{1/4}): a λ-circulant is similar
-//! to four λ^{1/4}i^q-circulants.)
+//! than the scaling pass it replaces, but the four quarter-length pairs save more against one
+//! full-length pair: each fits L2 while it runs, and one radix-4 stage of every FFT is done in
+//! the passes. (In algebra this is the Chinese remainder theorem for
+//! z^L − λ = ∏_q (z^M − i^q λ^{1/4}): a λ-circulant is similar to four λ^{1/4}i^q-circulants.)
 //!
-//! The twists are two-level tables ([`pw::Geometric`]), every entry formed directly from its
+//! The twists are two-level tables ([`Geometric`]), every entry formed directly from its
 //! exact angle 2π(q·k' mod L)/L and ρ^{k'} in polar form, like the scalings.
 //!
-//! Measured and not kept: splitting the four products again (radix-4 products of length M
-//! inside, down to tfhe-fft pairs of length M/4), whose passes then run in L2. It was slower
-//! at every size tried (λ = −1, standalone harness, one run, against one level): with
-//! sub-products split from 2^14, 2^16 took 1158 against 1093 µs, 2^18 5820 against 5227 µs
-//! and 2^20 27.6 against 26.0 ms; from 2^16, 2^18 5539 against 5323 µs and 2^20 26.4 against
-//! 25.1 ms; from 2^18, 2^20 25.4 against 25.0 ms. tfhe-fft's own radix-4 stages cost less
-//! than a pair of these passes, so one level, which keeps each quarter pair in L2, is kept.
-//! Nor a radix-8 form (eight products of length L/8, a length-8 DFT in the passes): λ = −1 took
-//! 1079–1083 against 1092–1095 µs at 2^16, 2406–2411 against 2361–2370 µs at 2^17, 5082–5095
-//! against 5115–5138 µs at 2^18 and 24.2–24.4 against 24.5–24.6 ms at 2^20 (two runs each):
-//! the heavier passes ate what the shorter FFTs saved.
+//! One level is kept: splitting the four products again, or a radix-8 form, costs more in the
+//! passes than the shorter FFTs save.
 
-use super::product::{Dest, Scaling};
-use super::{tfhe_uses_avx512, unordered, Unordered};
-use crate::pointwise::{self as pw, Geometric};
+use super::form::{Dest, Form};
+use super::plans::unordered;
+use super::scaling::Scaling;
+use super::unordered::Unordered;
+use crate::pointwise::{self, Geometric};
 use num_complex::Complex64 as C;
 use rustfft::FftDirection;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-/// Smallest length of a scaled product (S_in or S_out present) that takes the radix-4 form (a
-/// power of two). Measured on the 2-core EPYC (standalone harness, operator `apply_into`,
-/// median of 9, two runs each, against the direct unordered form of the same build): the
-/// λ = −1 product at 2^12 took 54.0–55.0 µs against 53.6–54.4 (no gain), at 2^13 113.9–114.6
-/// against 120.0–121.0, 2^14 240.5–241.1 against 262.5–263.6, 2^16 1115–1129 against
-/// 1186–1199, 2^18 5314–5380 against 6132–6267, 2^20 26.2–26.3 ms against 31.4–31.8 ms. The
-/// four quarter-length tfhe-fft pairs with their w passes took 899–918 µs at 2^16 against
-/// 1017–1030 µs for one full-length pair.
-pub(crate) const CRT_MIN: usize = 1 << 13;
-
-/// The same for a product without scalings, where the radix-4 form adds two passes: 2^16
-/// where tfhe-fft runs AVX-512 kernels ([`tfhe_uses_avx512`]), 2^17 elsewhere.
-///
-/// * On the 2-core EPYC (AVX2; same harness as [`CRT_MIN`]): λ = 1 at 2^16 took 1058–1068 µs
-///   direct against about 1115 µs for the scaled radix-4 form; at 2^17 the radix-4 form took
-///   2405–2450 µs against 2554–2655, at 2^19 12.1–12.5 ms against 13.5–13.8 ms.
-/// * On the 2-core Xeon (Skylake-SP, AVX-512; λ = 1, interleaved rounds, median ratio to the
-///   λ = −1 product at 2^16 of the same run, two runs): at 2^16 radix-4 0.87 and 0.90 against
-///   1.08 and 1.05 direct; at 2^15 0.455 and 0.488 against 0.443 and 0.447, at 2^14 0.194
-///   against 0.186, at 2^13 0.099 against 0.085 (direct faster).
-pub(crate) fn crt_unscaled_min() -> usize {
-    if tfhe_uses_avx512() {
-        1 << 16
-    } else {
-        1 << 17
-    }
-}
-
-/// One side of a [`Crt4`] product: the twists t_q(k') = (ρω^q)^{k'} (k' < M), the factors
+/// One side of a [`Radix4`] product: the twists t_q(k') = (ρω^q)^{k'} (k' < M), the factors
 /// ρ^{pM} (p = 1, 2, 3) and the sign s of the length-4 DFT's (s·i)^{qp}.
 ///
-/// The twists are two-level tables (t = hi·lo, B ≈ √M, at most 512; the block size did not
-/// matter: 128, 256, 512 and 1024 were within 1% at 2^16 and 2^20). Measured and not kept:
-/// full tables (4M entries a side, so no hi·lo product in the passes). One build of them ran
-/// 2^16 in 1059–1066 µs against 1091–1105 µs and 2^20 in 24.6–25.9 ms against 25.4–25.7 ms,
-/// but three cleaner builds of the same arithmetic (other loop shapes, one interleaved table)
-/// took 1073–1093 µs and 26.6–28.4 ms: the gain was in the compiler's scheduling, not in the
-/// layout, and it cost 2N more complex entries per operator (standalone harness, λ = −1).
+/// The twists are two-level tables (t = hi·lo, B ≈ √M, at most 512), not full tables: full
+/// tables (4M entries a side) cost 2N more complex entries per operator and were no faster.
 #[derive(Clone)]
 struct Side {
     twist: [Geometric; 4],
@@ -125,7 +84,7 @@ impl Side {
 
 /// A spectral product of length L = 4M in the radix-4 form (see the module docs).
 #[derive(Clone)]
-pub(crate) struct Crt4 {
+pub(super) struct Radix4 {
     m: usize,
     fft: Arc<Unordered>,
     /// Block q (entries qM … qM + M − 1): w_{4r+q} (r < M) in the order of `fft`'s spectrum
@@ -135,10 +94,10 @@ pub(crate) struct Crt4 {
     post: Side,
 }
 
-impl Crt4 {
+impl Radix4 {
     /// The radix-4 form of the product with multiplier `w` (natural order of F_σ's output,
     /// length L), if L is a power of two and L/4 has an unordered plan.
-    pub(crate) fn new(
+    pub(super) fn new(
         w: &[C],
         first: FftDirection,
         pre: Option<&Scaling>,
@@ -166,22 +125,22 @@ impl Crt4 {
             w: wp,
         })
     }
+}
 
-    /// Length of the scratch [`apply`](Self::apply) needs.
-    pub(crate) fn scratch_len(&self) -> usize {
+impl Form for Radix4 {
+    fn scratch_len(&self) -> usize {
         self.fft.scratch_len()
     }
 
-    /// See [`SpectralProduct::apply`](super::product::SpectralProduct::apply).
-    pub(crate) fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> f64 {
+    fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> f64 {
         let (m, len) = (self.m, 4 * self.m);
         assert!(work.len() == len && x.len() <= len);
         if x.len() == len {
-            pass_in(Io::To(work, x), m, &self.pre);
+            pass_in(Operands::Separate(work, x), m, &self.pre);
         } else {
             work[..x.len()].copy_from_slice(x);
             work[x.len()..].fill(C::new(0.0, 0.0));
-            pass_in(Io::InPlace(work), m, &self.pre);
+            pass_in(Operands::InPlace(work), m, &self.pre);
         }
         // The four blocks hold the spectrum of S_in ⊙ x, so their squared norms sum to
         // L·‖S_in ⊙ x‖² (Parseval); it is taken in the w pass, in L2, not in the input pass.
@@ -191,19 +150,23 @@ impl Crt4 {
         let mut q = 0.0;
         for (block, w) in work.chunks_exact_mut(m).zip(self.w.chunks_exact(m)) {
             self.fft.fwd(block, scratch);
-            q += pw::mul_assign(block, w);
+            q += pointwise::mul_assign(block, w);
             self.fft.inv(block, scratch);
         }
         match dest {
-            Dest::Work => pass_out(Io::InPlace(work), m, &self.post, false),
-            Dest::Store(y) if y.len() == len => pass_out(Io::To(y, work), m, &self.post, false),
-            Dest::Add(y) if y.len() == len => pass_out(Io::To(y, work), m, &self.post, true),
+            Dest::Work => pass_out(Operands::InPlace(work), m, &self.post, false),
+            Dest::Store(y) if y.len() == len => {
+                pass_out(Operands::Separate(y, work), m, &self.post, false)
+            }
+            Dest::Add(y) if y.len() == len => {
+                pass_out(Operands::Separate(y, work), m, &self.post, true)
+            }
             Dest::Store(y) => {
-                pass_out(Io::InPlace(work), m, &self.post, false);
+                pass_out(Operands::InPlace(work), m, &self.post, false);
                 y.copy_from_slice(&work[..y.len()]);
             }
             Dest::Add(y) => {
-                pass_out(Io::InPlace(work), m, &self.post, false);
+                pass_out(Operands::InPlace(work), m, &self.post, false);
                 let ny = y.len();
                 y.iter_mut().zip(&work[..ny]).for_each(|(y, t)| *y += t);
             }
@@ -213,21 +176,21 @@ impl Crt4 {
 }
 
 /// Where a pass reads and writes (4M entries each).
-enum Io<'a> {
+enum Operands<'a> {
     /// dst, src.
-    To(&'a mut [C], &'a [C]),
+    Separate(&'a mut [C], &'a [C]),
     InPlace(&'a mut [C]),
 }
 
-impl Io<'_> {
+impl Operands<'_> {
     /// (dst, src) pointers, equal for `InPlace`.
     fn ptrs(&mut self, len: usize) -> (*mut C, *const C) {
         match self {
-            Io::To(d, s) => {
+            Operands::Separate(d, s) => {
                 assert!(d.len() == len && s.len() == len);
                 (d.as_mut_ptr(), s.as_ptr())
             }
-            Io::InPlace(b) => {
+            Operands::InPlace(b) => {
                 assert!(b.len() == len);
                 let p = b.as_mut_ptr();
                 (p, p as *const C)
@@ -237,10 +200,10 @@ impl Io<'_> {
 }
 
 /// The input pass: dst_{qM+k'} = t_q(k')·Σ_p c_p(s·i)^{qp} src_{k'+pM} (c_0 = 1).
-fn pass_in(mut io: Io<'_>, m: usize, side: &Side) {
+fn pass_in(mut io: Operands<'_>, m: usize, side: &Side) {
     let (d, s) = io.ptrs(4 * m);
     #[cfg(target_arch = "x86_64")]
-    if pw::simd() {
+    if pointwise::simd() {
         // SAFETY: AVX2 and FMA were detected; d and s address 4m entries each and are equal or
         // disjoint (borrowed apart); m is a multiple of the tables' block (both powers of two).
         return unsafe { avx::pass_in(d, s, m, side) };
@@ -250,10 +213,10 @@ fn pass_in(mut io: Io<'_>, m: usize, side: &Side) {
 }
 
 /// The output pass: dst_{k'+pM} (+)= c_p·Σ_q (s·i)^{qp} t_q(k') src_{qM+k'}.
-fn pass_out(mut io: Io<'_>, m: usize, side: &Side, add: bool) {
+fn pass_out(mut io: Operands<'_>, m: usize, side: &Side, add: bool) {
     let (d, s) = io.ptrs(4 * m);
     #[cfg(target_arch = "x86_64")]
-    if pw::simd() {
+    if pointwise::simd() {
         // SAFETY: as in pass_in.
         return unsafe { avx::pass_out(d, s, m, side, add) };
     }
@@ -316,8 +279,9 @@ mod avx {
     use super::{Side, C};
     use std::arch::x86_64::*;
 
+    /// Four complex values held split: their real parts, their imaginary parts.
     #[derive(Clone, Copy)]
-    struct S(__m256d, __m256d);
+    struct Split(__m256d, __m256d);
 
     #[inline(always)]
     unsafe fn load(p: *const C) -> __m256d {
@@ -330,50 +294,50 @@ mod avx {
     }
 
     #[inline(always)]
-    unsafe fn split(a: __m256d, b: __m256d) -> S {
-        S(_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b))
+    unsafe fn split(a: __m256d, b: __m256d) -> Split {
+        Split(_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b))
     }
 
     #[inline(always)]
-    unsafe fn join(v: S) -> (__m256d, __m256d) {
+    unsafe fn join(v: Split) -> (__m256d, __m256d) {
         (_mm256_unpacklo_pd(v.0, v.1), _mm256_unpackhi_pd(v.0, v.1))
     }
 
     #[inline(always)]
-    unsafe fn splat(z: C) -> S {
-        S(_mm256_set1_pd(z.re), _mm256_set1_pd(z.im))
+    unsafe fn splat(z: C) -> Split {
+        Split(_mm256_set1_pd(z.re), _mm256_set1_pd(z.im))
     }
 
     #[inline(always)]
-    unsafe fn mul(a: S, b: S) -> S {
-        S(
+    unsafe fn mul(a: Split, b: Split) -> Split {
+        Split(
             _mm256_fmsub_pd(a.0, b.0, _mm256_mul_pd(a.1, b.1)),
             _mm256_fmadd_pd(a.0, b.1, _mm256_mul_pd(a.1, b.0)),
         )
     }
 
     #[inline(always)]
-    unsafe fn add(a: S, b: S) -> S {
-        S(_mm256_add_pd(a.0, b.0), _mm256_add_pd(a.1, b.1))
+    unsafe fn add(a: Split, b: Split) -> Split {
+        Split(_mm256_add_pd(a.0, b.0), _mm256_add_pd(a.1, b.1))
     }
 
     #[inline(always)]
-    unsafe fn sub(a: S, b: S) -> S {
-        S(_mm256_sub_pd(a.0, b.0), _mm256_sub_pd(a.1, b.1))
+    unsafe fn sub(a: Split, b: Split) -> Split {
+        Split(_mm256_sub_pd(a.0, b.0), _mm256_sub_pd(a.1, b.1))
     }
 
     /// b + i·d and b − i·d.
     #[inline(always)]
-    unsafe fn add_sub_i(b: S, d: S) -> (S, S) {
+    unsafe fn add_sub_i(b: Split, d: Split) -> (Split, Split) {
         (
-            S(_mm256_sub_pd(b.0, d.1), _mm256_add_pd(b.1, d.0)),
-            S(_mm256_add_pd(b.0, d.1), _mm256_sub_pd(b.1, d.0)),
+            Split(_mm256_sub_pd(b.0, d.1), _mm256_add_pd(b.1, d.0)),
+            Split(_mm256_add_pd(b.0, d.1), _mm256_sub_pd(b.1, d.0)),
         )
     }
 
     /// Σ_p (s·i)^{qp} x_p for q < 4.
     #[inline(always)]
-    unsafe fn dft4(x: [S; 4], positive: bool) -> [S; 4] {
+    unsafe fn dft4(x: [Split; 4], positive: bool) -> [Split; 4] {
         let (a, b, c, d) = (
             add(x[0], x[2]),
             sub(x[0], x[2]),
@@ -390,10 +354,10 @@ mod avx {
 
     /// The twists t_q(k) for k = k0 + j … k0 + j + 3 of block `a` (hi_q[a] in `h`).
     #[inline(always)]
-    unsafe fn twists(side: &Side, h: &[S; 4], j: usize) -> [S; 4] {
-        let mut t = [S(_mm256_setzero_pd(), _mm256_setzero_pd()); 4];
+    unsafe fn twists(side: &Side, h: &[Split; 4], j: usize) -> [Split; 4] {
+        let mut t = [Split(_mm256_setzero_pd(), _mm256_setzero_pd()); 4];
         for ((t, g), h) in t.iter_mut().zip(&side.twist).zip(h) {
-            let lo = S(
+            let lo = Split(
                 _mm256_loadu_pd(g.lo_re.as_ptr().add(j)),
                 _mm256_loadu_pd(g.lo_im.as_ptr().add(j)),
             );
@@ -403,8 +367,8 @@ mod avx {
     }
 
     #[inline(always)]
-    unsafe fn his(side: &Side, a: usize) -> [S; 4] {
-        let mut h = [S(_mm256_setzero_pd(), _mm256_setzero_pd()); 4];
+    unsafe fn his(side: &Side, a: usize) -> [Split; 4] {
+        let mut h = [Split(_mm256_setzero_pd(), _mm256_setzero_pd()); 4];
         for (h, g) in h.iter_mut().zip(&side.twist) {
             *h = splat(g.hi[a]);
         }
@@ -413,8 +377,8 @@ mod avx {
 
     /// The factors ρ^{pM}, p = 1, 2, 3.
     #[inline(always)]
-    unsafe fn factors(side: &Side) -> [S; 3] {
-        let mut c = [S(_mm256_setzero_pd(), _mm256_setzero_pd()); 3];
+    unsafe fn factors(side: &Side) -> [Split; 3] {
+        let mut c = [Split(_mm256_setzero_pd(), _mm256_setzero_pd()); 3];
         for (c, f) in c.iter_mut().zip(&side.factor) {
             *c = splat(*f);
         }
@@ -482,6 +446,7 @@ mod avx {
 
 #[cfg(test)]
 mod tests {
+    use super::super::reference::check_against_sums;
     use super::*;
     use crate::pointwise::tests::data;
 
@@ -490,50 +455,121 @@ mod tests {
         vec![Side::new(Some(&s), m, 1.0), Side::new(None, m, -1.0)]
     }
 
-    /// Both passes, AVX (when the CPU has it) against the portable loops, in place and not,
-    /// storing and accumulating. They differ only in FMA rounding: a few ulps of terms of
-    /// size ≤ 4·1.5²·√2 ≈ 13 (entries ≤ √2, |ρ^{pM}|, |twists| ≤ 1.5, four terms), so 32ε
-    /// (measured: 9.9e-16, 4.5ε).
-    #[test]
-    fn passes_agree_with_the_portable_loops() {
-        if !pw::simd() {
-            return;
+    /// The input and output passes of one tier, on raw pointers (see [`pass_in`], [`pass_out`]).
+    type PassIn = unsafe fn(*mut C, *const C, usize, &Side);
+    type PassOut = unsafe fn(*mut C, *const C, usize, &Side, bool);
+
+    /// The tiers of the passes this CPU can run, the portable loops first.
+    // TODO(lead): after the merge, take the tiers from crate::pointwise::available_tiers().
+    fn tiers() -> Vec<(&'static str, PassIn, PassOut)> {
+        let mut t: Vec<(&'static str, PassIn, PassOut)> =
+            vec![("portable", portable::pass_in, portable::pass_out)];
+        #[cfg(target_arch = "x86_64")]
+        if pointwise::simd() {
+            t.push(("avx2", avx::pass_in, avx::pass_out));
         }
+        t
+    }
+
+    /// The largest entrywise difference, at most `tol`.
+    fn close(a: &[C], b: &[C], tol: f64, what: &str) {
+        let e = a
+            .iter()
+            .zip(b)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        assert!(e <= tol, "{what}: {e:e}");
+    }
+
+    /// The portable passes against their definitions (the sums over p and q with the powers
+    /// (s·i)^{qp} formed one by one), on every CPU. Both round a few ulps of terms of size
+    /// ≤ 4·1.5²·√2 ≈ 13 (entries ≤ √2, |ρ^{pM}|, |twists| ≤ 1.5, four terms), so 32ε.
+    #[test]
+    fn portable_passes_match_their_definitions() {
         let m = 512;
         let (x, y0) = (data(4 * m, 0.37), data(4 * m, 1.9));
-        let close = |a: &[C], b: &[C]| {
-            let e = a
-                .iter()
-                .zip(b)
-                .map(|(a, b)| (a - b).norm())
-                .fold(0.0, f64::max);
-            assert!(e <= 32.0 * f64::EPSILON, "{e:e}");
-        };
         for side in &sides(m) {
-            let (mut a, mut b) = (vec![C::default(); 4 * m], vec![C::default(); 4 * m]);
-            // SAFETY: AVX2+FMA detected; 4m entries each, disjoint.
-            unsafe {
-                avx::pass_in(a.as_mut_ptr(), x.as_ptr(), m, side);
-                portable::pass_in(b.as_mut_ptr(), x.as_ptr(), m, side);
-            }
-            close(&a, &b);
-            let mut c = x.clone();
-            pass_in(Io::InPlace(&mut c), m, side);
-            close(&c, &b);
-            for add in [false, true] {
-                let (mut a, mut b) = (y0.clone(), y0.clone());
-                // SAFETY: as above.
-                unsafe {
-                    avx::pass_out(a.as_mut_ptr(), x.as_ptr(), m, side, add);
-                    portable::pass_out(b.as_mut_ptr(), x.as_ptr(), m, side, add);
+            let unit = C::new(0.0, if side.positive { 1.0 } else { -1.0 });
+            let c = |p: usize| {
+                if p > 0 {
+                    side.factor[p - 1]
+                } else {
+                    C::new(1.0, 0.0)
                 }
-                close(&a, &b);
+            };
+            let mut want_in = vec![C::default(); 4 * m];
+            for k in 0..m {
+                for q in 0..4 {
+                    let sum: C = (0..4)
+                        .map(|p| c(p) * unit.powu((q * p) as u32) * x[k + p * m])
+                        .sum();
+                    want_in[k + q * m] = side.twist[q].at(k) * sum;
+                }
+            }
+            let mut got = vec![C::default(); 4 * m];
+            // SAFETY: 4m entries each, disjoint.
+            unsafe { portable::pass_in(got.as_mut_ptr(), x.as_ptr(), m, side) };
+            close(&got, &want_in, 32.0 * f64::EPSILON, "pass_in");
+            for add in [false, true] {
+                let mut want = y0.clone();
+                for k in 0..m {
+                    for p in 0..4 {
+                        let sum: C = (0..4)
+                            .map(|q| unit.powu((q * p) as u32) * side.twist[q].at(k) * x[k + q * m])
+                            .sum();
+                        let y = c(p) * sum;
+                        let at = &mut want[k + p * m];
+                        *at = if add { *at + y } else { y };
+                    }
+                }
+                let mut got = y0.clone();
+                // SAFETY: as above.
+                unsafe { portable::pass_out(got.as_mut_ptr(), x.as_ptr(), m, side, add) };
+                close(&got, &want, 32.0 * f64::EPSILON, "pass_out");
+            }
+        }
+    }
+
+    /// Both passes of every tier the CPU has against the portable loops, in place and not,
+    /// storing and accumulating, and the dispatching passes in place against out of place.
+    /// They differ only in FMA rounding, a few ulps of terms of size ≤ 13 (see above), so 32ε.
+    #[test]
+    fn passes_agree_with_the_portable_loops() {
+        let m = 512;
+        let (x, y0) = (data(4 * m, 0.37), data(4 * m, 1.9));
+        let tol = 32.0 * f64::EPSILON;
+        for side in &sides(m) {
+            let mut b = vec![C::default(); 4 * m];
+            // SAFETY: 4m entries each, disjoint.
+            unsafe { portable::pass_in(b.as_mut_ptr(), x.as_ptr(), m, side) };
+            for &(name, pass_in_tier, pass_out_tier) in &tiers() {
+                let mut a = vec![C::default(); 4 * m];
+                // SAFETY: the tier runs on this CPU (tiers()); 4m entries each, disjoint.
+                unsafe { pass_in_tier(a.as_mut_ptr(), x.as_ptr(), m, side) };
+                close(&a, &b, tol, name);
+                let mut a = x.clone();
+                let p = a.as_mut_ptr();
+                // SAFETY: as above, in place (each group reads its four entries first).
+                unsafe { pass_in_tier(p, p as *const C, m, side) };
+                close(&a, &b, tol, name);
+                for add in [false, true] {
+                    let (mut a, mut b) = (y0.clone(), y0.clone());
+                    // SAFETY: as above.
+                    unsafe {
+                        pass_out_tier(a.as_mut_ptr(), x.as_ptr(), m, side, add);
+                        portable::pass_out(b.as_mut_ptr(), x.as_ptr(), m, side, add);
+                    }
+                    close(&a, &b, tol, name);
+                }
             }
             let mut c = x.clone();
-            pass_out(Io::InPlace(&mut c), m, side, false);
+            pass_in(Operands::InPlace(&mut c), m, side);
+            close(&c, &b, tol, "pass_in in place");
+            let mut c = x.clone();
+            pass_out(Operands::InPlace(&mut c), m, side, false);
             let mut b = vec![C::default(); 4 * m];
-            pass_out(Io::To(&mut b, &x), m, side, false);
-            close(&c, &b);
+            pass_out(Operands::Separate(&mut b, &x), m, side, false);
+            close(&c, &b, tol, "pass_out in place");
         }
     }
 
@@ -544,7 +580,7 @@ mod tests {
         let m = 512;
         let s = Scaling::new(C::new(-1.0, 0.0), 4 * m, -1.0);
         let w = data(4 * m, 0.8);
-        let c = Crt4::new(&w, FftDirection::Inverse, Some(&s), None).unwrap();
+        let c = Radix4::new(&w, FftDirection::Inverse, Some(&s), None).unwrap();
         let mut scratch = vec![C::default(); c.scratch_len()];
         let mut work = vec![C::default(); 4 * m];
         for nx in [4 * m, 4 * m - 5] {
@@ -565,6 +601,17 @@ mod tests {
                     assert!(!q.is_finite(), "{nx} {at}");
                 }
             }
+        }
+    }
+
+    /// The radix-4 form at the smallest length it has on every CPU (L/4 = 512) and above, with
+    /// zero padding and truncation (which go through its in-place passes).
+    #[test]
+    fn radix4_matches_the_sums() {
+        for &(len, nx, ny) in &[(2048, 2048, 2048), (2048, 1500, 1999), (4096, 4096, 3000)] {
+            check_against_sums(len, nx, ny, |w, first, pre, post| {
+                Box::new(Radix4::new(w, first, pre.as_ref(), post.as_ref()).unwrap())
+            });
         }
     }
 }
