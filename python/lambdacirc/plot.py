@@ -1,8 +1,10 @@
-"""Plotting helpers for planar swarm trajectories (needs matplotlib: ``pip install lambdacirc[plot]``).
+"""Drawing planar swarms (needs matplotlib: ``pip install lambdacirc[plot]``).
 
 Positions are complex numbers ``x + iy``; a configuration is a 1-D complex array of N agents, a
 trajectory an array of shape (T+1, N) (row t = the configuration at step t), as returned by
-:func:`lambdacirc.trajectory`.
+:func:`lambdacirc.trajectory`. This module only draws: the data it shows is computed where it is
+made (the rescaled shapes in :mod:`lambdacirc.shapes`, the phase-map grid and its shading in
+:mod:`lambdacirc.phase_map`).
 
 matplotlib is imported lazily inside each function, so ``import lambdacirc`` (and
 ``import lambdacirc.plot``) never needs it. The functions follow matplotlib conventions: pass an
@@ -13,15 +15,20 @@ from __future__ import annotations
 
 import os
 import sys
+import warnings
 
 import numpy as np
 
+from . import shapes as _shapes
+
 __all__ = [
+    "FORMATION_COLOURS",
     "animate",
     "animation_bytes",
-    "normalised_deviation",
+    "phase_map",
     "plot_configuration",
     "plot_trajectory",
+    "save_figure",
     "three_panel",
 ]
 
@@ -30,12 +37,24 @@ __all__ = [
 THREE_PANEL_FIGSIZE = (13, 4.6)
 ANIMATION_FIGSIZE = (4, 4)
 ANIMATION_DPI = 80
+PHASE_MAP_FIGSIZE = (7.2, 6)
+
+# The colour of each formation label of lc.classify in the phase map, in the legend's order.
+FORMATION_COLOURS = {
+    "point": (0.55, 0.55, 0.55),
+    "collinear": (0.12, 0.47, 0.71),
+    "regular_polygon": (0.17, 0.63, 0.17),
+    "ellipse": (1.00, 0.50, 0.05),
+    "spiral": (0.58, 0.40, 0.74),
+    "elliptic_spiral": (0.89, 0.47, 0.76),
+    "irregular": (0.55, 0.34, 0.29),
+}
 
 
 def animation_bytes(frames, dpi=ANIMATION_DPI):
     """The bytes :func:`animate` holds for ``frames`` frames: matplotlib's PillowWriter keeps
-    every frame as an image until the GIF is written; 6 bytes per pixel bound the measured
-    5.1 (a 3-byte RGB frame and what its 4-byte RGBA rendering leaves allocated)."""
+    every frame as an image until the GIF is written; 6 bytes per pixel bound a 3-byte RGB
+    frame and what its 4-byte RGBA rendering leaves allocated."""
     w, h = (int(round(s * dpi)) for s in ANIMATION_FIGSIZE)
     return frames * w * h * 6
 
@@ -129,34 +148,20 @@ def plot_trajectory(traj, ax=None, **kw):
     return ax
 
 
-def normalised_deviation(points, limit=None):
-    """``(points − limit) / spread`` with spread the RMS distance of ``points − limit`` from its
-    own centroid (so a formation shrinking onto ``limit`` keeps a visible, fixed size).
-
-    ``limit`` is a complex number or an array of N positions (default 0). Returns the points
-    unchanged if the spread is zero.
-    """
-    d = np.asarray(points, dtype=complex) - (0 if limit is None else np.asarray(limit))
-    c = d - d.mean(axis=-1, keepdims=True)
-    # scale first so that tiny configurations (|d| ~ 1e-200) do not underflow when squared
-    scale = np.max(np.abs(c), axis=-1, keepdims=True)
-    safe = np.where(scale > 0, scale, 1.0)
-    spread = scale * np.sqrt(np.mean(np.abs(c / safe) ** 2, axis=-1, keepdims=True))
-    return np.where(spread > 0, d / np.where(spread > 0, spread, 1.0), d)
-
-
-def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_titles=None):
+def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_titles=None,
+                shapes=None, reference=None):
     """The paper-style three-panel figure of a trajectory (shape (T+1, N)).
 
     1. the initial configuration (red, closed polygon) and the first iteration (blue);
     2. the whole evolution (every agent's path);
-    3. the last ``last`` configurations rescaled so the limiting formation is visible: for each
-       step, ``(P(t) − limit) / RMS spread`` (see :func:`normalised_deviation`), newest darkest.
-       ``limit`` is the limit point (a number or N positions; default 0, the origin).
+    3. ``shapes`` (shape (k, N), oldest first; newest darkest): the last configurations as
+       rescaled shapes, made by :func:`lambdacirc.shapes.last_shapes`. Without ``shapes``,
+       panel 3 shows ``last_shapes(traj, limit, last, deviations)``: the last ``last`` steps as
+       ``(P(t) − limit) / RMS spread`` (``limit`` a number or N positions, default the origin),
+       or the accurately computed ``deviations`` P(t) − limit rescaled.
 
-    ``deviations`` (optional, shape (k, N)) replaces ``P(t) − limit`` in panel 3 by accurately
-    computed deviations (e.g. from :func:`lambdacirc.evolve_modes`), for cases where subtracting
-    a fixed limit from the float64 trajectory cancels catastrophically.
+    ``reference`` names what panel 3 is taken about in its title ("origin", "limit point");
+    by default "limit point" when ``limit`` or ``deviations`` is given, else "origin".
 
     Returns
     -------
@@ -164,6 +169,14 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
     """
     plt = _pyplot()
     z = _as_traj(traj)
+    if shapes is None:
+        shown = _shapes.last_shapes(z, limit=limit, last=last, deviations=deviations)
+    else:
+        shown = np.asarray(shapes, dtype=complex)
+        if shown.ndim == 1:
+            shown = shown[None, :]
+    if reference is None:
+        reference = "limit point" if deviations is not None or limit is not None else "origin"
     fig, axes = plt.subplots(1, 3, figsize=THREE_PANEL_FIGSIZE)
     names = panel_titles or ("initial (red) and first iteration (blue)", "evolution",
                              None)
@@ -177,28 +190,30 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
     plot_trajectory(z, ax=ax2)
     ax2.set_title(names[1] + f" ({z.shape[0] - 1} steps)", fontsize=9)
 
-    if deviations is not None:
-        dev = np.asarray(deviations, dtype=complex)
-        if dev.ndim == 1:
-            dev = dev[None, :]
-        shown = normalised_deviation(dev)
-        k = dev.shape[0]
-    else:
-        k = max(1, min(int(last), z.shape[0]))
-        shown = normalised_deviation(z[-k:], limit)
+    k = shown.shape[0]
     for j, cfg in enumerate(shown):
         a = 0.25 + 0.75 * (j + 1) / k
         plot_configuration(cfg, ax=ax3, color="tab:green", alpha=a, markersize=3, linewidth=1)
         ax3.plot(cfg[0].real, cfg[0].imag, "s", color="black", alpha=a, markersize=3)
     ax3.plot([0], [0], "k+", markersize=8)
-    lim_txt = "limit point" if deviations is not None or limit is not None else "origin"
-    ax3.set_title(names[2] or f"last {k} steps: (P(t) − {lim_txt}) / RMS spread", fontsize=9)
+    ax3.set_title(names[2] or f"last {k} steps: (P(t) − {reference}) / RMS spread", fontsize=9)
     for ax in axes:
         ax.grid(True, linewidth=0.3, alpha=0.5)
     if title:
         fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     return fig
+
+
+def save_figure(fig, path, dpi=100):
+    """Write ``fig`` to ``path`` (the format from its extension) and close it; returns
+    ``path``."""
+    plt = _pyplot()
+    try:
+        fig.savefig(path, dpi=dpi)
+    finally:
+        plt.close(fig)
+    return path
 
 
 def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=None):
@@ -246,3 +261,79 @@ def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=N
     anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi, progress_callback=progress_callback)
     plt.close(fig)
     return str(path)
+
+
+def phase_map(data, path=None, dpi=100, shade=None, marks=None, marks_label="paper's λ"):
+    """Draw a phase-map grid (see :func:`lambdacirc.phase_map.compute`): each λ coloured by its
+    formation (:data:`FORMATION_COLOURS`; black where λ = 0 was skipped), darker where
+    ``shade`` (values in [0, 1], e.g. :func:`lambdacirc.phase_map.shade` of the rates; default
+    all 1) is smaller; the unit circle, the contour main rate = 1 (dashed) and the λ values
+    ``marks`` (stars, labelled ``marks_label``).
+
+    Writes the figure to ``path`` (and closes it) when given; returns the figure otherwise.
+    """
+    plt = _pyplot()
+    from matplotlib.patches import Patch
+
+    re, im = np.array(data["re"]), np.array(data["im"])
+    brightness = np.ones((len(im), len(re))) if shade is None else np.asarray(shade, dtype=float)
+    img = np.ones((len(im), len(re), 3))
+    for i in range(len(im)):
+        for j in range(len(re)):
+            lab = data["labels"][i][j]
+            if lab is None:
+                img[i, j] = (0, 0, 0)
+                continue
+            c = np.array(FORMATION_COLOURS.get(lab, (0, 0, 0)))
+            f = 0.35 + 0.65 * brightness[i, j]  # darker = faster (smaller rate)
+            img[i, j] = c * f + (1 - f) * 0.0
+    dx = (re[1] - re[0]) / 2 if len(re) > 1 else 0.5
+    dy = (im[1] - im[0]) / 2 if len(im) > 1 else 0.5
+    fig, ax = plt.subplots(figsize=PHASE_MAP_FIGSIZE)
+    ax.imshow(img, origin="lower", extent=(re[0] - dx, re[-1] + dx, im[0] - dy, im[-1] + dy),
+              interpolation="nearest", aspect="equal")
+    main = np.asarray(data["main_rate"], dtype=float)
+    if len(re) > 2 and len(im) > 2 and np.isfinite(main).sum() > 4:
+        mr = np.where(np.isfinite(main), main, 1.0)
+        if mr.min() < 1 < mr.max():
+            ax.contour(re, im, mr, levels=[1.0], colors="white", linewidths=0.8, linestyles="--")
+    th = np.linspace(0, 2 * np.pi, 400)
+    ax.plot(np.cos(th), np.sin(th), color="black", linewidth=1.0, label="|λ| = 1")
+    if marks is not None and len(marks):
+        pl = np.array(marks, dtype=complex)
+        ax.plot(pl.real, pl.imag, "*", color="yellow", mec="black", markersize=11,
+                label=marks_label)
+    for x, y in data["skipped_lambda_zero"]:
+        ax.plot([x], [y], "x", color="red", markersize=8)
+    ax.set_xlim(re[0] - dx, re[-1] + dx)
+    ax.set_ylim(im[0] - dy, im[-1] + dy)
+    order = list(FORMATION_COLOURS)
+    present = sorted({l for row in data["labels"] for l in row if l is not None},
+                     key=lambda l: order.index(l) if l in order else len(order))
+    handles = [Patch(color=FORMATION_COLOURS.get(l, (0, 0, 0)), label=l) for l in present]
+    if data["skipped_lambda_zero"]:
+        handles.append(Patch(color="black", label="λ = 0 (skipped)"))
+    h2, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=handles + h2, loc="upper left", fontsize=7, framealpha=0.85)
+    ax.set_xlabel("Re λ")
+    ax.set_ylabel("Im λ")
+    name = ("generalised Darboux" if data["preset"] == "darboux"
+            else f"centroid gathering α = {data['alpha']:g}")
+    ax.set_title(f"Limiting formation, {name}, N = {data['n']}\n"
+                 "(arrival formation when the limit is a fixed point; brightness ∝ log rate, "
+                 "dashed: rate = 1)", fontsize=9)
+    fig.tight_layout()
+    if path is None:
+        return fig
+    save_figure(fig, path, dpi=dpi)
+    return path
+
+
+def __getattr__(name):
+    """Deprecated names (one release): ``normalised_deviation`` moved to
+    :mod:`lambdacirc.shapes`."""
+    if name == "normalised_deviation":
+        warnings.warn("lambdacirc.plot.normalised_deviation moved to "
+                      "lambdacirc.shapes.normalised_deviation", DeprecationWarning, stacklevel=2)
+        return _shapes.normalised_deviation
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

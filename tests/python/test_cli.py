@@ -1,7 +1,11 @@
-"""Tests of the ``lambdacirc`` command-line tool (python/lambdacirc/cli.py)."""
+"""Tests of the ``lambdacirc`` command-line tool (python/lambdacirc/cli.py) and of the library
+modules it runs: lambdacirc.figures (the paper's experiment), lambdacirc.phase_map,
+lambdacirc.scenario and the progress bar."""
 
 import io
 import json
+import re
+import warnings
 import os
 import subprocess
 import sys
@@ -18,7 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.image as mpimg  # noqa: E402
 
 import lambdacirc as lc  # noqa: E402
-from lambdacirc import cli  # noqa: E402
+from lambdacirc import _progress, cli, figures, phase_map, scenario  # noqa: E402
 
 
 def run(argv):
@@ -52,7 +56,7 @@ def figures_dir(tmp_path_factory):
 def test_figures_exit_code_and_files(figures_dir):
     out, code = figures_dir
     assert code == 0
-    names = [c["name"] + ".png" for c in cli.paper_cases()]
+    names = [c["name"] + ".png" for c in figures.paper_cases()]
     assert len(names) == 14 and len(set(names)) == 14
     assert "darboux_lambda_1.png" in names
     assert "centroid_alpha0.1_lambda_0.5.png" in names
@@ -100,29 +104,50 @@ def test_figures_prediction_matches_library(figures_dir):
     out, _ = figures_dir
     data = json.loads((out / "summary.json").read_text())
     p0 = np.array([complex(*z) for z in data["meta"]["p0"]])
-    assert np.allclose(p0, cli.random_polygon(7, 0))
-    for case, row in zip(cli.paper_cases(), data["rows"]):
-        op = cli.make_operator(case["preset"], 7, lam=case["lam"], alpha=case["alpha"] or 0.0)
-        a = lc.asymptotics(op, "discrete", p0)
+    assert np.allclose(p0, scenario.random_polygon(7, 0))
+    for case, row in zip(figures.paper_cases(), data["rows"]):
+        assert row["preset"] == case["preset"] in scenario.PRESETS
+        op = scenario.make_operator(case["preset"], 7, lam=case["lam"], alpha=case["alpha"] or 0.0)
+        a = lc.asymptotics(op, p0=p0, time="discrete")
         assert row["predicted"]["dominant_modes"] == list(a.dominant_modes)
         want = a.arrival.formation if a.arrival is not None else a.formation
         assert row["predicted"]["formation"] == want
 
 
+def _one_case(alpha=0.1):
+    return [dict(preset="centroid_gathering", lam=1j, lam_text="i", lam_tex="i", alpha=alpha,
+                 iterations=20, name="only")]
+
+
 def test_figures_exit_1_on_disagreement(tmp_path, monkeypatch):
-    real = cli.check_case
+    real = figures.check_case
 
     def broken(*args, **kw):
         row, ex = real(*args, **kw)
         row["agree"] = False
         return row, ex
 
-    monkeypatch.setattr(cli, "check_case", broken)
-    monkeypatch.setattr(cli, "paper_cases", lambda alpha=0.1: [
-        dict(preset="centroid", lam=1j, lam_text="i", lam_tex="i", alpha=alpha,
-             iterations=20, name="only")])
+    monkeypatch.setattr(figures, "check_case", broken)
+    monkeypatch.setattr(figures, "paper_cases", _one_case)
     assert run(["figures", "--out", tmp_path, "--quiet"]) == 1
     assert (tmp_path / "only.png").exists()
+
+
+def test_figures_library_run(tmp_path):
+    """lambdacirc.figures.run is the figures command as a function: the same rows and files
+    (here for one case), and compute + write are its two halves."""
+    rows = figures.run(tmp_path / "a", cases=_one_case(), fmt="svg")
+    assert [r["file"] for r in rows] == ["only.svg"] and rows[0]["agree"]
+    assert (tmp_path / "a" / "only.svg").exists()
+    assert "1/1 cases agree" in (tmp_path / "a" / "summary.md").read_text()
+    results = figures.compute(_one_case(), n=7, seed=0)
+    (case, row, extras), = results
+    assert row["predicted"] == rows[0]["predicted"] and case["name"] == "only"
+    assert extras["shapes"].shape == (5, 7) and extras["reference"] == "origin"
+    rows2 = figures.write(tmp_path / "b", results, fmt="svg")
+    assert rows2[0]["observed"] == rows[0]["observed"]
+    md = figures.summary_markdown(rows2, {"n": 7, "seed": 0})
+    assert md.count("only.svg |") == 1
 
 
 # ------------------------------------------------------------------------------ simulate
@@ -144,8 +169,8 @@ def test_simulate_csv(tmp_path):
 
 def test_simulate_npz_matches_trajectory(tmp_path):
     out = tmp_path / "run.npz"
-    assert run(["simulate", "--preset", "centroid", "--alpha", 0.2, "--lam", "exp(1j*pi/4)/2",
-                "--steps", 40, "--seed", 5, "--out", out]) == 0
+    assert run(["simulate", "--preset", "centroid_gathering", "--alpha", 0.2,
+                "--lam", "exp(1j*pi/4)/2", "--steps", 40, "--seed", 5, "--out", out]) == 0
     d = np.load(out)
     op = lc.presets.centroid_gathering(7, 0.2, np.exp(1j * np.pi / 4) / 2)
     want = lc.trajectory(op, cli.random_polygon(7, 5), steps=40)
@@ -155,7 +180,7 @@ def test_simulate_npz_matches_trajectory(tmp_path):
 
 def test_simulate_continuous_pursuit_npz(tmp_path):
     out = tmp_path / "p.npz"
-    assert run(["simulate", "--preset", "pursuit", "--rotation", 0.3, "--t-end", 2.0,
+    assert run(["simulate", "--preset", "cyclic_pursuit", "--rotation", 0.3, "--t-end", 2.0,
                 "--dt", 0.25, "--out", out]) == 0
     d = np.load(out)
     op = lc.presets.cyclic_pursuit(7, 1, 0.3)
@@ -178,7 +203,8 @@ def test_simulate_custom_row_and_positions(tmp_path):
 def test_simulate_png_and_gif(tmp_path):
     png = tmp_path / "run.png"
     gif = tmp_path / "run.gif"
-    assert run(["simulate", "--preset", "centroid", "--lam", 1, "--steps", 30, "--out", png]) == 0
+    assert run(["simulate", "--preset", "centroid_gathering", "--lam", 1, "--steps", 30,
+                "--out", png]) == 0
     _not_blank_png(png)
     assert run(["simulate", "--preset", "darboux", "--lam", "-1", "--steps", 15, "--fps", 10,
                 "--out", gif, "--quiet"]) == 0
@@ -204,13 +230,13 @@ def test_spectrum_json(capsys):
     op = lc.presets.darboux(7, 1)
     eig = np.array([complex(*z) for z in d["eigenvalues"]])
     assert np.allclose(eig, op.eigenvalues())
-    a = lc.asymptotics(op, "discrete", cli.random_polygon(7, 0))
+    a = lc.asymptotics(op, p0=scenario.random_polygon(7, 0), time="discrete")
     assert d["asymptotics"]["dominant_modes"] == list(a.dominant_modes)
     assert d["asymptotics"]["arrival"]["formation"] == a.arrival.formation == "ellipse"
 
 
 def test_spectrum_text(capsys):
-    assert run(["spectrum", "--preset", "pursuit", "--rotation", "0.2"]) == 0
+    assert run(["spectrum", "--preset", "cyclic_pursuit", "--rotation", "0.2"]) == 0
     out = capsys.readouterr().out
     assert "continuous" in out and "dominant modes" in out and "arrival" in out
     assert run(["spectrum", "--preset", "darboux", "--lam", "0"]) == 0  # λ = 0: no modes
@@ -222,7 +248,7 @@ def test_spectrum_text(capsys):
 
 def test_phase_map_matches_asymptotics(tmp_path):
     png, js = tmp_path / "pm.png", tmp_path / "pm.json"
-    assert run(["phase-map", "--preset", "centroid", "--alpha", 0.1, "--res", 5,
+    assert run(["phase-map", "--preset", "centroid_gathering", "--alpha", 0.1, "--res", 5,
                 "--re-min", -1, "--re-max", 1, "--im-min", -1, "--im-max", 1,
                 "--out", png, "--json", js, "--quiet"]) == 0
     _not_blank_png(png)
@@ -236,7 +262,7 @@ def test_phase_map_matches_asymptotics(tmp_path):
                 assert d["labels"][i][j] is None
                 n_zero += 1
                 continue
-            a = lc.asymptotics(lc.presets.centroid_gathering(7, 0.1, lam), "discrete")
+            a = lc.asymptotics(lc.presets.centroid_gathering(7, 0.1, lam), time="discrete")
             want = a.arrival.formation if a.arrival is not None else a.formation
             assert d["labels"][i][j] == want, (lam, d["labels"][i][j], want)
             rate = a.arrival.rate if a.arrival is not None else a.rate
@@ -249,7 +275,7 @@ def test_phase_map_darboux_labels(tmp_path):
     assert run(["phase-map", "--res", 4, "--out", "", "--json", js, "--quiet"]) == 0
     d = json.loads(js.read_text())
     flat = [lab for row in d["labels"] for lab in row]
-    assert all(lab in cli.FORMATIONS for lab in flat)
+    assert all(lab in phase_map.FORMATIONS for lab in flat)
 
 
 # ------------------------------------------------------------------------------ errors, help
@@ -270,6 +296,9 @@ def test_phase_map_darboux_labels(tmp_path):
     ["figures", "--n", "0"],
     ["figures", "--format", "jpg"],
     ["phase-map", "--preset", "pursuit"],
+    ["phase-map", "--preset", "cyclic_pursuit"],
+    ["simulate", "--seed", "1", "--positions", "p.csv"],
+    ["simulate", "--steps", "5", "--t-end", "1"],
     ["phase-map", "--res", "0"],
     ["spectrum", "--n", "-2"],
     ["nosuchcommand"],
@@ -315,17 +344,81 @@ class _Tty(io.StringIO):
         return True
 
 
+def _bar_lines(text):
+    return [ln for ln in re.split(r"[\r\n]+", text) if ln]
+
+
 def test_progress_bar_silent_unless_tty():
     s = io.StringIO()
-    with cli.Progress(10, "work", stream=s) as bar:
+    with _progress.bar(10, "work", file=s) as bar:
         for _ in range(10):
             bar.update()
     assert s.getvalue() == ""
-    t = _Tty()
-    with cli.Progress(3, "work", stream=t) as bar:
-        bar.update(3)
-    assert "work" in t.getvalue() and "3/3" in t.getvalue() and t.getvalue().endswith("\n")
     q = _Tty()
-    with cli.Progress(3, "work", stream=q, quiet=True) as bar:
+    with _progress.bar(3, "work", file=q, quiet=True) as bar:
         bar.update(3)
     assert q.getvalue() == ""
+
+
+def test_progress_bar_eta_and_width():
+    """On a terminal the bar shows the step under way, the count and elapsed<remaining, and
+    every redraw fits 80 columns less one (a file without a size counts as 80), even with a
+    long item name."""
+    t = _Tty()
+    with _progress.bar(3, "work", file=t) as bar:
+        bar.set_postfix_str("x" * 200)
+        bar.update(3)
+    text = t.getvalue()
+    assert "work" in text and "3/3" in text and text.endswith("\n")
+    assert re.search(r"\[\d\d:\d\d<\d\d:\d\d\]", text), text
+    assert all(len(ln) <= 79 for ln in _bar_lines(text)), _bar_lines(text)
+
+
+def test_progress_covers_drawing(tmp_path, monkeypatch):
+    """phase-map's bar counts the grid's rows and then the drawing step."""
+    t = _Tty()
+    monkeypatch.setattr(sys, "stderr", t)
+    assert run(["phase-map", "--res", 3, "--out", tmp_path / "pm.png"]) == 0
+    lines = _bar_lines(t.getvalue())
+    assert any("drawing" in ln for ln in lines) and "4/4" in lines[-1], lines
+    t2 = _Tty()
+    monkeypatch.setattr(sys, "stderr", t2)
+    assert run(["phase-map", "--res", 3, "--out", tmp_path / "pm.png", "--quiet"]) == 0
+    assert t2.getvalue() == ""
+
+
+# ------------------------------------------------------------------------------ names
+
+
+def test_preset_api_names_and_deprecated_aliases(tmp_path, capsys):
+    """--preset takes lambdacirc.presets' names; centroid and pursuit still work, with a note
+    on stderr, and give the same run."""
+    new, old = tmp_path / "new.npz", tmp_path / "old.npz"
+    assert run(["simulate", "--preset", "centroid_gathering", "--steps", 5, "--out", new]) == 0
+    assert capsys.readouterr().err == ""
+    assert run(["simulate", "--preset", "centroid", "--steps", 5, "--out", old]) == 0
+    err = capsys.readouterr().err
+    assert "deprecated" in err and "centroid_gathering" in err
+    assert np.array_equal(np.load(new)["positions"], np.load(old)["positions"])
+    assert run(["spectrum", "--preset", "pursuit"]) == 0
+    cap = capsys.readouterr()
+    assert "cyclic_pursuit" in cap.err and "continuous time" in cap.out
+    js = tmp_path / "pm.json"
+    assert run(["phase-map", "--preset", "centroid", "--res", 2, "--out", "", "--json", js]) == 0
+    assert json.loads(js.read_text())["preset"] == "centroid_gathering"
+    with pytest.warns(DeprecationWarning):
+        scenario.make_operator("pursuit", 5)
+
+
+def test_moved_names_are_deprecated_aliases():
+    """The names that left cli.py still resolve from it for one release."""
+    for old, new in [("paper_cases", figures.paper_cases), ("check_case", figures.check_case),
+                     ("figures_numerics", figures.compute), ("FORMATIONS", phase_map.FORMATIONS),
+                     ("FIGURES_MAX_STEPS", figures.MAX_STEPS)]:
+        with pytest.warns(DeprecationWarning, match=old):
+            assert getattr(cli, old) is new or getattr(cli, old) == new
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert cli.parse_complex("i") == 1j  # used by the CLI itself: no warning
+    with pytest.raises(AttributeError):
+        cli.no_such_name

@@ -1,4 +1,4 @@
-"""The CLI's error contract (issue 17 §7): a bad argument is a usage error (exit 2) that names
+"""The CLI's error contract: a bad argument is a usage error (exit 2) that names
 the argument, decided before any work; never a traceback, never a hang. I/O errors exit 3 with
 one line, Ctrl-C exits 130 quietly, a disagreeing prediction keeps exit 1.
 
@@ -19,11 +19,11 @@ import pytest
 
 from lambdacirc import cli
 
-# The address-space limit of every child: python + numpy + matplotlib need well under 1 GiB;
-# 4 GiB leaves room for a legitimate run and stops a runaway allocation early.
+# The address-space limit of every child: room for python, numpy, matplotlib and a legitimate
+# run, while a runaway allocation fails early.
 AS_LIMIT = 4 << 30
-# A usage error is decided before any work (about a second of imports); a hang of the old
-# code (--lam '9**9**9') is stopped here.
+# A usage error is decided before any work (only the imports come first), so a case that
+# reaches this is a hang (such as evaluating --lam '9**9**9').
 TIMEOUT = 60
 
 
@@ -79,12 +79,12 @@ USAGE_CASES = [
     (["simulate", "--steps", "1000000", "--out", "x.gif"], "--steps"),  # 381 GiB of GIF frames
     (["spectrum", "--n", "100000000000"], "--n"),
     # a trajectory that leaves the double range
-    (["simulate", "--preset", "centroid", "--alpha", "1e308"], "--alpha"),
+    (["simulate", "--preset", "centroid_gathering", "--alpha", "1e308"], "--alpha"),
     # phase map: paths, format (failed only after the whole grid), ranges
     (["phase-map", "--out", "/nonexistent/x.png"], "--out"),
     (["phase-map", "--json", "/nonexistent/x.json"], "--json"),
     (["phase-map", "--out", "x.txt"], "--out"),
-    (["phase-map", "--preset", "centroid", "--alpha", "nan"], "--alpha"),
+    (["phase-map", "--preset", "centroid_gathering", "--alpha", "nan"], "--alpha"),
     (["phase-map", "--re-min", "1e308", "--re-max", "1e308"], "--re-min"),
     (["phase-map", "--im-min", "0", "--im-max", "0"], "--im-min"),  # an empty range
     (["phase-map", "--re-min", "1", "--re-max", "0"], "--re-min"),  # inverted
@@ -119,7 +119,7 @@ def test_usage_errors_are_decided_before_work(workdir):
     r = run_cli(["phase-map", "--out", "x.txt"], workdir)
     took = time.monotonic() - t0
     assert r.returncode == 2
-    # the grid alone takes several seconds; allow generous noise over the import time
+    # the grid alone takes far longer than the imports; allow generous noise over them
     assert took < 3 * base + 2.0, (took, base)
 
 
@@ -138,8 +138,8 @@ def test_disk_full_is_one_line_exit_3(ext, tmp_path):
 
 
 def test_ctrl_c_exits_130_quietly(tmp_path):
-    """SIGINT during a long run (a 2000 x 2000 phase map, minutes of work): exit 130, no
-    traceback, at most one short line besides the progress bar. stderr is a terminal so the
+    """SIGINT during a long run (a 2000 x 2000 phase map, far longer than the test): exit 130,
+    no traceback, at most one short line besides the progress bar. stderr is a terminal so the
     progress bar shows when the run has started."""
     pty = pytest.importorskip("pty")
     master, slave = pty.openpty()
@@ -270,7 +270,7 @@ def _rss_bytes(pid):
 
 @pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="needs Linux /proc")
 def test_ctrl_c_inside_a_long_core_call(tmp_path):
-    """SIGINT while the core computes a 1e7-step trajectory (1.1 GiB, tens of seconds): the
+    """SIGINT while the core computes a 1e7-step trajectory (1.1 GiB, one long call): the
     core does not poll for signals, so the CLI must still exit 130 at once, not when the call
     returns. The process is interrupted once its memory shows the trajectory being written
     (400 MB: above the imports and the 80 MB time array, a third of the trajectory's)."""
@@ -294,7 +294,7 @@ def test_ctrl_c_inside_a_long_core_call(tmp_path):
             p.wait()
     assert "Traceback" not in err, err
     assert p.returncode == 130, (p.returncode, err)
-    # the wait is interrupted at once; 5 s covers interpreter shutdown on a loaded machine
+    # the wait is interrupted at once; the bound leaves room for interpreter shutdown
     assert took < 5.0, took
     assert not (tmp_path / "run.npz").exists()
 

@@ -1,0 +1,76 @@
+"""Progress bars (tqdm) for the command line and the long library calls of
+:mod:`lambdacirc.figures` and :mod:`lambdacirc.phase_map`.
+
+A bar goes to stderr, shows the elapsed time and an estimate of the remaining one, and is one
+character narrower than the terminal, so it never wraps; the item being worked on is shown
+last, where the terminal's width cuts it first. The command line's bar is silent with
+``--quiet`` and when stderr is not a terminal (a log file, a pipe, a test).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+
+from tqdm import tqdm
+
+__all__ = ["abandon", "bar", "stepping"]
+
+# The terminal's size when it does not say (a file object without a descriptor, a size of 0):
+# tqdm would take 0 rows as "no room" and print nothing.
+DEFAULT_SIZE = (80, 24)
+# elapsed<remaining, without the rate: the ETA is what a long run needs, and the line stays
+# short enough for a case name at 80 columns
+BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}]{postfix}"
+
+
+def _size(stream):
+    """(columns, lines) of the terminal behind ``stream``, each :data:`DEFAULT_SIZE`'s when
+    unknown."""
+    try:
+        cols, lines = os.get_terminal_size(stream.fileno())
+    except (AttributeError, OSError, ValueError):  # io.UnsupportedOperation is both
+        cols, lines = 0, 0
+    return (cols if cols > 0 else DEFAULT_SIZE[0], lines if lines > 0 else DEFAULT_SIZE[1])
+
+
+def bar(total, desc, quiet=False, file=None):
+    """A tqdm bar of ``total`` steps labelled ``desc`` on ``file`` (default stderr): disabled
+    when ``quiet``, when ``total`` is not positive, or when ``file`` is not a terminal. Use it
+    as a context manager; ``set_postfix_str(item)`` names the step under way."""
+    stream = sys.stderr if file is None else file
+    try:
+        tty = stream.isatty()
+    except (AttributeError, ValueError):
+        tty = False
+    enabled = bool(tty and not quiet and total > 0)
+    cols, lines = _size(stream) if enabled else (None, None)
+    return tqdm(total=max(int(total), 0), desc=desc, file=stream, disable=not enabled,
+                ncols=None if cols is None else cols - 1, nrows=lines, bar_format=BAR_FORMAT,
+                leave=True)
+
+
+@contextlib.contextmanager
+def stepping(progress, total, desc):
+    """The bar a library function advances, from its ``progress`` argument: None or False, no
+    bar; True, a new bar of ``total`` steps (``tqdm.auto``: a widget in a notebook), closed on
+    exit; otherwise a bar the caller made (anything with ``update(n)`` and
+    ``set_postfix_str(s)``, such as a tqdm bar), left open for the caller's later steps."""
+    if progress is None or progress is False:
+        with tqdm(disable=True) as off:
+            yield off
+    elif progress is True:
+        from tqdm.auto import tqdm as auto
+
+        with auto(total=total, desc=desc, bar_format=BAR_FORMAT) as b:
+            yield b
+    else:
+        yield progress
+
+
+def abandon(progress_bar):
+    """Clear ``progress_bar``'s line and close it, so that an error message printed next
+    starts on a clean line (closing it as usual would redraw the bar after the message)."""
+    progress_bar.leave = False
+    progress_bar.close()
