@@ -38,13 +38,13 @@ show_build() {
                     n=$((n + 1))
                     if ((n % 20 == 0)); then echo "   [$(elapsed)] $n crates compiled"; fi ;;
                 "Finished "*)
-                    echo "   [$(elapsed)] Rust core compiled ($n crates): ${text#Finished }" ;;
+                    echo "   [$(elapsed)] Rust core compiled (crates: $n): ${text#Finished }" ;;
                 "Collecting "* | "Installing build dependencies: started"* | "Building wheel for "*": started"* | \
                     "Installing collected packages"* | "Successfully installed"*)
                     echo "   [$(elapsed)] $text" ;;
             esac
         elif (($? > 128)); then
-            echo "   [$(elapsed)] ... still building ($n crates compiled so far)"
+            echo "   [$(elapsed)] ... still building (crates compiled so far: $n)"
         else
             break
         fi
