@@ -13,8 +13,6 @@ import contextlib
 import os
 import sys
 
-from tqdm import tqdm
-
 __all__ = ["abandon", "bar", "stepping"]
 
 # The terminal's size when it does not say (a file object without a descriptor, a size of 0):
@@ -35,6 +33,29 @@ def _size(stream):
     return (cols if cols > 0 else DEFAULT_SIZE[0], lines if lines > 0 else DEFAULT_SIZE[1])
 
 
+class _Off:
+    """The bar that shows nothing (quiet, not a terminal, no progress asked for): tqdm's
+    methods that the package calls, doing nothing, so that tqdm is imported only for a bar
+    that is shown (its import is a good part of the command's start-up)."""
+
+    leave = False
+
+    def update(self, n=1):
+        """Nothing (a bar would advance by ``n``)."""
+
+    def set_postfix_str(self, s="", refresh=True):
+        """Nothing (a bar would show ``s`` after its counts)."""
+
+    def close(self):
+        """Nothing (a bar would end its line)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
 def bar(total, desc, quiet=False, file=None):
     """A tqdm bar of ``total`` steps labelled ``desc`` on ``file`` (default stderr): disabled
     when ``quiet``, when ``total`` is not positive, or when ``file`` is not a terminal. Use it
@@ -44,11 +65,13 @@ def bar(total, desc, quiet=False, file=None):
         tty = stream.isatty()
     except (AttributeError, ValueError):
         tty = False
-    enabled = bool(tty and not quiet and total > 0)
-    cols, lines = _size(stream) if enabled else (None, None)
-    return tqdm(total=max(int(total), 0), desc=desc, file=stream, disable=not enabled,
-                ncols=None if cols is None else cols - 1, nrows=lines, bar_format=BAR_FORMAT,
-                leave=True)
+    if not (tty and not quiet and total > 0):
+        return _Off()
+    from tqdm import tqdm
+
+    cols, lines = _size(stream)
+    return tqdm(total=int(total), desc=desc, file=stream, ncols=cols - 1, nrows=lines,
+                bar_format=BAR_FORMAT, leave=True)
 
 
 @contextlib.contextmanager
@@ -58,8 +81,7 @@ def stepping(progress, total, desc):
     exit; otherwise a bar the caller made (anything with ``update(n)`` and
     ``set_postfix_str(s)``, such as a tqdm bar), left open for the caller's later steps."""
     if progress is None or progress is False:
-        with tqdm(disable=True) as off:
-            yield off
+        yield _Off()
     elif progress is True:
         from tqdm.auto import tqdm as auto
 
