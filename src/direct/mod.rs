@@ -75,7 +75,7 @@ impl Taps {
     ///
     /// Returns ‖x‖² ([`crate::pointwise::norm_sqr`], ∞ or NaN when some x_k is not finite),
     /// which the operator reads to decide whether x needs rescaling. It is one scan of x, in
-    /// L1 (N ≤ 32): fusing it into the sums would cost two FMAs per x_k and row block, more
+    /// L1 (N is small): fusing it into the sums would cost two FMAs per x_k and row block, more
     /// than the scan's one per two x_k.
     pub(crate) fn apply(
         &self,

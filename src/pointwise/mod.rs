@@ -38,7 +38,7 @@
 //! above the CPU's means its best, an unknown value is ignored). It governs these passes, the
 //! direct product's kernel ([`crate::direct`]) and the radix-4 passes of the FFT forms; the
 //! FFT libraries choose their own kernels. Unit tests force a tier per thread with
-//! [`with_tier`] and compare every tier the CPU has ([`available_tiers`]).
+//! `with_tier` and compare every tier the CPU has (`available_tiers`).
 
 use num_complex::Complex64 as C;
 

@@ -1,6 +1,6 @@
 //! Which set of kernels (a [`Tier`]) the passes of [`crate::pointwise`] and [`crate::direct`]
 //! run: the best the CPU has, capped by the environment variable `LAMBDACIRC_SIMD`, chosen
-//! once per process; in unit tests a thread may force any tier the CPU has ([`with_tier`]).
+//! once per process; in unit tests a thread may force any tier the CPU has (`with_tier`).
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -59,7 +59,7 @@ pub(crate) fn available_tiers() -> Vec<Tier> {
 static SELECTED: AtomicU8 = AtomicU8::new(UNSET);
 const UNSET: u8 = u8::MAX;
 
-/// The tier the passes run on this thread: the forced one inside [`with_tier`] (unit tests
+/// The tier the passes run on this thread: the forced one inside `with_tier` (unit tests
 /// only), else the process's. One relaxed atomic load per pass call (the dispatch of a pass,
 /// not of an element), no more than the feature checks it replaces.
 #[inline]
@@ -86,17 +86,20 @@ fn select() -> Tier {
         .into_iter()
         .max()
         .unwrap_or(Tier::Portable);
-    let cap = std::env::var("LAMBDACIRC_SIMD")
-        .ok()
-        .and_then(|name| Tier::from_name(&name));
-    let t = cap.map_or(best, |cap| cap.min(best));
+    let t = capped(best, std::env::var("LAMBDACIRC_SIMD").ok().as_deref());
     SELECTED.store(t as u8, Ordering::Relaxed);
     t
 }
 
+/// `best`, at most the tier `name` names (an unknown or absent name: `best`).
+fn capped(best: Tier, name: Option<&str>) -> Tier {
+    name.and_then(Tier::from_name)
+        .map_or(best, |cap| cap.min(best))
+}
+
 #[cfg(test)]
 thread_local! {
-    /// The tier [`with_tier`] forces on this thread.
+    /// The tier `with_tier` forces on this thread.
     static FORCED: std::cell::Cell<Option<Tier>> = const { std::cell::Cell::new(None) };
 }
 
@@ -138,12 +141,17 @@ mod tests {
         assert_eq!(tier(), outer);
     }
 
-    /// The names `LAMBDACIRC_SIMD` takes.
+    /// The names `LAMBDACIRC_SIMD` takes, and the cap they set.
     #[test]
     fn names_parse() {
         assert_eq!(Tier::from_name("portable"), Some(Tier::Portable));
         assert_eq!(Tier::from_name(" AVX2\n"), Some(Tier::Avx2));
         assert_eq!(Tier::from_name("avx512"), Some(Tier::Avx512));
         assert_eq!(Tier::from_name("sse"), None);
+        assert_eq!(capped(Tier::Avx2, Some("avx512")), Tier::Avx2);
+        assert_eq!(capped(Tier::Avx512, Some("avx2")), Tier::Avx2);
+        assert_eq!(capped(Tier::Avx2, Some("portable")), Tier::Portable);
+        assert_eq!(capped(Tier::Avx2, Some("AVX-2")), Tier::Avx2);
+        assert_eq!(capped(Tier::Avx512, None), Tier::Avx512);
     }
 }
