@@ -7,7 +7,7 @@
 use super::form::{Dest, Form};
 use super::plans::plan;
 use super::scaling::Scaling;
-use crate::pointwise::{self, Geometric};
+use crate::pointwise::{self, Powers};
 use num_complex::Complex64 as C;
 use rustfft::{Fft, FftDirection};
 use std::f64::consts::PI;
@@ -59,7 +59,7 @@ pub(super) struct FourStep {
     pre: Option<Vec<C>>,
     post: Option<Vec<C>>,
     /// Row twiddles r^{n2} of row k1, [σ side, τ side].
-    tw: [Vec<Geometric>; 2],
+    tw: [Vec<Powers>; 2],
 }
 
 impl FourStep {
@@ -113,7 +113,7 @@ impl FourStep {
                     C::from_polar(l.exp(), sg * 2.0 * PI * turns + a)
                 };
                 let lo: Vec<C> = (0..block).map(entry).collect();
-                tw[side].push(Geometric::new(
+                tw[side].push(Powers::new(
                     (0..nb).map(|a| entry(a * block)).collect(),
                     &lo,
                 ));
@@ -179,11 +179,11 @@ impl Form for FourStep {
         let mut q = 0.0;
         for k1 in 0..r {
             let row = &mut work[k1 * c..(k1 + 1) * c];
-            pointwise::tw_mul_assign(row, &self.tw[0][k1]);
+            pointwise::mul_powers_assign(row, &self.tw[0][k1]);
             self.row[0].process_with_scratch(row, fs);
             q += pointwise::mul_assign(row, &self.w[k1 * c..(k1 + 1) * c]);
             self.row[1].process_with_scratch(row, fs);
-            pointwise::tw_mul_assign(row, &self.tw[1][k1]);
+            pointwise::mul_powers_assign(row, &self.tw[1][k1]);
         }
 
         // 3. Column tiles transformed back, scaled by ρ_out^{C·n1}, stored.

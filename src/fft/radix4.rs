@@ -26,7 +26,7 @@
 //! the passes. (In algebra this is the Chinese remainder theorem for
 //! z^L − λ = ∏_q (z^M − i^q λ^{1/4}): a λ-circulant is similar to four λ^{1/4}i^q-circulants.)
 //!
-//! The twists are two-level tables ([`Geometric`]), every entry formed directly from its
+//! The twists are two-level tables ([`Powers`]), every entry formed directly from its
 //! exact angle 2π(q·k' mod L)/L and ρ^{k'} in polar form, like the scalings.
 //!
 //! One level is kept: splitting the four products again, or a radix-8 form, costs more in the
@@ -36,7 +36,7 @@ use super::form::{Dest, Form};
 use super::plans::unordered;
 use super::scaling::Scaling;
 use super::unordered::Unordered;
-use crate::pointwise::{self, Geometric};
+use crate::pointwise::{self, Powers};
 use num_complex::Complex64 as C;
 use rustfft::FftDirection;
 use std::f64::consts::PI;
@@ -49,7 +49,7 @@ use std::sync::Arc;
 /// tables (4M entries a side) cost 2N more complex entries per operator and were no faster.
 #[derive(Clone)]
 struct Side {
-    twist: [Geometric; 4],
+    twist: [Powers; 4],
     factor: [C; 3],
     positive: bool,
 }
@@ -71,7 +71,7 @@ impl Side {
                 C::from_polar(l.exp(), sign * 2.0 * PI * turns + a)
             };
             let lo: Vec<C> = (0..block).map(entry).collect();
-            Geometric::new((0..m / block).map(|a| entry(a * block)).collect(), &lo)
+            Powers::new((0..m / block).map(|a| entry(a * block)).collect(), &lo)
         });
         let factor = [1, 2, 3].map(|p| s.map_or(C::new(1.0, 0.0), |s| s.at(p * m)));
         Self {
@@ -459,14 +459,19 @@ mod tests {
     type PassIn = unsafe fn(*mut C, *const C, usize, &Side);
     type PassOut = unsafe fn(*mut C, *const C, usize, &Side, bool);
 
-    /// The tiers of the passes this CPU can run, the portable loops first.
-    // TODO(lead): after the merge, take the tiers from crate::pointwise::available_tiers().
+    /// The tiers of the passes this CPU can run ([`pointwise::available_tiers`]), the portable
+    /// loops first; the AVX-512 tier runs the AVX2 passes, so it adds no entry.
     fn tiers() -> Vec<(&'static str, PassIn, PassOut)> {
-        let mut t: Vec<(&'static str, PassIn, PassOut)> =
-            vec![("portable", portable::pass_in, portable::pass_out)];
-        #[cfg(target_arch = "x86_64")]
-        if pointwise::simd() {
-            t.push(("avx2", avx::pass_in, avx::pass_out));
+        let mut t: Vec<(&'static str, PassIn, PassOut)> = vec![];
+        for tier in pointwise::available_tiers() {
+            match tier {
+                pointwise::Tier::Portable => {
+                    t.push(("portable", portable::pass_in, portable::pass_out))
+                }
+                #[cfg(target_arch = "x86_64")]
+                pointwise::Tier::Avx2 => t.push(("avx2", avx::pass_in, avx::pass_out)),
+                _ => {}
+            }
         }
         t
     }

@@ -3,7 +3,7 @@
 //! s_k = hi[k / B]·lo[k mod B] beyond. Every entry is formed directly from ln|λ| and arg λ
 //! ([`root_power_polar`]), never by repeated multiplication.
 
-use crate::pointwise::{self, Geometric};
+use crate::pointwise::{self, Powers};
 use num_complex::Complex64 as C;
 
 /// γ^{s·k} (γ = λ^{1/n} the principal root, λ ≠ 0) in polar form, (ln|γ^{s·k}|, arg γ^{s·k})
@@ -29,14 +29,14 @@ const FULL_TABLE_MAX: usize = 4096;
 /// error of a few ε, no accumulation). The entries are kept as one table for
 /// N ≤ [`FULL_TABLE_MAX`], and beyond as two-level tables s_k = hi[k / B]·lo[k mod B] (B a
 /// power of two near √N, O(√N) memory) so that no N-long table is streamed from memory; both
-/// are a [`Geometric`] (one block or many).
+/// are a [`Powers`] (one block or many).
 #[derive(Clone)]
 pub(crate) struct Scaling {
     ln_abs: f64,
     arg: f64,
     n: usize,
     sign: f64,
-    table: Geometric,
+    table: Powers,
 }
 
 impl Scaling {
@@ -58,7 +58,7 @@ impl Scaling {
             arg,
             n,
             sign,
-            table: Geometric::new(hi, &lo),
+            table: Powers::new(hi, &lo),
         }
     }
 
@@ -74,21 +74,21 @@ impl Scaling {
 
     /// dst = s ⊙ src; Σ|src_k|².
     pub(super) fn mul_to(&self, dst: &mut [C], src: &[C]) -> f64 {
-        pointwise::tw_mul_to(dst, src, &self.table)
+        pointwise::mul_powers_to(dst, src, &self.table)
     }
 
     /// y = s ⊙ y.
     pub(super) fn mul_assign(&self, y: &mut [C]) {
-        pointwise::tw_mul_assign(y, &self.table)
+        pointwise::mul_powers_assign(y, &self.table)
     }
 
     /// y += s ⊙ t.
     pub(super) fn mul_add(&self, y: &mut [C], t: &[C]) {
-        pointwise::tw_mul_add(y, t, &self.table)
+        pointwise::mul_powers_add(y, t, &self.table)
     }
 
     /// copy = src and dst = s ⊙ src in one pass; Σ|src_k|².
     pub(super) fn copy_and_mul_to(&self, copy: &mut [C], dst: &mut [C], src: &[C]) -> f64 {
-        pointwise::copy_and_tw_mul_to(copy, dst, src, &self.table)
+        pointwise::copy_and_mul_powers_to(copy, dst, src, &self.table)
     }
 }

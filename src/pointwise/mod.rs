@@ -57,13 +57,6 @@ pub(crate) use powers::Powers;
 pub(crate) use tier::{available_tiers, with_tier};
 pub(crate) use tier::{tier, Tier};
 
-// TODO(lead): remove after merge (the old names, for the branches written against them).
-pub(crate) use copy_and_mul_powers_to as copy_and_tw_mul_to;
-pub(crate) use mul_powers_add as tw_mul_add;
-pub(crate) use mul_powers_assign as tw_mul_assign;
-pub(crate) use mul_powers_to as tw_mul_to;
-pub(crate) use Powers as Geometric;
-
 /// `$f(args…)` of the module of the thread's [`tier()`].
 macro_rules! on_tier {
     ($f:ident($($a:expr),*)) => {
