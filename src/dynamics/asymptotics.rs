@@ -26,10 +26,9 @@
 //!
 //! # The tie tolerance
 //! μ is the FFT of c_k = m_k γ^k, so its error is about c·ε·log₂N·max|μ| (module
-//! [`crate::spectrum`]). Measured against 34-digit eigenvalues (mpmath; the presets, random
-//! rows with λ = 1, 0.5 + 0.3i, 10^6, 10^−6; N from 7 to 10^5) the largest error of any μ_l
-//! was 0.7·ε·log₂N·max|μ| (random row, λ = 10^6, N = 64), so [`TIE_C`] = 4 covers it with
-//! a margin of 5. Two keys closer than that bound cannot be told apart and are a tie; keys
+//! [`crate::spectrum`]); [`TIE_C`] = 4 bounds c with a margin over the largest error seen
+//! against 34-digit eigenvalues (the record is in `docs/performance.md`). Two keys closer
+//! than that bound cannot be told apart and are a tie; keys
 //! further apart are not (a fixed tolerance would merge Darboux's |μ_1| = cos(π/N) with
 //! |μ_0| = 1 from N ≈ 7·10^4 on, where 1 − cos(π/N) < 10^−9).
 
@@ -51,9 +50,10 @@ pub fn tie_tolerance(n: usize) -> f64 {
     TIE_C * f64::EPSILON * (n as f64).log2().max(1.0)
 }
 /// Modal amplitudes below this fraction of the largest count as not excited.
-pub const EXCITED_RTOL: f64 = 1e-12;
-/// Default relative residual below which a formation test passes.
-pub const SHAPE_RTOL: f64 = 1e-6;
+pub(crate) const EXCITED_RTOL: f64 = 1e-12;
+/// The relative residual below which a formation test of [`asymptotics`] passes (the
+/// default `rtol` of Python's `classify`).
+pub(crate) const SHAPE_RTOL: f64 = 1e-6;
 
 /// The limiting formation (see [`classify`] for the tests, applied in this order).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

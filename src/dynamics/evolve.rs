@@ -7,9 +7,9 @@ use num_complex::Complex64;
 
 type C = Complex64;
 
-/// Largest κ(D) for which evolution takes the modal route (its error is about ε·κ(D)
-/// relative to the largest modal contribution, so ≤ 1e-13 here).
-pub const KAPPA_MODAL: f64 = 1e3;
+/// Largest κ(D) for which an operator with |λ| < 1 takes the modal route: the modal route's
+/// error is about ε·κ(D) relative to the largest modal contribution, so ≤ 1e-13 here.
+pub(crate) const KAPPA_MODAL: f64 = 1e3;
 
 /// Which algorithm [`evolve_discrete`]/[`evolve_continuous`] use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -22,11 +22,10 @@ pub enum Route {
 
 /// The route evolution takes for `op`.
 ///
-/// Modal when λ ≠ 0 and either κ(D) ≤ [`KAPPA_MODAL`] or |λ| > 1; the algebra otherwise
-/// (λ = 0, and |λ| < 1 with κ(D) > KAPPA_MODAL). Measured (N = 7 continuous pursuit, t = 1
-/// and 4, against scipy's expm): at λ = 1e6 the modal route has error 1e-15 and the algebra
-/// 3e-10 (scaling and squaring of a strongly non-normal matrix); at λ = 1e-9 the modal
-/// route has 1e-9 and the algebra 2e-15.
+/// Modal when λ ≠ 0 and either κ(D) ≤ 10³ or |λ| > 1; the algebra otherwise (λ = 0, and
+/// |λ| < 1 with κ(D) > 10³). Each side of the split takes the route whose error does not
+/// grow with κ(D) there: for |λ| > 1 scaling and squaring of the strongly non-normal matrix
+/// loses digits, for tiny |λ| the ill-conditioned eigenbasis T does.
 pub fn route(op: &LambdaCirculant) -> Route {
     let lam = op.lambda();
     if lam == C::new(0.0, 0.0) || (lam.norm() < 1.0 && op.scaling_condition() > KAPPA_MODAL) {
@@ -88,23 +87,24 @@ fn finite_or_overflow(v: Vec<C>) -> Result<Vec<C>> {
     }
 }
 
-/// P(t) restricted to the modes in `keep` (all modes when `None`) with the modal
-/// multipliers `mult(μ_l)`; modal route only (λ ≠ 0).
-pub fn evolve_modes<F: Fn(C) -> C>(
+/// f(Φ)·p0 restricted to the modes in `keep` (all modes when `None`): the modal coordinates
+/// of p0 multiplied by `f(μ_l)` (zero outside `keep`) and mapped back. Modal route only
+/// (λ ≠ 0); `f` is applied to each eigenvalue in double precision.
+pub fn evolve_with<F: Fn(C) -> C>(
     op: &LambdaCirculant,
     p0: &[C],
-    mult: F,
+    f: F,
     keep: Option<&[usize]>,
 ) -> Result<Vec<C>> {
     check_p(op, p0, "p0")?;
-    let m = op.eigenvalues().iter().map(|&m| mult(m)).collect();
+    let m = op.eigenvalues().iter().map(|&m| f(m)).collect();
     apply_multipliers(op, p0, masked(m, keep)?)
 }
 
 /// P(t) restricted to the modes in `keep` (all when `None`), with the same multipliers as
 /// [`evolve_discrete`]/[`evolve_continuous`] (double-double refined for large t); `t` must be
 /// integral in discrete time. Modal route only (λ ≠ 0).
-pub fn evolve_kept(
+pub fn evolve_modes(
     op: &LambdaCirculant,
     p0: &[C],
     time: super::Time,
@@ -190,11 +190,11 @@ pub fn evolve_continuous(op: &LambdaCirculant, p0: &[C], t: f64) -> Result<Vec<C
 
 /// Above this |t| (discrete) or |t|·max|μ| (continuous) the modes that matter get their
 /// eigenvalue powers in double-double (module `precise`): below it t·ε ≤ 1e-13.
-pub const PRECISE_ABOVE: f64 = 1e3;
+pub(crate) const PRECISE_ABOVE: f64 = 1e3;
 
 /// At most this many modes are refined (a tie of more modes than this at a huge t keeps
 /// the double-precision powers for the rest, with their t·ε error).
-pub const PRECISE_MAX_MODES: usize = 64;
+pub(crate) const PRECISE_MAX_MODES: usize = 64;
 
 #[derive(Clone, Copy)]
 pub(crate) enum Mult {

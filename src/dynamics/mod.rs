@@ -15,18 +15,25 @@
 //!
 //! # Routes
 //! [`evolve_discrete`] and [`evolve_continuous`] cost O(N log N) whatever t is:
-//! * **modal** (λ ≠ 0 with κ(D) ≤ [`KAPPA_MODAL`] or |λ| > 1): P(t) = T·diag(μ^t)·T⁻¹·P(0),
-//!   with μ^t formed as |μ|^t·e^{it·arg μ}; for |t| > [`PRECISE_ABOVE`] the modes that matter
-//!   have μ^t (or e^{tμ}) recomputed in double-double, so the t·ε error of a double-precision
-//!   μ does not appear (module `precise`);
-//! * **algebra** (λ = 0, where Φ has no eigenbasis, and |λ| < 1 with κ(D) > [`KAPPA_MODAL`],
-//!   where T is ill-conditioned; see [`route`] for the measurements behind the split): Φ^t by
+//! * **modal** (λ ≠ 0 with κ(D) ≤ 10³ or |λ| > 1): P(t) = T·diag(μ^t)·T⁻¹·P(0), with μ^t
+//!   formed as |μ|^t·e^{it·arg μ}; for |t| > 10³ (discrete) or |t|·max|μ| > 10³ (continuous)
+//!   the modes that matter have μ^t (or e^{tμ}) recomputed in double-double, so the t·ε
+//!   error of a double-precision μ does not appear (module `precise`);
+//! * **algebra** (λ = 0, where Φ has no eigenbasis, and |λ| < 1 with κ(D) > 10³, where T is
+//!   ill-conditioned; see [`route`] for the reason of the split): Φ^t by
 //!   repeated squaring of the first row in ℂ\[z\]/(z^N − λ), and
 //!   exp(tΦ) by scaling and squaring with a Taylor series (for |λ| > 1 applied to Φᵀ, the
 //!   (1/λ)-circulant whose first row holds the large entries), each product being the accurate
 //!   λ-circulant product of [`crate::algebra`]; then one accurate product with P(0).
 //!
 //! [`Route`] and [`route`] tell which one an operator takes.
+//!
+//! # Restricted and sampled evolution
+//! [`evolve_modes`] is P(t) restricted to chosen modes (the same multipliers as
+//! [`evolve_discrete`]/[`evolve_continuous`]); [`evolve_with`] applies any function of Φ
+//! through its modes. [`Trajectory`] streams P(0), P(dt), …; [`trajectory_batch`] holds every
+//! step of a batch of configurations, [`trajectory_at`] and [`trajectory_at_batch`] the
+//! configurations at given times.
 
 mod asymptotics;
 mod beacon;
@@ -40,20 +47,14 @@ pub use asymptotics::{
     Formation, FormationFit, TIE_C,
 };
 pub use beacon::{evolve_about_beacon, BeaconTrajectory};
+#[cfg(feature = "python")]
+pub(crate) use evolve::KAPPA_MODAL;
 pub use evolve::{
     evolve_continuous, evolve_continuous_batch, evolve_discrete, evolve_discrete_batch,
-    evolve_kept, evolve_modes, expm, from_modes, modes, route, ModalBasis, Route, KAPPA_MODAL,
-    PRECISE_ABOVE,
+    evolve_modes, evolve_with, expm, from_modes, modes, route, ModalBasis, Route,
 };
 pub use planar::PlanarSystem;
-
-/// μ^t = |μ|^t·e^{it·arg μ} for real t (0^0 = 1), the power the modal route uses.
-pub fn power_pub(mu: num_complex::Complex64, t: f64) -> num_complex::Complex64 {
-    evolve::power(mu, t)
-}
-#[cfg(feature = "python")]
-pub(crate) use trajectory::configuration_at;
-pub use trajectory::{trajectory_at, Trajectory};
+pub use trajectory::{trajectory_at, trajectory_at_batch, trajectory_batch, Trajectory};
 
 /// Discrete (P(t+1) = ΦP(t)) or continuous (dP/dt = ΦP(t)) time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,4 +63,18 @@ pub enum Time {
     Discrete,
     /// dP/dt = ΦP(t), real t.
     Continuous,
+}
+
+/// The closed-form spectrum of [`crate::presets::centroid_gathering`]`(n, alpha, lam)`:
+/// [`crate::presets::centroid_gathering_eigenvalues`] with the preset's normalisation
+/// β_F = (1−α)/(N−1), and its errors (n ≥ 2 first, then α and λ finite, then the memory).
+pub fn centroid_gathering_spectrum(
+    n: usize,
+    alpha: f64,
+    lam: num_complex::Complex64,
+) -> crate::Result<Vec<num_complex::Complex64>> {
+    use num_complex::Complex64 as C;
+    // n.max(2): for n < 2 the division is not used (the preset's size check fails first).
+    let beta_f = (1.0 - alpha) / (n.max(2) as f64 - 1.0);
+    crate::presets::centroid_gathering_eigenvalues(n, C::new(alpha, 0.0), C::new(beta_f, 0.0), lam)
 }

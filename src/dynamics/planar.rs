@@ -115,6 +115,27 @@ impl PlanarSystem {
         Ok(out)
     }
 
+    /// P at steps 0…`steps`: t = k (discrete; `dt` is not used) or t = k·dt (continuous), as
+    /// [`trajectory`](Self::trajectory) at those times (row-major (steps + 1)×N).
+    /// [`Error::TooLarge`] when that does not fit in memory, checked (and the memory found)
+    /// before the times are listed, so an impossible request costs nothing.
+    pub fn trajectory_steps(&self, p0: &[C], steps: usize, time: Time, dt: f64) -> Result<Vec<C>> {
+        let n = self.n();
+        let rows = steps.checked_add(1).ok_or(Error::TooLarge {
+            what: "the planar trajectory",
+            bytes: (steps as u128 + 1) * n as u128 * std::mem::size_of::<C>() as u128,
+            hint: HINT,
+        })?;
+        let len = checked_len::<C>("the planar trajectory", HINT, rows, n)?;
+        drop(try_with_capacity::<C>("the planar trajectory", HINT, len)?);
+        let step = match time {
+            Time::Discrete => 1.0,
+            Time::Continuous => dt,
+        };
+        let times: Vec<f64> = (0..rows).map(|k| k as f64 * step).collect();
+        self.trajectory(p0, &times, time)
+    }
+
     /// The asymptotic formation: each coordinate's dominant part (real, from its real
     /// operator's modes) and growth rate; the slower coordinate vanishes relative to the
     /// faster one. Returns (formation, fit, rate_x, rate_y, normalised configuration).
@@ -128,8 +149,8 @@ impl PlanarSystem {
         let ay = super::asymptotics(&self.y, time, Some(&y0), None)?;
         // Limiting real parts: evolve each coordinate restricted to its dominant modes (a real
         // operator's dominant modes come in conjugate pairs, so the restriction is real).
-        let xq = super::evolve_modes(&self.x, &x0, |_| C::new(1.0, 0.0), Some(&ax.dominant_modes))?;
-        let yq = super::evolve_modes(&self.y, &y0, |_| C::new(1.0, 0.0), Some(&ay.dominant_modes))?;
+        let xq = super::evolve_with(&self.x, &x0, |_| C::new(1.0, 0.0), Some(&ax.dominant_modes))?;
+        let yq = super::evolve_with(&self.y, &y0, |_| C::new(1.0, 0.0), Some(&ay.dominant_modes))?;
         let (rx, ry) = (ax.rate, ay.rate);
         // The rates tie within the eigenvalues' error bound (as the modes of one operator).
         let big = |op: &LambdaCirculant| {

@@ -2,7 +2,7 @@
 
 use super::evolve::{expm, multipliers, route, ModalBasis, Mult, Route};
 use super::{evolve_continuous, evolve_discrete, Time};
-use crate::alloc::{checked_len, try_with_capacity};
+use crate::alloc::{checked_len, try_filled, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::operator::LambdaCirculant;
 use num_complex::Complex64;
@@ -207,9 +207,72 @@ pub fn trajectory_at(op: &LambdaCirculant, p0: &[C], times: &[f64], time: Time) 
     Ok(out)
 }
 
+/// [`trajectory_at`] for each of the B configurations of `p0` (B×N, row-major): a row-major
+/// (len(times))×B×N buffer, P_i(times\[k\]) at index (k·B + i)·N. [`Error::BatchShape`] when
+/// the length of `p0` is not a multiple of N; [`Error::TooLarge`] (checked before anything
+/// is computed) when the result does not fit in memory.
+pub fn trajectory_at_batch(
+    op: &LambdaCirculant,
+    p0: &[C],
+    times: &[f64],
+    time: Time,
+) -> Result<Vec<C>> {
+    let n = op.n();
+    if !p0.len().is_multiple_of(n) {
+        return Err(Error::BatchShape { n, len: p0.len() });
+    }
+    let len = checked_len::<C>("the trajectory", HINT, times.len(), p0.len())?;
+    let mut out = try_with_capacity("the trajectory", HINT, len)?;
+    for (k, &t) in times.iter().enumerate() {
+        for pi in p0.chunks_exact(n) {
+            out.extend(configuration_at(op, pi, k, t, time)?);
+        }
+    }
+    Ok(out)
+}
+
+/// The configurations at steps 0…`steps` of each of the B configurations of `p0` (B×N,
+/// row-major): P(k) (discrete; `dt` is not used) or P(k·dt) (continuous), as a row-major
+/// (steps + 1)×B×N buffer, P_i(k) at index (k·B + i)·N, each row streamed by a
+/// [`Trajectory`]. [`Error::BatchShape`] when the length of `p0` is not a multiple of N;
+/// [`Error::TooLarge`] (checked before any step is computed, also when steps + 1 overflows)
+/// when the result does not fit in memory.
+pub fn trajectory_batch(
+    op: &LambdaCirculant,
+    p0: &[C],
+    steps: usize,
+    time: Time,
+    dt: f64,
+) -> Result<Vec<C>> {
+    let n = op.n();
+    if !p0.len().is_multiple_of(n) {
+        return Err(Error::BatchShape { n, len: p0.len() });
+    }
+    let b = p0.len() / n;
+    let rows = steps.checked_add(1).ok_or(Error::TooLarge {
+        what: "the trajectory",
+        bytes: (steps as u128 + 1) * p0.len() as u128 * std::mem::size_of::<C>() as u128,
+        hint: HINT,
+    })?;
+    let len = checked_len::<C>("the trajectory", HINT, rows, p0.len())?;
+    let mut out = try_filled("the trajectory", HINT, len, C::new(0.0, 0.0))?;
+    // Each step is written straight into its (k, i) slot.
+    for (i, pi) in p0.chunks_exact(n).enumerate() {
+        let mut tr = match time {
+            Time::Discrete => Trajectory::discrete(op, pi, steps)?,
+            Time::Continuous => Trajectory::continuous(op, pi, steps, dt)?,
+        };
+        for k in 0..rows {
+            let at = (k * b + i) * n;
+            tr.next_into(&mut out[at..at + n])?;
+        }
+    }
+    Ok(out)
+}
+
 /// P(t) for `times[i]` = `t` (named by its index in error messages): Φ^t·p0 for an integer t
 /// (discrete) or exp(tΦ)·p0 (continuous).
-pub(crate) fn configuration_at(
+fn configuration_at(
     op: &LambdaCirculant,
     p0: &[C],
     i: usize,

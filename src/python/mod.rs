@@ -1,49 +1,65 @@
-//! Python bindings (`lambdacirc._core`), compiled only with the `python` feature: argument
-//! conversion and error mapping around the Rust core, nothing else.
+//! Python bindings (`lambdacirc._core`), compiled only with the `python` feature.
+//!
+//! This layer does three things and no numerics: it converts arguments (numpy arrays in
+//! place or by one conversion, scalars, λ, `time`, `axis`, `trans`), makes one call into the
+//! Rust core per Python call (with the GIL released for large work), and maps the core's
+//! errors to Python exceptions. Files:
+//!
+//! * `convert`: arrays in and out, the GIL around the work, rust-numpy's borrow tracking
+//!   ([`convert::Input`]); `gather`: products along an inner axis through blocked copies;
+//!   `args`: scalar and string arguments; `errors`: the one `From<Error> for PyErr`;
+//! * the classes and functions by topic: `operator` (`LambdaCirculant`), `dynamics`
+//!   (`evolve`, `trajectory`, modes, beacons), `asymptotics` (`Asymptotics`, `classify`),
+//!   `planar` (`PlanarSystem`), `presets`, `plans` (the FFT plan cache).
 
+mod args;
+mod asymptotics;
+mod convert;
 mod dynamics;
+mod errors;
+mod gather;
 mod operator;
+mod planar;
+mod plans;
+mod presets;
 
 use pyo3::prelude::*;
 
-/// Sets the budget of the process-wide FFT plan cache in bytes (default 64 MiB) and evicts
-/// least-recently-used plans down to it; 0 keeps no plan beyond those operators hold.
+/// The tuning thresholds of the core, for tests that choose sizes on either side of them
+/// (not part of the API: they change with any retune).
 #[pyfunction]
-fn set_plan_cache_budget(bytes: i128) -> PyResult<()> {
-    if bytes < 0 {
-        return Err(pyo3::exceptions::PyValueError::new_err(format!(
-            "the plan cache budget must be ≥ 0 bytes, got {bytes}"
-        )));
-    }
-    crate::plans::set_cache_budget(usize::try_from(bytes).unwrap_or(usize::MAX));
-    Ok(())
-}
-
-/// The estimated bytes of the plans the FFT plan cache holds now.
-#[pyfunction]
-fn plan_cache_bytes() -> usize {
-    crate::plans::cache_bytes()
-}
-
-/// The FFT plan cache's budget in bytes.
-#[pyfunction]
-fn plan_cache_budget() -> usize {
-    crate::plans::cache_budget()
-}
-
-#[pymodule]
-fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<operator::PyLambdaCirculant>()?;
-    m.add("DIRECT_MAX", crate::operator::DIRECT_MAX)?;
-    m.add(
+fn _thresholds(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyDict>> {
+    let d = pyo3::types::PyDict::new(py);
+    d.set_item("DIRECT_MAX", crate::operator::DIRECT_MAX)?;
+    d.set_item(
         "DIRECT_CONVOLUTION_MAX",
         crate::operator::DIRECT_CONVOLUTION_MAX,
     )?;
-    m.add("KAPPA_DIAGONAL", crate::operator::KAPPA_DIAGONAL)?;
-    m.add("KAPPA_MODAL", crate::dynamics::KAPPA_MODAL)?;
-    m.add_function(wrap_pyfunction!(set_plan_cache_budget, m)?)?;
-    m.add_function(wrap_pyfunction!(plan_cache_bytes, m)?)?;
-    m.add_function(wrap_pyfunction!(plan_cache_budget, m)?)?;
-    dynamics::register(m)?;
-    Ok(())
+    d.set_item("KAPPA_DIAGONAL", crate::operator::KAPPA_DIAGONAL)?;
+    d.set_item("KAPPA_MODAL", crate::dynamics::KAPPA_MODAL)?;
+    Ok(d)
+}
+
+/// The Rust core of lambdacirc: λ-circulant operators and the swarm dynamics they drive.
+#[pymodule]
+mod _core {
+    #[pymodule_export]
+    use super::_thresholds;
+    #[pymodule_export]
+    use super::asymptotics::{_asymptotics_from_state, asymptotics, classify, PyAsymptotics};
+    #[pymodule_export]
+    use super::dynamics::{
+        beacon_trajectory, evolve, evolve_about_beacon, evolve_modes, from_modes,
+        is_similarity_invariant, modes, trajectory, trajectory_iter, PyTrajectoryIter,
+    };
+    #[pymodule_export]
+    use super::operator::PyLambdaCirculant;
+    #[pymodule_export]
+    use super::planar::PyPlanar;
+    #[pymodule_export]
+    use super::plans::{plan_cache_budget, plan_cache_bytes, set_plan_cache_budget};
+    #[pymodule_export]
+    use super::presets::{
+        centroid_gathering, centroid_gathering_weights, cyclic_pursuit, darboux, preset_eigenvalues,
+    };
 }

@@ -1,670 +1,25 @@
-//! The `LambdaCirculant` Python class and the array conversions shared by the bindings.
-//!
-//! This layer converts and reports errors; every computation is a call into the Rust core.
-//! Arrays: a C-contiguous complex128 input is read in place (zero-copy); anything else that
-//! numpy can read as a numeric array (real, integer, float32, non-contiguous) is converted
-//! once. `op @ x` follows numpy's matmul: Φ maps the vector x of shape (N,), and the columns
-//! of x of shape (..., N, K) (axis −2); `x @ op` maps rows (the last axis). A product along
-//! any other axis than the last ([`map_axis_out`]) copies blocks of the vectors into a
-//! contiguous batch, runs the batch kernel, and copies the results back. The GIL is
-//! released while the core runs whenever the work reaches [`DETACH_MIN`] points (for
-//! smaller products releasing and re-taking it costs more than the product).
-//!
-//! Sizes: every buffer this layer allocates is reserved fallibly (a copy of an input, the
-//! gather buffers) or created through numpy's allocator, so a request too large for memory
-//! is a `MemoryError` naming its size, never an abort. A thread that ran a product along an
-//! inner axis keeps its gather buffers (at most 4 MiB) for the next one.
-//!
-//! Thread safety: an array that a call reads or writes with the GIL released is registered
-//! with rust-numpy's borrow tracking for the duration, so another call that would write it,
-//! or read what it writes, raises `ValueError` instead of racing (see [`Input`]).
+//! The `LambdaCirculant` Python class: construction, properties, the products (`@`, `matvec`,
+//! `apply`, …), `solve`, the algebra's operators (`+`, `-`, `*`, `/`, `**`, `.T`, `.H`,
+//! `inv`), pickling and `repr`. `op @ x` follows numpy's matmul: Φ maps the vector x of
+//! shape (N,), and the columns of x of shape (..., N, K) (axis −2); `x @ op` maps rows (the
+//! last axis). Each method converts its arguments (`args`, `convert`) and makes one call into
+//! the core.
 
-use crate::error::Error;
+use super::args::{axis_index, scalar_operand, short_str, trans_arg, LamArg};
+use super::convert::{
+    array_of, complex_array, map_axis_out, map_last_axis_out, new_array, tuple_str, vector_arg,
+    Input,
+};
 use crate::operator::{LambdaCirculant, Op};
 use crate::solve::{Singular, SolveOptions};
 use num_complex::Complex64;
-use numpy::npyffi::{npy_intp, NpyTypes, PY_ARRAY_API};
-use numpy::{Element, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyDict, PyString, PyTuple};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use pyo3::types::PyTuple;
 use std::sync::Arc;
 
 type C = Complex64;
-
-/// Products of at least this many points release the GIL.
-const DETACH_MIN: usize = 4096;
-
-/// The number of calls now writing a caller's `out` with the GIL released (see [`Input`]).
-static DETACHED_WRITERS: AtomicUsize = AtomicUsize::new(0);
-
-/// Counts one call in [`DETACHED_WRITERS`] while it lives. Created and dropped with the GIL
-/// held, around the stretch in which the call releases it.
-struct DetachedWrite;
-
-impl DetachedWrite {
-    fn start() -> Self {
-        DETACHED_WRITERS.fetch_add(1, Ordering::SeqCst);
-        DetachedWrite
-    }
-}
-
-impl Drop for DetachedWrite {
-    fn drop(&mut self) {
-        DETACHED_WRITERS.fetch_sub(1, Ordering::SeqCst);
-    }
-}
-
-/// The one mapping of the core's errors to Python exceptions: `Singular`, `NotConverged` →
-/// `numpy.linalg.LinAlgError`, `TooLarge` → `MemoryError`, the rest → `ValueError`.
-pub(crate) fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
-    if let Error::Singular { .. } | Error::NotConverged { .. } = e {
-        if let Ok(cls) = py
-            .import("numpy.linalg")
-            .and_then(|m| m.getattr("LinAlgError"))
-        {
-            return PyErr::from_value(
-                cls.call1((e.to_string(),))
-                    .unwrap_or_else(|err| err.into_value(py).into_bound(py).into_any()),
-            );
-        }
-    }
-    match e {
-        Error::TooLarge { .. } => pyo3::exceptions::PyMemoryError::new_err(e.to_string()),
-        _ => PyValueError::new_err(e.to_string()),
-    }
-}
-
-fn asarray_fn(py: Python<'_>) -> PyResult<&Bound<'_, PyAny>> {
-    static F: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
-    F.get_or_try_init(py, || {
-        Ok::<_, PyErr>(py.import("numpy")?.getattr("asarray")?.unbind())
-    })
-    .map(|f| f.bind(py))
-}
-
-/// A C-contiguous complex128 array to be read, `obj` itself when it already is one
-/// (zero-copy), else numpy's conversion of it.
-///
-/// Its entries are reached only through [`Input::read`], which registers the array with
-/// rust-numpy's borrow tracking unless the read cannot race with any call of this module:
-/// the array has fewer than [`DETACH_MIN`] entries (so the call holds the GIL throughout)
-/// and no call is writing an `out` with the GIL released (so every other call of this module
-/// is waiting for the GIL). The registration is a hash-map insert and removal keyed by the
-/// array's base; skipping it made `op @ x` at N = 64 take 0.82–0.85 of its time (λ = ±1,
-/// interleaved rounds, four runs). Writers are always registered, and free-threaded builds
-/// (no GIL) register every read.
-pub(crate) struct Input<'py> {
-    array: Bound<'py, PyArrayDyn<C>>,
-    what: &'static str,
-}
-
-impl<'py> Input<'py> {
-    /// The shape of the array.
-    pub(crate) fn shape(&self) -> &[usize] {
-        self.array.shape()
-    }
-
-    /// Whether a call on this input releases the GIL while it works: from [`DETACH_MIN`]
-    /// entries. The one rule for [`map_last_axis_out`] and for [`read`](Self::read), whose
-    /// unregistered reads rely on the GIL being held.
-    fn detaches(&self) -> bool {
-        self.array.len() >= DETACH_MIN
-    }
-
-    /// `f(entries)`. `f` must not run Python code or release the GIL unless
-    /// [`detaches`](Self::detaches) (an unregistered read relies on the GIL being held from
-    /// the check to the end of `f`).
-    pub(crate) fn read<R>(&self, f: impl FnOnce(&[C]) -> R) -> PyResult<R> {
-        let unraced = !self.detaches()
-            && !cfg!(Py_GIL_DISABLED)
-            && DETACHED_WRITERS.load(Ordering::SeqCst) == 0;
-        if unraced {
-            // SAFETY: the array is C-contiguous. Every call of this module that writes an
-            // array either holds the GIL or is counted in DETACHED_WRITERS, which is zero;
-            // this thread holds the GIL until `f` returns (it runs no Python code and does not
-            // release it), so no such call starts, and none writes the array meanwhile. Code
-            // outside this module that writes numpy arrays without the GIL is not seen by
-            // rust-numpy's tracking either.
-            Ok(f(unsafe { self.array.as_slice()? }))
-        } else {
-            let r = self.array.try_readonly().map_err(|_| in_use(self.what))?;
-            Ok(f(r.as_slice()?))
-        }
-    }
-
-    /// The entries, copied into a vector reserved fallibly (`MemoryError` naming the size
-    /// when it cannot be allocated).
-    pub(crate) fn to_vec(&self) -> PyResult<Vec<C>> {
-        let py = self.array.py();
-        let mut v = crate::alloc::try_with_capacity(self.what, "", self.array.len())
-            .map_err(|e| to_pyerr(py, e))?;
-        self.read(|xs| v.extend_from_slice(xs))?;
-        Ok(v)
-    }
-}
-
-/// A new, uninitialised C-contiguous complex128 array of `shape`, allocated by numpy: a shape
-/// too large for memory raises numpy's `MemoryError` ("Unable to allocate 4.00 TiB for an
-/// array with shape …"), where `PyArrayDyn::new` would panic on the null pointer.
-pub(crate) fn new_array<'py>(
-    py: Python<'py>,
-    shape: &[usize],
-) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-    // numpy's NPY_MAXDIMS is 64; the shapes here are those of existing numpy arrays.
-    let mut dims = [0 as npy_intp; 64];
-    if shape.len() > dims.len() {
-        return Err(PyValueError::new_err(format!(
-            "an array of {} dimensions is more than numpy supports",
-            shape.len()
-        )));
-    }
-    for (d, &s) in dims.iter_mut().zip(shape) {
-        *d = s as npy_intp;
-    }
-    // SAFETY: the arguments are those of `PyArrayDyn::new` (rust-numpy's `new_uninit`): the
-    // array type, a complex128 descriptor (its reference is stolen by numpy), `shape.len()`
-    // valid dimensions, no strides or data (numpy allocates C-ordered memory). A null
-    // result carries a Python exception, which `from_owned_ptr_or_err` returns.
-    unsafe {
-        let ptr = PY_ARRAY_API.PyArray_NewFromDescr(
-            py,
-            PY_ARRAY_API.get_type_object(py, NpyTypes::PyArray_Type),
-            C::get_dtype(py).into_dtype_ptr(),
-            shape.len() as std::os::raw::c_int,
-            dims.as_mut_ptr(),
-            std::ptr::null_mut(),
-            std::ptr::null_mut(),
-            0,
-            std::ptr::null_mut(),
-        );
-        Ok(Bound::from_owned_ptr_or_err(py, ptr)?.cast_into_unchecked())
-    }
-}
-
-/// The bytes a C-contiguous array's entries occupy (exactly the memory it covers).
-fn byte_span(a: &Bound<'_, PyArrayDyn<C>>) -> std::ops::Range<usize> {
-    let start = a.data() as usize;
-    start..start + a.len() * std::mem::size_of::<C>()
-}
-
-/// `obj` as an [`Input`] named `what` in error messages.
-pub(crate) fn complex_array<'py>(
-    py: Python<'py>,
-    obj: &Bound<'py, PyAny>,
-    what: &'static str,
-) -> PyResult<Input<'py>> {
-    if let Ok(a) = obj.cast::<PyArrayDyn<C>>() {
-        if a.is_c_contiguous() {
-            return Ok(Input {
-                array: a.clone(),
-                what,
-            });
-        }
-    }
-    if obj.is_none()
-        || obj.is_instance_of::<PyString>()
-        || obj.is_instance_of::<pyo3::types::PyBytes>()
-    {
-        return Err(PyTypeError::new_err(format!(
-            "{what} must be a numeric array-like, got {}",
-            obj.get_type().name()?
-        )));
-    }
-    let np = asarray_fn(py)?;
-    let raw = np.call1((obj,)).map_err(|e| {
-        PyTypeError::new_err(format!("{what} could not be read as a numeric array: {e}"))
-    })?;
-    let kind: String = raw.getattr("dtype")?.getattr("kind")?.extract()?;
-    if !matches!(kind.as_str(), "b" | "i" | "u" | "f" | "c") {
-        return Err(PyTypeError::new_err(format!(
-            "{what} must hold numbers, got an array of dtype {}",
-            raw.getattr("dtype")?.str()?
-        )));
-    }
-    let kw = PyDict::new(py);
-    kw.set_item("dtype", "complex128")?;
-    kw.set_item("order", "C")?;
-    let conv = np.call((raw,), Some(&kw))?;
-    Ok(Input {
-        array: conv.cast_into::<PyArrayDyn<C>>()?,
-        what,
-    })
-}
-
-/// The error for an input that a call running in another thread (with the GIL released) is
-/// writing: it is, or shares memory with, that call's `out`.
-fn in_use(what: &str) -> PyErr {
-    PyValueError::new_err(format!(
-        "{what} is being written by another call: it is, or shares memory with, the out array \
-         of a product running in another thread"
-    ))
-}
-
-fn lambda_arg(obj: &Bound<'_, PyAny>) -> PyResult<C> {
-    if obj.is_none() || obj.is_instance_of::<PyString>() {
-        return Err(PyTypeError::new_err(format!(
-            "lam must be a number, got {}",
-            obj.get_type().name()?
-        )));
-    }
-    obj.extract::<C>().map_err(|e| {
-        if e.is_instance_of::<PyOverflowError>(obj.py()) {
-            too_large_for_double("lam", obj)
-        } else {
-            PyTypeError::new_err(format!(
-                "lam must be a complex number, got {}",
-                obj.get_type()
-                    .name()
-                    .map(|s| s.to_string())
-                    .unwrap_or_default()
-            ))
-        }
-    })
-}
-
-/// `str(obj)`, its middle elided when longer than 40 characters (a 400-digit integer).
-fn short_str(obj: &Bound<'_, PyAny>) -> String {
-    let s = obj.str().map(|s| s.to_string()).unwrap_or_default();
-    let chars: Vec<char> = s.chars().collect();
-    if chars.len() <= 40 {
-        return s;
-    }
-    let head: String = chars[..12].iter().collect();
-    let tail: String = chars[chars.len() - 6..].iter().collect();
-    format!("{head}…{tail} ({} characters)", chars.len())
-}
-
-/// The `OverflowError` for a number that does not fit in a double, naming it.
-fn too_large_for_double(what: &str, obj: &Bound<'_, PyAny>) -> PyErr {
-    PyOverflowError::new_err(format!(
-        "{what} = {} is too large for a double (|{what}| must be below 1.8e308)",
-        short_str(obj)
-    ))
-}
-
-/// A 1-D complex vector of length ≥ 1 from `obj` (for first rows/columns).
-pub(crate) fn vector_arg(
-    py: Python<'_>,
-    obj: &Bound<'_, PyAny>,
-    what: &'static str,
-) -> PyResult<Vec<C>> {
-    let a = complex_array(py, obj, what)?;
-    if a.shape().len() != 1 {
-        return Err(PyValueError::new_err(format!(
-            "{what} must be 1-D, got an array of shape {}",
-            tuple_str(a.shape())
-        )));
-    }
-    a.to_vec()
-}
-
-/// A new array of x's shape filled by `f(input, output)`, with the GIL released for large
-/// work; see [`map_last_axis_out`].
-pub(crate) fn map_last_axis<'py, F>(
-    py: Python<'py>,
-    x: &Input<'py>,
-    n: usize,
-    f: F,
-) -> PyResult<Bound<'py, PyArrayDyn<C>>>
-where
-    F: FnOnce(&[C], &mut [C]) -> Result<(), Error> + Send,
-{
-    map_last_axis_out(py, x, n, None, f)
-}
-
-/// `f(input, output)` over x of shape (..., n), into the caller's `out` when given (a
-/// C-contiguous, writeable complex128 array of x's shape that does not share memory with x)
-/// or into a new array. The GIL is released when the work reaches [`DETACH_MIN`] points.
-pub(crate) fn map_last_axis_out<'py, F>(
-    py: Python<'py>,
-    x: &Input<'py>,
-    n: usize,
-    out: Option<&Bound<'py, PyAny>>,
-    f: F,
-) -> PyResult<Bound<'py, PyArrayDyn<C>>>
-where
-    F: FnOnce(&[C], &mut [C]) -> Result<(), Error> + Send,
-{
-    let (shape, what) = (x.shape(), x.what);
-    match shape.last() {
-        None => {
-            return Err(PyValueError::new_err(format!(
-                "{what} must have at least one axis (of length {n}), got a scalar"
-            )))
-        }
-        Some(&last) if last != n => {
-            return Err(PyValueError::new_err(format!(
-                "{what} has last axis of length {last}, but the operator has N = {n} (shape {})",
-                tuple_str(shape)
-            )))
-        }
-        _ => {}
-    }
-    run_into(py, x, out, f)
-}
-
-/// `axis` (numpy's convention: negative counts from the end) of an array of `ndim`
-/// dimensions, or the `ValueError` numpy's AxisError gives.
-pub(crate) fn axis_index(axis: isize, ndim: usize, what: &str) -> PyResult<usize> {
-    let a = if axis < 0 {
-        axis.checked_add(ndim as isize)
-    } else {
-        Some(axis)
-    };
-    match a {
-        Some(a) if a >= 0 && (a as usize) < ndim => Ok(a as usize),
-        _ => Err(PyValueError::new_err(format!(
-            "axis {axis} is out of bounds for {what} of {ndim} dimension{}",
-            if ndim == 1 { "" } else { "s" }
-        ))),
-    }
-}
-
-/// Entries per block of a product along an inner axis: the gather and the result buffer
-/// each hold this many (2 MiB), enough that the batch kernel splits a block of short
-/// vectors over four threads, and a bounded amount whatever the size of x.
-const BLOCK_POINTS: usize = 1 << 17;
-
-thread_local! {
-    /// The gather and result buffers of the last product along an inner axis on this thread
-    /// (at most 2·[`BLOCK_POINTS`] entries, 4 MiB), kept for the next: fresh buffers cost
-    /// their page faults on every call.
-    static GATHER: std::cell::Cell<Vec<C>> = const { std::cell::Cell::new(Vec::new()) };
-}
-
-/// This thread's [`GATHER`] buffer with at least `len` entries (grown fallibly).
-fn take_gather(what: &'static str, len: usize) -> Result<Vec<C>, Error> {
-    let mut v = GATHER.with(|g| g.take());
-    if v.len() < len {
-        v.clear();
-        v.try_reserve_exact(len).map_err(|_| Error::TooLarge {
-            what,
-            bytes: crate::alloc::bytes_of::<C>(len as u128),
-            hint: "",
-        })?;
-        v.resize(len, C::new(0.0, 0.0));
-    }
-    Ok(v)
-}
-
-/// `f` applied to the vectors of length n along axis `axis` of x, i.e. to x[o, :, i] for x
-/// viewed as (outer, n, inner) with inner = the product of the later axes; into `out` as for
-/// [`map_last_axis_out`]. `f` is a batch kernel: it maps each row of length n of its
-/// contiguous (rows, n) input. When inner = 1 (the last axis, or only unit axes after it)
-/// the vectors are contiguous and `f` runs on x itself; otherwise blocks of vectors are
-/// copied into a contiguous batch, mapped, and copied back (see [`strided`]).
-pub(crate) fn map_axis_out<'py, F>(
-    py: Python<'py>,
-    x: &Input<'py>,
-    n: usize,
-    axis: usize,
-    out: Option<&Bound<'py, PyAny>>,
-    f: F,
-) -> PyResult<Bound<'py, PyArrayDyn<C>>>
-where
-    F: Fn(&[C], &mut [C]) -> Result<(), Error> + Send + Sync,
-{
-    let (shape, what) = (x.shape(), x.what);
-    if shape[axis] != n {
-        return Err(PyValueError::new_err(format!(
-            "{what} has length {} along axis {axis}, but the operator has N = {n} (shape \
-             {})",
-            shape[axis],
-            tuple_str(shape)
-        )));
-    }
-    let inner: usize = shape[axis + 1..].iter().product();
-    let total = x.array.len();
-    if inner == 1 || total == 0 {
-        return run_into(py, x, out, f);
-    }
-    // Whole vectors per block; for n > BLOCK_POINTS one vector.
-    let block = (BLOCK_POINTS / n).max(1) * n;
-    let block = block.min(total);
-    let mut buffers = take_gather(what, 2 * block).map_err(|e| to_pyerr(py, e))?;
-    // The closure runs on this thread (with the GIL released or not), so the buffers go back
-    // to this thread's GATHER, also after an error.
-    run_into(py, x, out, move |xs, ys| {
-        let (a, b) = buffers[..2 * block].split_at_mut(block);
-        let r = strided(xs, ys, n, inner, &f, a, b);
-        GATHER.with(|g| g.set(buffers));
-        r
-    })
-}
-
-/// The blocked gather, batch product and scatter of [`map_axis_out`]: x and y of shape
-/// (outer, n, inner) (C order), `a` and `b` buffers of a whole number of vectors. Vector c
-/// (c = o·inner + i) is x[o, :, i]; the vectors c0..c1 of a block are gathered into the rows
-/// of `a`, reading runs of consecutive i (contiguous in x), mapped into `b` by `f`, and
-/// scattered back in the same order. A non-finite entry reported by `f` at an index of the
-/// batch is reported at its index in x.
-fn strided<F>(
-    xs: &[C],
-    ys: &mut [C],
-    n: usize,
-    inner: usize,
-    f: &F,
-    a: &mut [C],
-    b: &mut [C],
-) -> Result<(), Error>
-where
-    F: Fn(&[C], &mut [C]) -> Result<(), Error>,
-{
-    let vectors = xs.len() / n;
-    let per_block = a.len() / n;
-    let mut c0 = 0;
-    while c0 < vectors {
-        let c1 = vectors.min(c0 + per_block);
-        let rows = c1 - c0;
-        runs(c0, c1, n, inner, |base, i0, i1, r0| {
-            transpose(&xs[base + i0..], inner, &mut a[r0 * n..], n, n, i1 - i0);
-        });
-        f(&a[..rows * n], &mut b[..rows * n]).map_err(|e| match e {
-            Error::NonFinite { what, index } => {
-                let (c, j) = (c0 + index / n, index % n);
-                Error::NonFinite {
-                    what,
-                    index: (c / inner) * n * inner + j * inner + c % inner,
-                }
-            }
-            e => e,
-        })?;
-        runs(c0, c1, n, inner, |base, i0, i1, r0| {
-            transpose(&b[r0 * n..], n, &mut ys[base + i0..], inner, i1 - i0, n);
-        });
-        c0 = c1;
-    }
-    Ok(())
-}
-
-/// dst[c·dst_stride + r] = src[r·src_stride + c] for r < rows, c < cols: a transpose in
-/// tiles of 8 × 8. The tiles sweep the shorter dimension within the longer one, so the
-/// entries in play (8 × the shorter dimension: 8 KiB for N = 64) stay in cache; within a
-/// tile the inner loop runs along the side with the larger stride, so at most 8 lines of the
-/// other side are in play (strides of a power of two times 4 KiB map them to one cache set).
-/// Entry by entry, a (64, 4096) column product took 10× the row product.
-fn transpose(
-    src: &[C],
-    src_stride: usize,
-    dst: &mut [C],
-    dst_stride: usize,
-    rows: usize,
-    cols: usize,
-) {
-    const TILE: usize = 8;
-    let along_src = src_stride >= dst_stride;
-    let mut tile = |r0: usize, c0: usize| {
-        let (r1, c1) = ((r0 + TILE).min(rows), (c0 + TILE).min(cols));
-        if along_src {
-            for r in r0..r1 {
-                let s = &src[r * src_stride + c0..r * src_stride + c1];
-                for (c, &v) in (c0..c1).zip(s) {
-                    dst[c * dst_stride + r] = v;
-                }
-            }
-        } else {
-            for c in c0..c1 {
-                let d = &mut dst[c * dst_stride + r0..c * dst_stride + r1];
-                for (r, v) in (r0..r1).zip(d) {
-                    *v = src[r * src_stride + c];
-                }
-            }
-        }
-    };
-    if cols >= rows {
-        for c0 in (0..cols).step_by(TILE) {
-            for r0 in (0..rows).step_by(TILE) {
-                tile(r0, c0);
-            }
-        }
-    } else {
-        for r0 in (0..rows).step_by(TILE) {
-            for c0 in (0..cols).step_by(TILE) {
-                tile(r0, c0);
-            }
-        }
-    }
-}
-
-/// Visits the vectors c0..c1 of [`strided`] as runs of consecutive i within one o:
-/// `visit(offset of x[o, 0, 0], i0, i1, index of vector (o, i0) in the block)`.
-fn runs(
-    c0: usize,
-    c1: usize,
-    n: usize,
-    inner: usize,
-    mut visit: impl FnMut(usize, usize, usize, usize),
-) {
-    let mut c = c0;
-    while c < c1 {
-        let (o, i0) = (c / inner, c % inner);
-        let i1 = inner.min(i0 + (c1 - c));
-        visit(o * n * inner, i0, i1, c - c0);
-        c += i1 - i0;
-    }
-}
-
-/// `f(x's entries, output)` into the caller's `out` when given (a C-contiguous, writeable
-/// complex128 array of x's shape that does not share memory with x) or into a new array
-/// ([`new_array`]). The GIL is released when x reaches [`DETACH_MIN`] points.
-fn run_into<'py, F>(
-    py: Python<'py>,
-    x: &Input<'py>,
-    out: Option<&Bound<'py, PyAny>>,
-    f: F,
-) -> PyResult<Bound<'py, PyArrayDyn<C>>>
-where
-    F: FnOnce(&[C], &mut [C]) -> Result<(), Error> + Send,
-{
-    let (shape, what) = (x.shape(), x.what);
-    let given = out.filter(|o| !o.is_none());
-    let arr = match given {
-        // The entries are uninitialised; `f` writes every one before the array is returned
-        // (on an error the array is dropped unread).
-        None => new_array(py, shape)?,
-        Some(o) => {
-            let arr = o.cast::<PyArrayDyn<C>>().map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "out must be a numpy array of dtype complex128 and shape {}, got {}",
-                    tuple_str(shape),
-                    describe(o)
-                ))
-            })?;
-            if arr.shape() != shape {
-                return Err(PyValueError::new_err(format!(
-                    "out has shape {}, but the result has shape {}",
-                    tuple_str(arr.shape()),
-                    tuple_str(shape)
-                )));
-            }
-            if !arr.is_c_contiguous() {
-                return Err(PyValueError::new_err(format!(
-                    "out must be C-contiguous, got an array of shape {} with strides {}",
-                    tuple_str(shape),
-                    tuple_str(arr.strides())
-                )));
-            }
-            let (o, i) = (byte_span(arr), byte_span(&x.array));
-            if o.start < i.end && i.start < o.end {
-                return Err(PyValueError::new_err(format!(
-                    "out shares memory with the input {what}"
-                )));
-            }
-            arr.clone()
-        }
-    };
-    let detach = x.detaches();
-    let r = {
-        let mut guard = None;
-        let ys = match given {
-            // SAFETY: the array was created above and not yet handed to Python, so nothing
-            // else can read or write it (rust-numpy's borrow tracking would cost ~0.1 µs).
-            None => unsafe { arr.as_slice_mut()? },
-            Some(_) => guard
-                .insert(arr.try_readwrite().map_err(|_| {
-                    PyValueError::new_err(
-                        "out must be writeable and not in use: a call running in another \
-                         thread reads or writes it",
-                    )
-                })?)
-                .as_slice_mut()?,
-        };
-        // A caller's `out` written with the GIL released is counted, so that no read of a
-        // small array goes unregistered meanwhile (see `Input`).
-        let _counted = (detach && given.is_some()).then(DetachedWrite::start);
-        x.read(|xs| {
-            if detach {
-                py.detach(|| f(xs, ys))
-            } else {
-                f(xs, ys)
-            }
-        })?
-    };
-    r.map_err(|e| to_pyerr(py, e))?;
-    Ok(arr)
-}
-
-/// A shape (or strides) as Python prints a tuple: "(3, 4)", "(5,)", "()".
-fn tuple_str<T: std::fmt::Display>(dims: &[T]) -> String {
-    match dims {
-        [d] => format!("({d},)"),
-        _ => format!(
-            "({})",
-            dims.iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
-}
-
-/// A new 1-D array holding a copy of `v` ([`new_array`]: `MemoryError`, not a panic, when it
-/// cannot be allocated).
-pub(crate) fn array_of<'py>(py: Python<'py>, v: &[C]) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-    let arr = new_array(py, &[v.len()])?;
-    // SAFETY: the array was just created and not yet handed to Python.
-    unsafe { arr.as_slice_mut()? }.copy_from_slice(v);
-    Ok(arr)
-}
-
-/// "an array of dtype float64 and shape (3, 4)", or the type of a non-array, for messages.
-fn describe(obj: &Bound<'_, PyAny>) -> String {
-    match (obj.getattr("dtype"), obj.getattr("shape")) {
-        (Ok(d), Ok(s)) => format!(
-            "an array of dtype {} and shape {}",
-            d.str().map(|s| s.to_string()).unwrap_or_default(),
-            s.str().map(|s| s.to_string()).unwrap_or_default()
-        ),
-        _ => obj
-            .get_type()
-            .name()
-            .map(|s| s.to_string())
-            .unwrap_or_default(),
-    }
-}
 
 /// λ-circulant matrix Φ: first row m, each later row shifted right, wrapped entries × λ.
 ///
@@ -730,57 +85,10 @@ impl PyLambdaCirculant {
     }
 }
 
-/// `lam` as passed (so that an explicit `lam=None` is an error, not the default 1).
-pub(crate) enum LamArg<'py> {
-    Given(Bound<'py, PyAny>),
-    Default,
-}
-
-impl<'a, 'py> FromPyObject<'a, 'py> for LamArg<'py> {
-    type Error = PyErr;
-    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        Ok(LamArg::Given(obj.to_owned()))
-    }
-}
-
-impl LamArg<'_> {
-    /// λ as a complex number (1 when not given).
-    fn value(self) -> PyResult<C> {
-        match self {
-            LamArg::Given(l) => lambda_arg(&l),
-            LamArg::Default => Ok(C::new(1.0, 0.0)),
-        }
-    }
-}
-
-#[allow(non_upper_case_globals)]
-const LamDefault: LamArg<'static> = LamArg::Default;
-
-/// A scalar factor s of `op * s`: `None` for a non-number (Python then tries the other
-/// operand), an `OverflowError` naming s for a number too large for a double.
-fn scalar_operand(obj: &Bound<'_, PyAny>) -> PyResult<Option<C>> {
-    if obj.is_instance_of::<PyString>() || obj.is_none() {
-        return Ok(None);
-    }
-    match obj.extract::<C>() {
-        Ok(s) => Ok(Some(s)),
-        Err(e) if e.is_instance_of::<PyOverflowError>(obj.py()) => {
-            Err(too_large_for_double("s", obj))
-        }
-        Err(_) => Ok(None),
-    }
-}
-
-/// The operator a `trans` argument names: "N" (Φ), "T" (Φᵀ) or "H" (Φᴴ).
-fn trans_arg(trans: &str) -> PyResult<Op> {
-    match trans {
-        "N" => Ok(Op::N),
-        "T" => Ok(Op::T),
-        "H" => Ok(Op::H),
-        other => Err(PyValueError::new_err(format!(
-            "trans must be 'N' (Φ), 'T' (Φᵀ) or 'H' (Φᴴ), got {other:?}"
-        ))),
-    }
+pub(crate) fn op_of(op: &Bound<'_, PyAny>) -> PyResult<std::sync::Arc<crate::LambdaCirculant>> {
+    op.cast::<PyLambdaCirculant>()
+        .map(|o| o.get().inner.clone())
+        .map_err(|_| PyTypeError::new_err("op must be a lambdacirc.LambdaCirculant"))
 }
 
 /// x with 6 significant digits, as Python's `format(x, ".6g")` (fixed notation for decimal
@@ -832,25 +140,21 @@ fn matmul_scalar() -> PyErr {
 #[pymethods]
 impl PyLambdaCirculant {
     #[new]
-    #[pyo3(signature = (m, lam = LamDefault))]
+    #[pyo3(signature = (m, lam = LamArg::Default))]
     fn py_new(py: Python<'_>, m: &Bound<'_, PyAny>, lam: LamArg<'_>) -> PyResult<Self> {
         let row = vector_arg(py, m, "m")?;
         let lam = lam.value()?;
-        LambdaCirculant::new(row, lam)
-            .map(Self::wrap)
-            .map_err(|e| to_pyerr(py, e))
+        Ok(Self::wrap(LambdaCirculant::new(row, lam)?))
     }
 
     /// The column-convention operator Ψ[j,k] = c[(j-k) % N] * (lam if j < k else 1), i.e.
     /// Φ(c, lam)ᵀ — the α-circulant of parallel-in-time preconditioners (λ ≠ 0).
     #[staticmethod]
-    #[pyo3(signature = (c, lam = LamDefault))]
+    #[pyo3(signature = (c, lam = LamArg::Default))]
     fn from_first_column(py: Python<'_>, c: &Bound<'_, PyAny>, lam: LamArg<'_>) -> PyResult<Self> {
         let col = vector_arg(py, c, "c")?;
         let lam = lam.value()?;
-        LambdaCirculant::from_first_column(col, lam)
-            .map(Self::wrap)
-            .map_err(|e| to_pyerr(py, e))
+        Ok(Self::wrap(LambdaCirculant::from_first_column(col, lam)?))
     }
 
     /// numpy defers `x @ op` to ``__rmatmul__`` (and ufuncs to us) when this is None.
@@ -926,8 +230,7 @@ impl PyLambdaCirculant {
     fn to_dense<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
         let op = &*self.inner;
         let n = op.n();
-        crate::alloc::checked_len::<C>("the dense matrix", "", n, n)
-            .map_err(|e| to_pyerr(py, e))?;
+        crate::alloc::checked_len::<C>("the dense matrix", "", n, n)?;
         let arr = new_array(py, &[n, n])?;
         // SAFETY: the array was just created and not yet handed to Python.
         let d = unsafe { arr.as_slice_mut()? };
@@ -1004,7 +307,7 @@ impl PyLambdaCirculant {
         other: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         if let Some(o) = Self::other_op(other) {
-            let p = self.inner.product(&o).map_err(|e| to_pyerr(py, e))?;
+            let p = self.inner.product(&o)?;
             return Ok(Bound::new(py, Self::wrap(p))?.into_any());
         }
         let op = &*self.inner;
@@ -1073,20 +376,14 @@ impl PyLambdaCirculant {
     /// Φᵀ as a LambdaCirculant: for λ ≠ 0 it is the (1/λ)-circulant with first row
     /// (m_0, λm_{N−1}, …, λm_1). λ = 0 raises ValueError (use tmatvec or x @ op).
     #[getter(T)]
-    fn transpose(&self, py: Python<'_>) -> PyResult<Self> {
-        self.inner
-            .transpose()
-            .map(Self::wrap)
-            .map_err(|e| to_pyerr(py, e))
+    fn transpose(&self) -> PyResult<Self> {
+        Ok(Self::wrap(self.inner.transpose()?))
     }
 
     /// Φᴴ as a LambdaCirculant (λ ≠ 0; use rmatvec for λ = 0).
     #[getter(H)]
-    fn adjoint(&self, py: Python<'_>) -> PyResult<Self> {
-        self.inner
-            .adjoint()
-            .map(Self::wrap)
-            .map_err(|e| to_pyerr(py, e))
+    fn adjoint(&self) -> PyResult<Self> {
+        Ok(Self::wrap(self.inner.adjoint()?))
     }
 
     /// x with Φx = b, as numpy.linalg.solve: b of shape (N,) is one vector, b of shape
@@ -1151,45 +448,33 @@ impl PyLambdaCirculant {
     }
 
     /// Φ⁻¹ as a LambdaCirculant (LinAlgError if singular).
-    fn inv(&self, py: Python<'_>) -> PyResult<Self> {
-        self.inner
-            .inverse()
-            .map(Self::wrap)
-            .map_err(|e| to_pyerr(py, e))
+    fn inv(&self) -> PyResult<Self> {
+        Ok(Self::wrap(self.inner.inverse()?))
     }
 
     fn __add__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
         match Self::other_op(other) {
-            Some(o) => Ok(Bound::new(
-                py,
-                Self::wrap(self.inner.sum(&o).map_err(|e| to_pyerr(py, e))?),
-            )?
-            .into_any()
-            .unbind()),
+            Some(o) => Ok(Bound::new(py, Self::wrap(self.inner.sum(&o)?))?
+                .into_any()
+                .unbind()),
             None => Ok(py.NotImplemented()),
         }
     }
 
     fn __sub__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
         match Self::other_op(other) {
-            Some(o) => Ok(Bound::new(
-                py,
-                Self::wrap(self.inner.difference(&o).map_err(|e| to_pyerr(py, e))?),
-            )?
-            .into_any()
-            .unbind()),
+            Some(o) => Ok(Bound::new(py, Self::wrap(self.inner.difference(&o)?))?
+                .into_any()
+                .unbind()),
             None => Ok(py.NotImplemented()),
         }
     }
 
     fn __mul__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
         match scalar_operand(other)? {
-            Some(s) => Ok(Bound::new(
-                py,
-                Self::wrap(self.inner.scale(s).map_err(|e| to_pyerr(py, e))?),
-            )?
-            .into_any()
-            .unbind()),
+            Some(s) => Ok(Bound::new(py, Self::wrap(self.inner.scale(s)?))?
+                .into_any()
+                .unbind()),
             None => Ok(py.NotImplemented()),
         }
     }
@@ -1201,21 +486,15 @@ impl PyLambdaCirculant {
     /// op / s: each entry divided by s directly (so op / 1e-320 works where 1/s overflows).
     fn __truediv__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
         match scalar_operand(other)? {
-            Some(s) => Ok(Bound::new(
-                py,
-                Self::wrap(self.inner.div_scalar(s).map_err(|e| to_pyerr(py, e))?),
-            )?
-            .into_any()
-            .unbind()),
+            Some(s) => Ok(Bound::new(py, Self::wrap(self.inner.div_scalar(s)?))?
+                .into_any()
+                .unbind()),
             None => Ok(py.NotImplemented()),
         }
     }
 
-    fn __neg__(&self, py: Python<'_>) -> PyResult<Self> {
-        self.inner
-            .scale(C::new(-1.0, 0.0))
-            .map(Self::wrap)
-            .map_err(|e| to_pyerr(py, e))
+    fn __neg__(&self) -> PyResult<Self> {
+        Ok(Self::wrap(self.inner.scale(C::new(-1.0, 0.0))?))
     }
 
     fn __pos__(&self) -> Self {
@@ -1224,12 +503,7 @@ impl PyLambdaCirculant {
         }
     }
 
-    fn __pow__(
-        &self,
-        py: Python<'_>,
-        k: &Bound<'_, PyAny>,
-        modulo: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
+    fn __pow__(&self, k: &Bound<'_, PyAny>, modulo: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         if modulo.is_some_and(|m| !m.is_none()) {
             return Err(PyTypeError::new_err(
                 "pow() with a modulus is not defined for operators",
@@ -1248,10 +522,7 @@ impl PyLambdaCirculant {
                 short_str(&k)
             ))
         })?;
-        self.inner
-            .powi(k)
-            .map(Self::wrap)
-            .map_err(|e| to_pyerr(py, e))
+        Ok(Self::wrap(self.inner.powi(k)?))
     }
 
     /// A scipy.sparse.linalg.LinearOperator for this Φ (needs scipy): an instance of
