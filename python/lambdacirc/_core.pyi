@@ -10,10 +10,8 @@ CArray = npt.NDArray[np.complex128]
 Number = Union[complex, float, int]
 TimeKind = Literal["discrete", "continuous"]
 
-DIRECT_MAX: int
-DIRECT_CONVOLUTION_MAX: int
-KAPPA_DIAGONAL: float
-KAPPA_MODAL: float
+def _thresholds() -> dict[str, float]:
+    """The core's tuning thresholds (private; for tests that pick sizes on either side)."""
 
 class LambdaCirculant:
     """λ-circulant Φ[j, k] = m[(k - j) % N] * (lam if k < j else 1)."""
@@ -163,8 +161,9 @@ def trajectory_iter(
     op: LambdaCirculant, p0: ArrayLike, steps: int, time: TimeKind = "discrete", dt: float = 1.0
 ) -> TrajectoryIter: ...
 def asymptotics(
-    op: LambdaCirculant, time: TimeKind = "discrete", p0: Optional[ArrayLike] = None, tie_rtol: Optional[float] = None
-) -> Asymptotics: ...
+    op: LambdaCirculant, p0: Optional[ArrayLike] = None, time: TimeKind = "discrete", tie_rtol: Optional[float] = None
+) -> Asymptotics:
+    """The long-run formation (the old positional form ``asymptotics(op, time, p0)`` is deprecated)."""
 def classify(points: ArrayLike, rtol: float = 1e-6) -> Tuple[str, dict[str, Any]]: ...
 def is_similarity_invariant(op: LambdaCirculant, time: TimeKind = "discrete") -> bool: ...
 def set_plan_cache_budget(bytes: int) -> None: ...

@@ -18,6 +18,7 @@
 //! [`BeaconTrajectory`] produces P(0…T), each step one accurate product.
 
 use super::{evolve_continuous, evolve_discrete, Time};
+use crate::alloc::{checked_len, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::operator::LambdaCirculant;
 use num_complex::Complex64;
@@ -48,6 +49,23 @@ pub fn evolve_about_beacon(
         Time::Continuous => evolve_continuous(op, &shifted, t)?,
     };
     out.iter_mut().for_each(|p| *p += b);
+    Ok(out)
+}
+
+/// What to do instead of asking for a beacon trajectory too large to hold.
+const HINT: &str = "steer the swarm along shorter pieces of the path, each started from the last \
+                    configuration of the one before";
+
+/// Every configuration of [`BeaconTrajectory`]`::new(op, p0, path)`, P(0…T), as one
+/// row-major (T + 1)×N buffer; [`Error::TooLarge`] (checked before any step is computed) when
+/// it does not fit in memory, and the errors of [`BeaconTrajectory`].
+pub fn beacon_trajectory(op: &LambdaCirculant, p0: &[C], path: &[C]) -> Result<Vec<C>> {
+    let tr = BeaconTrajectory::new(op, p0, path)?;
+    let len = checked_len::<C>("the beacon trajectory", HINT, tr.len(), op.n())?;
+    let mut out = try_with_capacity("the beacon trajectory", HINT, len)?;
+    for s in tr {
+        out.extend(s?);
+    }
     Ok(out)
 }
 

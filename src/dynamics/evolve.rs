@@ -321,3 +321,54 @@ pub fn expm(op: &LambdaCirculant, t: f64) -> Result<LambdaCirculant> {
     }
     Ok(e)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::Time;
+
+    fn op(lam: C) -> LambdaCirculant {
+        let m = vec![
+            C::new(0.4, 0.1),
+            C::new(0.3, -0.2),
+            C::new(0.0, 0.0),
+            C::new(-0.1, 0.05),
+            C::new(0.2, 0.0),
+        ];
+        LambdaCirculant::new(m, lam).unwrap()
+    }
+
+    fn rel_err(a: &[C], b: &[C]) -> f64 {
+        let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y).norm_sqr()).sum();
+        let s: f64 = b.iter().map(|y| y.norm_sqr()).sum();
+        (d / s).sqrt()
+    }
+
+    #[test]
+    fn evolve_modes_with_every_mode_is_evolution() {
+        let p0: Vec<C> = (0..5)
+            .map(|k| C::new(k as f64 - 1.5, 0.5 * k as f64))
+            .collect();
+        for lam in [C::new(1.0, 0.0), C::new(0.5, 0.3), C::new(-2.0, 0.0)] {
+            let op = op(lam);
+            for t in [0i64, 1, 7, -3] {
+                let want = evolve_discrete(&op, &p0, t).unwrap();
+                let all = evolve_modes(&op, &p0, Time::Discrete, t as f64, None).unwrap();
+                assert!(rel_err(&all, &want) <= 1e-12, "λ = {lam}, t = {t}");
+                let with = evolve_with(&op, &p0, |m| power(m, t as f64), None).unwrap();
+                assert!(rel_err(&with, &want) <= 1e-12, "λ = {lam}, t = {t}");
+            }
+            let want = evolve_continuous(&op, &p0, 0.7).unwrap();
+            let all = evolve_modes(&op, &p0, Time::Continuous, 0.7, None).unwrap();
+            assert!(rel_err(&all, &want) <= 1e-12, "λ = {lam}");
+            // Restricted to complementary sets of modes, the parts sum to the whole.
+            let a = evolve_modes(&op, &p0, Time::Discrete, 4.0, Some(&[0, 2])).unwrap();
+            let b = evolve_modes(&op, &p0, Time::Discrete, 4.0, Some(&[1, 3, 4])).unwrap();
+            let sum: Vec<C> = a.iter().zip(&b).map(|(x, y)| x + y).collect();
+            assert!(rel_err(&sum, &evolve_discrete(&op, &p0, 4).unwrap()) <= 1e-12);
+        }
+        let op = op(C::new(1.0, 0.0));
+        assert!(evolve_modes(&op, &[C::new(0.0, 0.0); 5], Time::Discrete, 0.5, None).is_err());
+        assert!(evolve_with(&op, &[C::new(0.0, 0.0); 5], |m| m, Some(&[5])).is_err());
+    }
+}

@@ -174,3 +174,57 @@ impl PlanarSystem {
         Ok((f, fit, rx, ry, q))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn system() -> PlanarSystem {
+        let x = LambdaCirculant::new(
+            vec![C::new(0.5, 0.0), C::new(0.3, 0.0), C::new(0.2, 0.0)],
+            C::new(0.9, 0.0),
+        )
+        .unwrap();
+        let y = LambdaCirculant::new(
+            vec![C::new(-1.0, 0.0), C::new(0.7, 0.0), C::new(0.1, 0.0)],
+            C::new(-0.5, 0.0),
+        )
+        .unwrap();
+        PlanarSystem::new(x, y).unwrap()
+    }
+
+    #[test]
+    fn trajectory_steps_is_the_trajectory_at_k_dt() {
+        let s = system();
+        let p0 = [C::new(1.0, 2.0), C::new(-0.5, 0.25), C::new(3.0, -1.0)];
+        for (time, dt, step) in [
+            (Time::Discrete, 0.3, 1.0),
+            (Time::Continuous, 0.3, 0.3),
+            (Time::Continuous, -0.5, -0.5),
+        ] {
+            let got = s.trajectory_steps(&p0, 5, time, dt).unwrap();
+            let times: Vec<f64> = (0..6).map(|k| k as f64 * step).collect();
+            assert_eq!(got, s.trajectory(&p0, &times, time).unwrap());
+        }
+        assert_eq!(
+            s.trajectory_steps(&p0, 0, Time::Discrete, 1.0).unwrap(),
+            p0.to_vec()
+        );
+    }
+
+    #[test]
+    fn trajectory_steps_too_large_is_an_error_before_any_work() {
+        let s = system();
+        let p0 = [C::new(1.0, 0.0); 3];
+        for steps in [usize::MAX, 1usize << 60] {
+            match s.trajectory_steps(&p0, steps, Time::Discrete, 1.0) {
+                Err(Error::TooLarge { what, bytes, hint }) => {
+                    assert_eq!(what, "the planar trajectory");
+                    assert_eq!(bytes, (steps as u128 + 1) * 3 * 16);
+                    assert_eq!(hint, HINT);
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+}

@@ -297,3 +297,99 @@ fn configuration_at(
         Time::Continuous => evolve_continuous(op, p0, t),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn row(n: usize, seed: u64) -> Vec<C> {
+        // A fixed, irrational-looking row and start (no RNG crate needed).
+        (0..n)
+            .map(|k| {
+                let x = (seed as f64 + 1.0) * 0.754_877_666 + k as f64 * 0.569_840_29;
+                C::new((x * 7.1).sin() * 0.5, (x * 3.3).cos() * 0.5)
+            })
+            .collect()
+    }
+
+    fn rel_err(a: &[C], b: &[C]) -> f64 {
+        let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y).norm_sqr()).sum();
+        let s: f64 = b.iter().map(|y| y.norm_sqr()).sum();
+        (d / s.max(f64::MIN_POSITIVE)).sqrt()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+        /// Row (k, i) of the batch is the i-th configuration's P(k), as [`Trajectory`] streams
+        /// it (bit for bit) and as evolution to t = k gives it (the evolution contract, 1e-10).
+        #[test]
+        fn trajectory_batch_is_each_configurations_trajectory(
+            n in 1usize..20, b in 0usize..4, steps in 0usize..12, seed in 0u64..1000,
+            lam_re in -2.0f64..2.0, continuous in any::<bool>(),
+        ) {
+            let op = LambdaCirculant::new(row(n, seed), C::new(lam_re, 0.3)).unwrap();
+            let p0 = row(n * b, seed + 1);
+            let (time, dt) = if continuous { (Time::Continuous, 0.25) } else { (Time::Discrete, 7.0) };
+            let out = trajectory_batch(&op, &p0, steps, time, dt).unwrap();
+            prop_assert_eq!(out.len(), (steps + 1) * b * n);
+            for (i, pi) in p0.chunks_exact(n.max(1)).enumerate() {
+                let mut tr = match time {
+                    Time::Discrete => Trajectory::discrete(&op, pi, steps).unwrap(),
+                    Time::Continuous => Trajectory::continuous(&op, pi, steps, dt).unwrap(),
+                };
+                for k in 0..=steps {
+                    let got = &out[(k * b + i) * n..(k * b + i + 1) * n];
+                    prop_assert_eq!(got, &tr.next().unwrap().unwrap()[..]);
+                    let want = match time {
+                        Time::Discrete => evolve_discrete(&op, pi, k as i64).unwrap(),
+                        Time::Continuous => evolve_continuous(&op, pi, k as f64 * dt).unwrap(),
+                    };
+                    prop_assert!(rel_err(got, &want) <= 1e-10);
+                }
+            }
+            // The times form gives the same configurations (each evolved independently).
+            let times: Vec<f64> = (0..=steps).map(|k| match time {
+                Time::Discrete => k as f64,
+                Time::Continuous => k as f64 * dt,
+            }).collect();
+            let at = trajectory_at_batch(&op, &p0, &times, time).unwrap();
+            prop_assert_eq!(at.len(), out.len());
+            for (k, &t) in times.iter().enumerate() {
+                for (i, pi) in p0.chunks_exact(n).enumerate() {
+                    let got = &at[(k * b + i) * n..(k * b + i + 1) * n];
+                    prop_assert_eq!(got, &configuration_at(&op, pi, k, t, time).unwrap()[..]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn batch_errors() {
+        let op = LambdaCirculant::new(row(4, 0), C::new(1.0, 0.0)).unwrap();
+        let p0 = row(6, 1);
+        assert!(matches!(
+            trajectory_batch(&op, &p0, 3, Time::Discrete, 1.0),
+            Err(Error::BatchShape { n: 4, len: 6 })
+        ));
+        assert!(matches!(
+            trajectory_at_batch(&op, &p0, &[0.0], Time::Discrete),
+            Err(Error::BatchShape { n: 4, len: 6 })
+        ));
+        // steps + 1 overflowing, and a result beyond memory: TooLarge before any step.
+        let p0 = row(8, 1);
+        for steps in [usize::MAX, usize::MAX / 4] {
+            match trajectory_batch(&op, &p0, steps, Time::Discrete, 1.0) {
+                Err(Error::TooLarge { what, bytes, .. }) => {
+                    assert_eq!(what, "the trajectory");
+                    assert_eq!(bytes, (steps as u128 + 1) * 8 * 16);
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        // Non-integral discrete times name their index.
+        let e = trajectory_at_batch(&op, &p0[..4], &[0.0, 1.5], Time::Discrete).unwrap_err();
+        assert!(e.to_string().contains("times[1] = 1.5"), "{e}");
+    }
+}

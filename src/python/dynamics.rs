@@ -8,7 +8,6 @@ use super::args::{time_and_t, time_arg};
 use super::convert::{complex_array, map_last_axis, vector_arg};
 use super::errors::with_hint;
 use super::operator::op_of;
-use crate::alloc::{checked_len, try_with_capacity};
 use crate::dynamics::{self as dy, Time};
 use crate::error::Error;
 use num_complex::Complex64;
@@ -276,10 +275,6 @@ pub(crate) fn evolve_about_beacon<'py>(
     })
 }
 
-/// What to call instead of asking for a beacon trajectory too large to hold.
-const BEACON_HINT: &str = "steer the swarm along shorter pieces of the path, each started from \
-                           the last configuration of the one before";
-
 /// P(0…T) for P(t+1) = ΦP(t) + (I − Φ)1·B(t), B the given path of length T: shape (T+1, N).
 #[pyfunction]
 pub(crate) fn beacon_trajectory<'py>(
@@ -291,15 +286,7 @@ pub(crate) fn beacon_trajectory<'py>(
     let o = op_of(op)?;
     let p = vector_arg(py, p0, "p0")?;
     let b = vector_arg(py, path, "path")?;
-    let out = py.detach(|| -> crate::Result<Vec<C>> {
-        let tr = dy::BeaconTrajectory::new(&o, &p, &b)?;
-        let len = checked_len::<C>("the beacon trajectory", BEACON_HINT, tr.len(), o.n())?;
-        let mut out = try_with_capacity("the beacon trajectory", BEACON_HINT, len)?;
-        for s in tr {
-            out.extend(s?);
-        }
-        Ok(out)
-    })?;
+    let out = py.detach(|| dy::beacon_trajectory(&o, &p, &b))?;
     Ok(PyArray1::from_vec(py, out)
         .reshape([b.len() + 1, o.n()])?
         .into_any())
