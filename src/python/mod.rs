@@ -8,7 +8,8 @@
 //! * `convert`: arrays in and out, the GIL around the work, rust-numpy's borrow tracking
 //!   ([`convert::Input`]); `gather`: products along an inner axis through blocked copies;
 //!   `args`: scalar and string arguments; `errors`: the one `From<Error> for PyErr`;
-//! * the classes and functions by topic: `operator` (`LambdaCirculant`), `dynamics`
+//! * the classes and functions by topic: `operator` (`LambdaCirculant`) and `products` (its
+//!   products and solves on arrays, in numpy's layouts), `dynamics`
 //!   (`evolve`, `trajectory`, modes, beacons), `asymptotics` (`Asymptotics`, `classify`),
 //!   `planar` (`PlanarSystem`), `presets`, `plans` (the FFT plan cache).
 
@@ -22,6 +23,7 @@ mod operator;
 mod planar;
 mod plans;
 mod presets;
+mod products;
 
 use pyo3::prelude::*;
 

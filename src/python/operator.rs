@@ -1,19 +1,14 @@
 //! The `LambdaCirculant` Python class: construction, properties, the products (`@`, `matvec`,
 //! `apply`, …), `solve`, the algebra's operators (`+`, `-`, `*`, `/`, `**`, `.T`, `.H`,
-//! `inv`), pickling and `repr`. `op @ x` follows numpy's matmul: Φ maps the vector x of
-//! shape (N,), and the columns of x of shape (..., N, K) (axis −2); `x @ op` maps rows (the
-//! last axis). Each method converts its arguments (`args`, `convert`) and makes one call into
-//! the core.
+//! `inv`), pickling and `repr`. Each method converts its arguments (`args`, `convert`) and
+//! makes one call into the core; the shape rules of the products and solves on arrays are in
+//! `products`.
 
 use super::args::{axis_index, scalar_operand, short_str, trans_arg, LamArg};
-use super::convert::{
-    array_of, complex_array, map_axis_out, map_last_axis_out, new_array, tuple_str, vector_arg,
-    Input,
-};
+use super::convert::{array_of, complex_array, new_array, vector_arg};
 use crate::operator::{LambdaCirculant, Op};
-use crate::solve::{Singular, SolveOptions};
 use num_complex::Complex64;
-use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -35,46 +30,6 @@ impl PyLambdaCirculant {
         Self {
             inner: Arc::new(op),
         }
-    }
-
-    /// Φx, Φᵀx or Φᴴx for one vector x of shape (N,) or (N, 1), as scipy's
-    /// `LinearOperator.matvec` takes it; `name` is the method's name, for the error.
-    fn vector_product<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        out: Option<&Bound<'py, PyAny>>,
-        which: Op,
-        name: &str,
-    ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        let xa = complex_array(py, x, "x")?;
-        let op = &*self.inner;
-        let n = op.n();
-        match xa.shape() {
-            [k] | [k, 1] if *k == n => {}
-            shape => {
-                return Err(PyValueError::new_err(format!(
-                    "{name} takes one vector x of shape (N,) or (N, 1) with N = {n} (as scipy's \
-                     LinearOperator.{name}), got shape {}; for several vectors use \
-                     op.apply(x, axis=...) (axis=-1: the rows of x) or op @ x (the columns)",
-                    tuple_str(shape)
-                )))
-            }
-        }
-        map_axis_out(py, &xa, n, 0, out, |x, y| op.batch(x, y, which))
-    }
-
-    /// Φ, Φᵀ or Φᴴ along `axis` of x.
-    fn axis_product<'py>(
-        &self,
-        py: Python<'py>,
-        xa: &Input<'py>,
-        axis: usize,
-        out: Option<&Bound<'py, PyAny>>,
-        which: Op,
-    ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        let op = &*self.inner;
-        map_axis_out(py, xa, op.n(), axis, out, |x, y| op.batch(x, y, which))
     }
 
     fn other_op(other: &Bound<'_, PyAny>) -> Option<Arc<LambdaCirculant>> {
@@ -127,14 +82,6 @@ fn fmt_g(x: f64) -> String {
 fn fmt_complex(z: C) -> String {
     let sign = if z.im.is_sign_negative() { '-' } else { '+' };
     format!("{}{sign}{}j", fmt_g(z.re), fmt_g(z.im.abs()))
-}
-
-/// numpy's error for a 0-d operand of matmul.
-fn matmul_scalar() -> PyErr {
-    PyValueError::new_err(
-        "matmul: x is a scalar (0-d), but matmul needs at least one axis; to scale the \
-         operator use op * x",
-    )
 }
 
 #[pymethods]
@@ -256,7 +203,7 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        self.vector_product(py, x, out, Op::N, "matvec")
+        super::products::vector_product(py, &self.inner, x, out, Op::N, "matvec")
     }
 
     /// Φᴴx (the adjoint) for one vector x of shape (N,) or (N, 1) (`out` as for `matvec`).
@@ -267,7 +214,7 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        self.vector_product(py, x, out, Op::H, "rmatvec")
+        super::products::vector_product(py, &self.inner, x, out, Op::H, "rmatvec")
     }
 
     /// Φᵀx for one vector x of shape (N,) or (N, 1) (`out` as for `matvec`).
@@ -278,7 +225,7 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        self.vector_product(py, x, out, Op::T, "tmatvec")
+        super::products::vector_product(py, &self.inner, x, out, Op::T, "tmatvec")
     }
 
     /// Φ (trans="N"), Φᵀ ("T") or Φᴴ ("H") applied to every vector along `axis` of x (default
@@ -296,7 +243,7 @@ impl PyLambdaCirculant {
         let which = trans_arg(trans)?;
         let xa = complex_array(py, x, "x")?;
         let axis = axis_index(axis, xa.shape().len(), "x")?;
-        self.axis_product(py, &xa, axis, out, which)
+        super::products::axis_product(py, &self.inner, &xa, axis, out, which)
     }
 
     /// numpy's matmul: Φx for x of shape (N,), ΦX for each matrix X of x of shape (..., N, K);
@@ -310,43 +257,7 @@ impl PyLambdaCirculant {
             let p = self.inner.product(&o)?;
             return Ok(Bound::new(py, Self::wrap(p))?.into_any());
         }
-        let op = &*self.inner;
-        let n = op.n();
-        // A Fortran-ordered complex128 (N, K) matrix (such as P.T for a C-ordered P of
-        // shape (K, N)) holds its columns contiguously: its transpose is a row batch, mapped
-        // in place of a gather, and the result is returned as the transpose of that batch.
-        if let Ok(a) = other.cast::<PyArrayDyn<C>>() {
-            if a.ndim() == 2
-                && a.shape()[0] == n
-                && !a.is_c_contiguous()
-                && a.is_fortran_contiguous()
-            {
-                let rows = complex_array(py, &a.getattr("T")?, "x")?;
-                let y = map_last_axis_out(py, &rows, n, None, |x, y| op.batch(x, y, Op::N))?;
-                return y.getattr("T");
-            }
-        }
-        let xa = complex_array(py, other, "x")?;
-        let shape = xa.shape();
-        match shape.len() {
-            0 => Err(matmul_scalar()),
-            1 if shape[0] == n => {
-                Ok(map_last_axis_out(py, &xa, n, None, |x, y| op.batch(x, y, Op::N))?.into_any())
-            }
-            1 => Err(PyValueError::new_err(format!(
-                "matmul: x has length {}, but the operator has N = {n}",
-                shape[0]
-            ))),
-            d if shape[d - 2] == n => {
-                Ok(self.axis_product(py, &xa, d - 2, None, Op::N)?.into_any())
-            }
-            d => Err(PyValueError::new_err(format!(
-                "matmul: x has {} rows along axis -2 (shape {}), but the operator has N = \
-                 {n}; for a batch of vectors as rows use op.apply(x) or x @ op.T",
-                shape[d - 2],
-                tuple_str(shape)
-            ))),
-        }
+        super::products::matmul(py, &self.inner, other)
     }
 
     /// numpy's matmul x @ Φ: the row vector xᵀΦ = Φᵀx for x of shape (N,), XΦ for each
@@ -356,21 +267,7 @@ impl PyLambdaCirculant {
         py: Python<'py>,
         other: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let xa = complex_array(py, other, "x")?;
-        let op = &*self.inner;
-        let n = op.n();
-        let shape = xa.shape();
-        match shape.last() {
-            None => Err(matmul_scalar()),
-            Some(&k) if k != n => Err(PyValueError::new_err(format!(
-                "matmul: x has {k} columns along its last axis (shape {}), but the \
-                 operator has N = {n}",
-                tuple_str(shape)
-            ))),
-            Some(_) => {
-                Ok(map_last_axis_out(py, &xa, n, None, |x, y| op.batch(x, y, Op::T))?.into_any())
-            }
-        }
+        super::products::rmatmul(py, &self.inner, other)
     }
 
     /// Φᵀ as a LambdaCirculant: for λ ≠ 0 it is the (1/λ)-circulant with first row
@@ -399,52 +296,7 @@ impl PyLambdaCirculant {
         rtol: Option<f64>,
         axis: Option<isize>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        let singular = match singular {
-            "raise" => Singular::Error,
-            "lstsq" => Singular::LeastSquares,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "singular must be 'raise' or 'lstsq', got {other:?}"
-                )))
-            }
-        };
-        if let Some(r) = rtol {
-            // Checked here as well, so that an empty b does not accept it.
-            if !(r.is_finite() && r >= 0.0) {
-                return Err(PyValueError::new_err(format!(
-                    "rtol must be finite and ≥ 0, got {r}"
-                )));
-            }
-        }
-        let opts = SolveOptions { singular, rtol };
-        let ba = complex_array(py, b, "b")?;
-        let op = &*self.inner;
-        let n = op.n();
-        let shape = ba.shape();
-        let axis = match (axis, shape.len()) {
-            (Some(a), d) => axis_index(a, d, "b")?,
-            (None, 0) => {
-                return Err(PyValueError::new_err(
-                    "b must have at least one axis (of length N), got a scalar",
-                ))
-            }
-            (None, 1) => 0,
-            (None, d) if shape[d - 2] == n => d - 2,
-            (None, d) => {
-                return Err(PyValueError::new_err(format!(
-                    "solve: b has {} rows along axis -2 (shape {}), but the operator has \
-                     N = {n} (as numpy.linalg.solve, a b of 2 or more dimensions holds its \
-                     right-hand sides as columns; for rows use solve(b, axis=-1))",
-                    shape[d - 2],
-                    tuple_str(shape)
-                )))
-            }
-        };
-        map_axis_out(py, &ba, n, axis, None, |b, x| {
-            let r = op.solve_batch(b, opts)?;
-            x.copy_from_slice(&r);
-            Ok(())
-        })
+        super::products::solve(py, &self.inner, b, singular, rtol, axis)
     }
 
     /// Φ⁻¹ as a LambdaCirculant (LinAlgError if singular).
