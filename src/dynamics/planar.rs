@@ -115,6 +115,27 @@ impl PlanarSystem {
         Ok(out)
     }
 
+    /// P at steps 0…`steps`: t = k (discrete; `dt` is not used) or t = k·dt (continuous), as
+    /// [`trajectory`](Self::trajectory) at those times (row-major (steps + 1)×N).
+    /// [`Error::TooLarge`] when that does not fit in memory, checked (and the memory found)
+    /// before the times are listed, so an impossible request costs nothing.
+    pub fn trajectory_steps(&self, p0: &[C], steps: usize, time: Time, dt: f64) -> Result<Vec<C>> {
+        let n = self.n();
+        let rows = steps.checked_add(1).ok_or(Error::TooLarge {
+            what: "the planar trajectory",
+            bytes: (steps as u128 + 1) * n as u128 * std::mem::size_of::<C>() as u128,
+            hint: HINT,
+        })?;
+        let len = checked_len::<C>("the planar trajectory", HINT, rows, n)?;
+        drop(try_with_capacity::<C>("the planar trajectory", HINT, len)?);
+        let step = match time {
+            Time::Discrete => 1.0,
+            Time::Continuous => dt,
+        };
+        let times: Vec<f64> = (0..rows).map(|k| k as f64 * step).collect();
+        self.trajectory(p0, &times, time)
+    }
+
     /// The asymptotic formation: each coordinate's dominant part (real, from its real
     /// operator's modes) and growth rate; the slower coordinate vanishes relative to the
     /// faster one. Returns (formation, fit, rate_x, rate_y, normalised configuration).
@@ -128,8 +149,8 @@ impl PlanarSystem {
         let ay = super::asymptotics(&self.y, time, Some(&y0), None)?;
         // Limiting real parts: evolve each coordinate restricted to its dominant modes (a real
         // operator's dominant modes come in conjugate pairs, so the restriction is real).
-        let xq = super::evolve_modes(&self.x, &x0, |_| C::new(1.0, 0.0), Some(&ax.dominant_modes))?;
-        let yq = super::evolve_modes(&self.y, &y0, |_| C::new(1.0, 0.0), Some(&ay.dominant_modes))?;
+        let xq = super::evolve_with(&self.x, &x0, |_| C::new(1.0, 0.0), Some(&ax.dominant_modes))?;
+        let yq = super::evolve_with(&self.y, &y0, |_| C::new(1.0, 0.0), Some(&ay.dominant_modes))?;
         let (rx, ry) = (ax.rate, ay.rate);
         // The rates tie within the eigenvalues' error bound (as the modes of one operator).
         let big = |op: &LambdaCirculant| {
@@ -151,5 +172,59 @@ impl PlanarSystem {
         };
         let (f, fit) = classify(&q, SHAPE_RTOL)?;
         Ok((f, fit, rx, ry, q))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn system() -> PlanarSystem {
+        let x = LambdaCirculant::new(
+            vec![C::new(0.5, 0.0), C::new(0.3, 0.0), C::new(0.2, 0.0)],
+            C::new(0.9, 0.0),
+        )
+        .unwrap();
+        let y = LambdaCirculant::new(
+            vec![C::new(-1.0, 0.0), C::new(0.7, 0.0), C::new(0.1, 0.0)],
+            C::new(-0.5, 0.0),
+        )
+        .unwrap();
+        PlanarSystem::new(x, y).unwrap()
+    }
+
+    #[test]
+    fn trajectory_steps_is_the_trajectory_at_k_dt() {
+        let s = system();
+        let p0 = [C::new(1.0, 2.0), C::new(-0.5, 0.25), C::new(3.0, -1.0)];
+        for (time, dt, step) in [
+            (Time::Discrete, 0.3, 1.0),
+            (Time::Continuous, 0.3, 0.3),
+            (Time::Continuous, -0.5, -0.5),
+        ] {
+            let got = s.trajectory_steps(&p0, 5, time, dt).unwrap();
+            let times: Vec<f64> = (0..6).map(|k| k as f64 * step).collect();
+            assert_eq!(got, s.trajectory(&p0, &times, time).unwrap());
+        }
+        assert_eq!(
+            s.trajectory_steps(&p0, 0, Time::Discrete, 1.0).unwrap(),
+            p0.to_vec()
+        );
+    }
+
+    #[test]
+    fn trajectory_steps_too_large_is_an_error_before_any_work() {
+        let s = system();
+        let p0 = [C::new(1.0, 0.0); 3];
+        for steps in [usize::MAX, 1usize << 60] {
+            match s.trajectory_steps(&p0, steps, Time::Discrete, 1.0) {
+                Err(Error::TooLarge { what, bytes, hint }) => {
+                    assert_eq!(what, "the planar trajectory");
+                    assert_eq!(bytes, (steps as u128 + 1) * 3 * 16);
+                    assert_eq!(hint, HINT);
+                }
+                other => panic!("{other:?}"),
+            }
+        }
     }
 }
