@@ -70,12 +70,11 @@ def test_tuning_thresholds_are_not_public():
     for name in ("DIRECT_MAX", "DIRECT_CONVOLUTION_MAX", "KAPPA_DIAGONAL", "KAPPA_MODAL"):
         assert not hasattr(_core, name)
         assert not hasattr(lc, name)
-    t = _core._thresholds()
-    assert t == {
-        "DIRECT_MAX": 16,
-        "DIRECT_CONVOLUTION_MAX": 32,
-        "KAPPA_DIAGONAL": 100.0,
-        "KAPPA_MODAL": 1000.0,
+    assert set(_core._thresholds()) == {
+        "DIRECT_MAX",
+        "DIRECT_CONVOLUTION_MAX",
+        "KAPPA_DIAGONAL",
+        "KAPPA_MODAL",
     }
 
 

@@ -250,8 +250,8 @@ def test_gmres_with_linear_operator(lam):
 
 
 # ---------------------------------------------------------------------------------------
-# the kernel chosen for small N (reads the tuning thresholds DIRECT_MAX and
-# DIRECT_CONVOLUTION_MAX from lambdacirc._core: change here when they leave it)
+# the kernel chosen for small N (the cases straddle the private tuning thresholds
+# DIRECT_MAX and DIRECT_CONVOLUTION_MAX, read from lambdacirc._core._thresholds())
 # ---------------------------------------------------------------------------------------
 
 
@@ -270,7 +270,8 @@ def test_gmres_with_linear_operator(lam):
 def test_method_selection_and_its_products(n, lam, method):
     from lambdacirc import _core
 
-    assert (_core.DIRECT_MAX, _core.DIRECT_CONVOLUTION_MAX) == (16, 32)
+    t = _core._thresholds()
+    assert (t["DIRECT_MAX"], t["DIRECT_CONVOLUTION_MAX"]) == (16, 32), "retuned: move the cases"
     rng = np.random.default_rng(n)
     m = rng.standard_normal(n) + 1j * rng.standard_normal(n)
     op = lc.LambdaCirculant(m, lam=lam)
