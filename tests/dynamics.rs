@@ -253,13 +253,8 @@ fn modal_evolution_keeps_the_ellipse_where_iteration_drifts() {
     }
     let c = p0.iter().sum::<C>() / 5.0;
     let naive: Vec<C> = p.iter().map(|z| z - c).collect();
-    let modal = dynamics::evolve_modes(
-        &op,
-        &p0,
-        |m| dynamics::power_pub(m, 300.0),
-        Some(&[1, 2, 3, 4]),
-    )
-    .unwrap();
+    let modal =
+        dynamics::evolve_modes(&op, &p0, Time::Discrete, 300.0, Some(&[1, 2, 3, 4])).unwrap();
     assert_eq!(
         dynamics::classify(&modal, 1e-6).unwrap().0,
         Formation::Ellipse

@@ -38,13 +38,13 @@
 mod asymptotics;
 mod beacon;
 mod evolve;
+mod formation;
 mod planar;
 mod precise;
 mod trajectory;
 
 pub use asymptotics::{
-    asymptotics, classify, is_similarity_invariant, tie_tolerance, Asymptotics, Convergence,
-    Formation, FormationFit, TIE_C,
+    asymptotics, is_similarity_invariant, tie_tolerance, Asymptotics, Convergence, TIE_C,
 };
 pub use beacon::{beacon_trajectory, evolve_about_beacon, BeaconTrajectory};
 #[cfg(feature = "python")]
@@ -53,6 +53,7 @@ pub use evolve::{
     evolve_continuous, evolve_continuous_batch, evolve_discrete, evolve_discrete_batch,
     evolve_modes, evolve_with, expm, from_modes, modes, route, ModalBasis, Route,
 };
+pub use formation::{classify, Formation, FormationFit};
 pub use planar::PlanarSystem;
 pub use trajectory::{trajectory_at, trajectory_at_batch, trajectory_batch, Trajectory};
 

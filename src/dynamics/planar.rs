@@ -10,7 +10,8 @@
 //! parts: if one coordinate's rate dominates, the other collapses relative to it and the
 //! swarm flattens onto a line parallel to an axis.
 
-use super::asymptotics::{classify, tie_tolerance, Formation, FormationFit, SHAPE_RTOL};
+use super::asymptotics::{tie_tolerance, SHAPE_RTOL};
+use super::formation::{classify, Formation, FormationFit};
 use super::{evolve_continuous, evolve_discrete, Time};
 use crate::alloc::{checked_len, try_with_capacity};
 use crate::error::{Error, Result};
