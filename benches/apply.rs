@@ -14,7 +14,7 @@
 //! * `awkward/{lambda=1,floor}/N`: N = 1000, 4099 (prime), 100003 (prime): the operator (the
 //!   convolution kernel for the primes) beside rustfft's own pair of that length
 //!   (Rader/Bluestein for primes).
-//! * `batch/{serial,parallel}/BxN`: [`LambdaCirculant::apply_batch_into`] for (4096, 64) and
+//! * `batch/{serial,parallel}/BxN`: [`LambdaCirculant::apply_into`] for (4096, 64) and
 //!   (64, 16384), on one rayon thread and on the default pool.
 //!
 //! The run is kept short (10 samples, 1 s each) so the whole bench finishes in a few minutes;
@@ -24,7 +24,7 @@ mod common;
 
 use common::{vec, RustfftPair};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use lambdacirc::{Complex64 as C, LambdaCirculant, Method};
+use lambdacirc::{Complex64 as C, LambdaCirculant, Method, Op};
 use nalgebra::{DMatrix, DVector};
 use std::hint::black_box;
 use std::time::Duration;
@@ -51,7 +51,10 @@ fn bench_op(
     let mut y = vec![C::new(0.0, 0.0); n];
     g.throughput(Throughput::Elements(n as u64));
     g.bench_function(id, |b| {
-        b.iter(|| op.apply_into(black_box(&x), black_box(&mut y)).unwrap())
+        b.iter(|| {
+            op.apply_into(black_box(&x), black_box(&mut y), Op::Plain)
+                .unwrap()
+        })
     });
 }
 
@@ -169,14 +172,14 @@ fn batches(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("serial", &id), |b| {
             serial.install(|| {
                 b.iter(|| {
-                    op.apply_batch_into(black_box(&x), black_box(&mut y))
+                    op.apply_into(black_box(&x), black_box(&mut y), Op::Plain)
                         .unwrap()
                 })
             })
         });
         g.bench_function(BenchmarkId::new("parallel", &id), |b| {
             b.iter(|| {
-                op.apply_batch_into(black_box(&x), black_box(&mut y))
+                op.apply_into(black_box(&x), black_box(&mut y), Op::Plain)
                     .unwrap()
             })
         });

@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use lambdacirc::dynamics::{self, Trajectory};
-use lambdacirc::{presets, Complex64};
+use lambdacirc::{presets, Complex64, Op};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -19,7 +19,7 @@ fn evolve_vs_t(c: &mut Criterion) {
     let p0 = start(n);
     let mut g = c.benchmark_group("evolve_discrete_n4096");
     g.bench_function("one_product", |b| {
-        b.iter(|| black_box(op.apply(black_box(&p0)).unwrap()))
+        b.iter(|| black_box(op.apply(black_box(&p0), Op::Plain).unwrap()))
     });
     for t in [1i64, 1_000, 1_000_000] {
         g.bench_with_input(BenchmarkId::from_parameter(t), &t, |b, &t| {
@@ -37,7 +37,7 @@ fn trajectory_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("trajectory_n4096");
     g.bench_function("one_product", |b| {
         let mut y = vec![Complex64::new(0.0, 0.0); n];
-        b.iter(|| op.apply_into(black_box(&p0), &mut y).unwrap())
+        b.iter(|| op.apply_into(black_box(&p0), &mut y, Op::Plain).unwrap())
     });
     g.bench_function("100_steps", |b| {
         b.iter(|| {

@@ -13,7 +13,7 @@
 mod common;
 
 use common::{vec, RustfftPair};
-use lambdacirc::{Complex64 as C, LambdaCirculant};
+use lambdacirc::{Complex64 as C, LambdaCirculant, Op};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -64,7 +64,10 @@ fn product(n: usize, lambda: f64) -> impl FnMut() {
     let op = LambdaCirculant::new(vec(n, 7), C::new(lambda, 0.0)).unwrap();
     let x = vec(n, 1);
     let mut y = vec![C::new(0.0, 0.0); n];
-    move || op.apply_into(black_box(&x), black_box(&mut y)).unwrap()
+    move || {
+        op.apply_into(black_box(&x), black_box(&mut y), Op::Plain)
+            .unwrap()
+    }
 }
 
 fn floor(n: usize) -> impl FnMut() {

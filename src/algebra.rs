@@ -68,7 +68,7 @@ impl LambdaCirculant {
             return Self::from_column_exact(p.first_row().to_vec(), self.lambda(), "the product");
         }
         let mut row = vec![C::new(0.0, 0.0); self.n()];
-        other.apply_unchecked(self.first_row(), &mut row, Op::T)?;
+        other.apply_unchecked(self.first_row(), &mut row, Op::Transpose)?;
         Self::finite_row(row, self.lambda(), "the product")
     }
 
@@ -76,7 +76,7 @@ impl LambdaCirculant {
     /// column (m_0, λm_{N−1}, …, λm_1), each entry and 1/λ rounded once. For λ = 0, Φ is
     /// upper-triangular Toeplitz and Φᵀ lower-triangular, which no row-convention λ-circulant
     /// is: an [`Error::InvalidArgument`] (apply Φᵀ with
-    /// [`apply_transpose`](Self::apply_transpose) instead, which works for every λ).
+    /// [`apply`](Self::apply) with [`Op::Transpose`] instead, which works for every λ).
     ///
     /// ```
     /// use lambdacirc::{Complex64, LambdaCirculant};
@@ -87,7 +87,10 @@ impl LambdaCirculant {
     /// # Ok::<(), lambdacirc::Error>(())
     /// ```
     pub fn transpose(&self) -> Result<Self> {
-        self.has_row_form("transpose", "apply_transpose (Python: tmatvec, or x @ op)")?;
+        self.has_row_form(
+            "transpose",
+            "apply(x, Op::Transpose) (Python: tmatvec, or x @ op)",
+        )?;
         let inv = C::new(1.0, 0.0) / self.lambda();
         if !(inv.re.is_finite() && inv.im.is_finite()) {
             return Err(Error::Overflow {
@@ -99,9 +102,9 @@ impl LambdaCirculant {
 
     /// Φᴴ = conj(Φ)ᵀ as a λ-circulant (the conjugate first row and λ̄, transposed as in
     /// [`transpose`](Self::transpose)); for λ = 0 an [`Error::InvalidArgument`] (use
-    /// [`apply_adjoint`](Self::apply_adjoint)).
+    /// [`apply`](Self::apply) with [`Op::Adjoint`]).
     pub fn adjoint(&self) -> Result<Self> {
-        self.has_row_form("adjoint", "apply_adjoint (Python: rmatvec)")?;
+        self.has_row_form("adjoint", "apply(x, Op::Adjoint) (Python: rmatvec)")?;
         let row = self.first_row().iter().map(|z| z.conj()).collect();
         LambdaCirculant::new(row, self.lambda().conj())?.transpose()
     }

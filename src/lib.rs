@@ -12,12 +12,12 @@
 //!       ⎣ λm_1     λm_2     …  m_0     ⎦
 //! ```
 //!
-//! With γ = λ^(1/N) (the principal root) and D = diag(1, γ, …, γ^{N−1}), Φ = D·C·D⁻¹ where C
-//! is the circulant with first row m_k γ^k, so Φ is diagonalised by a scaled DFT and its
+//! With γ = λ^(1/N) (the principal root) and D = diag(1, γ, …, γ^{N−1}), Φ = D·Circ·D⁻¹ where
+//! Circ is the circulant with first row m_k γ^k, so Φ is diagonalised by a scaled DFT and its
 //! eigenvalues are μ_l = m(γ e^{−2πil/N}), l = 0…N−1 (see [`spectrum`]).
 //!
-//! * [`operator`]: the operator, its products Φx, Φᵀx, Φᴴx (single and batched), accurate for
-//!   every λ including 0 and |λ| = 1e±12.
+//! * [`operator`]: the operator, its products Φx, Φᵀx, Φᴴx ([`Op`]; one vector or a batch),
+//!   accurate for every λ including 0 and |λ| = 1e±12.
 //! * [`spectrum`]: γ, D, eigenvalues, dominant modes.
 //! * [`solve`]: Φx = b, accurate for every λ, with singular/least-squares handling.
 //! * [`algebra`]: products, sums, powers and inverses of λ-circulants (ℂ\[z\]/(z^N − λ)).
@@ -33,13 +33,13 @@
 //! layer over these modules.
 //!
 //! ```
-//! use lambdacirc::{Complex64, LambdaCirculant};
+//! use lambdacirc::{Complex64, LambdaCirculant, Op};
 //! // Generalised Darboux polygon evolution / discrete cyclic pursuit, N = 5, λ = i.
 //! let half = Complex64::new(0.5, 0.0);
 //! let zero = Complex64::new(0.0, 0.0);
 //! let phi = LambdaCirculant::new(vec![half, half, zero, zero, zero], Complex64::i())?;
 //! let p0: Vec<Complex64> = (0..5).map(|k| Complex64::new(k as f64, (k * k) as f64)).collect();
-//! let p1 = phi.apply(&p0)?;
+//! let p1 = phi.apply(&p0, Op::Plain)?;
 //! // Agent 4 moves to the midpoint of itself and λ·P_0.
 //! assert!((p1[4] - (p0[4] + Complex64::i() * p0[0]) * 0.5).norm() < 1e-14);
 //! # Ok::<(), lambdacirc::Error>(())
@@ -66,7 +66,7 @@ mod python;
 pub use error::{Error, Result};
 pub use fft::plans;
 pub use num_complex::Complex64;
-pub use operator::{LambdaCirculant, Method};
+pub use operator::{LambdaCirculant, Method, Op};
 pub use solve::{Singular, SolveOptions};
 
 /// The README's Rust example, compiled and run as a doc test.

@@ -8,7 +8,7 @@
 
 mod common;
 use common::*;
-use lambdacirc::LambdaCirculant;
+use lambdacirc::{LambdaCirculant, Op};
 
 const PRODUCT_TOL: f64 = 1e-13;
 
@@ -27,7 +27,7 @@ fn check_products(n: usize, sample: Option<usize>, seed: u64) {
                 .chain((0..s).map(|i| (i * 7919 + 13) % n))
                 .collect(),
         };
-        let y = op.apply(&x).unwrap();
+        let y = op.apply(&x, Op::Plain).unwrap();
         let want = apply_dd(&row, lam, &x, &idx);
         let want_norm = match sample {
             None => norm(&want),
@@ -43,7 +43,7 @@ fn check_products(n: usize, sample: Option<usize>, seed: u64) {
 
         // Φᵀx = (row-convention) reference through the dense transpose identity Φᵀ = JΦJ,
         // checked independently: (Φᵀx)_k = Σ_j Φ[j,k] x_j.
-        let yt = op.apply_transpose(&x).unwrap();
+        let yt = op.apply(&x, Op::Transpose).unwrap();
         let mut xr = x.clone();
         xr.reverse();
         let idx_r: Vec<usize> = idx.iter().map(|&k| n - 1 - k).collect();
@@ -59,7 +59,7 @@ fn check_products(n: usize, sample: Option<usize>, seed: u64) {
         );
         assert!(e <= PRODUCT_TOL, "Φᵀx: n={n} λ={lam} err={e:e}");
 
-        let yh = op.apply_adjoint(&x).unwrap();
+        let yh = op.apply(&x, Op::Adjoint).unwrap();
         let xc: Vec<C> = xr.iter().map(|z| z.conj()).collect();
         let want_h: Vec<C> = apply_dd(&row, lam, &xc, &idx_r)
             .iter()

@@ -4,7 +4,7 @@
 //! bytes shows that an operator holds O(N) memory. This file holds one test, so no other test
 //! runs beside it while it counts.
 
-use lambdacirc::{Complex64 as C, LambdaCirculant, Method};
+use lambdacirc::{Complex64 as C, LambdaCirculant, Method, Op};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
 
@@ -82,7 +82,7 @@ fn products_allocate_nothing_after_the_first_call() {
         let op = op.unwrap();
         assert_eq!(op.method(), method);
         // First calls warm the scratch cache.
-        op.apply_into(&x, &mut y).unwrap();
+        op.apply_into(&x, &mut y, Op::Plain).unwrap();
         // O(N) memory, never a dense matrix: the operator with its warm scratch, and the FFT
         // plans its first build of a length adds to the process's cache, hold at most 32
         // complex numbers per entry of the row (kernels of length L < 4N; measured: 4.3–21.8,
@@ -96,17 +96,17 @@ fn products_allocate_nothing_after_the_first_call() {
         let warm = y.clone();
         let count = allocations(|| {
             for _ in 0..10 {
-                op.apply_into(&x, &mut y).unwrap();
+                op.apply_into(&x, &mut y, Op::Plain).unwrap();
             }
         });
         assert_eq!(count, 0, "apply_into, N = {n}, λ = {lam}");
         assert_eq!(y, warm);
         // The first transposed product grows the pooled scratch by N (the reversed input).
-        op.apply_transpose_into(&x, &mut y).unwrap();
+        op.apply_into(&x, &mut y, Op::Transpose).unwrap();
         let count = allocations(|| {
-            op.apply_transpose_into(&x, &mut y).unwrap();
-            op.apply_adjoint_into(&x, &mut y).unwrap();
-            op.apply_into(&x, &mut y).unwrap();
+            op.apply_into(&x, &mut y, Op::Transpose).unwrap();
+            op.apply_into(&x, &mut y, Op::Adjoint).unwrap();
+            op.apply_into(&x, &mut y, Op::Plain).unwrap();
         });
         assert_eq!(count, 0, "transpose/adjoint/product, N = {n}, λ = {lam}");
         // A batch of two: on the calling thread up to 2^15 points, on the rayon pool beyond.
@@ -115,7 +115,10 @@ fn products_allocate_nothing_after_the_first_call() {
         batch_allocates_nothing(&op, &xb, &mut yb, &format!("N = {n}, λ = {lam}"));
         // Caller-provided scratch: never allocates, even on the first call.
         let mut s = vec![c(0.0, 0.0); op.scratch_len()];
-        let count = allocations(|| op.apply_with_scratch(&x, &mut y, &mut s).unwrap());
+        let count = allocations(|| {
+            op.apply_with_scratch(&x, &mut y, &mut s, Op::Plain)
+                .unwrap()
+        });
         assert_eq!(count, 0, "apply_with_scratch, N = {n}, λ = {lam}");
         assert_eq!(y, warm);
     }
@@ -136,12 +139,12 @@ fn products_allocate_nothing_after_the_first_call() {
 /// job slots (1520 bytes) per 63 jobs injected from a thread outside the pool, i.e. at most
 /// one allocation per 63 calls: that is the only allowance, checked over 126 calls.
 fn batch_allocates_nothing(op: &LambdaCirculant, x: &[C], y: &mut [C], what: &str) {
-    op.apply_batch_into(x, y).unwrap();
+    op.apply_into(x, y, Op::Plain).unwrap();
     let warm = y.to_vec();
     let (calls, allowed) = if x.len() > 1 << 15 { (126, 2) } else { (5, 0) };
     let count = allocations(|| {
         for _ in 0..calls {
-            op.apply_batch_into(x, y).unwrap();
+            op.apply_into(x, y, Op::Plain).unwrap();
         }
     });
     assert!(

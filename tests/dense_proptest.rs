@@ -8,7 +8,7 @@
 
 mod common;
 use common::*;
-use lambdacirc::{Error, LambdaCirculant};
+use lambdacirc::{Error, LambdaCirculant, Op};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
@@ -61,16 +61,16 @@ proptest! {
         let a = op.to_dense();
         let v = DVector::from_column_slice(&x);
         let want = &a * &v;
-        prop_assert!(rel_err(&op.apply(&x).unwrap(), want.as_slice()) <= 1e-13);
+        prop_assert!(rel_err(&op.apply(&x, Op::Plain).unwrap(), want.as_slice()) <= 1e-13);
         let want_t = a.transpose() * &v;
-        prop_assert!(rel_err(&op.apply_transpose(&x).unwrap(), want_t.as_slice()) <= 1e-13);
+        prop_assert!(rel_err(&op.apply(&x, Op::Transpose).unwrap(), want_t.as_slice()) <= 1e-13);
         let want_h = a.adjoint() * &v;
-        prop_assert!(rel_err(&op.apply_adjoint(&x).unwrap(), want_h.as_slice()) <= 1e-13);
+        prop_assert!(rel_err(&op.apply(&x, Op::Adjoint).unwrap(), want_h.as_slice()) <= 1e-13);
         // Batched products equal the single ones bit for bit.
         let xb: Vec<C> = x.iter().chain(x.iter().rev()).cloned().collect();
         let mut yb = vec![C::new(0.0, 0.0); 2 * n];
-        op.apply_batch_into(&xb, &mut yb).unwrap();
-        prop_assert_eq!(&yb[..n], &op.apply(&x).unwrap()[..]);
+        op.apply_into(&xb, &mut yb, Op::Plain).unwrap();
+        prop_assert_eq!(&yb[..n], &op.apply(&x, Op::Plain).unwrap()[..]);
     }
 
     #[test]
@@ -142,14 +142,21 @@ fn errors_name_what_is_wrong() {
     );
     let op = LambdaCirculant::new(vec![c(1.0), c(2.0), c(3.0)], c(1.0)).unwrap();
     assert_eq!(
-        op.apply(&[c(1.0)]).unwrap_err(),
+        op.apply(&[c(1.0)], Op::Plain).unwrap_err(),
+        Error::BatchShape { n: 3, len: 1 }
+    );
+    // y of another length than x: both lengths named.
+    assert_eq!(
+        op.apply_into(&[c(1.0); 3], &mut [c(0.0); 6], Op::Plain)
+            .unwrap_err(),
         Error::LengthMismatch {
             expected: 3,
-            actual: 1
+            actual: 6
         }
     );
     assert_eq!(
-        op.apply(&[c(1.0), c(f64::NAN), c(0.0)]).unwrap_err(),
+        op.apply(&[c(1.0), c(f64::NAN), c(0.0)], Op::Plain)
+            .unwrap_err(),
         Error::NonFinite {
             what: "x",
             index: 1
@@ -167,7 +174,8 @@ fn errors_name_what_is_wrong() {
     );
     let mut buf = vec![c(0.0); 4];
     assert_eq!(
-        op.apply_batch_into(&[c(0.0); 4], &mut buf).unwrap_err(),
+        op.apply_into(&[c(0.0); 4], &mut buf, Op::Plain)
+            .unwrap_err(),
         Error::BatchShape { n: 3, len: 4 }
     );
     // Every error displays its numbers.

@@ -10,7 +10,7 @@ mod common;
 use common::*;
 use lambdacirc::dynamics::{self, Formation, Time};
 use lambdacirc::presets;
-use lambdacirc::LambdaCirculant;
+use lambdacirc::{LambdaCirculant, Op};
 use nalgebra::{DMatrix, DVector};
 
 fn dense_power(a: &DMatrix<C>, t: u64) -> DMatrix<C> {
@@ -231,7 +231,7 @@ fn modes_round_trip_and_diagonalise() {
     let pt = dynamics::modes(&op, &p).unwrap();
     assert!(rel_err(&dynamics::from_modes(&op, &pt).unwrap(), &p) <= 1e-14);
     // P̃(ΦP) = μ ⊙ P̃(P).
-    let q = dynamics::modes(&op, &op.apply(&p).unwrap()).unwrap();
+    let q = dynamics::modes(&op, &op.apply(&p, Op::Plain).unwrap()).unwrap();
     let want: Vec<C> = pt
         .iter()
         .zip(op.eigenvalues())
@@ -249,7 +249,7 @@ fn modal_evolution_keeps_the_ellipse_where_iteration_drifts() {
     let p0 = rng.vec(5);
     let mut p = p0.clone();
     for _ in 0..300 {
-        p = op.apply(&p).unwrap();
+        p = op.apply(&p, Op::Plain).unwrap();
     }
     let c = p0.iter().sum::<C>() / 5.0;
     let naive: Vec<C> = p.iter().map(|z| z - c).collect();
@@ -336,7 +336,7 @@ fn moving_beacon_steers() {
     // Step by step against the definition.
     let ones = vec![C::new(1.0, 0.0); 5];
     let g: Vec<C> = op
-        .apply(&ones)
+        .apply(&ones, Op::Plain)
         .unwrap()
         .iter()
         .map(|v| C::new(1.0, 0.0) - v)
@@ -344,7 +344,7 @@ fn moving_beacon_steers() {
     let mut p = p0.clone();
     for &b in &path {
         p = op
-            .apply(&p)
+            .apply(&p, Op::Plain)
             .unwrap()
             .iter()
             .zip(&g)
@@ -437,7 +437,7 @@ fn erratum_centroid_coefficient_and_exact_contraction() {
     let p0 = rng.vec(n);
     let c = p0.iter().sum::<C>() / n as f64;
     let rho = (n as f64 * alpha - 1.0) / (n as f64 - 1.0);
-    let p1 = op.apply(&p0).unwrap();
+    let p1 = op.apply(&p0, Op::Plain).unwrap();
     for k in 0..n {
         assert!((p1[k] - (p0[k] * rho + c * (1.0 - rho))).norm() < 1e-15);
     }

@@ -13,7 +13,7 @@
 
 mod common;
 use common::*;
-use lambdacirc::{spectrum, Error, LambdaCirculant};
+use lambdacirc::{spectrum, Error, LambdaCirculant, Op};
 
 const PRODUCT_TOL: f64 = 1e-13;
 
@@ -73,13 +73,19 @@ fn check_scaled(n: usize, a: i32, b: i32, seed: u64) {
                 op.method()
             );
         };
-        check(op.apply(&x).unwrap(), &x1, &idx, &|z| z, "Φx");
+        check(op.apply(&x, Op::Plain).unwrap(), &x1, &idx, &|z| z, "Φx");
         let xr: Vec<C> = x1.iter().rev().copied().collect();
         let idx_r: Vec<usize> = idx.iter().map(|&k| n - 1 - k).collect();
-        check(op.apply_transpose(&x).unwrap(), &xr, &idx_r, &|z| z, "Φᵀx");
+        check(
+            op.apply(&x, Op::Transpose).unwrap(),
+            &xr,
+            &idx_r,
+            &|z| z,
+            "Φᵀx",
+        );
         let xc: Vec<C> = xr.iter().map(|z| z.conj()).collect();
         check(
-            op.apply_adjoint(&x).unwrap(),
+            op.apply(&x, Op::Adjoint).unwrap(),
             &xc,
             &idx_r,
             &|z: C| z.conj(),
@@ -133,7 +139,7 @@ fn overflowing_products_are_infinite() {
     let c = |re: f64| C::new(re, 0.0);
     for n in [8, 64, 97, 1000, 4096] {
         let op = LambdaCirculant::new(vec![c(1e308); n], c(1.0)).unwrap();
-        let y = op.apply(&vec![c(1.0); n]).unwrap();
+        let y = op.apply(&vec![c(1.0); n], Op::Plain).unwrap();
         assert!(
             y.iter().all(|z| z.re == f64::INFINITY),
             "n = {n}: {:?}",
@@ -144,13 +150,13 @@ fn overflowing_products_are_infinite() {
         let op = LambdaCirculant::new(vec![c(-1e308); n], c(1.0)).unwrap();
         let ones = vec![c(1.0); 2 * n];
         for y in [
-            op.apply_transpose(&ones[..n]).unwrap(),
-            op.apply_adjoint(&ones[..n]).unwrap(),
+            op.apply(&ones[..n], Op::Transpose).unwrap(),
+            op.apply(&ones[..n], Op::Adjoint).unwrap(),
         ] {
             assert!(y.iter().all(|z| z.re == f64::NEG_INFINITY), "n = {n}");
         }
         let mut yb = vec![c(0.0); 2 * n];
-        op.apply_batch_into(&ones, &mut yb).unwrap();
+        op.apply_into(&ones, &mut yb, Op::Plain).unwrap();
         assert!(yb.iter().all(|z| z.re == f64::NEG_INFINITY), "n = {n}");
     }
     // `LambdaCirculant(np.arange(64.), 1e308) @ x`: λ·m_k overflowed while the kernel was
@@ -159,7 +165,7 @@ fn overflowing_products_are_infinite() {
     for n in [8, 64, 97, 1000] {
         let row: Vec<C> = (0..n).map(|k| c(k as f64)).collect();
         let op = LambdaCirculant::new(row, c(1e308)).unwrap();
-        let y = op.apply(&vec![c(1.0); n]).unwrap();
+        let y = op.apply(&vec![c(1.0); n], Op::Plain).unwrap();
         assert!(no_nan(&y), "n = {n}");
         assert!(y[0].re.is_finite(), "n = {n}");
         assert!(y[1..].iter().all(|z| z.re == f64::INFINITY), "n = {n}");
@@ -181,7 +187,7 @@ fn huge_inputs() {
         let want = apply_dd(&row, c(-1.0, 0.0), &x, &(0..n).collect::<Vec<_>>());
         // x·2^1015: its FFT overflowed (NaN); Φx itself fits (|Φx| ≤ Σ|m_k|·|x| < 2^8·|x|).
         let xs = scaled(&x, 1015);
-        let got = scaled(&op.apply(&xs).unwrap(), -1015);
+        let got = scaled(&op.apply(&xs, Op::Plain).unwrap(), -1015);
         assert!(no_nan(&got), "n = {n}");
         let err = rel_err(&got, &want);
         assert!(err <= PRODUCT_TOL, "n = {n}, x·2^1015: {err:e}");
@@ -198,7 +204,7 @@ fn non_finite_and_zero_inputs() {
         let mut x = vec![c(1.0); n];
         x[n / 2] = C::new(0.0, f64::INFINITY);
         assert_eq!(
-            op.apply(&x).unwrap_err(),
+            op.apply(&x, Op::Plain).unwrap_err(),
             Error::NonFinite {
                 what: "x",
                 index: n / 2
@@ -207,14 +213,14 @@ fn non_finite_and_zero_inputs() {
         let xb: Vec<C> = vec![c(1.0); n].into_iter().chain(x).collect();
         let mut yb = vec![c(0.0); 2 * n];
         assert_eq!(
-            op.apply_batch_into(&xb, &mut yb).unwrap_err(),
+            op.apply_into(&xb, &mut yb, Op::Plain).unwrap_err(),
             Error::NonFinite {
                 what: "x",
                 index: n + n / 2
             }
         );
         assert!(op
-            .apply(&vec![c(0.0); n])
+            .apply(&vec![c(0.0); n], Op::Plain)
             .unwrap()
             .iter()
             .all(|z| *z == c(0.0)));
@@ -233,9 +239,9 @@ fn batches_with_an_extreme_row() {
             *z *= 1e307;
         }
         let mut y = vec![C::default(); 3 * n];
-        op.apply_batch_into(&x, &mut y).unwrap();
+        op.apply_into(&x, &mut y, Op::Plain).unwrap();
         for (xi, yi) in x.chunks(n).zip(y.chunks(n)) {
-            assert_eq!(op.apply(xi).unwrap(), yi, "n = {n}");
+            assert_eq!(op.apply(xi, Op::Plain).unwrap(), yi, "n = {n}");
         }
         assert!(no_nan(&y));
     }
@@ -288,7 +294,7 @@ fn from_first_column_with_tiny_lambda() {
         .unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains("1/lambda overflows"), "{msg}");
-    assert!(msg.contains("apply_transpose"), "{msg}");
+    assert!(msg.contains("Op::Transpose"), "{msg}");
     for lam in [c(1e-200, 0.0), c(0.0, -1e-300), c(3e-250, 4e-250)] {
         let psi = LambdaCirculant::from_first_column(vec![c(1.0, 0.0), c(2.0, 0.0)], lam).unwrap();
         let got = psi.lambda();

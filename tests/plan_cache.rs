@@ -4,7 +4,7 @@
 //! the plans' live bytes; a held operator's plans survive eviction. One test, so nothing
 //! else allocates beside it.
 
-use lambdacirc::{plans, Complex64 as C, LambdaCirculant};
+use lambdacirc::{plans, Complex64 as C, LambdaCirculant, Op};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicIsize, Ordering::SeqCst};
 
@@ -53,7 +53,7 @@ fn build_and_drop(n: usize, lam: C) {
     let op = LambdaCirculant::new(row(n), lam).unwrap();
     let x = row(n);
     let mut y = vec![C::default(); n];
-    op.apply_into(&x, &mut y).unwrap();
+    op.apply_into(&x, &mut y, Op::Plain).unwrap();
 }
 
 #[test]
@@ -141,12 +141,12 @@ fn the_plan_cache_is_bounded() {
     let n = 4096;
     let op = LambdaCirculant::new(row(n), C::new(-1.0, 0.0)).unwrap();
     let x = row(n);
-    let y = op.apply(&x).unwrap();
+    let y = op.apply(&x, Op::Plain).unwrap();
     plans::set_cache_budget(0);
     assert_eq!(plans::cache_bytes(), 0);
-    assert_eq!(op.apply(&x).unwrap(), y);
+    assert_eq!(op.apply(&x, Op::Plain).unwrap(), y);
     let again = LambdaCirculant::new(row(n), C::new(-1.0, 0.0)).unwrap();
-    assert_eq!(again.apply(&x).unwrap(), y);
+    assert_eq!(again.apply(&x, Op::Plain).unwrap(), y);
     drop((op, again));
 
     // 4. With a budget of 0 nothing stays: after dropping every operator the live bytes

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{apply_dd, dense_apply, lambdas, norm, rel_err, rel_err_sampled, Rng, C};
-use lambdacirc::{Error, LambdaCirculant, Method};
+use lambdacirc::{Error, LambdaCirculant, Method, Op};
 
 const SIZES: [usize; 4] = [17, 64, 1000, 4099];
 
@@ -31,7 +31,7 @@ fn products_are_accurate_for_every_lambda() {
         let idx = sample_idx(n);
         for &lam in &extra {
             let op = LambdaCirculant::new(row.clone(), lam).unwrap();
-            let y = op.apply(&x).unwrap();
+            let y = op.apply(&x, Op::Plain).unwrap();
             let want = apply_dd(&row, lam, &x, &idx);
             // ‖Φx‖ from the sampled exact components (all of them for n ≤ 1000).
             let want_norm = norm(&want) * (n as f64 / idx.len() as f64).sqrt();
@@ -44,7 +44,7 @@ fn products_are_accurate_for_every_lambda() {
             // The batched product is the same computation, row by row.
             let xb: Vec<C> = x.iter().chain(x.iter()).copied().collect();
             let mut yb = vec![C::new(0.0, 0.0); 2 * n];
-            op.apply_batch_into(&xb, &mut yb).unwrap();
+            op.apply_into(&xb, &mut yb, Op::Plain).unwrap();
             assert_eq!(&yb[..n], &y[..]);
             assert_eq!(&yb[n..], &y[..]);
         }
@@ -63,13 +63,13 @@ fn transposes_and_adjoints_match_dense() {
             let v = nalgebra::DVector::from_column_slice(&x);
             let want_t = (a.transpose() * &v).as_slice().to_vec();
             let want_h = (a.adjoint() * &v).as_slice().to_vec();
-            let et = rel_err(&op.apply_transpose(&x).unwrap(), &want_t);
-            let eh = rel_err(&op.apply_adjoint(&x).unwrap(), &want_h);
+            let et = rel_err(&op.apply(&x, Op::Transpose).unwrap(), &want_t);
+            let eh = rel_err(&op.apply(&x, Op::Adjoint).unwrap(), &want_h);
             assert!(
                 et <= 1e-13 && eh <= 1e-13,
                 "N = {n}, λ = {lam}: {et:e} {eh:e}"
             );
-            let e = rel_err(&op.apply(&x).unwrap(), &dense_apply(&op, &x));
+            let e = rel_err(&op.apply(&x, Op::Plain).unwrap(), &dense_apply(&op, &x));
             assert!(e <= 1e-13, "N = {n}, λ = {lam}: {e:e}");
         }
     }
@@ -91,15 +91,15 @@ fn non_finite_inputs_are_reported_with_their_index() {
                 let mut x = rng.vec(n);
                 x[at] = C::new(0.5, bad);
                 let mut y = vec![C::new(0.0, 0.0); n];
-                let r = op.apply_into(&x, &mut y);
+                let r = op.apply_into(&x, &mut y, Op::Plain);
                 assert!(
                     matches!(r, Err(Error::NonFinite { what: "x", index }) if index == at),
                     "N = {n}, λ = {lam}, {:?}: {r:?}",
                     op.method()
                 );
                 for r in [
-                    op.apply_transpose(&x).map(|_| ()),
-                    op.apply_adjoint(&x).map(|_| ()),
+                    op.apply(&x, Op::Transpose).map(|_| ()),
+                    op.apply(&x, Op::Adjoint).map(|_| ()),
                 ] {
                     assert!(matches!(r, Err(Error::NonFinite { index, .. }) if index == at));
                 }
@@ -107,13 +107,13 @@ fn non_finite_inputs_are_reported_with_their_index() {
                 let mut xb = rng.vec(3 * n);
                 xb[n + at] = C::new(bad, 0.0);
                 let mut yb = vec![C::new(0.0, 0.0); 3 * n];
-                let r = op.apply_batch_into(&xb, &mut yb);
+                let r = op.apply_into(&xb, &mut yb, Op::Plain);
                 assert!(matches!(r, Err(Error::NonFinite { index, .. }) if index == n + at));
             }
         }
         // Finite inputs whose product overflows are not an error.
         let x = vec![C::new(1e308, 1e308); n];
-        assert!(op.apply(&x).is_ok());
+        assert!(op.apply(&x, Op::Plain).is_ok());
     }
 }
 
@@ -136,15 +136,15 @@ fn shared_operator_is_bit_identical_to_serial() {
             .iter()
             .map(|x| {
                 [
-                    op.apply(x).unwrap(),
-                    op.apply_transpose(x).unwrap(),
-                    op.apply_adjoint(x).unwrap(),
+                    op.apply(x, Op::Plain).unwrap(),
+                    op.apply(x, Op::Transpose).unwrap(),
+                    op.apply(x, Op::Adjoint).unwrap(),
                 ]
             })
             .collect();
         let flat: Vec<C> = xs.concat();
         let mut serial_batch = vec![C::new(0.0, 0.0); flat.len()];
-        op.apply_batch_into(&flat, &mut serial_batch).unwrap();
+        op.apply_into(&flat, &mut serial_batch, Op::Plain).unwrap();
         assert_eq!(
             serial_batch,
             serial
@@ -161,15 +161,15 @@ fn shared_operator_is_bit_identical_to_serial() {
                     let mut y = vec![C::new(0.0, 0.0); n];
                     for rep in 0..20 {
                         let i = (t + rep) % xs.len();
-                        op.apply_into(&xs[i], &mut y).unwrap();
+                        op.apply_into(&xs[i], &mut y, Op::Plain).unwrap();
                         assert_eq!(y, serial[i][0], "N = {n}, thread {t}");
-                        op.apply_transpose_into(&xs[i], &mut y).unwrap();
+                        op.apply_into(&xs[i], &mut y, Op::Transpose).unwrap();
                         assert_eq!(y, serial[i][1]);
-                        op.apply_adjoint_into(&xs[i], &mut y).unwrap();
+                        op.apply_into(&xs[i], &mut y, Op::Adjoint).unwrap();
                         assert_eq!(y, serial[i][2]);
                         if rep % 5 == 0 {
                             let mut yb = vec![C::new(0.0, 0.0); flat.len()];
-                            op.apply_batch_into(flat, &mut yb).unwrap();
+                            op.apply_into(flat, &mut yb, Op::Plain).unwrap();
                             assert_eq!(&yb, serial_batch);
                         }
                     }

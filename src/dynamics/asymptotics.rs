@@ -586,7 +586,7 @@ fn normalise(q: &[C], f: Formation) -> Vec<C> {
 pub fn is_similarity_invariant(op: &LambdaCirculant, time: Time) -> bool {
     let n = op.n();
     let ones = vec![C::new(1.0, 0.0); n];
-    let y = match op.apply(&ones) {
+    let y = match op.apply(&ones, crate::Op::Plain) {
         Ok(y) => y,
         Err(_) => return false,
     };

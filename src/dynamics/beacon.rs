@@ -72,7 +72,7 @@ impl<'a> BeaconTrajectory<'a> {
         check_finite("p0", p0)?;
         check_finite("beacon path", path)?;
         let ones = vec![C::new(1.0, 0.0); op.n()];
-        let phi1 = op.apply(&ones)?;
+        let phi1 = op.apply(&ones, crate::Op::Plain)?;
         let g = phi1.iter().map(|v| C::new(1.0, 0.0) - v).collect();
         Ok(Self {
             op,
@@ -107,7 +107,7 @@ impl Iterator for BeaconTrajectory<'_> {
         }
         if self.k > 0 {
             let b = self.path[self.k - 1];
-            match self.op.apply(&self.cur) {
+            match self.op.apply(&self.cur, crate::Op::Plain) {
                 Ok(mut next) => {
                     next.iter_mut().zip(&self.g).for_each(|(p, g)| *p += g * b);
                     if let Some(i) = next

@@ -251,16 +251,16 @@ fn apply_multipliers(op: &LambdaCirculant, p0: &[C], mult: Vec<C>) -> Result<Vec
 /// A λ-circulant is stored by its first row, which for |λ| > 1 holds the *small* entries
 /// (the wrapped part is λ times larger), so products of such rows cancel badly. Then we use
 /// the transpose: Φᵀ is the (1/λ)-circulant whose first row is Φ's first column (the large
-/// entries), f(Φ) = f(Φᵀ)ᵀ, and f(Φ)p0 = f(Φᵀ).apply_transpose(p0).
+/// entries), f(Φ) = f(Φᵀ)ᵀ, and f(Φ)p0 = f(Φᵀ).apply(p0, Op::Transpose).
 fn in_algebra<F>(op: &LambdaCirculant, p0: &[C], f: F) -> Result<Vec<C>>
 where
     F: Fn(&LambdaCirculant) -> Result<LambdaCirculant>,
 {
     if op.lambda().norm() > 1.0 {
         let t = LambdaCirculant::new(op.first_column(), C::new(1.0, 0.0) / op.lambda())?;
-        finite_or_overflow(f(&t)?.apply_transpose(p0)?)
+        finite_or_overflow(f(&t)?.apply(p0, crate::Op::Transpose)?)
     } else {
-        finite_or_overflow(f(op)?.apply(p0)?)
+        finite_or_overflow(f(op)?.apply(p0, crate::Op::Plain)?)
     }
 }
 

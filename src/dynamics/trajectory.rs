@@ -154,7 +154,7 @@ impl Trajectory {
             }
             State::Product { op, cur } => {
                 if k > 0 {
-                    op.apply_into(cur, out)?;
+                    op.apply_into(cur, out, crate::Op::Plain)?;
                     cur.copy_from_slice(out);
                 } else {
                     out.copy_from_slice(cur);

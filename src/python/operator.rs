@@ -706,7 +706,7 @@ impl PyLambdaCirculant {
                 )))
             }
         }
-        map_axis_out(py, &xa, n, 0, out, |x, y| op.batch(x, y, which))
+        map_axis_out(py, &xa, n, 0, out, |x, y| op.apply_into(x, y, which))
     }
 
     /// Φ, Φᵀ or Φᴴ along `axis` of x.
@@ -719,7 +719,7 @@ impl PyLambdaCirculant {
         which: Op,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
         let op = &*self.inner;
-        map_axis_out(py, xa, op.n(), axis, out, |x, y| op.batch(x, y, which))
+        map_axis_out(py, xa, op.n(), axis, out, |x, y| op.apply_into(x, y, which))
     }
 
     fn other_op(other: &Bound<'_, PyAny>) -> Option<Arc<LambdaCirculant>> {
@@ -774,9 +774,9 @@ fn scalar_operand(obj: &Bound<'_, PyAny>) -> PyResult<Option<C>> {
 /// The operator a `trans` argument names: "N" (Φ), "T" (Φᵀ) or "H" (Φᴴ).
 fn trans_arg(trans: &str) -> PyResult<Op> {
     match trans {
-        "N" => Ok(Op::N),
-        "T" => Ok(Op::T),
-        "H" => Ok(Op::H),
+        "N" => Ok(Op::Plain),
+        "T" => Ok(Op::Transpose),
+        "H" => Ok(Op::Adjoint),
         other => Err(PyValueError::new_err(format!(
             "trans must be 'N' (Φ), 'T' (Φᵀ) or 'H' (Φᴴ), got {other:?}"
         ))),
@@ -953,7 +953,7 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        self.vector_product(py, x, out, Op::N, "matvec")
+        self.vector_product(py, x, out, Op::Plain, "matvec")
     }
 
     /// Φᴴx (the adjoint) for one vector x of shape (N,) or (N, 1) (`out` as for `matvec`).
@@ -964,7 +964,7 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        self.vector_product(py, x, out, Op::H, "rmatvec")
+        self.vector_product(py, x, out, Op::Adjoint, "rmatvec")
     }
 
     /// Φᵀx for one vector x of shape (N,) or (N, 1) (`out` as for `matvec`).
@@ -975,7 +975,7 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        self.vector_product(py, x, out, Op::T, "tmatvec")
+        self.vector_product(py, x, out, Op::Transpose, "tmatvec")
     }
 
     /// Φ (trans="N"), Φᵀ ("T") or Φᴴ ("H") applied to every vector along `axis` of x (default
@@ -1019,7 +1019,8 @@ impl PyLambdaCirculant {
                 && a.is_fortran_contiguous()
             {
                 let rows = complex_array(py, &a.getattr("T")?, "x")?;
-                let y = map_last_axis_out(py, &rows, n, None, |x, y| op.batch(x, y, Op::N))?;
+                let y =
+                    map_last_axis_out(py, &rows, n, None, |x, y| op.apply_into(x, y, Op::Plain))?;
                 return y.getattr("T");
             }
         }
@@ -1028,15 +1029,18 @@ impl PyLambdaCirculant {
         match shape.len() {
             0 => Err(matmul_scalar()),
             1 if shape[0] == n => {
-                Ok(map_last_axis_out(py, &xa, n, None, |x, y| op.batch(x, y, Op::N))?.into_any())
+                Ok(
+                    map_last_axis_out(py, &xa, n, None, |x, y| op.apply_into(x, y, Op::Plain))?
+                        .into_any(),
+                )
             }
             1 => Err(PyValueError::new_err(format!(
                 "matmul: x has length {}, but the operator has N = {n}",
                 shape[0]
             ))),
-            d if shape[d - 2] == n => {
-                Ok(self.axis_product(py, &xa, d - 2, None, Op::N)?.into_any())
-            }
+            d if shape[d - 2] == n => Ok(self
+                .axis_product(py, &xa, d - 2, None, Op::Plain)?
+                .into_any()),
             d => Err(PyValueError::new_err(format!(
                 "matmul: x has {} rows along axis -2 (shape {}), but the operator has N = \
                  {n}; for a batch of vectors as rows use op.apply(x) or x @ op.T",
@@ -1065,7 +1069,10 @@ impl PyLambdaCirculant {
                 tuple_str(shape)
             ))),
             Some(_) => {
-                Ok(map_last_axis_out(py, &xa, n, None, |x, y| op.batch(x, y, Op::T))?.into_any())
+                Ok(
+                    map_last_axis_out(py, &xa, n, None, |x, y| op.apply_into(x, y, Op::Transpose))?
+                        .into_any(),
+                )
             }
         }
     }

@@ -287,12 +287,12 @@ impl LambdaCirculant {
     /// backward-error bound, [`Error::Overflow`] if x overflows.
     ///
     /// ```
-    /// use lambdacirc::{Complex64, LambdaCirculant};
+    /// use lambdacirc::{Complex64, LambdaCirculant, Op};
     /// let c = |re: f64| Complex64::new(re, 0.0);
     /// // λ = 0: an upper-triangular Toeplitz matrix, which has no eigenbasis.
     /// let phi = LambdaCirculant::new(vec![c(2.0), c(1.0), c(0.5)], c(0.0))?;
     /// let x = phi.solve(&[c(1.0), c(1.0), c(1.0)])?;
-    /// let r = phi.apply(&x)?;
+    /// let r = phi.apply(&x, Op::Plain)?;
     /// assert!(r.iter().all(|ri| (ri - c(1.0)).norm() < 1e-14));
     /// # Ok::<(), lambdacirc::Error>(())
     /// ```
@@ -435,7 +435,7 @@ fn certified_solve(op: &LambdaCirculant, b: &[C]) -> Result<Vec<C>> {
 /// b, which is checked) gives a NaN y, which the callers read as failure through η, rather
 /// than an error about an input the caller never gave; other errors (scratch) propagate.
 pub(super) fn product(op: &LambdaCirculant, x: &[C], y: &mut [C]) -> Result<()> {
-    match op.apply_unchecked(x, y, Op::N) {
+    match op.apply_unchecked(x, y, Op::Plain) {
         Err(Error::NonFinite { .. }) => {
             y.fill(C::new(f64::NAN, f64::NAN));
             Ok(())

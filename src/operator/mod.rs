@@ -1,0 +1,502 @@
+//! The λ-circulant operator Φ and its O(N log N) products Φx, Φᵀx, Φᴴx.
+//!
+//! # Definition (row convention, the paper's)
+//! For a first row m = (m_0, …, m_{N−1}) and a factor λ ∈ ℂ,
+//!
+//! ```text
+//! Φ[j,k] = m_{(k−j) mod N}      for k ≥ j
+//! Φ[j,k] = λ·m_{(k−j) mod N}    for k < j      (0-based j, k)
+//! ```
+//!
+//! i.e. each row is the previous one shifted right, and entries that wrap around below the
+//! diagonal are multiplied by λ (λ = 1: circulant, λ = −1: skew-circulant, λ = 0: upper
+//! triangular Toeplitz). Users who put λ in the *upper* corner (as many parallel-in-time
+//! "α-circulant" preconditioners do) have Φᵀ: build it with
+//! [`LambdaCirculant::from_first_column`].
+//!
+//! # Algorithms and their accuracy
+//! Every product is computed by one of three kernels, chosen once when the operator is built
+//! ([`LambdaCirculant::method`]):
+//!
+//! * [`Method::Direct`] (N ≤ 16, and N ≤ 32 where the FFT kernel would be the convolution):
+//!   the O(N²) sum itself, vectorised over rows (`src/direct.rs`).
+//! * [`Method::Diagonal`]: Φ = D·Circ·D⁻¹ with D = diag(γ^k) and Circ the circulant with first row
+//!   m_k γ^k, so Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)) with two length-N FFTs. Rounding errors are
+//!   amplified by κ(D) = max(|λ|, 1/|λ|)^((N−1)/N) ([`crate::spectrum::scaling_condition`]),
+//!   so this kernel is used only when κ(D) ≤ 100 (`KAPPA_DIAGONAL` in `kernel.rs`) and N is
+//!   7-smooth.
+//! * [`Method::Convolution`], for every other case, in one of two forms. For 7-smooth N,
+//!   Φ = Circ(a) + Skew(b), a circulant plus a skew-circulant with first rows
+//!   a_k = (1+λ)/2·m_k, b_k = (1−λ)/2·m_k (k ≥ 1) and a_0 = b_0 = m_0/2, each diagonalised by a
+//!   *unitary* scaling (four length-N FFTs, nothing amplified). Every |a_k|, |b_k| is at most
+//!   max(|m_k|, |λm_k|), an entry of Φ, so the normwise error is a few ε·log₂N·‖t‖‖x‖ with
+//!   t the Toeplitz symbol (t_d = m_d for d ≥ 0, λm_{N+d} for d < 0); ‖t‖₂ ≤ ‖first row‖ +
+//!   ‖first column‖ ≤ 2‖Φ‖₂. This holds for **every** λ, including 0 and |λ| = 1e±12. For
+//!   other N the whole symbol t is one cyclic convolution kernel of length L ≥ 2N−1
+//!   (7-smooth or a power of two), or a power of two N ≤ L < 2N−1 with the few products of
+//!   the aliased corner corrected, with the same bound (the corrections are sums of entries
+//!   of Φ times x).
+//!
+//! Transposes and adjoints reuse the same kernel: a λ-circulant is Toeplitz, hence
+//! persymmetric, Φᵀ = JΦJ with J the reversal, and Φᴴ = J·conj(Φ·conj(J·)).
+//!
+//! # Range: overflow and underflow
+//! For finite m, λ and x a product is never NaN. Each component of Φx (Φᵀx, Φᴴx) is ±∞ where
+//! its exact value overflows f64 (beyond f64::MAX, to within the normwise error), as in
+//! numpy's dense product, and otherwise finite with the normwise accuracy above, for entries
+//! and inputs anywhere in the double range, subnormals included; a component whose exact
+//! value is subnormal or zero is additionally off by at most half a subnormal ulp
+//! (2^−1075) from the final rounding. This costs the common case nothing:
+//!
+//! * Kernel data: when the largest entry of Φ lies outside [2^−256, 2^256), the kernels
+//!   are built from 2^−s·Φ (s its exponent, from the exponents of m and λ alone, so no λ·m_k
+//!   is ever formed unscaled; `spectrum::scale_exponent`) and every product is
+//!   scaled back by 2^s, one pass over y (only for such operators).
+//! * Inputs: the pass of each kernel that already checked x for non-finite entries (fused
+//!   into a pass it makes anyway) now accumulates ‖x‖² with the same one FMA per register
+//!   (or the spectrum's squared norm, L·‖S_in ⊙ x‖²). Only when it lies outside
+//!   [2^−740, 2^780) does the product take a slow path: x is checked for non-finite
+//!   entries (an error with the index), and if its largest part lies outside
+//!   [2^−400, 2^400) the product is recomputed on x·2^−t (t that part's exponent) and
+//!   scaled back by 2^(s+t), each part rounded once; otherwise the result already computed
+//!   stands. The two ranges are nested with margins for N < 2^42 and |S_in|² ≤ κ(D)² < 2^14
+//!   (see `NORM_SQR_MIN` in `range.rs`), so every x beyond [2^−400, 2^400) is caught.
+//!
+//! Between those ranges no intermediate comes within 2^250 of f64::MAX, nor close enough to
+//! the subnormals to matter against ε·‖Φ‖‖x‖.
+//!
+//! # Performance
+//! Every FFT kernel is one or two *spectral products* S_out ⊙ F_τ(w ⊙ F_σ(S_in ⊙ x))
+//! (`src/fft/product.rs`), so Φx, Φᵀx and Φᴴx of every kernel run through one implementation
+//! of the passes around the two FFTs. Those passes are fused: D⁻¹ and the range check of
+//! x into the copy-in, μ/N into one pass, D into the copy-out; all are vectorised with
+//! AVX2/FMA, or AVX-512 where the CPU has it (portable loops otherwise), and D, D⁻¹ are
+//! two-level O(√N) tables (γ^k = hi[k/B]·lo[k mod B], lo stored split for the AVX passes) for
+//! N > 4096.
+//!
+//! Powers of two from 512 (from 64 where tfhe-fft runs AVX-512 kernels) use tfhe-fft's
+//! unordered pair (the spectrum stays permuted and μ is stored in that order); from 2^13 for
+//! λ ≠ 1, and for every λ from 2^17 (2^16 where tfhe-fft runs AVX-512 kernels), they take
+//! the radix-4 form of `src/fft/crt.rs`: four quarter-length products (the Chinese remainder
+//! theorem for z^N − λ), with D⁻¹, D and one radix-4 butterfly stage of each FFT fused into
+//! one pass on each side. Other 7-smooth lengths use rustfft, from N = 2^17 on (2^18 for the
+//! split kernel's two products) in the four-step (Bailey) factorisation with D, μ and the
+//! twiddles folded into three passes whose transforms run in L1. The convolution kernel
+//! (N not 7-smooth) takes a power of two when that is cheaper than the 7-smooth length, and
+//! may take one shorter than 2N − 1, with the e(e+1)/2 products of the aliased corner
+//! corrected directly (e = 2N − 1 − L; `convolution_len` in `kernel.rs` has the rule).
+//! The reference for speed is a bare rustfft forward + inverse pair of length N
+//! (`benches/targets.rs`; figures in `docs/performance.md`).
+//!
+//! Products allocate nothing after the first call (but on the slow path of "Range", which
+//! allocates the rescaled x): scratch comes from a lock-free one-slot
+//! cache, with a mutex-guarded overflow list for concurrent products; a parallel batch takes
+//! one buffer with a region per rayon worker, so it does not depend on which workers run its
+//! tasks. The one exception is rayon's, not ours: a batch split across the pool is one job
+//! injected into rayon's global queue, which allocates a 63-slot block once per 63 such calls
+//! (`tests/alloc.rs` counts every thread's allocations).
+//!
+//! # Layout
+//! This file holds the type, its constructors and accessors, and the product API
+//! ([`LambdaCirculant::apply`], [`apply_into`](LambdaCirculant::apply_into),
+//! [`apply_with_scratch`](LambdaCirculant::apply_with_scratch), with [`Op`] choosing Φ, Φᵀ
+//! or Φᴴ). `kernel.rs` chooses and builds the kernel and applies it to one vector;
+//! `batch.rs` runs it over one or several vectors (serially or on rayon) and finishes each
+//! product; `range.rs` says when an input must be rescaled; `scratch.rs` is the scratch
+//! pool.
+
+mod batch;
+mod kernel;
+mod range;
+mod scratch;
+
+pub(crate) use kernel::DIRECT_MAX;
+pub use kernel::{Method, Op};
+// Read by the Python module's constants (which the bindings are dropping).
+#[cfg(feature = "python")]
+pub(crate) use kernel::{DIRECT_CONVOLUTION_MAX, KAPPA_DIAGONAL};
+
+use crate::alloc::{checked_len, try_filled, try_with_capacity};
+use crate::error::{check_finite, Error, Result};
+use crate::pow2::{pow2, scale_pow2};
+use crate::spectrum;
+use batch::Batch;
+use kernel::{choose_method, preflight, Kernel};
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+use scratch::ScratchCache;
+
+type C = Complex64;
+
+/// It owns its FFT plans and a pool of scratch buffers, is `Send + Sync`, and can be shared
+/// between threads: concurrent products each take their own scratch.
+pub struct LambdaCirculant {
+    row: Vec<C>,
+    lambda: C,
+    gamma: C,
+    mu: Vec<C>,
+    /// The kernel holds 2^−exp·Φ (0 unless Φ's entries are extreme; see "Range").
+    exp: i32,
+    kernel: Kernel,
+    scratch: ScratchCache,
+    modal: std::sync::OnceLock<spectrum::ModalBasis>,
+}
+
+impl std::fmt::Debug for LambdaCirculant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LambdaCirculant")
+            .field("n", &self.n())
+            .field("lambda", &self.lambda)
+            .field("first_row", &self.row)
+            .field("method", &self.method())
+            .finish()
+    }
+}
+
+impl Clone for LambdaCirculant {
+    /// Shares the FFT plans and copies the tables (no re-planning, no FFT); the clone gets its
+    /// own scratch cache.
+    fn clone(&self) -> Self {
+        Self {
+            row: self.row.clone(),
+            lambda: self.lambda,
+            gamma: self.gamma,
+            mu: self.mu.clone(),
+            exp: self.exp,
+            kernel: self.kernel.clone(),
+            scratch: ScratchCache::new(),
+            modal: self.modal.clone(),
+        }
+    }
+}
+
+impl LambdaCirculant {
+    /// The λ-circulant with first row `first_row` and factor `lambda`.
+    ///
+    /// Errors: [`Error::Empty`] for an empty row, [`Error::NonFinite`] for NaN/∞ in the row
+    /// or in λ.
+    ///
+    /// ```
+    /// use lambdacirc::{Complex64, LambdaCirculant, Op};
+    /// let c = |re: f64| Complex64::new(re, 0.0);
+    /// // The skew-circulant with first row (1, 2, 3).
+    /// let phi = LambdaCirculant::new(vec![c(1.0), c(2.0), c(3.0)], c(-1.0))?;
+    /// let y = phi.apply(&[c(1.0), c(0.0), c(0.0)], Op::Plain)?; // the first column: (1, −3, −2)
+    /// assert!((y[1] - c(-3.0)).norm() < 1e-14 && (y[2] - c(-2.0)).norm() < 1e-14);
+    /// # Ok::<(), lambdacirc::Error>(())
+    /// ```
+    pub fn new(first_row: Vec<C>, lambda: C) -> Result<Self> {
+        if first_row.is_empty() {
+            return Err(Error::Empty);
+        }
+        check_finite("first row", &first_row)?;
+        check_finite("lambda", &[lambda])?;
+        let n = first_row.len();
+        let method = choose_method(n, lambda);
+        preflight(n, method)?;
+        let gamma = spectrum::principal_root(lambda, n);
+        // The kernels are built from 2^−exp·m (see "Range"); exp = 0 for all but extreme
+        // entries, and then nothing is copied.
+        let exp = spectrum::scale_exponent(&first_row, lambda);
+        let scaled;
+        let row: &[C] = if exp == 0 {
+            &first_row
+        } else {
+            scaled = spectrum::scaled_row(&first_row, exp);
+            &scaled
+        };
+        let mu_k = spectrum::eigenvalues_of(row, lambda);
+        let kernel = Kernel::new(row, lambda, &mu_k, method)?;
+        let mu = if exp == 0 {
+            mu_k
+        } else {
+            let mut mu = mu_k;
+            scale_pow2(&mut mu, exp);
+            mu
+        };
+        Ok(Self {
+            row: first_row,
+            lambda,
+            gamma,
+            mu,
+            exp,
+            kernel,
+            scratch: ScratchCache::new(),
+            modal: std::sync::OnceLock::new(),
+        })
+    }
+
+    /// The operator Ψ of the *column* convention: `first_column` is Ψ's first column, each
+    /// later column is the previous one shifted down, and entries that wrap around **above**
+    /// the diagonal are multiplied by λ:
+    ///
+    /// ```text
+    /// Ψ[j,k] = c_{(j−k) mod N}     for j ≥ k,     Ψ[j,k] = λ·c_{(j−k) mod N}   for j < k.
+    /// ```
+    ///
+    /// This is the α-circulant of parallel-in-time (ParaDiag) preconditioners, and it is
+    /// Φ(c, λ)ᵀ. For λ ≠ 0 it is exactly the row-convention (1/λ)-circulant with first row
+    /// (c_0, λc_{N−1}, …, λc_1), which is what is returned (so `lambda()` of the result is
+    /// 1/λ). For λ = 0, Ψ is lower-triangular Toeplitz, which has no row-convention form:
+    /// that case is an [`Error::InvalidArgument`]; use `LambdaCirculant::new(c, 0)` and
+    /// [`apply`](Self::apply) with [`Op::Transpose`] instead.
+    ///
+    /// ```
+    /// use lambdacirc::{Complex64, LambdaCirculant};
+    /// let c = |re: f64| Complex64::new(re, 0.0);
+    /// let psi = LambdaCirculant::from_first_column(vec![c(1.0), c(2.0), c(3.0)], c(0.5))?;
+    /// assert_eq!(psi.first_column(), vec![c(1.0), c(2.0), c(3.0)]);
+    /// assert!((psi.to_dense()[(0, 1)] - c(1.5)).norm() < 1e-15); // λ·c_2 above the diagonal
+    /// # Ok::<(), lambdacirc::Error>(())
+    /// ```
+    pub fn from_first_column(first_column: Vec<C>, lambda: C) -> Result<Self> {
+        if first_column.is_empty() {
+            return Err(Error::Empty);
+        }
+        check_finite("first column", &first_column)?;
+        check_finite("lambda", &[lambda])?;
+        if lambda == C::new(0.0, 0.0) {
+            return Err(Error::InvalidArgument(
+                "from_first_column with lambda = 0 is a lower-triangular Toeplitz matrix, which \
+                 has no row-convention form; use LambdaCirculant::new(c, 0) and apply(x, Op::Transpose)"
+                    .into(),
+            ));
+        }
+        let inv = reciprocal(lambda);
+        if !(inv.re.is_finite() && inv.im.is_finite()) {
+            return Err(Error::InvalidArgument(format!(
+                "from_first_column: the column-convention operator with lambda = {lambda} is the \
+                 row-convention (1/lambda)-circulant, and 1/lambda overflows double precision \
+                 (|lambda| = {:e} < 1/f64::MAX = 5.56e-309); build LambdaCirculant::new(c, lambda) \
+                 and use its transposed products (apply(x, Op::Transpose); Python: x @ op) instead",
+                lambda.norm()
+            )));
+        }
+        let n = first_column.len();
+        let mut row = try_with_capacity("the first row", "", n)?;
+        row.push(first_column[0]);
+        row.extend((1..n).map(|k| lambda * first_column[n - k]));
+        Self::new(row, inv)
+    }
+
+    /// The dense N×N matrix, or [`Error::TooLarge`] when its N² entries cannot be allocated
+    /// (checked before anything is allocated).
+    pub fn try_to_dense(&self) -> Result<DMatrix<C>> {
+        let n = self.n();
+        let len = checked_len::<C>("the dense matrix", "apply the operator instead", n, n)?;
+        // Reserve (and release) the buffer first: DMatrix allocates infallibly.
+        drop(try_with_capacity::<C>(
+            "the dense matrix",
+            "apply the operator instead",
+            len,
+        )?);
+        Ok(self.to_dense())
+    }
+
+    /// The size N.
+    pub fn n(&self) -> usize {
+        self.row.len()
+    }
+
+    /// The factor λ.
+    pub fn lambda(&self) -> C {
+        self.lambda
+    }
+
+    /// The first row m.
+    pub fn first_row(&self) -> &[C] {
+        &self.row
+    }
+
+    /// The first column: (m_0, λm_{N−1}, …, λm_1).
+    pub fn first_column(&self) -> Vec<C> {
+        let n = self.n();
+        (0..n)
+            .map(|j| {
+                if j == 0 {
+                    self.row[0]
+                } else {
+                    self.lambda * self.row[n - j]
+                }
+            })
+            .collect()
+    }
+
+    /// The principal root γ = λ^(1/N) (see [`crate::spectrum`]).
+    pub fn gamma(&self) -> C {
+        self.gamma
+    }
+
+    /// The eigenvalues μ_l = m(γ e^{−2πil/N}), l = 0…N−1, in the paper's order.
+    pub fn eigenvalues(&self) -> &[C] {
+        &self.mu
+    }
+
+    /// The eigenvector basis T = D·F (built on first use and cached); an
+    /// [`Error::InvalidArgument`] for λ = 0, which has no eigenbasis.
+    pub fn modal_basis(&self) -> Result<&spectrum::ModalBasis> {
+        if let Some(b) = self.modal.get() {
+            return Ok(b);
+        }
+        let b = spectrum::ModalBasis::new(self.lambda, &self.mu)?;
+        Ok(self.modal.get_or_init(|| b))
+    }
+
+    /// The product kernel this operator uses.
+    pub fn method(&self) -> Method {
+        self.kernel.method()
+    }
+
+    /// κ(D) = max(|λ|, 1/|λ|)^((N−1)/N), the condition number of the eigenvector scaling.
+    pub fn scaling_condition(&self) -> f64 {
+        spectrum::scaling_condition(self.lambda, self.n())
+    }
+
+    /// The dense N×N matrix (for tests and small N only: O(N²) memory). For an N whose N²
+    /// entries may not fit in memory use [`try_to_dense`](Self::try_to_dense), which reports
+    /// that as an error where this aborts.
+    pub fn to_dense(&self) -> DMatrix<C> {
+        let n = self.n();
+        DMatrix::from_fn(n, n, |j, k| {
+            let m = self.row[(k + n - j) % n];
+            if k >= j {
+                m
+            } else {
+                self.lambda * m
+            }
+        })
+    }
+
+    /// Length of the scratch buffer [`apply_with_scratch`](Self::apply_with_scratch) needs
+    /// for every [`Op`] (the buffers of the kernel, and for Φᵀx, Φᴴx of the FFT kernels N
+    /// more for the reversed input; Φx alone is content with N less, which is what
+    /// `apply_with_scratch` checks).
+    pub fn scratch_len(&self) -> usize {
+        self.kernel.scratch_len_for(self.n(), Op::Transpose)
+    }
+
+    /// What the product code needs from this operator.
+    #[inline]
+    fn batch(&self) -> Batch<'_> {
+        Batch {
+            kernel: &self.kernel,
+            exp: self.exp,
+            n: self.n(),
+            pool: &self.scratch,
+        }
+    }
+
+    /// Φx, Φᵀx or Φᴴx (`op`), allocating the result: x holds one vector of length N, or
+    /// several back to back (a length that is a multiple of N; each is mapped, as by
+    /// [`apply_into`](Self::apply_into)).
+    ///
+    /// Errors: [`Error::BatchShape`] (naming both lengths) when x's length is not a multiple
+    /// of N, [`Error::NonFinite`] with the index for NaN/∞ in x, [`Error::TooLarge`] when the
+    /// result or the scratch cannot be allocated.
+    ///
+    /// ```
+    /// use lambdacirc::{Complex64, LambdaCirculant, Op};
+    /// let c = |re: f64| Complex64::new(re, 0.0);
+    /// let phi = LambdaCirculant::new(vec![c(1.0), c(2.0), c(3.0)], c(-1.0))?;
+    /// let y = phi.apply(&[c(1.0), c(0.0), c(0.0)], Op::Transpose)?; // the first row
+    /// assert!((y[1] - c(2.0)).norm() < 1e-14 && (y[2] - c(3.0)).norm() < 1e-14);
+    /// // Two vectors back to back: each is mapped.
+    /// let yy = phi.apply(&[c(1.0), c(0.0), c(0.0), c(1.0), c(0.0), c(0.0)], Op::Plain)?;
+    /// assert_eq!(yy[..3], yy[3..]);
+    /// # Ok::<(), lambdacirc::Error>(())
+    /// ```
+    pub fn apply(&self, x: &[C], op: Op) -> Result<Vec<C>> {
+        let n = self.n();
+        let mut y = if x.len() == n {
+            vec![C::new(0.0, 0.0); n]
+        } else {
+            if !x.len().is_multiple_of(n) {
+                return Err(Error::BatchShape { n, len: x.len() });
+            }
+            try_filled("the product", "", x.len(), C::new(0.0, 0.0))?
+        };
+        self.apply_into(x, &mut y, op)?;
+        Ok(y)
+    }
+
+    /// Φx, Φᵀx or Φᴴx (`op`) into `y` (of x's length): x holds one vector of length N, or
+    /// several back to back, each mapped; batches large enough to pay for the hand-off are
+    /// split over the rayon thread pool. Allocates nothing once the operator's scratch pool
+    /// is warm (after the first call on a thread that is not running another product
+    /// concurrently), but on the slow path for an x whose largest part lies outside
+    /// [2^−400, 2^400). On error the contents of `y` are unspecified.
+    ///
+    /// Errors: as [`apply`](Self::apply), and [`Error::LengthMismatch`] when y's length is
+    /// not x's.
+    pub fn apply_into(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
+        self.batch().run(x, y, op)
+    }
+
+    /// Φx, Φᵀx or Φᴴx (`op`) into `y` with caller-provided scratch of length ≥
+    /// [`scratch_len`](Self::scratch_len) (rustfft style): x holds one vector or several back
+    /// to back, mapped one after the other on this thread. Never locks, and allocates only
+    /// on the slow path of "Range" (an x whose largest part lies outside [2^−400, 2^400)).
+    /// On error the contents of `y` are unspecified.
+    ///
+    /// Errors: as [`apply_into`](Self::apply_into), and [`Error::LengthMismatch`] when the
+    /// scratch is shorter than `op` needs.
+    pub fn apply_with_scratch(
+        &self,
+        x: &[C],
+        y: &mut [C],
+        scratch: &mut [C],
+        op: Op,
+    ) -> Result<()> {
+        self.batch().run_with_scratch(x, y, scratch, op)
+    }
+
+    /// A product without the length checks (callers inside the crate have checked); errors
+    /// only for a non-finite x or when the scratch cannot be allocated.
+    pub(crate) fn apply_unchecked(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
+        self.batch().run_unchecked(x, y, op)
+    }
+}
+
+/// 1/λ, as `1/λ` in complex arithmetic where that is safe (|λ| ∈ [2^−500, 2^500], so the
+/// result is bit-identical to it), and by Smith's algorithm elsewhere, which forms no |λ|²
+/// and so neither overflows nor underflows where 1/λ fits (λ = 1e−200: 1e200, where
+/// 1/λ gives ∞). λ ≠ 0.
+fn reciprocal(lambda: C) -> C {
+    let (a, b) = (lambda.re, lambda.im);
+    let m = a.abs().max(b.abs());
+    if (pow2(-500)..=pow2(500)).contains(&m) {
+        return C::new(1.0, 0.0) / lambda;
+    }
+    if a.abs() >= b.abs() {
+        let r = b / a;
+        let d = a + b * r;
+        C::new(1.0 / d, -r / d)
+    } else {
+        let r = a / b;
+        let d = a * r + b;
+        C::new(r / d, -1.0 / d)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// try_to_dense of an operator whose dense matrix needs 256 GiB is an error before
+    /// anything is allocated (to_dense aborts); a small one is the dense matrix.
+    #[test]
+    fn huge_dense_matrices_are_too_large() {
+        let n = 1 << 17;
+        let op = LambdaCirculant::new(vec![C::new(1.0, 0.0); n], C::new(-1.0, 0.0)).unwrap();
+        let e = op.try_to_dense().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "the dense matrix needs 274877906944 bytes (256.0 GiB), more than can be \
+             allocated; apply the operator instead"
+        );
+        let small =
+            LambdaCirculant::new(vec![C::new(1.0, 0.0), C::new(2.0, 0.0)], C::new(3.0, 0.0))
+                .unwrap();
+        assert_eq!(small.try_to_dense().unwrap(), small.to_dense());
+    }
+}
