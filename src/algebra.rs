@@ -14,10 +14,37 @@
 //! * Φ⁻¹ is a λ-circulant whose first row r satisfies rᵀ = e₀ᵀΦ⁻¹, i.e. r = Φ⁻ᵀe₀ = JΦ⁻¹Je₀:
 //!   one backward-stable solve ([`crate::solve`]) with the last unit vector, reversed (for
 //!   |λ| > 1 the first column Φ⁻¹e₀ instead, its wrapped entries divided by λ).
+//!
+//! # Operators
+//! `&a * &b`, `&a + &b`, `&a - &b`, `-&a`, `&a * s`, `s * &a` and `&a / s` (s a
+//! [`Complex64`]) are [`product`](LambdaCirculant::product),
+//! [`sum`](LambdaCirculant::sum), [`difference`](LambdaCirculant::difference), the negation,
+//! [`scale`](LambdaCirculant::scale) and [`div_scalar`](LambdaCirculant::div_scalar), as
+//! nalgebra writes matrix algebra. Unlike nalgebra's, every one has
+//! `type Output = Result<LambdaCirculant>`: operands of different N or λ are no element of one
+//! algebra, a result can overflow, and the new operator's tables are allocated, and the crate
+//! reports each of these as an [`Error`] rather than a panic. Negation cannot overflow, but
+//! returns a `Result` too (it builds a new operator), so that every expression is written the
+//! same way, `(&a * &b)?`. They are implemented on references, so no operand is consumed.
+//!
+//! ```
+//! use lambdacirc::{Complex64, LambdaCirculant};
+//! let c = |re: f64| Complex64::new(re, 0.0);
+//! let a = LambdaCirculant::new(vec![c(1.0), c(2.0), c(0.0)], c(-1.0))?;
+//! let b = LambdaCirculant::new(vec![c(0.0), c(1.0), c(3.0)], c(-1.0))?;
+//! let p = (&a * &b)?;                   // (1 + 2z)(z + 3z²) mod (z³ + 1)
+//! assert!((p.first_row()[0] - c(-6.0)).norm() < 1e-14);
+//! let q = (&(&p - &a)? * c(2.0))?;      // 2(Φ(a)Φ(b) − Φ(a))
+//! assert!((q.first_row()[0] - c(-14.0)).norm() < 1e-14);
+//! let other = LambdaCirculant::new(vec![c(1.0), c(0.0)], c(-1.0))?;
+//! assert!((&a + &other).is_err());      // sizes 3 and 2: not one algebra
+//! # Ok::<(), lambdacirc::Error>(())
+//! ```
 
 use crate::error::{Error, Result};
 use crate::operator::{LambdaCirculant, Op};
 use num_complex::Complex64;
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 type C = Complex64;
 
@@ -273,5 +300,70 @@ fn divide(a: C, b: C) -> C {
         let r = c / d;
         let den = c * r + d;
         C::new((a.re * r + a.im) / den, (a.im * r - a.re) / den)
+    }
+}
+
+impl Mul for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// Φ(a)·Φ(b), as [`LambdaCirculant::product`].
+    fn mul(self, rhs: &LambdaCirculant) -> Self::Output {
+        self.product(rhs)
+    }
+}
+
+impl Add for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// Φ(a) + Φ(b), as [`LambdaCirculant::sum`].
+    fn add(self, rhs: &LambdaCirculant) -> Self::Output {
+        self.sum(rhs)
+    }
+}
+
+impl Sub for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// Φ(a) − Φ(b), as [`LambdaCirculant::difference`].
+    fn sub(self, rhs: &LambdaCirculant) -> Self::Output {
+        self.difference(rhs)
+    }
+}
+
+impl Neg for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// −Φ: the negated first row, exactly (errors only when the new operator's tables cannot
+    /// be allocated).
+    fn neg(self) -> Self::Output {
+        let row = self.first_row().iter().map(|z| -z).collect();
+        LambdaCirculant::new(row, self.lambda())
+    }
+}
+
+impl Mul<Complex64> for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// s·Φ, as [`LambdaCirculant::scale`].
+    fn mul(self, s: Complex64) -> Self::Output {
+        self.scale(s)
+    }
+}
+
+impl Mul<&LambdaCirculant> for Complex64 {
+    type Output = Result<LambdaCirculant>;
+
+    /// s·Φ, as [`LambdaCirculant::scale`].
+    fn mul(self, phi: &LambdaCirculant) -> Self::Output {
+        phi.scale(self)
+    }
+}
+
+impl Div<Complex64> for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// Φ/s, as [`LambdaCirculant::div_scalar`] (each entry divided directly).
+    fn div(self, s: Complex64) -> Self::Output {
+        self.div_scalar(s)
     }
 }

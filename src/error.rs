@@ -11,12 +11,13 @@ pub enum Error {
     Empty,
     /// A vector had the wrong length.
     LengthMismatch {
-        /// The length the operator needs (N, or a multiple of N for batches).
+        /// The length needed (N; x's length for the output of a batch; the scratch length).
         expected: usize,
         /// The length that was given.
         actual: usize,
     },
-    /// A batched buffer's length was not a multiple of N.
+    /// An input holding one or several vectors back to back had a length that is not a
+    /// multiple of N.
     BatchShape {
         /// The operator's size N.
         n: usize,
@@ -91,7 +92,7 @@ impl fmt::Display for Error {
             }
             Error::BatchShape { n, len } => write!(
                 f,
-                "batched buffer of length {len} is not a whole number of vectors of length {n}"
+                "an input of length {len} is not a whole number of vectors of length N = {n} (one vector, or several back to back)"
             ),
             Error::NonFinite { what, index } => {
                 write!(f, "{what} holds a non-finite value (NaN or inf) at index {index}")

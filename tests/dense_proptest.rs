@@ -92,6 +92,43 @@ proptest! {
         prop_assert!(frob(&(&sc - &da * c)) <= 1e-15 * frob(&da) * c.norm());
     }
 
+    /// The std::ops operators against the dense products, with the tolerances of
+    /// `algebra_matches_dense`, and equal bit for bit to the named methods they stand for.
+    #[test]
+    fn operators_match_dense((n, lam, seed) in case()) {
+        let mut rng = Rng(seed);
+        let a = LambdaCirculant::new(rng.vec(n), lam).unwrap();
+        let b = LambdaCirculant::new(rng.vec(n), lam).unwrap();
+        let (da, db) = (a.to_dense(), b.to_dense());
+        let scale = frob(&da) * frob(&db);
+        let p = (&a * &b).unwrap();
+        prop_assert!(frob(&(p.to_dense() - &da * &db)) <= 1e-12 * scale);
+        prop_assert_eq!(p.first_row().to_vec(), a.product(&b).unwrap().first_row().to_vec());
+        let s = (&a + &b).unwrap();
+        prop_assert!(frob(&(s.to_dense() - (&da + &db))) <= 1e-15 * (frob(&da) + frob(&db)));
+        prop_assert_eq!(s.first_row().to_vec(), a.sum(&b).unwrap().first_row().to_vec());
+        let d = (&a - &b).unwrap();
+        prop_assert!(frob(&(d.to_dense() - (&da - &db))) <= 1e-15 * (frob(&da) + frob(&db)));
+        prop_assert_eq!(d.first_row().to_vec(), a.difference(&b).unwrap().first_row().to_vec());
+        // Negation is exact.
+        let neg = (-&a).unwrap();
+        prop_assert_eq!(neg.to_dense(), -&da);
+        prop_assert_eq!(neg.lambda(), lam);
+        let c = C::new(0.3, -2.0);
+        let sc = (&a * c).unwrap();
+        prop_assert!(frob(&(sc.to_dense() - &da * c)) <= 1e-15 * frob(&da) * c.norm());
+        prop_assert_eq!(sc.first_row().to_vec(), (c * &a).unwrap().first_row().to_vec());
+        prop_assert_eq!(sc.first_row().to_vec(), a.scale(c).unwrap().first_row().to_vec());
+        let q = (&a / c).unwrap();
+        prop_assert!(frob(&(q.to_dense() - &da / c)) <= 1e-15 * frob(&da) / c.norm());
+        prop_assert_eq!(q.first_row().to_vec(), a.div_scalar(c).unwrap().first_row().to_vec());
+        // A compound expression: (a·b − a)·2 = a·(b − I)·2.
+        let lhs = (&(&(&a * &b).unwrap() - &a).unwrap() * C::new(2.0, 0.0)).unwrap();
+        let id = DMatrix::<C>::identity(n, n);
+        let want = &da * (&db - &id) * C::new(2.0, 0.0);
+        prop_assert!(frob(&(lhs.to_dense() - &want)) <= 1e-12 * 2.0 * frob(&da) * (frob(&db) + frob(&id)));
+    }
+
     #[test]
     fn solve_well_conditioned((n, lam, seed) in case()) {
         let mut rng = Rng(seed);
@@ -172,6 +209,20 @@ fn errors_name_what_is_wrong() {
         op.sum(&small).unwrap_err(),
         Error::SizeMismatch { left: 3, right: 2 }
     );
+    // The operators report the same errors as the methods.
+    for e in [&op * &small, &op + &small, &op - &small] {
+        assert_eq!(e.unwrap_err(), Error::SizeMismatch { left: 3, right: 2 });
+    }
+    for e in [&op * &other, &op + &other, &op - &other] {
+        assert!(matches!(e, Err(Error::LambdaMismatch { .. })));
+    }
+    assert!(matches!(&op / c(0.0), Err(Error::InvalidArgument(_))));
+    assert!(matches!(
+        &op * c(f64::NAN),
+        Err(Error::NonFinite { what: "scalar", .. })
+    ));
+    let huge = LambdaCirculant::new(vec![c(f64::MAX), c(1.0), c(1.0)], c(1.0)).unwrap();
+    assert!(matches!(&huge * c(4.0), Err(Error::Overflow { .. })));
     let mut buf = vec![c(0.0); 4];
     assert_eq!(
         op.apply_into(&[c(0.0); 4], &mut buf, Op::Plain)

@@ -294,21 +294,25 @@ impl LambdaCirculant {
     }
 
     /// The size N.
+    #[must_use]
     pub fn n(&self) -> usize {
         self.row.len()
     }
 
     /// The factor λ.
+    #[must_use]
     pub fn lambda(&self) -> C {
         self.lambda
     }
 
     /// The first row m.
+    #[must_use]
     pub fn first_row(&self) -> &[C] {
         &self.row
     }
 
     /// The first column: (m_0, λm_{N−1}, …, λm_1).
+    #[must_use]
     pub fn first_column(&self) -> Vec<C> {
         let n = self.n();
         (0..n)
@@ -323,11 +327,13 @@ impl LambdaCirculant {
     }
 
     /// The principal root γ = λ^(1/N) (see [`crate::spectrum`]).
+    #[must_use]
     pub fn gamma(&self) -> C {
         self.gamma
     }
 
     /// The eigenvalues μ_l = m(γ e^{−2πil/N}), l = 0…N−1, in the paper's order.
+    #[must_use]
     pub fn eigenvalues(&self) -> &[C] {
         &self.mu
     }
@@ -343,11 +349,13 @@ impl LambdaCirculant {
     }
 
     /// The product kernel this operator uses.
+    #[must_use]
     pub fn method(&self) -> Method {
         self.kernel.method()
     }
 
     /// κ(D) = max(|λ|, 1/|λ|)^((N−1)/N), the condition number of the eigenvector scaling.
+    #[must_use]
     pub fn scaling_condition(&self) -> f64 {
         spectrum::scaling_condition(self.lambda, self.n())
     }
@@ -355,6 +363,7 @@ impl LambdaCirculant {
     /// The dense N×N matrix (for tests and small N only: O(N²) memory). For an N whose N²
     /// entries may not fit in memory use [`try_to_dense`](Self::try_to_dense), which reports
     /// that as an error where this aborts.
+    #[must_use]
     pub fn to_dense(&self) -> DMatrix<C> {
         let n = self.n();
         DMatrix::from_fn(n, n, |j, k| {
@@ -371,6 +380,7 @@ impl LambdaCirculant {
     /// for every [`Op`] (the buffers of the kernel, and for Φᵀx, Φᴴx of the FFT kernels N
     /// more for the reversed input; Φx alone is content with N less, which is what
     /// `apply_with_scratch` checks).
+    #[must_use]
     pub fn scratch_len(&self) -> usize {
         self.kernel.scratch_len_for(self.n(), Op::Transpose)
     }

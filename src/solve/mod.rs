@@ -6,16 +6,14 @@
 //! allows (≈ κ(Φ)·η, as a dense LU solve). Where the method below cannot reach that, the
 //! result is an error that says so — [`Error::NotConverged`] with the backward error reached
 //! — never the unfinished iterate; an x that overflows is [`Error::Overflow`].
-//! NotConverged can occur only for N > [`DENSE_FALLBACK_MAX`] where neither the refinement
-//! nor GMRES reaches the bound (very large κ(Φ), or |λ| > 1e12 with an unfavourable row);
-//! on the sweep (N ∈ {17, 64, 97, 256}, λ from 0 to 1e12, complex, κ(Φ) up to 4e13)
-//! every solve is certified, the worst η 4.7e-14 (dense LU: 6.7e-16; the bound at N = 256 is
-//! 1.7e-13).
+//! NotConverged can occur only for N > 512 (beyond the dense fallback, step 5) where neither
+//! the refinement nor GMRES reaches the bound (very large κ(Φ), or |λ| > 1e12 with an
+//! unfavourable row).
 //!
 //! # Method
 //! 1. **Scaling.** Entries and right-hand side are scaled by powers of two, exactly: if the
 //!    largest entry of Φ (the larger of |m_k| and |λm_k|, from the binary exponents, so that
-//!    λm_k is never formed) lies outside 2^±[`SAFE_EXPONENT`], Φ is replaced by 2^−e·Φ with
+//!    λm_k is never formed) lies outside 2^±100 (`SAFE_EXPONENT`), Φ is replaced by 2^−e·Φ with
 //!    entries of size about 1, and likewise b by 2^−f·b; x is scaled back by 2^(f−e) at the
 //!    end. Every step below is homogeneous (a power-of-two scaling of Φ or b scales its result
 //!    exactly), so solve(2^k·Φ, b) = 2^−k·solve(Φ, b) bit for bit wherever nothing under- or
@@ -30,9 +28,9 @@
 //!    minimum-norm least-squares solution (scipy's `singular='lstsq'`); for |λ| ≠ 1 it is the
 //!    solution on the non-singular modes, which differs from the Moore–Penrose one.
 //! 3. **Approximate inverse.** M⁻¹ = T'·diag(1/μ')·T'⁻¹ for a nearby well-scaled operator:
-//!    * κ(D) ≤ [`KAPPA_SOLVE`], or |λ| > 1 and κ(D) ≤ [`KAPPA_SOLVE_EXACT`]: Φ itself. Its
-//!      rounding errors grow like ε·κ(D), so I − M⁻¹Φ is about 1e-13 at κ(D) = 1e4, 1e-7 at
-//!      1e9 and 1e-3 at 1e12 (measured, random m with m_0 += 3√N, N ≤ 256).
+//!    * κ(D) ≤ `KAPPA_SOLVE` = 1e6, or |λ| > 1 and κ(D) ≤ `KAPPA_SOLVE_EXACT` = 1e12: Φ
+//!      itself. Its rounding errors grow like ε·κ(D), so ‖I − M⁻¹Φ‖ grows like ε·κ(D) and
+//!      the refinement still contracts up to these κ.
 //!    * |λ| < 1 with κ(D) larger (this includes λ = 0, where Φ has no diagonalisation): the
 //!      λ'-circulant with the same row and λ' = δ·λ/|λ| (λ' = δ for λ = 0), δ = 1/KAPPA_SOLVE.
 //!      Then M⁻¹Φ − I = (λ − λ')·M⁻¹L (L the strictly lower part of the Toeplitz matrix of m)
@@ -40,8 +38,8 @@
 //!    * |λ| > 1 with κ(D) > KAPPA_SOLVE_EXACT: Φ = λ·Ψᵀ = λ·JΨJ, where Ψ is the
 //!      (1/λ)-circulant with first row ψ_0 = m_0/λ, ψ_{N−k} = m_k, approximated as in the
 //!      previous case. (Below KAPPA_SOLVE_EXACT Φ itself is much better: Ψ's diagonal m_0/λ
-//!      is small, so moving 1/λ to δ perturbs Ψ by more than its smallest singular value;
-//!      measured ‖I − M⁻¹Φ‖ = 4–10 for |λ| = 1e8…1e12, where Φ's own gives 1e-8…1e-3.)
+//!      is small, so moving 1/λ to δ perturbs Ψ by more than its smallest singular value, and
+//!      ‖I − M⁻¹Φ‖ exceeds 1.)
 //! 4. **Certified refinement.** r = b − Φx with the accurate product of [`crate::operator`],
 //!    whose normwise error is a few ε·‖Φ‖‖x‖; x is accepted as soon as
 //!    η̂ = √N·‖r‖/(‖Φ‖_F·‖x‖) ≤ 2·N·ε. Since ‖Φ‖₂ ≤ ‖Φ‖_F, η̂ bounds the backward error η
@@ -50,16 +48,19 @@
 //!    x ← x + M⁻¹r, as long as each step at least halves η̂. Each step contracts the error by
 //!    ‖I − M⁻¹Φ‖ (above), so well-conditioned systems take one to three steps.
 //! 5. **Fallbacks.** If the refinement stagnates above the bound: GMRES right-preconditioned
-//!    with M⁻¹ (`src/solve/gmres.rs`), certified the same way; then, for N ≤ [`DENSE_FALLBACK_MAX`], a
-//!    dense LU with partial pivoting refined and certified the same way; otherwise
-//!    [`Error::NotConverged`]. For N ≤ [`DIRECT_MAX`] the dense
-//!    LU is the method (it is cheapest there).
+//!    with M⁻¹ (`src/solve/gmres.rs`), certified the same way; then, for N ≤ 512
+//!    (`DENSE_FALLBACK_MAX`), a dense LU with partial pivoting refined and certified the same
+//!    way; otherwise [`Error::NotConverged`]. For N ≤ 16 (where products use the direct sum)
+//!    the dense LU is the method (it is cheapest there).
 //!
-//! When κ(D) ≤ [`KAPPA_NO_REFINE`] (|λ| ≈ 1) the first approximation is returned without a
+//! When κ(D) ≤ 4 (`KAPPA_NO_REFINE`; |λ| ≈ 1) the first approximation is returned without a
 //! residual: there it is backward stable by construction. With Φ = DCD⁻¹ and C normal, the
 //! rounding errors of the two FFTs and the division contribute at most
 //! κ(D)²·c·log₂N·ε·‖Φ‖‖x‖ to the residual (the error of F·D⁻¹b is mapped back through
 //! D·F⁻¹, never through diag(1/μ)), which is ≤ 16·c·log₂N·ε, inside the contract.
+//!
+//! The thresholds named above are private tuning constants (a retune is not an API change);
+//! only [`BACKWARD_ERROR_C`], the contract, is public.
 
 mod approx;
 mod dense;
@@ -77,28 +78,35 @@ use std::borrow::Cow;
 
 type C = Complex64;
 
-/// Largest κ(D) at which the approximate inverse is built from Φ's own λ for |λ| < 1.
-pub const KAPPA_SOLVE: f64 = 1e6;
+/// Largest κ(D) at which the approximate inverse is built from Φ's own λ for |λ| < 1: its
+/// error grows like ε·κ(D), and up to here the refinement contracts in a few steps; beyond,
+/// the λ' = δ·λ/|λ| neighbour (δ = 1/KAPPA_SOLVE) is the better approximation.
+pub(crate) const KAPPA_SOLVE: f64 = 1e6;
 
-/// Largest κ(D) at which the approximate inverse is built from Φ's own λ for |λ| > 1.
-pub const KAPPA_SOLVE_EXACT: f64 = 1e12;
+/// Largest κ(D) at which the approximate inverse is built from Φ's own λ for |λ| > 1: its
+/// error ε·κ(D) still lets the refinement contract up to here, where the transposed
+/// alternative (1/λ moved to δ) perturbs Ψ's small diagonal m_0/λ by more than Ψ's smallest
+/// singular value.
+pub(crate) const KAPPA_SOLVE_EXACT: f64 = 1e12;
 
-/// Largest κ(D) at which the first approximation is returned without refinement.
-pub const KAPPA_NO_REFINE: f64 = 4.0;
+/// Largest κ(D) at which the first approximation is returned without refinement: its residual
+/// is at most κ(D)²·c·log₂N·ε·‖Φ‖‖x‖ (module docs), inside the contract up to here.
+pub(crate) const KAPPA_NO_REFINE: f64 = 4.0;
 
-/// The constant c of the contract η ≤ c·N·ε (module docs): the certificate accepts η̂ ≤ 2Nε,
-/// and one more N·ε covers the rounding of the residual that certifies it.
+/// The solve contract: every returned x has η ≤ BACKWARD_ERROR_C·N·ε (module docs). The
+/// certificate accepts η̂ ≤ 2Nε, and one more N·ε covers the rounding of the residual that
+/// certifies it. Public so that callers can state or check the bound.
 pub const BACKWARD_ERROR_C: f64 = 3.0;
 
 /// Entries (and right-hand sides) whose largest binary exponent lies in
 /// [−SAFE_EXPONENT, SAFE_EXPONENT] are used as they are; others are scaled by a power of two
 /// first. Inside this range no square, product or sum the solver forms can leave the normal
 /// range of f64 for N ≤ 2^40 and κ(Φ) ≤ 2^300.
-pub const SAFE_EXPONENT: i32 = 100;
+pub(crate) const SAFE_EXPONENT: i32 = 100;
 
-/// Largest N for which a dense LU is the last fallback (N² complex values: 4 MiB at 512, and
-/// about 0.1 s).
-pub const DENSE_FALLBACK_MAX: usize = 512;
+/// Largest N for which a dense LU is the last fallback: its N² entries and O(N³) work stay
+/// small next to a solve's other costs up to here.
+pub(crate) const DENSE_FALLBACK_MAX: usize = 512;
 
 /// Largest number of refinement steps.
 const MAX_REFINE: usize = 30;
@@ -277,7 +285,7 @@ impl LambdaCirculant {
     }
 
     /// Whether Φ is singular to the default tolerance N·ε·max|μ| (computed on 2^−e·Φ for
-    /// entries outside 2^±[`SAFE_EXPONENT`], so it does not overflow).
+    /// entries outside 2^±100, so it does not overflow).
     pub fn is_singular(&self) -> bool {
         self.singular_mode(None).map(|(s, _)| s).unwrap_or(false)
     }
