@@ -92,7 +92,8 @@ impl fmt::Display for Error {
             }
             Error::BatchShape { n, len } => write!(
                 f,
-                "an input of length {len} is not a whole number of vectors of length N = {n} (one vector, or several back to back)"
+                "an input of length {len} is not a whole number of vectors of length N = {n} (one \
+                 vector, or several back to back)"
             ),
             Error::NonFinite { what, index } => {
                 write!(f, "{what} holds a non-finite value (NaN or inf) at index {index}")

@@ -121,6 +121,17 @@ fn products_allocate_nothing_after_the_first_call() {
         });
         assert_eq!(count, 0, "apply_with_scratch, N = {n}, λ = {lam}");
         assert_eq!(y, warm);
+        // scratch_len() is enough for the transposed products and batches too.
+        let count = allocations(|| {
+            op.apply_with_scratch(&x, &mut y, &mut s, Op::Adjoint)
+                .unwrap();
+            op.apply_with_scratch(&xb, &mut yb, &mut s, Op::Transpose)
+                .unwrap()
+        });
+        assert_eq!(
+            count, 0,
+            "apply_with_scratch Φᴴ, Φᵀ batch, N = {n}, λ = {lam}"
+        );
     }
     // The batch shapes, each split across the pool (≥ 2^15 points per call).
     for (b, n) in [(4096usize, 64usize), (64, 16384)] {

@@ -71,6 +71,20 @@ proptest! {
         let mut yb = vec![C::new(0.0, 0.0); 2 * n];
         op.apply_into(&xb, &mut yb, Op::Plain).unwrap();
         prop_assert_eq!(&yb[..n], &op.apply(&x, Op::Plain).unwrap()[..]);
+        // apply (one vector or a batch) and apply_with_scratch (with scratch_len(), enough for
+        // every op) give the same bits for every op.
+        let mut s = vec![C::new(0.0, 0.0); op.scratch_len()];
+        for which in [Op::Plain, Op::Transpose, Op::Adjoint] {
+            let single = op.apply(&x, which).unwrap();
+            let batch = op.apply(&xb, which).unwrap();
+            prop_assert_eq!(&batch[..n], &single[..]);
+            prop_assert_eq!(&batch[n..], &op.apply(&xb[n..], which).unwrap()[..]);
+            let mut y = vec![C::new(0.0, 0.0); n];
+            op.apply_with_scratch(&x, &mut y, &mut s, which).unwrap();
+            prop_assert_eq!(&y, &single);
+            op.apply_with_scratch(&xb, &mut yb, &mut s, which).unwrap();
+            prop_assert_eq!(&yb, &batch);
+        }
     }
 
     #[test]
@@ -229,6 +243,17 @@ fn errors_name_what_is_wrong() {
             .unwrap_err(),
         Error::BatchShape { n: 3, len: 4 }
     );
+    // Caller scratch shorter than the product needs: an error with both lengths.
+    let mut y = [c(0.0); 3];
+    let err = op
+        .apply_with_scratch(&[c(1.0); 3], &mut y, &mut [], Op::Transpose)
+        .unwrap_err();
+    assert!(
+        matches!(err, Error::LengthMismatch { actual: 0, .. }),
+        "{err}"
+    );
+    // Zero vectors are an empty batch, as before.
+    assert_eq!(op.apply(&[], Op::Plain).unwrap(), vec![]);
     // Every error displays its numbers.
     let msg = Error::LengthMismatch {
         expected: 3,

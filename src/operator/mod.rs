@@ -20,8 +20,8 @@
 //!
 //! * [`Method::Direct`] (N ≤ 16, and N ≤ 32 where the FFT kernel would be the convolution):
 //!   the O(N²) sum itself, vectorised over rows (`src/direct.rs`).
-//! * [`Method::Diagonal`]: Φ = D·Circ·D⁻¹ with D = diag(γ^k) and Circ the circulant with first row
-//!   m_k γ^k, so Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)) with two length-N FFTs. Rounding errors are
+//! * [`Method::Diagonal`]: Φ = D·Circ·D⁻¹ with D = diag(γ^k) and Circ the circulant with first
+//!   row m_k γ^k, so Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)) with two length-N FFTs. Rounding errors are
 //!   amplified by κ(D) = max(|λ|, 1/|λ|)^((N−1)/N) ([`crate::spectrum::scaling_condition`]),
 //!   so this kernel is used only when κ(D) ≤ 100 (`KAPPA_DIAGONAL` in `kernel.rs`) and N is
 //!   7-smooth.
@@ -128,6 +128,8 @@ use scratch::ScratchCache;
 
 type C = Complex64;
 
+/// A λ-circulant matrix Φ of size N×N, stored as its first row (O(N) memory; never dense).
+///
 /// It owns its FFT plans and a pool of scratch buffers, is `Send + Sync`, and can be shared
 /// between threads: concurrent products each take their own scratch.
 pub struct LambdaCirculant {

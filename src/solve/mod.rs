@@ -54,8 +54,8 @@
 //!    the dense LU is the method (it is cheapest there).
 //!
 //! When κ(D) ≤ 4 (`KAPPA_NO_REFINE`; |λ| ≈ 1) the first approximation is returned without a
-//! residual: there it is backward stable by construction. With Φ = DCD⁻¹ and C normal, the
-//! rounding errors of the two FFTs and the division contribute at most
+//! residual: there it is backward stable by construction. With Φ = D·Circ·D⁻¹ and Circ
+//! normal, the rounding errors of the two FFTs and the division contribute at most
 //! κ(D)²·c·log₂N·ε·‖Φ‖‖x‖ to the residual (the error of F·D⁻¹b is mapped back through
 //! D·F⁻¹, never through diag(1/μ)), which is ≤ 16·c·log₂N·ε, inside the contract.
 //!
