@@ -330,7 +330,7 @@ fn transpose_and_adjoint_operators() {
     let zero = LambdaCirculant::new(vec![c(1.0), c(2.0), c(3.0)], c(0.0)).unwrap();
     for e in [zero.transpose().unwrap_err(), zero.adjoint().unwrap_err()] {
         assert!(
-            matches!(&e, Error::InvalidArgument(m) if m.contains("apply_")),
+            matches!(&e, Error::InvalidArgument(m) if m.contains("apply(x, Op::")),
             "{e}"
         );
     }
