@@ -14,10 +14,37 @@
 //! * Φ⁻¹ is a λ-circulant whose first row r satisfies rᵀ = e₀ᵀΦ⁻¹, i.e. r = Φ⁻ᵀe₀ = JΦ⁻¹Je₀:
 //!   one backward-stable solve ([`crate::solve`]) with the last unit vector, reversed (for
 //!   |λ| > 1 the first column Φ⁻¹e₀ instead, its wrapped entries divided by λ).
+//!
+//! # Operators
+//! `&a * &b`, `&a + &b`, `&a - &b`, `-&a`, `&a * s`, `s * &a` and `&a / s` (s a
+//! [`Complex64`]) are [`product`](LambdaCirculant::product),
+//! [`sum`](LambdaCirculant::sum), [`difference`](LambdaCirculant::difference), the negation,
+//! [`scale`](LambdaCirculant::scale) and [`div_scalar`](LambdaCirculant::div_scalar), as
+//! nalgebra writes matrix algebra. Unlike nalgebra's, every one has
+//! `type Output = Result<LambdaCirculant>`: operands of different N or λ are no element of one
+//! algebra, a result can overflow, and the new operator's tables are allocated, and the crate
+//! reports each of these as an [`Error`] rather than a panic. Negation cannot overflow, but
+//! returns a `Result` too (it builds a new operator), so that every expression is written the
+//! same way, `(&a * &b)?`. They are implemented on references, so no operand is consumed.
+//!
+//! ```
+//! use lambdacirc::{Complex64, LambdaCirculant};
+//! let c = |re: f64| Complex64::new(re, 0.0);
+//! let a = LambdaCirculant::new(vec![c(1.0), c(2.0), c(0.0)], c(-1.0))?;
+//! let b = LambdaCirculant::new(vec![c(0.0), c(1.0), c(3.0)], c(-1.0))?;
+//! let p = (&a * &b)?;                   // (1 + 2z)(z + 3z²) mod (z³ + 1)
+//! assert!((p.first_row()[0] - c(-6.0)).norm() < 1e-14);
+//! let q = (&(&p - &a)? * c(2.0))?;      // 2(Φ(a)Φ(b) − Φ(a))
+//! assert!((q.first_row()[0] - c(-14.0)).norm() < 1e-14);
+//! let other = LambdaCirculant::new(vec![c(1.0), c(0.0)], c(-1.0))?;
+//! assert!((&a + &other).is_err());      // sizes 3 and 2: not one algebra
+//! # Ok::<(), lambdacirc::Error>(())
+//! ```
 
 use crate::error::{Error, Result};
 use crate::operator::{LambdaCirculant, Op};
 use num_complex::Complex64;
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 type C = Complex64;
 
@@ -68,7 +95,7 @@ impl LambdaCirculant {
             return Self::from_column_exact(p.first_row().to_vec(), self.lambda(), "the product");
         }
         let mut row = vec![C::new(0.0, 0.0); self.n()];
-        other.apply_unchecked(self.first_row(), &mut row, Op::T)?;
+        other.apply_unchecked(self.first_row(), &mut row, Op::Transpose)?;
         Self::finite_row(row, self.lambda(), "the product")
     }
 
@@ -76,7 +103,7 @@ impl LambdaCirculant {
     /// column (m_0, λm_{N−1}, …, λm_1), each entry and 1/λ rounded once. For λ = 0, Φ is
     /// upper-triangular Toeplitz and Φᵀ lower-triangular, which no row-convention λ-circulant
     /// is: an [`Error::InvalidArgument`] (apply Φᵀ with
-    /// [`apply_transpose`](Self::apply_transpose) instead, which works for every λ).
+    /// [`apply`](Self::apply) with [`Op::Transpose`] instead, which works for every λ).
     ///
     /// ```
     /// use lambdacirc::{Complex64, LambdaCirculant};
@@ -87,7 +114,10 @@ impl LambdaCirculant {
     /// # Ok::<(), lambdacirc::Error>(())
     /// ```
     pub fn transpose(&self) -> Result<Self> {
-        self.has_row_form("transpose", "apply_transpose (Python: tmatvec, or x @ op)")?;
+        self.has_row_form(
+            "transpose",
+            "apply(x, Op::Transpose) (Python: tmatvec, or x @ op)",
+        )?;
         let inv = C::new(1.0, 0.0) / self.lambda();
         if !(inv.re.is_finite() && inv.im.is_finite()) {
             return Err(Error::Overflow {
@@ -99,9 +129,9 @@ impl LambdaCirculant {
 
     /// Φᴴ = conj(Φ)ᵀ as a λ-circulant (the conjugate first row and λ̄, transposed as in
     /// [`transpose`](Self::transpose)); for λ = 0 an [`Error::InvalidArgument`] (use
-    /// [`apply_adjoint`](Self::apply_adjoint)).
+    /// [`apply`](Self::apply) with [`Op::Adjoint`]).
     pub fn adjoint(&self) -> Result<Self> {
-        self.has_row_form("adjoint", "apply_adjoint (Python: rmatvec)")?;
+        self.has_row_form("adjoint", "apply(x, Op::Adjoint) (Python: rmatvec)")?;
         let row = self.first_row().iter().map(|z| z.conj()).collect();
         LambdaCirculant::new(row, self.lambda().conj())?.transpose()
     }
@@ -270,5 +300,70 @@ fn divide(a: C, b: C) -> C {
         let r = c / d;
         let den = c * r + d;
         C::new((a.re * r + a.im) / den, (a.im * r - a.re) / den)
+    }
+}
+
+impl Mul for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// Φ(a)·Φ(b), as [`LambdaCirculant::product`].
+    fn mul(self, rhs: &LambdaCirculant) -> Self::Output {
+        self.product(rhs)
+    }
+}
+
+impl Add for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// Φ(a) + Φ(b), as [`LambdaCirculant::sum`].
+    fn add(self, rhs: &LambdaCirculant) -> Self::Output {
+        self.sum(rhs)
+    }
+}
+
+impl Sub for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// Φ(a) − Φ(b), as [`LambdaCirculant::difference`].
+    fn sub(self, rhs: &LambdaCirculant) -> Self::Output {
+        self.difference(rhs)
+    }
+}
+
+impl Neg for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// −Φ: the negated first row, exactly (errors only when the new operator's tables cannot
+    /// be allocated).
+    fn neg(self) -> Self::Output {
+        let row = self.first_row().iter().map(|z| -z).collect();
+        LambdaCirculant::new(row, self.lambda())
+    }
+}
+
+impl Mul<Complex64> for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// s·Φ, as [`LambdaCirculant::scale`].
+    fn mul(self, s: Complex64) -> Self::Output {
+        self.scale(s)
+    }
+}
+
+impl Mul<&LambdaCirculant> for Complex64 {
+    type Output = Result<LambdaCirculant>;
+
+    /// s·Φ, as [`LambdaCirculant::scale`].
+    fn mul(self, phi: &LambdaCirculant) -> Self::Output {
+        phi.scale(self)
+    }
+}
+
+impl Div<Complex64> for &LambdaCirculant {
+    type Output = Result<LambdaCirculant>;
+
+    /// Φ/s, as [`LambdaCirculant::div_scalar`] (each entry divided directly).
+    fn div(self, s: Complex64) -> Self::Output {
+        self.div_scalar(s)
     }
 }

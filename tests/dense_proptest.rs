@@ -8,7 +8,7 @@
 
 mod common;
 use common::*;
-use lambdacirc::{Error, LambdaCirculant};
+use lambdacirc::{Error, LambdaCirculant, Op};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
@@ -61,16 +61,30 @@ proptest! {
         let a = op.to_dense();
         let v = DVector::from_column_slice(&x);
         let want = &a * &v;
-        prop_assert!(rel_err(&op.apply(&x).unwrap(), want.as_slice()) <= 1e-13);
+        prop_assert!(rel_err(&op.apply(&x, Op::Plain).unwrap(), want.as_slice()) <= 1e-13);
         let want_t = a.transpose() * &v;
-        prop_assert!(rel_err(&op.apply_transpose(&x).unwrap(), want_t.as_slice()) <= 1e-13);
+        prop_assert!(rel_err(&op.apply(&x, Op::Transpose).unwrap(), want_t.as_slice()) <= 1e-13);
         let want_h = a.adjoint() * &v;
-        prop_assert!(rel_err(&op.apply_adjoint(&x).unwrap(), want_h.as_slice()) <= 1e-13);
+        prop_assert!(rel_err(&op.apply(&x, Op::Adjoint).unwrap(), want_h.as_slice()) <= 1e-13);
         // Batched products equal the single ones bit for bit.
         let xb: Vec<C> = x.iter().chain(x.iter().rev()).cloned().collect();
         let mut yb = vec![C::new(0.0, 0.0); 2 * n];
-        op.apply_batch_into(&xb, &mut yb).unwrap();
-        prop_assert_eq!(&yb[..n], &op.apply(&x).unwrap()[..]);
+        op.apply_into(&xb, &mut yb, Op::Plain).unwrap();
+        prop_assert_eq!(&yb[..n], &op.apply(&x, Op::Plain).unwrap()[..]);
+        // apply (one vector or a batch) and apply_with_scratch (with scratch_len(), enough for
+        // every op) give the same bits for every op.
+        let mut s = vec![C::new(0.0, 0.0); op.scratch_len()];
+        for which in [Op::Plain, Op::Transpose, Op::Adjoint] {
+            let single = op.apply(&x, which).unwrap();
+            let batch = op.apply(&xb, which).unwrap();
+            prop_assert_eq!(&batch[..n], &single[..]);
+            prop_assert_eq!(&batch[n..], &op.apply(&xb[n..], which).unwrap()[..]);
+            let mut y = vec![C::new(0.0, 0.0); n];
+            op.apply_with_scratch(&x, &mut y, &mut s, which).unwrap();
+            prop_assert_eq!(&y, &single);
+            op.apply_with_scratch(&xb, &mut yb, &mut s, which).unwrap();
+            prop_assert_eq!(&yb, &batch);
+        }
     }
 
     #[test]
@@ -90,6 +104,43 @@ proptest! {
         let c = C::new(0.3, -2.0);
         let sc = a.scale(c).unwrap().to_dense();
         prop_assert!(frob(&(&sc - &da * c)) <= 1e-15 * frob(&da) * c.norm());
+    }
+
+    /// The std::ops operators against the dense products, with the tolerances of
+    /// `algebra_matches_dense`, and equal bit for bit to the named methods they stand for.
+    #[test]
+    fn operators_match_dense((n, lam, seed) in case()) {
+        let mut rng = Rng(seed);
+        let a = LambdaCirculant::new(rng.vec(n), lam).unwrap();
+        let b = LambdaCirculant::new(rng.vec(n), lam).unwrap();
+        let (da, db) = (a.to_dense(), b.to_dense());
+        let scale = frob(&da) * frob(&db);
+        let p = (&a * &b).unwrap();
+        prop_assert!(frob(&(p.to_dense() - &da * &db)) <= 1e-12 * scale);
+        prop_assert_eq!(p.first_row().to_vec(), a.product(&b).unwrap().first_row().to_vec());
+        let s = (&a + &b).unwrap();
+        prop_assert!(frob(&(s.to_dense() - (&da + &db))) <= 1e-15 * (frob(&da) + frob(&db)));
+        prop_assert_eq!(s.first_row().to_vec(), a.sum(&b).unwrap().first_row().to_vec());
+        let d = (&a - &b).unwrap();
+        prop_assert!(frob(&(d.to_dense() - (&da - &db))) <= 1e-15 * (frob(&da) + frob(&db)));
+        prop_assert_eq!(d.first_row().to_vec(), a.difference(&b).unwrap().first_row().to_vec());
+        // Negation is exact.
+        let neg = (-&a).unwrap();
+        prop_assert_eq!(neg.to_dense(), -&da);
+        prop_assert_eq!(neg.lambda(), lam);
+        let c = C::new(0.3, -2.0);
+        let sc = (&a * c).unwrap();
+        prop_assert!(frob(&(sc.to_dense() - &da * c)) <= 1e-15 * frob(&da) * c.norm());
+        prop_assert_eq!(sc.first_row().to_vec(), (c * &a).unwrap().first_row().to_vec());
+        prop_assert_eq!(sc.first_row().to_vec(), a.scale(c).unwrap().first_row().to_vec());
+        let q = (&a / c).unwrap();
+        prop_assert!(frob(&(q.to_dense() - &da / c)) <= 1e-15 * frob(&da) / c.norm());
+        prop_assert_eq!(q.first_row().to_vec(), a.div_scalar(c).unwrap().first_row().to_vec());
+        // A compound expression: (a·b − a)·2 = a·(b − I)·2.
+        let lhs = (&(&(&a * &b).unwrap() - &a).unwrap() * C::new(2.0, 0.0)).unwrap();
+        let id = DMatrix::<C>::identity(n, n);
+        let want = &da * (&db - &id) * C::new(2.0, 0.0);
+        prop_assert!(frob(&(lhs.to_dense() - &want)) <= 1e-12 * 2.0 * frob(&da) * (frob(&db) + frob(&id)));
     }
 
     #[test]
@@ -142,14 +193,21 @@ fn errors_name_what_is_wrong() {
     );
     let op = LambdaCirculant::new(vec![c(1.0), c(2.0), c(3.0)], c(1.0)).unwrap();
     assert_eq!(
-        op.apply(&[c(1.0)]).unwrap_err(),
+        op.apply(&[c(1.0)], Op::Plain).unwrap_err(),
+        Error::BatchShape { n: 3, len: 1 }
+    );
+    // y of another length than x: both lengths named.
+    assert_eq!(
+        op.apply_into(&[c(1.0); 3], &mut [c(0.0); 6], Op::Plain)
+            .unwrap_err(),
         Error::LengthMismatch {
             expected: 3,
-            actual: 1
+            actual: 6
         }
     );
     assert_eq!(
-        op.apply(&[c(1.0), c(f64::NAN), c(0.0)]).unwrap_err(),
+        op.apply(&[c(1.0), c(f64::NAN), c(0.0)], Op::Plain)
+            .unwrap_err(),
         Error::NonFinite {
             what: "x",
             index: 1
@@ -165,11 +223,37 @@ fn errors_name_what_is_wrong() {
         op.sum(&small).unwrap_err(),
         Error::SizeMismatch { left: 3, right: 2 }
     );
+    // The operators report the same errors as the methods.
+    for e in [&op * &small, &op + &small, &op - &small] {
+        assert_eq!(e.unwrap_err(), Error::SizeMismatch { left: 3, right: 2 });
+    }
+    for e in [&op * &other, &op + &other, &op - &other] {
+        assert!(matches!(e, Err(Error::LambdaMismatch { .. })));
+    }
+    assert!(matches!(&op / c(0.0), Err(Error::InvalidArgument(_))));
+    assert!(matches!(
+        &op * c(f64::NAN),
+        Err(Error::NonFinite { what: "scalar", .. })
+    ));
+    let huge = LambdaCirculant::new(vec![c(f64::MAX), c(1.0), c(1.0)], c(1.0)).unwrap();
+    assert!(matches!(&huge * c(4.0), Err(Error::Overflow { .. })));
     let mut buf = vec![c(0.0); 4];
     assert_eq!(
-        op.apply_batch_into(&[c(0.0); 4], &mut buf).unwrap_err(),
+        op.apply_into(&[c(0.0); 4], &mut buf, Op::Plain)
+            .unwrap_err(),
         Error::BatchShape { n: 3, len: 4 }
     );
+    // Caller scratch shorter than the product needs: an error with both lengths.
+    let mut y = [c(0.0); 3];
+    let err = op
+        .apply_with_scratch(&[c(1.0); 3], &mut y, &mut [], Op::Transpose)
+        .unwrap_err();
+    assert!(
+        matches!(err, Error::LengthMismatch { actual: 0, .. }),
+        "{err}"
+    );
+    // Zero vectors are an empty batch, as before.
+    assert_eq!(op.apply(&[], Op::Plain).unwrap(), vec![]);
     // Every error displays its numbers.
     let msg = Error::LengthMismatch {
         expected: 3,
@@ -246,7 +330,7 @@ fn transpose_and_adjoint_operators() {
     let zero = LambdaCirculant::new(vec![c(1.0), c(2.0), c(3.0)], c(0.0)).unwrap();
     for e in [zero.transpose().unwrap_err(), zero.adjoint().unwrap_err()] {
         assert!(
-            matches!(&e, Error::InvalidArgument(m) if m.contains("apply_")),
+            matches!(&e, Error::InvalidArgument(m) if m.contains("apply(x, Op::")),
             "{e}"
         );
     }

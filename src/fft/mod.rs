@@ -37,7 +37,7 @@ mod form;
 mod four_step;
 mod pair;
 pub mod plans;
-pub(crate) mod product;
+mod product;
 mod radix4;
 #[cfg(test)]
 mod reference;
@@ -45,14 +45,9 @@ mod scaling;
 mod sizes;
 mod unordered;
 
-// TODO(lead): remove the allow after the merge, once the operator imports these from here
-// (`crate::fft::{Dest, Scaling, SpectralProduct}`) instead of `crate::fft::product`.
-#[allow(unused_imports)]
 pub(crate) use form::Dest;
 pub(crate) use plans::plan;
-#[allow(unused_imports)]
 pub(crate) use product::SpectralProduct;
 pub(crate) use scaling::root_power_polar;
-#[allow(unused_imports)]
 pub(crate) use scaling::Scaling;
 pub(crate) use sizes::{is_smooth, next_smooth, tfhe_uses_avx512, unordered_min_for};

@@ -2,18 +2,15 @@
 //! per length (see `src/fft/mod.rs` for the forms, [`super::sizes`] for the thresholds), and
 //! the split kernel's sum of two products sharing their input pass.
 
-use super::form::Form;
+use super::form::{Dest, Form};
 use super::four_step::FourStep;
 use super::pair::Pair;
 use super::plans::unordered;
 use super::radix4::Radix4;
+use super::scaling::Scaling;
 use super::sizes::{radix4_unscaled_min, FOUR_STEP_MIN, RADIX4_MIN, SUM_FOUR_STEP_MIN};
 use num_complex::Complex64 as C;
 use rustfft::FftDirection;
-
-// TODO(lead): remove after merge (the operator imports `crate::fft::{Dest, Scaling}`).
-pub(crate) use super::form::Dest;
-pub(crate) use super::scaling::Scaling;
 
 /// One spectral product of length L (see `src/fft/mod.rs`).
 #[derive(Clone)]

@@ -112,9 +112,9 @@ pub(crate) fn scalar_operand(obj: &Bound<'_, PyAny>) -> PyResult<Option<C>> {
 /// The operator a `trans` argument names: "N" (Φ), "T" (Φᵀ) or "H" (Φᴴ).
 pub(crate) fn trans_arg(trans: &str) -> PyResult<Op> {
     match trans {
-        "N" => Ok(Op::N),
-        "T" => Ok(Op::T),
-        "H" => Ok(Op::H),
+        "N" => Ok(Op::Plain),
+        "T" => Ok(Op::Transpose),
+        "H" => Ok(Op::Adjoint),
         other => Err(PyValueError::new_err(format!(
             "trans must be 'N' (Φ), 'T' (Φᵀ) or 'H' (Φᴴ), got {other:?}"
         ))),

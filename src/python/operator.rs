@@ -203,7 +203,7 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        super::products::vector_product(py, &self.inner, x, out, Op::N, "matvec")
+        super::products::vector_product(py, &self.inner, x, out, Op::Plain, "matvec")
     }
 
     /// Φᴴx (the adjoint) for one vector x of shape (N,) or (N, 1) (`out` as for `matvec`).
@@ -214,7 +214,7 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        super::products::vector_product(py, &self.inner, x, out, Op::H, "rmatvec")
+        super::products::vector_product(py, &self.inner, x, out, Op::Adjoint, "rmatvec")
     }
 
     /// Φᵀx for one vector x of shape (N,) or (N, 1) (`out` as for `matvec`).
@@ -225,7 +225,7 @@ impl PyLambdaCirculant {
         x: &Bound<'py, PyAny>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        super::products::vector_product(py, &self.inner, x, out, Op::T, "tmatvec")
+        super::products::vector_product(py, &self.inner, x, out, Op::Transpose, "tmatvec")
     }
 
     /// Φ (trans="N"), Φᵀ ("T") or Φᴴ ("H") applied to every vector along `axis` of x (default

@@ -37,7 +37,7 @@ pub(crate) fn vector_product<'py>(
             )))
         }
     }
-    map_axis_out(py, &xa, n, 0, out, |x, y| op.batch(x, y, which))
+    map_axis_out(py, &xa, n, 0, out, |x, y| op.apply_into(x, y, which))
 }
 
 /// Φ, Φᵀ or Φᴴ along `axis` of x.
@@ -49,7 +49,7 @@ pub(crate) fn axis_product<'py>(
     out: Option<&Bound<'py, PyAny>>,
     which: Op,
 ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-    map_axis_out(py, xa, op.n(), axis, out, |x, y| op.batch(x, y, which))
+    map_axis_out(py, xa, op.n(), axis, out, |x, y| op.apply_into(x, y, which))
 }
 
 /// numpy's matmul `op @ x` for an array x: Φx for x of shape (N,), ΦX for each matrix X of x
@@ -66,7 +66,7 @@ pub(crate) fn matmul<'py>(
     if let Ok(a) = other.cast::<PyArrayDyn<C>>() {
         if a.ndim() == 2 && a.shape()[0] == n && !a.is_c_contiguous() && a.is_fortran_contiguous() {
             let rows = complex_array(py, &a.getattr("T")?, "x")?;
-            let y = map_last_axis_out(py, &rows, n, None, |x, y| op.batch(x, y, Op::N))?;
+            let y = map_last_axis_out(py, &rows, n, None, |x, y| op.apply_into(x, y, Op::Plain))?;
             return y.getattr("T");
         }
     }
@@ -75,13 +75,16 @@ pub(crate) fn matmul<'py>(
     match shape.len() {
         0 => Err(matmul_scalar()),
         1 if shape[0] == n => {
-            Ok(map_last_axis_out(py, &xa, n, None, |x, y| op.batch(x, y, Op::N))?.into_any())
+            Ok(
+                map_last_axis_out(py, &xa, n, None, |x, y| op.apply_into(x, y, Op::Plain))?
+                    .into_any(),
+            )
         }
         1 => Err(PyValueError::new_err(format!(
             "matmul: x has length {}, but the operator has N = {n}",
             shape[0]
         ))),
-        d if shape[d - 2] == n => Ok(axis_product(py, op, &xa, d - 2, None, Op::N)?.into_any()),
+        d if shape[d - 2] == n => Ok(axis_product(py, op, &xa, d - 2, None, Op::Plain)?.into_any()),
         d => Err(PyValueError::new_err(format!(
             "matmul: x has {} rows along axis -2 (shape {}), but the operator has N = \
              {n}; for a batch of vectors as rows use op.apply(x) or x @ op.T",
@@ -109,7 +112,10 @@ pub(crate) fn rmatmul<'py>(
             tuple_str(shape)
         ))),
         Some(_) => {
-            Ok(map_last_axis_out(py, &xa, n, None, |x, y| op.batch(x, y, Op::T))?.into_any())
+            Ok(
+                map_last_axis_out(py, &xa, n, None, |x, y| op.apply_into(x, y, Op::Transpose))?
+                    .into_any(),
+            )
         }
     }
 }
