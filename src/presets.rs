@@ -156,3 +156,49 @@ pub fn cyclic_pursuit_eigenvalues(n: usize, lam: C, rotation: f64) -> Result<Vec
     let r = C::from_polar(1.0, rotation);
     over_roots(n, lam, |z| r * (z - 1.0))
 }
+
+/// The closed-form spectrum of [`centroid_gathering`]`(n, alpha, lam)`:
+/// [`centroid_gathering_eigenvalues`] with the preset's normalisation
+/// β_F = (1−α)/(N−1), and its errors (n ≥ 2 first, then α and λ finite, then the memory).
+pub fn centroid_gathering_spectrum(n: usize, alpha: f64, lam: C) -> Result<Vec<C>> {
+    // n.max(2): for n < 2 the division is not used (the preset's size check fails first).
+    let beta_f = (1.0 - alpha) / (n.max(2) as f64 - 1.0);
+    centroid_gathering_eigenvalues(n, C::new(alpha, 0.0), C::new(beta_f, 0.0), lam)
+}
+
+#[cfg(test)]
+mod tests {
+    use num_complex::Complex64 as C;
+
+    #[test]
+    fn centroid_gathering_spectrum_is_the_presets_with_its_normalisation() {
+        for (n, alpha, lam) in [
+            (7, 0.1, C::new(1.0, 0.0)),
+            (12, -0.4, C::new(0.5, 0.5)),
+            (2, 0.9, C::new(-3.0, 0.0)),
+        ] {
+            let got = super::centroid_gathering_spectrum(n, alpha, lam).unwrap();
+            let bf = (1.0 - alpha) / (n as f64 - 1.0);
+            let want =
+                super::centroid_gathering_eigenvalues(n, C::new(alpha, 0.0), C::new(bf, 0.0), lam)
+                    .unwrap();
+            assert_eq!(got, want);
+            // And the spectrum of the preset operator itself.
+            let mu = super::centroid_gathering(n, alpha, lam).unwrap();
+            let big = mu
+                .eigenvalues()
+                .iter()
+                .map(|z| z.norm())
+                .fold(1.0, f64::max);
+            for (a, b) in got.iter().zip(mu.eigenvalues()) {
+                assert!((a - b).norm() <= 1e-13 * big, "n = {n}: {a} vs {b}");
+            }
+        }
+        // n < 2 is the preset's error, not a division by zero.
+        for n in [0, 1] {
+            let e = super::centroid_gathering_spectrum(n, 0.5, C::new(1.0, 0.0)).unwrap_err();
+            assert!(e.to_string().contains("n ≥ 2"), "{e}");
+        }
+        assert!(super::centroid_gathering_spectrum(5, f64::NAN, C::new(1.0, 0.0)).is_err());
+    }
+}

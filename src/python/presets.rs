@@ -80,7 +80,7 @@ pub(crate) fn preset_eigenvalues<'py>(
     let v = match kind {
         "darboux" => py.detach(|| presets::darboux_eigenvalues(n, lam)),
         "centroid_gathering" => {
-            py.detach(|| crate::dynamics::centroid_gathering_spectrum(n, alpha, lam))
+            py.detach(|| crate::presets::centroid_gathering_spectrum(n, alpha, lam))
         }
         "cyclic_pursuit" => py.detach(|| presets::cyclic_pursuit_eigenvalues(n, lam, rotation)),
         other => return Err(PyValueError::new_err(format!("unknown preset {other:?}"))),
