@@ -126,7 +126,8 @@ def check_case(op, p0, iterations, settle=1e-8, last=10, max_steps=MAX_STEPS):
     Returns ``(row, extras)``: ``row`` is the JSON-able summary, ``extras`` holds the arrays
     of the figure: ``traj`` (the paper's iterations), ``limit`` (the fixed limit or None),
     ``deviations`` (the last 5 D(t) by modal evolution, or None), ``shapes`` (panel 3: those
-    steps rescaled, :func:`lambdacirc.shapes.last_shapes`) and ``reference`` (what D is taken
+    steps divided by ``rate``^t, :func:`lambdacirc.shapes.last_shapes`), ``rate`` (the
+    compared rate |μ_dominant|, of the arrival when there is one) and ``reference`` (what D is taken
     about: "limit point" or "origin").
     """
     n = op.n
@@ -226,9 +227,11 @@ def check_case(op, p0, iterations, settle=1e-8, last=10, max_steps=MAX_STEPS):
     devs_fig = (np.array([deviation(t) for t in range(max(0, iterations - k + 1), iterations + 1)])
                 if fixed else None)
     limit = L if fixed else None
-    shapes = last_shapes(traj, limit=limit, last=k, deviations=devs_fig)
+    # panel 3 divides by rate^t, not each step by its own spread: with dominant modes of equal
+    # modulus (a tie, λ = −1) the spread beats while the limiting curve stays fixed
+    shapes = last_shapes(traj, limit=limit, last=k, deviations=devs_fig, rate=rate_pred)
     return row, {"traj": traj, "deviations": devs_fig, "limit": limit, "shapes": shapes,
-                 "reference": "limit point" if fixed else "origin"}
+                 "rate": rate_pred, "reference": "limit point" if fixed else "origin"}
 
 
 def _case_title(case, n, iterations):
@@ -336,7 +339,8 @@ def write(out, results, n=7, seed=0, fmt="png", dpi=100, progress=None):
             bar.set_postfix_str(case["name"])
             fname = f"{case['name']}.{fmt}"
             fig = plot.three_panel(ex["traj"], title=_case_title(case, n, case["iterations"]),
-                                   shapes=ex["shapes"], reference=ex["reference"])
+                                   shapes=ex["shapes"], reference=ex["reference"],
+                                   rate=ex["rate"])
             plot.save_figure(fig, os.path.join(out, fname), dpi=dpi)
             rows.append({
                 "file": fname, "preset": case["preset"], "lambda": complex_pair(case["lam"]),

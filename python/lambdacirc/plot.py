@@ -26,6 +26,7 @@ __all__ = [
     "animate",
     "animation_bytes",
     "phase_map",
+    "phase_map_codes",
     "plot_configuration",
     "plot_trajectory",
     "save_figure",
@@ -76,6 +77,7 @@ def _new_ax(ax):
         return ax
     plt = _pyplot()
     _, ax = plt.subplots(figsize=(5, 5))
+    _label_axes(ax)
     return ax
 
 
@@ -148,20 +150,50 @@ def plot_trajectory(traj, ax=None, **kw):
     return ax
 
 
+# The axis labels: positions are x + iy (Re P, Im P); panel 3 shows them rescaled.
+X_LABEL = "x = Re P"
+Y_LABEL = "y = Im P"
+
+
+def _label_axes(ax, x=X_LABEL, y=Y_LABEL):
+    ax.set_xlabel(x, fontsize=8)
+    ax.set_ylabel(y, fontsize=8)
+
+
+def _marker_legend(ax, entries, **kw):
+    """A legend of proxy artists ``(label, plot style dict)``: the markers mean the same for
+    every agent, so they are shown once, in black, not once per agent colour."""
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], **{"color": "black", "linestyle": "none", **style}, label=label)
+               for label, style in entries]
+    return ax.legend(handles=handles, **_BELOW, **kw)
+
+
+# Legends go under their panel, in one row: inside, "best" still covers the reference point
+# or the shape (panel 3 is filled by the shape whatever its scaling).
+_BELOW = dict(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=7,
+              frameon=False, handlelength=1.5, columnspacing=1.2)
+
+
 def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_titles=None,
-                shapes=None, reference=None):
+                shapes=None, reference=None, rate=None):
     """The paper-style three-panel figure of a trajectory (shape (T+1, N)).
 
     1. the initial configuration (red, closed polygon) and the first iteration (blue);
-    2. the whole evolution (every agent's path);
+    2. the whole evolution (every agent's path; legend: start, end);
     3. ``shapes`` (shape (k, N), oldest first; newest darkest): the last configurations as
        rescaled shapes, made by :func:`lambdacirc.shapes.last_shapes`. Without ``shapes``,
-       panel 3 shows ``last_shapes(traj, limit, last, deviations)``: the last ``last`` steps as
-       ``(P(t) − limit) / RMS spread`` (``limit`` a number or N positions, default the origin),
-       or the accurately computed ``deviations`` P(t) − limit rescaled.
+       panel 3 shows ``last_shapes(traj, limit, last, deviations, rate)``: the last ``last``
+       steps of P(t) − limit (``limit`` a number or N positions, default the origin; or the
+       accurately computed ``deviations``), divided by ``rate``^(t−T) and one common factor
+       when ``rate`` (|μ_dominant| of ``lc.asymptotics``) is given, else each by its own RMS
+       spread. Legend: the shape at the last step, agent 0, the reference point.
 
-    ``reference`` names what panel 3 is taken about in its title ("origin", "limit point");
-    by default "limit point" when ``limit`` or ``deviations`` is given, else "origin".
+    ``reference`` names what panel 3 is taken about in its title and legend ("origin", "limit
+    point"); by default "limit point" when ``limit`` or ``deviations`` is given, else
+    "origin". ``rate`` also names the scaling in panel 3's title (pass it with ``shapes`` made
+    with that rate). Every panel has its axes labelled x = Re P, y = Im P.
 
     Returns
     -------
@@ -170,7 +202,7 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
     plt = _pyplot()
     z = _as_traj(traj)
     if shapes is None:
-        shown = _shapes.last_shapes(z, limit=limit, last=last, deviations=deviations)
+        shown = _shapes.last_shapes(z, limit=limit, last=last, deviations=deviations, rate=rate)
     else:
         shown = np.asarray(shapes, dtype=complex)
         if shown.ndim == 1:
@@ -184,11 +216,15 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
     plot_configuration(z[0], ax=ax1, color="tab:red", label="t = 0")
     if z.shape[0] > 1:
         plot_configuration(z[1], ax=ax1, color="tab:blue", label="t = 1")
-    ax1.legend(loc="best", fontsize=8)
+    ax1.legend(**_BELOW)
     ax1.set_title(names[0], fontsize=9)
 
+    steps = z.shape[0] - 1
     plot_trajectory(z, ax=ax2)
-    ax2.set_title(names[1] + f" ({z.shape[0] - 1} steps)", fontsize=9)
+    ax2.set_title(names[1] + f" ({steps} steps)", fontsize=9)
+    _marker_legend(ax2, [("start (t = 0)", dict(marker="o", mfc="none", markersize=4)),
+                         (f"end (t = {steps})", dict(marker=".", markersize=5)),
+                         ("path", dict(linestyle="-", linewidth=0.8, color="gray"))])
 
     k = shown.shape[0]
     for j, cfg in enumerate(shown):
@@ -196,7 +232,22 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
         plot_configuration(cfg, ax=ax3, color="tab:green", alpha=a, markersize=3, linewidth=1)
         ax3.plot(cfg[0].real, cfg[0].imag, "s", color="black", alpha=a, markersize=3)
     ax3.plot([0], [0], "k+", markersize=8)
-    ax3.set_title(names[2] or f"last {k} steps: (P(t) − {reference}) / RMS spread", fontsize=9)
+    ref = "L" if reference == "limit point" else "0"
+    if rate is None:
+        scaling = f"(P(t) − {reference}) / RMS spread"
+    else:
+        scaling = (f"(P(t) − {ref}) / (ρ$^{{t-T}}$ · spread at T),\n"
+                   f"ρ = |μ$_{{dominant}}$| = {float(rate):.6g}")
+    ax3.set_title(names[2] or f"last {k} steps: {scaling}", fontsize=9)
+    entries = [("last step" + (" (older: fainter)" if k > 1 else ""),
+                dict(marker="o", markersize=3, linestyle="-", linewidth=1, color="tab:green")),
+               ("agent 0", dict(marker="s", markersize=3)),
+               (reference, dict(marker="+", markersize=8))]
+    _marker_legend(ax3, entries)
+    _label_axes(ax1)
+    _label_axes(ax2)
+    tag = "rescaled" if rate is None else "scaled by ρ$^{t-T}$"
+    _label_axes(ax3, f"x, {tag}", f"y, {tag}")
     for ax in axes:
         ax.grid(True, linewidth=0.3, alpha=0.5)
     if title:
@@ -244,6 +295,7 @@ def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=N
     ax.set_ylim(c[1] - h, c[1] + h)
     ax.set_aspect("equal")
     ax.grid(True, linewidth=0.3, alpha=0.5)
+    _label_axes(ax)
     (poly,) = ax.plot([], [], "o-", color="tab:blue", markersize=4)
     trails = [ax.plot([], [], "-", color="tab:gray", linewidth=0.6)[0] for _ in range(z.shape[1])]
     label = ax.set_title("")
@@ -263,34 +315,50 @@ def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=N
     return str(path)
 
 
+# The code of a grid point without a formation (λ = 0, or a label without a colour): black.
+NO_FORMATION = len(FORMATION_COLOURS)
+
+
+def phase_map_codes(labels):
+    """The integer image :func:`phase_map` draws from a phase-map grid's ``labels`` (rows of
+    formation names or None): each name's index in :data:`FORMATION_COLOURS`,
+    :data:`NO_FORMATION` for None or a name without a colour."""
+    index = {name: k for k, name in enumerate(FORMATION_COLOURS)}
+    return np.array([[index.get(lab, NO_FORMATION) for lab in row] for row in labels],
+                    dtype=np.intp)
+
+
 def phase_map(data, path=None, dpi=100, shade=None, marks=None, marks_label="paper's λ"):
     """Draw a phase-map grid (see :func:`lambdacirc.phase_map.compute`): each λ coloured by its
     formation (:data:`FORMATION_COLOURS`; black where λ = 0 was skipped), darker where
     ``shade`` (values in [0, 1], e.g. :func:`lambdacirc.phase_map.shade` of the rates; default
     all 1) is smaller; the unit circle, the contour main rate = 1 (dashed) and the λ values
-    ``marks`` (stars, labelled ``marks_label``).
+    ``marks`` (stars, labelled ``marks_label``). The grid is one image of
+    :func:`phase_map_codes` (``fig.axes[0].images[0].get_array()``) with the shading as its
+    alpha over a black background.
 
     Writes the figure to ``path`` (and closes it) when given; returns the figure otherwise.
     """
     plt = _pyplot()
+    from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
 
     re, im = np.array(data["re"]), np.array(data["im"])
     brightness = np.ones((len(im), len(re))) if shade is None else np.asarray(shade, dtype=float)
-    img = np.ones((len(im), len(re), 3))
-    for i in range(len(im)):
-        for j in range(len(re)):
-            lab = data["labels"][i][j]
-            if lab is None:
-                img[i, j] = (0, 0, 0)
-                continue
-            c = np.array(FORMATION_COLOURS.get(lab, (0, 0, 0)))
-            f = 0.35 + 0.65 * brightness[i, j]  # darker = faster (smaller rate)
-            img[i, j] = c * f + (1 - f) * 0.0
+    codes = phase_map_codes(data["labels"])
+    # darker = faster (smaller rate): drawn as the image's alpha over a black axes background,
+    # so each pixel is colour × (0.35 + 0.65 · brightness), the colour scaled towards black
+    alpha = np.clip(0.35 + 0.65 * brightness, 0.0, 1.0)
+    alpha = np.where(np.isfinite(alpha), alpha, 1.0)
+    colours = list(FORMATION_COLOURS.values()) + [(0.0, 0.0, 0.0)]
+    cmap = ListedColormap(colours, name="formations")
+    norm = BoundaryNorm(np.arange(len(colours) + 1) - 0.5, len(colours))
     dx = (re[1] - re[0]) / 2 if len(re) > 1 else 0.5
     dy = (im[1] - im[0]) / 2 if len(im) > 1 else 0.5
     fig, ax = plt.subplots(figsize=PHASE_MAP_FIGSIZE)
-    ax.imshow(img, origin="lower", extent=(re[0] - dx, re[-1] + dx, im[0] - dy, im[-1] + dy),
+    ax.set_facecolor("black")
+    ax.imshow(codes, cmap=cmap, norm=norm, alpha=alpha, origin="lower",
+              extent=(re[0] - dx, re[-1] + dx, im[0] - dy, im[-1] + dy),
               interpolation="nearest", aspect="equal")
     main = np.asarray(data["main_rate"], dtype=float)
     if len(re) > 2 and len(im) > 2 and np.isfinite(main).sum() > 4:

@@ -1,13 +1,19 @@
 """The shape of a swarm as it approaches its limit: configurations moved to the limit and
 rescaled to a fixed size, so that a formation shrinking onto a point (or growing without bound)
 stays visible. This is the data of the third panel of :func:`lambdacirc.plot.three_panel`.
+
+Two scalings: each configuration by its own RMS spread (:func:`normalised_deviation`), or all
+of them by the rate ρ = |μ_dominant| of ``lc.asymptotics`` (:func:`rate_scaled`),
+D(t) / ρ^(t−T), then by one common factor. The second shows the limiting shape as a fixed
+curve even when several dominant modes of equal modulus beat (a tie such as Darboux or
+centroid gathering at λ = −1), where the first wobbles.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["last_shapes", "normalised_deviation"]
+__all__ = ["last_shapes", "normalised_deviation", "rate_scaled"]
 
 
 def normalised_deviation(points, limit=None):
@@ -27,20 +33,66 @@ def normalised_deviation(points, limit=None):
     return np.where(spread > 0, d / np.where(spread > 0, spread, 1.0), d)
 
 
-def last_shapes(traj, limit=None, last=5, deviations=None):
+def _rms_spread(d):
+    """The RMS distance of the points of ``d`` (shape (N,)) from their centroid, without
+    squaring tiny values (|d| ~ 1e-200 would underflow)."""
+    c = d - d.mean()
+    scale = float(np.max(np.abs(c))) if c.size else 0.0
+    if not scale > 0:
+        return 0.0
+    return scale * float(np.sqrt(np.mean(np.abs(c / scale) ** 2)))
+
+
+def rate_scaled(deviations, rate):
+    """Consecutive deviations D(t) = P(t) − limit (shape (k, N), oldest first, one step apart)
+    divided by ρ^(t−T) (T the last step, ρ = ``rate`` = |μ_dominant|), then all by the RMS
+    spread of the last one, so that the last has unit spread.
+
+    The dominant part of D(t) is Σ c_l μ_l^t v_l with every |μ_l| = ρ, so after the division it
+    is Σ c_l e^{i t arg μ_l} v_l: its points stay on one fixed curve (an ellipse when two modes
+    beat) while each agent moves along it, and its size no longer depends on t. Raises
+    ValueError unless ``rate`` is finite and positive, or when a factor ρ^(T−t) leaves double
+    precision (a rate far from 1 over many steps).
+    """
+    dev = np.asarray(deviations, dtype=complex)
+    if dev.ndim == 1:
+        dev = dev[None, :]
+    rate = float(rate)
+    if not (np.isfinite(rate) and rate > 0):
+        raise ValueError(f"the rate must be finite and positive, got {rate!r}")
+    steps_back = np.arange(dev.shape[0] - 1, -1, -1, dtype=float)  # T − t
+    # ρ^(T−t) in logs: a rate far below 1 must not underflow to 0 before it multiplies
+    logf = steps_back * np.log(rate)
+    with np.errstate(over="ignore"):
+        factor = np.exp(logf)
+    if not np.all(np.isfinite(factor)) or not np.all(factor > 0):
+        raise ValueError(f"rate {rate:g} over {dev.shape[0]} steps: the factor rate^(T−t) "
+                         "leaves double precision; pass fewer steps")
+    spread = _rms_spread(dev[-1])
+    if not spread > 0:
+        return dev * factor[:, None]
+    return dev * (factor / spread)[:, None]
+
+
+def last_shapes(traj, limit=None, last=5, deviations=None, rate=None):
     """The last configurations of a trajectory as shapes, shape (k, N), oldest first.
 
-    Without ``deviations``: the last ``k = min(last, T+1)`` rows of ``traj`` (shape (T+1, N))
-    through :func:`normalised_deviation` about ``limit``. With ``deviations`` (shape (k, N) or
-    (N,)): those deviations P(t) − limit, computed accurately elsewhere (e.g. by
+    The deviations D(t): without ``deviations``, the last ``k = min(last, T+1)`` rows of
+    ``traj`` (shape (T+1, N)) minus ``limit``; with ``deviations`` (shape (k, N) or (N,)),
+    those P(t) − limit, computed accurately elsewhere (e.g. by
     :func:`lambdacirc.evolve_modes`, because subtracting a fixed limit from the float64
-    trajectory cancels catastrophically), rescaled the same way.
+    trajectory cancels catastrophically). They are rescaled by the ``rate``
+    (:func:`rate_scaled`; consecutive steps) when it is given, else each by its own RMS spread
+    (:func:`normalised_deviation`).
     """
     if deviations is not None:
         dev = np.asarray(deviations, dtype=complex)
         if dev.ndim == 1:
             dev = dev[None, :]
-        return normalised_deviation(dev)
-    z = np.asarray(traj)
-    k = max(1, min(int(last), z.shape[0]))
-    return normalised_deviation(z[-k:].astype(complex), limit)
+    else:
+        z = np.asarray(traj)
+        k = max(1, min(int(last), z.shape[0]))
+        dev = z[-k:].astype(complex) - (0 if limit is None else np.asarray(limit))
+    if rate is not None:
+        return rate_scaled(dev, rate)
+    return normalised_deviation(dev)

@@ -143,10 +143,11 @@ def test_phase_map_drawing(tmp_path):
     assert sh.shape == (4, 5) and np.all((sh >= 0) & (sh <= 1))
     fig = lplot.phase_map(data, shade=sh, marks=[0.5, 1j])
     assert isinstance(fig, Figure)
-    img = fig.axes[0].images[0].get_array()
+    image = fig.axes[0].images[0]
     i, j = 0, 0
     want = np.array(lplot.FORMATION_COLOURS[data["labels"][i][j]]) * (0.35 + 0.65 * sh[i, j])
-    assert np.allclose(img[i, j], want)
+    rgba = image.to_rgba(image.get_array())[i, j]
+    assert np.allclose(rgba[:3] * image.get_alpha()[i, j], want)  # over the black background
     plt.close(fig)
     path = tmp_path / "pm.png"
     assert lplot.phase_map(data, path, dpi=40) == path and path.stat().st_size > 1000
@@ -171,3 +172,207 @@ def test_public_functions_have_docstrings():
             obj = getattr(mod, name)
             if callable(obj):
                 assert obj.__doc__, name
+
+
+# --- axis labels and marker legends ------------------------------------------------------
+
+
+def _legend_markers(ax):
+    leg = ax.get_legend()
+    # legend_handles from matplotlib 3.7, legendHandles before (the floor is 3.6)
+    handles = getattr(leg, "legend_handles", None) or leg.legendHandles
+    return [h.get_marker() for h in handles]
+
+
+def _legend_texts(ax):
+    leg = ax.get_legend()
+    assert leg is not None, ax.get_title()
+    return [t.get_text() for t in leg.get_texts()]
+
+
+def test_three_panel_axes_are_labelled(traj):
+    fig = lplot.three_panel(traj, last=3)
+    for ax in fig.axes:
+        assert ax.get_xlabel().startswith("x") and ax.get_ylabel().startswith("y"), ax.get_title()
+    assert fig.axes[0].get_xlabel() == "x = Re P" and fig.axes[0].get_ylabel() == "y = Im P"
+    assert "rescaled" in fig.axes[2].get_xlabel()
+    fig2 = lplot.three_panel(traj, last=3, rate=0.9)
+    assert "ρ$^{t-T}$" in fig2.axes[2].get_xlabel() and "ρ$^{t-T}$" in fig2.axes[2].get_title()
+    assert lplot.plot_configuration(traj[0]).get_xlabel() == "x = Re P"
+    assert lplot.plot_trajectory(traj).get_ylabel() == "y = Im P"
+    plt.close("all")
+
+
+def test_three_panel_marker_legends(traj):
+    """Panel 2's legend names the start and end markers of plot_trajectory (open circle,
+    dot), panel 3's the shape, agent 0's square and the reference point's cross; the proxy
+    markers are the ones drawn."""
+    fig = lplot.three_panel(traj, last=3, reference="limit point", limit=traj[-1].mean())
+    assert _legend_texts(fig.axes[0]) == ["t = 0", "t = 1"]
+    assert _legend_texts(fig.axes[1]) == ["start (t = 0)", f"end (t = {traj.shape[0] - 1})",
+                                          "path"]
+    markers = _legend_markers(fig.axes[1])
+    assert markers[:2] == ["o", "."]
+    drawn = {ln.get_marker() for ln in fig.axes[1].lines if len(ln.get_xdata()) == 1}
+    assert drawn == {"o", "."}
+    texts = _legend_texts(fig.axes[2])
+    assert texts[0] == "last step (older: fainter)" and texts[1:] == ["agent 0",
+                                                                         "limit point"]
+    markers = _legend_markers(fig.axes[2])
+    assert markers[1:] == ["s", "+"]
+    assert _legend_texts(lplot.three_panel(traj, last=1).axes[2])[1:] == ["agent 0", "origin"]
+    plt.close("all")
+
+
+# --- panel 3 of the tie cases: scaled by the rate -----------------------------------------
+
+TIE_CASES = [("darboux", 0.0), ("centroid_gathering", 0.1)]
+
+
+def _tie_case(preset, alpha):
+    """The figures' data of the tie case λ = −1 (lambdacirc figures' defaults: N = 7,
+    seed 0, 100 iterations): the case's check and its extras."""
+    from lambdacirc import figures
+    from lambdacirc.scenario import make_operator, random_polygon
+
+    op = make_operator(preset, 7, lam=-1.0, alpha=alpha)
+    p0 = random_polygon(7, 0)
+    a = lc.asymptotics(op, p0=p0, time="discrete")
+    row, ex = figures.check_case(op, p0, 100)
+    return a, row, ex
+
+
+def _rms_about(points, centre=0.0):
+    return np.sqrt(np.mean(np.abs(np.asarray(points) - centre) ** 2, axis=-1))
+
+
+def _conic_residual(points):
+    """The smallest singular value over the largest of the design matrix of a general conic
+    a x² + b xy + c y² + d x + e y + f = 0 through ``points``: 0 when they all lie on one
+    conic."""
+    z = np.ravel(points)
+    x, y = z.real, z.imag
+    m = np.column_stack([x * x, x * y, y * y, x, y, np.ones_like(x)])
+    sv = np.linalg.svd(m, compute_uv=False)
+    return sv[-1] / sv[0]
+
+
+@pytest.mark.parametrize("preset,alpha", TIE_CASES)
+def test_tie_case_panel3_is_stationary(preset, alpha):
+    """λ = −1: two dominant modes of equal modulus ρ (conjugate eigenvalues) beat. Divided by
+    ρ^t, the last steps lie on one fixed ellipse Σ c_l e^{±iθt} v_l and, the two modes being
+    orthogonal (λ-twisted Fourier vectors with |λ| = 1), their RMS distance from the limit is
+    the same at every step; divided each by its own spread, neither holds.
+
+    Tolerances: what is left outside the dominant modes after 100 steps is gap^100 relative
+    (checked < 1e-8 below), so both quantities are exact up to ~1e-8; 1e-6 leaves a margin of
+    100, while the old scaling is off by more than 1e-2 in each (measured: the RMS ratio
+    ~0.5–0.9, the conic residual ~1e-2)."""
+    a, row, ex = _tie_case(preset, alpha)
+    assert len(a.dominant_modes) == 2 and a.arrival is None
+    mus = np.asarray(a.dominant_eigenvalues)
+    assert abs(abs(mus[0]) - abs(mus[1])) < 1e-12 and abs(mus[0] - mus[0].conjugate()) > 1e-3
+    assert a.gap ** 100 < 1e-8
+    new = ex["shapes"]
+    assert new.shape == (5, 7)
+    assert ex["rate"] == pytest.approx(abs(mus[0]), rel=1e-12)
+    rms = _rms_about(new)
+    assert np.ptp(rms) / rms.mean() < 1e-6
+    assert _conic_residual(new) < 1e-6
+    # the same five steps, each by its own RMS spread (the old panel 3): visibly not fixed
+    old = shapes.last_shapes(ex["traj"], last=5)
+    rms_old = _rms_about(old)
+    assert np.ptp(rms_old) / rms_old.mean() > 1e-2
+    assert _conic_residual(old) > 1e-3
+    # the last scaled step has unit spread about its centroid, as the RMS scaling's
+    assert _rms_about(new[-1], new[-1].mean()) == pytest.approx(1.0)
+    # what panel 3 draws is these shapes
+    fig = lplot.three_panel(ex["traj"], shapes=new, reference=ex["reference"], rate=ex["rate"])
+    polys = [ln for ln in fig.axes[2].lines if len(ln.get_data()[0]) == 8]
+    for ln, cfg in zip(polys, new):
+        x, y = ln.get_data()
+        assert np.array_equal(np.asarray(x[:-1]) + 1j * np.asarray(y[:-1]), cfg)
+    plt.close(fig)
+
+
+def test_rate_scaled():
+    """rate_scaled divides consecutive steps by rate^(t−T) and all by the last's spread."""
+    mu = 0.8 * np.exp(0.3j)
+    v = np.exp(2j * np.pi * np.arange(5) / 5) + 0.5
+    devs = np.array([mu ** t * v for t in range(10, 14)]) * 1e-200  # tiny: no underflow
+    got = shapes.rate_scaled(devs, abs(mu))
+    want = np.array([np.exp(0.3j * t) * v for t in range(10, 14)])
+    want /= _rms_about(want[-1], want[-1].mean())
+    assert np.allclose(got, want, rtol=1e-12, atol=1e-12)
+    assert np.array_equal(shapes.last_shapes(None, deviations=devs, rate=abs(mu)), got)
+    traj = np.vstack([np.zeros((2, 5)), devs + 3.0])
+    assert np.allclose(shapes.last_shapes(traj + 0j, limit=3.0, last=4, rate=abs(mu)),
+                       shapes.rate_scaled(traj[-4:] - 3.0, abs(mu)))
+    for bad in (0.0, -1.0, np.nan, np.inf):
+        with pytest.raises(ValueError, match="rate"):
+            shapes.rate_scaled(devs, bad)
+    with pytest.raises(ValueError, match="double precision"):
+        shapes.rate_scaled(np.ones((3, 4)), 1e-300)
+    assert np.array_equal(shapes.rate_scaled(np.zeros((2, 3)), 0.5), np.zeros((2, 3)))
+
+
+# --- the phase map: one image of the labels -----------------------------------------------
+
+
+def test_phase_map_image_is_the_label_array():
+    """The AxesImage holds, per pixel, the index of that grid point's label in
+    FORMATION_COLOURS (black's index where λ = 0 was skipped), with the grid's orientation
+    (row i = the i-th Im value, drawn with origin at the bottom)."""
+    data = phase_map.compute("darboux", 5, 0.1, -1, 1, -1, 1, (9, 7))
+    assert any(l is None for row in data["labels"] for l in row)  # λ = 0 is on this grid
+    names = list(lplot.FORMATION_COLOURS)
+    want = np.array([[len(names) if l is None else names.index(l) for l in row]
+                     for row in data["labels"]])
+    assert len(np.unique(want)) >= 3
+    fig = lplot.phase_map(data, shade=phase_map.shade(data["rate"]))
+    (image,) = fig.axes[0].images
+    assert image.origin == "lower"
+    assert np.array_equal(np.asarray(image.get_array()), want)
+    # and every code is drawn in its label's colour (black for no label)
+    rgba = image.to_rgba(want)
+    for k, name in enumerate(names):
+        if (want == k).any():
+            assert np.allclose(rgba[want == k][:, :3], lplot.FORMATION_COLOURS[name])
+    assert np.allclose(rgba[want == len(names)][:, :3], 0.0)
+    plt.close(fig)
+
+
+def test_phase_map_keeps_the_look():
+    """Rendered, each grid cell has the colour the former per-pixel loop computed:
+    colour × (0.35 + 0.65 · shade), black for λ = 0, to 3/255: Agg rounds the colour and the
+    alpha to 8 bits and truncates their product (three roundings of up to 1/255 each; measured
+    up to 1.95/255), where the former RGB image was rounded once. A blend over any other
+    background than black (white: + (1 − alpha)) is off by far more. The lines and the legend are removed first so the cell centres are unobstructed."""
+    data = phase_map.compute("darboux", 5, 0.1, -1, 1, -1, 1, (5, 5))
+    sh = phase_map.shade(data["rate"])
+    assert np.ptp(sh) > 0.5
+    fig = lplot.phase_map(data, shade=sh, dpi=100)
+    ax = fig.axes[0]
+    for art in list(ax.lines) + list(ax.collections):
+        art.remove()
+    ax.get_legend().remove()
+    fig.canvas.draw()
+    buf = np.asarray(fig.canvas.buffer_rgba())[..., :3] / 255.0
+    h = buf.shape[0]
+    for i, y in enumerate(data["im"]):
+        for j, x in enumerate(data["re"]):
+            lab = data["labels"][i][j]
+            want = (np.zeros(3) if lab is None else
+                    np.array(lplot.FORMATION_COLOURS[lab]) * (0.35 + 0.65 * sh[i, j]))
+            px, py = ax.transData.transform((x, y))
+            got = buf[int(round(h - py)), int(round(px))]
+            assert np.allclose(got, want, atol=3 / 255), (i, j, lab)
+    plt.close(fig)
+
+
+def test_phase_map_codes():
+    names = list(lplot.FORMATION_COLOURS)
+    got = lplot.phase_map_codes([["point", None], ["irregular", "no such label"]])
+    assert got.dtype.kind == "i"
+    assert got.tolist() == [[0, lplot.NO_FORMATION], [names.index("irregular"),
+                                                      lplot.NO_FORMATION]]
