@@ -10,8 +10,11 @@
 z_l = γ·exp(−2πil/N), γ the principal N-th root of λ.
 """
 
+from typing import Literal
+
 from ._core import centroid_gathering, centroid_gathering_weights, cyclic_pursuit, darboux
 from ._core import preset_eigenvalues as _preset_eigenvalues
+from ._typing import CArray, Number
 
 __all__ = [
     "centroid_gathering",
@@ -22,7 +25,13 @@ __all__ = [
 ]
 
 
-def eigenvalues_closed_form(kind, n, lam=1.0, alpha=0.0, rotation=0.0):
+def eigenvalues_closed_form(
+    kind: Literal["darboux", "centroid_gathering", "cyclic_pursuit"],
+    n: int,
+    lam: Number = 1.0,
+    alpha: float = 0.0,
+    rotation: float = 0.0,
+) -> CArray:
     """Closed-form eigenvalues of a preset (``kind`` is "darboux", "centroid_gathering" or
     "cyclic_pursuit"), in the order of ``LambdaCirculant.eigenvalues()``."""
     return _preset_eigenvalues(kind, n, complex(lam), float(alpha), float(rotation))

@@ -87,7 +87,7 @@ fn fmt_complex(z: C) -> String {
 #[pymethods]
 impl PyLambdaCirculant {
     #[new]
-    #[pyo3(signature = (m, lam = LamArg::Default))]
+    #[pyo3(signature = (m, lam = LamArg::Default), text_signature = "(m, lam=1.0)")]
     fn py_new(py: Python<'_>, m: &Bound<'_, PyAny>, lam: LamArg<'_>) -> PyResult<Self> {
         let row = vector_arg(py, m, "m")?;
         let lam = lam.value()?;
@@ -97,7 +97,7 @@ impl PyLambdaCirculant {
     /// The column-convention operator Ψ[j,k] = c[(j-k) % N] * (lam if j < k else 1), i.e.
     /// Φ(c, lam)ᵀ — the α-circulant of parallel-in-time preconditioners (λ ≠ 0).
     #[staticmethod]
-    #[pyo3(signature = (c, lam = LamArg::Default))]
+    #[pyo3(signature = (c, lam = LamArg::Default), text_signature = "(c, lam=1.0)")]
     fn from_first_column(py: Python<'_>, c: &Bound<'_, PyAny>, lam: LamArg<'_>) -> PyResult<Self> {
         let col = vector_arg(py, c, "c")?;
         let lam = lam.value()?;
@@ -193,6 +193,38 @@ impl PyLambdaCirculant {
         Ok(arr)
     }
 
+    /// numpy's array protocol: ``np.asarray(op)``, ``np.array(op, dtype=...)`` give the dense
+    /// matrix (as `to_dense`, with its size check: ``MemoryError`` naming the bytes), cast to
+    /// `dtype` when given. ``copy=False`` raises ValueError (numpy 2's "never copy": the matrix
+    /// exists only once it is made, so there is nothing to share).
+    #[pyo3(signature = (dtype = None, copy = None))]
+    fn __array__<'py>(
+        &self,
+        py: Python<'py>,
+        dtype: Option<&Bound<'py, PyAny>>,
+        copy: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(c) = copy.filter(|c| !c.is_none()) {
+            let c: bool = c.extract().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "copy must be True, False or None, got {}",
+                    short_str(c)
+                ))
+            })?;
+            if !c {
+                return Err(PyValueError::new_err(
+                    "a LambdaCirculant cannot be converted to an array with copy=False: its \
+                     dense matrix is made anew (use np.asarray(op) or op.to_dense())",
+                ));
+            }
+        }
+        let dense = self.to_dense(py)?.into_any();
+        match dtype.filter(|d| !d.is_none()) {
+            Some(d) => dense.call_method1("astype", (d,)),
+            None => Ok(dense),
+        }
+    }
+
     /// Φx for one vector x of shape (N,) or (N, 1), the result of x's shape (scipy's
     /// LinearOperator convention; into `out` when given: complex128, C-contiguous, x's shape,
     /// not overlapping x). Batches: ``op @ X`` (columns) or ``op.apply(X)`` (rows).
@@ -231,7 +263,10 @@ impl PyLambdaCirculant {
     /// Φ (trans="N"), Φᵀ ("T") or Φᴴ ("H") applied to every vector along `axis` of x (default
     /// the last axis: the rows of a (B, N) swarm batch), the result of x's shape (into `out`
     /// as for `matvec`). The last axis is the fast layout; other axes are gathered in blocks.
-    #[pyo3(signature = (x, *, axis = -1, trans = "N", out = None))]
+    #[pyo3(
+        signature = (x, *, axis = -1, trans = "N", out = None),
+        text_signature = "($self, /, x, *, axis=-1, trans='N', out=None)"
+    )]
     fn apply<'py>(
         &self,
         py: Python<'py>,

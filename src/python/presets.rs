@@ -20,14 +20,14 @@ fn wrap(
 
 /// Generalised Darboux evolution / discrete cyclic pursuit: m = (1/2, 1/2, 0, …, 0).
 #[pyfunction]
-#[pyo3(signature = (n, lam = C::new(1.0, 0.0)))]
+#[pyo3(signature = (n, lam = C::new(1.0, 0.0)), text_signature = "(n, lam=1.0)")]
 pub(crate) fn darboux(py: Python<'_>, n: usize, lam: C) -> PyResult<PyLambdaCirculant> {
     wrap(py, || presets::darboux(n, lam))
 }
 
 /// Centroid gathering m = (α, β_F, …, β_F), β_F = (1−α)/(N−1), λ = β_B/β_F.
 #[pyfunction]
-#[pyo3(signature = (n, alpha, lam = C::new(1.0, 0.0)))]
+#[pyo3(signature = (n, alpha, lam = C::new(1.0, 0.0)), text_signature = "(n, alpha, lam=1.0)")]
 pub(crate) fn centroid_gathering(
     py: Python<'_>,
     n: usize,
@@ -53,7 +53,7 @@ pub(crate) fn centroid_gathering_weights(
 
 /// Continuous rotated cyclic pursuit dP_k/dt = e^{i·rotation}(P_{k+1} − P_k), λ on the wrap.
 #[pyfunction]
-#[pyo3(signature = (n, lam = C::new(1.0, 0.0), rotation = 0.0))]
+#[pyo3(signature = (n, lam = C::new(1.0, 0.0), rotation = 0.0), text_signature = "(n, lam=1.0, rotation=0.0)")]
 pub(crate) fn cyclic_pursuit(
     py: Python<'_>,
     n: usize,
@@ -66,7 +66,7 @@ pub(crate) fn cyclic_pursuit(
 /// Closed-form eigenvalues of the presets: kind in {"darboux", "centroid_gathering",
 /// "cyclic_pursuit"}.
 #[pyfunction]
-#[pyo3(signature = (kind, n, lam = C::new(1.0, 0.0), alpha = 0.0, rotation = 0.0))]
+#[pyo3(signature = (kind, n, lam = C::new(1.0, 0.0), alpha = 0.0, rotation = 0.0), text_signature = "(kind, n, lam=1.0, alpha=0.0, rotation=0.0)")]
 pub(crate) fn preset_eigenvalues<'py>(
     py: Python<'py>,
     kind: &str,

@@ -1,0 +1,59 @@
+"""What the stubs promise, checked by mypy --strict and basedpyright (scripts/typecheck.sh):
+each assert_type must hold, and nothing else may be reported. Not run by pytest."""
+
+from typing import Any, Optional
+
+import numpy as np
+import numpy.typing as npt
+from typing_extensions import assert_type
+
+import lambdacirc as lc
+from lambdacirc._typing import CArray
+
+op = lc.LambdaCirculant([1, 2, 3], lam=-1)
+x = np.array([1.0, 0.0, 0.0])
+X = np.ones((3, 2))
+
+# numpy's matmul on arrays, the algebra's product on operators
+assert_type(op @ x, CArray)
+assert_type(op @ X, CArray)
+assert_type(op @ [1.0, 2.0, 3.0], CArray)
+assert_type(x @ op, CArray)
+assert_type(op @ op, lc.LambdaCirculant)
+assert_type(op @ op @ x, CArray)
+
+# the algebra
+assert_type(op + op, lc.LambdaCirculant)
+assert_type(op - op, lc.LambdaCirculant)
+assert_type(2 * op, lc.LambdaCirculant)
+assert_type(op * 2.5j, lc.LambdaCirculant)
+assert_type(op / 2, lc.LambdaCirculant)
+assert_type(-op, lc.LambdaCirculant)
+assert_type(op**3, lc.LambdaCirculant)
+assert_type(op.T, lc.LambdaCirculant)
+assert_type(op.H.inv(), lc.LambdaCirculant)
+assert_type(op.shape, tuple[int, int])
+assert_type(op.lam, complex)
+
+# products, solves, arrays
+assert_type(op.matvec(x), CArray)
+assert_type(op.apply(np.ones((4, 3)), trans="H"), CArray)
+assert_type(op.solve(x, singular="lstsq", rtol=1e-10), CArray)
+assert_type(op.to_dense(), CArray)
+assert_type(np.asarray(op), npt.NDArray[np.complex128])
+assert_type(op.__array__(np.float32), npt.NDArray[Any])
+
+# dynamics
+swarm = lc.presets.darboux(7, lam=1)
+p0 = np.ones(7, dtype=complex)
+a = lc.asymptotics(swarm, p0)
+assert_type(a, lc.Asymptotics)
+assert_type(a.arrival, Optional[lc.Asymptotics])
+assert_type(a.gap, Optional[float])
+assert_type(a.dominant_modes, list[int])
+assert_type(lc.trajectory(swarm, p0, steps=10), CArray)
+assert_type(lc.evolve(swarm, p0, 3, time="discrete"), CArray)
+for p in lc.trajectory_iter(swarm, p0, 3):
+    assert_type(p, CArray)
+label, fit = lc.classify(p0)
+assert_type(fit, dict[str, Any])
