@@ -22,10 +22,14 @@ status=0
 "$PY" -m mypy.stubtest lambdacirc --concise --mypy-config-file mypy.ini \
     --allowlist stubtest-allowlist.txt || status=1
 
-echo "== mypy --strict: tests/typing (README examples included) =="
+echo "== mypy --strict: the stubs and typed modules, tests/typing (README examples included) =="
 "$PY" extract_readme.py readme_examples.py ${README:+"$README"}
+# The package's own typed files are checked as files (errors in an installed package are not
+# reported when it is only imported).
+(cd ../../python && "$PY" -m mypy --strict --config-file ../tests/typing/mypy.ini \
+    lambdacirc/_core.pyi lambdacirc/_typing.py lambdacirc/presets.py) || status=1
 "$PY" -m mypy --strict --config-file mypy.ini check_types.py readme_examples.py || status=1
 
-echo "== basedpyright (standard mode): tests/typing =="
+echo "== basedpyright (standard mode): the same files =="
 "$PY" -m basedpyright --pythonpath "$PY" -p pyrightconfig.json || status=1
 exit "$status"

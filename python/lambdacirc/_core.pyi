@@ -112,7 +112,7 @@ class LambdaCirculant:
     # An operator is array-like too (``__array__``), so the first overload overlaps the second;
     # it wins, as at run time, where the algebra's product is taken before numpy's matmul.
     @overload
-    def __matmul__(self, other: "LambdaCirculant", /) -> "LambdaCirculant": ...  # type: ignore[overload-overlap]
+    def __matmul__(self, other: "LambdaCirculant", /) -> "LambdaCirculant": ...  # pyright: ignore[reportOverlappingOverload]
     @overload
     def __matmul__(self, other: ArrayLike, /) -> CArray: ...
     def __rmatmul__(self, other: ArrayLike, /) -> CArray:
