@@ -679,10 +679,22 @@ def _write_simulation(args, ext, op, p0, tm, t, dt, steps, desc, traj, a, bar):
             keep = [l for l in range(n) if l not in set(a.dominant_modes)]
             devs = np.array([lc.evolve_modes(op, p0, float(tt) if tm == "continuous" else int(round(tt)),
                                              keep=keep, time=tm) for tt in t[-k:]])
-        shapes = last_shapes(traj, limit=limit, last=k, deviations=devs)
+        # Panel 3 divides by the dominant growth per sample (|μ| per step, or e^{Re μ·dt}),
+        # as the figures do, so tied modes show their fixed limiting curve; the RMS spread of
+        # each sample where that growth is 0 or not representable.
+        rate = None
+        if a is not None:
+            pred = a.arrival if a.arrival is not None else a
+            rate = pred.rate if tm == "discrete" else math.exp(min(pred.rate * dt, 700.0))
+        try:
+            shapes = last_shapes(traj, limit=limit, last=k, deviations=devs, rate=rate)
+        except ValueError:  # a growth of 0, or ρ^(T−t) outside the double range
+            rate = None
+            shapes = last_shapes(traj, limit=limit, last=k, deviations=devs)
         unit = "steps" if tm == "discrete" else f"samples, dt = {dt:g}"
         fig = plot.three_panel(traj, title=f"{desc}, {tm} time, {steps} {unit}", shapes=shapes,
-                               reference="limit point" if limit is not None else "origin")
+                               reference="limit point" if limit is not None else "origin",
+                               rate=rate)
         plot.save_figure(fig, args.out, dpi=args.dpi)
         bar.update(1)
 
