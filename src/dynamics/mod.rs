@@ -41,6 +41,7 @@ mod evolve;
 mod formation;
 mod planar;
 mod precise;
+mod sweep;
 mod trajectory;
 
 pub use asymptotics::{
@@ -55,6 +56,10 @@ pub use evolve::{
 };
 pub use formation::{classify, Formation, FormationFit};
 pub use planar::PlanarSystem;
+pub use sweep::{
+    convergence_code, formation_code, sweep, sweep_point, Sweep, SweepError, SweepPoint,
+    SweepPreset, SweepSummary, CONVERGENCES, FORMATIONS,
+};
 pub use trajectory::{trajectory_at, trajectory_at_batch, trajectory_batch, Trajectory};
 
 /// Discrete (P(t+1) = ΦP(t)) or continuous (dP/dt = ΦP(t)) time.
