@@ -35,6 +35,7 @@ arguments and reports errors.
 """
 
 from . import presets
+from .sweep import sweep
 from ._core import (
     Asymptotics,
     LambdaCirculant,
@@ -72,6 +73,7 @@ __all__ = [
     "plan_cache_bytes",
     "presets",
     "set_plan_cache_budget",
+    "sweep",
     "trajectory",
     "trajectory_iter",
 ]

@@ -180,3 +180,15 @@ def cyclic_pursuit(n: int, lam: Number = 1.0, rotation: float = 0.0) -> LambdaCi
 def preset_eigenvalues(
     kind: str, n: int, lam: Number = 1.0, alpha: float = 0.0, rotation: float = 0.0
 ) -> CArray: ...
+def _sweep(
+    preset: str,
+    lams: ArrayLike,
+    n: int,
+    alpha: Optional[float] = None,
+    rotation: Optional[float] = None,
+    time: Optional[TimeKind] = None,
+    p0: Optional[ArrayLike] = None,
+    offset: int = 0,
+    parallel: bool = True,
+) -> dict[str, npt.NDArray[Any]]:
+    """One chunk of ``lambdacirc.sweep`` (private): codes and numbers per λ."""

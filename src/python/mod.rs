@@ -24,6 +24,7 @@ mod planar;
 mod plans;
 mod presets;
 mod products;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -64,4 +65,6 @@ mod _core {
     use super::presets::{
         centroid_gathering, centroid_gathering_weights, cyclic_pursuit, darboux, preset_eigenvalues,
     };
+    #[pymodule_export]
+    use super::sweep::_sweep;
 }

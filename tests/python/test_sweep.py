@@ -1,0 +1,258 @@
+"""lc.sweep: the per-λ asymptotics of a preset, bit for bit, on every path (serial chunks,
+threads, processes, a local Dask cluster), its markers and errors, and the phase map and the
+command line on top of it.
+
+Every comparison is exact (==, NaN equal to NaN): each λ is computed by the same calls as the
+per-λ lc.asymptotics, so any difference is a bug, not rounding."""
+
+import concurrent.futures as cf
+import json
+import multiprocessing
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import lambdacirc as lc
+from lambdacirc import phase_map
+
+N = 9
+# Real, complex, tiny and large λ, the tie cases ±1, and λ = 0 (twice, one of them −0).
+LAMS = np.concatenate([
+    (np.linspace(-1.5, 1.5, 7)[None, :] + 1j * np.linspace(-1.5, 1.5, 5)[:, None]).ravel(),
+    [1, -1, 0, complex(-0.0, 0.0), 1e-6, 40 - 3j, 0.3j],
+])
+PRESETS = [("darboux", {}), ("centroid_gathering", {"alpha": 0.1}),
+           ("cyclic_pursuit", {"rotation": 0.3}), ("cyclic_pursuit", {})]
+P0 = np.exp(1j * np.arange(N) * 1.3) + 0.2 * np.arange(N)
+
+
+def _operator(preset, lam, kw):
+    if preset == "darboux":
+        return lc.presets.darboux(N, lam)
+    if preset == "centroid_gathering":
+        return lc.presets.centroid_gathering(N, kw["alpha"], lam)
+    return lc.presets.cyclic_pursuit(N, lam, kw.get("rotation", 0.0))
+
+
+def _same(a, b):
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k].dtype == b[k].dtype, k
+        assert np.array_equal(a[k], b[k], equal_nan=a[k].dtype.kind in "fc"), k
+
+
+def _check_side(s, i, prefix, a):
+    assert s[prefix + "formation"][i] == a.formation
+    assert s[prefix + "convergence"][i] == a.convergence
+    assert s[prefix + "rate"][i] == a.rate
+    assert s[prefix + "rotation"][i] == a.rotation
+    gap = s[prefix + "gap"][i]
+    assert (np.isnan(gap) and a.gap is None) or gap == a.gap
+    modes = s[prefix + "dominant_modes"][i]
+    assert tuple(modes[modes >= 0]) == tuple(a.dominant_modes)
+    assert (modes[len(a.dominant_modes):] == -1).all()
+
+
+def _check_undefined(s, i, prefix):
+    assert s[prefix + "formation"][i] == "" and s[prefix + "convergence"][i] == ""
+    for f in ("rate", "rotation", "gap"):
+        assert np.isnan(s[prefix + f][i])
+    assert (s[prefix + "dominant_modes"][i] == -1).all()
+
+
+@pytest.mark.parametrize("preset,kw", PRESETS)
+@pytest.mark.parametrize("with_p0", [False, True])
+def test_sweep_is_the_per_lambda_asymptotics_bit_for_bit(preset, kw, with_p0):
+    p0 = P0 if with_p0 else None
+    s = lc.sweep(preset, LAMS, n=N, p0=p0, **kw)
+    time = "continuous" if preset == "cyclic_pursuit" else "discrete"
+    assert np.array_equal(s["lam"], LAMS)
+    for key, v in s.items():
+        assert v.shape[0] == len(LAMS), key
+    assert s["formation"].dtype.kind == "U" and s["dominant_modes"].dtype == np.int64
+    for i, lam in enumerate(LAMS):
+        if lam == 0:
+            assert not s["defined"][i] and not s["has_arrival"][i]
+            _check_undefined(s, i, "")
+            _check_undefined(s, i, "arrival_")
+            continue
+        a = lc.asymptotics(_operator(preset, lam, kw), p0=p0, time=time)
+        assert s["defined"][i]
+        _check_side(s, i, "", a)
+        assert s["has_arrival"][i] == (a.arrival is not None)
+        if a.arrival is not None:
+            _check_side(s, i, "arrival_", a.arrival)
+        else:
+            _check_undefined(s, i, "arrival_")
+
+
+def test_the_time_can_be_chosen():
+    s = lc.sweep("darboux", LAMS, n=N, time="continuous")
+    i = 3
+    a = lc.asymptotics(lc.presets.darboux(N, LAMS[i]), time="continuous")
+    _check_side(s, i, "", a)
+
+
+def test_lambda_zero_only_and_empty():
+    s = lc.sweep("darboux", [0, 0], n=N)
+    assert not s["defined"].any() and list(s["formation"]) == ["", ""]
+    assert s["dominant_modes"].shape == (2, 0)
+    e = lc.sweep("darboux", [], n=N)
+    assert all(v.shape[0] == 0 for v in e.values())
+    assert e["lam"].dtype == complex and e["formation"].dtype.kind == "U"
+
+
+@pytest.mark.parametrize("chunksize", [1, 4, 7, 1000])
+def test_chunks_give_the_same_results(chunksize):
+    ref = lc.sweep("centroid_gathering", LAMS, n=N, alpha=0.1)
+    with cf.ThreadPoolExecutor(3) as ex:
+        got = lc.sweep("centroid_gathering", LAMS, n=N, alpha=0.1, executor=ex,
+                       chunksize=chunksize)
+    _same(ref, got)
+
+
+def test_threads_processes_and_dask_give_the_serial_results():
+    lams = np.concatenate([LAMS, np.exp(1j * np.linspace(0, 6, 50)) * 1.2])
+    ref = lc.sweep("darboux", lams, n=N, p0=P0)
+    with cf.ThreadPoolExecutor(2) as ex:
+        _same(ref, lc.sweep("darboux", lams, n=N, p0=P0, executor=ex))
+    # spawn: the workers start afresh and import lambdacirc (no fork of rayon's threads)
+    with cf.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as ex:
+        _same(ref, lc.sweep("darboux", lams, n=N, p0=P0, executor=ex, chunksize=9))
+
+
+@pytest.fixture(scope="module")
+def dask_client():
+    distributed = pytest.importorskip(
+        "distributed", reason="dask.distributed is not installed (the test extras install it)")
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+    client = distributed.Client(cluster)
+    yield client
+    client.close()
+    cluster.close()
+
+
+def test_a_local_dask_cluster_gives_the_serial_results(dask_client):
+    lams = np.concatenate([LAMS, np.exp(1j * np.linspace(0, 6, 50)) * 1.2])
+    for preset, kw in PRESETS:
+        ref = lc.sweep(preset, lams, n=N, **kw)
+        got = lc.sweep(preset, lams, n=N, executor=dask_client.get_executor(), **kw)
+        _same(ref, got)
+    # an error in a worker reaches the caller, with the λ's index in the whole sweep
+    bad = lams.copy()
+    bad[40] = np.nan
+    with pytest.raises(ValueError, match=r"lams\[40\]"):
+        lc.sweep("darboux", bad, n=N, executor=dask_client.get_executor(), chunksize=8)
+
+
+def test_errors_name_the_lambda_index():
+    lams = np.array([1, 2, 3, 4, 5, np.nan, 7, np.inf], dtype=complex)
+    for ex in (None, cf.ThreadPoolExecutor(2)):
+        with pytest.raises(ValueError, match=r"at lams\[5\]: lambda must be finite"):
+            lc.sweep("darboux", lams, n=N, executor=ex, chunksize=2)
+        with pytest.raises(ValueError, match=r"lams\[1\]"):
+            lc.sweep("darboux", [1, complex(1, np.inf)], n=N, executor=ex)
+        if ex is not None:
+            ex.shutdown()
+
+
+@pytest.mark.parametrize("kwargs,exc,match", [
+    (dict(n=1), ValueError, "n ≥ 2"),
+    (dict(n=0), ValueError, "n ≥ 2"),
+    (dict(n=-3), OverflowError, "negative"),
+    (dict(n=N, p0=np.ones(3)), ValueError, "length"),
+    (dict(n=N, p0=np.zeros(N)), ValueError, "all zeros"),
+    (dict(n=N, p0=np.full(N, np.nan)), ValueError, "non-finite"),
+    (dict(n=N, alpha=0.2), ValueError, "alpha is not a parameter"),
+    (dict(n=N, rotation=0.2), ValueError, "rotation is not a parameter"),
+    (dict(n=N, time="sideways"), ValueError, "time"),
+    (dict(n=N, chunksize=0), ValueError, "chunksize"),
+    (dict(n=N, chunksize=True), ValueError, "chunksize"),
+    (dict(n=N, executor=object()), TypeError, "executor"),
+])
+def test_bad_arguments(kwargs, exc, match):
+    with pytest.raises(exc, match=match):
+        lc.sweep("darboux", [1, 2], **kwargs)
+
+
+def test_bad_preset_and_lams():
+    with pytest.raises(ValueError, match="unknown preset"):
+        lc.sweep("spiral", [1], n=N)
+    with pytest.raises(ValueError, match="needs alpha"):
+        lc.sweep("centroid_gathering", [1], n=N)
+    with pytest.raises(ValueError, match="1-D"):
+        lc.sweep("darboux", np.ones((2, 2)), n=N)
+    with pytest.raises(TypeError, match="lams"):
+        lc.sweep("darboux", ["a"], n=N)
+    with pytest.raises(ValueError, match="non-finite"):
+        lc.sweep("centroid_gathering", [1], n=N, alpha=np.inf)
+
+
+def _old_phase_map(preset, n, alpha, re_min, re_max, im_min, im_max, res):
+    """The phase map's former per-λ loop over lc.asymptotics (the reference)."""
+    res_re, res_im = res
+    re = np.linspace(re_min, re_max, res_re)
+    im = np.linspace(im_min, im_max, res_im)
+    labels = [[None] * res_re for _ in range(res_im)]
+    rate = np.full((res_im, res_re), np.nan)
+    main_rate = np.full((res_im, res_re), np.nan)
+    conv = [[None] * res_re for _ in range(res_im)]
+    skipped = []
+    for i, y in enumerate(im):
+        for j, x in enumerate(re):
+            lam = complex(x, y)
+            if lam == 0:
+                skipped.append([float(x), float(y)])
+                continue
+            op = (lc.presets.darboux(n, lam) if preset == "darboux"
+                  else lc.presets.centroid_gathering(n, alpha, lam))
+            a = lc.asymptotics(op, time="discrete")
+            pred = a.arrival if a.arrival is not None else a
+            labels[i][j] = pred.formation
+            rate[i, j] = pred.rate
+            main_rate[i, j] = a.rate
+            conv[i][j] = a.convergence
+    return {"preset": preset, "n": n, "alpha": alpha if preset == "centroid_gathering" else None,
+            "re": re.tolist(), "im": im.tolist(), "labels": labels,
+            "rate": rate, "main_rate": main_rate, "convergence": conv,
+            "skipped_lambda_zero": skipped}
+
+
+@pytest.mark.parametrize("preset", ["darboux", "centroid_gathering"])
+def test_phase_map_is_the_former_loop(preset):
+    args = (preset, 7, 0.1, -1.5, 1.5, -1.2, 1.2, (13, 11))
+    new, old = phase_map.compute(*args), _old_phase_map(*args)
+    assert new.keys() == old.keys()
+    for k in new:
+        if isinstance(new[k], np.ndarray):
+            assert np.array_equal(new[k], old[k], equal_nan=True), k
+        else:
+            assert new[k] == old[k], k
+    assert new["skipped_lambda_zero"] == [[0.0, 0.0]]
+
+
+def _cli(*argv, timeout=300):
+    return subprocess.run([sys.executable, "-m", "lambdacirc", *map(str, argv)],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_cli_phase_map_on_a_dask_scheduler(dask_client, tmp_path):
+    grid = ["phase-map", "--n", 6, "--res", 9, "--out", "", "--quiet"]
+    r = _cli(*grid, "--json", tmp_path / "serial.json")
+    assert r.returncode == 0, r.stderr
+    r = _cli(*grid, "--json", tmp_path / "dask.json", "--scheduler", dask_client.cluster.scheduler_address)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "serial.json").read_text()) == \
+        json.loads((tmp_path / "dask.json").read_text())
+
+
+@pytest.mark.parametrize("address", ["nonsense-protocol://nowhere", "tcp://127.0.0.1:9"])
+def test_cli_scheduler_that_does_not_answer_is_a_usage_error(address):
+    pytest.importorskip("distributed", reason="dask.distributed is not installed")
+    r = _cli("phase-map", "--n", 5, "--res", 3, "--out", "", "--quiet", "--scheduler", address,
+             timeout=120)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert f"--scheduler {address}: cannot connect" in r.stderr and "Traceback" not in r.stderr
