@@ -465,6 +465,9 @@ def build_parser():
                     help="also write the grid as JSON")
     pm.add_argument("--dpi", type=dpi_int, default=100)
     pm.add_argument("--quiet", action="store_true", help="no progress bar")
+    pm.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="compute the grid on the Dask cluster whose scheduler is at ADDRESS "
+                         "(e.g. tcp://10.0.0.5:8786; needs lambdacirc[dask])")
     pm.set_defaults(handler=_cmd_phase_map, command_parser=pm)
     return parser
 
@@ -764,11 +767,14 @@ def _cmd_phase_map(parser, args):
                                time="discrete")
             except (ValueError, OverflowError) as exc:
                 parser.error(f"at the corner λ = {complex_text(lam)} of the --re/--im range: {exc}")
+    # the Dask client lives until the command ends (the process exits on an error)
+    client = _dask_client(parser, args.scheduler) if args.scheduler is not None else None
     # steps: the grid's rows, then writing the JSON and drawing the image
     total = args.res + int(bool(args.json)) + int(bool(args.out))
     with _progress.bar(total, "phase map", quiet=args.quiet) as bar:
         data = phase_map.compute(args.preset, args.n, args.alpha, args.re_min, args.re_max,
-                                 args.im_min, args.im_max, (args.res, args.res), progress=bar)
+                                 args.im_min, args.im_max, (args.res, args.res), progress=bar,
+                                 executor=None if client is None else client.get_executor())
         if args.json:
             bar.set_postfix_str("writing JSON")
             with open(args.json, "w") as fh:
@@ -779,7 +785,22 @@ def _cmd_phase_map(parser, args):
             plot.phase_map(data, args.out, dpi=args.dpi, shade=phase_map.shade(data["rate"]),
                            marks=figures.FIGURE_LAMBDAS)
             bar.update(1)
+    if client is not None:
+        client.close()
     return EXIT_OK
+
+
+def _dask_client(parser, address):
+    """A Dask client connected to the scheduler at ``address``; a usage error when
+    distributed is missing or the scheduler does not answer."""
+    try:
+        import distributed
+    except ImportError:
+        parser.error("--scheduler needs dask.distributed (pip install 'lambdacirc[dask]')")
+    try:
+        return distributed.Client(address, timeout=10)
+    except (OSError, ValueError, TypeError) as exc:  # TimeoutError is an OSError
+        parser.error(f"--scheduler {address}: cannot connect to a Dask scheduler there ({exc})")
 
 
 def _cmd_figures(parser, args):

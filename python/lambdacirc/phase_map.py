@@ -3,8 +3,9 @@
 For each λ = re + i·im of the grid, ``lc.asymptotics(op, time="discrete")`` of the preset's
 operator gives the formation the swarm settles into (that of its *arrival*, P(t) − limit, when
 the limit is a fixed point), the rate at which that formation is approached, the main rate and
-the convergence. :func:`compute` makes the grid; :func:`shade` turns its rates into the
-brightness :func:`lambdacirc.plot.phase_map` draws.
+the convergence, all computed by one :func:`lambdacirc.sweep` over the grid (on an executor
+when given one: threads, processes, a Dask cluster). :func:`compute` makes the grid;
+:func:`shade` turns its rates into the brightness :func:`lambdacirc.plot.phase_map` draws.
 
 Example::
 
@@ -20,7 +21,7 @@ import numpy as np
 import lambdacirc as lc
 
 from ._progress import stepping
-from .scenario import make_operator, preset_name
+from .scenario import preset_name
 
 __all__ = ["FORMATIONS", "compute", "shade"]
 
@@ -28,10 +29,11 @@ __all__ = ["FORMATIONS", "compute", "shade"]
 FORMATIONS = ("point", "collinear", "regular_polygon", "ellipse", "spiral", "elliptic_spiral", "irregular")
 
 
-def compute(preset, n, alpha, re_min, re_max, im_min, im_max, res, progress=None):
+def compute(preset, n, alpha, re_min, re_max, im_min, im_max, res, progress=None, executor=None):
     """The phase-map grid of ``preset`` ("darboux" or "centroid_gathering", ``alpha`` used by
     the latter) with ``n`` agents over ``re_min..re_max`` × ``im_min..im_max``, ``res`` =
-    (points along Re, points along Im).
+    (points along Re, points along Im), computed by one :func:`lambdacirc.sweep` over the
+    whole grid (``executor``: passed to it, e.g. a Dask client's ``get_executor()``).
 
     Returns a dict (row i = the i-th Im value, column j = the j-th Re value): ``re``, ``im``
     (the axes, lists), ``labels`` (the formation, of the arrival when present; None at λ = 0,
@@ -39,34 +41,36 @@ def compute(preset, n, alpha, re_min, re_max, im_min, im_max, res, progress=None
     (arrays, NaN at λ = 0), ``convergence`` (lists), ``skipped_lambda_zero`` ([re, im] of the
     λ = 0 points), and ``preset``, ``n``, ``alpha`` (None unless centroid gathering).
     ``progress``: None/False, no bar; True, a bar; or a tqdm bar to advance by one step per Im
-    row."""
+    row (all rows at once, when the sweep returns)."""
     preset = preset_name(preset)
     res_re, res_im = res
     re = np.linspace(re_min, re_max, res_re)
     im = np.linspace(im_min, im_max, res_im)
-    labels = [[None] * res_re for _ in range(res_im)]
-    rate = np.full((res_im, res_re), np.nan)
-    main_rate = np.full((res_im, res_re), np.nan)
-    conv = [[None] * res_re for _ in range(res_im)]
-    skipped = []
+    # λ = re[j] + i·im[i] at row i, column j, in row-major order (set part by part, so that
+    # each λ is exactly complex(re[j], im[i]))
+    lam = np.empty((res_im, res_re), dtype=complex)
+    lam.real = re[None, :]
+    lam.imag = im[:, None]
     with stepping(progress, res_im, "phase map") as bar:
-        for i, y in enumerate(im):
-            for j, x in enumerate(re):
-                lam = complex(x, y)
-                if lam == 0:
-                    skipped.append([float(x), float(y)])
-                    continue
-                op = make_operator(preset, n, lam=lam, alpha=alpha)
-                a = lc.asymptotics(op, time="discrete")
-                pred = a.arrival if a.arrival is not None else a
-                labels[i][j] = pred.formation
-                rate[i, j] = pred.rate
-                main_rate[i, j] = a.rate
-                conv[i][j] = a.convergence
-            bar.update(1)
+        s = lc.sweep(preset, lam.ravel(), n=n, time="discrete", executor=executor,
+                     alpha=alpha if preset == "centroid_gathering" else None)
+        bar.update(res_im)
+    shape = (res_im, res_re)
+    defined = s["defined"].reshape(shape)
+    arrival = s["has_arrival"].reshape(shape)
+    labels = np.where(arrival, s["arrival_formation"].reshape(shape), s["formation"].reshape(shape))
+    rate = np.where(arrival, s["arrival_rate"].reshape(shape), s["rate"].reshape(shape))
+    main_rate = s["rate"].reshape(shape)
+    conv = s["convergence"].reshape(shape)
+
+    def listed(a):
+        return [[str(v) if d else None for v, d in zip(row, drow)] for row, drow in zip(a, defined)]
+
+    skipped = [[float(re[j]), float(im[i])] for i, j in zip(*np.nonzero(~defined))]
     return {"preset": preset, "n": n, "alpha": alpha if preset == "centroid_gathering" else None,
-            "re": re.tolist(), "im": im.tolist(), "labels": labels,
-            "rate": rate, "main_rate": main_rate, "convergence": conv, "skipped_lambda_zero": skipped}
+            "re": re.tolist(), "im": im.tolist(), "labels": listed(labels),
+            "rate": rate, "main_rate": main_rate, "convergence": listed(conv),
+            "skipped_lambda_zero": skipped}
 
 
 def shade(rate):
