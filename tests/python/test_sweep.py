@@ -163,6 +163,7 @@ def test_errors_name_the_lambda_index():
     (dict(n=1), ValueError, "n ≥ 2"),
     (dict(n=0), ValueError, "n ≥ 2"),
     (dict(n=-3), OverflowError, "negative"),
+    (dict(n=10**15), MemoryError, "the first row needs"),
     (dict(n=N, p0=np.ones(3)), ValueError, "length"),
     (dict(n=N, p0=np.zeros(N)), ValueError, "all zeros"),
     (dict(n=N, p0=np.full(N, np.nan)), ValueError, "non-finite"),
