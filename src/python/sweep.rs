@@ -8,13 +8,10 @@ use crate::dynamics::{
     self as dy, convergence_code, formation_code, Sweep, SweepError, SweepPoint, SweepPreset,
     SweepSummary,
 };
-use num_complex::Complex64;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-
-type C = Complex64;
 
 /// The Python exception of `e`: the type `errors` gives its source, the message naming the λ
 /// (its index counted from `offset`, the chunk's start in the whole sweep).
