@@ -230,3 +230,15 @@ def preset_eigenvalues(
     alpha: float = 0.0,
     rotation: float = 0.0,
 ) -> CArray: ...
+def _sweep(
+    preset: str,
+    lams: ArrayLike,
+    n: int,
+    alpha: Optional[float] = None,
+    rotation: Optional[float] = None,
+    time: Optional[TimeKind] = None,
+    p0: Optional[ArrayLike] = None,
+    offset: int = 0,
+    parallel: bool = True,
+) -> dict[str, npt.NDArray[Any]]:
+    """One chunk of ``lambdacirc.sweep`` (private): codes and numbers per λ."""
