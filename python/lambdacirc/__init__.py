@@ -75,4 +75,18 @@ __all__ = [
     "trajectory",
     "trajectory_iter",
 ]
-__version__ = "0.1.0"
+
+
+def _installed_version() -> str:
+    """The installed distribution's version (Cargo.toml's, which maturin writes into the
+    package metadata); "0+unknown" when there is no metadata, as when the package is
+    imported from a source tree that was never installed."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("lambdacirc")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+__version__ = _installed_version()
