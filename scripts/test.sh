@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite on a fresh machine: Rust (unit, integration, doc tests, README
-# example), then the wheel built and installed into a fresh virtual environment, then pytest.
+# example), then the sdist and the manylinux2014 wheel built and checked (scripts/wheel.sh),
+# then that wheel installed into a fresh virtual environment, then pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
@@ -16,11 +17,15 @@ echo "== cargo test (release: the accuracy tests sweep N up to 1e5) =="
 cargo test --release --all-targets
 cargo test --release --doc
 
-echo "== fresh virtual environment: build and install the wheel =="
+echo "== the sdist and the wheel, built and checked (scripts/wheel.sh) =="
+bash scripts/wheel.sh target/dist
+
+echo "== fresh virtual environment: install that wheel with the test extras =="
 rm -rf "$VENV"
 "$PY" -m venv "$VENV"
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
-"$VENV/bin/python" -m pip install --quiet ".[test]"
+WHEEL=$(ls target/dist/lambdacirc-*.whl)
+"$VENV/bin/python" -m pip install --quiet "$WHEEL[test]"
 
 echo "== pytest =="
 cd tests/python

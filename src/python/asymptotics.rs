@@ -324,7 +324,8 @@ pub(crate) fn asymptotics(
     };
     let tm = match time {
         None => Time::Discrete,
-        Some(t) => time_arg(t.extract::<&str>().map_err(|_| {
+        // PyBackedStr, not &str: abi3 before Python 3.10 cannot borrow a str's UTF-8.
+        Some(t) => time_arg(&t.extract::<pyo3::pybacked::PyBackedStr>().map_err(|_| {
             PyTypeError::new_err(format!(
                 "time must be 'discrete' or 'continuous', got {}",
                 t.get_type()
