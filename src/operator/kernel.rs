@@ -62,7 +62,7 @@ pub enum Op {
 /// module docs of [`crate::operator`]).
 #[derive(Clone)]
 pub(super) enum Kernel {
-    /// The O(N²) sum with the Toeplitz symbol stored once (`src/direct.rs`).
+    /// The O(N²) sum with the Toeplitz symbol stored once (`src/direct/`).
     Direct(Taps),
     /// Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)): one spectral product with S_in = D⁻¹, S_out = D (none when
     /// λ = 1), w = μ/N in the order the backward FFT produces (the paper's order).

@@ -19,7 +19,7 @@
 //! ([`LambdaCirculant::method`]):
 //!
 //! * [`Method::Direct`] (N ≤ 16, and N ≤ 32 where the FFT kernel would be the convolution):
-//!   the O(N²) sum itself, vectorised over rows (`src/direct.rs`).
+//!   the O(N²) sum itself, vectorised over rows (`src/direct/`).
 //! * [`Method::Diagonal`]: Φ = D·Circ·D⁻¹ with D = diag(γ^k) and Circ the circulant with first
 //!   row m_k γ^k, so Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)) with two length-N FFTs. Rounding errors are
 //!   amplified by κ(D) = max(|λ|, 1/|λ|)^((N−1)/N) ([`crate::spectrum::scaling_condition`]),
@@ -77,7 +77,7 @@
 //! Powers of two from 512 (from 64 where tfhe-fft runs AVX-512 kernels) use tfhe-fft's
 //! unordered pair (the spectrum stays permuted and μ is stored in that order); from 2^13 for
 //! λ ≠ 1, and for every λ from 2^17 (2^16 where tfhe-fft runs AVX-512 kernels), they take
-//! the radix-4 form of `src/fft/crt.rs`: four quarter-length products (the Chinese remainder
+//! the radix-4 form of `src/fft/radix4.rs`: four quarter-length products (the Chinese remainder
 //! theorem for z^N − λ), with D⁻¹, D and one radix-4 butterfly stage of each FFT fused into
 //! one pass on each side. Other 7-smooth lengths use rustfft, from N = 2^17 on (2^18 for the
 //! split kernel's two products) in the four-step (Bailey) factorisation with D, μ and the
