@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite on a fresh machine: Rust (unit, integration, doc tests, README
 # example), then the sdist and the manylinux2014 wheel built and checked (scripts/wheel.sh),
-# then that wheel installed into a fresh virtual environment, then pytest.
+# then that wheel installed into a fresh virtual environment, the type checks, then pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
@@ -26,6 +26,9 @@ rm -rf "$VENV"
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
 WHEEL=$(ls target/dist/lambdacirc-*.whl)
 "$VENV/bin/python" -m pip install --quiet "$WHEEL[test]"
+
+echo "== type checks (stubtest, mypy --strict, basedpyright) =="
+PYTHON="$VENV/bin/python" bash scripts/typecheck.sh
 
 echo "== pytest =="
 cd tests/python
