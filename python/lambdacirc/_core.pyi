@@ -15,6 +15,7 @@ from ._typing import ArrayLike, CArray, Convergence, FormationName, Number, Time
 __all__ = [
     "_thresholds",
     "_asymptotics_from_state",
+    "_sweep",
     "asymptotics",
     "classify",
     "Asymptotics",

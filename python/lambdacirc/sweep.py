@@ -20,8 +20,10 @@ from __future__ import annotations
 import concurrent.futures as cf
 import math
 import os
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from ._core import _sweep
 
@@ -44,7 +46,7 @@ SERIAL_CHUNK = 4096
 CHUNKS_PER_WORKER = 4
 
 
-def _workers(executor):
+def _workers(executor: cf.Executor) -> int:
     """The number of workers of ``executor`` as far as it says (concurrent.futures' pools,
     distributed's ClientExecutor), else the number of CPUs."""
     k = getattr(executor, "_max_workers", None)
@@ -61,20 +63,22 @@ def _workers(executor):
     return os.cpu_count() or 1
 
 
-def _run_chunk(preset, lams, n, alpha, rotation, time, p0, offset, parallel):
+def _run_chunk(preset: str, lams: npt.ArrayLike, n: int, alpha: Optional[float],
+               rotation: Optional[float], time: Optional[str], p0: Optional[npt.ArrayLike],
+               offset: int, parallel: bool) -> Dict[str, npt.NDArray[Any]]:
     """One chunk in the core (module level, so that it pickles by reference for processes).
     The arrays are made aligned first: Dask's zero-copy deserialisation can hand a worker
     complex arrays on a misaligned buffer, which the core's conversion refuses."""
-    lams = np.require(lams, dtype=complex, requirements="CA")
+    lams = np.require(lams, dtype=complex, requirements=["C", "A"])
     if p0 is not None:
-        p0 = np.require(p0, dtype=complex, requirements="CA")
-    return _sweep(preset, lams, n, alpha=alpha, rotation=rotation, time=time, p0=p0,
-                  offset=offset, parallel=parallel)
+        p0 = np.require(p0, dtype=complex, requirements=["C", "A"])
+    return _sweep(preset, lams, n, alpha=alpha, rotation=rotation, time=time,  # type: ignore[arg-type]
+                  p0=p0, offset=offset, parallel=parallel)
 
 
-def _concat(parts, count):
+def _concat(parts: Sequence[Dict[str, npt.NDArray[Any]]], count: int) -> Dict[str, npt.NDArray[Any]]:
     """The chunks' dicts as one, in order; the dominant modes padded to the widest chunk."""
-    out = {}
+    out: Dict[str, npt.NDArray[Any]] = {}
     for key in parts[0]:
         if key.endswith("dominant_modes"):
             width = max(p[key].shape[1] for p in parts)
@@ -90,9 +94,9 @@ def _concat(parts, count):
     return out
 
 
-def _labelled(raw, lams):
+def _labelled(raw: Dict[str, npt.NDArray[Any]], lams: npt.NDArray[Any]) -> Dict[str, npt.NDArray[Any]]:
     """The user's dict: λ first, the codes turned into labels."""
-    out = {"lam": lams, "defined": raw["defined"]}
+    out: Dict[str, npt.NDArray[Any]] = {"lam": lams, "defined": raw["defined"]}
     for prefix in ("", "arrival_"):
         for f in _FIELDS:
             v = raw[prefix + f]
@@ -105,8 +109,10 @@ def _labelled(raw, lams):
     return out
 
 
-def sweep(preset, lams, *, n, alpha=None, rotation=None, time=None, p0=None, executor=None,
-          chunksize=None):
+def sweep(preset: str, lams: npt.ArrayLike, *, n: int, alpha: Optional[float] = None,
+          rotation: Optional[float] = None, time: Optional[str] = None,
+          p0: Optional[npt.ArrayLike] = None, executor: Optional[cf.Executor] = None,
+          chunksize: Optional[int] = None) -> Dict[str, npt.NDArray[Any]]:
     """The asymptotics of ``preset`` ("darboux", "centroid_gathering" with ``alpha``, or
     "cyclic_pursuit" with ``rotation``, default 0) with ``n`` agents at every λ of ``lams``
     (a 1-D array of complex λ), in time ``time`` (default: the preset's own, discrete for
@@ -159,6 +165,7 @@ def sweep(preset, lams, *, n, alpha=None, rotation=None, time=None, p0=None, exe
             math.ceil(count / (CHUNKS_PER_WORKER * _workers(executor)))
         chunksize = max(1, per)
     starts = range(0, count, chunksize)
+    parts: List[Dict[str, npt.NDArray[Any]]]
     if executor is None:
         parts = [_run_chunk(preset, lam[s:s + chunksize], n, alpha, rotation, time, p0, s, True)
                  for s in starts]
@@ -166,11 +173,16 @@ def sweep(preset, lams, *, n, alpha=None, rotation=None, time=None, p0=None, exe
         futures = [executor.submit(_run_chunk, preset, lam[s:s + chunksize], n, alpha,
                                    rotation, time, p0, s, False) for s in starts]
         try:
-            done, _ = cf.wait(futures, return_when=cf.FIRST_EXCEPTION)
-            # The first failing chunk in order, so the error names the first bad λ it holds.
-            for f in futures:
-                if f.done() and f.exception() is not None:
-                    raise f.exception()
+            cf.wait(futures, return_when=cf.FIRST_EXCEPTION)
+            failed = [i for i, f in enumerate(futures) if f.done() and f.exception() is not None]
+            if failed:
+                # Every chunk before the first failed one is awaited, so that the error raised
+                # is the one of the first bad λ of the whole sweep, whatever order chunks end in.
+                cf.wait(futures[:failed[0]])
+                for f in futures[:failed[0] + 1]:
+                    failure = f.exception()
+                    if failure is not None:
+                        raise failure
             parts = [f.result() for f in futures]
         finally:
             for f in futures:
