@@ -14,6 +14,9 @@ cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
 VENV=${LAMBDACIRC_VENV:-.venv}
 OUT=${1:-figures}
+# Every package, the build's maturin included, at the version scripts/constraints.txt pins
+# (PIP_CONSTRAINT reaches pip's isolated build environment, where -c does not).
+export PIP_CONSTRAINT=$PWD/scripts/constraints.txt
 
 elapsed() {
     printf '%dm%02ds' $((SECONDS / 60)) $((SECONDS % 60))

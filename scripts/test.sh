@@ -23,9 +23,11 @@ bash scripts/wheel.sh target/dist
 echo "== fresh virtual environment: install that wheel with the test extras =="
 rm -rf "$VENV"
 "$PY" -m venv "$VENV"
-"$VENV/bin/python" -m pip install --quiet --upgrade pip
+# Every package at the version scripts/constraints.txt pins (scripts/lock.py writes it), so a
+# fresh machine resolves the same tools and gets the same answer.
+"$VENV/bin/python" -m pip install --quiet -c scripts/constraints.txt --upgrade pip
 WHEEL=$(ls target/dist/lambdacirc-*.whl)
-"$VENV/bin/python" -m pip install --quiet "$WHEEL[test]"
+"$VENV/bin/python" -m pip install --quiet -c scripts/constraints.txt "$WHEEL[test]"
 
 echo "== type checks (stubtest, mypy --strict, basedpyright) =="
 PYTHON="$VENV/bin/python" bash scripts/typecheck.sh

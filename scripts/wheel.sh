@@ -38,8 +38,10 @@ mkdir -p "$OUT" "$WORK"
 
 step "build tools (maturin, ziglang, auditwheel) into $TOOLS"
 "$PY" -m venv "$TOOLS"
-"$TOOLS/bin/python" -m pip install --quiet --upgrade pip
-"$TOOLS/bin/python" -m pip install --quiet "maturin>=1.9.3,<2" "ziglang==0.15.2" "auditwheel>=6.1,<7"
+# At the versions scripts/constraints.txt pins (their ranges: BUILD_TOOLS in scripts/lock.py).
+CONSTRAINTS=$ROOT/scripts/constraints.txt
+"$TOOLS/bin/python" -m pip install --quiet -c "$CONSTRAINTS" --upgrade pip
+"$TOOLS/bin/python" -m pip install --quiet -c "$CONSTRAINTS" maturin ziglang auditwheel
 # maturin --zig runs `python -m ziglang` with the python it finds first on PATH.
 export PATH="$TOOLS/bin:$PATH"
 
@@ -122,15 +124,16 @@ EOF
 
 step "fresh environment: install the wheel, import, one product"
 "$PY" -m venv "$WORK/venv-wheel"
-"$WORK/venv-wheel/bin/python" -m pip install --quiet --upgrade pip
-"$WORK/venv-wheel/bin/python" -m pip install --quiet "$WHEEL"
+"$WORK/venv-wheel/bin/python" -m pip install --quiet -c "$CONSTRAINTS" --upgrade pip
+"$WORK/venv-wheel/bin/python" -m pip install --quiet -c "$CONSTRAINTS" "$WHEEL"
 check_install "$WORK/venv-wheel"
 
 if [ "${LAMBDACIRC_SDIST_INSTALL:-0}" = 1 ]; then
     step "fresh environment: install the sdist with pip (compiles again)"
     "$PY" -m venv "$WORK/venv-sdist"
-    "$WORK/venv-sdist/bin/python" -m pip install --quiet --upgrade pip
-    "$WORK/venv-sdist/bin/python" -m pip install --quiet "$SDIST"
+    "$WORK/venv-sdist/bin/python" -m pip install --quiet -c "$CONSTRAINTS" --upgrade pip
+    # PIP_CONSTRAINT (not -c) so that the isolated build environment's maturin is pinned too.
+    PIP_CONSTRAINT=$CONSTRAINTS "$WORK/venv-sdist/bin/python" -m pip install --quiet "$SDIST"
     check_install "$WORK/venv-sdist"
 fi
 step "done: $WHEEL and $SDIST"

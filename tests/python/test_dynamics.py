@@ -7,6 +7,7 @@ import pytest
 import scipy.linalg
 
 import lambdacirc as lc
+from mpmath import mp
 from reference import relerr as rel
 
 LAMS = [1, 0.1, -1, 1j, -1j, np.exp(1j * np.pi / 4) / 2, np.exp(1j * (np.pi / 4 + np.pi)) / 2, 0, 1e-9, 1e6]
@@ -18,21 +19,38 @@ def p0():
     return rng.standard_normal(7) + 1j * rng.standard_normal(7)
 
 
+def _mp_power_apply(dense, p0, t):
+    """Φ^t p0 by repeated squaring in mpmath at 40 digits (an exponent range without
+    overflow), for the cases whose float64 matrix power over/underflows on the way."""
+    with mp.workdps(40):
+        a = mp.matrix([[mp.mpc(z.real, z.imag) for z in row] for row in dense])
+        v = mp.matrix([mp.mpc(z.real, z.imag) for z in p0])
+        return a**t * v
+
+
 @pytest.mark.parametrize("lam", LAMS)
 @pytest.mark.parametrize("t", [1, 5, 64, 300])
 def test_discrete_matches_matrix_power(lam, t, p0):
-    checked = 0
     for op in (lc.presets.darboux(7, lam), lc.presets.centroid_gathering(7, 0.1, lam)):
-        # The dense reference over/underflows for large |λ|^t: those cases are skipped.
-        with np.errstate(over="ignore", invalid="ignore"):
-            want = np.linalg.matrix_power(op.to_dense(), t) @ p0
+        dense = op.to_dense()
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            want = np.linalg.matrix_power(dense, t) @ p0
             size = np.linalg.norm(want)
-        if not (1e-250 < size < 1e250):
+        if 1e-250 < size < 1e250:
+            assert rel(lc.evolve(op, p0, t), want) <= 1e-10
             continue
-        assert rel(lc.evolve(op, p0, t), want) <= 1e-10
-        checked += 1
-    if not checked:
-        pytest.skip("the dense reference is not representable")
+        # numpy's power over/underflows: the exact value decides. Beyond the double range
+        # evolve must say so; within it, it must give the value.
+        exact = _mp_power_apply(dense, p0, t)
+        norm = mp.norm(exact)
+        if norm > mp.mpf("1e300"):
+            with pytest.raises((ValueError, OverflowError), match="overflow"):
+                lc.evolve(op, p0, t)
+        else:
+            # compared at 2^−e times their size (exact scaling), as ‖·‖² would overflow
+            scale = 2.0 ** -int(mp.floor(mp.log(norm, 2)))
+            want = np.array([complex(z * scale) for z in exact])
+            assert rel(lc.evolve(op, p0, t) * scale, want) <= 1e-10
 
 
 @pytest.mark.parametrize("lam", LAMS)

@@ -18,9 +18,10 @@ X = np.ones((3, 2))
 assert_type(op @ x, PArray)
 assert_type(op @ X, PArray)
 assert_type(op @ [1.0, 2.0, 3.0], PArray)
-# numpy's own stubs type ndarray @ op from op.__array__ (complex128), though a real operator
-# on real x gives float64 at run time.
-assert_type(x @ op, CArray)
+# ndarray @ op is typed by numpy's stubs (ndarray.__matmul__ is tried first), not by these:
+# mypy 2.4 infers complex128 from op.__array__, mypy 2.5 Any. What the stubs promise is the
+# reflected product itself.
+assert_type(op.__rmatmul__(x), PArray)
 assert_type(op @ op, lc.LambdaCirculant)
 assert_type(op @ op @ x, PArray)
 
