@@ -4,7 +4,7 @@ the one-pass Rust kernel) against the numpy three-liner and the same with pyFFTW
 
     python benches/paradiag_bench.py         # after `maturin develop --release`
 
-For each size (N_t, N_x) (default (256, 16384) and (1024, 4096), issue 20) the problem is
+For each size (N_t, N_x) (default (256, 16384) and (1024, 4096)) the problem is
 backward Euler for the heat equation with the spatial operator diagonalised (eigenvalues
 λ_i of the 1-D Dirichlet Laplacian, Δt = 1/N_t): columns c_0 = e_0, c_1 = −e_1, diagonals
 a_0 = 1 + Δt·λ, a_1 = 1, α = 1e-4; R is random complex of shape (N_t, N_x). Each round times,

@@ -1,4 +1,4 @@
-"""The real-data products against the complex path on the same real data (issue 21).
+"""The real-data products against the complex path on the same real data.
 
 For a real operator and real x, ``op @ x`` takes the real path (float64); the baseline is the
 complex path on the same values, given as a complex128 array (so the baseline does not pay

@@ -186,7 +186,7 @@ fn main() {
             || (product(n, 1.0), product(p, 1.0)),
         );
     }
-    // Real data (issue 21): the real path against the complex path on the same real data.
+    // Real data: the real path against the complex path on the same real data.
     for lg in [16u32, 20] {
         let n = 1usize << lg;
         for (lambda, label) in [

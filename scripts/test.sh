@@ -13,9 +13,9 @@ cargo clippy --all-targets -- -D warnings
 cargo clippy --features python -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
 
-echo "== cargo test (release: the accuracy tests sweep N up to 1e5) =="
-cargo test --release --all-targets
-cargo test --release --doc
+echo "== cargo test (optimised, profile test-release: the accuracy tests sweep N up to 1e5) =="
+cargo test --profile test-release --all-targets
+cargo test --profile test-release --doc
 
 echo "== the sdist and the wheel, built and checked (scripts/wheel.sh) =="
 bash scripts/wheel.sh target/dist

@@ -1,4 +1,4 @@
-//! Issue 17 §4: the process-wide FFT plan cache is bounded. Counted with a #[global_allocator]
+//! The process-wide FFT plan cache is bounded. Counted with a #[global_allocator]
 //! (this test binary's own): live bytes after building and dropping operators of 1000
 //! distinct N stay within the budget plus a stated slack; the cache's byte estimates bound
 //! the plans' live bytes; a held operator's plans survive eviction. One test, so nothing

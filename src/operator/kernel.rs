@@ -417,7 +417,7 @@ mod tests {
         assert!(matches!(e, Error::TooLarge { bytes, .. } if bytes == 16u128 << 64));
     }
 
-    /// The lengths the tests in `tests/accuracy.rs` rely on, and the rule's three branches.
+    /// The lengths the tests in `tests/integration/accuracy.rs` rely on, and the rule's three branches.
     #[test]
     fn convolution_lengths() {
         // Aliased powers of two (the corner correction), e = 2N − 1 − L.
@@ -433,7 +433,7 @@ mod tests {
         // 7-smooth 200704 = 0.77·262144: ≤ 0.8·P, but > 0.65·P, P with AVX-512.
         assert_eq!(convolution_len_for(100_003, false), 200_704);
         assert_eq!(convolution_len_for(100_003, true), 262_144);
-        // 7-smooth 131712 = 0.50·262144, with and without (tests/accuracy.rs: the factored form).
+        // 7-smooth 131712 = 0.50·262144, with and without (tests/integration/accuracy.rs: the factored form).
         assert_eq!(convolution_len_for(65_677, false), 131_712);
         assert_eq!(convolution_len_for(65_677, true), 131_712);
         // Below 512 always 7-smooth without AVX-512; with it, powers of two from 64:

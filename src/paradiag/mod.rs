@@ -36,7 +36,7 @@
 //! [`scaling_condition`](crate::spectrum::scaling_condition)), about 1/|α| for |α| < 1 and
 //! large N_t. The transforms are backward stable, so P_α⁻¹ P_α u reproduces u to about
 //! c·ε·cond(V) relative to ‖u‖ (the round-off floor ε/α of ParaDiag; tested with c = 8·log₂N_t
-//! in `tests/paradiag.rs`), whatever the size of the shifted systems' own condition numbers.
+//! in `tests/integration/paradiag.rs`), whatever the size of the shifted systems' own condition numbers.
 //!
 //! # Parts
 //! * [`TimeTransform`]: Γ, the scaled FFT along time (`to_modes`, `from_modes`) and the shift

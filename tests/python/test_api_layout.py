@@ -1,4 +1,4 @@
-"""Issue 18 (py): the asymptotics signature and its deprecated positional form, the tuning
+"""the asymptotics signature and its deprecated positional form, the tuning
 thresholds out of the public namespace, and the results the bindings now take from the core
 (trajectories of batches, planar trajectories by steps, the centroid-gathering spectrum)."""
 

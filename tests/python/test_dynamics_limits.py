@@ -1,4 +1,4 @@
-"""Issue 17 for the dynamics and presets: sizes that cannot be allocated raise MemoryError (never
+"""For the dynamics and presets: sizes that cannot be allocated raise MemoryError (never
 an abort or a PanicException), ties at scale, stationary modes sharing the dominant set with
 moving ones, the paper's figure cases, and messages that name the problem. (The GIL
 released during long analyses is in test_threads.py, pickling in test_pickle.py.)
@@ -48,7 +48,7 @@ def run_isolated(code):
 
 
 # ---------------------------------------------------------------------------------------------
-# §2: sizes and counts
+# sizes and counts
 
 
 TiB16 = "17592186044416 bytes (16.0 TiB)"
@@ -189,7 +189,7 @@ def test_small_trajectories_still_work():
 
 
 # ---------------------------------------------------------------------------------------------
-# §5: ties at scale
+# ties at scale
 
 
 @pytest.mark.parametrize("n", [7, 100, 1000, 10**4, 10**5])
@@ -314,7 +314,7 @@ def test_critical_pursuit_reports_the_rotation_about_the_centroid(n):
 
 
 # ---------------------------------------------------------------------------------------------
-# §8: messages
+# messages
 
 
 def test_beacon_overflow_names_the_step():

@@ -3,7 +3,7 @@ input. A valid input of any numeric dtype, layout or array-like type gives the r
 C-contiguous complex128 copy (to 2ε, the same kernel on the same values) and is never
 modified; a bad one (empty, non-finite, wrong shape or length, non-numeric, out of range for
 a double, a wrong ``out``) raises ValueError or TypeError whose message names the argument
-and the problem. Sizes that cannot be allocated (issue 17 §2) raise MemoryError naming the
+and the problem. Sizes that cannot be allocated raise MemoryError naming the
 size, never an abort or a PanicException: each such case runs in a subprocess, so that an
 abort fails the test instead of killing the suite; the arrays cost no memory or disk (a
 memmap of a sparse file, or a stride-0 view).
@@ -302,7 +302,7 @@ def test_out_messages():
 
 
 # ---------------------------------------------------------------------------------------
-# sizes that cannot be allocated (issue 17 §2), each in a subprocess
+# sizes that cannot be allocated, each in a subprocess
 # ---------------------------------------------------------------------------------------
 
 

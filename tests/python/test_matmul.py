@@ -1,4 +1,4 @@
-"""numpy semantics of ``@`` and the explicit batches (issue 17 §6).
+"""numpy semantics of ``@`` and the explicit batches.
 
 ``op @ x`` must equal ``op.to_dense() @ x`` for every shape numpy's matmul accepts: (N,) → Φx,
 (N, K) → ΦX, (..., N, K) → Φ applied to each matrix of the stack; ``x @ op`` likewise for

@@ -1,4 +1,4 @@
-"""Issue 17 §3, §8 (products): no NaN from finite input (overflow gives ±inf, huge entries and
+"""Products: no NaN from finite input (overflow gives ±inf, huge entries and
 extreme scales stay accurate), and the messages of from_first_column with a tiny λ.
 
 References: numpy's dense product where it is exact enough, or the O(1) problem scaled by

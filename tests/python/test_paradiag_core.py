@@ -1,4 +1,4 @@
-"""The private ParaDiag bindings of ``lambdacirc._core`` (issue 20) against numpy: the scaled
+"""The private ParaDiag bindings of ``lambdacirc._core`` against numpy: the scaled
 time FFT, the one-pass P_α⁻¹ for diagonal spatial blocks, B_j U and K U, pickling and errors.
 
 Reference: Γ = diag(α^{n/N_t}) (principal root), d = fft(Γ c_j) along time, and

@@ -1,5 +1,4 @@
-"""Pickling of ``LambdaCirculant``, of its scipy LinearOperator and of the dynamics results
-(issue 17 §6).
+"""Pickling of ``LambdaCirculant``, of its scipy LinearOperator and of the dynamics results.
 
 ``op.aslinearoperator()`` is a ``lambdacirc._linop.LambdaCirculantOperator``: it pickles by
 reference to the operator, which pickles as its first row and λ, bit for bit (a −0.0

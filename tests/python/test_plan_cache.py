@@ -1,4 +1,4 @@
-"""The FFT plan cache's knob (issue 17 §4): ``plan_cache_budget``, ``set_plan_cache_budget``
+"""The FFT plan cache's knob: ``plan_cache_budget``, ``set_plan_cache_budget``
 and ``plan_cache_bytes``. The cache stays under its budget over many sizes (in a subprocess,
 with its own cache), eviction never changes a held operator's products (bit for bit), and a
 bad budget raises ValueError or TypeError.

@@ -1,4 +1,4 @@
-"""The real-data products (issue 21): a real operator (real first row, real λ) on real x
+"""The real-data products: a real operator (real first row, real λ) on real x
 returns float64 by real FFTs; complex x or a complex operator gives complex128 as before.
 
 Values against numpy's dense product of the real matrix (in float64: its error is about

@@ -1,7 +1,6 @@
 """``op.solve(b)`` (one vector and batches along an axis), its singular options
 (``singular="raise"`` / ``"lstsq"``, ``rtol``) and argument errors, and the backward stability
-of ``solve``, ``inv()`` and ``** -k`` for every λ and every scale of the entries (issue 17
-§1). The numpy-style shapes of ``solve`` are in test_matmul.py, ``inv()`` and ``** -k`` as
+of ``solve``, ``inv()`` and ``** -k`` for every λ and every scale of the entries. The numpy-style shapes of ``solve`` are in test_matmul.py, ``inv()`` and ``** -k`` as
 algebra in test_algebra.py.
 
 References and tolerances:
@@ -15,8 +14,8 @@ References and tolerances:
 - Backward error η = ‖Φx − b‖₂/(‖Φ‖₂‖x‖₂), with the residual in extended precision (the
   dense product in numpy's long double; its error ≈ ε_ld·N‖Φ‖‖x‖ is 2000× below the bound)
   and ‖Φ‖₂ from numpy's SVD. The contract is η ≤ 3·N·ε (``lambdacirc.solve``'s
-  ``BACKWARD_ERROR_C``). Each of those cases failed on the code before issue 17 (NaN, a
-  wrong answer, or η up to 4.5e-7). Power-of-two scaling is exact (bit for bit).
+  ``BACKWARD_ERROR_C``). Each of those cases is one that an unscaled, unrefined solve gets wrong
+  (NaN, a wrong answer, or η up to 4.5e-7). Power-of-two scaling is exact (bit for bit).
 """
 
 import cmath
@@ -250,7 +249,7 @@ def test_solve_argument_messages():
 
 
 # ---------------------------------------------------------------------------------------
-# backward stability at every λ and scale (issue 17 §1)
+# backward stability at every λ and scale
 # ---------------------------------------------------------------------------------------
 
 

@@ -1,4 +1,4 @@
-"""The stubs against the runtime, and the numpy fit (issue 19).
+"""The stubs against the runtime, and the numpy fit.
 
 * Every public callable of ``lambdacirc._core`` has a stub, and ``inspect.signature`` (what
   ``help()`` prints) reports the stub's parameter names, kinds and defaults: the stub file is

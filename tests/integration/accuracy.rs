@@ -6,8 +6,7 @@
 //! a margin of ~100 for unlucky data but would catch the textbook D-scaled route, whose error
 //! at |λ| = 1e±8 is ~3e-10.
 
-mod common;
-use common::*;
+use crate::common::*;
 use lambdacirc::{LambdaCirculant, Op};
 
 const PRODUCT_TOL: f64 = 1e-13;

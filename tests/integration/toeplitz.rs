@@ -12,9 +12,8 @@
 //!   at every N and scale above, the same range tests, batches equal to single products,
 //!   `Err` naming the complex entry of a complex T.
 
-mod common;
-use common::Rng;
-use common::*;
+use crate::common::Rng;
+use crate::common::*;
 use lambdacirc::toeplitz::Toeplitz;
 use lambdacirc::Op;
 use proptest::prelude::*;
@@ -322,7 +321,7 @@ proptest! {
 }
 
 mod solves {
-    use super::common::*;
+    use crate::common::*;
     use lambdacirc::toeplitz::{Method, Preconditioner, Toeplitz, ToeplitzSolveOptions};
     use lambdacirc::Error;
 

@@ -6,8 +6,7 @@
 //! accurate to ~1e-13 here; the intrinsic conditioning of Φ^t is t·ε in the dominant
 //! eigenvalue, so t up to 1e6 fits the contract only when μ_dom is exact (|μ_dom| = 1 cases).
 
-mod common;
-use common::*;
+use crate::common::*;
 use lambdacirc::dynamics::{self, Formation, Time};
 use lambdacirc::presets;
 use lambdacirc::{LambdaCirculant, Op};

@@ -6,8 +6,8 @@
 //! 1e-12 relative to ‖A‖·‖B‖ as the issue states; solves of well-conditioned Φ (diagonally
 //! dominant, κ ≤ 10) with 1e-12.
 
-mod common;
-use common::*;
+use crate::common;
+use crate::common::*;
 use lambdacirc::{Error, LambdaCirculant, Op};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;

@@ -1,4 +1,4 @@
-//! Issue 17 §3: no NaN from finite input. Products and eigenvalues of operators and inputs
+//! No NaN from finite input. Products and eigenvalues of operators and inputs
 //! anywhere in the double range (entries and x from the subnormals to near f64::MAX) are
 //! accurate where the exact result fits, ±∞ where it overflows, never NaN.
 //!
@@ -6,13 +6,12 @@
 //! reference of Φ(2^a·m)·(2^b·x) is 2^(a+b)·Φ(m)x with Φ(m)x computed at O(1) scale and the
 //! scaling exact (or rounded once, into the subnormals).
 //!
-//! Tolerance: the products' contract, normwise 1e-13 relative to ‖Φx‖ (`tests/accuracy.rs`;
+//! Tolerance: the products' contract, normwise 1e-13 relative to ‖Φx‖ (`tests/integration/accuracy.rs`;
 //! measured ~1e-15), plus, where the result reaches the subnormals, the final rounding of
 //! each component (≤ 2^−1075 each, in the product and in the reference's scaling), so
 //! 4·√N·2^−1074 absolutely.
 
-mod common;
-use common::*;
+use crate::common::*;
 use lambdacirc::{spectrum, Error, LambdaCirculant, Op};
 
 const PRODUCT_TOL: f64 = 1e-13;

@@ -1,4 +1,4 @@
-//! Issue 17 for the dynamics and presets: sizes that cannot be allocated are errors (never an
+//! For the dynamics and presets: sizes that cannot be allocated are errors (never an
 //! abort or a panic), ties at scale, stationary modes sharing the dominant set with moving
 //! ones, scale-invariant classification, and messages that name the problem.
 

@@ -1,4 +1,4 @@
-//! Issue 17 §1: `solve`, `inverse` and `powi(−k)` are backward stable for every λ and every
+//! `solve`, `inverse` and `powi(−k)` are backward stable for every λ and every
 //! scale of the entries, exact under power-of-two scaling, and never return an unfinished
 //! iterate.
 //!
@@ -6,9 +6,7 @@
 //! double-double product of `common` (error ≈ ε‖b‖, far below the bound) and ‖Φ‖₂ from
 //! nalgebra's SVD. The contract is η ≤ c·N·ε with c = `BACKWARD_ERROR_C` = 3.
 
-mod common;
-
-use common::{apply_dd, Rng, C};
+use crate::common::{apply_dd, Rng, C};
 use lambdacirc::solve::BACKWARD_ERROR_C;
 use lambdacirc::{Error, LambdaCirculant};
 use nalgebra::{DMatrix, DVector};

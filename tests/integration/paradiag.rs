@@ -9,9 +9,7 @@
 //! c = 8 (a margin over the textbook ε·log₂N_t growth of an FFT's error), and for the products
 //! with the dense matrices also ε·N (the dense reference's own summation error).
 
-mod common;
-
-use common::{Rng, C};
+use crate::common::{Rng, C};
 use lambdacirc::paradiag::{
     apply_inverse_with, time_products, AllAtOnce, DiagonalPreconditioner, TimeTransform,
 };

@@ -2,11 +2,11 @@
 //! and against the complex products on the same data.
 //!
 //! Tolerance: normwise relative error ≤ 1e-13 against the double-double direct product, the
-//! contract of the complex products (tests/accuracy.rs); the real and complex results agree
+//! contract of the complex products (tests/integration/accuracy.rs); the real and complex results agree
 //! to 2e-13 (each within 1e-13 of the exact one). Measured errors are ~1e-15.
 
-mod common;
-use common::*;
+use crate::common;
+use crate::common::*;
 use lambdacirc::{Error, LambdaCirculant, Op};
 use proptest::prelude::*;
 

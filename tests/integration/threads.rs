@@ -1,9 +1,7 @@
 //! One operator shared by several threads gives bit-identical results to serial calls, plus
 //! the accuracy and error-reporting checks of the optimised product kernels.
 
-mod common;
-
-use common::{apply_dd, dense_apply, lambdas, norm, rel_err, rel_err_sampled, Rng, C};
+use crate::common::{apply_dd, dense_apply, lambdas, norm, rel_err, rel_err_sampled, Rng, C};
 use lambdacirc::{Error, LambdaCirculant, Method, Op};
 
 const SIZES: [usize; 4] = [17, 64, 1000, 4099];
