@@ -19,15 +19,42 @@ def complex_pair(z):
     return [float(z.real), float(z.imag)]
 
 
+def _part_text(x, digits):
+    """A finite real ``x`` with ``digits`` significant digits ("%g"); -0.0 is "0"."""
+    return "0" if x == 0 else f"{x:.{digits}g}"
+
+
 def complex_text(z, digits=6):
-    """A complex number as short text with ``digits`` significant digits: "0.5", "2i",
-    "1+2i"; a part below 10^-(digits+3) of |z| is left out."""
+    """A real or complex number as text with ``digits`` significant digits: the one number
+    format of the command line and the figures.
+
+    * A real value (or one whose imaginary part is negligible) reads as a real number: "0.5",
+      "-1", "1.5e-17"; zero is "0" whatever its signs.
+    * A part is negligible when it is at most 10^-digits of the modulus |z|: it does not show at
+      this precision. Otherwise both parts are shown, "0.5+2i", "1.3877788e-17+8.3e-17i"
+      (however small the modulus: the parts are compared with |z|, not with 1).
+    * A unit coefficient of i is left out: "i", "-i", "0.5+i", "2-i".
+    * Non-finite parts print as "nan", "inf", "-inf" ("inf+nani"); finite input never
+      gives "nan" (|z| is computed without overflow).
+    """
     z = complex(z)
-    if abs(z.imag) < 10 ** (-digits - 3) * max(1.0, abs(z)):
-        return f"{z.real:.{digits}g}"
-    if abs(z.real) < 10 ** (-digits - 3) * max(1.0, abs(z)):
-        return f"{z.imag:.{digits}g}i"
-    return f"{z.real:.{digits}g}{z.imag:+.{digits}g}i"
+    re_, im = z.real, z.imag
+    if not (math.isfinite(re_) and math.isfinite(im)):
+        return f"{re_:g}" if im == 0 else f"{re_:g}{'+' if not im < 0 else ''}{im:g}i"
+    # |z| scaled by the larger part, so huge parts (1e308 + 1e308i) do not overflow to inf
+    big = max(abs(re_), abs(im))
+    if big == 0:
+        return "0"
+    small = 10.0 ** (-digits) * big * math.hypot(1.0, min(abs(re_), abs(im)) / big)
+    show_re, show_im = abs(re_) > small, abs(im) > small
+    if not show_im:
+        return _part_text(re_, digits)
+    coeff = _part_text(abs(im), digits)
+    coeff = "" if coeff == "1" else coeff
+    sign = "-" if im < 0 else "+"
+    if not show_re:
+        return f"{'-' if im < 0 else ''}{coeff}i"
+    return f"{_part_text(re_, digits)}{sign}{coeff}i"
 
 
 def jsonable(v):
