@@ -53,11 +53,12 @@ FORMATION_COLOURS = {
 
 
 def animation_bytes(frames, dpi=ANIMATION_DPI):
-    """The bytes :func:`animate` holds for ``frames`` frames: matplotlib's PillowWriter keeps
-    every frame as an image until the GIF is written; 6 bytes per pixel bound a 3-byte RGB
-    frame and what its 4-byte RGBA rendering leaves allocated."""
+    """The bytes :func:`animate` holds for ``frames`` frames: Pillow's GIF writer keeps every
+    frame until the file is written, one byte per pixel (a palette image) and at most as much
+    again for the changed region it encodes; with the RGBA rendering and the palette lookup of
+    one frame on top."""
     w, h = (int(round(s * dpi)) for s in ANIMATION_FIGSIZE)
-    return frames * w * h * 6
+    return frames * w * h * 2 + 16 * w * h
 
 
 def _pyplot():
@@ -267,26 +268,24 @@ def save_figure(fig, path, dpi=100):
     return path
 
 
-def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=None):
-    """Write an animated GIF of a trajectory (shape (T+1, N)) with matplotlib's PillowWriter.
+def _gif_palette(rgb_frames):
+    """A 256-colour palette image (Pillow "P") fitted to the colours of ``rgb_frames`` (a few
+    RGB images of the animation side by side): the frames hold little more than the
+    background, the grid, the text and two line colours with their anti-aliased blends."""
+    from PIL import Image
 
-    Each frame shows the configuration as a closed polygon plus a short trail (the previous
-    ``trail`` positions of every agent); the view is fixed to the extent of the whole trajectory.
-    ``progress_callback(i, n)`` (optional) is called after each frame, as in
-    ``matplotlib.animation.Animation.save``.
+    w = sum(im.width for im in rgb_frames)
+    strip = Image.new("RGB", (w, max(im.height for im in rgb_frames)), "white")
+    x = 0
+    for im in rgb_frames:
+        strip.paste(im, (x, 0))
+        x += im.width
+    return strip.quantize(colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
 
-    Returns
-    -------
-    str
-        ``path``.
-    """
-    if not (fps > 0 and dpi > 0):  # PillowWriter divides by fps only after every frame
-        raise ValueError(f"fps and dpi must be positive, got fps = {fps}, dpi = {dpi}")
-    plt = _pyplot()
-    from matplotlib.animation import FuncAnimation, PillowWriter
 
-    z = _as_traj(traj)
-    fig, ax = plt.subplots(figsize=ANIMATION_FIGSIZE)
+def _animation_view(ax, z):
+    """Fix ``ax`` to the extent of the whole trajectory ``z`` (a square, equal axes, a little
+    margin), with a light grid and the axis labels: the view of every frame."""
     xr = (z.real.min(), z.real.max())
     yr = (z.imag.min(), z.imag.max())
     c = ((xr[0] + xr[1]) / 2, (yr[0] + yr[1]) / 2)
@@ -296,22 +295,103 @@ def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=N
     ax.set_aspect("equal")
     ax.grid(True, linewidth=0.3, alpha=0.5)
     _label_axes(ax)
-    (poly,) = ax.plot([], [], "o-", color="tab:blue", markersize=4)
-    trails = [ax.plot([], [], "-", color="tab:gray", linewidth=0.6)[0] for _ in range(z.shape[1])]
-    label = ax.set_title("")
 
-    def frame(t):
+
+def _step_text_drawer(label, renderer, height, dpi):
+    """A function ``draw(image, text)`` that writes ``text`` where the matplotlib Text
+    ``label`` is, in its font, size and colour, with Pillow: laying out and rendering a
+    matplotlib text is most of a frame's time, Pillow's text a small part. None when Pillow
+    cannot load matplotlib's font file (then the label is drawn by matplotlib)."""
+    from matplotlib import colors, font_manager
+    from PIL import ImageDraw, ImageFont
+
+    try:
+        font = ImageFont.truetype(font_manager.findfont(label.get_fontproperties()),
+                                  size=max(1, round(label.get_fontsize() * dpi / 72)))
+    except (OSError, ValueError):
+        return None
+    box = label.get_window_extent(renderer)
+    anchor = ((box.x0 + box.x1) / 2, height - box.y0)  # Pillow's y grows downwards
+    fill = tuple(round(255 * v) for v in colors.to_rgb(label.get_color()))
+
+    def draw(image, text):
+        ImageDraw.Draw(image).text(anchor, text, font=font, fill=fill, anchor="md")
+
+    return draw
+
+
+def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=None):
+    """Write an animated GIF of a trajectory (shape (T+1, N)).
+
+    Each frame shows the configuration as a closed polygon plus a short trail (the previous
+    ``trail`` positions of every agent) and the step number; the view is fixed to the extent
+    of the whole trajectory. The axes, grid and labels are drawn once; each frame redraws only
+    the polygon and the trails over that background (Agg blitting), Pillow the step number in
+    the title's font; the frames go to Pillow as palette images (one palette fitted to the first, middle and last
+    frames, no dithering), so a frame costs a few milliseconds whatever the number of steps.
+    ``progress_callback(i, n)`` (optional) is called after each frame, as in
+    ``matplotlib.animation.Animation.save``. The GIF is ``ANIMATION_FIGSIZE`` × ``dpi``
+    pixels, ``1000 / fps`` ms per frame (GIF stores hundredths of a second), looping.
+
+    Returns
+    -------
+    str
+        ``path``.
+    """
+    if not (fps > 0 and dpi > 0):
+        raise ValueError(f"fps and dpi must be positive, got fps = {fps}, dpi = {dpi}")
+    _pyplot()  # the backend choice (Agg unless the user chose one); the figure is not pyplot's
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
+    from PIL import Image
+
+    z = _as_traj(traj)
+    frames, n = z.shape
+    fig = Figure(figsize=ANIMATION_FIGSIZE, dpi=dpi)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    _animation_view(ax, z)
+    label = ax.set_title("step 0")  # sizes the layout; the step number is drawn per frame
+    fig.tight_layout()
+    # the moving artists are "animated": left out of canvas.draw(), drawn per frame
+    (poly,) = ax.plot([], [], "o-", color="tab:blue", markersize=4, animated=True)
+    trails = LineCollection([], colors="tab:gray", linewidths=0.6, animated=True)
+    ax.add_collection(trails, autolim=False)
+    label.set_animated(True)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    renderer = canvas.get_renderer()
+    width, height = canvas.get_width_height()
+    step_text = _step_text_drawer(label, renderer, height, dpi)
+
+    def render(t):
         cfg = np.append(z[t], z[t][0])
         poly.set_data(cfg.real, cfg.imag)
         lo = max(0, t - trail)
-        for k, ln in enumerate(trails):
-            ln.set_data(z[lo : t + 1, k].real, z[lo : t + 1, k].imag)
-        label.set_text(f"step {t}")
-        return [poly, label, *trails]
+        seg = z[lo : t + 1]
+        trails.set_segments([np.column_stack((seg[:, k].real, seg[:, k].imag)) for k in range(n)])
+        canvas.restore_region(background)
+        trails.draw(renderer)
+        poly.draw(renderer)
+        if step_text is None:
+            label.set_text(f"step {t}")
+            label.draw(renderer)
+        # a copy (convert): the buffer is reused by the next frame
+        im = Image.frombuffer("RGBA", (width, height), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+        im = im.convert("RGB")
+        if step_text is not None:
+            step_text(im, f"step {t}")
+        return im
 
-    anim = FuncAnimation(fig, frame, frames=z.shape[0], blit=False)
-    anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi, progress_callback=progress_callback)
-    plt.close(fig)
+    palette = _gif_palette([render(t) for t in sorted({0, frames // 2, frames - 1})])
+    images = []
+    for t in range(frames):
+        images.append(render(t).quantize(palette=palette, dither=Image.Dither.NONE))
+        if progress_callback is not None:
+            progress_callback(t, frames)
+    images[0].save(str(path), format="GIF", save_all=True, append_images=images[1:],
+                   duration=1000.0 / fps, loop=0)
     return str(path)
 
 

@@ -1,5 +1,6 @@
-"""Smoke test of benches/python_bench.py: it runs, every baseline agrees with ``op @ x`` (the
-script asserts this before timing), and it prints one table row per case.
+"""Smoke tests of the benchmark scripts: benches/python_bench.py runs, every baseline agrees
+with ``op @ x`` (the script asserts this before timing), and it prints one table row per case;
+benches/simulate_bench.py runs and prints both approaches' ms per frame.
 
 The timings themselves are not checked (tests check correctness; speed is the benchmark's).
 """
@@ -27,3 +28,22 @@ def test_python_bench_runs_and_prints_a_row_per_case():
         # op @ x for both λ, numpy.fft and scipy.fft were timed in every case.
         assert all(c.endswith("s") for c in cells[1:5]), r
         assert cells[7].endswith("×"), r
+
+
+SIMULATE_BENCH = BENCH.with_name("simulate_bench.py")
+
+
+def test_simulate_bench_runs_and_compares_both_approaches():
+    """benches/simulate_bench.py on a short run: it writes the GIF (and checks its frames),
+    and prints ms per frame of animate and of the former per-frame approach."""
+    env = dict(os.environ, BENCH_STEPS="8", BENCH_OLD_FRAMES="3", BENCH_ROUNDS="1",
+               MPLBACKEND="Agg")
+    res = subprocess.run([sys.executable, str(SIMULATE_BENCH)], env=env, capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert "9 frames" in lines[0]
+    for name in ("animate", "old"):
+        (row,) = [ln for ln in lines if ln.split()[:1] == [name] and len(ln.split()) == 3]
+        assert all(float(v) > 0 for v in row.split()[1:]), row
+    assert any(ln.startswith("old / animate") for ln in lines)
