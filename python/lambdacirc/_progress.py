@@ -3,8 +3,10 @@
 
 A bar goes to stderr, shows the elapsed time and an estimate of the remaining one, and is one
 character narrower than the terminal, so it never wraps; the item being worked on is shown
-last, where the terminal's width cuts it first. The command line's bar is silent with
-``--quiet`` and when stderr is not a terminal (a log file, a pipe, a test).
+last, where the terminal's width cuts it first. When stderr is not a terminal (a log file,
+a pipe, a batch job) the command line reports in plain lines instead, one at each tenth of
+the work and no more often than every :data:`LINE_INTERVAL` seconds, so a short run prints
+none and a long one a handful. Both are silent with ``--quiet``.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+import time
 
 __all__ = ["abandon", "bar", "stepping"]
 
@@ -21,6 +24,10 @@ DEFAULT_SIZE = (80, 24)
 # elapsed<remaining, without the rate: the ETA is what a long run needs, and the line stays
 # short enough for a case name at 80 columns
 BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}]{postfix}"
+# The fewest seconds between two progress lines off a terminal (and before the first).
+LINE_INTERVAL = 2.0
+# The clock of the progress lines (a test replaces it).
+_clock = time.monotonic
 
 
 def _size(stream):
@@ -56,17 +63,52 @@ class _Off:
         return False
 
 
+class _Lines(_Off):
+    """Progress off a terminal: a line "desc: 40% (400/1000) 12 s elapsed, about 18 s left,
+    item" when the work passes a tenth of ``total`` and :data:`LINE_INTERVAL` seconds have
+    passed since the start or the last line; nothing else (no carriage returns)."""
+
+    def __init__(self, total, desc, stream):
+        self.total, self.desc, self.stream = int(total), desc, stream
+        self.n, self.item = 0, ""
+        self.start = self.last = _clock()
+        self.tenth = 0  # the last tenth reported
+
+    def update(self, n=1):
+        self.n += n
+        tenth = min(10, self.n * 10 // self.total)
+        now = _clock()
+        if tenth > self.tenth and now - self.last >= LINE_INTERVAL:
+            self.tenth, self.last = tenth, now
+            elapsed = now - self.start
+            left = elapsed * (self.total - self.n) / self.n if self.n else 0.0
+            line = (f"{self.desc}: {100 * self.n // self.total}% ({self.n}/{self.total}) "
+                    f"{elapsed:.0f} s elapsed, about {left:.0f} s left"
+                    + (f", {self.item}" if self.item else ""))
+            try:
+                self.stream.write(line + "\n")
+                self.stream.flush()
+            except (OSError, ValueError):
+                pass
+
+    def set_postfix_str(self, s="", refresh=True):
+        self.item = s
+
+
 def bar(total, desc, quiet=False, file=None):
-    """A tqdm bar of ``total`` steps labelled ``desc`` on ``file`` (default stderr): disabled
-    when ``quiet``, when ``total`` is not positive, or when ``file`` is not a terminal. Use it
-    as a context manager; ``set_postfix_str(item)`` names the step under way."""
+    """A tqdm bar of ``total`` steps labelled ``desc`` on ``file`` (default stderr) when it is
+    a terminal, plain progress lines (:class:`_Lines`) when it is not; nothing when ``quiet``
+    or when ``total`` is not positive. Use it as a context manager; ``set_postfix_str(item)``
+    names the step under way."""
     stream = sys.stderr if file is None else file
     try:
         tty = stream.isatty()
     except (AttributeError, ValueError):
         tty = False
-    if not (tty and not quiet and total > 0):
+    if quiet or not total > 0:
         return _Off()
+    if not tty:
+        return _Lines(total, desc, stream)
     from tqdm import tqdm
 
     cols, lines = _size(stream)

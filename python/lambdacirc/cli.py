@@ -39,8 +39,10 @@ steps that fit. ``main`` is the one place that reports errors raised during a ru
 ====  ===========================================================================
 
 A progress bar (tqdm: elapsed and remaining time, as wide as the terminal less one column)
-covers the computation and the drawing on stderr; it is silent with ``--quiet`` and when stderr
-is not a terminal.
+covers the computation and the drawing on stderr; when stderr is not a terminal, a plain line
+at each tenth of a long run takes its place (:mod:`lambdacirc._progress`); ``--quiet`` silences
+both. Every command that writes files ends with one line per file on stdout, e.g.
+``wrote run.gif (1001 frames, 320x320)``, whatever stderr is.
 """
 
 from __future__ import annotations
@@ -74,15 +76,27 @@ EXIT_IO = 3  # an I/O error while writing the results (disk full, permission, ..
 EXIT_MEMORY = 4  # the run needed more memory than it could get (after the size checks passed)
 EXIT_INTERRUPTED = 130  # Ctrl-C (SIGINT): 128 + 2, the shell's convention
 
-EXIT_CODES_EPILOG = (
-    "exit status:\n"
-    f"  {EXIT_OK}    success\n"
-    f"  {EXIT_DISAGREE}    figures: a spectral prediction disagrees with the simulation\n"
-    f"  {EXIT_USAGE}    usage error: a bad argument, or a run whose arrays would exceed the "
-    "physical memory (or ulimit -v when smaller); decided before any work\n"
-    f"  {EXIT_IO}    I/O error while writing the results (disk full, permission denied, ...)\n"
-    f"  {EXIT_MEMORY}    out of memory during the run\n"
-    f"  {EXIT_INTERRUPTED}  interrupted (Ctrl-C)")
+
+
+def exit_codes_epilog(command=None):
+    """The "exit status" table of ``command``'s help (of the whole program when None): only
+    the codes that command can return (1 is figures' alone; spectrum writes no file)."""
+    rows = [(EXIT_OK, "success")]
+    if command in (None, "figures"):
+        rows.append((EXIT_DISAGREE, ("figures: " if command is None else "")
+                     + "a spectral prediction disagrees with the simulation"))
+    rows.append((EXIT_USAGE, "usage error: a bad argument, or a run whose arrays would exceed "
+                 "the physical memory (or ulimit -v when smaller); decided before any work"))
+    rows.append((EXIT_IO, "I/O error while printing the results (e.g. stdout on a full disk)"
+                 if command == "spectrum" else
+                 "I/O error while writing the results (disk full, permission denied, ...)"))
+    rows.append((EXIT_MEMORY, "out of memory during the run"))
+    rows.append((EXIT_INTERRUPTED, "interrupted (Ctrl-C)"))
+    return "exit status:\n" + "\n".join(f"  {code:<4} {text}" for code, text in rows)
+
+
+# The whole program's table (``lambdacirc --help``).
+EXIT_CODES_EPILOG = exit_codes_epilog()
 
 # The largest --res (grid points per axis) of phase-map.
 MAX_PHASE_MAP_RES = 2000
@@ -362,25 +376,29 @@ def _growth_hint(op, tm, p0):
 def _add_operator_args(p, presets=PRESETS):
     source = p.add_mutually_exclusive_group()
     _preset_option(source, presets, None,
-                   "the built-in interaction, named as in lambdacirc.presets (default darboux "
+                   "the built-in interaction, named as in lambdacirc.presets (default: darboux "
                    "unless --row is given; centroid and pursuit are deprecated names)")
     source.add_argument("--row", type=row_arg, default=None,
                         help='custom first row, comma-separated, complex allowed: "0.5,0.5,0,0", '
-                             '"1+2j,0,-1"')
+                             '"1+2j,0,-1" (default: none, the preset\'s row)')
     p.add_argument("--lam", type=complex_arg, default="1",
-                   help='the factor λ (complex: "-1", "i", "1+2j", "exp(1j*pi/4)/2")')
+                   help='the factor λ (complex: "-1", "i", "1+2j", "exp(1j*pi/4)/2"; '
+                        'default: %(default)s)')
     p.add_argument("--alpha", type=finite_float, default=0.1,
-                   help="α of centroid gathering (default 0.1)")
+                   help="α of centroid gathering (default: %(default)s)")
     p.add_argument("--rotation", type=finite_float, default=0.0,
-                   help="rotation θ of cyclic pursuit (radians)")
-    p.add_argument("--n", type=positive_int, default=None, help="number of agents N (default 7)")
+                   help="rotation θ of cyclic pursuit in radians (default: %(default)s)")
+    p.add_argument("--n", type=positive_int, default=None,
+                   help="number of agents N (default: 7, or the length of --row/--positions)")
     p.add_argument("--time", choices=("discrete", "continuous"), default=None,
-                   help="time model (default: continuous for cyclic_pursuit, discrete otherwise)")
+                   help="time model: discrete or continuous (default: continuous for "
+                        "cyclic_pursuit, discrete otherwise)")
     start = p.add_mutually_exclusive_group()
     start.add_argument("--seed", type=nonneg_int, default=None,
-                       help="seed of the random initial polygon (default 0)")
-    start.add_argument("--positions", default=None,
-                       help="CSV file of initial positions (columns x,y)")
+                       help="seed of the random initial polygon (default: 0)")
+    start.add_argument("--positions", default=None, metavar="CSV",
+                       help="CSV file of initial positions, columns x,y (default: none, a "
+                            "random polygon)")
 
 
 def build_parser():
@@ -397,48 +415,60 @@ def build_parser():
     parser.add_argument("--version", action="version", version=f"lambdacirc {lc.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    common = dict(formatter_class=_Formatter, epilog=EXIT_CODES_EPILOG)
+
+    def common(command):
+        return dict(formatter_class=_Formatter, epilog=exit_codes_epilog(command))
 
     f = sub.add_parser("figures", help="all figures of the paper + summary.md/summary.json",
                        description="Regenerate every figure of the paper (N agents, random "
                                    "initial polygon) and check the spectral prediction against the "
-                                   "simulation; exit 1 if a case disagrees.", **common)
+                                   "simulation; exit 1 if a case disagrees.", **common("figures"))
     f.add_argument("--out", type=writable_dir, default="figures",
-                   help="output directory (default ./figures)")
-    f.add_argument("--n", type=agents_int, default=7, help="number of agents (default 7)")
-    f.add_argument("--seed", type=nonneg_int, default=0, help="seed of the initial polygon (default 0)")
-    f.add_argument("--format", choices=("png", "svg", "pdf"), default="png")
-    f.add_argument("--dpi", type=dpi_int, default=100)
+                   help="output directory, created if needed (default: %(default)s)")
+    f.add_argument("--n", type=agents_int, default=7,
+                   help="number of agents N (default: %(default)s)")
+    f.add_argument("--seed", type=nonneg_int, default=0,
+                   help="seed of the random initial polygon (default: %(default)s)")
+    f.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                   help="file format of the figures: png, svg or pdf (default: %(default)s)")
+    f.add_argument("--dpi", type=dpi_int, default=100,
+                   help="resolution of png figures in dots per inch, at least 10 "
+                        "(default: %(default)s)")
     f.add_argument("--alpha", type=finite_float, default=0.1,
-                   help="α of the centroid cases (default 0.1)")
-    f.add_argument("--quiet", action="store_true", help="no progress bar")
+                   help="α of the centroid-gathering cases (default: %(default)s)")
+    f.add_argument("--quiet", action="store_true", help="no progress on stderr")
     f.set_defaults(handler=_cmd_figures, command_parser=f)
 
     s = sub.add_parser("simulate", help="simulate one run and write a figure, GIF, CSV or NPZ",
                        description="Simulate a preset or a custom first row. Output by extension "
                                    "of --out: .png/.svg/.pdf (three-panel figure), .gif (animation), "
-                                   ".csv (step,agent,x,y), .npz (arrays t, positions).", **common)
+                                   ".csv (step,agent,x,y), .npz (arrays t, positions).",
+                       **common("simulate"))
     _add_operator_args(s)
     length = s.add_mutually_exclusive_group()
     length.add_argument("--steps", type=nonneg_int, default=None,
-                        help="number of steps (default 100)")
+                        help="number of steps (default: 100)")
     length.add_argument("--t-end", type=nonneg_float, default=None,
-                        help="continuous time: final time")
+                        help="continuous time: final time (default: none, --steps samples)")
     s.add_argument("--dt", type=positive_float, default=None,
-                   help="continuous time: sampling step (default 0.1; discrete: 1)")
+                   help="continuous time: sampling step (default: 0.1; discrete time: 1)")
     s.add_argument("--out", type=output_file(SIMULATE_EXTENSIONS, (".png", ".svg", ".pdf", ".gif")),
-                   default=None, help="output file (.png .svg .pdf .gif .csv .npz); "
-                                      "without it, a short text summary is printed")
-    s.add_argument("--fps", type=positive_int, default=20, help="GIF frames per second")
-    s.add_argument("--last", type=positive_int, default=5, help="steps shown rescaled in panel 3")
-    s.add_argument("--dpi", type=dpi_int, default=100)
-    s.add_argument("--quiet", action="store_true", help="no progress bar")
+                   default=None, help="output file (.png .svg .pdf .gif .csv .npz; default: "
+                                      "none, a short text summary is printed)")
+    s.add_argument("--fps", type=positive_int, default=20,
+                   help="frames per second of a .gif (default: %(default)s)")
+    s.add_argument("--last", type=positive_int, default=5,
+                   help="last steps shown rescaled in panel 3 of a figure (default: %(default)s)")
+    s.add_argument("--dpi", type=dpi_int, default=100,
+                   help="resolution of a .png figure in dots per inch, at least 10 "
+                        "(default: %(default)s; a .gif is 320 x 320 pixels)")
+    s.add_argument("--quiet", action="store_true", help="no progress on stderr")
     s.set_defaults(handler=_cmd_simulate, command_parser=s)
 
     sp = sub.add_parser("spectrum", help="eigenvalues, dominant modes and asymptotics",
                         description="Eigenvalues, dominant modes and the asymptotic summary "
                                     "(lc.asymptotics; generic p0 unless --seed/--positions).",
-                        **common)
+                        **common("spectrum"))
     _add_operator_args(sp)
     sp.add_argument("--json", action="store_true", help="print JSON instead of text")
     sp.set_defaults(handler=_cmd_spectrum, command_parser=sp)
@@ -447,27 +477,38 @@ def build_parser():
                         description="Colour a grid of complex λ by the limiting formation of "
                                     "lc.asymptotics(op, time='discrete') (of the arrival when the "
                                     "limit is a fixed point), shaded by the rate. λ = 0 is skipped.",
-                        **common)
+                        **common("phase-map"))
     _preset_option(pm, ("darboux", "centroid_gathering"), "darboux",
-                   "the interaction (default darboux; centroid is a deprecated name)")
-    pm.add_argument("--alpha", type=finite_float, default=0.1)
-    pm.add_argument("--n", type=agents_int, default=7)
-    pm.add_argument("--re-min", type=finite_float, default=-1.5)
-    pm.add_argument("--re-max", type=finite_float, default=1.5)
-    pm.add_argument("--im-min", type=finite_float, default=-1.5)
-    pm.add_argument("--im-max", type=finite_float, default=1.5)
+                   "the interaction (default: %(default)s; centroid is a deprecated name)")
+    pm.add_argument("--alpha", type=finite_float, default=0.1,
+                    help="α of centroid gathering (default: %(default)s)")
+    pm.add_argument("--n", type=agents_int, default=7,
+                    help="number of agents N (default: %(default)s)")
+    pm.add_argument("--re-min", type=finite_float, default=-1.5,
+                    help="smallest Re λ of the grid (default: %(default)s)")
+    pm.add_argument("--re-max", type=finite_float, default=1.5,
+                    help="largest Re λ of the grid (default: %(default)s)")
+    pm.add_argument("--im-min", type=finite_float, default=-1.5,
+                    help="smallest Im λ of the grid (default: %(default)s)")
+    pm.add_argument("--im-max", type=finite_float, default=1.5,
+                    help="largest Im λ of the grid (default: %(default)s)")
     pm.add_argument("--res", type=res_int, default=121,
-                    help=f"grid points per axis, at most {MAX_PHASE_MAP_RES} (default 121)")
+                    help=f"grid points per axis, at most {MAX_PHASE_MAP_RES} "
+                         "(default: %(default)s)")
     pm.add_argument("--out", type=output_file(_image_extensions, True, allow_empty=True),
                     default="phase_map.png",
-                    help='image file (default phase_map.png; "" for none)')
+                    help='image file, any format matplotlib writes (default: %(default)s; '
+                         '"" for none)')
     pm.add_argument("--json", type=writable_file, default=None, metavar="PATH",
-                    help="also write the grid as JSON")
-    pm.add_argument("--dpi", type=dpi_int, default=100)
-    pm.add_argument("--quiet", action="store_true", help="no progress bar")
+                    help="also write the grid as JSON to PATH (default: none)")
+    pm.add_argument("--dpi", type=dpi_int, default=100,
+                    help="resolution of a raster image in dots per inch, at least 10 "
+                         "(default: %(default)s)")
+    pm.add_argument("--quiet", action="store_true", help="no progress on stderr")
     pm.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="compute the grid on the Dask cluster whose scheduler is at ADDRESS "
-                         "(e.g. tcp://10.0.0.5:8786; needs lambdacirc[dask])")
+                         "(e.g. tcp://10.0.0.5:8786; needs lambdacirc[dask]; default: none, "
+                         "computed in this process)")
     pm.set_defaults(handler=_cmd_phase_map, command_parser=pm)
     return parser
 
@@ -637,7 +678,9 @@ def _cmd_simulate(parser, args):
         if args.out is not None:
             _write_simulation(args, ext, op, p0, tm, t, dt, steps, desc, traj, a, bar)
 
-    if args.out is None:
+    if args.out is not None:
+        print(wrote_line(args.out, traj=traj))
+    else:
         print(f"{desc}, {tm} time, {steps} steps" + (f" (dt = {dt:g})" if tm == "continuous" else ""))
         print("final positions:")
         for k, z in enumerate(traj[-1]):
@@ -724,6 +767,40 @@ def _write_simulation(args, ext, op, p0, tm, t, dt, steps, desc, traj, a, bar):
                                rate=rate)
         plot.save_figure(fig, args.out, dpi=args.dpi)
         bar.update(1)
+
+
+def _image_size(path):
+    """"WxH" in pixels of a raster image file, read back from the file written; None for a
+    vector format (PDF, SVG, EPS: no pixels) or a file Pillow cannot read."""
+    ext = os.path.splitext(path)[1].lower()
+    if ext in (".pdf", ".svg", ".svgz", ".eps", ".ps", ".pgf"):
+        return None
+    try:
+        from PIL import Image
+
+        with Image.open(path) as im:
+            return f"{im.width}x{im.height}"
+    except (ImportError, OSError, ValueError):
+        return None
+
+
+def wrote_line(path, traj=None):
+    """The line a command prints for a file it wrote: "wrote run.gif (1001 frames, 320x320)",
+    "wrote run.png (1300x460)", "wrote run.csv (1001 steps x 7 agents)", read back from the
+    file where it says (frames and pixels) and from ``traj`` (shape (T+1, N)) otherwise."""
+    ext = os.path.splitext(path)[1].lower()
+    what = []
+    if ext == ".gif":
+        from PIL import Image
+
+        with Image.open(path) as im:
+            what = [f"{im.n_frames} frames", f"{im.width}x{im.height}"]
+    elif ext in (".csv", ".npz") and traj is not None:
+        what = [f"{traj.shape[0]} configurations x {traj.shape[1]} agents"]
+    else:
+        size = _image_size(path)
+        what = [size] if size else []
+    return f"wrote {path}" + (f" ({', '.join(what)})" if what else "")
 
 
 def _cmd_spectrum(parser, args):
@@ -823,6 +900,10 @@ def _cmd_phase_map(parser, args):
             bar.update(1)
     if client is not None:
         client.close()
+    if args.json:
+        print(f"wrote {args.json} ({len(data['im'])}x{len(data['re'])} grid of λ)")
+    if args.out:
+        print(wrote_line(args.out))
     return EXIT_OK
 
 
@@ -861,8 +942,9 @@ def _cmd_figures(parser, args):
         rows = figures.write(args.out, results, n=args.n, seed=args.seed, fmt=args.format,
                              dpi=args.dpi, progress=bar)
     bad = [r["file"] for r in rows if not r["agree"]]
-    if not args.quiet:
-        print(f"wrote {len(rows)} figures, summary.md and summary.json to {args.out}")
+    size = _image_size(os.path.join(args.out, rows[0]["file"])) if rows else None
+    print(f"wrote {len(rows)} figures ({args.format}" + (f", {size}" if size else "")
+          + f"), summary.md and summary.json to {args.out}")
     if bad:
         print("prediction and simulation DISAGREE for: " + ", ".join(bad), file=sys.stderr)
         return EXIT_DISAGREE
@@ -897,7 +979,7 @@ def _os_error_text(exc, args):
 
 def main(argv=None):
     """Entry point of the ``lambdacirc`` console script; returns the exit code (see
-    ``EXIT_CODES_EPILOG``): the one place where errors raised during a run are reported."""
+    :func:`exit_codes_epilog`): the one place where errors raised during a run are reported."""
     args = None
     try:
         parser = build_parser()

@@ -2,6 +2,8 @@
 modules it runs: lambdacirc.figures (the paper's experiment), lambdacirc.phase_map,
 lambdacirc.scenario and the progress bar."""
 
+import argparse
+import contextlib
 import io
 import json
 import re
@@ -23,6 +25,7 @@ import matplotlib.image as mpimg  # noqa: E402
 
 import lambdacirc as lc  # noqa: E402
 from lambdacirc import _progress, cli, figures, phase_map, scenario  # noqa: E402
+from lambdacirc import plot as lplot  # noqa: E402
 
 
 def run(argv):
@@ -46,16 +49,30 @@ def _not_blank_png(path):
 # ------------------------------------------------------------------------------ figures
 
 
+# what `lambdacirc figures` printed, by output directory
+_FIGURES_STDOUT = {}
+
+
 @pytest.fixture(scope="module")
 def figures_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("figures")
-    code = run(["figures", "--out", out, "--quiet"])
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout):
+        code = run(["figures", "--out", out, "--quiet"])
+    _FIGURES_STDOUT[out] = stdout.getvalue()
     return out, code
 
 
 def test_figures_exit_code_and_files(figures_dir):
     out, code = figures_dir
     assert code == 0
+    # the final line names the files and their size, read back from one of them
+    from PIL import Image
+
+    with Image.open(out / "darboux_lambda_1.png") as im:
+        size = f"{im.width}x{im.height}"
+    assert _FIGURES_STDOUT[out].strip().splitlines()[-1] == (
+        f"wrote 14 figures (png, {size}), summary.md and summary.json to {out}")
     names = [c["name"] + ".png" for c in figures.paper_cases()]
     assert len(names) == 14 and len(set(names)) == 14
     assert "darboux_lambda_1.png" in names
@@ -215,6 +232,129 @@ def test_simulate_png_and_gif(tmp_path):
         assert im.n_frames == 16
 
 
+def _last_line(capsys):
+    return capsys.readouterr().out.strip().splitlines()[-1]
+
+
+def test_writing_commands_end_with_what_they_wrote(tmp_path, capsys):
+    """simulate and phase-map end with one "wrote FILE (...)" line per file on stdout, with
+    the frame count and the pixels the file holds, also with --quiet and off a terminal
+    (capsys: stderr is not a terminal)."""
+    from PIL import Image
+
+    gif = tmp_path / "run.gif"
+    assert run(["simulate", "--preset", "centroid_gathering", "--lam", 0.5, "--steps", 24,
+                "--out", gif, "--quiet"]) == 0
+    with Image.open(gif) as im:
+        frames, size = im.n_frames, im.size
+        durations = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            durations.append(im.info["duration"])
+    w, h = (round(s * lplot.ANIMATION_DPI) for s in lplot.ANIMATION_FIGSIZE)
+    assert frames == 25 and size == (w, h)
+    assert set(durations) == {50}  # --fps 20
+    assert _last_line(capsys) == f"wrote {gif} (25 frames, {w}x{h})"
+
+    png = tmp_path / "run.png"
+    assert run(["simulate", "--steps", 5, "--dpi", 50, "--out", png]) == 0
+    with Image.open(png) as im:
+        size = im.size
+    assert size == tuple(round(s * 50) for s in lplot.THREE_PANEL_FIGSIZE)
+    assert _last_line(capsys) == f"wrote {png} ({size[0]}x{size[1]})"
+
+    for ext in ("csv", "npz"):
+        out = tmp_path / f"run.{ext}"
+        assert run(["simulate", "--n", 5, "--steps", 9, "--out", out]) == 0
+        assert _last_line(capsys) == f"wrote {out} (10 configurations x 5 agents)"
+    svg = tmp_path / "run.svg"
+    assert run(["simulate", "--steps", 3, "--out", svg]) == 0
+    assert _last_line(capsys) == f"wrote {svg}"
+
+    pm, js = tmp_path / "pm.png", tmp_path / "pm.json"
+    assert run(["phase-map", "--res", 3, "--dpi", 40, "--out", pm, "--json", js]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    with Image.open(pm) as im:
+        size = im.size
+    assert size == tuple(round(s * 40) for s in lplot.PHASE_MAP_FIGSIZE)
+    assert lines == [f"wrote {js} (3x3 grid of λ)", f"wrote {pm} ({size[0]}x{size[1]})"]
+    assert len(json.loads(js.read_text())["labels"]) == 3
+
+
+def test_progress_lines_off_a_terminal(monkeypatch):
+    """Off a terminal the progress is plain lines: one when a tenth of the work is passed and
+    LINE_INTERVAL seconds have gone by since the last (a fake clock here), none otherwise,
+    never a carriage return."""
+    now = [0.0]
+    monkeypatch.setattr(_progress, "_clock", lambda: now[0])
+    s = io.StringIO()
+    with _progress.bar(40, "simulate", file=s) as bar:
+        bar.set_postfix_str("animation")
+        for _ in range(40):
+            now[0] += 0.25  # 10 s in all: a line every 2 s, at 20 %, 40 %, ...
+            bar.update(1)
+    lines = s.getvalue().splitlines()
+    assert "\r" not in s.getvalue()
+    assert [ln.split(":")[1].split()[0] for ln in lines] == ["20%", "40%", "60%", "80%", "100%"]
+    assert lines[0] == "simulate: 20% (8/40) 2 s elapsed, about 8 s left, animation"
+    # a fast run says nothing; --quiet nothing at all
+    s = io.StringIO()
+    with _progress.bar(100, "simulate", file=s) as bar:
+        bar.update(100)
+    assert s.getvalue() == ""
+    s = io.StringIO()
+    with _progress.bar(100, "simulate", file=s, quiet=True) as bar:
+        now[0] += 100.0
+        bar.update(100)
+    assert s.getvalue() == ""
+
+
+def _subcommands():
+    parser = cli.build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    return parser, sub.choices
+
+
+def test_every_option_has_help_and_its_default():
+    """Every option of every subcommand has help text; every option that takes a value says
+    its default (the value itself where there is one, argparse's %(default)s)."""
+    _, commands = _subcommands()
+    assert set(commands) == {"figures", "simulate", "spectrum", "phase-map"}
+    for name, p in commands.items():
+        text = " ".join(p.format_help().split())
+        for action in p._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            opt = "/".join(action.option_strings)
+            assert action.help and len(action.help.split()) >= 2, (name, opt)
+            if action.nargs == 0:  # a flag: off unless given
+                continue
+            assert "default" in action.help, (name, opt, action.help)
+            if action.default is not None:
+                shown = "" if action.default == "" else str(action.default)
+                assert f"default: {shown}" in text, (name, opt, shown)
+
+
+def _exit_rows(help_text):
+    table = help_text.split("exit status:")[1]
+    return {int(ln.split()[0]): ln for ln in table.strip().splitlines() if ln[:3].strip().isdigit()}
+
+
+def test_each_command_lists_only_its_exit_codes():
+    """Exit 1 (a disagreeing prediction) is figures' alone; spectrum writes no file, so its
+    exit 3 is about printing."""
+    parser, commands = _subcommands()
+    for name, p in commands.items():
+        rows = _exit_rows(p.format_help())
+        assert (1 in rows) == (name == "figures"), name
+        assert "disagree" not in " ".join(rows.values()) or name == "figures", name
+        assert {0, 2, 3, 4, 130} <= set(rows), name
+    assert "printing" in _exit_rows(commands["spectrum"].format_help())[3]
+    assert "writing" in _exit_rows(commands["simulate"].format_help())[3]
+    top = _exit_rows(parser.format_help())
+    assert "figures" in top[1]
+
+
 def test_simulate_text_output(capsys):
     assert run(["simulate", "--preset", "darboux", "--lam", "-1", "--steps", 3]) == 0
     out = capsys.readouterr().out
@@ -348,9 +488,9 @@ def _bar_lines(text):
     return [ln for ln in re.split(r"[\r\n]+", text) if ln]
 
 
-def test_progress_bar_silent_unless_tty():
+def test_progress_bar_silent_when_quiet_or_fast():
     s = io.StringIO()
-    with _progress.bar(10, "work", file=s) as bar:
+    with _progress.bar(10, "work", file=s) as bar:  # off a terminal and under LINE_INTERVAL
         for _ in range(10):
             bar.update()
     assert s.getvalue() == ""
