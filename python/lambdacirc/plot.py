@@ -35,10 +35,18 @@ __all__ = [
 
 
 # Figure sizes in inches (pixels = inches × dpi); the CLI checks image sizes before it works.
-THREE_PANEL_FIGSIZE = (13, 4.6)
+THREE_PANEL_FIGSIZE = (10, 4.2)
 ANIMATION_FIGSIZE = (4, 4)
 ANIMATION_DPI = 80
 PHASE_MAP_FIGSIZE = (7.2, 6)
+
+# Font sizes in points. The figures are made to be printed at about their own width (a page's
+# text width): axis labels at least as large as the tick labels, legends as the ticks.
+TICK_PT = 8
+LABEL_PT = 9
+LEGEND_PT = 8
+TITLE_PT = 9
+SUPTITLE_PT = 10
 
 # The colour of each formation label of lc.classify in the phase map, in the legend's order.
 FORMATION_COLOURS = {
@@ -157,8 +165,9 @@ Y_LABEL = "y = Im P"
 
 
 def _label_axes(ax, x=X_LABEL, y=Y_LABEL):
-    ax.set_xlabel(x, fontsize=8)
-    ax.set_ylabel(y, fontsize=8)
+    ax.set_xlabel(x, fontsize=LABEL_PT)
+    ax.set_ylabel(y, fontsize=LABEL_PT)
+    ax.tick_params(labelsize=TICK_PT)
 
 
 def _marker_legend(ax, entries, **kw):
@@ -168,12 +177,12 @@ def _marker_legend(ax, entries, **kw):
 
     handles = [Line2D([], [], **{"color": "black", "linestyle": "none", **style}, label=label)
                for label, style in entries]
-    return ax.legend(handles=handles, **_BELOW, **kw)
+    return ax.legend(handles=handles, **{**_BELOW, **kw})
 
 
 # Legends go under their panel, in one row: inside, "best" still covers the reference point
 # or the shape (panel 3 is filled by the shape whatever its scaling).
-_BELOW = dict(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=7,
+_BELOW = dict(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, fontsize=LEGEND_PT,
               frameon=False, handlelength=1.5, columnspacing=1.2)
 
 
@@ -183,18 +192,21 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
 
     1. the initial configuration (red, closed polygon) and the first iteration (blue);
     2. the whole evolution (every agent's path; legend: start, end);
-    3. ``shapes`` (shape (k, N), oldest first; newest darkest): the last configurations as
-       rescaled shapes, made by :func:`lambdacirc.shapes.last_shapes`. Without ``shapes``,
+    3. ``shapes`` (shape (k, N), oldest first): the last configurations as rescaled shapes,
+       made by :func:`lambdacirc.shapes.last_shapes`: the earlier ones as faint points, the
+       last as the polygon through its agents in their order around the formation
+       (:func:`lambdacirc.shapes.formation_order`), its agent 0 marked. Without ``shapes``,
        panel 3 shows ``last_shapes(traj, limit, last, deviations, rate)``: the last ``last``
        steps of P(t) − limit (``limit`` a number or N positions, default the origin; or the
        accurately computed ``deviations``), divided by ``rate``^(t−T) and one common factor
        when ``rate`` (|μ_dominant| of ``lc.asymptotics``) is given, else each by its own RMS
-       spread. Legend: the shape at the last step, agent 0, the reference point.
+       spread. Legend: the last step, the steps before, agent 0, the reference point.
 
     ``reference`` names what panel 3 is taken about in its title and legend ("origin", "limit
     point"); by default "limit point" when ``limit`` or ``deviations`` is given, else
-    "origin". ``rate`` also names the scaling in panel 3's title (pass it with ``shapes`` made
-    with that rate). Every panel has its axes labelled x = Re P, y = Im P.
+    "origin". ``rate`` also names the scaling in panel 3's title and axis labels (pass it
+    with ``shapes`` made with that rate). Panels 1 and 2 have their axes labelled x = Re P,
+    y = Im P; panel 3 x = Re and y = Im of the rescaled deviation.
 
     Returns
     -------
@@ -218,41 +230,50 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
     if z.shape[0] > 1:
         plot_configuration(z[1], ax=ax1, color="tab:blue", label="t = 1")
     ax1.legend(**_BELOW)
-    ax1.set_title(names[0], fontsize=9)
+    ax1.set_title(names[0], fontsize=TITLE_PT)
 
     steps = z.shape[0] - 1
     plot_trajectory(z, ax=ax2)
-    ax2.set_title(names[1] + f" ({steps} steps)", fontsize=9)
+    ax2.set_title(names[1] + f" ({steps} steps)", fontsize=TITLE_PT)
     _marker_legend(ax2, [("start (t = 0)", dict(marker="o", mfc="none", markersize=4)),
                          (f"end (t = {steps})", dict(marker=".", markersize=5)),
                          ("path", dict(linestyle="-", linewidth=0.8, color="gray"))])
 
     k = shown.shape[0]
-    for j, cfg in enumerate(shown):
-        a = 0.25 + 0.75 * (j + 1) / k
-        plot_configuration(cfg, ax=ax3, color="tab:green", alpha=a, markersize=3, linewidth=1)
-        ax3.plot(cfg[0].real, cfg[0].imag, "s", color="black", alpha=a, markersize=3)
+    # the earlier steps as faint points (they trace the formation's curve), the last one as
+    # the polygon through its agents in their order around the formation
+    for j, cfg in enumerate(shown[:-1]):
+        ax3.plot(cfg.real, cfg.imag, "o", linestyle="none", color="tab:green",
+                 alpha=0.2 + 0.4 * (j + 1) / k, markersize=3)
+    if k:
+        order, closed = _shapes.formation_order(shown[-1])
+        plot_configuration(shown[-1][order], ax=ax3, closed=closed, color="tab:green",
+                           markersize=3.5, linewidth=1.2)
+        ax3.plot(shown[-1, 0].real, shown[-1, 0].imag, "s", color="black", markersize=4)
     ax3.plot([0], [0], "k+", markersize=8)
-    ref = "L" if reference == "limit point" else "0"
+    dev = "P(t) − L" if reference == "limit point" else "P(t)"
     if rate is None:
-        scaling = f"(P(t) − {reference}) / RMS spread"
+        scaled = f"({dev}) / s$_t$" if reference == "limit point" else f"{dev} / s$_t$"
+        how = "s$_t$ = spread at step t"
     else:
-        scaling = (f"(P(t) − {ref}) / (ρ$^{{t-T}}$ · spread at T),\n"
-                   f"ρ = |μ$_{{dominant}}$| = {float(rate):.6g}")
-    ax3.set_title(names[2] or f"last {k} steps: {scaling}", fontsize=9)
-    entries = [("last step" + (" (older: fainter)" if k > 1 else ""),
-                dict(marker="o", markersize=3, linestyle="-", linewidth=1, color="tab:green")),
-               ("agent 0", dict(marker="s", markersize=3)),
-               (reference, dict(marker="+", markersize=8))]
-    _marker_legend(ax3, entries)
+        scaled = (f"({dev})" if reference == "limit point" else dev) + " / (ρ$^{t-T}$ s$_T$)"
+        how = f"ρ = |μ$_{{dom}}$| = {float(rate):.6g}, s$_T$ = spread at T"
+    ax3.set_title(names[2] or f"last {k} steps, rescaled\n{how}", fontsize=TITLE_PT)
+    entries = [("last step", dict(marker="o", markersize=3.5, linestyle="-", linewidth=1.2,
+                                  color="tab:green"))]
+    if k > 1:
+        entries.append((f"{k - 1} steps before", dict(marker="o", markersize=3,
+                                                      color="tab:green", alpha=0.45)))
+    entries += [("agent 0", dict(marker="s", markersize=4)),
+                (reference, dict(marker="+", markersize=8))]
+    _marker_legend(ax3, entries, ncol=2)
     _label_axes(ax1)
     _label_axes(ax2)
-    tag = "rescaled" if rate is None else "scaled by ρ$^{t-T}$"
-    _label_axes(ax3, f"x, {tag}", f"y, {tag}")
+    _label_axes(ax3, f"x = Re[{scaled}]", f"y = Im[{scaled}]")
     for ax in axes:
         ax.grid(True, linewidth=0.3, alpha=0.5)
     if title:
-        fig.suptitle(title, fontsize=11)
+        fig.suptitle(title, fontsize=SUPTITLE_PT)
     fig.tight_layout()
     return fig
 
@@ -410,7 +431,7 @@ def phase_map_codes(labels):
 
 def phase_map(data, path=None, dpi=100, shade=None, marks=None, marks_label="paper's λ"):
     """Draw a phase-map grid (see :func:`lambdacirc.phase_map.compute`): each λ coloured by its
-    formation (:data:`FORMATION_COLOURS`; black where λ = 0 was skipped), darker where
+    formation (:data:`FORMATION_COLOURS`; black with a red × where λ = 0 was skipped), darker where
     ``shade`` (values in [0, 1], e.g. :func:`lambdacirc.phase_map.shade` of the rates; default
     all 1) is smaller; the unit circle, the contour main rate = 1 (dashed) and the λ values
     ``marks`` (stars, labelled ``marks_label``). The grid is one image of
@@ -452,24 +473,27 @@ def phase_map(data, path=None, dpi=100, shade=None, marks=None, marks_label="pap
         ax.plot(pl.real, pl.imag, "*", color="yellow", mec="black", markersize=11,
                 label=marks_label)
     for x, y in data["skipped_lambda_zero"]:
-        ax.plot([x], [y], "x", color="red", markersize=8)
+        ax.plot([x], [y], "x", color="red", markersize=8, linestyle="none",
+                label="λ = 0 (skipped)")
     ax.set_xlim(re[0] - dx, re[-1] + dx)
     ax.set_ylim(im[0] - dy, im[-1] + dy)
     order = list(FORMATION_COLOURS)
     present = sorted({l for row in data["labels"] for l in row if l is not None},
                      key=lambda l: order.index(l) if l in order else len(order))
     handles = [Patch(color=FORMATION_COLOURS.get(l, (0, 0, 0)), label=l) for l in present]
-    if data["skipped_lambda_zero"]:
-        handles.append(Patch(color="black", label="λ = 0 (skipped)"))
-    h2, _ = ax.get_legend_handles_labels()
-    ax.legend(handles=handles + h2, loc="upper left", fontsize=7, framealpha=0.85)
-    ax.set_xlabel("Re λ")
-    ax.set_ylabel("Im λ")
+    # the drawn marks (unit circle, the paper's λ, the red × of λ = 0), once each
+    h2, l2 = ax.get_legend_handles_labels()
+    seen = {}
+    for h, l in zip(h2, l2):
+        seen.setdefault(l, h)
+    ax.legend(handles=handles + list(seen.values()), loc="upper left", fontsize=LEGEND_PT,
+              framealpha=0.85)
+    _label_axes(ax, "Re λ", "Im λ")
     name = ("generalised Darboux" if data["preset"] == "darboux"
             else f"centroid gathering α = {data['alpha']:g}")
     ax.set_title(f"Limiting formation, {name}, N = {data['n']}\n"
                  "(arrival formation when the limit is a fixed point; brightness ∝ log rate, "
-                 "dashed: rate = 1)", fontsize=9)
+                 "dashed: rate = 1)", fontsize=TITLE_PT)
     fig.tight_layout()
     if path is None:
         return fig

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["last_shapes", "normalised_deviation", "rate_scaled"]
+__all__ = ["formation_order", "last_shapes", "normalised_deviation", "rate_scaled"]
 
 
 def normalised_deviation(points, limit=None):
@@ -96,3 +96,36 @@ def last_shapes(traj, limit=None, last=5, deviations=None, rate=None):
     if rate is not None:
         return rate_scaled(dev, rate)
     return normalised_deviation(dev)
+
+
+# Points whose centred spread across the principal axis is at most this fraction of the
+# spread along it are taken as collinear by formation_order (a line, not a polygon): a width
+# below a thousandth of the length is under a pixel in any figure of this package.
+COLLINEAR_RTOL = 1e-3
+
+
+def formation_order(points):
+    """The order in which to join ``points`` (one configuration (N,)) so that the formation
+    they make is what a drawing shows: ``(order, closed)``, ``order`` a permutation of
+    0…N−1.
+
+    Agents in index order can jump across a formation (the limiting shape of a λ-circulant
+    swarm visits the agents in the order k·l mod N of its dominant mode, not 0, 1, 2, …), so
+    the points are taken by angle about their centroid: the polygon through them then
+    never crosses itself (every point seen from the centroid in turn), the shape an ellipse,
+    a polygon or a spiral arm makes. Collinear points (within :data:`COLLINEAR_RTOL`) are
+    taken along their line instead and the path is left open (``closed`` False).
+    """
+    z = np.asarray(points, dtype=complex).ravel()
+    if z.size < 3:
+        return np.arange(z.size), z.size > 1
+    c = z - z.mean()
+    scale = float(np.max(np.abs(c)))
+    if not scale > 0:
+        return np.arange(z.size), True
+    xy = np.column_stack((c.real, c.imag)) / scale
+    _, sv, vt = np.linalg.svd(xy, full_matrices=False)
+    if sv[1] <= COLLINEAR_RTOL * sv[0]:
+        along = xy @ vt[0]
+        return np.argsort(along, kind="stable"), False
+    return np.argsort(np.angle(c), kind="stable"), True

@@ -23,6 +23,32 @@ from lambdacirc import plot as lplot  # noqa: E402
 from lambdacirc import shapes  # noqa: E402
 
 
+def _panel3_shapes(ax, n):
+    """The configurations panel 3 draws, oldest first: the earlier steps' points (lines of n
+    points without a line style), then the last step's polygon (n + 1 points, closed) or
+    path (n points joined, for a line), its points in the order drawn."""
+    dots = [ln for ln in ax.lines if len(ln.get_xdata()) == n and ln.get_linestyle() == "None"
+            and ln.get_marker() == "o"]
+    polys = [ln for ln in ax.lines if len(ln.get_xdata()) == n + 1
+             or (len(ln.get_xdata()) == n and ln.get_linestyle() != "None")]
+    assert len(polys) == 1
+    out = [np.asarray(ln.get_xdata()) + 1j * np.asarray(ln.get_ydata()) for ln in dots]
+    x, y = polys[0].get_data()
+    if len(x) == n + 1:
+        assert x[0] == x[-1] and y[0] == y[-1]
+        x, y = x[:-1], y[:-1]
+    return out + [np.asarray(x) + 1j * np.asarray(y)]
+
+
+def _same_shapes(drawn, given):
+    """``drawn`` (from _panel3_shapes) is ``given``: the earlier ones as they are, the last
+    in its formation order."""
+    assert len(drawn) == len(given)
+    for d, g in zip(drawn[:-1], given[:-1]):
+        assert np.array_equal(d, g)
+    assert np.array_equal(drawn[-1], given[-1][shapes.formation_order(given[-1])[0]])
+
+
 @pytest.fixture
 def traj():
     rng = np.random.default_rng(1)
@@ -76,11 +102,9 @@ def test_three_panel(traj, tmp_path):
     x0, y0 = a1.lines[0].get_data()
     assert np.allclose(np.asarray(x0[:-1]) + 1j * np.asarray(y0[:-1]), traj[0])
     # panel 3: 4 rescaled configurations, each with unit RMS spread
-    polys = [ln for ln in fig.axes[2].lines if len(ln.get_data()[0]) == traj.shape[1] + 1]
-    assert len(polys) == 4
-    for ln in polys:
-        x, y = ln.get_data()
-        z = np.asarray(x[:-1]) + 1j * np.asarray(y[:-1])
+    drawn = _panel3_shapes(fig.axes[2], traj.shape[1])
+    assert len(drawn) == 4
+    for z in drawn:
         assert np.sqrt(np.mean(np.abs(z - z.mean()) ** 2)) == pytest.approx(1.0)
     fig.savefig(tmp_path / "f.png", dpi=40)
     assert (tmp_path / "f.png").stat().st_size > 1000
@@ -90,16 +114,14 @@ def test_three_panel(traj, tmp_path):
 def test_three_panel_with_limit_and_deviations(traj):
     lim = traj[-1].mean()
     fig = lplot.three_panel(traj, limit=lim, last=2)
-    polys = [ln for ln in fig.axes[2].lines if len(ln.get_data()[0]) == traj.shape[1] + 1]
     want = shapes.normalised_deviation(traj[-1], lim)
-    x, y = polys[-1].get_data()
-    assert np.allclose(np.asarray(x[:-1]) + 1j * np.asarray(y[:-1]), want)
+    assert np.allclose(_panel3_shapes(fig.axes[2], traj.shape[1])[-1],
+                       want[shapes.formation_order(want)[0]])
     devs = 1e-200 * np.exp(2j * np.pi * np.arange(6) / 6)[None, :] * np.array([[1], [2], [3]])
     fig2 = lplot.three_panel(traj, deviations=devs)
-    polys = [ln for ln in fig2.axes[2].lines if len(ln.get_data()[0]) == traj.shape[1] + 1]
-    assert len(polys) == 3
-    x, y = polys[0].get_data()
-    assert np.allclose(np.abs(np.asarray(x[:-1]) + 1j * np.asarray(y[:-1])), 1.0)
+    drawn = _panel3_shapes(fig2.axes[2], traj.shape[1])
+    assert len(drawn) == 3
+    assert np.allclose(np.abs(drawn[0]), 1.0)
     plt.close("all")
 
 
@@ -108,12 +130,8 @@ def test_three_panel_draws_given_shapes(traj):
     exactly those; the default is last_shapes of the trajectory."""
     given = shapes.last_shapes(traj, limit=traj[-1].mean(), last=3)
     fig = lplot.three_panel(traj, shapes=given, reference="limit point")
-    polys = [ln for ln in fig.axes[2].lines if len(ln.get_data()[0]) == traj.shape[1] + 1]
-    assert len(polys) == 3
-    for ln, cfg in zip(polys, given):
-        x, y = ln.get_data()
-        assert np.array_equal(np.asarray(x[:-1]) + 1j * np.asarray(y[:-1]), cfg)
-    assert "limit point" in fig.axes[2].get_title()
+    _same_shapes(_panel3_shapes(fig.axes[2], traj.shape[1]), given)
+    assert "P(t) − L" in fig.axes[2].get_xlabel()
     plt.close("all")
 
 
@@ -195,9 +213,10 @@ def test_three_panel_axes_are_labelled(traj):
     for ax in fig.axes:
         assert ax.get_xlabel().startswith("x") and ax.get_ylabel().startswith("y"), ax.get_title()
     assert fig.axes[0].get_xlabel() == "x = Re P" and fig.axes[0].get_ylabel() == "y = Im P"
-    assert "rescaled" in fig.axes[2].get_xlabel()
+    assert "/ s$_t$" in fig.axes[2].get_xlabel() and "spread at step t" in fig.axes[2].get_title()
     fig2 = lplot.three_panel(traj, last=3, rate=0.9)
-    assert "ρ$^{t-T}$" in fig2.axes[2].get_xlabel() and "ρ$^{t-T}$" in fig2.axes[2].get_title()
+    assert "ρ$^{t-T}$ s$_T$" in fig2.axes[2].get_xlabel()
+    assert "ρ = |μ$_{dom}$| = 0.9" in fig2.axes[2].get_title()
     assert lplot.plot_configuration(traj[0]).get_xlabel() == "x = Re P"
     assert lplot.plot_trajectory(traj).get_ylabel() == "y = Im P"
     plt.close("all")
@@ -216,11 +235,11 @@ def test_three_panel_marker_legends(traj):
     drawn = {ln.get_marker() for ln in fig.axes[1].lines if len(ln.get_xdata()) == 1}
     assert drawn == {"o", "."}
     texts = _legend_texts(fig.axes[2])
-    assert texts[0] == "last step (older: fainter)" and texts[1:] == ["agent 0",
-                                                                         "limit point"]
+    assert texts == ["last step", "2 steps before", "agent 0", "limit point"]
     markers = _legend_markers(fig.axes[2])
-    assert markers[1:] == ["s", "+"]
-    assert _legend_texts(lplot.three_panel(traj, last=1).axes[2])[1:] == ["agent 0", "origin"]
+    assert markers == ["o", "o", "s", "+"]
+    assert _legend_texts(lplot.three_panel(traj, last=1).axes[2]) == ["last step", "agent 0",
+                                                                      "origin"]
     plt.close("all")
 
 
@@ -288,10 +307,7 @@ def test_tie_case_panel3_is_stationary(preset, alpha):
     assert _rms_about(new[-1], new[-1].mean()) == pytest.approx(1.0)
     # what panel 3 draws is these shapes
     fig = lplot.three_panel(ex["traj"], shapes=new, reference=ex["reference"], rate=ex["rate"])
-    polys = [ln for ln in fig.axes[2].lines if len(ln.get_data()[0]) == 8]
-    for ln, cfg in zip(polys, new):
-        x, y = ln.get_data()
-        assert np.array_equal(np.asarray(x[:-1]) + 1j * np.asarray(y[:-1]), cfg)
+    _same_shapes(_panel3_shapes(fig.axes[2], 7), new)
     plt.close(fig)
 
 
@@ -376,3 +392,109 @@ def test_phase_map_codes():
     assert got.dtype.kind == "i"
     assert got.tolist() == [[0, lplot.NO_FORMATION], [names.index("irregular"),
                                                       lplot.NO_FORMATION]]
+
+
+# --- panel 3 joins the agents around the formation ------------------------------------------
+
+
+def _crossings(z, closed=True):
+    """The number of pairs of non-adjacent edges of the closed polygon z[0], z[1], …, z[0]
+    (the open path z[0], …, z[-1] when not ``closed``) that cross (0 for a simple one)."""
+    n = len(z)
+    pts = [(p.real, p.imag) for p in z]
+
+    def orient(a, b, c):
+        return np.sign((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+
+    count = 0
+    edges = n if closed else n - 1
+    for i in range(edges):
+        for j in range(i + 2, edges):
+            if i == 0 and j == n - 1:
+                continue  # adjacent through the closing edge
+            a, b, c, d = pts[i], pts[(i + 1) % n], pts[j], pts[(j + 1) % n]
+            if orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0:
+                count += 1
+    return count
+
+
+def test_formation_order():
+    """An ellipse visited in the order 3k mod 7 (a dominant mode's order) is a star in index
+    order and a simple polygon in formation order; collinear points go along their line,
+    open."""
+    th = 2 * np.pi * ((3 * np.arange(7)) % 7) / 7
+    ell = 2.0 * np.cos(th) + 0.5j * np.sin(th) + (1 + 1j)
+    assert _crossings(ell) > 0
+    order, closed = shapes.formation_order(ell)
+    assert closed and sorted(order) == list(range(7))
+    assert _crossings(ell[order]) == 0
+    line = (1 + 2j) * np.array([0.3, -1.0, 2.0, 0.0, 1.0]) + 5
+    order, closed = shapes.formation_order(line)
+    assert not closed and np.all(np.diff((line[order] - 5) / (1 + 2j)).real > 0)
+    assert shapes.formation_order(np.zeros(4))[1]  # a point: any order
+    assert list(shapes.formation_order(np.array([1, 2j]))[0]) == [0, 1]
+
+
+@pytest.mark.parametrize("preset,lam", [("darboux", 1), ("darboux", 0.1), ("darboux", -1),
+                                        ("darboux", np.exp(1j * np.pi / 4) / 2),
+                                        ("centroid_gathering", 1), ("centroid_gathering", 1j)])
+def test_figures_panel3_is_a_simple_polygon_with_one_agent_0(preset, lam):
+    """The figures' panel 3 (N = 7, seed 0): the last step is drawn as a simple polygon (no
+    chord across the formation; in index order Darboux λ = 0.1 and centroid gathering λ = 1
+    cross themselves), or an open path along a line; agent 0 is marked once, on it; the
+    title names the scaling as the axis labels do (no "P(t) − 0")."""
+    from lambdacirc import figures
+    from lambdacirc.scenario import make_operator, random_polygon
+
+    op = make_operator(preset, 7, lam=complex(lam), alpha=0.1)
+    _, ex = figures.check_case(op, random_polygon(7, 0), 100)
+    fig = lplot.three_panel(ex["traj"], shapes=ex["shapes"], reference=ex["reference"],
+                            rate=ex["rate"])
+    ax = fig.axes[2]
+    drawn = _panel3_shapes(ax, 7)
+    line = len([ln for ln in ax.lines if len(ln.get_xdata()) == 8]) == 0
+    assert line == (lam == 0.1)  # the collinear case: an open path
+    assert len(drawn) == 5 and _crossings(drawn[-1], closed=not line) == 0, (preset, lam)
+    squares = [ln for ln in ax.lines if ln.get_marker() == "s"]
+    assert len(squares) == 1
+    assert squares[0].get_xdata()[0] == ex["shapes"][-1, 0].real
+    title, xlabel = ax.get_title(), ax.get_xlabel()
+    assert "− 0" not in title and "− 0" not in xlabel
+    dev = "P(t) − L" if ex["reference"] == "limit point" else "P(t)"
+    assert dev in xlabel and "ρ$^{t-T}$ s$_T$" in xlabel and "s$_T$" in title
+    assert (ex["reference"] == "limit point") == (lam == 1)
+    if preset == "darboux" and lam in (0.1,) or preset == "centroid_gathering" and lam == 1:
+        assert _crossings(ex["shapes"][-1]) > 0  # what index order draws
+    plt.close(fig)
+
+
+def test_figure_labels_are_not_smaller_than_ticks(traj):
+    fig = lplot.three_panel(traj, title="t", rate=0.9)
+    for ax in fig.axes:
+        tick = ax.xaxis.get_major_ticks()[0].label1.get_fontsize()
+        assert ax.xaxis.label.get_fontsize() >= tick and ax.yaxis.label.get_fontsize() >= tick
+        assert ax.get_legend().get_texts()[0].get_fontsize() >= tick
+    data = phase_map.compute("darboux", 5, 0.1, -1, 1, -1, 1, (3, 3))
+    fig2 = lplot.phase_map(data)
+    ax = fig2.axes[0]
+    tick = ax.xaxis.get_major_ticks()[0].label1.get_fontsize()
+    assert ax.xaxis.label.get_fontsize() >= tick
+    assert ax.get_legend().get_texts()[0].get_fontsize() >= tick
+    plt.close("all")
+
+
+def test_phase_map_legend_shows_the_marks_drawn():
+    """λ = 0 is drawn as a red ×, and the legend's entry for it is that marker (not a patch
+    of another colour); each entry once."""
+    data = phase_map.compute("darboux", 5, 0.1, -1, 1, -1, 1, (3, 3))
+    assert data["skipped_lambda_zero"]
+    fig = lplot.phase_map(data, marks=[0.5, 1j])
+    leg = fig.axes[0].get_legend()
+    texts = [t.get_text() for t in leg.get_texts()]
+    handles = getattr(leg, "legend_handles", None) or leg.legendHandles
+    h = handles[texts.index("λ = 0 (skipped)")]
+    assert h.get_marker() == "x" and matplotlib.colors.same_color(h.get_color(), "red")
+    drawn = [ln for ln in fig.axes[0].lines if ln.get_marker() == "x"]
+    assert len(drawn) == 1 and matplotlib.colors.same_color(drawn[0].get_color(), "red")
+    assert len(texts) == len(set(texts)) and "paper's λ" in texts and "|λ| = 1" in texts
+    plt.close(fig)
