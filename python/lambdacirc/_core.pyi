@@ -53,7 +53,8 @@ def _asymptotics_from_state(state: Any) -> "Asymptotics":
 
 @final
 class LambdaCirculant:
-    """λ-circulant Φ[j, k] = m[(k - j) % N] * (lam if k < j else 1)."""
+    """The N×N λ-circulant Φ[j, k] = m[(k - j) % N] * (lam if k < j else 1):
+    ``LambdaCirculant(m, lam=1.0)`` with first row m (see ``help(lambdacirc.LambdaCirculant)``)."""
 
     __array_ufunc__: None
     def __new__(cls, m: ArrayLike, lam: Number = 1.0) -> "LambdaCirculant": ...
@@ -120,21 +121,30 @@ class LambdaCirculant:
     # An operator is array-like too (``__array__``), so the first overload overlaps the second;
     # it wins, as at run time, where the algebra's product is taken before numpy's matmul.
     @overload
-    def __matmul__(self, other: "LambdaCirculant", /) -> "LambdaCirculant": ...  # pyright: ignore[reportOverlappingOverload]
+    def __matmul__(self, other: "LambdaCirculant", /) -> "LambdaCirculant":  # pyright: ignore[reportOverlappingOverload]
+        """op @ other: the product operator Φ·Ψ (same N and λ; the algebra commutes)."""
     @overload
-    def __matmul__(self, other: ArrayLike, /) -> PArray: ...
+    def __matmul__(self, other: ArrayLike, /) -> PArray:
+        """op @ x: Φx for x of shape (N,), ΦX for each matrix X of x of shape (..., N, K)."""
     def __rmatmul__(self, other: ArrayLike, /) -> PArray:
         """numpy's matmul: xᵀΦ for (N,), XΦ for (..., K, N)."""
-    def __add__(self, other: "LambdaCirculant", /) -> "LambdaCirculant": ...
+    def __add__(self, other: "LambdaCirculant", /) -> "LambdaCirculant":
+        """op + other: the sum, a λ-circulant of the same N and λ."""
     def __radd__(self, other: "LambdaCirculant", /) -> "LambdaCirculant": ...
-    def __sub__(self, other: "LambdaCirculant", /) -> "LambdaCirculant": ...
+    def __sub__(self, other: "LambdaCirculant", /) -> "LambdaCirculant":
+        """op - other: the difference, a λ-circulant of the same N and λ."""
     def __rsub__(self, other: "LambdaCirculant", /) -> "LambdaCirculant": ...
-    def __mul__(self, other: Number, /) -> "LambdaCirculant": ...
+    def __mul__(self, other: Number, /) -> "LambdaCirculant":
+        """op * s: every entry times the scalar s."""
     def __rmul__(self, other: Number, /) -> "LambdaCirculant": ...
-    def __truediv__(self, other: Number, /) -> "LambdaCirculant": ...
-    def __neg__(self) -> "LambdaCirculant": ...
-    def __pos__(self) -> "LambdaCirculant": ...
-    def __pow__(self, k: int, modulo: None = None, /) -> "LambdaCirculant": ...
+    def __truediv__(self, other: Number, /) -> "LambdaCirculant":
+        """op / s: every entry divided by s (directly, so op / 1e-320 works)."""
+    def __neg__(self) -> "LambdaCirculant":
+        """-op: every entry negated."""
+    def __pos__(self) -> "LambdaCirculant":
+        """+op: the same operator."""
+    def __pow__(self, k: int, modulo: None = None, /) -> "LambdaCirculant":
+        """op ** k: Φ^k for an integer k (k < 0: of Φ⁻¹, LinAlgError if singular)."""
     def __reduce__(self) -> tuple[Any, tuple[CArray, complex]]: ...
 
 @final
@@ -262,7 +272,8 @@ __all__ += [
 
 @final
 class Toeplitz:
-    """Square Toeplitz T[j, k] = t[j - k]: first column c, first row r (r[0] ignored)."""
+    """Square Toeplitz T[j, k] = t[j - k]: ``Toeplitz(c, r=None)``, first column c, first row r
+    (r[0] ignored; default conj(c)), as scipy.linalg.toeplitz (see ``help(lambdacirc.Toeplitz)``)."""
 
     __array_ufunc__: None
     def __new__(cls, c: ArrayLike, r: Optional[ArrayLike] = None) -> "Toeplitz": ...
@@ -309,8 +320,10 @@ class Toeplitz:
     ) -> Any:
         """x with Tx = b (float64 for a real T and real b); (x, info) with full_output=True."""
     def aslinearoperator(self) -> Any: ...
-    def __matmul__(self, other: ArrayLike, /) -> PArray: ...
-    def __rmatmul__(self, other: ArrayLike, /) -> PArray: ...
+    def __matmul__(self, other: ArrayLike, /) -> PArray:
+        """T @ x: Tx for x of shape (N,), TX for each matrix X of x of shape (..., N, K)."""
+    def __rmatmul__(self, other: ArrayLike, /) -> PArray:
+        """x @ T: xᵀT for (N,), XT for (..., K, N)."""
     def __reduce__(self) -> tuple[Any, tuple[CArray, CArray]]: ...
 
 def _precond_strang(t: Toeplitz, lam: Number = 1.0) -> LambdaCirculant: ...

@@ -14,7 +14,27 @@ use pyo3::types::{PyDict, PyString, PyTuple};
 
 type C = Complex64;
 
-/// The asymptotic description (see `lambdacirc.asymptotics`).
+/// The long-run description of a swarm P(t) = Φ^t p0 (discrete) or e^{tΦ} p0 (continuous).
+///
+/// Made by ``lambdacirc.asymptotics(op, p0=None, time='discrete', tie_rtol=None)`` (and
+/// ``PlanarSystem.asymptotics``), not constructed directly; immutable, comparable with ``==``,
+/// picklable.
+///
+/// Attributes
+/// ----------
+/// time : "discrete" or "continuous"
+/// dominant_modes, dominant_eigenvalues : the modes l (paper's order) of largest |μ_l|
+///     (discrete) or Re μ_l (continuous) present in p0, and their eigenvalues μ_l
+/// rate, rotation : |μ| and arg μ per step (discrete), or Re μ and Im μ per unit time
+/// next_modes, gap : the next modes, and |μ_next|/|μ_dom| (discrete) or
+///     Re μ_dom − Re μ_next (continuous); None when nothing follows
+/// convergence : "converges", "bounded" or "diverges"
+/// formation : the shape P(t) tends to (up to similarity): "point", "collinear",
+///     "regular_polygon", "ellipse", "spiral", "elliptic_spiral" or "irregular"
+/// fit : dict of the numbers behind the label (centre, spread, ratios, residuals)
+/// configuration : the normalised limiting configuration (N,)
+/// limit : the fixed limit positions when P(t) converges to a non-zero point, else None
+/// arrival : the same description of P(t) − limit (how the limit is approached), or None
 #[pyclass(name = "Asymptotics", module = "lambdacirc._core", frozen)]
 pub struct PyAsymptotics {
     inner: Asymptotics,

@@ -184,6 +184,10 @@ pub(crate) fn trajectory<'py>(
 
 /// An iterator over P(0), P(dt), …, P(steps·dt), one (N,) array at a time: the streaming form
 /// of `trajectory` (memory O(N) whatever the number of steps).
+///
+/// Made by ``lambdacirc.trajectory_iter(op, p0, steps, time='discrete', dt=1.0)``, not
+/// constructed directly; ``for p in it`` yields steps + 1 complex arrays of shape (N,), and a
+/// position that leaves the double range raises ValueError at that step.
 #[pyclass(name = "TrajectoryIter", module = "lambdacirc._core")]
 pub struct PyTrajectoryIter {
     inner: std::sync::Mutex<dy::Trajectory>,

@@ -16,10 +16,44 @@ use std::sync::Arc;
 
 type C = Complex64;
 
-/// λ-circulant matrix Φ: first row m, each later row shifted right, wrapped entries × λ.
+/// The N×N λ-circulant matrix Φ with first row ``m`` and factor ``lam``.
 ///
-/// ``Φ[j, k] = m[(k - j) % N] * (lam if k < j else 1)``. Build with
-/// ``LambdaCirculant(m, lam=1.0)``; see the package docs for conventions.
+/// Each row is the previous one shifted right by one place, the entry that wraps around
+/// multiplied by λ: ``Φ[j, k] = m[(k - j) % N] * (lam if k < j else 1)``. λ = 1 is a
+/// circulant, λ = −1 a skew-circulant; λ = 0 an upper triangular Toeplitz matrix.
+/// Products, solves and eigenvalues cost O(N log N) (FFTs), never O(N²) memory.
+///
+/// Parameters
+/// ----------
+/// m : array_like of complex, shape (N,)
+///     The first row (m_0, …, m_{N−1}); any finite complex values, N ≥ 1.
+/// lam : complex, default 1.0
+///     The factor λ of the wrapped entries (finite; 0 allowed).
+///
+/// Conventions: the eigenvalues are μ_l = Σ_k m_k (γ ω^{−l})^k with γ = λ^(1/N) (the
+/// principal root) and ω = e^{2πi/N} (``eigenvalues()``, l = 0…N−1, the paper's order);
+/// ``from_first_column`` builds the column convention Φᵀ (the α-circulant of
+/// parallel-in-time methods). Arrays are complex128, or float64 for a real operator
+/// (``is_real``) applied to real input.
+///
+/// Operators: ``op @ x`` is Φx (x of shape (N,), or (..., N, K): each column), ``x @ op``
+/// is xᵀΦ; ``op @ other`` (both λ-circulants with the same λ and N) is the product
+/// operator; ``+``, ``-`` with another operator of the same λ; ``*`` and ``/`` by a scalar;
+/// ``-op``; ``op ** k`` for an integer k (k < 0: powers of the inverse); ``.T``, ``.H``
+/// (λ ≠ 0); ``np.asarray(op)`` is the dense matrix. Instances are immutable and pickle.
+///
+/// Main methods: ``matvec``/``rmatvec``/``tmatvec`` (Φx, Φᴴx, Φᵀx), ``apply`` (along an
+/// axis), ``solve`` (Φx = b), ``inv``, ``eigenvalues``, ``to_dense``,
+/// ``aslinearoperator`` (scipy); properties ``n``, ``shape``, ``dtype``, ``lam``,
+/// ``first_row``, ``first_column``, ``gamma``, ``method``, ``is_real``.
+///
+/// Examples
+/// --------
+/// >>> import lambdacirc as lc
+/// >>> op = lc.LambdaCirculant([0.5, 0.5, 0, 0], lam=1j)
+/// >>> x = op.solve(op @ [1, 2, 3, 4])   # x ≈ [1, 2, 3, 4]
+/// >>> op.eigenvalues().shape
+/// (4,)
 #[pyclass(name = "LambdaCirculant", module = "lambdacirc._core", frozen)]
 pub struct PyLambdaCirculant {
     pub(crate) inner: Arc<LambdaCirculant>,

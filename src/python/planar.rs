@@ -15,7 +15,21 @@ use pyo3::types::{PyDict, PyTuple};
 
 type C = Complex64;
 
-/// Planar real-linear dynamics: x and y evolve under two real λ-circulants.
+/// Planar real-linear dynamics: x(t+1) = A x(t) and y(t+1) = B y(t) (discrete), or
+/// x' = A x, y' = B y (continuous), for two real λ-circulants A = ``x_op``, B = ``y_op``.
+///
+/// Positions are complex numbers x + iy, as everywhere in lambdacirc; with A = B the system
+/// is the complex swarm of A. Both operators must be real and of the same size N.
+///
+/// Parameters
+/// ----------
+/// x_op, y_op : LambdaCirculant
+///     The real operators of the x and y coordinates.
+///
+/// Methods: ``evolve(p0, t, time='discrete')`` (P(t)), ``trajectory(p0, steps=None,
+/// times=None, time='discrete', dt=1.0)`` (every P(t), shape (T+1, N)) and
+/// ``asymptotics(p0, time='discrete')`` (a dict: the formation, the rate of each coordinate,
+/// the limiting configuration and its fit).
 #[pyclass(name = "PlanarSystem", module = "lambdacirc._core", frozen)]
 pub struct PyPlanar {
     inner: dy::PlanarSystem,
@@ -24,6 +38,7 @@ pub struct PyPlanar {
 #[pymethods]
 impl PyPlanar {
     #[new]
+    #[pyo3(text_signature = "(x_op, y_op)")]
     fn py_new(x_op: &Bound<'_, PyAny>, y_op: &Bound<'_, PyAny>) -> PyResult<Self> {
         let (x, y) = ((*op_of(x_op)?).clone(), (*op_of(y_op)?).clone());
         Ok(Self {

@@ -24,8 +24,38 @@ use std::sync::Arc;
 
 type C = Complex64;
 
-/// Square Toeplitz matrix T[j, k] = t[j - k]: ``Toeplitz(c, r=None)`` with c the first column
-/// and r the first row (r[0] ignored; r = conj(c) when omitted), as scipy.linalg.toeplitz.
+/// The N×N Toeplitz matrix T with first column ``c`` and first row ``r``.
+///
+/// ``T[j, k] = c[j - k]`` for j ≥ k and ``r[k - j]`` for j < k, as scipy.linalg.toeplitz:
+/// r[0] is ignored (the diagonal is c[0]), and r = conj(c) when omitted (a Hermitian T).
+/// Products cost O(N log N) (a circulant embedding of size 2N, FFTs); solves are
+/// preconditioned Krylov iterations (PCG for Hermitian T, GMRES otherwise) with a
+/// λ-circulant preconditioner, or direct (Levinson, triangular).
+///
+/// Parameters
+/// ----------
+/// c : array_like of complex, shape (N,)
+///     The first column (finite values, N ≥ 1).
+/// r : array_like of complex, shape (N,), optional
+///     The first row; default conj(c).
+///
+/// Operators: ``T @ x`` is Tx (x of shape (N,), or (..., N, K): each column), ``x @ T`` is
+/// xᵀT; ``.T`` and ``.H`` are the transpose and adjoint Toeplitz matrices;
+/// ``np.asarray(T)`` is the dense matrix. Instances are immutable and pickle.
+///
+/// Main methods: ``solve`` (Tx = b: ``preconditioner``, ``method``, ``rtol``, ``maxiter``,
+/// ``full_output`` as in scipy.sparse.linalg; success only when the true residual meets
+/// rtol), ``matvec``/``rmatvec``/``tmatvec``, ``apply`` (along an axis), ``to_dense``,
+/// ``aslinearoperator`` (scipy), ``from_symbol`` (T_n(f) from a symbol f); properties
+/// ``n``, ``shape``, ``dtype``, ``first_column``, ``first_row``, ``is_real``.
+///
+/// Examples
+/// --------
+/// >>> import lambdacirc as lc
+/// >>> T = lc.Toeplitz([4.0, 1.0, 0.5, 0.0])       # symmetric positive definite
+/// >>> x = T.solve([1.0, 2.0, 3.0, 4.0])            # PCG, Strang preconditioner
+/// >>> bool(abs(T @ x - [1, 2, 3, 4]).max() < 1e-8)
+/// True
 #[pyclass(name = "Toeplitz", module = "lambdacirc._core", frozen)]
 pub struct PyToeplitz {
     pub(crate) inner: Arc<Toeplitz>,
