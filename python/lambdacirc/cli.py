@@ -752,9 +752,10 @@ def _write_simulation(args, ext, op, p0, tm, t, dt, steps, desc, traj, a, bar):
         # Panel 3 divides by the dominant growth per sample (|μ| per step, or e^{Re μ·dt}),
         # as the figures do, so tied modes show their fixed limiting curve; the RMS spread of
         # each sample where that growth is 0 or not representable.
-        rate = None
+        rate, formation = None, None
         if a is not None:
             pred = a.arrival if a.arrival is not None else a
+            formation = pred.formation
             rate = pred.rate if tm == "discrete" else math.exp(min(pred.rate * dt, 700.0))
         try:
             shapes = last_shapes(traj, limit=limit, last=k, deviations=devs, rate=rate)
@@ -764,7 +765,7 @@ def _write_simulation(args, ext, op, p0, tm, t, dt, steps, desc, traj, a, bar):
         unit = "steps" if tm == "discrete" else f"samples, dt = {dt:g}"
         fig = plot.three_panel(traj, title=f"{desc}, {tm} time, {steps} {unit}", shapes=shapes,
                                reference="limit point" if limit is not None else "origin",
-                               rate=rate)
+                               rate=rate, formation=formation)
         plot.save_figure(fig, args.out, dpi=args.dpi)
         bar.update(1)
 

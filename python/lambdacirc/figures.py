@@ -127,8 +127,8 @@ def check_case(op, p0, iterations, settle=1e-8, last=10, max_steps=MAX_STEPS):
     of the figure: ``traj`` (the paper's iterations), ``limit`` (the fixed limit or None),
     ``deviations`` (the last 5 D(t) by modal evolution, or None), ``shapes`` (panel 3: those
     steps divided by ``rate``^t, :func:`lambdacirc.shapes.last_shapes`), ``rate`` (the
-    compared rate |μ_dominant|, of the arrival when there is one) and ``reference`` (what D is taken
-    about: "limit point" or "origin").
+    compared rate |μ_dominant|, of the arrival when there is one), ``reference`` (what D is taken
+    about: "limit point" or "origin") and ``formation`` (the predicted formation compared).
     """
     n = op.n
     a = lc.asymptotics(op, p0=p0, time="discrete")
@@ -231,7 +231,8 @@ def check_case(op, p0, iterations, settle=1e-8, last=10, max_steps=MAX_STEPS):
     # modulus (a tie, λ = −1) the spread beats while the limiting curve stays fixed
     shapes = last_shapes(traj, limit=limit, last=k, deviations=devs_fig, rate=rate_pred)
     return row, {"traj": traj, "deviations": devs_fig, "limit": limit, "shapes": shapes,
-                 "rate": rate_pred, "reference": "limit point" if fixed else "origin"}
+                 "rate": rate_pred, "reference": "limit point" if fixed else "origin",
+                 "formation": pred.formation}
 
 
 def _case_title(case, n, iterations):
@@ -340,6 +341,7 @@ def write(out, results, n=7, seed=0, fmt="png", dpi=100, progress=None):
             fname = f"{case['name']}.{fmt}"
             fig = plot.three_panel(ex["traj"], title=_case_title(case, n, case["iterations"]),
                                    shapes=ex["shapes"], reference=ex["reference"],
+                                   formation=ex.get("formation"),
                                    rate=ex["rate"])
             plot.save_figure(fig, os.path.join(out, fname), dpi=dpi)
             rows.append({

@@ -187,7 +187,7 @@ _BELOW = dict(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, fontsize=
 
 
 def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_titles=None,
-                shapes=None, reference=None, rate=None):
+                shapes=None, reference=None, rate=None, formation=None):
     """The paper-style three-panel figure of a trajectory (shape (T+1, N)).
 
     1. the initial configuration (red, closed polygon) and the first iteration (blue);
@@ -195,7 +195,8 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
     3. ``shapes`` (shape (k, N), oldest first): the last configurations as rescaled shapes,
        made by :func:`lambdacirc.shapes.last_shapes`: the earlier ones as faint points, the
        last as the polygon through its agents in their order around the formation
-       (:func:`lambdacirc.shapes.formation_order`), its agent 0 marked. Without ``shapes``,
+       (:func:`lambdacirc.shapes.formation_order` of ``formation``, the label of the
+       limiting shape when known), its agent 0 marked. Without ``shapes``,
        panel 3 shows ``last_shapes(traj, limit, last, deviations, rate)``: the last ``last``
        steps of P(t) − limit (``limit`` a number or N positions, default the origin; or the
        accurately computed ``deviations``), divided by ``rate``^(t−T) and one common factor
@@ -246,7 +247,7 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
         ax3.plot(cfg.real, cfg.imag, "o", linestyle="none", color="tab:green",
                  alpha=0.2 + 0.4 * (j + 1) / k, markersize=3)
     if k:
-        order, closed = _shapes.formation_order(shown[-1])
+        order, closed = _shapes.formation_order(shown[-1], formation)
         plot_configuration(shown[-1][order], ax=ax3, closed=closed, color="tab:green",
                            markersize=3.5, linewidth=1.2)
         ax3.plot(shown[-1, 0].real, shown[-1, 0].imag, "s", color="black", markersize=4)

@@ -104,28 +104,38 @@ def last_shapes(traj, limit=None, last=5, deviations=None, rate=None):
 COLLINEAR_RTOL = 1e-3
 
 
-def formation_order(points):
+# The formations (labels of lc.classify) that are curves with two ends, in index order: a
+# spiral's agents are c·ζ^k about its centre, so their distance from it grows (or shrinks)
+# with k, and index order runs along the arm.
+SPIRALS = ("spiral", "elliptic_spiral")
+
+
+def formation_order(points, formation=None):
     """The order in which to join ``points`` (one configuration (N,)) so that the formation
     they make is what a drawing shows: ``(order, closed)``, ``order`` a permutation of
-    0…N−1.
+    0…N−1 and ``closed`` whether the path returns to its start.
 
-    Agents in index order can jump across a formation (the limiting shape of a λ-circulant
-    swarm visits the agents in the order k·l mod N of its dominant mode, not 0, 1, 2, …), so
-    the points are taken by angle about their centroid: the polygon through them then
-    never crosses itself (every point seen from the centroid in turn), the shape an ellipse,
-    a polygon or a spiral arm makes. Collinear points (within :data:`COLLINEAR_RTOL`) are
-    taken along their line instead and the path is left open (``closed`` False).
+    ``formation`` (a label of ``lc.classify``, e.g. the predicted one of
+    ``lc.asymptotics``) names the shape when it is known: a spiral (:data:`SPIRALS`) is
+    followed along its arm (index order, open: closing it would draw a chord across the
+    spiral); "collinear" along its line, open. Otherwise, and for every closed formation
+    (ellipse, regular polygon, irregular), the points are taken by angle about their
+    centroid: agents in index order can jump across an ellipse (its agents come in the order
+    k·l mod N of the dominant modes), the polygon by angle never crosses itself. Points
+    collinear within :data:`COLLINEAR_RTOL` are taken along their line whatever the label.
     """
     z = np.asarray(points, dtype=complex).ravel()
     if z.size < 3:
         return np.arange(z.size), z.size > 1
+    if formation in SPIRALS:
+        return np.arange(z.size), False
     c = z - z.mean()
     scale = float(np.max(np.abs(c)))
     if not scale > 0:
         return np.arange(z.size), True
     xy = np.column_stack((c.real, c.imag)) / scale
     _, sv, vt = np.linalg.svd(xy, full_matrices=False)
-    if sv[1] <= COLLINEAR_RTOL * sv[0]:
+    if formation == "collinear" or sv[1] <= COLLINEAR_RTOL * sv[0]:
         along = xy @ vt[0]
         return np.argsort(along, kind="stable"), False
     return np.argsort(np.angle(c), kind="stable"), True

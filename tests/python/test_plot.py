@@ -432,29 +432,40 @@ def test_formation_order():
     order, closed = shapes.formation_order(line)
     assert not closed and np.all(np.diff((line[order] - 5) / (1 + 2j)).real > 0)
     assert shapes.formation_order(np.zeros(4))[1]  # a point: any order
+    # a spiral c·ζ^k: along its arm (index order), open; labelled collinear: along the line
+    arm = 0.9 ** np.arange(7) * np.exp(0.7j * np.arange(7))
+    assert list(shapes.formation_order(arm, "spiral")[0]) == list(range(7))
+    assert not shapes.formation_order(arm, "elliptic_spiral")[1]
+    assert shapes.formation_order(arm)[1]  # unlabelled: by angle, closed
+    near = line + 1e-6j * np.array([1, -1, 1, -1, 1])
+    assert not shapes.formation_order(near, "collinear")[1]
     assert list(shapes.formation_order(np.array([1, 2j]))[0]) == [0, 1]
 
 
 @pytest.mark.parametrize("preset,lam", [("darboux", 1), ("darboux", 0.1), ("darboux", -1),
                                         ("darboux", np.exp(1j * np.pi / 4) / 2),
-                                        ("centroid_gathering", 1), ("centroid_gathering", 1j)])
+                                        ("centroid_gathering", 1), ("centroid_gathering", 1j),
+                                        ("centroid_gathering", np.exp(1j * np.pi / 4) / 2)])
 def test_figures_panel3_is_a_simple_polygon_with_one_agent_0(preset, lam):
     """The figures' panel 3 (N = 7, seed 0): the last step is drawn as a simple polygon (no
     chord across the formation; in index order Darboux λ = 0.1 and centroid gathering λ = 1
-    cross themselves), or an open path along a line; agent 0 is marked once, on it; the
-    title names the scaling as the axis labels do (no "P(t) − 0")."""
+    cross themselves), or as an open path along a line or along a spiral's arm (closed, it
+    would cut across the spiral); agent 0 is marked once, on it; the title names the scaling
+    as the axis labels do (no "P(t) − 0")."""
     from lambdacirc import figures
     from lambdacirc.scenario import make_operator, random_polygon
 
     op = make_operator(preset, 7, lam=complex(lam), alpha=0.1)
     _, ex = figures.check_case(op, random_polygon(7, 0), 100)
     fig = lplot.three_panel(ex["traj"], shapes=ex["shapes"], reference=ex["reference"],
-                            rate=ex["rate"])
+                            rate=ex["rate"], formation=ex["formation"])
     ax = fig.axes[2]
     drawn = _panel3_shapes(ax, 7)
-    line = len([ln for ln in ax.lines if len(ln.get_xdata()) == 8]) == 0
-    assert line == (lam == 0.1)  # the collinear case: an open path
-    assert len(drawn) == 5 and _crossings(drawn[-1], closed=not line) == 0, (preset, lam)
+    is_open = len([ln for ln in ax.lines if len(ln.get_xdata()) == 8]) == 0
+    assert is_open == (ex["formation"] in ("collinear", "spiral"))
+    assert len(drawn) == 5 and _crossings(drawn[-1], closed=not is_open) == 0, (preset, lam)
+    if ex["formation"] == "spiral":  # along the arm: index order, the distance to the
+        assert np.array_equal(drawn[-1], ex["shapes"][-1])  # centre monotone in k
     squares = [ln for ln in ax.lines if ln.get_marker() == "s"]
     assert len(squares) == 1
     assert squares[0].get_xdata()[0] == ex["shapes"][-1, 0].real
