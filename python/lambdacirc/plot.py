@@ -62,11 +62,12 @@ FORMATION_COLOURS = {
 
 def animation_bytes(frames, dpi=ANIMATION_DPI):
     """The bytes :func:`animate` holds for ``frames`` frames: Pillow's GIF writer keeps every
-    frame until the file is written, one byte per pixel (a palette image) and at most as much
-    again for the changed region it encodes; with the RGBA rendering and the palette lookup of
-    one frame on top."""
+    frame until the file is written, a palette image (one byte per pixel) and what it derives
+    from it to encode (measured: about 2 bytes per pixel and frame in all, 2001 frames of
+    320 x 320 taking 397 MB more than 101); 3 bytes per pixel bound it, plus the RGBA rendering
+    and the palette fitting of a few frames."""
     w, h = (int(round(s * dpi)) for s in ANIMATION_FIGSIZE)
-    return frames * w * h * 2 + 16 * w * h
+    return frames * w * h * 3 + 16 * w * h
 
 
 def _pyplot():
