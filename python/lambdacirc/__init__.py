@@ -58,6 +58,9 @@ from ._core import (
     trajectory,
     trajectory_iter,
 )
+from . import _core, _signatures
+
+_signatures.install(_core)
 
 __all__ = [
     "Asymptotics",

@@ -43,10 +43,13 @@ def test_first_screen_of_help_is_the_class_docstring(cls, signature, words):
 
 @pytest.mark.parametrize("cls,signature,words", CLASSES, ids=lambda v: getattr(v, "__name__", ""))
 def test_constructor_signature_is_introspectable(cls, signature, words):
-    """The class's ``__text_signature__`` (read by inspect on Python 3.9 as on later ones)
-    is the constructor's."""
+    """inspect.signature of the class is the constructor's: from its ``__text_signature__``
+    (pyo3, Python 3.10 and later) or, on 3.9, from lambdacirc._signatures."""
+    import sys
+
     want = signature[len(cls.__name__):]
-    assert cls.__text_signature__ == want
+    if sys.version_info >= (3, 10):
+        assert cls.__text_signature__ == want
     assert str(inspect.signature(cls)) == want
 
 
@@ -55,3 +58,19 @@ def test_results_classes_say_where_they_come_from():
                        (lc._core.TrajectoryIter, "lambdacirc.trajectory_iter(")]:
         doc = cls.__doc__
         assert maker in doc and len(doc.splitlines()) >= 4, cls
+
+
+def test_python_3_9_signatures_are_the_classes_own():
+    """lambdacirc._signatures gives the constructors their signatures where pyo3 cannot (an
+    abi3 build on Python 3.9): its texts are the ones the classes report on later Pythons, and
+    on 3.9 inspect.signature shows them."""
+    import sys
+
+    from lambdacirc import _core, _signatures
+
+    for name, text in _signatures.TEXT_SIGNATURES.items():
+        cls = getattr(_core, name)
+        if sys.version_info >= (3, 10):
+            assert cls.__text_signature__ == text, name
+        assert str(inspect.signature(cls)) == text, name
+        assert str(_signatures.signature_of(text)) == text
