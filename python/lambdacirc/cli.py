@@ -142,6 +142,8 @@ positive_int = _int_type(1, "a positive integer")
 nonneg_int = _int_type(0, "a non-negative integer")
 agents_int = _int_type(2, "an integer >= 2")  # a preset needs two agents
 res_int = _int_type(1, f"an integer in 1..{MAX_PHASE_MAP_RES}", MAX_PHASE_MAP_RES)
+# a GIF's frame delay is in hundredths of a second: 100 frames per second at most
+fps_int = _int_type(1, "an integer in 1..100", 100)
 # matplotlib cannot render text below a few dpi (FreeType: "invalid ppem value" at dpi ≤ 3)
 dpi_int = _int_type(10, "an integer >= 10")
 
@@ -455,8 +457,8 @@ def build_parser():
     s.add_argument("--out", type=output_file(SIMULATE_EXTENSIONS, (".png", ".svg", ".pdf", ".gif")),
                    default=None, help="output file (.png .svg .pdf .gif .csv .npz; default: "
                                       "none, a short text summary is printed)")
-    s.add_argument("--fps", type=positive_int, default=20,
-                   help="frames per second of a .gif (default: %(default)s)")
+    s.add_argument("--fps", type=fps_int, default=20,
+                   help="frames per second of a .gif, at most 100 (default: %(default)s)")
     s.add_argument("--last", type=positive_int, default=5,
                    help="last steps shown rescaled in panel 3 of a figure (default: %(default)s)")
     s.add_argument("--dpi", type=dpi_int, default=100,
@@ -795,7 +797,8 @@ def wrote_line(path, traj=None):
         from PIL import Image
 
         with Image.open(path) as im:
-            what = [f"{im.n_frames} frames", f"{im.width}x{im.height}"]
+            what = [f"{im.n_frames} frame{'s' if im.n_frames != 1 else ''}",
+                    f"{im.width}x{im.height}"]
     elif ext in (".csv", ".npz") and traj is not None:
         what = [f"{traj.shape[0]} configurations x {traj.shape[1]} agents"]
     else:

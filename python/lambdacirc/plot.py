@@ -354,15 +354,17 @@ def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=N
     frames, no dithering), so a frame costs a few milliseconds whatever the number of steps.
     ``progress_callback(i, n)`` (optional) is called after each frame, as in
     ``matplotlib.animation.Animation.save``. The GIF is ``ANIMATION_FIGSIZE`` × ``dpi``
-    pixels, ``1000 / fps`` ms per frame (GIF stores hundredths of a second), looping.
+    pixels, ``1000 / fps`` ms per frame (GIF stores hundredths of a second, so 0 < fps ≤ 100),
+    looping.
 
     Returns
     -------
     str
         ``path``.
     """
-    if not (fps > 0 and dpi > 0):
-        raise ValueError(f"fps and dpi must be positive, got fps = {fps}, dpi = {dpi}")
+    if not (0 < fps <= 100 and dpi > 0):  # a GIF's delays are hundredths of a second
+        raise ValueError(f"fps must be in (0, 100] (a GIF's frame delay is in hundredths of a "
+                         f"second) and dpi positive, got fps = {fps}, dpi = {dpi}")
     _pyplot()  # the backend choice (Agg unless the user chose one); the figure is not pyplot's
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.collections import LineCollection

@@ -73,6 +73,7 @@ USAGE_CASES = [
     # counts and sizes
     (["simulate", "--out", "x.gif", "--fps", "0"], "--fps"),
     (["simulate", "--out", "x.gif", "--fps", "-5"], "--fps"),
+    (["simulate", "--out", "x.gif", "--fps", "101"], "--fps"),  # GIF delays: 1/100 s
     (["simulate", "--out", "x.png", "--dpi", "0"], "--dpi"),
     (["simulate", "--out", "x.png", "--dpi", "-1"], "--dpi"),
     (["simulate", "--out", "x.png", "--dpi", "6000"], "--dpi"),  # > 65535 pixels a side
@@ -307,17 +308,18 @@ def test_ctrl_c_inside_a_long_core_call(tmp_path):
     assert not (tmp_path / "run.npz").exists()
 
 
-@pytest.mark.parametrize("kw", [{"fps": 0}, {"fps": -5}, {"dpi": 0}])
+@pytest.mark.parametrize("kw", [{"fps": 0}, {"fps": -5}, {"fps": 1000}, {"dpi": 0}])
 def test_animate_refuses_non_positive_fps_and_dpi(kw, tmp_path):
     """plot.animate checks fps and dpi before it renders a frame (fps = 0 used to raise
-    ZeroDivisionError only after every frame was rendered)."""
+    ZeroDivisionError only after every frame was rendered; above 100 fps a GIF, whose delays
+    are hundredths of a second, would play at another speed)."""
     pytest.importorskip("matplotlib")
     import numpy as np
 
     from lambdacirc import plot
 
     traj = np.exp(2j * np.pi * np.arange(5) / 5)[None, :] * np.ones((3, 1))
-    with pytest.raises(ValueError, match="fps and dpi must be positive"):
+    with pytest.raises(ValueError, match="fps must be in"):
         plot.animate(traj, tmp_path / "a.gif", **kw)
     assert not (tmp_path / "a.gif").exists()
 
