@@ -35,10 +35,18 @@ __all__ = [
 
 
 # Figure sizes in inches (pixels = inches × dpi); the CLI checks image sizes before it works.
-THREE_PANEL_FIGSIZE = (13, 4.6)
+THREE_PANEL_FIGSIZE = (10, 4.2)
 ANIMATION_FIGSIZE = (4, 4)
 ANIMATION_DPI = 80
 PHASE_MAP_FIGSIZE = (7.2, 6)
+
+# Font sizes in points. The figures are made to be printed at about their own width (a page's
+# text width): axis labels at least as large as the tick labels, legends as the ticks.
+TICK_PT = 8
+LABEL_PT = 9
+LEGEND_PT = 8
+TITLE_PT = 9
+SUPTITLE_PT = 10
 
 # The colour of each formation label of lc.classify in the phase map, in the legend's order.
 FORMATION_COLOURS = {
@@ -53,11 +61,13 @@ FORMATION_COLOURS = {
 
 
 def animation_bytes(frames, dpi=ANIMATION_DPI):
-    """The bytes :func:`animate` holds for ``frames`` frames: matplotlib's PillowWriter keeps
-    every frame as an image until the GIF is written; 6 bytes per pixel bound a 3-byte RGB
-    frame and what its 4-byte RGBA rendering leaves allocated."""
+    """The bytes :func:`animate` holds for ``frames`` frames: Pillow's GIF writer keeps every
+    frame until the file is written, a palette image (one byte per pixel) and what it derives
+    from it to encode (measured: about 2 bytes per pixel and frame in all, 2001 frames of
+    320 x 320 taking 397 MB more than 101); 3 bytes per pixel bound it, plus the RGBA rendering
+    and the palette fitting of a few frames."""
     w, h = (int(round(s * dpi)) for s in ANIMATION_FIGSIZE)
-    return frames * w * h * 6
+    return frames * w * h * 3 + 16 * w * h
 
 
 def _pyplot():
@@ -156,8 +166,9 @@ Y_LABEL = "y = Im P"
 
 
 def _label_axes(ax, x=X_LABEL, y=Y_LABEL):
-    ax.set_xlabel(x, fontsize=8)
-    ax.set_ylabel(y, fontsize=8)
+    ax.set_xlabel(x, fontsize=LABEL_PT)
+    ax.set_ylabel(y, fontsize=LABEL_PT)
+    ax.tick_params(labelsize=TICK_PT)
 
 
 def _marker_legend(ax, entries, **kw):
@@ -167,33 +178,37 @@ def _marker_legend(ax, entries, **kw):
 
     handles = [Line2D([], [], **{"color": "black", "linestyle": "none", **style}, label=label)
                for label, style in entries]
-    return ax.legend(handles=handles, **_BELOW, **kw)
+    return ax.legend(handles=handles, **{**_BELOW, **kw})
 
 
 # Legends go under their panel, in one row: inside, "best" still covers the reference point
 # or the shape (panel 3 is filled by the shape whatever its scaling).
-_BELOW = dict(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=7,
+_BELOW = dict(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, fontsize=LEGEND_PT,
               frameon=False, handlelength=1.5, columnspacing=1.2)
 
 
 def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_titles=None,
-                shapes=None, reference=None, rate=None):
+                shapes=None, reference=None, rate=None, formation=None):
     """The paper-style three-panel figure of a trajectory (shape (T+1, N)).
 
     1. the initial configuration (red, closed polygon) and the first iteration (blue);
     2. the whole evolution (every agent's path; legend: start, end);
-    3. ``shapes`` (shape (k, N), oldest first; newest darkest): the last configurations as
-       rescaled shapes, made by :func:`lambdacirc.shapes.last_shapes`. Without ``shapes``,
+    3. ``shapes`` (shape (k, N), oldest first): the last configurations as rescaled shapes,
+       made by :func:`lambdacirc.shapes.last_shapes`: the earlier ones as faint points, the
+       last as the polygon through its agents in their order around the formation
+       (:func:`lambdacirc.shapes.formation_order` of ``formation``, the label of the
+       limiting shape when known), its agent 0 marked. Without ``shapes``,
        panel 3 shows ``last_shapes(traj, limit, last, deviations, rate)``: the last ``last``
        steps of P(t) − limit (``limit`` a number or N positions, default the origin; or the
        accurately computed ``deviations``), divided by ``rate``^(t−T) and one common factor
        when ``rate`` (|μ_dominant| of ``lc.asymptotics``) is given, else each by its own RMS
-       spread. Legend: the shape at the last step, agent 0, the reference point.
+       spread. Legend: the last step, the steps before, agent 0, the reference point.
 
     ``reference`` names what panel 3 is taken about in its title and legend ("origin", "limit
     point"); by default "limit point" when ``limit`` or ``deviations`` is given, else
-    "origin". ``rate`` also names the scaling in panel 3's title (pass it with ``shapes`` made
-    with that rate). Every panel has its axes labelled x = Re P, y = Im P.
+    "origin". ``rate`` also names the scaling in panel 3's title and axis labels (pass it
+    with ``shapes`` made with that rate). Panels 1 and 2 have their axes labelled x = Re P,
+    y = Im P; panel 3 x = Re and y = Im of the rescaled deviation.
 
     Returns
     -------
@@ -217,41 +232,50 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
     if z.shape[0] > 1:
         plot_configuration(z[1], ax=ax1, color="tab:blue", label="t = 1")
     ax1.legend(**_BELOW)
-    ax1.set_title(names[0], fontsize=9)
+    ax1.set_title(names[0], fontsize=TITLE_PT)
 
     steps = z.shape[0] - 1
     plot_trajectory(z, ax=ax2)
-    ax2.set_title(names[1] + f" ({steps} steps)", fontsize=9)
+    ax2.set_title(names[1] + f" ({steps} steps)", fontsize=TITLE_PT)
     _marker_legend(ax2, [("start (t = 0)", dict(marker="o", mfc="none", markersize=4)),
                          (f"end (t = {steps})", dict(marker=".", markersize=5)),
                          ("path", dict(linestyle="-", linewidth=0.8, color="gray"))])
 
     k = shown.shape[0]
-    for j, cfg in enumerate(shown):
-        a = 0.25 + 0.75 * (j + 1) / k
-        plot_configuration(cfg, ax=ax3, color="tab:green", alpha=a, markersize=3, linewidth=1)
-        ax3.plot(cfg[0].real, cfg[0].imag, "s", color="black", alpha=a, markersize=3)
+    # the earlier steps as faint points (they trace the formation's curve), the last one as
+    # the polygon through its agents in their order around the formation
+    for j, cfg in enumerate(shown[:-1]):
+        ax3.plot(cfg.real, cfg.imag, "o", linestyle="none", color="tab:green",
+                 alpha=0.2 + 0.4 * (j + 1) / k, markersize=3)
+    if k:
+        order, closed = _shapes.formation_order(shown[-1], formation)
+        plot_configuration(shown[-1][order], ax=ax3, closed=closed, color="tab:green",
+                           markersize=3.5, linewidth=1.2)
+        ax3.plot(shown[-1, 0].real, shown[-1, 0].imag, "s", color="black", markersize=4)
     ax3.plot([0], [0], "k+", markersize=8)
-    ref = "L" if reference == "limit point" else "0"
+    dev = "P(t) − L" if reference == "limit point" else "P(t)"
     if rate is None:
-        scaling = f"(P(t) − {reference}) / RMS spread"
+        scaled = f"({dev}) / s$_t$" if reference == "limit point" else f"{dev} / s$_t$"
+        how = "s$_t$ = spread at step t"
     else:
-        scaling = (f"(P(t) − {ref}) / (ρ$^{{t-T}}$ · spread at T),\n"
-                   f"ρ = |μ$_{{dominant}}$| = {float(rate):.6g}")
-    ax3.set_title(names[2] or f"last {k} steps: {scaling}", fontsize=9)
-    entries = [("last step" + (" (older: fainter)" if k > 1 else ""),
-                dict(marker="o", markersize=3, linestyle="-", linewidth=1, color="tab:green")),
-               ("agent 0", dict(marker="s", markersize=3)),
-               (reference, dict(marker="+", markersize=8))]
-    _marker_legend(ax3, entries)
+        scaled = (f"({dev})" if reference == "limit point" else dev) + " / (ρ$^{t-T}$ s$_T$)"
+        how = f"ρ = |μ$_{{dom}}$| = {float(rate):.6g}, s$_T$ = spread at T"
+    ax3.set_title(names[2] or f"last {k} steps, rescaled\n{how}", fontsize=TITLE_PT)
+    entries = [("last step", dict(marker="o", markersize=3.5, linestyle="-", linewidth=1.2,
+                                  color="tab:green"))]
+    if k > 1:
+        entries.append((f"{k - 1} steps before", dict(marker="o", markersize=3,
+                                                      color="tab:green", alpha=0.45)))
+    entries += [("agent 0", dict(marker="s", markersize=4)),
+                (reference, dict(marker="+", markersize=8))]
+    _marker_legend(ax3, entries, ncol=2)
     _label_axes(ax1)
     _label_axes(ax2)
-    tag = "rescaled" if rate is None else "scaled by ρ$^{t-T}$"
-    _label_axes(ax3, f"x, {tag}", f"y, {tag}")
+    _label_axes(ax3, f"x = Re[{scaled}]", f"y = Im[{scaled}]")
     for ax in axes:
         ax.grid(True, linewidth=0.3, alpha=0.5)
     if title:
-        fig.suptitle(title, fontsize=11)
+        fig.suptitle(title, fontsize=SUPTITLE_PT)
     fig.tight_layout()
     return fig
 
@@ -267,26 +291,24 @@ def save_figure(fig, path, dpi=100):
     return path
 
 
-def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=None):
-    """Write an animated GIF of a trajectory (shape (T+1, N)) with matplotlib's PillowWriter.
+def _gif_palette(rgb_frames):
+    """A 256-colour palette image (Pillow "P") fitted to the colours of ``rgb_frames`` (a few
+    RGB images of the animation side by side): the frames hold little more than the
+    background, the grid, the text and two line colours with their anti-aliased blends."""
+    from PIL import Image
 
-    Each frame shows the configuration as a closed polygon plus a short trail (the previous
-    ``trail`` positions of every agent); the view is fixed to the extent of the whole trajectory.
-    ``progress_callback(i, n)`` (optional) is called after each frame, as in
-    ``matplotlib.animation.Animation.save``.
+    w = sum(im.width for im in rgb_frames)
+    strip = Image.new("RGB", (w, max(im.height for im in rgb_frames)), "white")
+    x = 0
+    for im in rgb_frames:
+        strip.paste(im, (x, 0))
+        x += im.width
+    return strip.quantize(colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
 
-    Returns
-    -------
-    str
-        ``path``.
-    """
-    if not (fps > 0 and dpi > 0):  # PillowWriter divides by fps only after every frame
-        raise ValueError(f"fps and dpi must be positive, got fps = {fps}, dpi = {dpi}")
-    plt = _pyplot()
-    from matplotlib.animation import FuncAnimation, PillowWriter
 
-    z = _as_traj(traj)
-    fig, ax = plt.subplots(figsize=ANIMATION_FIGSIZE)
+def _animation_view(ax, z):
+    """Fix ``ax`` to the extent of the whole trajectory ``z`` (a square, equal axes, a little
+    margin), with a light grid and the axis labels: the view of every frame."""
     xr = (z.real.min(), z.real.max())
     yr = (z.imag.min(), z.imag.max())
     c = ((xr[0] + xr[1]) / 2, (yr[0] + yr[1]) / 2)
@@ -296,22 +318,105 @@ def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=N
     ax.set_aspect("equal")
     ax.grid(True, linewidth=0.3, alpha=0.5)
     _label_axes(ax)
-    (poly,) = ax.plot([], [], "o-", color="tab:blue", markersize=4)
-    trails = [ax.plot([], [], "-", color="tab:gray", linewidth=0.6)[0] for _ in range(z.shape[1])]
-    label = ax.set_title("")
 
-    def frame(t):
+
+def _step_text_drawer(label, renderer, height, dpi):
+    """A function ``draw(image, text)`` that writes ``text`` where the matplotlib Text
+    ``label`` is, in its font, size and colour, with Pillow: laying out and rendering a
+    matplotlib text is most of a frame's time, Pillow's text a small part. None when Pillow
+    cannot load matplotlib's font file (then the label is drawn by matplotlib)."""
+    from matplotlib import colors, font_manager
+    from PIL import ImageDraw, ImageFont
+
+    try:
+        font = ImageFont.truetype(font_manager.findfont(label.get_fontproperties()),
+                                  size=max(1, round(label.get_fontsize() * dpi / 72)))
+    except (OSError, ValueError):
+        return None
+    box = label.get_window_extent(renderer)
+    anchor = ((box.x0 + box.x1) / 2, height - box.y0)  # Pillow's y grows downwards
+    fill = tuple(round(255 * v) for v in colors.to_rgb(label.get_color()))
+
+    def draw(image, text):
+        ImageDraw.Draw(image).text(anchor, text, font=font, fill=fill, anchor="md")
+
+    return draw
+
+
+def animate(traj, path, fps=20, trail=10, dpi=ANIMATION_DPI, progress_callback=None):
+    """Write an animated GIF of a trajectory (shape (T+1, N)).
+
+    Each frame shows the configuration as a closed polygon plus a short trail (the previous
+    ``trail`` positions of every agent) and the step number; the view is fixed to the extent
+    of the whole trajectory. The axes, grid and labels are drawn once; each frame redraws only
+    the polygon and the trails over that background (Agg blitting), Pillow the step number in
+    the title's font; the frames go to Pillow as palette images (one palette fitted to the first, middle and last
+    frames, no dithering), so a frame costs a few milliseconds whatever the number of steps.
+    ``progress_callback(i, n)`` (optional) is called after each frame, as in
+    ``matplotlib.animation.Animation.save``. The GIF is ``ANIMATION_FIGSIZE`` × ``dpi``
+    pixels, ``1000 / fps`` ms per frame (GIF stores hundredths of a second, so 0 < fps ≤ 100),
+    looping.
+
+    Returns
+    -------
+    str
+        ``path``.
+    """
+    if not (0 < fps <= 100 and dpi > 0):  # a GIF's delays are hundredths of a second
+        raise ValueError(f"fps must be in (0, 100] (a GIF's frame delay is in hundredths of a "
+                         f"second) and dpi positive, got fps = {fps}, dpi = {dpi}")
+    _pyplot()  # the backend choice (Agg unless the user chose one); the figure is not pyplot's
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
+    from PIL import Image
+
+    z = _as_traj(traj)
+    frames, n = z.shape
+    fig = Figure(figsize=ANIMATION_FIGSIZE, dpi=dpi)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    _animation_view(ax, z)
+    label = ax.set_title("step 0")  # sizes the layout; the step number is drawn per frame
+    fig.tight_layout()
+    # the moving artists are "animated": left out of canvas.draw(), drawn per frame
+    (poly,) = ax.plot([], [], "o-", color="tab:blue", markersize=4, animated=True)
+    trails = LineCollection([], colors="tab:gray", linewidths=0.6, animated=True)
+    ax.add_collection(trails, autolim=False)
+    label.set_animated(True)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    renderer = canvas.get_renderer()
+    width, height = canvas.get_width_height()
+    step_text = _step_text_drawer(label, renderer, height, dpi)
+
+    def render(t):
         cfg = np.append(z[t], z[t][0])
         poly.set_data(cfg.real, cfg.imag)
         lo = max(0, t - trail)
-        for k, ln in enumerate(trails):
-            ln.set_data(z[lo : t + 1, k].real, z[lo : t + 1, k].imag)
-        label.set_text(f"step {t}")
-        return [poly, label, *trails]
+        seg = z[lo : t + 1]
+        trails.set_segments([np.column_stack((seg[:, k].real, seg[:, k].imag)) for k in range(n)])
+        canvas.restore_region(background)
+        trails.draw(renderer)
+        poly.draw(renderer)
+        if step_text is None:
+            label.set_text(f"step {t}")
+            label.draw(renderer)
+        # a copy (convert): the buffer is reused by the next frame
+        im = Image.frombuffer("RGBA", (width, height), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+        im = im.convert("RGB")
+        if step_text is not None:
+            step_text(im, f"step {t}")
+        return im
 
-    anim = FuncAnimation(fig, frame, frames=z.shape[0], blit=False)
-    anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi, progress_callback=progress_callback)
-    plt.close(fig)
+    palette = _gif_palette([render(t) for t in sorted({0, frames // 2, frames - 1})])
+    images = []
+    for t in range(frames):
+        images.append(render(t).quantize(palette=palette, dither=Image.Dither.NONE))
+        if progress_callback is not None:
+            progress_callback(t, frames)
+    images[0].save(str(path), format="GIF", save_all=True, append_images=images[1:],
+                   duration=1000.0 / fps, loop=0)
     return str(path)
 
 
@@ -330,7 +435,7 @@ def phase_map_codes(labels):
 
 def phase_map(data, path=None, dpi=100, shade=None, marks=None, marks_label="paper's λ"):
     """Draw a phase-map grid (see :func:`lambdacirc.phase_map.compute`): each λ coloured by its
-    formation (:data:`FORMATION_COLOURS`; black where λ = 0 was skipped), darker where
+    formation (:data:`FORMATION_COLOURS`; black with a red × where λ = 0 was skipped), darker where
     ``shade`` (values in [0, 1], e.g. :func:`lambdacirc.phase_map.shade` of the rates; default
     all 1) is smaller; the unit circle, the contour main rate = 1 (dashed) and the λ values
     ``marks`` (stars, labelled ``marks_label``). The grid is one image of
@@ -372,24 +477,27 @@ def phase_map(data, path=None, dpi=100, shade=None, marks=None, marks_label="pap
         ax.plot(pl.real, pl.imag, "*", color="yellow", mec="black", markersize=11,
                 label=marks_label)
     for x, y in data["skipped_lambda_zero"]:
-        ax.plot([x], [y], "x", color="red", markersize=8)
+        ax.plot([x], [y], "x", color="red", markersize=8, linestyle="none",
+                label="λ = 0 (skipped)")
     ax.set_xlim(re[0] - dx, re[-1] + dx)
     ax.set_ylim(im[0] - dy, im[-1] + dy)
     order = list(FORMATION_COLOURS)
     present = sorted({l for row in data["labels"] for l in row if l is not None},
                      key=lambda l: order.index(l) if l in order else len(order))
     handles = [Patch(color=FORMATION_COLOURS.get(l, (0, 0, 0)), label=l) for l in present]
-    if data["skipped_lambda_zero"]:
-        handles.append(Patch(color="black", label="λ = 0 (skipped)"))
-    h2, _ = ax.get_legend_handles_labels()
-    ax.legend(handles=handles + h2, loc="upper left", fontsize=7, framealpha=0.85)
-    ax.set_xlabel("Re λ")
-    ax.set_ylabel("Im λ")
+    # the drawn marks (unit circle, the paper's λ, the red × of λ = 0), once each
+    h2, l2 = ax.get_legend_handles_labels()
+    seen = {}
+    for h, l in zip(h2, l2):
+        seen.setdefault(l, h)
+    ax.legend(handles=handles + list(seen.values()), loc="upper left", fontsize=LEGEND_PT,
+              framealpha=0.85)
+    _label_axes(ax, "Re λ", "Im λ")
     name = ("generalised Darboux" if data["preset"] == "darboux"
             else f"centroid gathering α = {data['alpha']:g}")
     ax.set_title(f"Limiting formation, {name}, N = {data['n']}\n"
                  "(arrival formation when the limit is a fixed point; brightness ∝ log rate, "
-                 "dashed: rate = 1)", fontsize=9)
+                 "dashed: rate = 1)", fontsize=TITLE_PT)
     fig.tight_layout()
     if path is None:
         return fig
