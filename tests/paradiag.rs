@@ -14,6 +14,7 @@ mod common;
 use common::{Rng, C};
 use lambdacirc::paradiag::{
     apply_inverse_with, time_products, AllAtOnce, DiagonalPreconditioner, TimeTransform,
+    MAX_ROUNDOFF,
 };
 use lambdacirc::{Error, LambdaCirculant};
 use nalgebra::DMatrix;
@@ -646,5 +647,40 @@ proptest! {
         t.from_modes(&m, nx, &mut back).unwrap();
         let e = diff(&back, &u) / norm(&u);
         prop_assert!(e <= 8.0 * EPS * (1.0 + log2(nt)) * t.condition());
+    }
+}
+
+/// An α whose round-off floor ε·cond(V) exceeds MAX_ROUNDOFF is refused with a message that
+/// states α and cond(V); at the bound's edges the preconditioner still inverts P_α to within
+/// its floor (so the bound refuses only what would be meaningless). Before the bound,
+/// α = 1e-300 and 1e300 were accepted and P_α⁻¹ P_α u came back 1e170–1e224 times too large.
+#[test]
+fn alphas_beyond_the_round_off_bound_are_refused() {
+    let (cols, diags) = heat(16, 3, 0.5);
+    for alpha in [c(1e-300), c(1e300), c(1e-14), c(-1e14), C::new(0.0, 1e-20)] {
+        let e = TimeTransform::new(16, alpha).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            matches!(e, Error::InvalidArgument(_))
+                && msg.contains("cond(V)")
+                && msg.contains("alpha ="),
+            "{msg}"
+        );
+        assert!(DiagonalPreconditioner::new(&cols, &diags, alpha).is_err());
+    }
+    // N_t = 1 has cond(V) = 1 for every α.
+    assert!(TimeTransform::new(1, c(1e-300)).is_ok());
+    // Inside the bound (ε·cond(V) ≈ 2.1e-4 and 2.1e-5), the round trip meets the floor.
+    for alpha in [c(1e-12), c(1e11)] {
+        let nt = 16;
+        let p = DiagonalPreconditioner::new(&cols, &diags, alpha).unwrap();
+        assert!(EPS * p.transform().condition() <= MAX_ROUNDOFF);
+        let u = Rng(5).vec(nt * 3);
+        let pu = apply_p(&cols, &diags, alpha, &u, 3);
+        let e = diff(&p.solve(&pu).unwrap(), &u) / norm(&u);
+        // The floor c·ε·cond(V) with the c of `modes_round_trip_at_the_round_off_floor`,
+        // times the shifted systems' condition (below 10 for this heat problem).
+        let tol = 80.0 * EPS * (1.0 + log2(nt)) * p.transform().condition();
+        assert!(e <= tol && tol < 1.0, "α={alpha}: {e:e} > {tol:e}");
     }
 }

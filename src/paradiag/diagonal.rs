@@ -69,12 +69,21 @@ impl DiagonalPreconditioner {
     /// α of [`TimeTransform::new`]; [`Error::ShiftedSingular`] naming the mode k, the index i
     /// and mode k's shifts when some denominator Σ_j d_{j,k} a_j\[i\] is zero to within the
     /// rounding of its sum (|·| ≤ 2J·ε·Σ_j |d_{j,k} a_j\[i\]|, or below the smallest normal
-    /// double); [`Error::Overflow`] when a shift does.
+    /// double); [`Error::Overflow`] when a shift does; [`Error::TooLarge`] when one
+    /// (N_t, N_x) array cannot be allocated (checked before any work).
     pub fn new(columns: &[Vec<C>], diagonals: &[Vec<C>], alpha: C) -> Result<Self> {
         let n_t = check_columns(columns)?;
         let j = columns.len();
         let n_x = check_diagonals(diagonals, j)?;
         let transform = TimeTransform::new(n_t, alpha)?;
+        // The preconditioner maps (N_t, N_x) arrays: one that cannot be allocated is refused
+        // here, before the O(N_t·N_x·J) check of the denominators (which would run for
+        // minutes on a grid no solve could ever use).
+        drop(try_with_capacity::<C>(
+            "the (N_t, N_x) array of the preconditioner",
+            "P_α⁻¹ maps arrays of N_t·N_x complex values; reduce N_t or N_x",
+            grid_len(n_t, n_x)?,
+        )?);
         let jn = checked_len::<C>("the shift coefficients", "", j, n_t)?;
         let mut shifts_by_j = try_with_capacity("the shift coefficients", "", jn)?;
         let mut flat_columns = try_with_capacity("the columns", "", jn)?;

@@ -64,7 +64,7 @@ mod transform;
 
 pub use all_at_once::{time_products, AllAtOnce};
 pub use diagonal::{apply_inverse_with, DiagonalPreconditioner};
-pub use transform::TimeTransform;
+pub use transform::{TimeTransform, MAX_ROUNDOFF};
 
 use crate::error::{Error, Result};
 use num_complex::Complex64 as C;

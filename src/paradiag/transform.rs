@@ -10,6 +10,14 @@ use num_complex::Complex64 as C;
 use rustfft::{Fft, FftDirection};
 use std::sync::Arc;
 
+/// The largest ε·cond(V) a transform is built for. The round-off floor of P_α⁻¹ is
+/// c·ε·cond(V) relative to the result, with c ≤ 8(1 + log₂N_t) (tested) ≤ 480 for any N_t an
+/// array can hold, so below this bound the preconditioner keeps a relative error under 1/2
+/// (it still contracts the error); beyond it P_α⁻¹ can be wrong in every digit. With
+/// cond(V) = max(|α|, 1/|α|)^{(N_t−1)/N_t} this admits about 2.3e-13 ≤ |α| ≤ 4.5e12 for large
+/// N_t (wider for small N_t; every α for N_t = 1).
+pub const MAX_ROUNDOFF: f64 = 1e-3;
+
 /// The time transform of ParaDiag for N_t steps and the parameter α: Γ = diag(α^{n/N_t})
 /// (principal root, each power formed directly from ln|α| and arg α), the forward map
 /// V⁻¹ = FΓ ([`to_modes`](Self::to_modes)), the inverse V = Γ⁻¹F⁻¹
@@ -54,7 +62,8 @@ impl TimeTransform {
     /// The transform for `n_t` ≥ 1 time steps and α (finite, ≠ 0; complex and negative α
     /// are allowed, with the principal root).
     ///
-    /// Errors: [`Error::InvalidArgument`] for n_t = 0, α = 0 or a non-finite α;
+    /// Errors: [`Error::InvalidArgument`] for n_t = 0, α = 0, a non-finite α, or an α whose
+    /// round-off floor ε·cond(V) exceeds [`MAX_ROUNDOFF`] (the message states α and cond(V));
     /// [`Error::Overflow`] when |α|^{−(N_t−1)/N_t} or |α|^{(N_t−1)/N_t} overflows;
     /// [`Error::TooLarge`] when the tables of Γ cannot be allocated (before the FFT is
     /// planned).
@@ -76,6 +85,18 @@ impl TimeTransform {
                  (e.g. 1e-8; the round-off floor of the preconditioner is about eps/|alpha|)"
                     .into(),
             ));
+        }
+        // Refused before any work: beyond the bound the transforms' rounding swamps P_α⁻¹
+        // (cond is finite: ln|α| is, for finite nonzero α).
+        let cond = crate::spectrum::scaling_condition(alpha, n_t);
+        if f64::EPSILON * cond > MAX_ROUNDOFF {
+            return Err(Error::InvalidArgument(format!(
+                "paradiag: alpha = {alpha:e} gives cond(V) = max(|alpha|, 1/|alpha|)^((N_t-1)/N_t) \
+                 = {cond:.3e} for N_t = {n_t}, so the round-off floor eps·cond(V) = {:.3e} of \
+                 the preconditioner exceeds {MAX_ROUNDOFF:e}: its result would be meaningless; \
+                 choose |alpha| nearer 1 (about 1e-12 ≤ |alpha| ≤ 1e12 is accepted for any N_t)",
+                f64::EPSILON * cond
+            )));
         }
         let mut gamma = try_with_capacity("the time scaling Γ", "", n_t)?;
         let mut gamma_inv = try_with_capacity("the time scaling Γ⁻¹", "", n_t)?;
