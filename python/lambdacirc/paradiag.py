@@ -220,6 +220,71 @@ def _aligned(a: Array, dtype: Any = None) -> Array:
 
 
 # ---------------------------------------------------------------------------------------------
+# Exact power-of-two scaling (the rule of src/pow2.rs: v·2^e is exact unless it over- or
+# underflows, so a problem scaled by powers of two has the same solution, scaled back)
+
+
+def _max_part(m: Any) -> float:
+    """max(|re|, |im|) over the entries of an array or a sparse matrix (0 for none)."""
+    a = np.asarray(m.data if _sparse().issparse(m) else m)
+    if a.size == 0:
+        return 0.0
+    return float(max(np.max(np.abs(a.real)), np.max(np.abs(a.imag)) if a.dtype.kind == "c"
+                     else 0.0))
+
+
+def _exponent(m: Any) -> Optional[int]:
+    """⌊log₂ max(|re|, |im|)⌋ over the entries (None when all are zero)."""
+    v = _max_part(m)
+    return None if v == 0 else math.frexp(v)[1] - 1
+
+
+def _ldexp(m: Any, e: int) -> Any:
+    """m·2^e, each part rounded once (exact unless it over- or underflows; a part that
+    overflows is ±inf and never turns the other into NaN). Sparse matrices keep their
+    pattern."""
+    if e == 0:
+        return m
+    if _sparse().issparse(m):
+        out = m.copy()
+        out.data = _ldexp(np.asarray(m.data), e)
+        return out
+    a = np.asarray(m)
+    with np.errstate(over="ignore", under="ignore"):
+        if a.dtype.kind == "c":
+            return _complex(np.ldexp(a.real, e), np.ldexp(a.imag, e))
+        return np.ldexp(a.astype(np.float64, copy=False), e)
+
+
+def _complex(re: Array, im: Array) -> ComplexArray:
+    out = np.empty(re.shape, dtype=np.complex128)
+    out.real, out.imag = re, im
+    return out
+
+
+def _term_exponents(columns: Array, mats: Sequence[Any]) -> Tuple[List[int], List[int], int]:
+    """The exponents of the c_j and A_j (0 for a zero term) and E = max_j of their sums:
+    scaling c_j by 2^−e_c[j] and A_j by 2^(e_c[j] − E) scales K = Σ_j B_j ⊗ A_j by 2^−E
+    exactly, the largest term then of magnitude about 1."""
+    ec, ea, sums = [], [], []
+    for c, m in zip(columns, mats):
+        x, y = _exponent(c), _exponent(m)
+        ec.append(0 if x is None else x)
+        ea.append(0 if y is None else y)
+        if x is not None and y is not None:
+            sums.append(x + y)
+    return ec, ea, (max(sums) if sums else 0)
+
+
+def _scaled_terms(columns: Array, mats: Sequence[Any]) -> Tuple[Array, List[Any], int]:
+    """(c', A', E) with c'_j = 2^−e_c[j]·c_j and A'_j = 2^(e_c[j] − E)·A_j, so that
+    Σ_j B'_j ⊗ A'_j = 2^−E·K exactly (terms below 2^−1000 of the largest may underflow)."""
+    ec, _, big = _term_exponents(columns, mats)
+    cols = np.stack([_ldexp(c, -e) for c, e in zip(columns, ec)])
+    return cols, [_ldexp(m, e - big) for m, e in zip(mats, ec)], big
+
+
+# ---------------------------------------------------------------------------------------------
 # Shifted systems: building, factorising, solving (module level, so they pickle for processes)
 
 
@@ -394,8 +459,12 @@ class Preconditioner:
 
     ``columns``: the first columns c_j (1-D, length N_t each). ``matrices``: the A_j, each a
     scipy.sparse matrix/array, a dense 2-D array or a 1-D array (a diagonal, e.g. a spatial
-    operator already diagonalised by a DST/FFT), all N_x. ``alpha``: any finite nonzero real or
-    complex number.
+    operator already diagonalised by a DST/FFT), all N_x. ``alpha``: a finite nonzero real or
+    complex number with ε·cond(V) ≤ 1e-3, cond(V) = max(|α|, 1/|α|)^((N_t−1)/N_t) (about
+    1e-12 ≤ |α| ≤ 1e12 for every N_t; the round-off floor of P_α⁻¹ is a small multiple of
+    ε·cond(V), so beyond the bound its result would be meaningless): others raise ValueError
+    stating α and cond(V). A grid whose (N_t, N_x) array cannot be allocated raises
+    MemoryError before any work.
 
     Paths: all-diagonal A_j → the whole P_α⁻¹ in the Rust core in one pass over memory (the
     executor is not used). Any sparse A_j → the N_t shifted systems S_k = Σ_j d_{j,k}A_j
@@ -442,6 +511,16 @@ class Preconditioner:
         self.n_t: int = int(self._columns.shape[1])
         self.n_x: int = self._spatial.n_x
         self._time = _core._ParadiagTime(self.n_t, self._alpha)
+        if solver is not None or self._spatial.kind != "diagonal":
+            # P_α⁻¹ maps (N_t, N_x) arrays: refuse a grid that cannot be allocated before the
+            # N_t factorisations (the diagonal path's core checks the same).
+            try:
+                np.empty((self.n_t, self.n_x), dtype=np.complex128)
+            except MemoryError:
+                raise MemoryError(
+                    f"the (N_t, N_x) = ({self.n_t}, {self.n_x}) array of the preconditioner "
+                    f"needs {16 * self.n_t * self.n_x} bytes, which cannot be allocated; reduce "
+                    "N_t or N_x") from None
         self._shifts: ComplexArray = np.asarray(self._time.shifts(self._columns),
                                                 dtype=np.complex128)
         self.real: bool = (self._columns.dtype.kind != "c" and self._spatial.real and
@@ -640,16 +719,51 @@ class AllAtOnce:
         """K U, for U (N_t, N_x) or flat (N_t·N_x,); the same shape back."""
         uu, flat = _as_rhs(u, self.n_t, self.n_x, "U")
         uu = _aligned(uu)
-        if self._diagonals is not None:
-            y = np.asarray(_core._paradiag_apply_diagonal(self._columns, self._diagonals, uu))
-        else:
-            t = np.asarray(_core._paradiag_time_products(self._columns, uu))
-            y = _apply_spatial(self._spatial.mats[0], t[0])
-            for m, tj in zip(self._spatial.mats[1:], t[1:]):
-                y = y + _apply_spatial(m, tj)
+        y: Optional[Array]
+        with np.errstate(all="ignore"):
+            try:
+                y = self._product(self._columns, self._spatial.mats, self._diagonals, uu)
+            except ValueError:
+                # The core refuses a product that overflows (U was checked finite above).
+                y = None
+            if y is None or not np.isfinite(y).all():
+                y = self._extreme_product(uu, y)
         real = self.real and uu.dtype.kind != "c"
         out: Array = np.ascontiguousarray(y.real) if real else y.astype(np.complex128, copy=False)
         return out.ravel() if flat else out
+
+    @staticmethod
+    def _product(columns: Array, mats: Sequence[Any], diagonals: Optional[Array],
+                 uu: Array) -> Array:
+        """Σ_j (B_j U) A_jᵀ as computed: in the core for diagonal A_j, else the core's time
+        products and the spatial products here."""
+        if diagonals is not None:
+            return np.asarray(_core._paradiag_apply_diagonal(columns, diagonals, uu))
+        t = np.asarray(_core._paradiag_time_products(columns, uu))
+        y = _apply_spatial(mats[0], t[0])
+        for m, tj in zip(mats[1:], t[1:]):
+            y = y + _apply_spatial(m, tj)
+        return np.asarray(y)
+
+    def _extreme_product(self, uu: Array, y: Optional[Array]) -> Array:
+        """K U where the plain product overflowed somewhere (from finite U): the rule of the
+        λ-circulants, ±inf only in the parts whose exact value overflows, never NaN. The
+        product of the scaled problem, (2^−E K)(2^−e U) with the largest term and entry
+        about 1, cannot overflow; scaled back by 2^(E + e) part by part, it overflows exactly
+        where the exact product does. Only the entries that were not finite are replaced
+        (the finite ones had no overflow on their way and are kept bit for bit)."""
+        cols, mats, big = _scaled_terms(self._columns, self._spatial.mats)
+        eu = _exponent(uu)
+        eu = 0 if eu is None else eu
+        diags = None if self._diagonals is None else np.ascontiguousarray(np.stack(mats))
+        ys = self._product(np.ascontiguousarray(cols), mats, diags, _aligned(_ldexp(uu, -eu)))
+        back = _ldexp(ys, big + eu)
+        if y is None:
+            return np.asarray(back)
+        y = np.array(y, dtype=back.dtype if back.dtype.kind == "c" else y.dtype)
+        bad = ~np.isfinite(y)
+        y[bad] = back[bad]
+        return y
 
     def __matmul__(self, u: npt.ArrayLike) -> Array:
         return self.matvec(u)
@@ -700,7 +814,8 @@ class ParadiagResult:
     iteration the true relative residual ‖F − K U_k‖/‖F‖ before step k. ``residual``: the
     final true relative residual ‖F − K U‖/‖F‖ (2-norm). ``alphas``: the α of every
     preconditioner application sequence (one entry for a fixed α; one per step when
-    adaptive). ``converged``: whether ``residual`` ≤ rtol (GMRES: scipy's info == 0).
+    adaptive). ``converged``: whether the true residual is finite and met the request,
+    ‖F − K U‖ ≤ max(rtol·‖F‖, atol) (for GMRES also scipy's info == 0).
     """
 
     U: Array
@@ -710,6 +825,21 @@ class ParadiagResult:
     alphas: Tuple[complex, ...]
     converged: bool
     method: str
+
+
+class _ScaledSolver:
+    """A user's solver for the shifted systems of the problem scaled by ``_scaled_terms``:
+    with c'_j = 2^−e_c[j] c_j the shift coefficients are d'_j = 2^−e_c[j] d_j and
+    Σ_j d'_j A'_j = 2^−E Σ_j d_j A_j, so the scaled system's solution is 2^E times that of
+    the user's system Σ_j d_j A_j y = r (module level, so that it pickles for processes)."""
+
+    def __init__(self, solver: Solver, ec: Tuple[int, ...], big: int) -> None:
+        self.solver, self.ec, self.big = solver, ec, big
+
+    def __call__(self, d: ComplexArray, r: ComplexArray) -> ComplexArray:
+        du = np.array([complex(_ldexp(np.asarray(x), e)) for x, e in zip(d, self.ec)])
+        y = np.asarray(self.solver(du, r))
+        return np.asarray(_ldexp(y.astype(np.complex128, copy=False), self.big))
 
 
 def _adaptive_alpha(alpha: complex, u_norm: float, step_norm: Optional[float],
@@ -755,6 +885,15 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
     Not converged within maxiter: ``numpy.linalg.LinAlgError`` (with the iteration count and
     the residual reached) unless ``check=False``, which returns the result with
     ``converged=False``. ``solver``/``executor`` go to the Preconditioner.
+
+    Scaling: the problem is solved scaled by powers of two (exact), K by 2^−E with its largest
+    term c_j·A_j about 1 and F by its own power, and U scaled back, so F and A_j anywhere in
+    the double range are solved as at scale 1; ``residual`` is the true relative residual of
+    the returned U, computed in the scaled problem (no overflow or underflow), and a NaN/inf
+    residual is never converged. A solution outside the double range raises ValueError
+    (overflow) or LinAlgError (underflow below the normal range; ``check=False`` returns it
+    unconverged). A ``solver`` is called with the shift coefficients of the given columns and
+    solves with its own A_j (the scaling is undone around it).
     """
     if method not in ("gmres", "stationary"):
         raise ValueError(f"method must be 'gmres' or 'stationary', got {method!r}")
@@ -772,37 +911,75 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
         raise ValueError(f"maxiter must be a positive integer, got {maxiter!r}")
     maxiter = int(maxiter)
     a0 = _as_alpha(alpha)
-    k_op = AllAtOnce(columns, matrices)
-    f, _ = _as_rhs(rhs, k_op.n_t, k_op.n_x, "rhs")
-    u0 = None if x0 is None else _as_rhs(x0, k_op.n_t, k_op.n_x, "x0")[0]
-    real = k_op.real and f.dtype.kind != "c" and a0.imag == 0 and \
-        (u0 is None or u0.dtype.kind != "c")
+    given = AllAtOnce(columns, matrices)
+    n_t, n_x = given.n_t, given.n_x
+    f_in, _ = _as_rhs(rhs, n_t, n_x, "rhs")
+    u_in = None if x0 is None else _as_rhs(x0, n_t, n_x, "x0")[0]
+    real = given.real and f_in.dtype.kind != "c" and a0.imag == 0 and \
+        (u_in is None or u_in.dtype.kind != "c")
     dtype = np.float64 if real else np.complex128
+    # The problem is solved scaled by powers of two (exact): K' = 2^−E K (the largest term
+    # about 1) and F' = 2^−e F, so that no norm, product or P_α⁻¹ over- or underflows for
+    # any representable F, A_j and solution; K' U' = F' with U' = 2^(E − e) U, and every
+    # residual is the same relative residual as the unscaled problem's. A user solver is
+    # handed the shifted systems of the given problem (see _ScaledSolver).
+    cols, mats, big = _scaled_terms(given._columns, given._spatial.original)
+    if solver is not None:
+        if not callable(solver):
+            raise TypeError(f"solver must be callable, got {type(solver).__name__}")
+        ec, _, _ = _term_exponents(given._columns, given._spatial.original)
+        solver = _ScaledSolver(solver, tuple(ec), big)
+    k_op = AllAtOnce(list(cols), mats)
+    ef = _exponent(f_in)
+    ef = 0 if ef is None else ef
+    f = _ldexp(f_in, -ef)
+    shift = big - ef  # U' = 2^shift·U
+    u0 = None if u_in is None else _ldexp(u_in, shift)
     fnorm = float(np.linalg.norm(f))
-    tol = max(rtol * fnorm, atol)
+    tol = max(rtol * fnorm, math.ldexp(atol, -ef))
 
     def finish(u: Array, its: int, hist: List[float], alphas: List[complex],
-               ok: Optional[bool] = None) -> ParadiagResult:
-        u = u.astype(dtype, copy=False).reshape(k_op.n_t, k_op.n_x)
-        res = float(np.linalg.norm(f - k_op.matvec(u)))
+               ok: bool = True) -> ParadiagResult:
+        us = np.asarray(u).astype(dtype, copy=False).reshape(n_t, n_x)
+        if not np.isfinite(us).all():
+            raise np.linalg.LinAlgError(f"ParaDiag {method} produced a non-finite iterate after {its} "
+                             "iterations (the preconditioned iteration diverged); choose "
+                             "another alpha or method")
+        with np.errstate(over="ignore", under="ignore"):
+            out = _ldexp(us, -shift)
+        if not np.isfinite(out).all():
+            raise ValueError(
+                "the solution U of K U = F overflows double precision (its largest entry is "
+                f"about 2^{_exponent(us) - shift}): it is not representable; scale F down")
+        # The TRUE residual of the returned U (rounded into the subnormals or not), in the
+        # scaled problem, where it neither overflows nor underflows.
+        back = _ldexp(out, shift)
+        res = float(np.linalg.norm(f - k_op.matvec(back)))
         rel = res / fnorm if fnorm > 0 else res
-        converged = (res <= tol) if ok is None else ok
+        # Success only on a finite true residual that met the request.
+        converged = bool(ok and math.isfinite(res) and res <= tol)
+        top = _exponent(us)
+        if check and not converged and top is not None and top - shift < -1022:
+            raise np.linalg.LinAlgError(
+                f"the solution U of K U = F underflows double precision (its largest entry is "
+                f"about 2^{top - shift}, below the normal range): it is not representable "
+                f"(relative residual {rel:.3e} of the rounded U); scale F up")
         if check and not converged:
             raise np.linalg.LinAlgError(
                 f"ParaDiag {method} did not converge in {its} iterations: relative residual "
                 f"{rel:.3e} > rtol {rtol:.3e} (atol {atol:.3e}); raise maxiter, choose another "
                 "alpha, or pass check=False for the unconverged result")
-        return ParadiagResult(U=u, iterations=its, residuals=np.array(hist, dtype=np.float64),
+        return ParadiagResult(U=out, iterations=its, residuals=np.array(hist, dtype=np.float64),
                               residual=rel, alphas=tuple(alphas), converged=converged,
                               method=method)
 
     if fnorm == 0 and u0 is None:
-        return finish(np.zeros((k_op.n_t, k_op.n_x), dtype=dtype), 0, [], [a0], True)
+        return finish(np.zeros((n_t, n_x), dtype=dtype), 0, [], [a0])
 
     if method == "gmres":
         from scipy.sparse.linalg import gmres
 
-        pc = Preconditioner(columns, matrices, a0, solver=solver, executor=executor)
+        pc = Preconditioner(list(cols), mats, a0, solver=solver, executor=executor)
         hist: List[float] = []
         rs = 20 if restart is None else restart
         if isinstance(rs, bool) or not isinstance(rs, numbers.Integral) or rs < 1:
@@ -810,16 +987,17 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
         rs, outer = int(rs), maxiter
         x, info = gmres(k_op.aslinearoperator(), f.astype(dtype).ravel(),
                         x0=None if u0 is None else u0.astype(dtype).ravel(), rtol=rtol,
-                        atol=atol, restart=rs, maxiter=outer, M=pc.aslinearoperator(),
-                        callback=lambda pr: hist.append(float(pr)), callback_type="pr_norm")
+                        atol=math.ldexp(atol, -ef), restart=rs, maxiter=outer,
+                        M=pc.aslinearoperator(), callback=lambda pr: hist.append(float(pr)),
+                        callback_type="pr_norm")
         if info < 0:
             raise ValueError(f"scipy's gmres reported an illegal input (info={info})")
         return finish(np.asarray(x), len(hist), hist, [a0], info == 0)
 
-    u = np.zeros((k_op.n_t, k_op.n_x), dtype=dtype) if u0 is None else u0.astype(dtype)
+    u = np.zeros((n_t, n_x), dtype=dtype) if u0 is None else u0.astype(dtype)
     hist = []
     alphas: List[complex] = []
-    pc_fixed = None if adaptive else Preconditioner(columns, matrices, a0, solver=solver,
+    pc_fixed = None if adaptive else Preconditioner(list(cols), mats, a0, solver=solver,
                                                     executor=executor)
     step: Optional[float] = None
     its = 0
@@ -827,7 +1005,7 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
         r = f - k_op.matvec(u)
         rn = float(np.linalg.norm(r))
         hist.append(rn / fnorm if fnorm > 0 else rn)
-        if rn <= tol or its == maxiter:
+        if rn <= tol or its == maxiter or not math.isfinite(rn):
             break
         if pc_fixed is not None:
             pc = pc_fixed
@@ -837,7 +1015,7 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
             ak = _adaptive_alpha(a0, float(np.linalg.norm(u)), step,
                                  alphas[-1] if alphas else None)
             alphas.append(ak)
-            pc = Preconditioner(columns, matrices, ak, solver=solver, executor=executor)
+            pc = Preconditioner(list(cols), mats, ak, solver=solver, executor=executor)
         d = pc.solve(r)
         step = float(np.linalg.norm(d))
         u = u + d
