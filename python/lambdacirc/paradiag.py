@@ -40,7 +40,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _core
-from ._executor import gather, workers
+from ._executor import chunksize_arg, gather, submit, workers
 
 __all__ = ["AllAtOnce", "ParadiagResult", "Preconditioner", "solve"]
 
@@ -502,10 +502,7 @@ class Preconditioner:
         if executor is not None and not callable(getattr(executor, "submit", None)):
             raise TypeError("executor must be a concurrent.futures.Executor (with submit), got "
                             f"{type(executor).__name__}")
-        if chunksize is not None and (isinstance(chunksize, bool) or
-                                      not isinstance(chunksize, numbers.Integral) or
-                                      chunksize < 1):
-            raise ValueError(f"chunksize must be a positive integer, got {chunksize!r}")
+        chunksize = chunksize_arg(chunksize)
         self._solver = solver
         self._executor = executor
         self.n_t: int = int(self._columns.shape[1])
@@ -613,10 +610,14 @@ class Preconditioner:
             pp = partners[sl]
             return np.concatenate([rhat[reps[sl]], rhat[np.where(pp >= 0, pp, 0)]])
 
-        futures = [self._executor.submit(_remote_chunk, self._token, self._plan,
-                                         reps[s:s + cs], partners[s:s + cs], coeffs[s:s + cs],
-                                         rows(s), real_rhs) for s in starts]
-        parts = gather(futures)
+        def describe(i: int) -> str:
+            return f"chunk {i} (time modes {[int(k) for k in reps[starts[i]:starts[i] + cs]]})"
+
+        futures = submit(self._executor,
+                         [(_remote_chunk, self._token, self._plan, reps[s:s + cs],
+                           partners[s:s + cs], coeffs[s:s + cs], rows(s), real_rhs)
+                          for s in starts], describe)
+        parts = gather(futures, self._executor, None, describe)
         if rhat is None or y is None:
             return None
         for s, part in zip(starts, parts):

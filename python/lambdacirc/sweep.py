@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._core import _sweep
-from ._executor import gather, workers
+from ._executor import chunksize_arg, gather, submit, timeout_arg, workers
 
 __all__ = ["sweep"]
 
@@ -92,7 +92,8 @@ def _labelled(raw: Dict[str, npt.NDArray[Any]], lams: npt.NDArray[Any]) -> Dict[
 def sweep(preset: str, lams: npt.ArrayLike, *, n: int, alpha: Optional[float] = None,
           rotation: Optional[float] = None, time: Optional[str] = None,
           p0: Optional[npt.ArrayLike] = None, executor: Optional[cf.Executor] = None,
-          chunksize: Optional[int] = None) -> Dict[str, npt.NDArray[Any]]:
+          chunksize: Optional[int] = None,
+          timeout: Optional[float] = None) -> Dict[str, npt.NDArray[Any]]:
     """The asymptotics of ``preset`` ("darboux", "centroid_gathering" with ``alpha``, or
     "cyclic_pursuit" with ``rotation``, default 0) with ``n`` agents at every λ of ``lams``
     (a 1-D array of complex λ), in time ``time`` (default: the preset's own, discrete for
@@ -111,8 +112,17 @@ def sweep(preset: str, lams: npt.ArrayLike, *, n: int, alpha: Optional[float] = 
     ``executor``: any ``concurrent.futures.Executor``; the λ are cut into chunks of
     ``chunksize`` (default: about four chunks per worker) submitted to it and the results
     concatenated in order. Without it, the chunks run here, each on rayon's threads with the
-    GIL released. Errors (ValueError/TypeError/MemoryError) name the index of the λ at which
-    they happen; λ-independent errors (n, alpha, rotation, p0) are raised before any work.
+    GIL released. ``chunksize``: any integer (numpy's too; TypeError for bool and float).
+    Errors (ValueError/TypeError/MemoryError) name the index of the λ at which they happen;
+    λ-independent errors (n, alpha, rotation, p0) are raised before any work.
+
+    The wait for the executor is bounded: a failure of the executor itself (a worker killed
+    more often than distributed retries it, the cluster closed, a broken process pool) is a
+    RuntimeError (``lambdacirc._executor.ExecutorError``) naming the chunk and its λ range; so is a
+    distributed cluster left with no workers for ``NO_WORKERS_GRACE`` (30) seconds while
+    chunks are pending, and, with ``timeout`` (seconds, default None: no limit), no chunk
+    finishing within ``timeout`` of the previous one. A task that is retried (distributed
+    reruns the chunks of a lost worker) gives the serial results, bit for bit.
     """
     if preset not in ("darboux", "centroid_gathering", "cyclic_pursuit"):
         raise ValueError(f"unknown preset {preset!r} (expected one of darboux, "
@@ -124,9 +134,8 @@ def sweep(preset: str, lams: npt.ArrayLike, *, n: int, alpha: Optional[float] = 
     if lam.ndim != 1:
         raise ValueError(f"lams must be 1-D, got an array of shape {lam.shape}")
     lam = np.ascontiguousarray(lam)
-    if chunksize is not None and (isinstance(chunksize, bool) or not isinstance(chunksize, int)
-                                  or chunksize < 1):
-        raise ValueError(f"chunksize must be a positive integer, got {chunksize!r}")
+    chunksize = chunksize_arg(chunksize)
+    timeout = timeout_arg(timeout)
     if executor is not None and not callable(getattr(executor, "submit", None)):
         raise TypeError("executor must be a concurrent.futures.Executor (with submit), got "
                         f"{type(executor).__name__}")
@@ -150,7 +159,12 @@ def sweep(preset: str, lams: npt.ArrayLike, *, n: int, alpha: Optional[float] = 
         parts = [_run_chunk(preset, lam[s:s + chunksize], n, alpha, rotation, time, p0, s, True)
                  for s in starts]
     else:
-        futures = [executor.submit(_run_chunk, preset, lam[s:s + chunksize], n, alpha,
-                                   rotation, time, p0, s, False) for s in starts]
-        parts = gather(futures)
+        cs = chunksize
+
+        def describe(i: int) -> str:
+            return f"chunk {i} (lams[{i * cs}:{min(count, (i + 1) * cs)}])"
+
+        futures = submit(executor, [(_run_chunk, preset, lam[s:s + cs], n, alpha, rotation,
+                                     time, p0, s, False) for s in starts], describe)
+        parts = gather(futures, executor, timeout, describe)
     return _labelled(_concat(parts, count), lam)

@@ -284,3 +284,34 @@ def test_a_grid_too_large_to_allocate_is_a_memory_error_before_any_work(path):
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("MemoryError:"), r.stdout + r.stderr
     assert "(N_t, N_x)" in r.stdout
+
+
+# --- the executor path's arguments and failures -----------------------------------------------
+
+
+def test_preconditioner_chunksize_is_any_integral_and_bool_or_float_is_a_type_error():
+    import concurrent.futures as cf
+
+    cols, mats = heat("sparse")
+    ref = pd.Preconditioner(cols, mats, 0.1).solve(F)
+    with cf.ThreadPoolExecutor(2) as ex:
+        got = pd.Preconditioner(cols, mats, 0.1, executor=ex, chunksize=np.int64(2)).solve(F)
+        np.testing.assert_array_equal(got, ref)  # the same operations per mode
+        for bad in (True, 1.5, np.float64(2)):
+            with pytest.raises(TypeError, match="chunksize"):
+                pd.Preconditioner(cols, mats, 0.1, executor=ex, chunksize=bad)
+        with pytest.raises(ValueError, match="chunksize"):
+            pd.Preconditioner(cols, mats, 0.1, executor=ex, chunksize=np.int64(0))
+
+
+def test_preconditioner_on_a_shut_down_pool_is_an_error_naming_the_chunk():
+    import concurrent.futures as cf
+
+    from lambdacirc._executor import ExecutorError
+
+    cols, mats = heat("sparse")
+    ex = cf.ThreadPoolExecutor(2)
+    ex.shutdown()
+    with pytest.raises(ExecutorError, match=r"chunk 0 \(time modes \[0, 1\]\) could not be "
+                                            r"submitted"):
+        pd.Preconditioner(cols, mats, 0.1, executor=ex, chunksize=2)

@@ -8,14 +8,17 @@ per-λ lc.asymptotics, so any difference is a bug, not rounding."""
 import concurrent.futures as cf
 import json
 import multiprocessing
+import re
 import subprocess
 import sys
+import threading
+import time
 
 import numpy as np
 import pytest
 
 import lambdacirc as lc
-from lambdacirc import phase_map
+from lambdacirc import _executor, phase_map
 
 N = 9
 # Real, complex, tiny and large λ, the tie cases ±1, and λ = 0 (twice, one of them −0).
@@ -159,7 +162,14 @@ def test_errors_name_the_lambda_index():
     (dict(n=N, rotation=0.2), ValueError, "rotation is not a parameter"),
     (dict(n=N, time="sideways"), ValueError, "time"),
     (dict(n=N, chunksize=0), ValueError, "chunksize"),
-    (dict(n=N, chunksize=True), ValueError, "chunksize"),
+    (dict(n=N, chunksize=True), TypeError, "chunksize"),
+    (dict(n=N, chunksize=np.True_), TypeError, "chunksize"),
+    (dict(n=N, chunksize=2.0), TypeError, "chunksize"),
+    (dict(n=N, chunksize=np.float64(2)), TypeError, "chunksize"),
+    (dict(n=N, chunksize="2"), TypeError, "chunksize"),
+    (dict(n=N, chunksize=np.int64(0)), ValueError, "chunksize"),
+    (dict(n=N, timeout=0), ValueError, "timeout"),
+    (dict(n=N, timeout="1"), TypeError, "timeout"),
     (dict(n=N, executor=object()), TypeError, "executor"),
 ])
 def test_bad_arguments(kwargs, exc, match):
@@ -271,3 +281,176 @@ def test_n64_edges_are_the_per_lambda_asymptotics(preset, kw):
         assert s["has_arrival"][i] == (a.arrival is not None)
         if a.arrival is not None:
             _check_side(s, i, "arrival_", a.arrival)
+
+
+# --- integral chunk sizes and failing executors ------------------------------------------------
+
+
+@pytest.mark.parametrize("chunksize", [np.int64(3), np.int32(5), np.uint8(7)])
+def test_any_integral_chunksize_is_accepted(chunksize):
+    # Before: np.int64(3) was refused ("chunksize must be a positive integer").
+    ref = lc.sweep("darboux", LAMS, n=N)
+    with cf.ThreadPoolExecutor(2) as ex:
+        _same(ref, lc.sweep("darboux", LAMS, n=N, executor=ex, chunksize=chunksize))
+    _same(ref, lc.sweep("darboux", LAMS, n=N, chunksize=chunksize))
+
+
+# Every executor failure below must surface within this many seconds (a hang fails the test
+# instead of hanging the suite); the failures themselves come within a few seconds.
+BOUND = 120
+
+
+def bounded(f, timeout=BOUND):
+    """f() on a daemon thread: its result, or the exception it raised; fails the test if it
+    does not return within ``timeout`` seconds."""
+    out = {}
+
+    def run():
+        try:
+            out["value"] = f()
+        except BaseException as e:  # noqa: BLE001 (handed to the test)
+            out["error"] = e
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    t.join(timeout)
+    assert not t.is_alive(), f"no result or error within {timeout} s: a hang"
+    return out
+
+
+def _local_cluster(processes, n_workers=1):
+    distributed = pytest.importorskip(
+        "distributed", reason="dask.distributed is not installed (the test extras install it)")
+    cluster = distributed.LocalCluster(n_workers=n_workers, threads_per_worker=1,
+                                       processes=processes, dashboard_address=None)
+    return cluster, distributed.Client(cluster)
+
+
+def test_a_cluster_whose_workers_all_retired_is_an_error_naming_the_chunk(monkeypatch):
+    # Before: the sweep waited forever (the scheduler keeps tasks while no worker exists).
+    monkeypatch.setattr(_executor, "NO_WORKERS_GRACE", 1.0, raising=False)
+    cluster, client = _local_cluster(processes=False)
+    try:
+        ex = client.get_executor()
+        client.retire_workers(close_workers=True)
+        deadline = time.monotonic() + 30
+        while client.scheduler_info()["workers"] and time.monotonic() < deadline:
+            time.sleep(0.05)
+        out = bounded(lambda: lc.sweep("darboux", LAMS, n=N, executor=ex, chunksize=8))
+        e = out.get("error")
+        assert isinstance(e, _executor.ExecutorError), out
+        assert re.search(r"chunk 0 \(lams\[0:8\]\).*no workers", str(e)), str(e)
+    finally:
+        client.close()
+        cluster.close()
+
+
+@pytest.mark.parametrize("what", ["cluster", "client"])
+def test_a_closed_cluster_is_an_error_naming_the_chunk(what):
+    cluster, client = _local_cluster(processes=False)
+    ex = client.get_executor()
+    (cluster if what == "cluster" else client).close()
+    try:
+        out = bounded(lambda: lc.sweep("darboux", LAMS, n=N, executor=ex, chunksize=8))
+        e = out.get("error")
+        assert isinstance(e, _executor.ExecutorError) and "chunk 0 (lams[0:8])" in str(e), out
+    finally:
+        client.close()
+        cluster.close()
+
+
+def test_a_shut_down_pool_is_an_error_naming_the_chunk():
+    ex = cf.ThreadPoolExecutor(2)
+    ex.shutdown()
+    out = bounded(lambda: lc.sweep("darboux", LAMS, n=N, executor=ex, chunksize=8))
+    e = out.get("error")
+    assert isinstance(e, _executor.ExecutorError) and "chunk 0 (lams[0:8])" in str(e), out
+
+
+class _Gated:
+    """An executor whose tasks wait for ``gate`` (a stuck cluster, in-process)."""
+
+    def __init__(self, inner, gate):
+        self.inner, self.gate, self._max_workers = inner, gate, 2
+
+    def submit(self, fn, *args):
+        def held():
+            self.gate.wait()
+            return fn(*args)
+        return self.inner.submit(held)
+
+
+def test_a_stalled_executor_is_an_error_after_the_timeout():
+    gate = threading.Event()
+    with cf.ThreadPoolExecutor(2) as pool:
+        try:
+            out = bounded(lambda: lc.sweep("darboux", LAMS, n=N, executor=_Gated(pool, gate),
+                                           chunksize=8, timeout=0.5))
+        finally:
+            gate.set()
+    e = out.get("error")
+    assert isinstance(e, _executor.ExecutorError), out
+    assert re.search(r"chunk 0 \(lams\[0:8\]\) did not finish within timeout = 0.5 s", str(e))
+
+
+def test_a_task_raising_is_its_own_error_naming_the_lambda(dask_client):
+    bad = LAMS.copy()
+    bad[20] = complex(np.inf, 0)
+    out = bounded(lambda: lc.sweep("darboux", bad, n=N, executor=dask_client.get_executor(),
+                                   chunksize=4))
+    assert isinstance(out.get("error"), ValueError) and "lams[20]" in str(out["error"]), out
+
+
+class _Killing:
+    """An executor that runs chunk ``victim`` in a task that kills its worker process: every
+    time (``always``) or only the first time (a marker file records it), as a worker dying
+    mid-sweep does. The task function is local, so it is pickled by value for the workers."""
+
+    def __init__(self, inner, victim, marker, always):
+        self.inner, self.victim, self.marker, self.always = inner, victim, marker, always
+        self.count, self._max_workers = 0, 2
+
+    def submit(self, fn, *args):
+        i, self.count = self.count, self.count + 1
+        if i != self.victim:
+            return self.inner.submit(fn, *args)
+        marker, always = str(self.marker), self.always
+
+        def dying(*a):
+            import os as _os
+            if always or not _os.path.exists(marker):
+                open(marker, "w").close()
+                _os._exit(1)
+            return fn(*a)
+        return self.inner.submit(dying, *args)
+
+
+def test_a_killed_worker_is_retried_and_gives_the_serial_results(tmp_path):
+    ref = lc.sweep("darboux", LAMS, n=N)
+    cluster, client = _local_cluster(processes=True, n_workers=2)
+    try:
+        ex = _Killing(client.get_executor(), 1, tmp_path / "killed", always=False)
+        out = bounded(lambda: lc.sweep("darboux", LAMS, n=N, executor=ex, chunksize=8))
+        assert "value" in out, out
+        assert (tmp_path / "killed").exists()  # the worker did die
+        _same(ref, out["value"])
+    finally:
+        client.close()
+        cluster.close()
+
+
+def test_a_task_that_kills_every_worker_is_an_error_naming_the_chunk(tmp_path):
+    import dask
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster, client = _local_cluster(processes=True, n_workers=2)
+        try:
+            # Chunk 0: the error is that of the first failed chunk in chunk order, and the
+            # chunks queued on a dying worker fail with it (no retries allowed here).
+            ex = _Killing(client.get_executor(), 0, tmp_path / "killed", always=True)
+            out = bounded(lambda: lc.sweep("darboux", LAMS, n=N, executor=ex, chunksize=8))
+            e = out.get("error")
+            assert isinstance(e, _executor.ExecutorError), out
+            assert "chunk 0 (lams[0:8])" in str(e) and "KilledWorker" in str(e), str(e)
+        finally:
+            client.close()
+            cluster.close()
