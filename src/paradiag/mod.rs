@@ -37,6 +37,8 @@
 //! large N_t. The transforms are backward stable, so P_α⁻¹ P_α u reproduces u to about
 //! c·ε·cond(V) relative to ‖u‖ (the round-off floor ε/α of ParaDiag; tested with c = 8·log₂N_t
 //! in `tests/paradiag.rs`), whatever the size of the shifted systems' own condition numbers.
+//! An α with ε·cond(V) > [`MAX_ROUNDOFF`] = 1e-3 is refused (about |α| < 2.3e-13 or
+//! |α| > 4.5e12 for large N_t): there the floor would leave no correct digit.
 //!
 //! # Parts
 //! * [`TimeTransform`]: Γ, the scaled FFT along time (`to_modes`, `from_modes`) and the shift
