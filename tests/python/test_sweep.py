@@ -345,6 +345,63 @@ def test_a_cluster_whose_workers_all_retired_is_an_error_naming_the_chunk(monkey
         cluster.close()
 
 
+# In-process gates for tasks of an in-process cluster (looked up by name, so that the task
+# function pickles by reference: distributed pickles tasks even without processes).
+_GATES = {}
+
+
+def _held(key, fn, *args):
+    started, gate = _GATES[key]
+    started.set()
+    gate.wait()
+    return fn(*args)
+
+
+class _HeldExecutor:
+    """A distributed executor whose tasks wait for the gate ``_GATES[key]`` before running
+    (its client is the inner executor's, as lc.sweep looks at the cluster's workers)."""
+
+    def __init__(self, inner, key):
+        self.inner, self.key, self._max_workers = inner, key, 1
+        self._client = inner._client
+
+    def submit(self, fn, *args):
+        return self.inner.submit(_held, self.key, fn, *args)
+
+
+def test_workers_retired_mid_sweep_is_an_error_naming_the_chunk(monkeypatch):
+    # The cluster scales to no workers while its single worker runs chunk 0 (which is then
+    # cancelled), chunks 1… pending. Before: the sweep waited forever.
+    monkeypatch.setattr(_executor, "NO_WORKERS_GRACE", 1.0, raising=False)
+    cluster, client = _local_cluster(processes=False)
+    started, gate = threading.Event(), threading.Event()
+    _GATES["retire"] = (started, gate)
+    try:
+        ex = _HeldExecutor(client.get_executor(), "retire")
+        out = {}
+
+        def run():
+            out.update(bounded(lambda: lc.sweep("darboux", LAMS, n=N, executor=ex,
+                                                chunksize=8)))
+
+        t = threading.Thread(target=run, daemon=True)
+        t.start()
+        assert started.wait(BOUND)
+        threading.Thread(target=lambda: cluster.scale(0),
+                         daemon=True).start()
+        time.sleep(0.5)
+        gate.set()
+        t.join(BOUND + 10)
+        e = out.get("error")
+        assert isinstance(e, _executor.ExecutorError), out
+        assert re.search(r"chunk \d+ \(lams\[\d+:\d+\]\).*no workers", str(e)), str(e)
+    finally:
+        gate.set()
+        _GATES.pop("retire", None)
+        client.close()
+        cluster.close()
+
+
 @pytest.mark.parametrize("what", ["cluster", "client"])
 def test_a_closed_cluster_is_an_error_naming_the_chunk(what):
     cluster, client = _local_cluster(processes=False)
