@@ -230,7 +230,7 @@ def test_zero_and_non_finite_alphas_are_refused(alpha):
 @pytest.mark.parametrize("alpha", [1e-12, 1e12, -1e-12j])
 def test_alphas_at_the_edge_of_the_range_still_invert_p(alpha):
     # Inside the bound P_α⁻¹ P_α u = u to within the round-off floor c·ε·cond(V)·cond(S)
-    # (c = 8(1 + log₂N_t) as in tests/paradiag.rs; the heat problem's shifted systems have
+    # (c = 8(1 + log₂N_t) as in tests/integration/paradiag.rs; the heat problem's shifted systems have
     # cond(S) < 10).
     cols, mats = heat("diagonal")
     p = pd.Preconditioner(cols, mats, alpha)
