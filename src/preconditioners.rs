@@ -35,8 +35,11 @@
 //! symbol stay positive, as for a positive symbol and n large enough). Every function returns
 //! [`Error::Singular`] when the result is singular: some |μ_l| ≤ N·ε·max|μ|.
 
+use crate::alloc::try_with_capacity;
 use crate::error::{Error, Result};
 use crate::operator::LambdaCirculant;
+use crate::pow2::{exponent, max_exponent, scalbn, scalbn_c, scale_pow2};
+use crate::solve::scale::{cdiv, max_part};
 use crate::toeplitz::Toeplitz;
 use num_complex::Complex64;
 use rustfft::FftDirection;
@@ -89,6 +92,11 @@ pub fn strang(t: &Toeplitz, lambda: C) -> Result<LambdaCirculant> {
 }
 
 /// The first row of [`strang`]'s λ-circulant (errors as [`strang`], but for singularity).
+///
+/// Range: T's entries are scaled by the power of two 2^−s of their largest part first (exact)
+/// and the row scaled back, and t/λ is the division of [`cdiv`] (no |λ|², which under- or
+/// overflows for |λ| outside 2^±511), so every entry is correctly rounded to a few ε for any
+/// finite λ ≠ 0; an entry that overflows (|t_{N−d}/λ| > f64::MAX) is [`Error::Overflow`].
 pub(crate) fn strang_row(t: &Toeplitz, lambda: C) -> Result<Vec<C>> {
     check_lambda(lambda)?;
     if lambda == C::new(0.0, 0.0) {
@@ -97,48 +105,97 @@ pub(crate) fn strang_row(t: &Toeplitz, lambda: C) -> Result<Vec<C>> {
         ));
     }
     let n = t.n();
+    let (col, row, s) = scaled_entries(t)?;
+    let mut m = try_with_capacity("the preconditioner's first row", "", n)?;
+    m.extend((0..n).map(|d| {
+        if 2 * d < n {
+            row[d]
+        } else if 2 * d > n {
+            cdiv(col[n - d], lambda)
+        } else {
+            row[d] * 0.5 + cdiv(col[n - d], lambda) * 0.5
+        }
+    }));
+    unscaled(m, s, lambda)
+}
+
+/// T's first column and row scaled by 2^−s (s the binary exponent of the largest part, 0 for
+/// T = 0; exact), and s.
+fn scaled_entries(t: &Toeplitz) -> Result<(Vec<C>, Vec<C>, i32)> {
     let (col, row) = (t.first_column(), t.first_row());
-    let m: Vec<C> = (0..n)
-        .map(|d| {
-            if 2 * d < n {
-                row[d]
-            } else if 2 * d > n {
-                col[n - d] / lambda
-            } else {
-                (row[d] + col[n - d] / lambda) * 0.5
-            }
-        })
-        .collect();
-    Ok(m)
+    let s = max_exponent(col)
+        .into_iter()
+        .chain(max_exponent(row))
+        .max()
+        .unwrap_or(0);
+    let scale = |v: &[C]| -> Result<Vec<C>> {
+        let mut w = try_with_capacity("the preconditioner's first row", "", v.len())?;
+        w.extend_from_slice(v);
+        scale_pow2(&mut w, -s);
+        Ok(w)
+    };
+    Ok((scale(col)?, scale(row)?, s))
+}
+
+/// The row m scaled back by 2^s, or [`Error::Overflow`] naming λ when an entry overflows.
+fn unscaled(mut m: Vec<C>, s: i32, lambda: C) -> Result<Vec<C>> {
+    scale_pow2(&mut m, s);
+    if m.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        return Ok(m);
+    }
+    Err(Error::InvalidArgument(format!(
+        "the preconditioner's first row overflows double precision for lambda = {lambda} \
+         (its entries below the diagonal are about t_(N-d)/lambda); use a lambda of modulus \
+         closer to 1"
+    )))
 }
 
 /// The Frobenius-optimal λ-circulant of T (T. Chan's circulant for λ = 1; see the module docs).
 ///
 /// Errors: [`Error::NonFinite`] for a non-finite λ, [`Error::Singular`] when the result is
-/// singular.
+/// singular, [`Error::InvalidArgument`] naming λ when an entry overflows.
 pub fn optimal(t: &Toeplitz, lambda: C) -> Result<LambdaCirculant> {
     nonsingular(LambdaCirculant::new(optimal_row(t, lambda)?, lambda)?)
 }
 
 /// The first row of [`optimal`]'s λ-circulant (errors as [`optimal`], but for singularity).
+///
+/// Range: with T scaled as in [`strang_row`] and λ = 2^k·ν (1 ≤ max(|re ν|, |im ν|) < 2),
+/// m_d = (a·t_{−d} + d·conj(λ)·t_{N−d})/(a + d·|λ|²), a = N − d, is evaluated as
+/// (a·t_{−d}·4^−k + d·conj(ν)t_{N−d}·2^−k)/(a·4^−k + d·|ν|²) for k ≥ 0 and as
+/// (a·t_{−d} + d·conj(ν)t_{N−d}·2^k)/(a + d·|ν|²·4^k) for k < 0: each power of two is applied
+/// once to a product of numbers of size ≤ 4N, so nothing overflows, and a part that
+/// underflows is below ε of the denominator (≥ 1) or of the other part. (The plain formula
+/// forms |λ|², which is 0 or ∞ for |λ| outside 2^±537: λ = 1e200 gave 0 for every
+/// off-diagonal entry.)
 pub(crate) fn optimal_row(t: &Toeplitz, lambda: C) -> Result<Vec<C>> {
     check_lambda(lambda)?;
     let n = t.n();
-    let (col, row) = (t.first_column(), t.first_row());
-    let nf = n as f64;
-    let l2 = lambda.norm_sqr();
-    let lc = lambda.conj();
-    let m: Vec<C> = (0..n)
-        .map(|d| {
-            if d == 0 {
-                row[0]
-            } else {
-                let (a, b) = ((nf - d as f64), d as f64);
-                (row[d] * a + lc * col[n - d] * b) / (a + b * l2)
-            }
-        })
-        .collect();
-    Ok(m)
+    let (col, row, s) = scaled_entries(t)?;
+    let k = exponent(max_part(lambda)).unwrap_or(0);
+    let nu = scalbn_c(lambda, -k);
+    let nc = nu.conj();
+    let l2 = nu.norm_sqr();
+    let mut m = try_with_capacity("the preconditioner's first row", "", n)?;
+    m.extend((0..n).map(|d| {
+        if d == 0 {
+            return row[0];
+        }
+        let (a, b) = ((n - d) as f64, d as f64);
+        let (num, den) = if k >= 0 {
+            (
+                scalbn_c(row[d] * a, -2 * k) + scalbn_c(nc * col[n - d] * b, -k),
+                scalbn(a, -2 * k) + b * l2,
+            )
+        } else {
+            (
+                row[d] * a + scalbn_c(nc * col[n - d] * b, k),
+                a + scalbn(b * l2, 2 * k),
+            )
+        };
+        num / den
+    }));
+    unscaled(m, s, lambda)
 }
 
 /// Tyrtyshnikov's superoptimal circulant of T (λ = 1; see the module docs), for N ≤
@@ -184,21 +241,21 @@ pub fn superoptimal(t: &Toeplitz) -> Result<LambdaCirculant> {
     nonsingular(LambdaCirculant::new(m, C::new(1.0, 0.0))?)
 }
 
-/// The λ-grid θ_l = (2πl − arg λ)/N of the module docs, each in [−π, π).
-#[must_use]
-pub fn lambda_grid(n: usize, lambda: C) -> Vec<f64> {
+/// The λ-grid θ_l = (2πl − arg λ)/N of the module docs, each in [−π, π); [`Error::TooLarge`]
+/// when its N values cannot be allocated (checked before any is written).
+pub fn lambda_grid(n: usize, lambda: C) -> Result<Vec<f64>> {
     let pi = std::f64::consts::PI;
     let arg = lambda.arg();
-    (0..n)
-        .map(|l| {
-            let th = (2.0 * pi * l as f64 - arg) / n as f64;
-            if th >= pi {
-                th - 2.0 * pi
-            } else {
-                th
-            }
-        })
-        .collect()
+    let mut v = try_with_capacity("the symbol's grid", "", n)?;
+    v.extend((0..n).map(|l| {
+        let th = (2.0 * pi * l as f64 - arg) / n as f64;
+        if th >= pi {
+            th - 2.0 * pi
+        } else {
+            th
+        }
+    }));
+    Ok(v)
 }
 
 /// The λ-circulant (|λ| = 1) whose eigenvalues are μ_l = f(θ_l) on the λ-grid (module docs);
@@ -222,7 +279,7 @@ where
             lambda.norm()
         )));
     }
-    let grid = lambda_grid(n, lambda);
+    let grid = lambda_grid(n, lambda)?;
     let mu = f(&grid)?;
     if mu.len() != n {
         return Err(Error::InvalidArgument(format!(

@@ -121,6 +121,24 @@ impl<'py> Input<'py> {
     }
 }
 
+/// A float64 array holding `v`, allocated by numpy (`numpy.empty`, so a length too large for
+/// memory raises numpy's `MemoryError`, where `PyArray1::from_slice` panics on the null
+/// pointer), then filled.
+pub(crate) fn f64_array_of<'py>(
+    py: Python<'py>,
+    v: &[f64],
+) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    let a = py
+        .import("numpy")?
+        .getattr("empty")?
+        .call1((v.len(), "float64"))?
+        .cast_into::<numpy::PyArray1<f64>>()?;
+    // SAFETY: the array was just created (C-contiguous, of v's length) and not yet handed
+    // to Python.
+    unsafe { a.as_slice_mut()? }.copy_from_slice(v);
+    Ok(a)
+}
+
 /// A new, uninitialised C-contiguous complex128 array of `shape`, allocated by numpy: a shape
 /// too large for memory raises numpy's `MemoryError` ("Unable to allocate 4.00 TiB for an
 /// array with shape …"), where `PyArrayDyn::new` would panic on the null pointer.

@@ -650,7 +650,7 @@ fn symbol_values(py: Python<'_>, f: &Bound<'_, PyAny>, grid: &[f64]) -> PyResult
             f.get_type().name()?
         )));
     }
-    let theta = numpy::PyArray1::from_slice(py, grid);
+    let theta = super::convert::f64_array_of(py, grid)?;
     let out = f.call1((theta,))?;
     let a = complex_array(py, &out, "f(theta)")?;
     if a.shape() != [grid.len()] {
@@ -719,7 +719,7 @@ pub(crate) fn _precond_from_symbol(
             lam.norm()
         )));
     }
-    let values = symbol_values(py, f, &crate::preconditioners::lambda_grid(n, lam))?;
+    let values = symbol_values(py, f, &crate::preconditioners::lambda_grid(n, lam)?)?;
     Ok(super::operator::PyLambdaCirculant::wrap(
         crate::preconditioners::from_symbol(|_| Ok(values), n, lam)?,
     ))

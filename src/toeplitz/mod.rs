@@ -44,6 +44,7 @@ use num_complex::Complex64;
 mod levinson;
 mod solve;
 mod symbol;
+mod triangular;
 
 pub use levinson::LEVINSON_MAX;
 pub use solve::{Method, Preconditioner, SolveInfo, ToeplitzSolveOptions};

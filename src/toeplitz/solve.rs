@@ -48,6 +48,7 @@
 //! `Triangular` method (the crate's certified λ = 0 solve is complex only).
 
 use super::levinson::levinson;
+use super::triangular::substitution;
 use super::Toeplitz;
 use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{Error, Result};
@@ -58,6 +59,20 @@ use crate::solve::scale::cdiv;
 use num_complex::Complex64;
 
 type C = Complex64;
+
+/// Most refinement steps of a direct solve (Levinson, the λ = 0 triangular solve): each
+/// kept step at least halves the residual, so a few suffice or the solve cannot reach rtol.
+const MAX_REFINE: usize = 8;
+
+/// GMRES's stagnation test: a restart cycle that leaves more than this fraction of the true
+/// residual makes no useful progress (at that rate 1e-10 is ~23 000 cycles away).
+const STAGNATION_FACTOR: f64 = 0.999;
+
+/// The default `maxiter` of GMRES when 10·N + 100 is larger (Krylov steps).
+const GMRES_DEFAULT_MAXITER: usize = 10_000;
+
+/// GMRES stops (not converged) after this many stagnating cycles in a row.
+const STAGNATION_CYCLES: usize = 5;
 
 /// The solver of [`Toeplitz::solve`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -98,7 +113,9 @@ pub struct ToeplitzSolveOptions {
     pub preconditioner: Preconditioner,
     /// The relative residual ‖b − Tx‖/‖b‖ to reach (default 1e-10).
     pub rtol: f64,
-    /// Most iterations (Krylov steps, over all restarts); `None`: 10·N + 100.
+    /// Most iterations (Krylov steps, over all restarts); `None`: 10·N + 100 (for GMRES at
+    /// most 10 000). GMRES also stops, not converged, when five restart cycles in a row each
+    /// reduce the true residual by less than 0.1 % (stagnation).
     pub maxiter: Option<usize>,
     /// GMRES restart length (default 50).
     pub restart: usize,
@@ -235,90 +252,130 @@ impl Toeplitz {
             Method::Auto => Method::Gmres,
             m => m,
         };
-        let maxiter = opts.maxiter.unwrap_or(10 * n + 100);
-        let direct = |x: Vec<S>| -> Result<(Vec<S>, SolveInfo)> {
-            let residual = self.relative_residual(b, &x)?;
+        // CG on a Hermitian positive definite T converges in N steps in exact arithmetic, so
+        // 10N + 100 is generous; GMRES has no such bound, and its default is capped as
+        // scipy's (min(10N, 10000)) so that a slowly converging solve returns.
+        let maxiter = opts.maxiter.unwrap_or(match method {
+            Method::Gmres => (10 * n + 100).min(GMRES_DEFAULT_MAXITER),
+            _ => 10 * n + 100,
+        });
+        // A direct method's x succeeds only when its residual (computed, finite) meets rtol.
+        let direct = |(x, residual): (Vec<S>, f64)| -> Result<(Vec<S>, SolveInfo)> {
             Ok((
                 x,
                 SolveInfo {
                     method,
                     iterations: 0,
                     residual,
-                    converged: true,
+                    converged: residual <= opts.rtol,
                 },
             ))
         };
         match method {
-            Method::Triangular => direct(S::triangular(self, b)?),
-            Method::Levinson => direct(levinson(self, b)?),
-            Method::Cg | Method::Gmres => {
-                let bn = S::norm2(b);
-                // The iteration runs on 2^−e·b and 2^−e·x0 with ‖2^−e·b‖ in [1, 2): its inner
-                // products rᴴM⁻¹r and pᴴTp scale like ‖b‖² and would under- or overflow for
-                // ‖b‖ far from 1 (a false "not positive definite"); x is scaled back exactly.
-                let e = exponent(bn).unwrap_or(0);
-                let scaled = |v: &[S]| -> Result<Vec<S>> {
-                    let mut w = try_with_capacity("the scaled vectors", "", n)?;
-                    w.extend(v.iter().map(|z| z.scale2(-e)));
-                    Ok(w)
-                };
-                let mut x = match x0 {
-                    Some(v) => scaled(v)?,
-                    None => try_filled("the solution", "", n, S::ZERO)?,
-                };
-                if bn == 0.0 {
-                    return Ok((
-                        vec![S::ZERO; n],
-                        SolveInfo {
-                            method,
-                            iterations: 0,
-                            residual: 0.0,
-                            converged: true,
-                        },
-                    ));
+            Method::Triangular => match substitution(self, b)? {
+                Some(solved) => direct(solved),
+                None => {
+                    let x = S::triangular(self, b)?;
+                    direct(self.refine(b, x, opts.rtol, |r| S::triangular(self, r))?)
                 }
-                let minv = self.preconditioner_inverse(&opts.preconditioner, method)?;
-                let bs = scaled(b)?;
-                let iterations = if method == Method::Cg {
-                    self.pcg(&bs, &mut x, minv.as_ref(), opts.rtol, maxiter)?
-                } else {
-                    self.gmres(
-                        &bs,
-                        &mut x,
-                        minv.as_ref(),
-                        opts.rtol,
-                        maxiter,
-                        opts.restart.max(1),
-                    )?
-                };
-                x.iter_mut().for_each(|z| *z = z.scale2(e));
-                if !x.iter().all(|z| z.is_finite()) {
-                    return Err(Error::Overflow {
-                        what: "the Toeplitz solution",
-                    });
+            },
+            Method::Levinson => {
+                let x = levinson(self, b)?;
+                let (x, residual) = self.refine(b, x, opts.rtol, |r| levinson(self, r))?;
+                if residual <= opts.rtol {
+                    return direct((x, residual));
                 }
-                let residual = self.relative_residual(b, &x)?;
-                Ok((
-                    x,
-                    SolveInfo {
-                        method,
-                        iterations,
-                        residual,
-                        converged: residual <= opts.rtol,
-                    },
-                ))
+                // Levinson's forward error grows like ε·κ(T)², so for an ill-conditioned T
+                // its refinement stalls: PCG from its x (T is Hermitian positive definite, or
+                // the recursion had failed) with the requested preconditioner, kept if
+                // better; a preconditioner unfit for CG leaves the Levinson result.
+                match self.krylov(b, Some(&x), opts, Method::Cg, maxiter) {
+                    Ok((xc, info)) if info.residual < residual => {
+                        Ok((xc, SolveInfo { method, ..info }))
+                    }
+                    _ => direct((x, residual)),
+                }
             }
+            Method::Cg | Method::Gmres => self.krylov(b, x0, opts, method, maxiter),
             Method::Auto => unreachable!("Auto is resolved above"),
         }
     }
 
-    /// ‖b − Tx‖/‖b‖ (0 for b = 0 and x = 0).
-    fn relative_residual<S: Field>(&self, b: &[S], x: &[S]) -> Result<f64> {
-        let mut r = try_filled("the residual", "", x.len(), S::ZERO)?;
-        S::toeplitz(self, x, &mut r)?;
+    /// PCG or GMRES (`method`) from x0 (default 0) on the scaled system (module docs,
+    /// "Scaling"), the result's true residual computed with the accurate product.
+    fn krylov<S: Field>(
+        &self,
+        b: &[S],
+        x0: Option<&[S]>,
+        opts: &ToeplitzSolveOptions,
+        method: Method,
+        maxiter: usize,
+    ) -> Result<(Vec<S>, SolveInfo)> {
+        let n = self.n();
+        let bn = S::norm2(b);
+        // The iteration runs on 2^−e·b and 2^−e·x0 with ‖2^−e·b‖ in [1, 2): its inner
+        // products rᴴM⁻¹r and pᴴTp scale like ‖b‖² and would under- or overflow for
+        // ‖b‖ far from 1 (a false "not positive definite"); x is scaled back exactly.
+        let e = exponent(bn).unwrap_or(0);
+        let scaled = |v: &[S]| -> Result<Vec<S>> {
+            let mut w = try_with_capacity("the scaled vectors", "", n)?;
+            w.extend(v.iter().map(|z| z.scale2(-e)));
+            Ok(w)
+        };
+        let mut x = match x0 {
+            Some(v) => scaled(v)?,
+            None => try_filled("the solution", "", n, S::ZERO)?,
+        };
+        if bn == 0.0 {
+            return Ok((
+                vec![S::ZERO; n],
+                SolveInfo {
+                    method,
+                    iterations: 0,
+                    residual: 0.0,
+                    converged: true,
+                },
+            ));
+        }
+        let minv = self.preconditioner_inverse(&opts.preconditioner, method)?;
+        let bs = scaled(b)?;
+        let iterations = if method == Method::Cg {
+            self.pcg(&bs, &mut x, minv.as_ref(), opts.rtol, maxiter)?
+        } else {
+            self.gmres(
+                &bs,
+                &mut x,
+                minv.as_ref(),
+                opts.rtol,
+                maxiter,
+                opts.restart.max(1),
+            )?
+        };
+        x.iter_mut().for_each(|z| *z = z.scale2(e));
+        if !x.iter().all(|z| z.is_finite()) {
+            return Err(Error::Overflow {
+                what: "the Toeplitz solution",
+            });
+        }
+        let mut r = try_filled("the residual", "", n, S::ZERO)?;
+        let residual = self.relative_residual(b, &x, &mut r)?;
+        Ok((
+            x,
+            SolveInfo {
+                method,
+                iterations,
+                residual,
+                converged: residual <= opts.rtol,
+            },
+        ))
+    }
+
+    /// ‖b − Tx‖/‖b‖ (0 for b = 0 and x = 0), r = b − Tx written into r.
+    fn relative_residual<S: Field>(&self, b: &[S], x: &[S], r: &mut [S]) -> Result<f64> {
+        S::toeplitz(self, x, r)?;
         r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = *bi - *ri);
         let bn = S::norm2(b);
-        let rn = S::norm2(&r);
+        let rn = S::norm2(r);
         Ok(if bn == 0.0 {
             if rn == 0.0 {
                 0.0
@@ -328,6 +385,54 @@ impl Toeplitz {
         } else {
             rn / bn
         })
+    }
+
+    /// x refined by x ← x + step(b − Tx) (the residual with the accurate product, `step` a
+    /// direct solve of T) until the relative residual meets rtol, at most [`MAX_REFINE`]
+    /// steps, each kept only if it at least halves the residual; returns x and its relative
+    /// residual. The correction solves 2^−e·r (‖2^−e·r‖ in [1, 2); exact and the solve is
+    /// linear), so a tiny residual neither underflows nor is lost in the solve.
+    fn refine<S: Field>(
+        &self,
+        b: &[S],
+        mut x: Vec<S>,
+        rtol: f64,
+        step: impl Fn(&[S]) -> Result<Vec<S>>,
+    ) -> Result<(Vec<S>, f64)> {
+        let n = self.n();
+        let mut r = try_filled("the residual", "", n, S::ZERO)?;
+        let mut res = self.relative_residual(b, &x, &mut r)?;
+        let mut trial = try_filled("the refined solution", "", n, S::ZERO)?;
+        let mut r2 = try_filled("the residual", "", n, S::ZERO)?;
+        for _ in 0..MAX_REFINE {
+            if res <= rtol || !res.is_finite() {
+                break;
+            }
+            let Some(e) = exponent(S::norm2(&r)) else {
+                break;
+            };
+            r.iter_mut().for_each(|z| *z = z.scale2(-e));
+            let Ok(dx) = step(&r) else {
+                break;
+            };
+            trial
+                .iter_mut()
+                .zip(&x)
+                .zip(&dx)
+                .for_each(|((t, xi), di)| *t = *xi + di.scale2(e));
+            if !trial.iter().all(|z| z.is_finite()) {
+                break;
+            }
+            let res2 = self.relative_residual(b, &trial, &mut r2)?;
+            // A NaN residual fails this too.
+            if res2.is_nan() || res2 > 0.5 * res {
+                break;
+            }
+            std::mem::swap(&mut x, &mut trial);
+            std::mem::swap(&mut r, &mut r2);
+            res = res2;
+        }
+        Ok((x, res))
     }
 
     /// The exact triangular solve of the module docs.
@@ -497,6 +602,7 @@ impl Toeplitz {
         let mut u = try_filled("the GMRES vectors", "", n, S::ZERO)?;
         let target = rtol * S::norm2(b);
         let mut it = 0;
+        let (mut last, mut stalled) = (f64::INFINITY, 0);
         loop {
             S::toeplitz(self, x, &mut r)?;
             r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = *bi - *ri);
@@ -504,6 +610,19 @@ impl Toeplitz {
             if beta <= target || it >= maxiter || !beta.is_finite() {
                 break;
             }
+            // Stagnation: a cycle that does not reduce the true residual by a factor
+            // STAGNATION_FACTOR, STAGNATION_CYCLES times in a row, ends the solve (not
+            // converged): at that rate rtol is thousands of cycles away, and a restarted GMRES
+            // that stalls completely would otherwise run to maxiter.
+            if beta > STAGNATION_FACTOR * last {
+                stalled += 1;
+                if stalled >= STAGNATION_CYCLES {
+                    break;
+                }
+            } else {
+                stalled = 0;
+            }
+            last = last.min(beta);
             // Aim below rtol: the recursive residual may be optimistic.
             it += arnoldi.cycle(
                 &r,

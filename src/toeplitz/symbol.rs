@@ -51,6 +51,7 @@
 use super::Toeplitz;
 use crate::alloc::try_with_capacity;
 use crate::error::{Error, Result};
+use crate::pow2::{max_exponent, scalbn, scalbn_c, scale_pow2};
 use num_complex::Complex64;
 use rustfft::FftDirection;
 
@@ -127,14 +128,45 @@ pub fn symbol_coefficients(values: &[C], n: usize) -> Result<SymbolCoefficients>
         )));
     }
     crate::error::check_finite("the symbol's values", values)?;
+    // Everything below at once, checked before anything is filled (a MemoryError naming the
+    // bytes rather than an abort inside a later allocation or the FFT's plan): 3·(LEVELS + 1)
+    // coefficient sets of 2n − 1 values (the levels, the Romberg columns, the result) and two
+    // values per point of the finest grid (the FFT buffer, the plan's twiddles and scratch).
+    let coeffs =
+        crate::alloc::checked_len::<C>("the symbol's quadrature", "", 3 * (LEVELS + 1), 2 * n - 1)?;
+    let total = crate::alloc::checked_len::<C>("the symbol's quadrature", "", 2, ml)?
+        .checked_add(coeffs)
+        .ok_or(Error::TooLarge {
+            what: "the symbol's quadrature",
+            bytes: u128::MAX,
+            hint: "",
+        })?;
+    drop(try_with_capacity::<C>(
+        "the symbol's quadrature",
+        "",
+        total,
+    )?);
     // Periodic samples g_j = f(2πj/M), j = 0…M−1: θ = 2πj/M − 2π for j > M/2; θ = ±π averaged.
     let half = ml / 2;
     // g_i = values[(i + M/2) mod M], read in place (no copy of the finest grid).
+    // Samples whose largest part lies outside 2^±256 are scaled by 2^−shift (exact; a sample
+    // that underflows is below ε of the largest) and the coefficients scaled back: the sums
+    // of M samples of size ~1e305 would overflow though the coefficients fit.
+    let shift = match max_exponent(values) {
+        Some(e) if !(-256..=256).contains(&e) => e,
+        _ => 0,
+    };
     let sample = |i: usize| {
-        if i == half {
-            (values[0] + values[ml]) * 0.5
+        let v = if i == half {
+            // Halves first: (f(−π) + f(π))/2 even where the sum overflows.
+            values[0] * 0.5 + values[ml] * 0.5
         } else {
             values[(i + half) % ml]
+        };
+        if shift == 0 {
+            v
+        } else {
+            scalbn_c(v, -shift)
         }
     };
     // Real samples: real FFTs (exactly Hermitian output); even ones: their real parts, the
@@ -222,6 +254,14 @@ pub fn symbol_coefficients(values: &[C], n: usize) -> Result<SymbolCoefficients>
              [-pi, 0] and [0, pi] and continuous at 0 (kinks at 0 and ±pi are fine)"
         )));
     }
+    let mut best = best;
+    scale_pow2(&mut best, shift);
+    if !best.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        return Err(Error::Overflow {
+            what: "the symbol's Fourier coefficients",
+        });
+    }
+    let est = scalbn(est, shift);
     let column = best[..n].to_vec();
     let row = if even {
         // Real and symmetric (a copy: conj would write −0 imaginary parts).
