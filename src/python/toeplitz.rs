@@ -11,8 +11,8 @@ use super::convert::{
 use super::products::{real_axis_map, real_input_for};
 use crate::operator::Op;
 use crate::toeplitz::{
-    symbol_coefficients, symbol_grid, Method, Preconditioner, SolveInfo, Toeplitz,
-    ToeplitzSolveOptions,
+    piecewise_coefficients, piecewise_rule, symbol_coefficients, symbol_grid, Method,
+    Preconditioner, SolveInfo, Toeplitz, ToeplitzSolveOptions,
 };
 use num_complex::Complex64;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
@@ -121,11 +121,33 @@ impl PyToeplitz {
     /// (cosine sums), so T is real (``is_real``) and real data take the real-FFT path.
     /// Nothing is rounded: a symbol even only up to rounding gives tiny imaginary parts;
     /// ``lambda th: g(np.abs(th))`` is always even.
+    ///
+    /// ``breakpoints``: points of (-π, π] where f (or a derivative) is not smooth, other than
+    /// 0 and ±π. The grid rule needs kinks on its grid (0, ±π) and misses others (|θ − 1|:
+    /// 1.1e-9 relative); with breakpoints the coefficients come from composite
+    /// Gauss–Legendre quadrature on each piece (f called once on its nodes, n ≤ 4096),
+    /// accurate to rounding for f smooth between them, and a ValueError when its error
+    /// estimate exceeds 1e-10·max|t_k| (a breakpoint missing).
     #[staticmethod]
-    fn from_symbol(py: Python<'_>, f: &Bound<'_, PyAny>, n: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (f, n, *, breakpoints = None), text_signature = "(f, n, *, breakpoints=None)")]
+    fn from_symbol(
+        py: Python<'_>,
+        f: &Bound<'_, PyAny>,
+        n: &Bound<'_, PyAny>,
+        breakpoints: Option<Vec<f64>>,
+    ) -> PyResult<Self> {
         let n = size_arg(n, "n")?;
-        let values = symbol_values(py, f, &symbol_grid(n)?)?;
-        let s = symbol_coefficients(&values, n)?;
+        let s = match breakpoints.filter(|b| !b.is_empty()) {
+            None => {
+                let values = symbol_values(py, f, &symbol_grid(n)?)?;
+                symbol_coefficients(&values, n)?
+            }
+            Some(b) => {
+                let rule = piecewise_rule(n, &b)?;
+                let values = symbol_values(py, f, &rule.nodes)?;
+                piecewise_coefficients(&rule, &values)?
+            }
+        };
         Ok(Self::wrap(Toeplitz::new(s.column, s.row)?))
     }
 

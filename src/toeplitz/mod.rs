@@ -42,11 +42,13 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 
 mod levinson;
+mod piecewise;
 mod solve;
 mod symbol;
 mod triangular;
 
 pub use levinson::LEVINSON_MAX;
+pub use piecewise::{piecewise_coefficients, piecewise_rule, PiecewiseRule, PIECEWISE_MAX};
 pub use solve::{Method, Preconditioner, SolveInfo, ToeplitzSolveOptions};
 pub use symbol::{symbol_coefficients, symbol_grid, SymbolCoefficients};
 

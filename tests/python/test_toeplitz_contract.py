@@ -289,3 +289,46 @@ def test_strang_and_optimal_at_extreme_lambda(lam):
         return
     for got, want, bound in zip(O.first_row, o_ref, o_bound):
         assert abs(mpmath.mpc(complex(got)) - want) <= 1e-14 * bound + 1e-300
+
+
+# ---------------------------------------------------------------- from_symbol: breakpoints
+
+
+def abs_kink_coefficients(n, beta):
+    """t_k of |θ − β| on [−π, π]: (F(π) + F(−π) − 2F(β))/(2π), F = e^{−ikθ}(i(θ−β)/k + 1/k²)."""
+    k = np.arange(1, n)
+    F = lambda th: np.exp(-1j * k * th) * (1j * (th - beta) / k + 1 / k**2)
+    t0 = ((np.pi - beta) ** 2 + (np.pi + beta) ** 2) / (4 * np.pi)
+    return np.r_[t0, (F(np.pi) + F(-np.pi) - 2 * F(beta)) / (2 * np.pi)]
+
+
+@pytest.mark.parametrize("n", [1, 40, 1000])
+def test_breakpoints_make_off_grid_kinks_accurate(n):
+    # Without breakpoints the grid rule is 1.9e-9 off (1.1e-9 relative); with the kink named
+    # the piecewise rule is at rounding: 1e-13 absolute (max|t| ≈ 1.7; the sums over ~50·n
+    # nodes round like √nodes·ε).
+    f = lambda th: np.abs(th - 1.0)
+    want = abs_kink_coefficients(n, 1.0)
+    T = lc.Toeplitz.from_symbol(f, n, breakpoints=[1.0])
+    assert np.max(np.abs(T.first_column - want)) < 1e-13
+    assert np.array_equal(T.first_row, np.conj(T.first_column))
+    if n == 40:
+        old = lc.Toeplitz.from_symbol(f, n)
+        assert np.max(np.abs(old.first_column - want)) > 1e-10
+
+
+def test_breakpoints_errors_and_smooth_agreement():
+    # A kink not named: the estimate (P against 2P panels) exceeds 1e-10·max|t|.
+    with pytest.raises(ValueError, match="did not converge"):
+        lc.Toeplitz.from_symbol(lambda th: np.abs(th - 1.0), 64, breakpoints=[2.0])
+    for bad in [[np.nan], [-np.pi], [4.0]]:
+        with pytest.raises(ValueError, match="breakpoints"):
+            lc.Toeplitz.from_symbol(lambda th: th**2, 8, breakpoints=bad)
+    with pytest.raises(ValueError, match="4096"):
+        lc.Toeplitz.from_symbol(lambda th: th**2, 5000, breakpoints=[1.0])
+    # A smooth symbol: both rules agree to rounding (1e-13, the grid rule's own tolerance).
+    g = lambda th: th**4 + 1 + np.sin(th)
+    a = lc.Toeplitz.from_symbol(g, 200)
+    b = lc.Toeplitz.from_symbol(g, 200, breakpoints=[0.3, -2.0])
+    assert np.max(np.abs(a.first_column - b.first_column)) < 1e-13
+    assert np.max(np.abs(a.first_row - b.first_row)) < 1e-13
