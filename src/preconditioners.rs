@@ -85,8 +85,9 @@ fn check_lambda(lambda: C) -> Result<()> {
 
 /// The Strang-type λ-circulant of T (central diagonals copied; see the module docs); λ ≠ 0.
 ///
-/// Errors: [`Error::InvalidArgument`] for λ = 0, [`Error::NonFinite`] for a non-finite λ,
-/// [`Error::Singular`] when the result is singular.
+/// Errors: [`Error::InvalidArgument`] for λ = 0 or when an entry t_{N−d}/λ overflows (naming
+/// λ), [`Error::NonFinite`] for a non-finite λ, [`Error::Singular`] when the result is
+/// singular.
 pub fn strang(t: &Toeplitz, lambda: C) -> Result<LambdaCirculant> {
     nonsingular(LambdaCirculant::new(strang_row(t, lambda)?, lambda)?)
 }
@@ -96,7 +97,8 @@ pub fn strang(t: &Toeplitz, lambda: C) -> Result<LambdaCirculant> {
 /// Range: T's entries are scaled by the power of two 2^−s of their largest part first (exact)
 /// and the row scaled back, and t/λ is the division of [`cdiv`] (no |λ|², which under- or
 /// overflows for |λ| outside 2^±511), so every entry is correctly rounded to a few ε for any
-/// finite λ ≠ 0; an entry that overflows (|t_{N−d}/λ| > f64::MAX) is [`Error::Overflow`].
+/// finite λ ≠ 0; an entry that overflows (|t_{N−d}/λ| > f64::MAX) is
+/// [`Error::InvalidArgument`] naming λ.
 pub(crate) fn strang_row(t: &Toeplitz, lambda: C) -> Result<Vec<C>> {
     check_lambda(lambda)?;
     if lambda == C::new(0.0, 0.0) {

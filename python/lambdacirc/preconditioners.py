@@ -13,7 +13,9 @@ pass it to ``T.solve(b, preconditioner=...)``. Formulas (see docs/toeplitz.md):
 * ``from_symbol(f, n, lam)``: eigenvalues ``f(θ_l)`` on the λ-grid
   ``θ_l = (2πl - arg lam)/n`` (in [-π, π)), |lam| = 1; lam = -1 avoids θ = 0.
 
-A singular result raises ``numpy.linalg.LinAlgError``.
+A singular result raises ``numpy.linalg.LinAlgError``. ``strang`` and ``optimal`` are accurate
+for any finite lam (T is scaled by a power of two, t/lam is divided without forming |lam|²,
+and optimal's |lam|² is scaled by 4^-k); an entry that overflows raises ValueError naming lam.
 """
 
 from typing import Any

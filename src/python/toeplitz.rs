@@ -153,14 +153,17 @@ impl PyToeplitz {
 
     /// x with T x = b for b of shape (N,) or (N, K) (each column). ``preconditioner``:
     /// "strang" (default), "optimal", None or a LambdaCirculant of size N; ``method``: "auto"
-    /// (triangular → exact, Hermitian → "cg", otherwise "gmres"), "cg", "gmres",
-    /// "triangular", "levinson". The iterative methods stop at ‖b − Tx‖/‖b‖ ≤ rtol; not
-    /// reaching it raises numpy.linalg.LinAlgError unless ``full_output=True``, which returns
+    /// (triangular → "triangular", Hermitian → "cg", otherwise "gmres"), "cg", "gmres",
+    /// "triangular" (substitution; the λ = 0 solve for large N), "levinson" (refined, then
+    /// PCG if needed). Every method succeeds only when its computed true residual
+    /// ‖b − Tx‖/‖b‖ ≤ rtol (the direct ones included; GMRES also stops when it stagnates,
+    /// default maxiter min(10N + 100, 10000)); not reaching it raises numpy.linalg.LinAlgError unless ``full_output=True``, which returns
     /// (x, info) with info a dict (method, iterations, residual, converged) — a list of
     /// dicts for 2-D b — and never raises for non-convergence (scipy's info > 0). A real T
     /// with real b (float64, float32, integer or bool) gives float64 x, solved in real
     /// arithmetic (real-FFT products) unless x0 or the preconditioner is complex or the
-    /// method is "triangular" (then the complex solve's real part); otherwise complex128.
+    /// triangular T is too large for substitution (then the complex solve's real part);
+    /// otherwise complex128. A solution that overflows is a ValueError ("overflows").
     #[pyo3(
         signature = (b, *, preconditioner = PrecArg::Default, method = "auto", rtol = 1e-10, maxiter = None, restart = 50, x0 = None, full_output = false),
         text_signature = "($self, /, b, *, preconditioner='strang', method='auto', rtol=1e-10, maxiter=None, restart=50, x0=None, full_output=False)"

@@ -1,25 +1,38 @@
 //! Solving Tx = b: preconditioned conjugate gradients (Hermitian positive definite T),
-//! right-preconditioned restarted GMRES (any T), the exact triangular solve (λ = 0
-//! λ-circulants) and Levinson's recursion.
+//! right-preconditioned restarted GMRES (any T), the triangular solve (substitution, or
+//! the λ = 0 λ-circulant solve for large N) and Levinson's recursion.
 //!
 //! # Methods ([`Method`])
 //! * `Auto`: triangular T → `Triangular`; Hermitian T → `Cg`; otherwise `Gmres`.
-//! * `Triangular`: a lower-triangular T is Φ(c, 0)ᵀ = J·Φ(c, 0)·J (Φ(c, 0) the upper-triangular
-//!   λ = 0 λ-circulant with first row c, J the reversal), so x = J·Φ(c, 0)⁻¹·Jb; an upper one
-//!   is Φ(r, 0). Both are the crate's certified λ = 0 solve ([`LambdaCirculant::solve`]):
-//!   backward stable, [`Error::Singular`] for a zero diagonal.
+//! * `Triangular`: substitution over the nonzero entries of the triangle when N·nnz ≤
+//!   2^27 (`triangular.rs`: componentwise backward stable, so accurate for solutions that
+//!   grow, x_k = 1.3^k say, where a normwise stable solve is not; its residual summed the
+//!   same way); beyond, a lower-triangular T is Φ(c, 0)ᵀ = J·Φ(c, 0)·J (Φ(c, 0) the
+//!   upper-triangular λ = 0 λ-circulant with first row c, J the reversal), so
+//!   x = J·Φ(c, 0)⁻¹·Jb, an upper one Φ(r, 0), by the crate's certified λ = 0 solve
+//!   ([`LambdaCirculant::solve`]) refined with the accurate product. [`Error::Singular`]
+//!   for a zero diagonal, [`Error::Overflow`] when x overflows.
 //! * `Cg`: PCG with M⁻¹ the inverse λ-circulant (one λ-circulant product per iteration, next
 //!   to the Toeplitz product; for |λ| = 1 built from the reciprocal eigenvalues, else by
 //!   the algebra's inverse); T must be Hermitian and M Hermitian positive definite (its
 //!   eigenvalues real and > 0 to 1e-10 relative), or [`Error::NotPositiveDefinite`]. A
 //!   pᴴTp ≤ 0 during the iteration is the same error.
 //! * `Gmres`: right-preconditioned GMRES(restart) with modified Gram–Schmidt.
-//! * `Levinson`: Hermitian positive definite T, N ≤ [`super::levinson::LEVINSON_MAX`].
+//! * `Levinson`: Hermitian positive definite T, N ≤ [`super::levinson::LEVINSON_MAX`]; the
+//!   recursion's x is refined (x ← x + Levinson(b − Tx), the residual by the accurate
+//!   product) and, if that stalls above rtol (its error grows like ε·κ(T)²), continued by
+//!   PCG from it with the requested preconditioner.
 //!
 //! # Stopping and the result
-//! The iterative methods stop when the relative residual ‖b − Tx‖₂/‖b‖₂ ≤ rtol, checked on
-//! the true residual (recomputed with the accurate product when the recursive one says so;
-//! CG then continues from the true residual if that is not yet below rtol).
+//! Every method succeeds only when the relative residual ‖b − Tx‖₂/‖b‖₂ of its result,
+//! computed (the accurate product; the substitution's own sum for triangular T) and finite,
+//! is ≤ rtol — the direct methods included: a triangular solve whose solution grows beyond
+//! what rtol·‖b‖ can resolve, or a Levinson solve of an ill-conditioned T, is not converged.
+//! The iterative methods stop on the true residual (recomputed with the accurate product
+//! when the recursive one says so; CG then continues from the true residual if that is not
+//! yet below rtol). GMRES also stops when five restart cycles in a row each leave more than
+//! 99.9 % of the true residual (stagnation), and its default `maxiter` is
+//! min(10N + 100, 10 000) Krylov steps (CG's 10N + 100).
 //! [`Toeplitz::solve`] returns [`Error::NotConverged`] (Python: numpy.linalg.LinAlgError)
 //! when rtol is not reached within `maxiter` iterations (its `backward_error` field is the
 //! relative residual reached); [`Toeplitz::solve_info`] returns the last iterate and a
@@ -42,10 +55,12 @@
 //! (Φ⁻¹ commutes with the λ-shift, and a real matrix has a real inverse), so M⁻¹'s row is
 //! the real part of the computed one — the imaginary parts the FFTs leave are rounding
 //! errors of exact zeros (this is done for real M in the complex solve too, so both solves
-//! use the same M⁻¹). Three cases still run in complex arithmetic and return the real part
-//! of the complex solution (whose residual b − T·Re x = Re(b − Tx) is never larger): a
-//! complex `Preconditioner::Given`, a complex `x0` (some imaginary part nonzero), and the
-//! `Triangular` method (the crate's certified λ = 0 solve is complex only).
+//! use the same M⁻¹). The triangular substitution runs in the field of the solve. Three
+//! cases still run in complex arithmetic and return the real part of the complex solution
+//! (whose residual b − T·Re x = Re(b − Tx) is never larger): a complex
+//! `Preconditioner::Given`, a complex `x0` (some imaginary part nonzero), and the
+//! `Triangular` method beyond the substitution's budget (the crate's certified λ = 0 solve
+//! is complex only).
 
 use super::levinson::levinson;
 use super::triangular::substitution;
@@ -77,14 +92,14 @@ const STAGNATION_CYCLES: usize = 5;
 /// The solver of [`Toeplitz::solve`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Method {
-    /// Triangular → exact, Hermitian → CG, otherwise GMRES.
+    /// Triangular → `Triangular`, Hermitian → CG, otherwise GMRES.
     #[default]
     Auto,
     /// Preconditioned conjugate gradients (Hermitian positive definite T and M).
     Cg,
     /// Right-preconditioned restarted GMRES.
     Gmres,
-    /// The exact λ = 0 λ-circulant solve of a triangular T.
+    /// Substitution (or, for large N·nnz, the λ = 0 λ-circulant solve) of a triangular T.
     Triangular,
     /// Levinson's recursion (Hermitian positive definite T, small N).
     Levinson,
@@ -145,7 +160,7 @@ pub struct SolveInfo {
     pub iterations: usize,
     /// The final relative residual ‖b − Tx‖₂/‖b‖₂ (recomputed with the accurate product).
     pub residual: f64,
-    /// Whether `residual ≤ rtol` (always true for the direct methods' results).
+    /// Whether `residual ≤ rtol` (for every method, the direct ones included).
     pub converged: bool,
 }
 
@@ -435,7 +450,8 @@ impl Toeplitz {
         Ok((x, res))
     }
 
-    /// The exact triangular solve of the module docs.
+    /// The λ = 0 λ-circulant solve of a triangular T (module docs; for N·nnz beyond the
+    /// substitution's budget).
     fn triangular_solve(&self, b: &[C]) -> Result<Vec<C>> {
         let zero = C::new(0.0, 0.0);
         if self.is_upper_triangular() {
@@ -685,7 +701,7 @@ pub(super) trait Field: Scalar {
     fn toeplitz(t: &Toeplitz, x: &[Self], y: &mut [Self]) -> Result<()>;
     /// y = Mx for a λ-circulant M (real for f64).
     fn circulant(m: &LambdaCirculant, x: &[Self], y: &mut [Self]) -> Result<()>;
-    /// The exact triangular solve.
+    /// The λ = 0 λ-circulant solve of a triangular T.
     fn triangular(t: &Toeplitz, b: &[Self]) -> Result<Vec<Self>>;
 }
 
