@@ -775,6 +775,45 @@ mod contract {
         ));
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Substitution against the dense LU (nalgebra) on random lower and upper triangular
+        /// T (diagonal 2 + |z|, so κ stays below ~1e3 for these N) with a random band: the
+        /// dense solve's own error is ~κ·N·ε, so 1e-11 relative.
+        #[test]
+        fn triangular_matches_dense(n in 1usize..60, band in 1usize..60, upper: bool, seed: u64) {
+            let mut rng = Rng(seed);
+            let mut tri = rng.vec(n);
+            tri[0] = C::new(2.0 + tri[0].norm(), 0.0);
+            for (d, z) in tri.iter_mut().enumerate() {
+                if d > band {
+                    *z = C::new(0.0, 0.0);
+                } else if d > 0 {
+                    *z *= 1.0 / (d * d) as f64;
+                }
+            }
+            let zero = vec![C::new(0.0, 0.0); n];
+            let t = if upper {
+                let mut c = zero.clone();
+                c[0] = tri[0];
+                Toeplitz::new(c, tri).unwrap()
+            } else {
+                Toeplitz::new(tri, zero).unwrap()
+            };
+            let b = rng.vec(n);
+            let (x, info) = t.solve_info(&b, &ToeplitzSolveOptions::default()).unwrap();
+            proptest::prop_assert_eq!(info.method, Method::Triangular);
+            proptest::prop_assert!(info.converged);
+            let want = t
+                .to_dense()
+                .unwrap()
+                .lu()
+                .solve(&nalgebra::DVector::from_column_slice(&b))
+                .unwrap();
+            proptest::prop_assert!(rel_err(&x, want.as_slice()) < 1e-11);
+        }
+    }
+
     /// Levinson on T_n(θ⁴ + δ): either the reported (accurate-product) residual meets rtol,
     /// or solve is Err(NotConverged) and solve_info says not converged — never converged
     /// above rtol (the former code returned residual 2.5e-7 at δ = 1e-8 as converged).

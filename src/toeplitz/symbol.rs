@@ -507,6 +507,20 @@ mod tests {
         }
     }
 
+    /// Samples near the top of the range: f = 2e304·(1 + cos θ)(2 + cos θ) has t_0 = 5e304,
+    /// t_{±1} = 3e304, t_{±2} = 5e303 and no others; the unscaled FFT sums overflowed (a
+    /// non-finite first column). To 1e-13 relative to t_0, as the unscaled closed forms.
+    #[test]
+    fn samples_near_the_top_of_the_range() {
+        let s = coeffs(|x| 2e304 * (1.0 + x.cos()) * (2.0 + x.cos()), 6);
+        let want = [5e304, 3e304, 5e303, 0.0, 0.0, 0.0];
+        for (k, w) in want.iter().enumerate() {
+            assert!((s.column[k].re - w).abs() <= 1e-13 * 5e304, "k={k}");
+            assert!((s.row[k].re - w).abs() <= 1e-13 * 5e304, "k={k}");
+        }
+        assert!(s.error_estimate.is_finite());
+    }
+
     /// A jump at 0 (sampled as one side's value) converges like O(M^{−1}) and is rejected.
     #[test]
     fn other_singularities_are_rejected() {
