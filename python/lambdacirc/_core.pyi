@@ -310,7 +310,10 @@ class Toeplitz:
         x0: Optional[ArrayLike] = None,
         full_output: bool = False,
     ) -> Any:
-        """x with Tx = b (float64 for a real T and real b); (x, info) with full_output=True."""
+        """x with Tx = b (float64 for a real T and real b); (x, info) with full_output=True.
+
+        Every method succeeds only when the computed true residual ||b - Tx||/||b|| <= rtol
+        (else LinAlgError, or info["converged"] False with full_output)."""
     def aslinearoperator(self) -> Any: ...
     def __matmul__(self, other: ArrayLike, /) -> PArray: ...
     def __rmatmul__(self, other: ArrayLike, /) -> PArray: ...
