@@ -5,7 +5,7 @@
 //! # Methods ([`Method`])
 //! * `Auto`: triangular T → `Triangular`; Hermitian T → `Cg`; otherwise `Gmres`.
 //! * `Triangular`: substitution over the nonzero entries of the triangle when N·nnz ≤
-//!   2^27 (`triangular.rs`: componentwise backward stable, so accurate for solutions that
+//!   2^25 or nnz ≤ 64 (`triangular.rs`: componentwise backward stable, so accurate for solutions that
 //!   grow, x_k = 1.3^k say, where a normwise stable solve is not; its residual summed the
 //!   same way); beyond, a lower-triangular T is Φ(c, 0)ᵀ = J·Φ(c, 0)·J (Φ(c, 0) the
 //!   upper-triangular λ = 0 λ-circulant with first row c, J the reversal), so

@@ -4,7 +4,8 @@
 //! j = 0, 1, …; an upper one x_j = (b_j − Σ_{d≥1} t_{−d}·x_{j+d})/t_0 from j = N−1 down. The
 //! sums run over the nonzero t_d only, so the work is N·nnz (nnz the nonzero off-diagonal
 //! entries of the triangle): O(N) for a banded T, O(N²) for a full one, which is why it is
-//! used up to [`SUBSTITUTION_MAX_WORK`] and the λ = 0 λ-circulant solve beyond.
+//! used up to [`SUBSTITUTION_MAX_WORK`] (or for at most [`SUBSTITUTION_BAND`] nonzeros) and
+//! the λ = 0 λ-circulant solve beyond.
 //!
 //! Why substitution and not the λ = 0 solve everywhere: substitution is componentwise
 //! backward stable, (T + ΔT)x̂ = b with |ΔT| ≤ nnz·ε·|T| (Higham, *Accuracy and Stability*,
@@ -25,13 +26,20 @@ use crate::alloc::try_with_capacity;
 use crate::error::{Error, Result};
 use crate::pow2::exponent;
 
-/// Largest N·nnz solved by substitution: 2^27 multiply-adds are a fraction of a second, the
-/// cost of a few FFT-based solves at N = 2^20; beyond, the λ = 0 solve (O(N log N)) is used.
-pub(super) const SUBSTITUTION_MAX_WORK: usize = 1 << 27;
+/// Largest N·nnz solved by substitution: 2^25 complex multiply-adds take ~0.1 s (measured:
+/// N = 11 000 with a full column, 1.2e8, took 0.3 s against 8 ms for the λ = 0 solve), a
+/// cost bounded to a few times a large FFT-based solve; beyond, the λ = 0 solve is used.
+pub(super) const SUBSTITUTION_MAX_WORK: usize = 1 << 25;
+
+/// At most this many nonzero off-diagonal entries, substitution is used at every N: its
+/// O(64·N) work is below the λ = 0 solve's (measured at N = 2^20: 50 nonzeros by
+/// substitution 0.28 s, by the λ = 0 solve 0.74 s).
+pub(super) const SUBSTITUTION_BAND: usize = 64;
 
 /// x with Tx = b for a triangular T by substitution, and the relative residual
 /// ‖b − Tx‖₂/‖b‖₂ of the same summation; `None` when N·nnz exceeds
-/// [`SUBSTITUTION_MAX_WORK`] (or T is not triangular).
+/// [`SUBSTITUTION_MAX_WORK`] and nnz exceeds [`SUBSTITUTION_BAND`] (or T is not
+/// triangular).
 pub(super) fn substitution<S: Field>(t: &Toeplitz, b: &[S]) -> Result<Option<(Vec<S>, f64)>> {
     let n = t.n();
     let lower = t.is_lower_triangular();
@@ -56,7 +64,7 @@ pub(super) fn substitution<S: Field>(t: &Toeplitz, b: &[S]) -> Result<Option<(Ve
         .iter()
         .filter(|z| z.re != 0.0 || z.im != 0.0)
         .count();
-    if n.saturating_mul(nnz) > SUBSTITUTION_MAX_WORK {
+    if n.saturating_mul(nnz) > SUBSTITUTION_MAX_WORK && nnz > SUBSTITUTION_BAND {
         return Ok(None);
     }
     // Scale T to a largest part in [1, 2) and b likewise (exact), so that no product or sum
