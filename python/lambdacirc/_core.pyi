@@ -278,8 +278,11 @@ class Toeplitz:
     __array_ufunc__: None
     def __new__(cls, c: ArrayLike, r: Optional[ArrayLike] = None) -> "Toeplitz": ...
     @staticmethod
-    def from_symbol(f: Any, n: int) -> "Toeplitz":
-        """T_n(f), t_k = (1/2π)∫ f(θ) e^{-ikθ} dθ, f called once on a float64 array of θ."""
+    def from_symbol(f: Any, n: int, *, breakpoints: Optional[Sequence[float]] = None) -> "Toeplitz":
+        """T_n(f), t_k = (1/2π)∫ f(θ) e^{-ikθ} dθ, f called once on a float64 array of θ.
+
+        ``breakpoints``: points of (-π, π] where f is not smooth besides 0 and ±π; then
+        composite Gauss–Legendre on each piece (n ≤ 4096) instead of the grid rule."""
     @property
     def n(self) -> int: ...
     @property
@@ -318,7 +321,10 @@ class Toeplitz:
         x0: Optional[ArrayLike] = None,
         full_output: bool = False,
     ) -> Any:
-        """x with Tx = b (float64 for a real T and real b); (x, info) with full_output=True."""
+        """x with Tx = b (float64 for a real T and real b); (x, info) with full_output=True.
+
+        Every method succeeds only when the computed true residual ||b - Tx||/||b|| <= rtol
+        (else LinAlgError, or info["converged"] False with full_output)."""
     def aslinearoperator(self) -> Any: ...
     def __matmul__(self, other: ArrayLike, /) -> PArray:
         """T @ x: Tx for x of shape (N,), TX for each matrix X of x of shape (..., N, K)."""

@@ -11,8 +11,8 @@ use super::convert::{
 use super::products::{real_axis_map, real_input_for};
 use crate::operator::Op;
 use crate::toeplitz::{
-    symbol_coefficients, symbol_grid, Method, Preconditioner, SolveInfo, Toeplitz,
-    ToeplitzSolveOptions,
+    piecewise_coefficients, piecewise_rule, symbol_coefficients, symbol_grid, Method,
+    Preconditioner, SolveInfo, Toeplitz, ToeplitzSolveOptions,
 };
 use num_complex::Complex64;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
@@ -151,24 +151,49 @@ impl PyToeplitz {
     /// (cosine sums), so T is real (``is_real``) and real data take the real-FFT path.
     /// Nothing is rounded: a symbol even only up to rounding gives tiny imaginary parts;
     /// ``lambda th: g(np.abs(th))`` is always even.
+    ///
+    /// ``breakpoints``: points of (-π, π] where f (or a derivative) is not smooth, other than
+    /// 0 and ±π. The grid rule needs kinks on its grid (0, ±π) and misses others (|θ − 1|:
+    /// 1.1e-9 relative); with breakpoints the coefficients come from composite
+    /// Gauss–Legendre quadrature on each piece (f called once on its nodes, n ≤ 4096),
+    /// accurate to rounding for f smooth between them, and a ValueError when its error
+    /// estimate exceeds 1e-10·max|t_k| (a breakpoint missing).
     #[staticmethod]
-    fn from_symbol(py: Python<'_>, f: &Bound<'_, PyAny>, n: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (f, n, *, breakpoints = None), text_signature = "(f, n, *, breakpoints=None)")]
+    fn from_symbol(
+        py: Python<'_>,
+        f: &Bound<'_, PyAny>,
+        n: &Bound<'_, PyAny>,
+        breakpoints: Option<Vec<f64>>,
+    ) -> PyResult<Self> {
         let n = size_arg(n, "n")?;
-        let values = symbol_values(py, f, &symbol_grid(n)?)?;
-        let s = symbol_coefficients(&values, n)?;
+        let s = match breakpoints.filter(|b| !b.is_empty()) {
+            None => {
+                let values = symbol_values(py, f, &symbol_grid(n)?)?;
+                symbol_coefficients(&values, n)?
+            }
+            Some(b) => {
+                let rule = piecewise_rule(n, &b)?;
+                let values = symbol_values(py, f, &rule.nodes)?;
+                piecewise_coefficients(&rule, &values)?
+            }
+        };
         Ok(Self::wrap(Toeplitz::new(s.column, s.row)?))
     }
 
     /// x with T x = b for b of shape (N,) or (N, K) (each column). ``preconditioner``:
     /// "strang" (default), "optimal", None or a LambdaCirculant of size N; ``method``: "auto"
-    /// (triangular → exact, Hermitian → "cg", otherwise "gmres"), "cg", "gmres",
-    /// "triangular", "levinson". The iterative methods stop at ‖b − Tx‖/‖b‖ ≤ rtol; not
-    /// reaching it raises numpy.linalg.LinAlgError unless ``full_output=True``, which returns
+    /// (triangular → "triangular", Hermitian → "cg", otherwise "gmres"), "cg", "gmres",
+    /// "triangular" (substitution; the λ = 0 solve for large N), "levinson" (refined, then
+    /// PCG if needed). Every method succeeds only when its computed true residual
+    /// ‖b − Tx‖/‖b‖ ≤ rtol (the direct ones included; GMRES also stops when it stagnates,
+    /// default maxiter min(10N + 100, 10000)); not reaching it raises numpy.linalg.LinAlgError unless ``full_output=True``, which returns
     /// (x, info) with info a dict (method, iterations, residual, converged) — a list of
     /// dicts for 2-D b — and never raises for non-convergence (scipy's info > 0). A real T
     /// with real b (float64, float32, integer or bool) gives float64 x, solved in real
     /// arithmetic (real-FFT products) unless x0 or the preconditioner is complex or the
-    /// method is "triangular" (then the complex solve's real part); otherwise complex128.
+    /// triangular T is too large for substitution (then the complex solve's real part);
+    /// otherwise complex128. A solution that overflows is a ValueError ("overflows").
     #[pyo3(
         signature = (b, *, preconditioner = PrecArg::Default, method = "auto", rtol = 1e-10, maxiter = None, restart = 50, x0 = None, full_output = false),
         text_signature = "($self, /, b, *, preconditioner='strang', method='auto', rtol=1e-10, maxiter=None, restart=50, x0=None, full_output=False)"
@@ -680,7 +705,7 @@ fn symbol_values(py: Python<'_>, f: &Bound<'_, PyAny>, grid: &[f64]) -> PyResult
             f.get_type().name()?
         )));
     }
-    let theta = numpy::PyArray1::from_slice(py, grid);
+    let theta = super::convert::f64_array_of(py, grid)?;
     let out = f.call1((theta,))?;
     let a = complex_array(py, &out, "f(theta)")?;
     if a.shape() != [grid.len()] {
@@ -749,7 +774,7 @@ pub(crate) fn _precond_from_symbol(
             lam.norm()
         )));
     }
-    let values = symbol_values(py, f, &crate::preconditioners::lambda_grid(n, lam))?;
+    let values = symbol_values(py, f, &crate::preconditioners::lambda_grid(n, lam)?)?;
     Ok(super::operator::PyLambdaCirculant::wrap(
         crate::preconditioners::from_symbol(|_| Ok(values), n, lam)?,
     ))

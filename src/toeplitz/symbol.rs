@@ -51,6 +51,7 @@
 use super::Toeplitz;
 use crate::alloc::try_with_capacity;
 use crate::error::{Error, Result};
+use crate::pow2::{max_exponent, scalbn, scalbn_c, scale_pow2};
 use num_complex::Complex64;
 use rustfft::FftDirection;
 
@@ -127,14 +128,45 @@ pub fn symbol_coefficients(values: &[C], n: usize) -> Result<SymbolCoefficients>
         )));
     }
     crate::error::check_finite("the symbol's values", values)?;
+    // Everything below at once, checked before anything is filled (a MemoryError naming the
+    // bytes rather than an abort inside a later allocation or the FFT's plan): 3·(LEVELS + 1)
+    // coefficient sets of 2n − 1 values (the levels, the Romberg columns, the result) and two
+    // values per point of the finest grid (the FFT buffer, the plan's twiddles and scratch).
+    let coeffs =
+        crate::alloc::checked_len::<C>("the symbol's quadrature", "", 3 * (LEVELS + 1), 2 * n - 1)?;
+    let total = crate::alloc::checked_len::<C>("the symbol's quadrature", "", 2, ml)?
+        .checked_add(coeffs)
+        .ok_or(Error::TooLarge {
+            what: "the symbol's quadrature",
+            bytes: u128::MAX,
+            hint: "",
+        })?;
+    drop(try_with_capacity::<C>(
+        "the symbol's quadrature",
+        "",
+        total,
+    )?);
     // Periodic samples g_j = f(2πj/M), j = 0…M−1: θ = 2πj/M − 2π for j > M/2; θ = ±π averaged.
     let half = ml / 2;
     // g_i = values[(i + M/2) mod M], read in place (no copy of the finest grid).
+    // Samples whose largest part lies outside 2^±256 are scaled by 2^−shift (exact; a sample
+    // that underflows is below ε of the largest) and the coefficients scaled back: the sums
+    // of M samples of size ~1e305 would overflow though the coefficients fit.
+    let shift = match max_exponent(values) {
+        Some(e) if !(-256..=256).contains(&e) => e,
+        _ => 0,
+    };
     let sample = |i: usize| {
-        if i == half {
-            (values[0] + values[ml]) * 0.5
+        let v = if i == half {
+            // Halves first: (f(−π) + f(π))/2 even where the sum overflows.
+            values[0] * 0.5 + values[ml] * 0.5
         } else {
             values[(i + half) % ml]
+        };
+        if shift == 0 {
+            v
+        } else {
+            scalbn_c(v, -shift)
         }
     };
     // Real samples: real FFTs (exactly Hermitian output); even ones: their real parts, the
@@ -222,6 +254,14 @@ pub fn symbol_coefficients(values: &[C], n: usize) -> Result<SymbolCoefficients>
              [-pi, 0] and [0, pi] and continuous at 0 (kinks at 0 and ±pi are fine)"
         )));
     }
+    let mut best = best;
+    scale_pow2(&mut best, shift);
+    if !best.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        return Err(Error::Overflow {
+            what: "the symbol's Fourier coefficients",
+        });
+    }
+    let est = scalbn(est, shift);
     let column = best[..n].to_vec();
     let row = if even {
         // Real and symmetric (a copy: conj would write −0 imaginary parts).
@@ -465,6 +505,20 @@ mod tests {
             assert!((s.column[k] - want).norm() < 1e-13, "k={k}");
             assert!((s.row[k] + want).norm() < 1e-13, "k={k}");
         }
+    }
+
+    /// Samples near the top of the range: f = 2e304·(1 + cos θ)(2 + cos θ) has t_0 = 5e304,
+    /// t_{±1} = 3e304, t_{±2} = 5e303 and no others; the unscaled FFT sums overflowed (a
+    /// non-finite first column). To 1e-13 relative to t_0, as the unscaled closed forms.
+    #[test]
+    fn samples_near_the_top_of_the_range() {
+        let s = coeffs(|x| 2e304 * (1.0 + x.cos()) * (2.0 + x.cos()), 6);
+        let want = [5e304, 3e304, 5e303, 0.0, 0.0, 0.0];
+        for (k, w) in want.iter().enumerate() {
+            assert!((s.column[k].re - w).abs() <= 1e-13 * 5e304, "k={k}");
+            assert!((s.row[k].re - w).abs() <= 1e-13 * 5e304, "k={k}");
+        }
+        assert!(s.error_estimate.is_finite());
     }
 
     /// A jump at 0 (sampled as one side's value) converges like O(M^{−1}) and is rejected.
