@@ -732,7 +732,7 @@ mod solves {
 /// with a computed residual that meets rtol, accurate triangular solves of growing
 /// solutions, overflow as an error, a GMRES that stops when it stagnates.
 mod contract {
-    use super::common::*;
+    use crate::common::*;
     use lambdacirc::preconditioners::{optimal, strang};
     use lambdacirc::toeplitz::{Method, Preconditioner, Toeplitz, ToeplitzSolveOptions};
     use lambdacirc::Error;
