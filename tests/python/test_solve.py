@@ -389,3 +389,31 @@ def test_ill_conditioned_result_is_certified_or_raises(lam):
         assert "did not converge" in str(e)
         return
     assert eta(dense(m, lam), x, b) <= C_BACKWARD * n * EPS
+
+
+@pytest.mark.parametrize("lam", [0, 1e-8, -1, 1j, 1e8])
+def test_solve_at_every_scale_of_matrix_and_right_hand_side(lam):
+    """Φ and b each scaled by 2^k, k from −990 to 990: wherever the answer 2^(kb−kT)·x is a
+    normal double, solve returns exactly 2^(kb−kT) times the unscaled solution (power-of-two
+    scaling is exact, and the solve is homogeneous in both); where it exceeds the double
+    range, an error names the overflow."""
+    n = 64
+    rng = np.random.default_rng(64)
+    m = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    m[0] += 3 * np.sqrt(n)
+    b = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    x = LC(m, lam=lam).solve(b)
+    top = np.max(np.abs(x))
+    for kt in (-990, -500, 0, 500, 990):
+        for kb in (-990, -500, 0, 500, 990):
+            k = kb - kt
+            got_op = LC(m * 2.0**kt, lam=lam)
+            if top * 2.0**min(k, 1023) >= np.finfo(float).max or k > 1023:
+                with pytest.raises((OverflowError, ValueError, ArithmeticError), match="overflow"):
+                    got_op.solve(b * 2.0**kb)
+                continue
+            if k < -1000:
+                continue  # the answer is subnormal or 0: bits are lost by rounding, not by the solve
+            got = got_op.solve(b * 2.0**kb)
+            want = x * 2.0**k
+            assert np.array_equal(got, want), (kt, kb)
