@@ -3,7 +3,7 @@ extreme scales stay accurate), and the messages of from_first_column with a tiny
 
 References: numpy's dense product where it is exact enough, or the O(1) problem scaled by
 powers of two (exact), compared normwise with the products' contract, 1e-13 relative to
-‖Φx‖ (README's accuracy table; measured ~1e-15).
+‖Φx‖ (the table in docs/contract.md; measured ~1e-15).
 """
 
 import numpy as np
