@@ -133,7 +133,7 @@ fn products_allocate_nothing_after_the_first_call() {
             "apply_with_scratch Φᴴ, Φᵀ batch, N = {n}, λ = {lam}"
         );
     }
-    // The batch shapes, each split across the pool (≥ 2^15 points per call).
+    // The benchmarked batch shapes, each split across the pool (≥ 2^15 points per call).
     for (b, n) in [(4096usize, 64usize), (64, 16384)] {
         let row: Vec<C> = (0..n).map(|k| c(1.0 / (k + 1) as f64, 0.3)).collect();
         let op = LambdaCirculant::new(row, c(-1.0, 0.0)).unwrap();

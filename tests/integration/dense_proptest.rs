@@ -3,7 +3,7 @@
 //!
 //! Tolerances: the dense product itself carries an error ≤ N·ε·‖Φ‖·‖x‖, so products are
 //! compared normwise with 1e-13 (N ≤ 300: N·ε ≤ 7e-14); algebra results (first rows) with
-//! 1e-12 relative to ‖A‖·‖B‖ as the issue states; solves of well-conditioned Φ (diagonally
+//! 1e-12 relative to ‖A‖·‖B‖ (the algebra's contract); solves of well-conditioned Φ (diagonally
 //! dominant, κ ≤ 10) with 1e-12.
 
 use crate::common;

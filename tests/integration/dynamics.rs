@@ -1,7 +1,7 @@
 //! Dynamics against dense references (matrix powers, the matrix exponential, the explicit
 //! beacon embedding), the presets' closed forms, and the paper's errata.
 //!
-//! Evolution tolerance: 1e-10 relative (the contract). The references are dense
+//! Evolution tolerance: 1e-10 relative (the evolution contract). The references are dense
 //! repeated squaring (discrete) and nalgebra's matrix exponential (continuous), both
 //! accurate to ~1e-13 here; the intrinsic conditioning of Φ^t is t·ε in the dominant
 //! eigenvalue, so t up to 1e6 fits the contract only when μ_dom is exact (|μ_dom| = 1 cases).

@@ -28,7 +28,7 @@ fn start(n: usize) -> Vec<C> {
 #[test]
 fn presets_of_impossible_sizes_are_too_large() {
     // 2^59 complex values are 2^63 bytes > isize::MAX: refused before the allocator is asked,
-    // whatever the machine (an abort on the old code, which used vec![..; n]).
+    // whatever the machine (a plain vec![..; n] would abort the process).
     let one = C::new(1.0, 0.0);
     let n = 1usize << 59;
     for e in [
@@ -96,8 +96,8 @@ fn trajectories_of_any_length_stream() {
         let want = dynamics::evolve_discrete(&op, &p0, 2).unwrap();
         assert!(out.iter().zip(&want).all(|(a, b)| (a - b).norm() < 1e-14));
     }
-    // steps = 0 gives P(0) only; an error ends the iterator (it used to restart at step 0
-    // when `steps + 1` wrapped).
+    // steps = 0 gives P(0) only; an error ends the iterator (it must not restart at step 0
+    // when `steps + 1` wraps).
     let mut tr = Trajectory::discrete(&op, &p0, 0).unwrap();
     assert!(tr.next().is_some() && tr.next().is_none());
     let big = presets::darboux(8, C::new(1e300, 0.0)).unwrap();
@@ -338,8 +338,8 @@ fn classify_rejects_bad_arguments() {
 
 #[test]
 fn asymptotics_of_huge_configurations_are_finite() {
-    // p0 at 1e300: the normalised configuration and the fit stay finite (the squared sums
-    // used to overflow).
+    // p0 at 1e300: the normalised configuration and the fit stay finite (unscaled squared
+    // sums would overflow).
     let op = presets::darboux(7, C::new(-1.0, 0.0)).unwrap();
     let p0: Vec<C> = start(7).iter().map(|z| z * 1e300).collect();
     let a = dynamics::asymptotics(&op, Time::Discrete, Some(&p0), None).unwrap();

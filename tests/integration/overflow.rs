@@ -131,8 +131,8 @@ fn extreme_scales_fft_kernels() {
     }
 }
 
-/// The cases: `LambdaCirculant(np.full(64, 1e308)) @ np.ones(64)` was all NaN; every
-/// exact component is 64e308, so +∞ (numpy's dense product too).
+/// `LambdaCirculant(np.full(64, 1e308)) @ np.ones(64)`, which an unscaled kernel turns into
+/// NaN: every exact component is 64e308, so +∞ (numpy's dense product too).
 #[test]
 fn overflowing_products_are_infinite() {
     let c = |re: f64| C::new(re, 0.0);

@@ -24,7 +24,7 @@ fn c(re: f64) -> C {
     C::new(re, 0.0)
 }
 
-/// The α values of the issue: real, negative, complex, tiny.
+/// The α values tested: real, negative, complex, tiny.
 fn alphas() -> Vec<C> {
     vec![
         c(0.1),
@@ -39,7 +39,7 @@ fn alphas() -> Vec<C> {
     ]
 }
 
-/// The N_t of the issue: 1, 2, 3, odd, prime, powers of two.
+/// The N_t tested: 1, 2, 3, odd, prime, powers of two.
 const NTS: [usize; 12] = [1, 2, 3, 4, 5, 7, 9, 13, 16, 17, 32, 64];
 
 /// The dense column-convention α-circulant: C[m, n] = c_{(m−n) mod N}·(α if m < n).
@@ -650,8 +650,9 @@ proptest! {
 
 /// An α whose round-off floor ε·cond(V) exceeds MAX_ROUNDOFF is refused with a message that
 /// states α and cond(V); at the bound's edges the preconditioner still inverts P_α to within
-/// its floor (so the bound refuses only what would be meaningless). Before the bound,
-/// α = 1e-300 and 1e300 were accepted and P_α⁻¹ P_α u came back 1e170–1e224 times too large.
+/// its floor (so the bound refuses only what would be meaningless). Without the bound,
+/// α = 1e-300 and 1e300 would be accepted and P_α⁻¹ P_α u come back 1e170–1e224 times too
+/// large.
 #[test]
 fn alphas_beyond_the_round_off_bound_are_refused() {
     let (cols, diags) = heat(16, 3, 0.5);

@@ -17,7 +17,7 @@ fn c(re: f64) -> C {
     C::new(re, 0.0)
 }
 
-/// Random m with m_0 += 3√N (the issue's ensemble) and random b.
+/// Random m with m_0 += 3√N (the accuracy sweep's ensemble) and random b.
 fn system(rng: &mut Rng, n: usize) -> (Vec<C>, Vec<C>) {
     let mut m = rng.vec(n);
     m[0] += c(3.0 * (n as f64).sqrt());
@@ -64,9 +64,10 @@ fn sweep_lambdas() -> Vec<C> {
     v
 }
 
-/// The issue's sweep (and beyond: more λ, both signs, complex): every solve with κ < 1e13
+/// The accuracy sweep (λ from 0 to 1e12, both signs, complex): every solve with κ < 1e13
 /// returns an x with η ≤ 3Nε; beyond, an x is returned only with that η, else NotConverged.
-/// Fails on the old code (30 of 114 solves above 1e-13 there, worst 4.5e-7).
+/// The bound is tight enough to fail: an unrefined approximate-inverse route puts 30 of 114
+/// of these solves above 1e-13 (worst 4.5e-7).
 #[test]
 fn sweep_backward_error_against_dense_lu() {
     let mut rng = Rng(17);
@@ -109,8 +110,8 @@ fn sweep_backward_error_against_dense_lu() {
     println!("worst η: solve {worst:.2e}, dense LU {worst_lu:.2e}");
 }
 
-/// The issue's case N = 64, λ = −1e9 (κ ≈ 1e10): the forward error is what κ allows, as
-/// the dense LU's (0.62 on the old code against LU's 4.8e-10). Tolerance: both are backward
+/// N = 64, λ = −1e9 (κ ≈ 1e10): the forward error is what κ allows, as the dense LU's
+/// (4.8e-10); an unstable route is off by O(1) here (0.62 measured). Tolerance: both are backward
 /// stable, so both forward errors are ≲ κ·η ≈ 1e10·1e-15; 100× LU's plus κ·3Nε covers it.
 #[test]
 fn large_negative_lambda_forward_error_like_lu() {
@@ -146,7 +147,8 @@ fn large_negative_lambda_forward_error_like_lu() {
     );
 }
 
-/// Issue cases at the edges of the exponent range; each gave NaN or a wrong answer before.
+/// Cases at the edges of the exponent range, where an unscaled solve gives NaN or a wrong
+/// answer.
 #[test]
 fn extreme_scales() {
     // [1e155]·x = [1e155]: x = 1 exactly (the entries were squared to inf before).
@@ -317,7 +319,7 @@ fn inverse_and_negative_powers() {
 /// λ ≈ 0, m = (0.5, 1, 0, …): κ ≈ 2^600 and the δ-preconditioned refinement stagnates at
 /// once. The result is either certified (checked here independently, with ‖Φ‖₂ ≥ ‖Φ‖_F/√N)
 /// or NotConverged with a backward error above its bound. (At this κ a certified x says
-/// nothing about the forward error, as for a dense LU.) The old code returned an x with
+/// nothing about the forward error, as for a dense LU.) The stagnated iterate has
 /// ‖r‖/(‖Φ‖₂‖x‖) = 2.9e-7 here (measured, real b), which the certified branch rejects.
 #[test]
 fn stagnation_is_certified_or_not_converged() {

@@ -745,8 +745,8 @@ mod contract {
     }
 
     /// x_k = a^k for T = (1, −a, 0, …) lower triangular and b = e_0. The substitution's
-    /// forward error is ~k·ε per component, so 1e-12 relative; the former λ = 0 FFT solve had
-    /// 1.1e-5 at (1.3, 100) and 1.0 at (2, 60), reported converged.
+    /// forward error is ~k·ε per component, so 1e-12 relative; a λ = 0 FFT solve alone has
+    /// 1.1e-5 at (1.3, 100) and 1.0 at (2, 60), and must not report those converged.
     #[test]
     fn triangular_growing_solutions() {
         for (a, n) in [(1.3, 100), (2.0, 60), (-1.7, 90)] {
@@ -815,7 +815,7 @@ mod contract {
 
     /// Levinson on T_n(θ⁴ + δ): either the reported (accurate-product) residual meets rtol,
     /// or solve is Err(NotConverged) and solve_info says not converged — never converged
-    /// above rtol (the former code returned residual 2.5e-7 at δ = 1e-8 as converged).
+    /// above rtol (at δ = 1e-8 an unchecked result has residual 2.5e-7).
     #[test]
     fn levinson_checks_its_residual() {
         let n = 300;
@@ -869,7 +869,7 @@ mod contract {
     /// strang/optimal at |λ| far outside 2^±511 against the formulas in double-double-free
     /// closed form: for a T with t_{−d} = 0 (d ≥ 1) the optimal row is
     /// m_d = d·conj(λ)·t_{N−d}/((N−d) + d|λ|²) ≈ t_{N−d}/λ for huge |λ|, and strang's is
-    /// t_{N−d}/λ; both to 1e-14 relative. The former code formed |λ|² (∞ at 1e200: m_d = 0).
+    /// t_{N−d}/λ; both to 1e-14 relative. Forming |λ|² would give ∞ at 1e200, so m_d = 0.
     #[test]
     fn preconditioners_at_extreme_lambda() {
         let n = 6;

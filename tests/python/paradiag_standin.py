@@ -1,5 +1,6 @@
-"""A numpy stand-in for the private ParaDiag bindings of lambdacirc._core (names and semantics of
-docs/pd_interface): a test reference, not product code.
+"""A numpy reference for the private ParaDiag bindings of lambdacirc._core (`_ParadiagTime`,
+`_ParadiagDiagonal`, `_paradiag_time_products`, `_paradiag_apply_diagonal`: the same names
+and semantics): a test reference, not product code.
 
 Γ = diag(α^{n/N_t}) (principal root), F the unnormalised forward DFT along time:
 to_modes = F Γ, from_modes = Γ⁻¹ F⁻¹, shifts d_{j,k} = (F Γ c_j)_k."""
@@ -92,7 +93,7 @@ def _paradiag_apply_diagonal(columns, diagonals, u):
 
 
 def install():
-    """Put the stand-in names into lambdacirc._core where the bindings do not exist yet."""
+    """Put these reference names into lambdacirc._core for any binding it lacks."""
     import lambdacirc._core as core
 
     for name in ("_ParadiagTime", "_ParadiagDiagonal", "_paradiag_time_products",

@@ -113,9 +113,9 @@ def test_usage_error(argv, arg, workdir):
 
 
 def test_usage_errors_are_decided_before_work(workdir, monkeypatch, capsys):
-    """--out x.txt used to fail after the whole grid (121 x 121 points) was computed: the
-    usage error must be decided before any of it. The grid's computation is replaced by one
-    that fails the test, so the check does not depend on timing."""
+    """--out x.txt is a usage error decided before the grid (121 x 121 points) is computed,
+    not after it. The grid's computation is replaced by one that fails the test, so the check
+    does not depend on timing."""
     from lambdacirc import phase_map
 
     def no_grid(*args, **kwargs):
@@ -209,8 +209,8 @@ def test_help_lists_every_exit_code():
 
 @pytest.mark.parametrize("text", ["1e999", "nan", "-1e999j", "1+1e400i"])
 def test_parse_complex_refuses_non_finite(text):
-    """A plain number beyond the double range is refused (complex("1e999") is inf, and the
-    plain-number path used to return it)."""
+    """A plain number beyond the double range is refused (complex("1e999") is inf, which the
+    plain-number path must not return)."""
     with pytest.raises(ValueError, match="not finite"):
         cli.parse_complex(text)
 
@@ -310,7 +310,7 @@ def test_ctrl_c_inside_a_long_core_call(tmp_path):
 
 @pytest.mark.parametrize("kw", [{"fps": 0}, {"fps": -5}, {"fps": 1000}, {"dpi": 0}])
 def test_animate_refuses_non_positive_fps_and_dpi(kw, tmp_path):
-    """plot.animate checks fps and dpi before it renders a frame (fps = 0 used to raise
+    """plot.animate checks fps and dpi before it renders a frame (fps = 0 would otherwise raise
     ZeroDivisionError only after every frame was rendered; above 100 fps a GIF, whose delays
     are hundredths of a second, would play at another speed)."""
     pytest.importorskip("matplotlib")

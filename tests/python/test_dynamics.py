@@ -1,6 +1,6 @@
 """Dynamics from Python: against dense matrix powers, scipy.linalg.expm, closed forms, and
-closed forms of the presets' eigenvalues. Tolerance for evolution: 1e-10 relative (the issue's contract); the
-dense references are accurate to ~1e-13 for these sizes and times."""
+closed forms of the presets' eigenvalues. Tolerance for evolution: 1e-10 relative (the
+evolution contract); the dense references are accurate to ~1e-13 for these sizes and times."""
 
 import numpy as np
 import pytest

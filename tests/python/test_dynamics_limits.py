@@ -3,8 +3,8 @@ an abort or a PanicException), ties at scale, stationary modes sharing the domin
 moving ones, the paper's figure cases, and messages that name the problem. (The GIL
 released during long analyses is in test_threads.py, pickling in test_pickle.py.)
 
-Every case that could abort the interpreter on the old code runs in a subprocess, so that an
-abort fails its test instead of killing the suite.
+Every case that could abort the interpreter (an unchecked allocation) runs in a subprocess,
+so that an abort fails its test instead of killing the suite.
 """
 
 import json
@@ -64,7 +64,8 @@ TiB16 = "17592186044416 bytes (16.0 TiB)"
     ],
 )
 def test_presets_of_huge_n_raise_memory_error(call):
-    # 2^40 complex entries are 16 TiB: the old code aborted ("memory allocation failed").
+    # 2^40 complex entries are 16 TiB: an unchecked allocation aborts ("memory allocation
+    # failed").
     kind, msg = run_isolated(f"f = lambda: {call}")
     assert kind == "MemoryError", msg
     assert msg.startswith(f"the first row needs {TiB16}, more than can be allocated"), msg
@@ -78,7 +79,7 @@ def test_closed_forms_of_huge_n_raise_memory_error(kind):
 
 
 def test_trajectory_of_a_billion_steps_raises_memory_error():
-    # (10^9 + 1)·7 complex values = 112 GB: aborted on the old code.
+    # (10^9 + 1)·7 complex values = 112 GB: an unchecked allocation aborts.
     got, msg = run_isolated(
         """
         op = lc.presets.darboux(7, 1)
@@ -348,7 +349,7 @@ def test_classify_is_scale_invariant(shape, scale):
 
 @pytest.mark.parametrize("scale", [1.5e308, 1e308, 1e-320, 2e-323])
 def test_classify_at_the_ends_of_the_range(scale):
-    # (±s, ±s) corners: |z| overflowed at 1.5e308 and the old code answered "point".
+    # (±s, ±s) corners: an unscaled |z| overflows at 1.5e308 and the answer would be "point".
     sq = np.array([1 + 1j, -1 + 1j, -1 - 1j, 1 - 1j]) * scale
     assert lc.classify(sq)[0] == "regular_polygon"
     assert lc.classify(np.array([0, 1, 2, 3]) * (1 + 1j) * (scale / 4))[0] == "collinear"

@@ -234,7 +234,7 @@ def test_vector_methods_take_one_vector(meth, f):
     col = getattr(op, meth)(x[:, None])
     assert col.shape == (7, 1)
     np.testing.assert_array_equal(col[:, 0], getattr(op, meth)(x))
-    # A batch is refused, with the way to do it (it used to be mapped row by row).
+    # A batch is refused, with the way to do it (op.apply), not mapped row by row.
     for shape in [(3, 7), (7, 3), (7, 7), (1, 7), (2, 7, 1)]:
         with pytest.raises(ValueError, match=rf"{meth} takes one vector.*op\.apply"):
             getattr(op, meth)(np.ones(shape))

@@ -19,7 +19,8 @@ def no_nan(a):
 
 @pytest.mark.parametrize("n", [8, 64, 97, 1000])
 def test_overflowing_products_are_infinite(n):
-    # Was all NaN; numpy's dense product is +inf in every component (64e308).
+    # An unscaled kernel gives all NaN; numpy's dense product is +inf in every component
+    # (64e308).
     y = lc.LambdaCirculant(np.full(n, 1e308)) @ np.ones(n)
     assert no_nan(y)
     assert np.all(y.real == np.inf)

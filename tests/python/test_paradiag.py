@@ -209,7 +209,7 @@ WAVE_TABLE = {8: 8.41e-2, 16: 2.66e-2, 32: 7.17e-3, 64: 1.86e-3}
 
 
 def wave2d(nx, sparse_blocks=False, alpha=0.1):
-    """The setup of ParaDIAG_V2_GMRES_LinearWave_2D.m (docs/paradiag.md, refs/paradiag-wave2d.md):
+    """The setup of ParaDIAG_V2_GMRES_LinearWave_2D.m (wushulin/ParaDIAG; docs/paradiag.md):
     K = (A_0 ⊗ D_x − B_0 ⊗ 2I)/Δt², D_x = I − (Δt²/2)L; returns (max_n e_n, iterations, U)."""
     T, m, dx = 2.0, nx - 1, 1.0 / nx
     nt = nx + 1

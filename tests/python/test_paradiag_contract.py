@@ -75,8 +75,8 @@ def check_solution(cols, mats, f, res, u_scale):
 @pytest.mark.parametrize("kind", ["diagonal", "sparse"])
 @pytest.mark.parametrize("scale", [1e160, 1e300, 1e-170, 1e-300])
 def test_solve_with_rhs_at_extreme_scales(method, adaptive, kind, scale):
-    # Before the scaling: U = 0 with converged=True and residual NaN (‖F‖ overflowed) or 0
-    # (‖F‖ underflowed to zero).
+    # Without the power-of-two scaling: U = 0 with converged=True and residual NaN (‖F‖
+    # overflows) or 0 (‖F‖ underflows to zero).
     cols, mats = heat(kind)
     res = pd.solve(cols, mats, F * scale, method=method, adaptive=adaptive, rtol=RTOL,
                    alpha=1e-4)
@@ -87,8 +87,9 @@ def test_solve_with_rhs_at_extreme_scales(method, adaptive, kind, scale):
 @pytest.mark.parametrize("kind", ["diagonal", "sparse"])
 @pytest.mark.parametrize("scale", [1e160, 1e300, 1e-170, 1e-300])
 def test_solve_with_blocks_at_extreme_scales(method, adaptive, kind, scale):
-    # Before the scaling: GMRES with A_j ~ 1e300 refused with "U must be finite" (an argument
-    # the caller never passed), and with A_j ~ 1e-300 returned U = 0 unconverged.
+    # Without the power-of-two scaling: GMRES with A_j ~ 1e300 refuses with "U must be
+    # finite" (an argument the caller never passed), and with A_j ~ 1e-300 returns U = 0
+    # unconverged.
     cols, mats = heat(kind)
     res = pd.solve(cols, scaled(mats, scale), F, method=method, adaptive=adaptive, rtol=RTOL,
                    alpha=1e-4)
@@ -163,8 +164,8 @@ def _forms(a):
 @pytest.mark.parametrize("kind", ["diagonal", "dense", "sparse"])
 @pytest.mark.parametrize("case", ["complex_cancel", "one_row_overflows", "mixed"])
 def test_products_near_overflow_are_inf_only_where_the_exact_value_overflows(kind, case):
-    # Before: the dense path gave NaN (inf − inf in a complex product whose exact real part
-    # is 0), the diagonal path refused with "the product overflows".
+    # The traps: a plain complex product gives NaN here (inf − inf where the exact real part
+    # is 0), and a path that gives up would refuse with "the product overflows".
     nt, nx = 4, 3
     if case == "complex_cancel":
         cols = [np.eye(nt)[0], np.eye(nt)[1]]
@@ -206,8 +207,9 @@ def test_products_in_range_are_unchanged():
 @pytest.mark.parametrize("kind", ["diagonal", "sparse"])
 @pytest.mark.parametrize("alpha", [1e-300, 1e300, 1e-16, -3e15, 1e-20j])
 def test_alphas_whose_round_off_floor_is_meaningless_are_refused(kind, alpha):
-    # Before: α = 1e-300 and 1e300 were accepted and P_α⁻¹ came back 1e170–1e224 times too
-    # large. cond(V) = max(|α|, 1/|α|)^((N_t−1)/N_t) > 1e-3/ε ≈ 4.5e12 for each of these.
+    # Without the bound, α = 1e-300 and 1e300 would be accepted and P_α⁻¹ come back
+    # 1e170–1e224 times too large. cond(V) = max(|α|, 1/|α|)^((N_t−1)/N_t) > 1e-3/ε ≈ 4.5e12
+    # for each of these.
     cols, mats = heat(kind)
     cond = max(abs(alpha), 1 / abs(alpha)) ** ((NT - 1) / NT)
     assert EPS * cond > 1e-3
@@ -257,9 +259,9 @@ def _limit_memory():
 
 @pytest.mark.parametrize("path", ["core", "diagonal", "sparse"])
 def test_a_grid_too_large_to_allocate_is_a_memory_error_before_any_work(path):
-    # (N_t, N_x) = (2^17, 2^17): 2^34 points, 256 GiB per array. Before: the diagonal
-    # constructor ran its O(N_t·N_x) check of the denominators (minutes), the sparse path
-    # began 2^17 factorisations. Each case runs in a subprocess with a 16 GiB address-space
+    # (N_t, N_x) = (2^17, 2^17): 2^34 points, 256 GiB per array. Checked late, the diagonal
+    # constructor would run its O(N_t·N_x) check of the denominators (minutes), the sparse
+    # path begin 2^17 factorisations. Each case runs in a subprocess with a 16 GiB address-space
     # limit and a timeout (a hang fails the test).
     code = textwrap.dedent(f"""
         import numpy as np, lambdacirc as lc, scipy.sparse as sp

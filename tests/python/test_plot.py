@@ -359,7 +359,7 @@ def test_phase_map_image_is_the_label_array():
 
 
 def test_phase_map_keeps_the_look():
-    """Rendered, each grid cell has the colour the former per-pixel loop computed:
+    """Rendered, each grid cell has the colour of the formula
     colour × (0.35 + 0.65 · shade), black for λ = 0, to 3/255: Agg rounds the colour and the
     alpha to 8 bits and truncates their product (three roundings of up to 1/255 each; measured
     up to 1.95/255), where the former RGB image was rounded once. A blend over any other

@@ -283,7 +283,7 @@ def test_sweep_backward_error(n, lam):
     try:
         x = LC(m, lam=lam).solve(b)
     except np.linalg.LinAlgError:
-        # Only allowed beyond the issue's κ < 1e13.
+        # Only allowed beyond the contract's κ < 1e13.
         assert kappa >= 1e13
         return
     e = eta(a, x, b)
@@ -309,7 +309,7 @@ def test_large_negative_lambda_forward_error_like_lu():
     assert fe <= 100 * fe_lu + np.linalg.cond(a) * C_BACKWARD * n * EPS, (fe, fe_lu)
 
 
-def test_issue_scale_cases():
+def test_solves_at_the_edges_of_the_exponent_range():
     assert LC([1e155]).solve([1e155]).tolist() == [1.0]
     x = LC([1e-170]).solve([1.0])
     assert abs(x[0] / 1e170 - 1) <= 4 * EPS  # one division, rounded at most twice
@@ -378,7 +378,7 @@ def test_ill_conditioned_result_is_certified_or_raises(lam):
     """λ ≈ 0, m = (0.5, 1, 0, …), N = 600 > DENSE_FALLBACK_MAX: κ ≈ 2^600 and the
     preconditioned refinement stagnates at once. The result is either certified (η ≤ 3Nε,
     which for this κ says nothing about the forward error, as for LU) or LinAlgError —
-    never the stagnated iterate (the old code returned one with η = 2.9e-7 here)."""
+    never the stagnated iterate (which has η = 2.9e-7 here)."""
     n = 600
     m = np.zeros(n)
     m[:2] = [0.5, 1]

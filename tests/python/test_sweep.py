@@ -288,7 +288,7 @@ def test_n64_edges_are_the_per_lambda_asymptotics(preset, kw):
 
 @pytest.mark.parametrize("chunksize", [np.int64(3), np.int32(5), np.uint8(7)])
 def test_any_integral_chunksize_is_accepted(chunksize):
-    # Before: np.int64(3) was refused ("chunksize must be a positive integer").
+    # numpy integers are integers: np.int64(3) is a valid chunksize.
     ref = lc.sweep("darboux", LAMS, n=N)
     with cf.ThreadPoolExecutor(2) as ex:
         _same(ref, lc.sweep("darboux", LAMS, n=N, executor=ex, chunksize=chunksize))
@@ -327,7 +327,8 @@ def _local_cluster(processes, n_workers=1):
 
 
 def test_a_cluster_whose_workers_all_retired_is_an_error_naming_the_chunk(monkeypatch):
-    # Before: the sweep waited forever (the scheduler keeps tasks while no worker exists).
+    # Without the grace period the sweep would wait forever (the scheduler keeps tasks while
+    # no worker exists).
     monkeypatch.setattr(_executor, "NO_WORKERS_GRACE", 1.0, raising=False)
     cluster, client = _local_cluster(processes=False)
     try:
@@ -371,7 +372,8 @@ class _HeldExecutor:
 
 def test_workers_retired_mid_sweep_is_an_error_naming_the_chunk(monkeypatch):
     # The cluster scales to no workers while its single worker runs chunk 0 (which is then
-    # cancelled), chunks 1… pending. Before: the sweep waited forever.
+    # cancelled), chunks 1… pending. Without the grace period the sweep would wait
+    # forever.
     monkeypatch.setattr(_executor, "NO_WORKERS_GRACE", 1.0, raising=False)
     cluster, client = _local_cluster(processes=False)
     started, gate = threading.Event(), threading.Event()

@@ -112,7 +112,7 @@ def test_arrays_in_use_by_another_thread_raise_value_error():
 def test_asymptotics_releases_the_gil():
     # A Python thread spinning a counter while asymptotics runs at N = 2^17 (≈ 0.2 s): with the
     # GIL released it keeps most of its rate (the call runs on the other core); with the GIL
-    # held (the old code) it got 0.03–0.22 of it (measured, 6 calls). 0.3 fails the old code
+    # held it gets 0.03–0.22 of it (measured, 6 calls). 0.3 fails a call that holds the GIL
     # and leaves room for a loaded 2-core machine (the median of three calls is used).
     n = 2**17
     op = lc.presets.darboux(n, 1)

@@ -265,9 +265,9 @@ def ref_rows(T, lam):
     "lam", [1e-160, 3e-162, 1e-300, 1e155, 1e200, 1e200j, -3e250 + 1e250j, 1.0, -1.0, 0.5 + 0.5j]
 )
 def test_strang_and_optimal_at_extreme_lambda(lam):
-    # Each entry is a few roundings of the formula: 1e-14 relative to its terms' sizes. The
-    # old code formed |λ|² (0 or ∞ beyond 2^±537): 9e-2 relative error at λ = 3e-162 and 0
-    # for entries of size ~1 in λ·m_d at λ = 1e200.
+    # Each entry is a few roundings of the formula: 1e-14 relative to its terms' sizes. Forming
+    # |λ|² (0 or ∞ beyond 2^±537) would give 9e-2 relative error at λ = 3e-162 and 0 for
+    # entries of size ~1 in λ·m_d at λ = 1e200.
     rng = np.random.default_rng(3)
     n = 9
     T = lc.Toeplitz(rng.standard_normal(n) + 1j * rng.standard_normal(n), rng.standard_normal(n) + 1j * rng.standard_normal(n))
