@@ -3,7 +3,7 @@ extreme scales stay accurate), and the messages of from_first_column with a tiny
 
 References: numpy's dense product where it is exact enough, or the O(1) problem scaled by
 powers of two (exact), compared normwise with the products' contract, 1e-13 relative to
-‖Φx‖ (README's accuracy table; measured ~1e-15).
+‖Φx‖ (the table in docs/contract.md; measured ~1e-15).
 """
 
 import numpy as np
@@ -19,7 +19,8 @@ def no_nan(a):
 
 @pytest.mark.parametrize("n", [8, 64, 97, 1000])
 def test_overflowing_products_are_infinite(n):
-    # Was all NaN; numpy's dense product is +inf in every component (64e308).
+    # An unscaled kernel gives all NaN; numpy's dense product is +inf in every component
+    # (64e308).
     y = lc.LambdaCirculant(np.full(n, 1e308)) @ np.ones(n)
     assert no_nan(y)
     assert np.all(y.real == np.inf)
