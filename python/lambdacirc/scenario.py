@@ -2,38 +2,26 @@
 the random initial polygon that the command line, the figures and the phase map share.
 
 Preset names are those of :mod:`lambdacirc.presets`: ``darboux``, ``centroid_gathering``,
-``cyclic_pursuit``. The command line's older short names ``centroid`` and ``pursuit`` are
-deprecated aliases (one release).
+``cyclic_pursuit``.
 """
 
 from __future__ import annotations
-
-import warnings
 
 import numpy as np
 
 import lambdacirc as lc
 
-__all__ = ["PRESETS", "PRESET_ALIASES", "make_operator", "preset_name", "random_polygon"]
+__all__ = ["PRESETS", "make_operator", "preset_name", "random_polygon"]
 
 # The presets by their lambdacirc.presets names, in the order the command line lists them.
 PRESETS = ("darboux", "centroid_gathering", "cyclic_pursuit")
-# Deprecated short names (the command line's until this release) and the names they stand for.
-PRESET_ALIASES = {"centroid": "centroid_gathering", "pursuit": "cyclic_pursuit"}
 
 
-def preset_name(name, warn=True):
-    """The :data:`PRESETS` name of ``name`` (itself, or what a deprecated alias stands for;
-    an alias gives a DeprecationWarning unless ``warn`` is False). Raises ValueError for an
-    unknown name."""
+def preset_name(name):
+    """``name`` when it is one of :data:`PRESETS`; ValueError naming the accepted names
+    otherwise."""
     if name in PRESETS:
         return name
-    if name in PRESET_ALIASES:
-        new = PRESET_ALIASES[name]
-        if warn:
-            warnings.warn(f"the preset name {name!r} is deprecated; use {new!r}",
-                          DeprecationWarning, stacklevel=3)
-        return new
     raise ValueError(f"unknown preset {name!r} (expected one of {', '.join(PRESETS)})")
 
 

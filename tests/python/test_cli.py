@@ -1,4 +1,4 @@
-"""Tests of the ``lambdacirc`` command-line tool (python/lambdacirc/cli.py) and of the library
+"""Tests of the ``lambdacirc`` command-line tool (python/lambdacirc/cli/) and of the library
 modules it runs: lambdacirc.figures (the paper's experiment), lambdacirc.phase_map,
 lambdacirc.scenario and the progress bar."""
 
@@ -7,7 +7,6 @@ import contextlib
 import io
 import json
 import re
-import warnings
 import os
 import subprocess
 import sys
@@ -26,6 +25,7 @@ import matplotlib.image as mpimg  # noqa: E402
 import lambdacirc as lc  # noqa: E402
 from lambdacirc import _progress, cli, figures, phase_map, scenario  # noqa: E402
 from lambdacirc import plot as lplot  # noqa: E402
+from lambdacirc._parse import parse_complex, parse_row  # noqa: E402
 
 
 def run(argv):
@@ -178,7 +178,7 @@ def test_simulate_csv(tmp_path):
     assert lines[0] == "step,agent,x,y"
     assert len(lines) - 1 == (12 + 1) * 5
     rows = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
-    traj = lc.trajectory(lc.presets.darboux(5, 1j), cli.random_polygon(5, 3), steps=12)
+    traj = lc.trajectory(lc.presets.darboux(5, 1j), scenario.random_polygon(5, 3), steps=12)
     z = rows[:, 2] + 1j * rows[:, 3]
     assert np.array_equal(z.reshape(13, 5), traj)
     assert np.array_equal(rows[:, 0].reshape(13, 5), np.repeat(np.arange(13), 5).reshape(13, 5))
@@ -190,7 +190,7 @@ def test_simulate_npz_matches_trajectory(tmp_path):
                 "--lam", "exp(1j*pi/4)/2", "--steps", 40, "--seed", 5, "--out", out]) == 0
     d = np.load(out)
     op = lc.presets.centroid_gathering(7, 0.2, np.exp(1j * np.pi / 4) / 2)
-    want = lc.trajectory(op, cli.random_polygon(7, 5), steps=40)
+    want = lc.trajectory(op, scenario.random_polygon(7, 5), steps=40)
     assert np.array_equal(d["positions"], want)
     assert np.array_equal(d["t"], np.arange(41))
 
@@ -201,7 +201,7 @@ def test_simulate_continuous_pursuit_npz(tmp_path):
                 "--dt", 0.25, "--out", out]) == 0
     d = np.load(out)
     op = lc.presets.cyclic_pursuit(7, 1, 0.3)
-    want = lc.trajectory(op, cli.random_polygon(7, 0), steps=8, time="continuous", dt=0.25)
+    want = lc.trajectory(op, scenario.random_polygon(7, 0), steps=8, time="continuous", dt=0.25)
     assert np.allclose(d["t"], np.arange(9) * 0.25)
     assert np.array_equal(d["positions"], want)
 
@@ -431,7 +431,7 @@ def test_phase_map_darboux_labels(tmp_path):
     ["simulate", "--row", "0.5,0.5", "--n", "3"],
     ["simulate", "--row", "0.5,0.5", "--preset", "darboux"],
     ["simulate", "--out", "x.txt"],
-    ["simulate", "--preset", "pursuit", "--dt", "0"],
+    ["simulate", "--preset", "cyclic_pursuit", "--dt", "0"],
     ["simulate", "--positions", "/nonexistent/p.csv"],
     ["figures", "--n", "0"],
     ["figures", "--format", "jpg"],
@@ -464,19 +464,19 @@ def test_module_help_and_console_errors():
 
 
 def test_parse_complex():
-    assert cli.parse_complex("1") == 1
-    assert cli.parse_complex("-1") == -1
-    assert cli.parse_complex("i") == 1j
-    assert cli.parse_complex("-i") == -1j
-    assert cli.parse_complex("1+2j") == 1 + 2j
-    assert cli.parse_complex("1+2i") == 1 + 2j
-    assert cli.parse_complex("0.5i") == 0.5j
-    assert cli.parse_complex("exp(1j*pi/4)/2") == pytest.approx(np.exp(1j * np.pi / 4) / 2)
-    assert cli.parse_complex("polar(0.5, 5*pi/4)") == pytest.approx(0.5 * np.exp(1.25j * np.pi))
+    assert parse_complex("1") == 1
+    assert parse_complex("-1") == -1
+    assert parse_complex("i") == 1j
+    assert parse_complex("-i") == -1j
+    assert parse_complex("1+2j") == 1 + 2j
+    assert parse_complex("1+2i") == 1 + 2j
+    assert parse_complex("0.5i") == 0.5j
+    assert parse_complex("exp(1j*pi/4)/2") == pytest.approx(np.exp(1j * np.pi / 4) / 2)
+    assert parse_complex("polar(0.5, 5*pi/4)") == pytest.approx(0.5 * np.exp(1.25j * np.pi))
     for bad in ("", "x", "__import__('os')", "1/0", "exp(1000)"):
         with pytest.raises(ValueError):
-            cli.parse_complex(bad)
-    assert np.array_equal(cli.parse_row("0.5, 0.5,0"), [0.5, 0.5, 0])
+            parse_complex(bad)
+    assert np.array_equal(parse_row("0.5, 0.5,0"), [0.5, 0.5, 0])
 
 
 class _Tty(io.StringIO):
@@ -530,35 +530,28 @@ def test_progress_covers_drawing(tmp_path, monkeypatch):
 # ------------------------------------------------------------------------------ names
 
 
-def test_preset_api_names_and_deprecated_aliases(tmp_path, capsys):
-    """--preset takes lambdacirc.presets' names; centroid and pursuit still work, with a note
-    on stderr, and give the same run."""
-    new, old = tmp_path / "new.npz", tmp_path / "old.npz"
-    assert run(["simulate", "--preset", "centroid_gathering", "--steps", 5, "--out", new]) == 0
+def test_preset_takes_only_the_presets_names(tmp_path, capsys):
+    """--preset takes lambdacirc.presets' names only: the short names centroid and pursuit are
+    usage errors listing the accepted names, and scenario.make_operator refuses them."""
+    out = tmp_path / "r.npz"
+    assert run(["simulate", "--preset", "centroid_gathering", "--steps", 5, "--out", out]) == 0
     assert capsys.readouterr().err == ""
-    assert run(["simulate", "--preset", "centroid", "--steps", 5, "--out", old]) == 0
-    err = capsys.readouterr().err
-    assert "deprecated" in err and "centroid_gathering" in err
-    assert np.array_equal(np.load(new)["positions"], np.load(old)["positions"])
-    assert run(["spectrum", "--preset", "pursuit"]) == 0
-    cap = capsys.readouterr()
-    assert "cyclic_pursuit" in cap.err and "continuous time" in cap.out
-    js = tmp_path / "pm.json"
-    assert run(["phase-map", "--preset", "centroid", "--res", 2, "--out", "", "--json", js]) == 0
-    assert json.loads(js.read_text())["preset"] == "centroid_gathering"
-    with pytest.warns(DeprecationWarning):
+    for argv in (["simulate", "--preset", "centroid", "--steps", 5],
+                 ["spectrum", "--preset", "pursuit"],
+                 ["phase-map", "--preset", "centroid", "--res", 2, "--out", ""]):
+        assert run(argv) == 2
+        err = capsys.readouterr().err
+        assert f"invalid choice: {argv[2]!r}" in err and "centroid_gathering" in err, err
+    with pytest.raises(ValueError, match="unknown preset 'pursuit'.*cyclic_pursuit"):
         scenario.make_operator("pursuit", 5)
 
 
-def test_moved_names_are_deprecated_aliases():
-    """The names that left cli.py still resolve from it for one release."""
-    for old, new in [("paper_cases", figures.paper_cases), ("check_case", figures.check_case),
-                     ("figures_numerics", figures.compute), ("FORMATIONS", phase_map.FORMATIONS),
-                     ("FIGURES_MAX_STEPS", figures.MAX_STEPS)]:
-        with pytest.warns(DeprecationWarning, match=old):
-            assert getattr(cli, old) is new or getattr(cli, old) == new
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        assert cli.parse_complex("i") == 1j  # used by the CLI itself: no warning
-    with pytest.raises(AttributeError):
-        cli.no_such_name
+def test_moved_names_are_not_in_cli():
+    """The library's names live in their own modules only; lambdacirc.cli has the command line's
+    entry points."""
+    for old in ("paper_cases", "check_case", "figures_numerics", "FORMATIONS", "FIGURES_MAX_STEPS",
+                "run_figures", "phase_map_data", "plot_phase_map", "parse_complex",
+                "no_such_name"):
+        with pytest.raises(AttributeError):
+            getattr(cli, old)
+    assert callable(cli.main) and callable(cli.build_parser)

@@ -19,7 +19,11 @@ import time
 import numpy as np
 import pytest
 
+import lambdacirc as lc
 from lambdacirc import cli
+from lambdacirc._parse import parse_complex
+from lambdacirc.cli import _budget
+from lambdacirc.cli._simulate import write_npz
 
 # The address-space limit of every child: room for python, numpy, matplotlib and a legitimate
 # run, while a runaway allocation fails early.
@@ -212,23 +216,23 @@ def test_parse_complex_refuses_non_finite(text):
     """A plain number beyond the double range is refused (complex("1e999") is inf, and the
     plain-number path used to return it)."""
     with pytest.raises(ValueError, match="not finite"):
-        cli.parse_complex(text)
+        parse_complex(text)
 
 
 def test_parse_complex_bounds_its_text():
     """At most MAX_NUMBER_CHARS characters: the parse tree and its evaluation stay small."""
     with pytest.raises(ValueError, match="characters"):
-        cli.parse_complex("1+" * 600 + "1")
-    assert cli.parse_complex("1+" * 400 + "1") == 401
+        parse_complex("1+" * 600 + "1")
+    assert parse_complex("1+" * 400 + "1") == 401
 
 
 def test_parse_complex_bounds_keep_valid_values():
-    assert cli.parse_complex("2**1023") == 2.0 ** 1023
-    assert cli.parse_complex("(-2)**1023") == -(2.0 ** 1023)
-    assert cli.parse_complex("1**10**300") == 1
-    assert cli.parse_complex("2**-5000") == 0
-    assert cli.parse_complex("-" * 400 + "1") == 1
-    assert cli.parse_complex("(1e308+1e308j)**0.5") == pytest.approx((1e308 + 1e308j) ** 0.5)
+    assert parse_complex("2**1023") == 2.0 ** 1023
+    assert parse_complex("(-2)**1023") == -(2.0 ** 1023)
+    assert parse_complex("1**10**300") == 1
+    assert parse_complex("2**-5000") == 0
+    assert parse_complex("-" * 400 + "1") == 1
+    assert parse_complex("(1e308+1e308j)**0.5") == pytest.approx((1e308 + 1e308j) ** 0.5)
 
 
 def test_size_rule_is_memory_budget(tmp_path, monkeypatch, capsys):
@@ -236,7 +240,7 @@ def test_size_rule_is_memory_budget(tmp_path, monkeypatch, capsys):
     simulate to .npz holds (steps + 1)·(16·N + 8) bytes (trajectory and times)."""
     n = 7
     per_frame = 16 * n + 8
-    monkeypatch.setattr(cli, "memory_budget", lambda: 1000 * per_frame)
+    monkeypatch.setattr(_budget, "memory_budget", lambda: 1000 * per_frame)
     out = tmp_path / "r.npz"
     with pytest.raises(SystemExit) as exc:
         cli.main(["simulate", "--steps", "1000", "--out", str(out)])  # 1001 frames
@@ -263,7 +267,7 @@ def test_memory_error_during_run_is_one_line_exit_4(monkeypatch, capsys):
     def no_memory(*args, **kw):
         raise MemoryError("trajectory needs 112.0 GiB")
 
-    monkeypatch.setattr(cli.lc, "trajectory", no_memory)
+    monkeypatch.setattr(lc, "trajectory", no_memory)
     assert cli.main(["simulate", "--steps", "10"]) == 4
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "out of memory" in err[0] and "112.0 GiB" in err[0], err
@@ -337,13 +341,13 @@ def test_npz_writer_leaves_no_open_zipfile_on_a_full_disk(tmp_path):
     full = tmp_path / "full.npz"
     os.symlink("/dev/full", full)
     with pytest.raises(OSError) as e:
-        cli._write_npz(str(full), t=t, positions=pos)
+        write_npz(str(full), t=t, positions=pos)
     assert e.value.errno == errno.ENOSPC
     del e
     gc.collect()
     assert not [z for z in gc.get_objects() if isinstance(z, zipfile.ZipFile) and z.fp is not None]
     ok = tmp_path / "ok.npz"
-    cli._write_npz(str(ok), t=t, positions=pos)
+    write_npz(str(ok), t=t, positions=pos)
     with np.load(ok) as d:
         assert sorted(d.files) == ["positions", "t"]
         np.testing.assert_array_equal(d["t"], t)
