@@ -27,8 +27,8 @@ echo "== mypy --strict: the stubs and typed modules, tests/typing (README exampl
 # The package's own typed files are checked as files (errors in an installed package are not
 # reported when it is only imported).
 (cd ../../python && "$PY" -m mypy --strict --config-file ../tests/typing/mypy.ini \
-    lambdacirc/_core.pyi lambdacirc/_typing.py lambdacirc/presets.py lambdacirc/paradiag.py lambdacirc/_executor.py \
-    lambdacirc/preconditioners.py) || status=1
+    lambdacirc/_core.pyi lambdacirc/_typing.py lambdacirc/presets.py lambdacirc/paradiag/ lambdacirc/_executor.py \
+    lambdacirc/preconditioners.py lambdacirc/_linop.py lambdacirc/_choices.py) || status=1
 "$PY" -m mypy --strict --config-file mypy.ini check_types.py readme_examples.py || status=1
 
 echo "== basedpyright (standard mode): the same files =="

@@ -117,7 +117,7 @@ class LambdaCirculant:
         """x with Φx = b as numpy.linalg.solve ((N,), or columns of (..., N, K)); or along ``axis``."""
     def inv(self) -> "LambdaCirculant": ...
     def aslinearoperator(self) -> Any:
-        """A picklable scipy.sparse.linalg.LinearOperator (lambdacirc._linop.LambdaCirculantOperator)."""
+        """A picklable scipy.sparse.linalg.LinearOperator (lambdacirc._linop.LinearOperatorAdapter)."""
     # An operator is array-like too (``__array__``), so the first overload overlaps the second;
     # it wins, as at run time, where the algebra's product is taken before numpy's matmul.
     @overload
@@ -325,7 +325,8 @@ class Toeplitz:
 
         Every method succeeds only when the computed true residual ||b - Tx||/||b|| <= rtol
         (else LinAlgError, or info["converged"] False with full_output)."""
-    def aslinearoperator(self) -> Any: ...
+    def aslinearoperator(self) -> Any:
+        """A picklable scipy.sparse.linalg.LinearOperator (lambdacirc._linop.LinearOperatorAdapter)."""
     def __matmul__(self, other: ArrayLike, /) -> PArray:
         """T @ x: Tx for x of shape (N,), TX for each matrix X of x of shape (..., N, K)."""
     def __rmatmul__(self, other: ArrayLike, /) -> PArray:

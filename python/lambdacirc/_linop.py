@@ -1,71 +1,93 @@
-"""``scipy.sparse.linalg.LinearOperator`` views of a ``LambdaCirculant`` (needs scipy).
+"""The one ``scipy.sparse.linalg.LinearOperator`` adapter of the package (needs scipy).
 
-``LambdaCirculant.aslinearoperator()`` returns a ``LambdaCirculantOperator``. It holds the
-operator and which of Φ, Φᵀ, Φᴴ or conj(Φ) it stands for, so it pickles by reference to the
-operator (the operator pickles as its first row and λ), and ``.H`` and ``.T`` are operators
-of the same class without wrapping. Every product is one call of the Rust kernels:
-``matvec`` through ``LambdaCirculant.matvec``/``tmatvec``/``rmatvec`` (shapes (N,) and
-(N, 1)), ``matmat`` through ``LambdaCirculant.apply`` along axis 0 (the columns). conj(Φ)
-(the adjoint of Φᵀ) is conj(Φ·conj(x)).
+``LambdaCirculant.aslinearoperator()``, ``Toeplitz.aslinearoperator()`` and
+``lc.paradiag``'s ``Preconditioner.aslinearoperator()`` / ``AllAtOnce.aslinearoperator()``
+all return a :class:`LinearOperatorAdapter`. It holds the operator and which of A, Aᵀ, Aᴴ or
+conj(A) it stands for, so it pickles by reference to the operator (every operator pickles), and
+``.H`` and ``.T`` are adapters of the same operator without wrapping. Every product is one
+call of the operator's ``apply(x, axis=0, trans=…)`` (the columns of x; conj(A)x is
+conj(A·conj(x))). Its dtype tells the truth: float64 when ``op.is_real`` (products with real x
+are then float64), complex128 otherwise.
 
 This module imports scipy when it is imported; the package itself does not import it, so
 scipy stays optional.
 """
 
+from __future__ import annotations
+
+import enum
+from typing import Any, Tuple
+
 import numpy as np
 from scipy.sparse.linalg import LinearOperator
 
-__all__ = ["LambdaCirculantOperator"]
+from ._choices import choice
 
-# The adjoint and the transpose of each form: (Φ)ᴴ = Φᴴ, (Φᵀ)ᴴ = conj(Φ), and so on.
-_ADJOINT = {"N": "H", "H": "N", "T": "conj", "conj": "T"}
-_TRANSPOSE = {"N": "T", "T": "N", "H": "conj", "conj": "H"}
+__all__ = ["Form", "LambdaCirculantOperator", "LinearOperatorAdapter"]
 
 
-class LambdaCirculantOperator(LinearOperator):
-    """A λ-circulant Φ (or Φᵀ, Φᴴ, conj(Φ): ``form`` "N", "T", "H", "conj") as a scipy
-    LinearOperator of shape (N, N) and dtype complex128, or float64 for a real operator
-    (``op.is_real``), whose products with real x are float64 (real FFTs) and with complex x
-    complex128.
+class Form(enum.Enum):
+    """Which matrix of the operator A an adapter applies."""
 
-    Products follow scipy's conventions: ``matvec`` takes (N,) or (N, 1), ``matmat`` and
-    ``@`` take (N, K), and ``rmatvec``/``rmatmat`` apply the adjoint.
+    N = "N"  # A
+    T = "T"  # Aᵀ
+    H = "H"  # Aᴴ
+    CONJ = "conj"  # conj(A), the adjoint of Aᵀ
+
+
+# The adjoint and the transpose of each form: (A)ᴴ = Aᴴ, (Aᵀ)ᴴ = conj(A), and so on.
+_ADJOINT = {Form.N: Form.H, Form.H: Form.N, Form.T: Form.CONJ, Form.CONJ: Form.T}
+_TRANSPOSE = {Form.N: Form.T, Form.T: Form.N, Form.H: Form.CONJ, Form.CONJ: Form.H}
+
+
+class LinearOperatorAdapter(LinearOperator):  # type: ignore[misc]  # scipy has no types
+    """An operator A (or Aᵀ, Aᴴ, conj(A): ``form`` "N", "T", "H", "conj") as a scipy
+    LinearOperator of A's shape and dtype float64 for a real operator (``op.is_real``),
+    complex128 otherwise.
+
+    ``op`` needs ``shape``, ``is_real`` and ``apply(x, axis=0, trans="N"|"T"|"H")``. Products
+    follow scipy's conventions: ``matvec`` takes (N,) or (N, 1), ``matmat`` and ``@`` take
+    (N, K), and ``rmatvec``/``rmatmat`` apply the adjoint.
     """
 
-    def __init__(self, op, form="N"):
-        if form not in _ADJOINT:
-            raise ValueError(f"form must be 'N', 'T', 'H' or 'conj', got {form!r}")
+    def __init__(self, op: Any, form: str = "N") -> None:
         self.op = op
-        self.form = form
+        self.form: str = choice(Form, form, "form").value
         dtype = np.float64 if op.is_real else np.complex128
-        super().__init__(dtype=np.dtype(dtype), shape=op.shape)
+        super().__init__(dtype=np.dtype(dtype), shape=tuple(op.shape))
 
-    def __reduce__(self):
+    def __reduce__(self) -> Tuple[Any, ...]:
         return (type(self), (self.op, self.form))
 
-    def __repr__(self):
-        return f"<{self.shape[0]}x{self.shape[1]} LambdaCirculantOperator form={self.form!r} of {self.op!r}>"
+    def __repr__(self) -> str:
+        return (f"<{self.shape[0]}x{self.shape[1]} {type(self).__name__} form={self.form!r} "
+                f"of {self.op!r}>")
 
-    def _apply(self, form, x, axis):
-        if form == "conj":
-            return np.conj(self.op.apply(np.conj(x), axis=axis))
-        return self.op.apply(x, axis=axis, trans=form)
+    def _apply(self, form: Form, x: Any) -> Any:
+        # scipy hands over (N,), (N, 1) or (N, K); N is axis 0 of each.
+        if form is Form.CONJ:
+            return np.conj(self.op.apply(np.conj(x), axis=0))
+        return self.op.apply(x, axis=0, trans=form.value)
 
-    def _matvec(self, x):
-        # scipy hands over (N,) or (N, 1); N is axis 0 of both.
-        return self._apply(self.form, x, 0)
+    def _matvec(self, x: Any) -> Any:
+        return self._apply(Form(self.form), x)
 
-    def _rmatvec(self, x):
-        return self._apply(_ADJOINT[self.form], x, 0)
+    def _rmatvec(self, x: Any) -> Any:
+        return self._apply(_ADJOINT[Form(self.form)], x)
 
-    def _matmat(self, X):
-        return self._apply(self.form, X, 0)
+    def _matmat(self, X: Any) -> Any:
+        return self._apply(Form(self.form), X)
 
-    def _rmatmat(self, X):
-        return self._apply(_ADJOINT[self.form], X, 0)
+    def _rmatmat(self, X: Any) -> Any:
+        return self._apply(_ADJOINT[Form(self.form)], X)
 
-    def _adjoint(self):
-        return LambdaCirculantOperator(self.op, _ADJOINT[self.form])
+    def _adjoint(self) -> "LinearOperatorAdapter":
+        return LinearOperatorAdapter(self.op, _ADJOINT[Form(self.form)].value)
 
-    def _transpose(self):
-        return LambdaCirculantOperator(self.op, _TRANSPOSE[self.form])
+    def _transpose(self) -> "LinearOperatorAdapter":
+        return LinearOperatorAdapter(self.op, _TRANSPOSE[Form(self.form)].value)
+
+
+# The name the compiled ``LambdaCirculant.aslinearoperator`` and ``Toeplitz.aslinearoperator``
+# look up in this module (src/python/operator.rs, toeplitz.rs): the one adapter.
+LambdaCirculantOperator = LinearOperatorAdapter

@@ -483,8 +483,12 @@ def test_argument_errors():
     k = pd.AllAtOnce(cols, mats)
     with pytest.raises(ValueError, match="shape"):
         k @ np.ones((5, 7))
-    with pytest.raises(ValueError, match="method"):
+    with pytest.raises(ValueError, match=r"method must be one of 'gmres', 'stationary', got 'cg'"):
         pd.solve(cols, mats, np.ones((7, 5)), method="cg")
+    with pytest.raises(ValueError, match=r"adaptive must be one of False, True, 'alpha', got 'a'"):
+        pd.solve(cols, mats, np.ones((7, 5)), method="stationary", adaptive="a")
+    with pytest.raises(ValueError, match="adaptive alpha .* use method='stationary'"):
+        pd.solve(cols, mats, np.ones((7, 5)), adaptive="alpha")
     with pytest.raises(ValueError, match="maxiter"):
         pd.solve(cols, mats, np.ones((7, 5)), maxiter=0)
     with pytest.raises(ValueError, match="rtol"):

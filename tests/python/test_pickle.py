@@ -1,6 +1,6 @@
 """Pickling of ``LambdaCirculant``, of its scipy LinearOperator and of the dynamics results.
 
-``op.aslinearoperator()`` is a ``lambdacirc._linop.LambdaCirculantOperator``: it pickles by
+``op.aslinearoperator()`` is a ``lambdacirc._linop.LinearOperatorAdapter``: it pickles by
 reference to the operator, which pickles as its first row and λ, bit for bit (a −0.0
 imaginary part of λ changes arg λ from π to −π, hence γ and every product). ``Asymptotics``
 and ``PlanarSystem`` pickle field by field. Results can leave a worker process.
@@ -120,7 +120,7 @@ def test_linear_operator_round_trip(lam, form):
     m = rng.standard_normal(17) + 1j * rng.standard_normal(17)
     lo = FORMS[form](LC(m, lam=lam).aslinearoperator())
     assert isinstance(lo, spla.LinearOperator)
-    assert type(lo).__name__ == "LambdaCirculantOperator" and lo.form == form
+    assert type(lo).__name__ == "LinearOperatorAdapter" and lo.form == form
     lo2 = pickle.loads(pickle.dumps(lo))
     assert type(lo2) is type(lo) and lo2.shape == (17, 17) and lo2.dtype == np.complex128
     assert bits(lo2.op.lam) == bits(lam)
@@ -279,3 +279,57 @@ def test_every_label_unpickles():
     for bad in [(head[:7] + ("nowhere", head[8]), tail), (head[:8] + ("blob",), tail)]:
         with pytest.raises(ValueError, match="not a pickled"):
             rebuild(bad)
+
+
+# ---------------------------------------------------------------------------------------
+# one adapter for every operator of the package
+# ---------------------------------------------------------------------------------------
+
+
+def test_one_adapter_names_its_operator_and_its_dtype():
+    """LambdaCirculant, Toeplitz and ParaDiag's K and P_α⁻¹ all give the one adapter class; it
+    names the operator it holds (a Toeplitz's is not called a LambdaCirculantOperator), its
+    dtype is float64 exactly for a real operator, and it pickles as the same class."""
+    import scipy.sparse as sp
+
+    from lambdacirc._linop import LinearOperatorAdapter
+
+    rng = np.random.default_rng(11)
+    c, r = rng.standard_normal(6), rng.standard_normal(6)
+    r[0] = c[0]
+    cols = [np.array([1.0, -1, 0, 0]), np.array([0.5, 0, 0, 0])]
+    mats = [sp.identity(3, format="csc") * 2.0, sp.identity(3, format="csc")]
+    cases = [
+        (LC(c, lam=1.0), True, "LambdaCirculant"),
+        (LC(c + 1j * r, lam=1.0), False, "LambdaCirculant"),
+        (lc.Toeplitz(c, r), True, "Toeplitz"),
+        (lc.Toeplitz(c + 1j * r, r + 1j * c[0].imag), False, "Toeplitz"),
+        (lc.paradiag.AllAtOnce(cols, mats), True, "AllAtOnce"),
+        (lc.paradiag.Preconditioner(cols, mats, 0.1), True, "Preconditioner"),
+        (lc.paradiag.Preconditioner(cols, mats, 0.1j), False, "Preconditioner"),
+    ]
+    for op, real, name in cases:
+        lo = op.aslinearoperator()
+        assert type(lo) is LinearOperatorAdapter, type(lo)
+        assert lo.dtype == (np.float64 if real else np.complex128), (name, lo.dtype)
+        assert f"of {name}(" in repr(lo) or f"of <{name} " in repr(lo), repr(lo)
+        assert "LambdaCirculantOperator" not in repr(lo)
+        back = pickle.loads(pickle.dumps(lo))
+        assert type(back) is LinearOperatorAdapter and back.dtype == lo.dtype
+        x = rng.standard_normal(lo.shape[1])
+        assert np.array_equal(back @ x, lo @ x)
+        assert np.array_equal(lo.matmat(np.stack([x, 2 * x], 1))[:, 1], lo @ (2 * x))
+
+
+def test_adapter_form_and_paradiag_transpose_are_checked():
+    """A bad form names the accepted ones; K and P_α⁻¹ have no transpose, which their adapter
+    refuses with a ValueError instead of a wrong product."""
+    import scipy.sparse as sp
+
+    from lambdacirc._linop import LinearOperatorAdapter
+
+    with pytest.raises(ValueError, match=r"form must be one of 'N', 'T', 'H', 'conj', got 'X'"):
+        LinearOperatorAdapter(LC(np.ones(3), lam=1.0), "X")
+    k = lc.paradiag.AllAtOnce([np.array([1.0, -1.0])], [sp.identity(2, format="csc")])
+    with pytest.raises(ValueError, match="trans must be 'N'"):
+        k.aslinearoperator().H @ np.ones(4)

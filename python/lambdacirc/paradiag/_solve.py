@@ -1,0 +1,257 @@
+"""The all-at-once solve of K U = F: GMRES or the stationary iteration with the ParaDiag
+preconditioner, on the problem scaled by powers of two, and its result."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import enum
+import math
+import numbers
+from dataclasses import dataclass
+from typing import List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from .._choices import choice
+from ._all_at_once import AllAtOnce
+from ._args import _as_alpha, _as_rhs
+from ._preconditioner import Preconditioner
+from ._scaling import _exponent, _ldexp, _scaled_terms, _term_exponents
+from ._types import Array, ComplexArray, Matrix, Solver
+
+_EPS = float(np.finfo(np.float64).eps)
+
+
+class Method(enum.Enum):
+    """``solve``'s ``method``."""
+
+    GMRES = "gmres"
+    STATIONARY = "stationary"
+
+
+class Adaptive(enum.Enum):
+    """``solve``'s ``adaptive``: a fixed α, or a new α each step (True and "alpha" alike)."""
+
+    OFF = False
+    ON = True
+    ALPHA = "alpha"
+
+
+@dataclass(frozen=True)
+class ParadiagResult:
+    """The outcome of ``solve``.
+
+    ``U``: the solution, (N_t, N_x). ``iterations``: GMRES inner iterations over all cycles
+    (Arnoldi steps, one P_α⁻¹ and one K product each) or stationary steps. ``residuals``: the history, one
+    entry per iteration: for GMRES scipy's estimate of the left-preconditioned residual
+    ‖P_α⁻¹(F − K U_k)‖ divided by ‖F‖ (``callback_type="pr_norm"``); for the stationary
+    iteration the true relative residual ‖F − K U_k‖/‖F‖ before step k. ``residual``: the
+    final true relative residual ‖F − K U‖/‖F‖ (2-norm). ``alphas``: the α of every
+    preconditioner application sequence (one entry for a fixed α; one per step when
+    adaptive). ``converged``: whether the true residual is finite and met the request,
+    ‖F − K U‖ ≤ max(rtol·‖F‖, atol) (for GMRES also scipy's info == 0).
+    """
+
+    U: Array
+    iterations: int
+    residuals: Array
+    residual: float
+    alphas: Tuple[complex, ...]
+    converged: bool
+    method: str
+
+
+class _ScaledSolver:
+    """A user's solver for the shifted systems of the problem scaled by ``_scaled_terms``:
+    with c'_j = 2^−e_c[j] c_j the shift coefficients are d'_j = 2^−e_c[j] d_j and
+    Σ_j d'_j A'_j = 2^−E Σ_j d_j A_j, so the scaled system's solution is 2^E times that of
+    the user's system Σ_j d_j A_j y = r (module level, so that it pickles for processes)."""
+
+    def __init__(self, solver: Solver, ec: Tuple[int, ...], big: int) -> None:
+        self.solver, self.ec, self.big = solver, ec, big
+
+    def __call__(self, d: ComplexArray, r: ComplexArray) -> ComplexArray:
+        du = np.array([complex(_ldexp(np.asarray(x), e)) for x, e in zip(d, self.ec)])
+        y = np.asarray(self.solver(du, r))
+        return np.asarray(_ldexp(y.astype(np.complex128, copy=False), self.big))
+
+
+def _adaptive_alpha(alpha: complex, u_norm: float, step_norm: Optional[float],
+                    prev: Optional[complex]) -> complex:
+    """The error-balancing α of the next step. Model: a step with α that starts from an error
+    e leaves |α|·e (contraction) plus ε‖U‖/|α| (round-off of V, cond V ≈ 1/|α|); the sum is
+    least at |α| = sqrt(ε‖U‖/e). The current error e is the model's prediction for the step
+    just made, |α_prev|·‖δ_prev‖ + ε‖U‖/|α_prev| (its correction δ_prev estimates the error it
+    started from). Capped at the given |alpha|, with alpha's phase; the first step (no
+    estimate: e = ‖U‖) takes |α| = sqrt(ε)."""
+    mag = abs(alpha)
+    if step_norm is None or prev is None or u_norm == 0:
+        cand = math.sqrt(_EPS)
+    else:
+        p = abs(prev)
+        err = p * step_norm + _EPS * u_norm / p
+        cand = math.sqrt(_EPS * u_norm / err)
+    return complex(alpha / mag * min(mag, cand))
+
+
+def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt.ArrayLike, *,
+          alpha: complex = 1e-4, method: str = "gmres", rtol: float = 1e-10,
+          atol: float = 0.0, maxiter: Optional[int] = None, restart: Optional[int] = None,
+          x0: Optional[npt.ArrayLike] = None, adaptive: Union[bool, str] = False,
+          check: bool = True, solver: Optional[Solver] = None,
+          executor: Optional[cf.Executor] = None) -> ParadiagResult:
+    """Solve K U = F, K = Σ_j B_j ⊗ A_j, all at once with the ParaDiag preconditioner P_α.
+
+    ``method="gmres"``: scipy.sparse.linalg.gmres on K with M = P_α⁻¹ (left preconditioned;
+    scipy stops its inner loop on the preconditioned residual and accepts on the true one,
+    ‖F − KU‖ ≤ max(rtol·‖F‖, atol)); ``maxiter`` and ``restart`` are scipy's: at most
+    ``maxiter`` cycles (default 10) of at most ``restart`` Arnoldi steps (default 20; a cycle
+    also ends when scipy's preconditioned estimate meets the tolerance, and the next one starts
+    if the true residual does not). ``method="stationary"``: U ← U +
+    P_α⁻¹(F − K U) until ‖F − KU‖ ≤ max(rtol·‖F‖, atol) (default maxiter 50).
+
+    ``adaptive=True`` (or ``"alpha"``, stationary only): a new α each step by error balancing
+    (after Čaklović, Speck, Frank, CAMCoS 18:55, 2023): |α_k| = min(|alpha|,
+    sqrt(ε‖U_k‖/e_k)) with e_k = |α_{k−1}|·‖δ_{k−1}‖ + ε‖U_k‖/|α_{k−1}| the predicted error
+    (δ_{k−1} the previous correction; |α_0| = sqrt(ε)), alpha's phase; each step factorises
+    its shifted systems again.
+
+    Not converged within maxiter: ``numpy.linalg.LinAlgError`` (with the iteration count and
+    the residual reached) unless ``check=False``, which returns the result with
+    ``converged=False``. ``solver``/``executor`` go to the Preconditioner.
+
+    Scaling: the problem is solved scaled by powers of two (exact), K by 2^−E with its largest
+    term c_j·A_j about 1 and F by its own power, and U scaled back, so F and A_j anywhere in
+    the double range are solved as at scale 1; ``residual`` is the true relative residual of
+    the returned U, computed in the scaled problem (no overflow or underflow), and a NaN/inf
+    residual is never converged. A solution outside the double range raises ValueError
+    (overflow) or LinAlgError (underflow below the normal range; ``check=False`` returns it
+    unconverged). A ``solver`` is called with the shift coefficients of the given columns and
+    solves with its own A_j (the scaling is undone around it).
+    """
+    how = choice(Method, method, "method")
+    method = how.value
+    adapt = choice(Adaptive, adaptive, "adaptive") is not Adaptive.OFF
+    if adapt and how is not Method.STATIONARY:
+        raise ValueError("adaptive alpha changes the preconditioner every step, which GMRES "
+                         "does not allow: use method='stationary'")
+    for name, v in (("rtol", rtol), ("atol", atol)):
+        if not isinstance(v, numbers.Real) or not math.isfinite(v) or v < 0:
+            raise ValueError(f"{name} must be a finite number ≥ 0, got {v!r}")
+    if maxiter is None:
+        maxiter = 10 if how is Method.GMRES else 50
+    if isinstance(maxiter, bool) or not isinstance(maxiter, numbers.Integral) or maxiter < 1:
+        raise ValueError(f"maxiter must be a positive integer, got {maxiter!r}")
+    maxiter = int(maxiter)
+    a0 = _as_alpha(alpha)
+    given = AllAtOnce(columns, matrices)
+    n_t, n_x = given.n_t, given.n_x
+    f_in, _ = _as_rhs(rhs, n_t, n_x, "rhs")
+    u_in = None if x0 is None else _as_rhs(x0, n_t, n_x, "x0")[0]
+    real = given.real and f_in.dtype.kind != "c" and a0.imag == 0 and \
+        (u_in is None or u_in.dtype.kind != "c")
+    dtype = np.float64 if real else np.complex128
+    # The problem is solved scaled by powers of two (exact): K' = 2^−E K (the largest term
+    # about 1) and F' = 2^−e F, so that no norm, product or P_α⁻¹ over- or underflows for
+    # any representable F, A_j and solution; K' U' = F' with U' = 2^(E − e) U, and every
+    # residual is the same relative residual as the unscaled problem's. A user solver is
+    # handed the shifted systems of the given problem (see _ScaledSolver).
+    cols, mats, big = _scaled_terms(given._columns, given._spatial.original)
+    if solver is not None:
+        if not callable(solver):
+            raise TypeError(f"solver must be callable, got {type(solver).__name__}")
+        ec, _, _ = _term_exponents(given._columns, given._spatial.original)
+        solver = _ScaledSolver(solver, tuple(ec), big)
+    k_op = AllAtOnce(list(cols), mats)
+    ef = _exponent(f_in)
+    ef = 0 if ef is None else ef
+    f = _ldexp(f_in, -ef)
+    shift = big - ef  # U' = 2^shift·U
+    u0 = None if u_in is None else _ldexp(u_in, shift)
+    fnorm = float(np.linalg.norm(f))
+    tol = max(rtol * fnorm, math.ldexp(atol, -ef))
+
+    def finish(u: Array, its: int, hist: List[float], alphas: List[complex],
+               ok: bool = True) -> ParadiagResult:
+        us = np.asarray(u).astype(dtype, copy=False).reshape(n_t, n_x)
+        if not np.isfinite(us).all():
+            raise np.linalg.LinAlgError(f"ParaDiag {method} produced a non-finite iterate after {its} "
+                             "iterations (the preconditioned iteration diverged); choose "
+                             "another alpha or method")
+        with np.errstate(over="ignore", under="ignore"):
+            out = _ldexp(us, -shift)
+        if not np.isfinite(out).all():
+            raise ValueError(
+                "the solution U of K U = F overflows double precision (its largest entry is "
+                f"about 2^{_exponent(us) - shift}): it is not representable; scale F down")
+        # The TRUE residual of the returned U (rounded into the subnormals or not), in the
+        # scaled problem, where it neither overflows nor underflows.
+        back = _ldexp(out, shift)
+        res = float(np.linalg.norm(f - k_op.matvec(back)))
+        rel = res / fnorm if fnorm > 0 else res
+        # Success only on a finite true residual that met the request.
+        converged = bool(ok and math.isfinite(res) and res <= tol)
+        top = _exponent(us)
+        if check and not converged and top is not None and top - shift < -1022:
+            raise np.linalg.LinAlgError(
+                f"the solution U of K U = F underflows double precision (its largest entry is "
+                f"about 2^{top - shift}, below the normal range): it is not representable "
+                f"(relative residual {rel:.3e} of the rounded U); scale F up")
+        if check and not converged:
+            raise np.linalg.LinAlgError(
+                f"ParaDiag {method} did not converge in {its} iterations: relative residual "
+                f"{rel:.3e} > rtol {rtol:.3e} (atol {atol:.3e}); raise maxiter, choose another "
+                "alpha, or pass check=False for the unconverged result")
+        return ParadiagResult(U=out, iterations=its, residuals=np.array(hist, dtype=np.float64),
+                              residual=rel, alphas=tuple(alphas), converged=converged,
+                              method=method)
+
+    if fnorm == 0 and u0 is None:
+        return finish(np.zeros((n_t, n_x), dtype=dtype), 0, [], [a0])
+
+    if how is Method.GMRES:
+        from scipy.sparse.linalg import gmres
+
+        pc = Preconditioner(list(cols), mats, a0, solver=solver, executor=executor)
+        hist: List[float] = []
+        rs = 20 if restart is None else restart
+        if isinstance(rs, bool) or not isinstance(rs, numbers.Integral) or rs < 1:
+            raise ValueError(f"restart must be a positive integer, got {restart!r}")
+        rs, outer = int(rs), maxiter
+        x, info = gmres(k_op.aslinearoperator(), f.astype(dtype).ravel(),
+                        x0=None if u0 is None else u0.astype(dtype).ravel(), rtol=rtol,
+                        atol=math.ldexp(atol, -ef), restart=rs, maxiter=outer,
+                        M=pc.aslinearoperator(), callback=lambda pr: hist.append(float(pr)),
+                        callback_type="pr_norm")
+        if info < 0:
+            raise ValueError(f"scipy's gmres reported an illegal input (info={info})")
+        return finish(np.asarray(x), len(hist), hist, [a0], info == 0)
+
+    u = np.zeros((n_t, n_x), dtype=dtype) if u0 is None else u0.astype(dtype)
+    hist = []
+    alphas: List[complex] = []
+    pc_fixed = None if adapt else Preconditioner(list(cols), mats, a0, solver=solver,
+                                                    executor=executor)
+    step: Optional[float] = None
+    its = 0
+    while True:
+        r = f - k_op.matvec(u)
+        rn = float(np.linalg.norm(r))
+        hist.append(rn / fnorm if fnorm > 0 else rn)
+        if rn <= tol or its == maxiter or not math.isfinite(rn):
+            break
+        if pc_fixed is not None:
+            pc = pc_fixed
+            if not alphas:
+                alphas.append(a0)
+        else:
+            ak = _adaptive_alpha(a0, float(np.linalg.norm(u)), step,
+                                 alphas[-1] if alphas else None)
+            alphas.append(ak)
+            pc = Preconditioner(list(cols), mats, ak, solver=solver, executor=executor)
+        d = pc.solve(r)
+        step = float(np.linalg.norm(d))
+        u = u + d
+        its += 1
+    return finish(u, its, hist, alphas or [a0])
