@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import os
 import sys
-import warnings
 
 import numpy as np
 
@@ -503,13 +502,3 @@ def phase_map(data, path=None, dpi=100, shade=None, marks=None, marks_label="pap
         return fig
     save_figure(fig, path, dpi=dpi)
     return path
-
-
-def __getattr__(name):
-    """Deprecated names (one release): ``normalised_deviation`` moved to
-    :mod:`lambdacirc.shapes`."""
-    if name == "normalised_deviation":
-        warnings.warn("lambdacirc.plot.normalised_deviation moved to "
-                      "lambdacirc.shapes.normalised_deviation", DeprecationWarning, stacklevel=2)
-        return _shapes.normalised_deviation
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

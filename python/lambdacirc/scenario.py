@@ -7,22 +7,34 @@ Preset names are those of :mod:`lambdacirc.presets`: ``darboux``, ``centroid_gat
 
 from __future__ import annotations
 
+import enum
+
 import numpy as np
 
 import lambdacirc as lc
 
-__all__ = ["PRESETS", "make_operator", "preset_name", "random_polygon"]
+from ._choices import choice
 
-# The presets by their lambdacirc.presets names, in the order the command line lists them.
-PRESETS = ("darboux", "centroid_gathering", "cyclic_pursuit")
+__all__ = ["PRESETS", "Preset", "make_operator", "preset_name", "random_polygon"]
+
+
+
+class Preset(enum.Enum):
+    """The presets by their :mod:`lambdacirc.presets` names."""
+
+    DARBOUX = "darboux"
+    CENTROID_GATHERING = "centroid_gathering"
+    CYCLIC_PURSUIT = "cyclic_pursuit"
+
+
+# The presets' names, in the order the command line lists them.
+PRESETS = tuple(p.value for p in Preset)
 
 
 def preset_name(name):
-    """``name`` when it is one of :data:`PRESETS`; ValueError naming the accepted names
+    """``name`` when it is one of :data:`PRESETS`; ValueError listing the accepted names
     otherwise."""
-    if name in PRESETS:
-        return name
-    raise ValueError(f"unknown preset {name!r} (expected one of {', '.join(PRESETS)})")
+    return str(choice(Preset, name, "preset").value)
 
 
 def make_operator(preset, n, lam=1.0, alpha=0.1, rotation=0.0, row=None):
@@ -31,10 +43,10 @@ def make_operator(preset, n, lam=1.0, alpha=0.1, rotation=0.0, row=None):
     row (``preset`` is then ignored)."""
     if row is not None:
         return lc.LambdaCirculant(np.asarray(row, dtype=complex), lam=complex(lam))
-    preset = preset_name(preset)
-    if preset == "darboux":
+    kind = choice(Preset, preset, "preset")
+    if kind is Preset.DARBOUX:
         return lc.presets.darboux(n, complex(lam))
-    if preset == "centroid_gathering":
+    if kind is Preset.CENTROID_GATHERING:
         return lc.presets.centroid_gathering(n, float(alpha), complex(lam))
     return lc.presets.cyclic_pursuit(n, complex(lam), float(rotation))
 

@@ -542,7 +542,7 @@ def test_preset_takes_only_the_presets_names(tmp_path, capsys):
         assert run(argv) == 2
         err = capsys.readouterr().err
         assert f"invalid choice: {argv[2]!r}" in err and "centroid_gathering" in err, err
-    with pytest.raises(ValueError, match="unknown preset 'pursuit'.*cyclic_pursuit"):
+    with pytest.raises(ValueError, match="preset must be one of 'darboux', 'centroid_gathering', 'cyclic_pursuit', got 'pursuit'"):
         scenario.make_operator("pursuit", 5)
 
 

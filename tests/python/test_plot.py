@@ -140,8 +140,7 @@ def test_normalised_deviation():
     d = shapes.normalised_deviation(z, 3 + 2j)
     assert np.allclose(d, np.exp(2j * np.pi * np.arange(4) / 4))
     assert np.array_equal(shapes.normalised_deviation(np.zeros(3)), np.zeros(3))
-    with pytest.warns(DeprecationWarning, match="lambdacirc.shapes"):
-        assert lplot.normalised_deviation is shapes.normalised_deviation
+    assert not hasattr(lplot, "normalised_deviation")  # it lives in lambdacirc.shapes only
 
 
 def test_last_shapes():
