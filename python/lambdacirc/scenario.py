@@ -2,39 +2,39 @@
 the random initial polygon that the command line, the figures and the phase map share.
 
 Preset names are those of :mod:`lambdacirc.presets`: ``darboux``, ``centroid_gathering``,
-``cyclic_pursuit``. The command line's older short names ``centroid`` and ``pursuit`` are
-deprecated aliases (one release).
+``cyclic_pursuit``.
 """
 
 from __future__ import annotations
 
-import warnings
+import enum
 
 import numpy as np
 
 import lambdacirc as lc
 
-__all__ = ["PRESETS", "PRESET_ALIASES", "make_operator", "preset_name", "random_polygon"]
+from ._choices import choice
 
-# The presets by their lambdacirc.presets names, in the order the command line lists them.
-PRESETS = ("darboux", "centroid_gathering", "cyclic_pursuit")
-# Deprecated short names (the command line's until this release) and the names they stand for.
-PRESET_ALIASES = {"centroid": "centroid_gathering", "pursuit": "cyclic_pursuit"}
+__all__ = ["PRESETS", "Preset", "make_operator", "preset_name", "random_polygon"]
 
 
-def preset_name(name, warn=True):
-    """The :data:`PRESETS` name of ``name`` (itself, or what a deprecated alias stands for;
-    an alias gives a DeprecationWarning unless ``warn`` is False). Raises ValueError for an
-    unknown name."""
-    if name in PRESETS:
-        return name
-    if name in PRESET_ALIASES:
-        new = PRESET_ALIASES[name]
-        if warn:
-            warnings.warn(f"the preset name {name!r} is deprecated; use {new!r}",
-                          DeprecationWarning, stacklevel=3)
-        return new
-    raise ValueError(f"unknown preset {name!r} (expected one of {', '.join(PRESETS)})")
+
+class Preset(enum.Enum):
+    """The presets by their :mod:`lambdacirc.presets` names."""
+
+    DARBOUX = "darboux"
+    CENTROID_GATHERING = "centroid_gathering"
+    CYCLIC_PURSUIT = "cyclic_pursuit"
+
+
+# The presets' names, in the order the command line lists them.
+PRESETS = tuple(p.value for p in Preset)
+
+
+def preset_name(name):
+    """``name`` when it is one of :data:`PRESETS`; ValueError listing the accepted names
+    otherwise."""
+    return str(choice(Preset, name, "preset").value)
 
 
 def make_operator(preset, n, lam=1.0, alpha=0.1, rotation=0.0, row=None):
@@ -43,10 +43,10 @@ def make_operator(preset, n, lam=1.0, alpha=0.1, rotation=0.0, row=None):
     row (``preset`` is then ignored)."""
     if row is not None:
         return lc.LambdaCirculant(np.asarray(row, dtype=complex), lam=complex(lam))
-    preset = preset_name(preset)
-    if preset == "darboux":
+    kind = choice(Preset, preset, "preset")
+    if kind is Preset.DARBOUX:
         return lc.presets.darboux(n, complex(lam))
-    if preset == "centroid_gathering":
+    if kind is Preset.CENTROID_GATHERING:
         return lc.presets.centroid_gathering(n, float(alpha), complex(lam))
     return lc.presets.cyclic_pursuit(n, complex(lam), float(rotation))
 
