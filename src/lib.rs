@@ -18,6 +18,8 @@
 //!
 //! * [`operator`]: the operator, its products Φx, Φᵀx, Φᴴx ([`Op`]; one vector or a batch),
 //!   accurate for every λ including 0 and |λ| = 1e±12.
+//! * [`linop`]: the operator and preconditioner traits every family implements and the
+//!   Krylov solvers of [`solve`] ([`solve::cg`], [`solve::gmres`]) take.
 //! * [`spectrum`]: γ, D, eigenvalues, dominant modes.
 //! * [`solve`]: Φx = b, accurate for every λ, with singular/least-squares handling.
 //! * [`algebra`]: products, sums, powers and inverses of λ-circulants (ℂ\[z\]/(z^N − λ)).
@@ -59,6 +61,7 @@ mod direct;
 pub mod dynamics;
 pub mod error;
 mod fft;
+pub mod linop;
 pub mod operator;
 pub mod paradiag;
 mod pointwise;

@@ -1,8 +1,9 @@
 //! The scalar-generic pieces of the crate's Krylov solvers: the [`Scalar`] trait (f64 and
 //! Complex64), inner products and norms, and one cycle of right-preconditioned GMRES with
 //! modified Gram–Schmidt ([`Arnoldi::cycle`]) over an operator closure. Used by the
-//! λ-circulant solve's GMRES fallback (`src/solve/gmres.rs`, complex) and by the Toeplitz
-//! solves (`src/toeplitz/solve.rs`, real and complex), so both run the same Arnoldi process.
+//! λ-circulant solve's GMRES fallback (`src/solve/fallback.rs`, complex) and by the
+//! operator-generic restarted GMRES (`src/solve/gmres.rs`, real and complex), so both run the
+//! same Arnoldi process.
 //!
 //! Every norm, rotation and division is homogeneous (see [`super::scale`]): a power-of-two
 //! scaling of the operator or the right-hand side scales the iterates exactly, which the
@@ -18,9 +19,18 @@ use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssi
 
 type C = Complex64;
 
-/// The field of a Krylov iteration: f64 (real data, conj the identity) or Complex64.
-pub(crate) trait Scalar:
-    Copy
+mod sealed {
+    /// Only f64 and Complex64 are fields of the crate's solvers.
+    pub trait Sealed {}
+    impl Sealed for f64 {}
+    impl Sealed for num_complex::Complex64 {}
+}
+
+/// The field of a Krylov iteration and of a [`crate::linop::LinearOperator`]: f64 (real
+/// data, conj the identity) or Complex64. Sealed: only these two implement it.
+pub trait Scalar:
+    sealed::Sealed
+    + Copy
     + PartialEq
     + std::fmt::Debug
     + std::fmt::Display
@@ -58,6 +68,10 @@ pub(crate) trait Scalar:
     fn norm2(v: &[Self]) -> f64;
     /// 2^k·z, exact unless it under- or overflows.
     fn scale2(self, k: i32) -> Self;
+    /// z as an element of this field: z itself, or Re z for f64 (for data known real).
+    fn from_complex(z: C) -> Self;
+    /// The value as a complex number.
+    fn to_complex(self) -> C;
 }
 
 impl Scalar for f64 {
@@ -88,6 +102,12 @@ impl Scalar for f64 {
     }
     fn scale2(self, k: i32) -> Self {
         scalbn(self, k)
+    }
+    fn from_complex(z: C) -> Self {
+        z.re
+    }
+    fn to_complex(self) -> C {
+        C::new(self, 0.0)
     }
 }
 
@@ -120,6 +140,12 @@ impl Scalar for C {
     fn scale2(self, k: i32) -> Self {
         scalbn_c(self, k)
     }
+    fn from_complex(z: C) -> Self {
+        z
+    }
+    fn to_complex(self) -> C {
+        self
+    }
 }
 
 /// ‖v‖₂ of a real vector, as [`super::scale::norm2`]: one pass when Σv_k² lies safely inside
@@ -142,6 +168,28 @@ fn norm2_real(v: &[f64]) -> f64 {
         })
         .sum();
     scalbn(s.sqrt(), e)
+}
+
+/// What a Krylov solve did ([`super::cg::CgInfo`], [`super::gmres::GmresInfo`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KrylovInfo {
+    /// Steps taken (CG steps; GMRES Krylov steps over all cycles).
+    pub iterations: usize,
+    /// The final relative residual ‖b − Ax‖₂/‖b‖₂, recomputed with A's product.
+    pub residual: f64,
+    /// Whether that residual is finite and meets max(rtol, atol/‖b‖).
+    pub converged: bool,
+}
+
+impl KrylovInfo {
+    /// The solve of b = 0: x = 0, exactly.
+    pub(crate) fn zero() -> Self {
+        Self {
+            iterations: 0,
+            residual: 0.0,
+            converged: true,
+        }
+    }
 }
 
 /// Σ conj(a_i)·b_i.

@@ -48,7 +48,7 @@
 //!    x ← x + M⁻¹r, as long as each step at least halves η̂. Each step contracts the error by
 //!    ‖I − M⁻¹Φ‖ (above), so well-conditioned systems take one to three steps.
 //! 5. **Fallbacks.** If the refinement stagnates above the bound: GMRES right-preconditioned
-//!    with M⁻¹ (`src/solve/gmres.rs`), certified the same way; then, for N ≤ 512
+//!    with M⁻¹ (`src/solve/fallback.rs`), certified the same way; then, for N ≤ 512
 //!    (`DENSE_FALLBACK_MAX`), a dense LU with partial pivoting refined and certified the same
 //!    way; otherwise [`Error::NotConverged`]. For N ≤ 16 (where products use the direct sum)
 //!    the dense LU is the method (it is cheapest there).
@@ -59,12 +59,20 @@
 //! κ(D)²·c·log₂N·ε·‖Φ‖‖x‖ to the residual (the error of F·D⁻¹b is mapped back through
 //! D·F⁻¹, never through diag(1/μ)), which is ≤ 16·c·log₂N·ε, inside the contract.
 //!
+//! # Krylov solvers for any operator
+//! [`cg`] (preconditioned conjugate gradients) and [`gmres`] (right-preconditioned restarted
+//! GMRES) solve Ax = b for any [`crate::linop::LinearOperator`] A and
+//! [`crate::linop::Precond`] M⁻¹, in f64 or Complex64 ([`Scalar`]); the Toeplitz solves use
+//! them.
+//!
 //! The thresholds named above are private tuning constants (a retune is not an API change);
 //! only [`BACKWARD_ERROR_C`], the contract, is public.
 
 mod approx;
+pub mod cg;
 mod dense;
-mod gmres;
+mod fallback;
+pub mod gmres;
 pub(crate) mod krylov;
 pub(crate) mod scale;
 
@@ -76,6 +84,8 @@ pub(crate) use approx::DiagonalInverse;
 use num_complex::Complex64;
 use scale::{max_abs, max_part, norm2};
 use std::borrow::Cow;
+
+pub use krylov::{KrylovInfo, Scalar};
 
 type C = Complex64;
 
@@ -422,7 +432,7 @@ fn certified_solve(op: &LambdaCirculant, b: &[C]) -> Result<Vec<C>> {
     if !x.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
         x.iter_mut().for_each(|z| *z = zero);
     }
-    let mut eta = gmres::gmres(op, &mut approx, b, &mut x, &cert)?;
+    let mut eta = fallback::gmres(op, &mut approx, b, &mut x, &cert)?;
     if cert.accepts(eta) {
         return Ok(x);
     }

@@ -18,9 +18,9 @@
 //! in the worst case (Cybenko, 1980: Levinson's recursion is as stable as Cholesky for
 //! positive definite T up to that factor), so it is for small, well-conditioned systems.
 
-use super::solve::Field;
 use super::Toeplitz;
 use crate::error::{Error, Result};
+use crate::solve::Scalar;
 
 /// Largest N of the Levinson solver: its O(N²) work (N = 8192: 1.3·10⁸ flops) is already
 /// far more than the preconditioned CG of a well-conditioned system needs.
@@ -28,7 +28,7 @@ pub const LEVINSON_MAX: usize = 8192;
 
 /// x with Tx = b by Levinson's recursion, for Hermitian positive definite T, N ≤
 /// [`LEVINSON_MAX`], in the field S (f64 for a real T and b: conj is then the identity).
-pub(super) fn levinson<S: Field>(t: &Toeplitz, b: &[S]) -> Result<Vec<S>> {
+pub(super) fn levinson<S: Scalar>(t: &Toeplitz, b: &[S]) -> Result<Vec<S>> {
     let n = t.n();
     if n > LEVINSON_MAX {
         return Err(Error::InvalidArgument(format!(
@@ -51,7 +51,11 @@ pub(super) fn levinson<S: Field>(t: &Toeplitz, b: &[S]) -> Result<Vec<S>> {
     if t0.is_nan() || t0 <= 0.0 {
         return Err(not_pd(1, format!("t_0 = {t0:e} ≤ 0")));
     }
-    let rho: Vec<S> = t.first_column().iter().map(|z| S::entry(*z) / t0).collect();
+    let rho: Vec<S> = t
+        .first_column()
+        .iter()
+        .map(|z| S::from_complex(*z) / t0)
+        .collect();
     let mut x = Vec::with_capacity(n);
     let mut y = Vec::with_capacity(n);
     x.push(b[0] / t0);

@@ -67,10 +67,13 @@ use super::triangular::substitution;
 use super::Toeplitz;
 use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{Error, Result};
-use crate::operator::{LambdaCirculant, Op};
+use crate::linop::{relative_residual, Identity, LinearOperator, Precond};
+use crate::operator::LambdaCirculant;
 use crate::pow2::exponent;
-use crate::solve::krylov::{dot, Arnoldi, Scalar};
+use crate::solve::cg::{conjugate_gradient, CgParams};
+use crate::solve::gmres::{gmres, GmresParams};
 use crate::solve::scale::cdiv;
+use crate::solve::Scalar;
 use num_complex::Complex64;
 
 type C = Complex64;
@@ -78,16 +81,6 @@ type C = Complex64;
 /// Most refinement steps of a direct solve (Levinson, the λ = 0 triangular solve): each
 /// kept step at least halves the residual, so a few suffice or the solve cannot reach rtol.
 const MAX_REFINE: usize = 8;
-
-/// GMRES's stagnation test: a restart cycle that leaves more than this fraction of the true
-/// residual makes no useful progress (at that rate 1e-10 is ~23 000 cycles away).
-const STAGNATION_FACTOR: f64 = 0.999;
-
-/// The default `maxiter` of GMRES when 10·N + 100 is larger (Krylov steps).
-const GMRES_DEFAULT_MAXITER: usize = 10_000;
-
-/// GMRES stops (not converged) after this many stagnating cycles in a row.
-const STAGNATION_CYCLES: usize = 5;
 
 /// The solver of [`Toeplitz::solve`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -230,12 +223,16 @@ impl Toeplitz {
     }
 
     /// The solve in the field S (module docs), x0 already of that field.
-    fn solve_in<S: Field>(
+    fn solve_in<S: Scalar>(
         &self,
         b: &[S],
         x0: Option<&[S]>,
         opts: &ToeplitzSolveOptions,
-    ) -> Result<(Vec<S>, SolveInfo)> {
+    ) -> Result<(Vec<S>, SolveInfo)>
+    where
+        Toeplitz: LinearOperator<S>,
+        LambdaCirculant: Precond<S>,
+    {
         let n = self.n();
         if b.len() != n {
             return Err(Error::LengthMismatch {
@@ -271,8 +268,8 @@ impl Toeplitz {
         // 10N + 100 is generous; GMRES has no such bound, and its default is capped as
         // scipy's (min(10N, 10000)) so that a slowly converging solve returns.
         let maxiter = opts.maxiter.unwrap_or(match method {
-            Method::Gmres => (10 * n + 100).min(GMRES_DEFAULT_MAXITER),
-            _ => 10 * n + 100,
+            Method::Gmres => GmresParams::for_size(n).maxiter,
+            _ => CgParams::for_size(n).maxiter,
         });
         // A direct method's x succeeds only when its residual (computed, finite) meets rtol.
         let direct = |(x, residual): (Vec<S>, f64)| -> Result<(Vec<S>, SolveInfo)> {
@@ -290,8 +287,8 @@ impl Toeplitz {
             Method::Triangular => match substitution(self, b)? {
                 Some(solved) => direct(solved),
                 None => {
-                    let x = S::triangular(self, b)?;
-                    direct(self.refine(b, x, opts.rtol, |r| S::triangular(self, r))?)
+                    let x = self.triangular_in(b)?;
+                    direct(self.refine(b, x, opts.rtol, |r| self.triangular_in(r))?)
                 }
             },
             Method::Levinson => {
@@ -316,34 +313,25 @@ impl Toeplitz {
         }
     }
 
-    /// PCG or GMRES (`method`) from x0 (default 0) on the scaled system (module docs,
-    /// "Scaling"), the result's true residual computed with the accurate product.
-    fn krylov<S: Field>(
+    /// PCG or GMRES (`method`) from x0 (default 0) by the solvers of [`crate::solve::cg`]
+    /// and [`crate::solve::gmres`] (module docs, "Scaling"), the result's true residual
+    /// computed with the accurate product.
+    fn krylov<S: Scalar>(
         &self,
         b: &[S],
         x0: Option<&[S]>,
         opts: &ToeplitzSolveOptions,
         method: Method,
         maxiter: usize,
-    ) -> Result<(Vec<S>, SolveInfo)> {
+    ) -> Result<(Vec<S>, SolveInfo)>
+    where
+        Toeplitz: LinearOperator<S>,
+        LambdaCirculant: Precond<S>,
+    {
         let n = self.n();
-        let bn = S::norm2(b);
-        // The iteration runs on 2^−e·b and 2^−e·x0 with ‖2^−e·b‖ in [1, 2): its inner
-        // products rᴴM⁻¹r and pᴴTp scale like ‖b‖² and would under- or overflow for
-        // ‖b‖ far from 1 (a false "not positive definite"); x is scaled back exactly.
-        let e = exponent(bn).unwrap_or(0);
-        let scaled = |v: &[S]| -> Result<Vec<S>> {
-            let mut w = try_with_capacity("the scaled vectors", "", n)?;
-            w.extend(v.iter().map(|z| z.scale2(-e)));
-            Ok(w)
-        };
-        let mut x = match x0 {
-            Some(v) => scaled(v)?,
-            None => try_filled("the solution", "", n, S::ZERO)?,
-        };
-        if bn == 0.0 {
+        if S::norm2(b) == 0.0 {
             return Ok((
-                vec![S::ZERO; n],
+                try_filled("the solution", "", n, S::ZERO)?,
                 SolveInfo {
                     method,
                     iterations: 0,
@@ -352,54 +340,31 @@ impl Toeplitz {
                 },
             ));
         }
-        let minv = self.preconditioner_inverse(&opts.preconditioner, method)?;
-        let bs = scaled(b)?;
-        let iterations = if method == Method::Cg {
-            self.pcg(&bs, &mut x, minv.as_ref(), opts.rtol, maxiter)?
-        } else {
-            self.gmres(
-                &bs,
-                &mut x,
-                minv.as_ref(),
-                opts.rtol,
-                maxiter,
-                opts.restart.max(1),
-            )?
-        };
-        x.iter_mut().for_each(|z| *z = z.scale2(e));
-        if !x.iter().all(|z| z.is_finite()) {
-            return Err(Error::Overflow {
-                what: "the Toeplitz solution",
-            });
+        let mut x = try_filled("the solution", "", n, S::ZERO)?;
+        if let Some(v) = x0 {
+            x.copy_from_slice(v);
         }
-        let mut r = try_filled("the residual", "", n, S::ZERO)?;
-        let residual = self.relative_residual(b, &x, &mut r)?;
+        let minv = self.preconditioner_inverse(&opts.preconditioner, method)?;
+        if method == Method::Cg && !self.is_hermitian() {
+            return Err(Error::InvalidArgument(
+                "conjugate gradients need a Hermitian Toeplitz matrix (first row = conj(first \
+                 column), real diagonal); use method gmres"
+                    .into(),
+            ));
+        }
+        let (iterations, residual, converged) = match &minv {
+            Some(m) => krylov_with(self, m, b, &mut x, opts, method, maxiter)?,
+            None => krylov_with(self, &Identity::new(n), b, &mut x, opts, method, maxiter)?,
+        };
         Ok((
             x,
             SolveInfo {
                 method,
                 iterations,
                 residual,
-                converged: residual <= opts.rtol,
+                converged,
             },
         ))
-    }
-
-    /// ‖b − Tx‖/‖b‖ (0 for b = 0 and x = 0), r = b − Tx written into r.
-    fn relative_residual<S: Field>(&self, b: &[S], x: &[S], r: &mut [S]) -> Result<f64> {
-        S::toeplitz(self, x, r)?;
-        r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = *bi - *ri);
-        let bn = S::norm2(b);
-        let rn = S::norm2(r);
-        Ok(if bn == 0.0 {
-            if rn == 0.0 {
-                0.0
-            } else {
-                f64::INFINITY
-            }
-        } else {
-            rn / bn
-        })
     }
 
     /// x refined by x ← x + step(b − Tx) (the residual with the accurate product, `step` a
@@ -407,16 +372,19 @@ impl Toeplitz {
     /// steps, each kept only if it at least halves the residual; returns x and its relative
     /// residual. The correction solves 2^−e·r (‖2^−e·r‖ in [1, 2); exact and the solve is
     /// linear), so a tiny residual neither underflows nor is lost in the solve.
-    fn refine<S: Field>(
+    fn refine<S: Scalar>(
         &self,
         b: &[S],
         mut x: Vec<S>,
         rtol: f64,
         step: impl Fn(&[S]) -> Result<Vec<S>>,
-    ) -> Result<(Vec<S>, f64)> {
+    ) -> Result<(Vec<S>, f64)>
+    where
+        Toeplitz: LinearOperator<S>,
+    {
         let n = self.n();
         let mut r = try_filled("the residual", "", n, S::ZERO)?;
-        let mut res = self.relative_residual(b, &x, &mut r)?;
+        let mut res = relative_residual(self, b, &x, &mut r, &mut [])?;
         let mut trial = try_filled("the refined solution", "", n, S::ZERO)?;
         let mut r2 = try_filled("the residual", "", n, S::ZERO)?;
         for _ in 0..MAX_REFINE {
@@ -438,7 +406,7 @@ impl Toeplitz {
             if !trial.iter().all(|z| z.is_finite()) {
                 break;
             }
-            let res2 = self.relative_residual(b, &trial, &mut r2)?;
+            let res2 = relative_residual(self, b, &trial, &mut r2, &mut [])?;
             // A NaN residual fails this too.
             if res2.is_nan() || res2 > 0.5 * res {
                 break;
@@ -448,6 +416,17 @@ impl Toeplitz {
             res = res2;
         }
         Ok((x, res))
+    }
+
+    /// The λ = 0 λ-circulant solve of a triangular T in the field S: the certified λ = 0
+    /// solve is complex only, so a real b gives Re of its solution (module docs).
+    fn triangular_in<S: Scalar>(&self, b: &[S]) -> Result<Vec<S>> {
+        let mut bc = try_with_capacity("the complex right-hand side", "", b.len())?;
+        bc.extend(b.iter().map(|v| v.to_complex()));
+        let x = self.triangular_solve(&bc)?;
+        let mut out = try_with_capacity("the solution", "", x.len())?;
+        out.extend(x.iter().map(|z| S::from_complex(*z)));
+        Ok(out)
     }
 
     /// The λ = 0 λ-circulant solve of a triangular T (module docs; for N·nnz beyond the
@@ -523,142 +502,40 @@ impl Toeplitz {
         }
         Ok(inv)
     }
+}
 
-    /// PCG from x; returns the number of iterations.
-    fn pcg<S: Field>(
-        &self,
-        b: &[S],
-        x: &mut [S],
-        minv: Option<&LambdaCirculant>,
-        rtol: f64,
-        maxiter: usize,
-    ) -> Result<usize> {
-        if !self.is_hermitian() {
-            return Err(Error::InvalidArgument(
-                "conjugate gradients need a Hermitian Toeplitz matrix (first row = conj(first \
-                 column), real diagonal); use method gmres"
-                    .into(),
-            ));
-        }
-        let n = self.n();
-        let bn = S::norm2(b);
-        let target = rtol * bn;
-        let mut r = try_filled("the CG vectors", "", n, S::ZERO)?;
-        let mut z = try_filled("the CG vectors", "", n, S::ZERO)?;
-        let mut p = try_filled("the CG vectors", "", n, S::ZERO)?;
-        let mut q = try_filled("the CG vectors", "", n, S::ZERO)?;
-        let residual = |x: &[S], r: &mut [S]| -> Result<f64> {
-            S::toeplitz(self, x, r)?;
-            r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = *bi - *ri);
-            Ok(S::norm2(r))
+/// PCG or GMRES (`method`) of T with M⁻¹ = `m` from x (overwritten by the result):
+/// (iterations, relative residual, converged).
+fn krylov_with<S: Scalar>(
+    t: &Toeplitz,
+    m: &impl Precond<S>,
+    b: &[S],
+    x: &mut [S],
+    opts: &ToeplitzSolveOptions,
+    method: Method,
+    maxiter: usize,
+) -> Result<(usize, f64, bool)>
+where
+    Toeplitz: LinearOperator<S>,
+    LambdaCirculant: Precond<S>,
+{
+    if method == Method::Cg {
+        let params = CgParams {
+            rtol: opts.rtol,
+            atol: 0.0,
+            maxiter,
         };
-        let mut rn = residual(x, &mut r)?;
-        let mut it = 0;
-        while rn > target && it < maxiter {
-            // (Re)start from the true residual.
-            precondition(minv, &r, &mut z)?;
-            p.copy_from_slice(&z);
-            let mut rz: f64 = dot(&r, &z).re();
-            while it < maxiter {
-                S::toeplitz(self, &p, &mut q)?;
-                let pq = dot(&p, &q);
-                if pq.re().is_nan() || pq.re() <= 0.0 || rz.is_nan() || rz <= 0.0 {
-                    if rn <= target {
-                        break;
-                    }
-                    return Err(Error::NotPositiveDefinite {
-                        what: "conjugate gradients",
-                        detail: format!(
-                            "at iteration {it}: pᴴTp = {pq}, rᴴM⁻¹r = {rz:e}; use method gmres"
-                        ),
-                    });
-                }
-                let alpha = rz / pq.re();
-                x.iter_mut().zip(&p).for_each(|(xi, pi)| *xi += *pi * alpha);
-                r.iter_mut().zip(&q).for_each(|(ri, qi)| *ri -= *qi * alpha);
-                it += 1;
-                rn = S::norm2(&r);
-                if rn <= target {
-                    break;
-                }
-                precondition(minv, &r, &mut z)?;
-                let rz_new = dot(&r, &z).re();
-                let beta = rz_new / rz;
-                rz = rz_new;
-                p.iter_mut()
-                    .zip(&z)
-                    .for_each(|(pi, zi)| *pi = *zi + *pi * beta);
-            }
-            let true_rn = residual(x, &mut r)?;
-            if true_rn <= target || it >= maxiter {
-                break;
-            }
-            rn = true_rn;
-        }
-        Ok(it)
+        let info = conjugate_gradient(t, m, b, x, params)?;
+        return Ok((info.iterations, info.residual, info.converged));
     }
-
-    /// Right-preconditioned GMRES(restart) from x, the shared Arnoldi cycle
-    /// ([`crate::solve::krylov::Arnoldi`]) restarted from the true residual; returns the
-    /// number of Krylov steps.
-    fn gmres<S: Field>(
-        &self,
-        b: &[S],
-        x: &mut [S],
-        minv: Option<&LambdaCirculant>,
-        rtol: f64,
-        maxiter: usize,
-        restart: usize,
-    ) -> Result<usize> {
-        let n = self.n();
-        let dim = restart.min(n).min(maxiter.max(1));
-        let mut arnoldi = Arnoldi::<S>::new(n, dim)?;
-        let mut r = try_filled("the GMRES vectors", "", n, S::ZERO)?;
-        let mut z = try_filled("the GMRES vectors", "", n, S::ZERO)?;
-        let mut u = try_filled("the GMRES vectors", "", n, S::ZERO)?;
-        let target = rtol * S::norm2(b);
-        let mut it = 0;
-        let (mut last, mut stalled) = (f64::INFINITY, 0);
-        loop {
-            S::toeplitz(self, x, &mut r)?;
-            r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = *bi - *ri);
-            let beta = S::norm2(&r);
-            if beta <= target || it >= maxiter || !beta.is_finite() {
-                break;
-            }
-            // Stagnation: a cycle that does not reduce the true residual by a factor
-            // STAGNATION_FACTOR, STAGNATION_CYCLES times in a row, ends the solve (not
-            // converged): at that rate rtol is thousands of cycles away, and a restarted GMRES
-            // that stalls completely would otherwise run to maxiter.
-            if beta > STAGNATION_FACTOR * last {
-                stalled += 1;
-                if stalled >= STAGNATION_CYCLES {
-                    break;
-                }
-            } else {
-                stalled = 0;
-            }
-            last = last.min(beta);
-            // Aim below rtol: the recursive residual may be optimistic.
-            it += arnoldi.cycle(
-                &r,
-                beta,
-                maxiter - it,
-                0.5 * target,
-                &mut z,
-                &mut u,
-                |v, w| S::toeplitz(self, v, w),
-                |v, w| precondition(minv, v, w),
-            )?;
-            // x += M⁻¹·V·y.
-            precondition(minv, &u, &mut z)?;
-            if !z.iter().all(|zi| zi.is_finite()) {
-                break;
-            }
-            x.iter_mut().zip(&z).for_each(|(xi, zi)| *xi += *zi);
-        }
-        Ok(it)
-    }
+    let params = GmresParams {
+        rtol: opts.rtol,
+        atol: 0.0,
+        maxiter,
+        restart: opts.restart.max(1),
+    };
+    let info = gmres(t, m, b, x, params)?;
+    Ok((info.iterations, info.residual, info.converged))
 }
 
 /// x, or [`Error::NotConverged`] when the solve did not reach rtol.
@@ -678,63 +555,6 @@ fn check_finite<S: Scalar>(what: &'static str, v: &[S]) -> Result<()> {
     match v.iter().position(|z| !z.is_finite()) {
         Some(index) => Err(Error::NonFinite { what, index }),
         None => Ok(()),
-    }
-}
-
-/// z = M⁻¹r (z = r without a preconditioner).
-fn precondition<S: Field>(minv: Option<&LambdaCirculant>, r: &[S], z: &mut [S]) -> Result<()> {
-    match minv {
-        Some(m) => S::circulant(m, r, z),
-        None => {
-            z.copy_from_slice(r);
-            Ok(())
-        }
-    }
-}
-
-/// The field of a Toeplitz solve: its products and its direct solves. f64 is used only for
-/// a real T with a real M⁻¹ (module docs, "Real data").
-pub(super) trait Field: Scalar {
-    /// The entry z of T (real for f64, where T is real).
-    fn entry(z: C) -> Self;
-    /// y = Tx.
-    fn toeplitz(t: &Toeplitz, x: &[Self], y: &mut [Self]) -> Result<()>;
-    /// y = Mx for a λ-circulant M (real for f64).
-    fn circulant(m: &LambdaCirculant, x: &[Self], y: &mut [Self]) -> Result<()>;
-    /// The λ = 0 λ-circulant solve of a triangular T.
-    fn triangular(t: &Toeplitz, b: &[Self]) -> Result<Vec<Self>>;
-}
-
-impl Field for C {
-    fn entry(z: C) -> Self {
-        z
-    }
-    fn toeplitz(t: &Toeplitz, x: &[C], y: &mut [C]) -> Result<()> {
-        t.apply_into(x, y, Op::Plain)
-    }
-    fn circulant(m: &LambdaCirculant, x: &[C], y: &mut [C]) -> Result<()> {
-        m.apply_into(x, y, Op::Plain)
-    }
-    fn triangular(t: &Toeplitz, b: &[C]) -> Result<Vec<C>> {
-        t.triangular_solve(b)
-    }
-}
-
-impl Field for f64 {
-    fn entry(z: C) -> Self {
-        z.re
-    }
-    fn toeplitz(t: &Toeplitz, x: &[f64], y: &mut [f64]) -> Result<()> {
-        t.apply_real_into(x, y, Op::Plain)
-    }
-    fn circulant(m: &LambdaCirculant, x: &[f64], y: &mut [f64]) -> Result<()> {
-        m.apply_real_into(x, y, Op::Plain)
-    }
-    fn triangular(t: &Toeplitz, b: &[f64]) -> Result<Vec<f64>> {
-        // The certified λ = 0 solve is complex only: Re of its solution (module docs).
-        let mut bc = try_with_capacity("the complex right-hand side", "", b.len())?;
-        bc.extend(b.iter().map(|&v| C::new(v, 0.0)));
-        Ok(t.triangular_solve(&bc)?.iter().map(|z| z.re).collect())
     }
 }
 

@@ -20,11 +20,11 @@
 //! and x scaled back, so only an x that itself overflows (or whose substitution overflows
 //! on the way) is an error, [`Error::Overflow`]; a zero diagonal is [`Error::Singular`].
 
-use super::solve::Field;
 use super::Toeplitz;
 use crate::alloc::try_with_capacity;
 use crate::error::{Error, Result};
 use crate::pow2::exponent;
+use crate::solve::Scalar;
 
 /// Largest N·nnz solved by substitution: 2^25 complex multiply-adds take ~0.1 s (measured:
 /// N = 11 000 with a full column, 1.2e8, took 0.3 s against 8 ms for the λ = 0 solve), a
@@ -40,7 +40,7 @@ pub(super) const SUBSTITUTION_BAND: usize = 64;
 /// ‖b − Tx‖₂/‖b‖₂ of the same summation; `None` when N·nnz exceeds
 /// [`SUBSTITUTION_MAX_WORK`] and nnz exceeds [`SUBSTITUTION_BAND`] (or T is not
 /// triangular).
-pub(super) fn substitution<S: Field>(t: &Toeplitz, b: &[S]) -> Result<Option<(Vec<S>, f64)>> {
+pub(super) fn substitution<S: Scalar>(t: &Toeplitz, b: &[S]) -> Result<Option<(Vec<S>, f64)>> {
     let n = t.n();
     let lower = t.is_lower_triangular();
     if !lower && !t.is_upper_triangular() {
@@ -78,9 +78,9 @@ pub(super) fn substitution<S: Field>(t: &Toeplitz, b: &[S]) -> Result<Option<(Ve
             .enumerate()
             .skip(1)
             .filter(|(_, z)| z.re != 0.0 || z.im != 0.0)
-            .map(|(d, z)| (d, S::entry(crate::pow2::scalbn_c(*z, -et)))),
+            .map(|(d, z)| (d, S::from_complex(crate::pow2::scalbn_c(*z, -et)))),
     );
-    let d0 = S::entry(crate::pow2::scalbn_c(t0, -et));
+    let d0 = S::from_complex(crate::pow2::scalbn_c(t0, -et));
     let mut bs: Vec<S> = try_with_capacity("the scaled right-hand side", "", n)?;
     bs.extend(b.iter().map(|z| z.scale2(-eb)));
     // Work in the order of the substitution: index i = j (lower) or N−1−j (upper), so that
