@@ -2,7 +2,7 @@
 //! [`LinearOperator`] A and preconditioner M ([`Precond`], applied as M⁻¹), in f64 or
 //! Complex64: [`gmres`] with [`GmresParams`] in and [`GmresInfo`] out (its errors are
 //! [`crate::Error`]). One cycle is the shared Arnoldi process of
-//! [`super::krylov::Arnoldi`]; each restart begins from the TRUE residual b − Ax.
+//! `src/solve/krylov.rs` (`Arnoldi`); each restart begins from the TRUE residual b − Ax.
 //!
 //! # Stopping and the result (scipy's `gmres` vocabulary)
 //! The target is ‖b − Ax‖₂ ≤ max(rtol·‖b‖₂, atol); `restart` is the Krylov dimension of a

@@ -64,7 +64,7 @@ pub trait Scalar:
     fn is_finite(self) -> bool;
     /// a/b, homogeneous (never forms |b|² of a raw b).
     fn hdiv(self, b: Self) -> Self;
-    /// ‖v‖₂, homogeneous (see [`super::scale::norm2`]).
+    /// ‖v‖₂, homogeneous (as `norm2` of `src/solve/scale.rs`).
     fn norm2(v: &[Self]) -> f64;
     /// 2^k·z, exact unless it under- or overflows.
     fn scale2(self, k: i32) -> Self;
