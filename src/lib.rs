@@ -31,7 +31,7 @@
 //! * [`plans`]: the process-wide FFT plan cache, bounded by a byte budget (LRU).
 //! * [`toeplitz`]: square Toeplitz matrices (scipy's convention), their O(N log N) products
 //!   through a circulant + skew-circulant pair, `from_symbol`, and preconditioned solves.
-//! * [`preconditioners`]: Strang, T. Chan's optimal, Tyrtyshnikov's superoptimal and
+//! * [`preconditioners`] (= [`toeplitz::preconditioners`]): Strang, T. Chan's optimal, Tyrtyshnikov's superoptimal and
 //!   symbol-sampled λ-circulant preconditioners of Toeplitz matrices.
 //! * [`presets`]: the paper's interactions (Darboux / cyclic pursuit, centroid gathering,
 //!   rotated continuous pursuit) with their closed-form spectra; the paper's errata are in
@@ -66,7 +66,6 @@ pub mod operator;
 pub mod paradiag;
 mod pointwise;
 mod pow2;
-pub mod preconditioners;
 pub mod presets;
 pub mod solve;
 pub mod spectrum;
@@ -80,6 +79,7 @@ pub use fft::plans;
 pub use num_complex::Complex64;
 pub use operator::{LambdaCirculant, Method, Op};
 pub use solve::{Singular, SolveOptions};
+pub use toeplitz::preconditioners;
 
 /// The README's Rust example, compiled and run as a doc test.
 #[doc = include_str!("../README.md")]

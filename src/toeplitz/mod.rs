@@ -43,6 +43,7 @@ use num_complex::Complex64;
 
 mod levinson;
 mod piecewise;
+pub mod preconditioners;
 mod solve;
 mod symbol;
 mod triangular;

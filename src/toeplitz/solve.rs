@@ -103,10 +103,10 @@ pub enum Method {
 pub enum Preconditioner {
     /// None (M = I).
     None,
-    /// [`crate::preconditioners::strang`] with λ = 1.
+    /// [`super::preconditioners::strang`] with λ = 1.
     #[default]
     Strang,
-    /// [`crate::preconditioners::optimal`] with λ = 1 (T. Chan's).
+    /// [`super::preconditioners::optimal`] with λ = 1 (T. Chan's).
     Optimal,
     /// A given λ-circulant of size N (boxed: the operator is large).
     Given(Box<LambdaCirculant>),
@@ -460,8 +460,8 @@ impl Toeplitz {
         let one = C::new(1.0, 0.0);
         let row = match p {
             Preconditioner::None => return Ok(None),
-            Preconditioner::Strang => crate::preconditioners::strang_row(self, one)?,
-            Preconditioner::Optimal => crate::preconditioners::optimal_row(self, one)?,
+            Preconditioner::Strang => super::preconditioners::strang_row(self, one)?,
+            Preconditioner::Optimal => super::preconditioners::optimal_row(self, one)?,
             Preconditioner::Given(m) => {
                 if m.n() != self.n() {
                     return Err(Error::SizeMismatch {
@@ -580,10 +580,10 @@ fn check_positive(mu: &[C]) -> Result<()> {
 /// the row's imaginary parts are rounding and are dropped. `Err(Singular)` (naming the
 /// smallest mode) when some |μ_l| ≤ N·ε·max|μ|, as the preconditioners' own check.
 fn inverse_from_eigenvalues(mu: &[C], lambda: C, real: bool) -> Result<LambdaCirculant> {
-    crate::preconditioners::check_nonsingular(mu)?;
+    super::preconditioners::check_nonsingular(mu)?;
     // cdiv: 1/z without |z|², which underflows for |z| < 2^−511.
     let inv: Vec<C> = mu.iter().map(|z| cdiv(C::new(1.0, 0.0), *z)).collect();
-    let mut row = crate::preconditioners::row_from_eigenvalues(inv, lambda);
+    let mut row = super::preconditioners::row_from_eigenvalues(inv, lambda);
     if real {
         row.iter_mut().for_each(|z| z.im = 0.0);
     }

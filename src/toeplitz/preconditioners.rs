@@ -35,12 +35,12 @@
 //! symbol stay positive, as for a positive symbol and n large enough). Every function returns
 //! [`Error::Singular`] when the result is singular: some |μ_l| ≤ N·ε·max|μ|.
 
+use super::Toeplitz;
 use crate::alloc::try_with_capacity;
 use crate::error::{Error, Result};
 use crate::operator::LambdaCirculant;
 use crate::pow2::{exponent, max_exponent, scalbn, scalbn_c, scale_pow2};
 use crate::solve::scale::{cdiv, max_part};
-use crate::toeplitz::Toeplitz;
 use num_complex::Complex64;
 use rustfft::FftDirection;
 
