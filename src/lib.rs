@@ -67,6 +67,7 @@ pub mod paradiag;
 mod pointwise;
 mod pow2;
 pub mod presets;
+mod simd;
 pub mod solve;
 pub mod spectrum;
 pub mod toeplitz;

@@ -7,7 +7,7 @@
 //! t_i = c(i − (N − 1)) split into real and imaginary parts, so that for a fixed k the values
 //! needed by four consecutive rows j, …, j + 3 are the four consecutive t_{j−k+N−1}, ….
 //! The sums have two forms with the same signature, chosen per product by the tier of
-//! [`crate::pointwise`] ([`crate::pointwise::tier`]; the AVX-512 tier runs the AVX2 form):
+//! [`crate::pointwise`] ([`crate::simd`]; the AVX-512 tier runs the AVX2 form):
 //! - [`portable`]: each row j < N in turn, in plain Rust, with separate multiplies and adds
 //!   (`mul_add` is a slow library call on CPUs without FMA);
 //! - `avx2` (AVX2 + FMA): vectorised over rows: up to 16 rows at a time keep their sums in
@@ -18,7 +18,7 @@
 //! Both sum each row in order k = 0, 1, …, N − 1, so they differ only by the FMA's skipped
 //! roundings.
 
-use crate::pointwise::{tier, Tier};
+use crate::simd::{tier, Tier};
 use num_complex::Complex64 as C;
 
 #[cfg(target_arch = "x86_64")]

@@ -2,7 +2,7 @@
 //! loop, on every tier this CPU has.
 
 use super::*;
-use crate::pointwise::{available_tiers, with_tier};
+use crate::simd::{available_tiers, with_tier};
 
 /// The entry formula, summed in the same order (k ascending) in plain complex arithmetic.
 fn reference(row: &[C], lambda: C, x: &[C]) -> Vec<C> {

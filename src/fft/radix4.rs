@@ -203,7 +203,7 @@ impl Operands<'_> {
 fn pass_in(mut io: Operands<'_>, m: usize, side: &Side) {
     let (d, s) = io.ptrs(4 * m);
     #[cfg(target_arch = "x86_64")]
-    if pointwise::simd() {
+    if crate::simd::avx2() {
         // SAFETY: AVX2 and FMA were detected; d and s address 4m entries each and are equal or
         // disjoint (borrowed apart); m is a multiple of the tables' block (both powers of two).
         return unsafe { avx::pass_in(d, s, m, side) };
@@ -216,7 +216,7 @@ fn pass_in(mut io: Operands<'_>, m: usize, side: &Side) {
 fn pass_out(mut io: Operands<'_>, m: usize, side: &Side, add: bool) {
     let (d, s) = io.ptrs(4 * m);
     #[cfg(target_arch = "x86_64")]
-    if pointwise::simd() {
+    if crate::simd::avx2() {
         // SAFETY: as in pass_in.
         return unsafe { avx::pass_out(d, s, m, side, add) };
     }
@@ -459,17 +459,17 @@ mod tests {
     type PassIn = unsafe fn(*mut C, *const C, usize, &Side);
     type PassOut = unsafe fn(*mut C, *const C, usize, &Side, bool);
 
-    /// The tiers of the passes this CPU can run ([`pointwise::available_tiers`]), the portable
+    /// The tiers of the passes this CPU can run (`crate::simd::available_tiers`), the portable
     /// loops first; the AVX-512 tier runs the AVX2 passes, so it adds no entry.
     fn tiers() -> Vec<(&'static str, PassIn, PassOut)> {
         let mut t: Vec<(&'static str, PassIn, PassOut)> = vec![];
-        for tier in pointwise::available_tiers() {
+        for tier in crate::simd::available_tiers() {
             match tier {
-                pointwise::Tier::Portable => {
+                crate::simd::Tier::Portable => {
                     t.push(("portable", portable::pass_in, portable::pass_out))
                 }
                 #[cfg(target_arch = "x86_64")]
-                pointwise::Tier::Avx2 => t.push(("avx2", avx::pass_in, avx::pass_out)),
+                crate::simd::Tier::Avx2 => t.push(("avx2", avx::pass_in, avx::pass_out)),
                 _ => {}
             }
         }

@@ -50,12 +50,9 @@ mod portable;
 mod powers;
 #[cfg(test)]
 pub(crate) mod tests;
-mod tier;
 
+use crate::simd::{tier, Tier};
 pub(crate) use powers::Powers;
-#[cfg(test)]
-pub(crate) use tier::{available_tiers, with_tier};
-pub(crate) use tier::{tier, Tier};
 
 /// `$f(args…)` of the module of the thread's [`tier()`].
 macro_rules! on_tier {
@@ -71,12 +68,6 @@ macro_rules! on_tier {
             _ => portable::$f($($a),*),
         }
     };
-}
-
-/// Whether the thread's tier runs the AVX2 + FMA kernels (it is [`Tier::Avx2`] or above).
-#[inline]
-pub(crate) fn simd() -> bool {
-    tier() >= Tier::Avx2
 }
 
 /// y ⊙= w; Σ|y_k|² (before).

@@ -2,6 +2,7 @@
 //! every tier this CPU has.
 
 use super::*;
+use crate::simd::{available_tiers, with_tier};
 
 /// Deterministic test data of length n.
 pub(crate) fn data(n: usize, seed: f64) -> Vec<C> {

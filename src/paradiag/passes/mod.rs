@@ -1,6 +1,6 @@
 //! The passes of the diagonal preconditioner's tile engine, each with a portable form and
 //! an AVX2 + FMA form (`portable.rs`, `avx2.rs`), the latter taken where the thread's tier
-//! has it ([`crate::pointwise::simd`]); the forms are tested against each other (`tests.rs`).
+//! has it ([`crate::simd::avx2`]); the forms are tested against each other (`tests.rs`).
 //!
 //! * [`divide`]: v_k ← v_k / Σ_j d_{j,k} a_j, the denominators formed on the fly. Both forms
 //!   compute 1/den = conj(den)·(1/|den|²) (one real division per entry; the caller
@@ -37,7 +37,7 @@ pub(super) fn divide(v: &mut [C], s: &[C], a: &[C]) {
     let n = v.len();
     assert!(!a.is_empty() && s.len() >= a.len() * n);
     #[cfg(target_arch = "x86_64")]
-    if crate::pointwise::simd() {
+    if crate::simd::avx2() {
         // SAFETY: the thread's tier runs AVX2 + FMA only where the CPU has them; the lengths
         // were checked above.
         unsafe { avx2::divide(v, s, a) };
@@ -54,7 +54,7 @@ pub(super) fn divide(v: &mut [C], s: &[C], a: &[C]) {
 pub(super) unsafe fn gather(src: *const C, s: Span, tile: &mut [C], pre: Option<&[C]>) {
     debug_assert!(s.nb == 0 || tile.len() >= (s.nb - 1) * s.ld + s.n_t);
     #[cfg(target_arch = "x86_64")]
-    if crate::pointwise::simd() {
+    if crate::simd::avx2() {
         // SAFETY: AVX2 + FMA are present (the tier); the caller's guarantees.
         return unsafe { avx2::gather(src, s, tile, pre) };
     }
@@ -70,7 +70,7 @@ pub(super) unsafe fn gather(src: *const C, s: Span, tile: &mut [C], pre: Option<
 pub(super) unsafe fn scatter(tile: &[C], dst: *mut C, s: Span, post: Option<&[C]>) -> bool {
     debug_assert!(s.nb == 0 || tile.len() >= (s.nb - 1) * s.ld + s.n_t);
     #[cfg(target_arch = "x86_64")]
-    if crate::pointwise::simd() {
+    if crate::simd::avx2() {
         // SAFETY: AVX2 + FMA are present (the tier); the caller's guarantees.
         return unsafe { avx2::scatter(tile, dst, s, post) };
     }

@@ -1,5 +1,5 @@
-//! Which set of kernels (a [`Tier`]) the passes of [`crate::pointwise`] and [`crate::direct`]
-//! run: the best the CPU has, capped by the environment variable `LAMBDACIRC_SIMD`, chosen
+//! The crate's one choice of SIMD kernels (a [`Tier`]), for the passes of [`crate::pointwise`],
+//! [`crate::direct`], the radix-4 FFT passes and ParaDiag's tile passes: the best the CPU has, capped by the environment variable `LAMBDACIRC_SIMD`, chosen
 //! once per process; in unit tests a thread may force any tier the CPU has (`with_tier`).
 
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -117,6 +117,12 @@ pub(crate) fn with_tier<R>(t: Tier, f: impl FnOnce() -> R) -> R {
     }
     let _restore = Restore(FORCED.with(|c| c.replace(Some(t))));
     f()
+}
+
+/// Whether the thread's tier runs the AVX2 + FMA kernels (it is [`Tier::Avx2`] or above).
+#[inline]
+pub(crate) fn avx2() -> bool {
+    tier() >= Tier::Avx2
 }
 
 #[cfg(test)]
