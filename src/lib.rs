@@ -18,6 +18,8 @@
 //!
 //! * [`operator`]: the operator, its products Φx, Φᵀx, Φᴴx ([`Op`]; one vector or a batch),
 //!   accurate for every λ including 0 and |λ| = 1e±12.
+//! * [`linop`]: the operator and preconditioner traits every family implements and the
+//!   Krylov solvers of [`solve`] ([`solve::cg`], [`solve::gmres`]) take.
 //! * [`spectrum`]: γ, D, eigenvalues, dominant modes.
 //! * [`solve`]: Φx = b, accurate for every λ, with singular/least-squares handling.
 //! * [`algebra`]: products, sums, powers and inverses of λ-circulants (ℂ\[z\]/(z^N − λ)).
@@ -29,7 +31,7 @@
 //! * [`plans`]: the process-wide FFT plan cache, bounded by a byte budget (LRU).
 //! * [`toeplitz`]: square Toeplitz matrices (scipy's convention), their O(N log N) products
 //!   through a circulant + skew-circulant pair, `from_symbol`, and preconditioned solves.
-//! * [`preconditioners`]: Strang, T. Chan's optimal, Tyrtyshnikov's superoptimal and
+//! * [`preconditioners`] (= [`toeplitz::preconditioners`]): Strang, T. Chan's optimal, Tyrtyshnikov's superoptimal and
 //!   symbol-sampled λ-circulant preconditioners of Toeplitz matrices.
 //! * [`presets`]: the paper's interactions (Darboux / cyclic pursuit, centroid gathering,
 //!   rotated continuous pursuit) with their closed-form spectra; the paper's errata are in
@@ -59,12 +61,13 @@ mod direct;
 pub mod dynamics;
 pub mod error;
 mod fft;
+pub mod linop;
 pub mod operator;
 pub mod paradiag;
 mod pointwise;
 mod pow2;
-pub mod preconditioners;
 pub mod presets;
+mod simd;
 pub mod solve;
 pub mod spectrum;
 pub mod toeplitz;
@@ -77,6 +80,7 @@ pub use fft::plans;
 pub use num_complex::Complex64;
 pub use operator::{LambdaCirculant, Method, Op};
 pub use solve::{Singular, SolveOptions};
+pub use toeplitz::preconditioners;
 
 /// The README's Rust example, compiled and run as a doc test.
 #[doc = include_str!("../README.md")]
