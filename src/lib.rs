@@ -61,7 +61,7 @@ mod direct;
 pub mod dynamics;
 pub mod error;
 mod fft;
-pub mod linop;
+pub use solve::linop;
 pub mod operator;
 pub mod paradiag;
 mod pointwise;

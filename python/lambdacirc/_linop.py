@@ -23,7 +23,7 @@ from scipy.sparse.linalg import LinearOperator
 
 from ._choices import choice
 
-__all__ = ["Form", "LambdaCirculantOperator", "LinearOperatorAdapter"]
+__all__ = ["Form", "LinearOperatorAdapter"]
 
 
 class Form(enum.Enum):
@@ -86,8 +86,3 @@ class LinearOperatorAdapter(LinearOperator):  # type: ignore[misc]  # scipy has 
 
     def _transpose(self) -> "LinearOperatorAdapter":
         return LinearOperatorAdapter(self.op, _TRANSPOSE[Form(self.form)].value)
-
-
-# The name the compiled ``LambdaCirculant.aslinearoperator`` and ``Toeplitz.aslinearoperator``
-# look up in this module (src/python/operator.rs, toeplitz.rs): the one adapter.
-LambdaCirculantOperator = LinearOperatorAdapter

@@ -60,6 +60,7 @@
 
 mod all_at_once;
 mod diagonal;
+mod linop;
 mod passes;
 mod tiles;
 mod transform;

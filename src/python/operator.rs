@@ -458,7 +458,7 @@ impl PyLambdaCirculant {
     }
 
     /// A scipy.sparse.linalg.LinearOperator for this Φ (needs scipy): an instance of
-    /// ``lambdacirc._linop.LambdaCirculantOperator``, which holds this operator and pickles.
+    /// ``lambdacirc._linop.LinearOperatorAdapter``, which holds this operator and pickles.
     fn aslinearoperator<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         let py = slf.py();
         let m = py.import("lambdacirc._linop").map_err(|e| {
@@ -466,7 +466,7 @@ impl PyLambdaCirculant {
                 "aslinearoperator needs scipy (pip install scipy): {e}"
             ))
         })?;
-        m.getattr("LambdaCirculantOperator")?.call1((slf,))
+        m.getattr("LinearOperatorAdapter")?.call1((slf,))
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {

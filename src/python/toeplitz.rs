@@ -541,7 +541,7 @@ impl PyToeplitz {
     }
 
     /// A scipy.sparse.linalg.LinearOperator for T (needs scipy): a
-    /// ``lambdacirc._linop.LambdaCirculantOperator`` holding this Toeplitz (the class works
+    /// ``lambdacirc._linop.LinearOperatorAdapter`` holding this Toeplitz (the class works
     /// through ``apply(x, axis=, trans=)``, which both types have), which pickles.
     fn aslinearoperator<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         let py = slf.py();
@@ -550,7 +550,7 @@ impl PyToeplitz {
                 "aslinearoperator needs scipy (pip install scipy): {e}"
             ))
         })?;
-        m.getattr("LambdaCirculantOperator")?.call1((slf,))
+        m.getattr("LinearOperatorAdapter")?.call1((slf,))
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {

@@ -24,9 +24,9 @@
 use super::krylov::{dot, KrylovInfo, Scalar};
 use crate::alloc::try_filled;
 use crate::error::{Error, Result};
-use crate::linop::{relative_residual, LinearOperator, Precond};
 use crate::operator::Op;
 use crate::pow2::exponent;
+use crate::solve::linop::{relative_residual, LinearOperator, Precond};
 use num_complex::Complex64;
 
 /// The parameters of [`conjugate_gradient`] (scipy's meanings).
@@ -244,7 +244,7 @@ fn iterate<S: Scalar>(
 #[cfg(test)]
 pub(super) mod tests {
     use super::*;
-    use crate::linop::Identity;
+    use crate::solve::linop::Identity;
     use num_complex::Complex64 as C;
 
     /// A dense row-major n×n matrix as an operator (the reference of these tests).

@@ -25,8 +25,8 @@ use super::cg::Scaled;
 use super::krylov::{Arnoldi, KrylovInfo, Scalar};
 use crate::alloc::try_filled;
 use crate::error::Result;
-use crate::linop::{LinearOperator, Precond};
 use crate::operator::Op;
+use crate::solve::linop::{LinearOperator, Precond};
 
 /// GMRES's stagnation test: a restart cycle that leaves more than this fraction of the true
 /// residual makes no useful progress (at that rate 1e-10 is ~23 000 cycles away).
@@ -138,7 +138,7 @@ pub fn gmres<S: Scalar>(
 mod tests {
     use super::super::cg::tests::Dense;
     use super::*;
-    use crate::linop::Identity;
+    use crate::solve::linop::Identity;
     use num_complex::Complex64 as C;
 
     /// A nonsymmetric complex system against nalgebra's LU, with restart 3 < n (several

@@ -26,7 +26,7 @@ mod sealed {
     impl Sealed for num_complex::Complex64 {}
 }
 
-/// The field of a Krylov iteration and of a [`crate::linop::LinearOperator`]: f64 (real
+/// The field of a Krylov iteration and of a [`crate::solve::linop::LinearOperator`]: f64 (real
 /// data, conj the identity) or Complex64. Sealed: only these two implement it.
 pub trait Scalar:
     sealed::Sealed

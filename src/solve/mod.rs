@@ -61,8 +61,8 @@
 //!
 //! # Krylov solvers for any operator
 //! [`cg`] (preconditioned conjugate gradients) and [`gmres`] (right-preconditioned restarted
-//! GMRES) solve Ax = b for any [`crate::linop::LinearOperator`] A and
-//! [`crate::linop::Precond`] M⁻¹, in f64 or Complex64 ([`Scalar`]); the Toeplitz solves use
+//! GMRES) solve Ax = b for any [`crate::solve::linop::LinearOperator`] A and
+//! [`crate::solve::linop::Precond`] M⁻¹, in f64 or Complex64 ([`Scalar`]); the Toeplitz solves use
 //! them.
 //!
 //! The thresholds named above are private tuning constants (a retune is not an API change);
@@ -74,6 +74,7 @@ mod dense;
 mod fallback;
 pub mod gmres;
 pub(crate) mod krylov;
+pub mod linop;
 pub(crate) mod scale;
 
 use crate::error::{check_finite, Error, Result};

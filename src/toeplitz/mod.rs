@@ -42,6 +42,7 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 
 mod levinson;
+mod linop;
 mod piecewise;
 pub mod preconditioners;
 mod solve;

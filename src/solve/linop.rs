@@ -25,9 +25,7 @@
 use crate::alloc::try_filled;
 use crate::error::{Error, Result};
 use crate::operator::{LambdaCirculant, Op};
-use crate::paradiag::{AllAtOnce, DiagonalPreconditioner};
 use crate::solve::Scalar;
-use crate::toeplitz::Toeplitz;
 use num_complex::Complex64;
 
 type C = Complex64;
@@ -137,6 +135,7 @@ macro_rules! square_dims {
         }
     };
 }
+pub(crate) use square_dims;
 
 impl LinearOperator<C> for LambdaCirculant {
     square_dims!(LambdaCirculant);
@@ -172,75 +171,6 @@ impl Precond<C> for LambdaCirculant {}
 /// As for the complex form, on real data.
 impl Precond<f64> for LambdaCirculant {}
 
-/// Toeplitz products take their scratch from the kernels' pools (`scratch_len` 0).
-impl LinearOperator<C> for Toeplitz {
-    square_dims!(Toeplitz);
-    fn scratch_len(&self) -> usize {
-        0
-    }
-    fn apply_with_scratch(&self, x: &[C], y: &mut [C], _: &mut [C], op: Op) -> Result<()> {
-        self.apply_into(x, y, op)
-    }
-}
-
-/// The real-data products ([`Toeplitz::apply_real_into`]); [`Error::InvalidArgument`] for a
-/// T that is not real.
-impl LinearOperator<f64> for Toeplitz {
-    square_dims!(Toeplitz);
-    fn scratch_len(&self) -> usize {
-        0
-    }
-    fn apply_with_scratch(&self, x: &[f64], y: &mut [f64], _: &mut [C], op: Op) -> Result<()> {
-        self.apply_real_into(x, y, op)
-    }
-}
-
-/// [`Error::InvalidArgument`] for the transposed products ParaDiag's operators do not have.
-fn plain_only(what: &str, op: Op) -> Result<()> {
-    if op == Op::Plain {
-        return Ok(());
-    }
-    Err(Error::InvalidArgument(format!(
-        "{what} has only the plain product, not {op:?}"
-    )))
-}
-
-/// A ParaDiag operator on the time-major (N_t, N_x) grid, flattened (size N_t·N_x), by its
-/// `method` (`what` names it in errors): complex, its own scratch pool, only [`Op::Plain`].
-macro_rules! grid_operator {
-    ($t:ty, $method:ident, $what:literal) => {
-        impl LinearOperator<C> for $t {
-            fn nrows(&self) -> usize {
-                self.n_t() * self.n_x()
-            }
-            fn ncols(&self) -> usize {
-                self.n_t() * self.n_x()
-            }
-            fn is_real(&self) -> bool {
-                false
-            }
-            fn scratch_len(&self) -> usize {
-                0
-            }
-            fn apply_with_scratch(&self, x: &[C], y: &mut [C], _: &mut [C], op: Op) -> Result<()> {
-                plain_only($what, op)?;
-                self.$method(x, y)
-            }
-        }
-    };
-}
-
-// K ([`AllAtOnce::apply_into`]).
-grid_operator!(AllAtOnce, apply_into, "the all-at-once operator K");
-// P_α⁻¹: the operator is the preconditioner's inverse ([`DiagonalPreconditioner::solve_into`]).
-grid_operator!(
-    DiagonalPreconditioner,
-    solve_into,
-    "the ParaDiag preconditioner P_α⁻¹"
-);
-
-impl Precond<C> for DiagonalPreconditioner {}
-
 /// ‖b − Ax‖₂/‖b‖₂ with r = b − Ax written into r (0 for b = 0 and r = 0, ∞ for b = 0 and
 /// r ≠ 0): the true relative residual every solver's success is judged by.
 pub(crate) fn relative_residual<S: Scalar>(
@@ -268,6 +198,10 @@ pub(crate) fn relative_residual<S: Scalar>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    // The families above `solve` that implement the trait (test code only: the library's
+    // dependencies run from them to here).
+    use crate::paradiag::{AllAtOnce, DiagonalPreconditioner};
+    use crate::toeplitz::Toeplitz;
 
     /// Each family's trait product is its own product, bit for bit, in both fields; the
     /// transposed products of ParaDiag's operators are errors.
