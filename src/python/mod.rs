@@ -24,10 +24,12 @@ mod operator;
 mod paradiag;
 mod planar;
 mod plans;
+mod preconditioners;
 mod presets;
 mod products;
 mod sweep;
 mod toeplitz;
+mod toeplitz_solve;
 
 use pyo3::prelude::*;
 
@@ -69,13 +71,15 @@ mod _core {
     #[pymodule_export]
     use super::plans::{plan_cache_budget, plan_cache_bytes, set_plan_cache_budget};
     #[pymodule_export]
+    use super::preconditioners::{
+        _precond_from_symbol, _precond_optimal, _precond_strang, _precond_superoptimal,
+    };
+    #[pymodule_export]
     use super::presets::{
         centroid_gathering, centroid_gathering_weights, cyclic_pursuit, darboux, preset_eigenvalues,
     };
     #[pymodule_export]
     use super::sweep::_sweep;
     #[pymodule_export]
-    use super::toeplitz::{
-        _precond_from_symbol, _precond_optimal, _precond_strang, _precond_superoptimal, PyToeplitz,
-    };
+    use super::toeplitz::PyToeplitz;
 }

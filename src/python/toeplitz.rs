@@ -4,21 +4,20 @@
 //! rows), with the same shape rules as `LambdaCirculant` (see `products`). Each converts its
 //! arguments and makes one call into `crate::toeplitz`.
 
-use super::args::{axis_index, lambda_arg, short_str, trans_arg, LamArg};
+use super::args::{axis_index, short_str, trans_arg};
 use super::convert::{
     array_of, complex_array, map_axis_out, map_last_axis_out, new_array, tuple_str, vector_arg,
 };
 use super::products::{real_axis_map, real_input_for};
+use super::toeplitz_solve::PrecArg;
 use crate::operator::Op;
 use crate::toeplitz::{
-    piecewise_coefficients, piecewise_rule, symbol_coefficients, symbol_grid, Method,
-    Preconditioner, SolveInfo, Toeplitz, ToeplitzSolveOptions,
+    piecewise_coefficients, piecewise_rule, symbol_coefficients, symbol_grid, Toeplitz,
 };
 use num_complex::Complex64;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use pyo3::types::PyTuple;
 use std::sync::Arc;
 
@@ -65,46 +64,6 @@ impl PyToeplitz {
     pub(crate) fn wrap(t: Toeplitz) -> Self {
         Self { inner: Arc::new(t) }
     }
-}
-
-/// The solve of every column of the row-major n×cols b: `info` (full_output) or `solve` per
-/// column, the columns gathered back into row-major x, and their infos.
-#[allow(clippy::type_complexity)]
-fn solve_columns<S: Copy + Default>(
-    b: &[S],
-    n: usize,
-    cols: usize,
-    full_output: bool,
-    method: Method,
-    info: impl Fn(&[S]) -> Result<(Vec<S>, SolveInfo), crate::Error>,
-    solve: impl Fn(&[S]) -> Result<Vec<S>, crate::Error>,
-) -> Result<(Vec<S>, Vec<SolveInfo>), crate::Error> {
-    let mut x = vec![S::default(); b.len()];
-    let mut infos = Vec::with_capacity(cols);
-    let mut col = vec![S::default(); n];
-    for j in 0..cols {
-        for i in 0..n {
-            col[i] = b[i * cols + j];
-        }
-        let (xj, i) = if full_output {
-            info(&col)?
-        } else {
-            (
-                solve(&col)?,
-                SolveInfo {
-                    method,
-                    iterations: 0,
-                    residual: 0.0,
-                    converged: true,
-                },
-            )
-        };
-        for i in 0..n {
-            x[i * cols + j] = xj[i];
-        }
-        infos.push(i);
-    }
-    Ok((x, infos))
 }
 
 fn matmul_scalar() -> PyErr {
@@ -211,112 +170,18 @@ impl PyToeplitz {
         x0: Option<&Bound<'py, PyAny>>,
         full_output: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let t = &*self.inner;
-        let n = t.n();
-        let method = match method {
-            "auto" => Method::Auto,
-            "cg" => Method::Cg,
-            "gmres" => Method::Gmres,
-            "triangular" => Method::Triangular,
-            "levinson" => Method::Levinson,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                "method must be 'auto', 'cg', 'gmres', 'triangular' or 'levinson', got {other:?}"
-            )))
-            }
-        };
-        let preconditioner = preconditioner.value()?;
-        let x0 = match x0 {
-            Some(x) if !x.is_none() => {
-                let v = vector_arg(py, x, "x0")?;
-                Some(v)
-            }
-            _ => None,
-        };
-        let opts = ToeplitzSolveOptions {
-            method,
+        super::toeplitz_solve::solve(
+            &self.inner,
+            py,
+            b,
             preconditioner,
+            method,
             rtol,
             maxiter,
             restart,
             x0,
-        };
-        // A real T and a real b: Toeplitz::solve_real_info (real arithmetic, but for the
-        // cases of its docs) and x is float64; otherwise complex, complex128.
-        let real_b = real_input_for(py, t.is_real(), b, None)?;
-        // Ok: the float64 b of the real solve; Err: the complex128 b of the complex one.
-        let rhs = match real_b {
-            Some(a) => Ok(a),
-            None => Err(complex_array(py, b, "b")?),
-        };
-        let shape: Vec<usize> = match &rhs {
-            Ok(a) => a.shape().to_vec(),
-            Err(a) => a.shape().to_vec(),
-        };
-        let cols = match shape.as_slice() {
-            [k] if *k == n => 1,
-            [k, m] if *k == n => *m,
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "solve: b must have shape (N,) or (N, K) with N = {n}, got shape {}",
-                    tuple_str(&shape)
-                )))
-            }
-        };
-        let (arr, infos) = match rhs {
-            Ok(a) => {
-                // Row-major (logical order, whatever the strides).
-                let bv: Vec<f64> = a.readonly().as_array().iter().copied().collect();
-                let run = || {
-                    solve_columns(
-                        &bv,
-                        n,
-                        cols,
-                        full_output,
-                        method,
-                        |col| t.solve_real_info(col, &opts),
-                        |col| t.solve_real(col, &opts),
-                    )
-                };
-                let (x, infos) = if n >= 4096 { py.detach(run)? } else { run()? };
-                let arr = numpy::PyArray1::from_vec(py, x)
-                    .reshape(shape.clone())?
-                    .into_any();
-                (arr, infos)
-            }
-            Err(ba) => {
-                let bv = ba.to_vec()?;
-                let run = || {
-                    solve_columns(
-                        &bv,
-                        n,
-                        cols,
-                        full_output,
-                        method,
-                        |col| t.solve_info(col, &opts),
-                        |col| t.solve(col, &opts),
-                    )
-                };
-                let (x, infos) = if n >= 4096 { py.detach(run)? } else { run()? };
-                let arr = new_array(py, &shape)?;
-                // SAFETY: the array was just created and not yet handed to Python.
-                unsafe { arr.as_slice_mut()? }.copy_from_slice(&x);
-                (arr.into_any(), infos)
-            }
-        };
-        if !full_output {
-            return Ok(arr);
-        }
-        let dicts: Vec<Bound<'py, PyDict>> = infos
-            .iter()
-            .map(|i| info_dict(py, i))
-            .collect::<PyResult<_>>()?;
-        let info = if shape.len() == 1 {
-            dicts[0].clone().into_any()
-        } else {
-            pyo3::types::PyList::new(py, dicts)?.into_any()
-        };
-        Ok(PyTuple::new(py, [arr, info])?.into_any())
+            full_output,
+        )
     }
 
     /// numpy defers `x @ T` to ``__rmatmul__`` when this is None.
@@ -620,65 +485,8 @@ fn real_rows<'py>(
     })
 }
 
-/// `preconditioner` as passed: "strang", "optimal", None or a LambdaCirculant.
-pub(crate) enum PrecArg<'py> {
-    Given(Bound<'py, PyAny>),
-    Default,
-}
-
-impl<'a, 'py> FromPyObject<'a, 'py> for PrecArg<'py> {
-    type Error = PyErr;
-    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        Ok(PrecArg::Given(obj.to_owned()))
-    }
-}
-
-impl PrecArg<'_> {
-    fn value(self) -> PyResult<Preconditioner> {
-        let obj = match self {
-            PrecArg::Default => return Ok(Preconditioner::Strang),
-            PrecArg::Given(o) => o,
-        };
-        if obj.is_none() {
-            return Ok(Preconditioner::None);
-        }
-        if let Ok(s) = obj.extract::<String>() {
-            return match s.as_str() {
-                "strang" => Ok(Preconditioner::Strang),
-                "optimal" => Ok(Preconditioner::Optimal),
-                other => Err(PyValueError::new_err(format!(
-                    "preconditioner must be 'strang', 'optimal', None or a LambdaCirculant, got {other:?}"
-                ))),
-            };
-        }
-        match obj.cast::<super::operator::PyLambdaCirculant>() {
-            Ok(p) => Ok(Preconditioner::Given(Box::new((*p.get().inner).clone()))),
-            Err(_) => Err(PyTypeError::new_err(format!(
-                "preconditioner must be 'strang', 'optimal', None or a LambdaCirculant, got {}",
-                short_str(&obj)
-            ))),
-        }
-    }
-}
-
-fn info_dict<'py>(py: Python<'py>, i: &SolveInfo) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    let m = match i.method {
-        Method::Auto => "auto",
-        Method::Cg => "cg",
-        Method::Gmres => "gmres",
-        Method::Triangular => "triangular",
-        Method::Levinson => "levinson",
-    };
-    d.set_item("method", m)?;
-    d.set_item("iterations", i.iterations)?;
-    d.set_item("residual", i.residual)?;
-    d.set_item("converged", i.converged)?;
-    Ok(d)
-}
-
 /// A size argument: a non-negative integer (not a bool).
-fn size_arg(n: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+pub(super) fn size_arg(n: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
     if n.is_instance_of::<pyo3::types::PyBool>() || !n.hasattr("__index__")? {
         return Err(PyTypeError::new_err(format!(
             "{what} must be an integer, got {}",
@@ -698,7 +506,11 @@ fn size_arg(n: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
 
 /// f called once on the grid (a float64 array), its result read as one complex value per
 /// point.
-fn symbol_values(py: Python<'_>, f: &Bound<'_, PyAny>, grid: &[f64]) -> PyResult<Vec<C>> {
+pub(super) fn symbol_values(
+    py: Python<'_>,
+    f: &Bound<'_, PyAny>,
+    grid: &[f64],
+) -> PyResult<Vec<C>> {
     if !f.is_callable() {
         return Err(PyTypeError::new_err(format!(
             "the symbol f must be callable, got {}",
@@ -716,78 +528,4 @@ fn symbol_values(py: Python<'_>, f: &Bound<'_, PyAny>, grid: &[f64]) -> PyResult
         )));
     }
     a.to_vec()
-}
-
-/// The Strang-type λ-circulant preconditioner of T (see lambdacirc.preconditioners).
-#[pyfunction]
-#[pyo3(signature = (t, lam = LamArg::Default), text_signature = "(t, lam=1.0)")]
-pub(crate) fn _precond_strang(
-    t: &Bound<'_, PyAny>,
-    lam: LamArg<'_>,
-) -> PyResult<super::operator::PyLambdaCirculant> {
-    let t = toeplitz_of(t)?;
-    let lam = lam.value()?;
-    Ok(super::operator::PyLambdaCirculant::wrap(
-        crate::preconditioners::strang(&t, lam)?,
-    ))
-}
-
-/// The Frobenius-optimal λ-circulant of T (T. Chan's for λ = 1).
-#[pyfunction]
-#[pyo3(signature = (t, lam = LamArg::Default), text_signature = "(t, lam=1.0)")]
-pub(crate) fn _precond_optimal(
-    t: &Bound<'_, PyAny>,
-    lam: LamArg<'_>,
-) -> PyResult<super::operator::PyLambdaCirculant> {
-    let t = toeplitz_of(t)?;
-    let lam = lam.value()?;
-    Ok(super::operator::PyLambdaCirculant::wrap(
-        crate::preconditioners::optimal(&t, lam)?,
-    ))
-}
-
-/// Tyrtyshnikov's superoptimal circulant of T.
-#[pyfunction]
-pub(crate) fn _precond_superoptimal(
-    t: &Bound<'_, PyAny>,
-) -> PyResult<super::operator::PyLambdaCirculant> {
-    let t = toeplitz_of(t)?;
-    Ok(super::operator::PyLambdaCirculant::wrap(
-        crate::preconditioners::superoptimal(&t)?,
-    ))
-}
-
-/// The λ-circulant with eigenvalues f(θ_l) on the λ-grid θ_l = (2πl − arg λ)/N.
-#[pyfunction]
-pub(crate) fn _precond_from_symbol(
-    py: Python<'_>,
-    f: &Bound<'_, PyAny>,
-    n: &Bound<'_, PyAny>,
-    lam: &Bound<'_, PyAny>,
-) -> PyResult<super::operator::PyLambdaCirculant> {
-    let n = size_arg(n, "n")?;
-    let lam = lambda_arg(lam)?;
-    if (lam.norm() - 1.0).abs() > 1e-12 {
-        // Checked before f is called.
-        return Err(PyValueError::new_err(format!(
-            "from_symbol needs |lam| = 1 (the eigenvalues are the symbol on the unit circle), got |lam| = {}",
-            lam.norm()
-        )));
-    }
-    let values = symbol_values(py, f, &crate::preconditioners::lambda_grid(n, lam)?)?;
-    Ok(super::operator::PyLambdaCirculant::wrap(
-        crate::preconditioners::from_symbol(|_| Ok(values), n, lam)?,
-    ))
-}
-
-/// `t` as a Toeplitz.
-fn toeplitz_of(t: &Bound<'_, PyAny>) -> PyResult<Arc<Toeplitz>> {
-    t.cast::<PyToeplitz>()
-        .map(|o| o.get().inner.clone())
-        .map_err(|_| {
-            PyTypeError::new_err(format!(
-                "T must be a lambdacirc.Toeplitz, got {}",
-                short_str(t)
-            ))
-        })
 }
