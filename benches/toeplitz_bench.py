@@ -79,14 +79,15 @@ def solve(reps):
     T = lc.Toeplitz.from_symbol(lambda th: th**4 + 1, n)
     build = time.perf_counter() - t0
     b = np.ones(n)
-    x, info = T.solve(b, preconditioner="strang", method="cg", rtol=1e-10, full_output=True)
+    info = T.solve(b, preconditioner="strang", method="cg", rtol=1e-10, full_output=True)
+    x = info.x
     res = np.linalg.norm(T @ x - b) / np.linalg.norm(b)
     assert res <= 1e-10, res
     ours = float(np.min(timeit(lambda: T.solve(b, preconditioner="strang", method="cg", rtol=1e-10), reps)))
     m = 4096
     c = T.first_column.real[:m]
     ts = float(np.min(timeit(lambda: sl.solve_toeplitz(c, np.ones(m)), reps)))
-    return build, ours, info["iterations"], res, m, ts, ts * (n / m) ** 2
+    return build, ours, info.iterations, res, m, ts, ts * (n / m) ** 2
 
 
 def main():

@@ -33,8 +33,9 @@ def main():
         b = np.ones(n)
         bc = b.astype(np.complex128)
         opts = dict(preconditioner="strang", method="cg", rtol=1e-10)
-        xr, ir = T.solve(b, full_output=True, **opts)
-        xc, ic = T.solve(bc, full_output=True, **opts)
+        ir = T.solve(b, full_output=True, **opts)
+        ic = T.solve(bc, full_output=True, **opts)
+        xr, xc = ir.x, ic.x
         assert xr.dtype == np.float64 and xc.dtype == np.complex128
         for x in (xr, xc):
             res = np.linalg.norm(T @ x - b) / np.linalg.norm(b)
@@ -44,8 +45,8 @@ def main():
         t = interleaved({"real": lambda: T.solve(b, **opts), "complex": lambda: T.solve(bc, **opts)}, reps)
         print(
             f"| 2^{n.bit_length() - 1} | {build * 1e3:.0f} | {t['real'] * 1e3:.1f} | {t['complex'] * 1e3:.1f} | "
-            f"{t['complex'] / t['real']:.2f} | {ir['iterations']}, {ic['iterations']} | "
-            f"{ir['residual']:.1e}, {ic['residual']:.1e} | {diff:.1e} |"
+            f"{t['complex'] / t['real']:.2f} | {ir.iterations}, {ic.iterations} | "
+            f"{ir.residual:.1e}, {ic.residual:.1e} | {diff:.1e} |"
         )
 
 

@@ -28,10 +28,11 @@ def count(f, n, prec):
     if prec.startswith("symbol"):
         p = pc.from_symbol(f, n, -1)
     maxiter = 20 * n + 100
-    _, info = T.solve(
-        np.ones(n), preconditioner=p, method="cg", rtol=1e-7, maxiter=maxiter, full_output=True
+    res = T.solve(
+        np.ones(n), preconditioner=p, method="cg", rtol=1e-7, maxiter=maxiter, check=False,
+        full_output=True,
     )
-    return str(info["iterations"]) if info["converged"] else f">{maxiter}"
+    return str(res.iterations) if res.converged else f">{maxiter}"
 
 
 def main():

@@ -28,7 +28,7 @@ echo "== mypy --strict: the stubs and typed modules, tests/typing (README exampl
 # reported when it is only imported).
 (cd ../../python && "$PY" -m mypy --strict --config-file ../tests/typing/mypy.ini \
     lambdacirc/_core.pyi lambdacirc/_typing.py lambdacirc/presets.py lambdacirc/paradiag/ lambdacirc/_executor.py \
-    lambdacirc/preconditioners.py lambdacirc/_linop.py lambdacirc/_choices.py) || status=1
+    lambdacirc/preconditioners.py lambdacirc/_linop.py lambdacirc/_choices.py lambdacirc/_result.py) || status=1
 "$PY" -m mypy --strict --config-file mypy.ini check_types.py readme_examples.py || status=1
 
 echo "== basedpyright (standard mode): the same files =="

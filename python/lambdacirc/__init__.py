@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING
 
 from . import preconditioners, presets
 from .sweep import sweep
+from ._result import SolveResult
 from ._core import Toeplitz
 from ._core import (
     Asymptotics,
@@ -81,6 +82,7 @@ __all__ = [
     "preconditioners",
     "presets",
     "set_plan_cache_budget",
+    "SolveResult",
     "sweep",
     "Toeplitz",
     "trajectory",

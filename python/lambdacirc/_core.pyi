@@ -10,6 +10,7 @@ from typing import Any, Literal, Optional, Sequence, overload, final
 import numpy as np
 import numpy.typing as npt
 
+from ._result import SolveResult
 from ._typing import ArrayLike, CArray, Convergence, FormationName, Number, PArray, TimeKind
 
 __all__ = [
@@ -65,7 +66,8 @@ class LambdaCirculant:
     @property
     def shape(self) -> tuple[int, int]: ...
     @property
-    def dtype(self) -> np.dtype[np.complex128]: ...
+    def dtype(self) -> np.dtype[Any]:
+        """float64 for a real operator (``is_real``), else complex128."""
     @property
     def lam(self) -> complex: ...
     @property
@@ -86,9 +88,10 @@ class LambdaCirculant:
     @property
     def H(self) -> "LambdaCirculant": ...
     def eigenvalues(self) -> CArray: ...
-    def to_dense(self) -> CArray: ...
+    def to_dense(self) -> PArray:
+        """The dense matrix: float64 for a real operator, else complex128."""
     @overload
-    def __array__(self, dtype: None = None, copy: Optional[bool] = None) -> CArray: ...
+    def __array__(self, dtype: None = None, copy: Optional[bool] = None) -> PArray: ...
     @overload
     def __array__(self, dtype: npt.DTypeLike, copy: Optional[bool] = None) -> npt.NDArray[Any]: ...
     def matvec(self, x: ArrayLike, out: Optional[PArray] = None) -> PArray:
@@ -110,11 +113,14 @@ class LambdaCirculant:
         self,
         b: ArrayLike,
         singular: Literal["raise", "lstsq"] = "raise",
-        rtol: Optional[float] = None,
+        rcond: Optional[float] = None,
         *,
         axis: Optional[int] = None,
-    ) -> CArray:
-        """x with Φx = b as numpy.linalg.solve ((N,), or columns of (..., N, K)); or along ``axis``."""
+    ) -> PArray:
+        """x with Φx = b as numpy.linalg.solve ((N,), or columns of (..., N, K)); or along ``axis``.
+
+        ``rcond``: eigenvalues with |μ| ≤ rcond·max|μ| count as zero (numpy.linalg.lstsq's
+        meaning; default N·ε). float64 for a real Φ and real b, else complex128."""
     def inv(self) -> "LambdaCirculant": ...
     def aslinearoperator(self) -> Any:
         """A picklable scipy.sparse.linalg.LinearOperator (lambdacirc._linop.LinearOperatorAdapter)."""
@@ -227,7 +233,7 @@ def asymptotics(
     time: TimeKind = "discrete",
     tie_rtol: Optional[float] = None,
 ) -> Asymptotics:
-    """The long-run formation (the old positional form ``asymptotics(op, time, p0)`` is deprecated)."""
+    """The long-run formation (p0 before time; a str in p0's place is a TypeError)."""
 def classify(points: ArrayLike, rtol: float = 1e-6) -> tuple[FormationName, dict[str, Any]]: ...
 def is_similarity_invariant(op: LambdaCirculant, time: TimeKind = "discrete") -> bool: ...
 def set_plan_cache_budget(bytes: int) -> None: ...
@@ -288,7 +294,8 @@ class Toeplitz:
     @property
     def shape(self) -> tuple[int, int]: ...
     @property
-    def dtype(self) -> np.dtype[np.complex128]: ...
+    def dtype(self) -> np.dtype[Any]:
+        """float64 for a real operator (``is_real``), else complex128."""
     @property
     def is_real(self) -> bool:
         """Real first column and row: products with real x (and solves of real b) are float64."""
@@ -300,31 +307,66 @@ class Toeplitz:
     def T(self) -> "Toeplitz": ...
     @property
     def H(self) -> "Toeplitz": ...
-    def to_dense(self) -> CArray: ...
+    def to_dense(self) -> PArray:
+        """The dense matrix: float64 for a real operator, else complex128."""
     @overload
-    def __array__(self, dtype: None = None, copy: Optional[bool] = None) -> CArray: ...
+    def __array__(self, dtype: None = None, copy: Optional[bool] = None) -> PArray: ...
     @overload
     def __array__(self, dtype: npt.DTypeLike, copy: Optional[bool] = None) -> npt.NDArray[Any]: ...
-    def matvec(self, x: ArrayLike) -> PArray: ...
-    def rmatvec(self, x: ArrayLike) -> PArray: ...
-    def tmatvec(self, x: ArrayLike) -> PArray: ...
-    def apply(self, x: ArrayLike, *, axis: int = -1, trans: Literal["N", "T", "H"] = "N") -> PArray: ...
+    def matvec(self, x: ArrayLike, out: Optional[PArray] = None) -> PArray:
+        """Tx for one vector of shape (N,) or (N, 1) (scipy's convention); batches raise."""
+    def rmatvec(self, x: ArrayLike, out: Optional[PArray] = None) -> PArray:
+        """Tᴴx for one vector of shape (N,) or (N, 1)."""
+    def tmatvec(self, x: ArrayLike, out: Optional[PArray] = None) -> PArray:
+        """Tᵀx for one vector of shape (N,) or (N, 1)."""
+    def apply(
+        self,
+        x: ArrayLike,
+        *,
+        axis: int = -1,
+        trans: Literal["N", "T", "H"] = "N",
+        out: Optional[PArray] = None,
+    ) -> PArray:
+        """T, Tᵀ or Tᴴ applied to every vector along ``axis``."""
+    @overload
     def solve(
         self,
         b: ArrayLike,
         *,
+        M: Any = None,
         preconditioner: Any = "strang",
         method: Literal["auto", "cg", "gmres", "triangular", "levinson"] = "auto",
         rtol: float = 1e-10,
+        atol: float = 0.0,
         maxiter: Optional[int] = None,
         restart: int = 50,
         x0: Optional[ArrayLike] = None,
-        full_output: bool = False,
-    ) -> Any:
-        """x with Tx = b (float64 for a real T and real b); (x, info) with full_output=True.
+        check: bool = True,
+        full_output: Literal[False] = False,
+    ) -> PArray:
+        """x with Tx = b (float64 for a real T and real b).
 
-        Every method succeeds only when the computed true residual ||b - Tx||/||b|| <= rtol
-        (else LinAlgError, or info["converged"] False with full_output)."""
+        Success iff the computed true residual ||b - Tx|| <= max(rtol*||b||, atol); else
+        LinAlgError (check=True) or the unconverged x (check=False). maxiter: CG iterations,
+        GMRES restart cycles (scipy's). M: an operator approximating T⁻¹ (scipy's);
+        preconditioner: one approximating T (inverted); not both."""
+    @overload
+    def solve(
+        self,
+        b: ArrayLike,
+        *,
+        M: Any = None,
+        preconditioner: Any = "strang",
+        method: Literal["auto", "cg", "gmres", "triangular", "levinson"] = "auto",
+        rtol: float = 1e-10,
+        atol: float = 0.0,
+        maxiter: Optional[int] = None,
+        restart: int = 50,
+        x0: Optional[ArrayLike] = None,
+        check: bool = True,
+        full_output: Literal[True],
+    ) -> SolveResult:
+        """As above, the result a ``lambdacirc.SolveResult``."""
     def aslinearoperator(self) -> Any:
         """A picklable scipy.sparse.linalg.LinearOperator (lambdacirc._linop.LinearOperatorAdapter)."""
     def __matmul__(self, other: ArrayLike, /) -> PArray:

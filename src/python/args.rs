@@ -1,10 +1,9 @@
 //! Scalar and string arguments: λ (an explicit `lam=None` is an error, not the default), the
-//! scalar factor of `op * s`, `trans`, `axis`, `time` and t. A number too large for a double
+//! scalar factor of `op * s`, `axis`, `time` and t (the option strings are `choices`). A number too large for a double
 //! raises `OverflowError` naming it; an argument of the wrong kind `TypeError`; a value out
 //! of range `ValueError`.
 
 use crate::dynamics::Time;
-use crate::operator::Op;
 use num_complex::Complex64;
 use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -106,18 +105,6 @@ pub(crate) fn scalar_operand(obj: &Bound<'_, PyAny>) -> PyResult<Option<C>> {
             Err(too_large_for_double("s", obj))
         }
         Err(_) => Ok(None),
-    }
-}
-
-/// The operator a `trans` argument names: "N" (Φ), "T" (Φᵀ) or "H" (Φᴴ).
-pub(crate) fn trans_arg(trans: &str) -> PyResult<Op> {
-    match trans {
-        "N" => Ok(Op::Plain),
-        "T" => Ok(Op::Transpose),
-        "H" => Ok(Op::Adjoint),
-        other => Err(PyValueError::new_err(format!(
-            "trans must be 'N' (Φ), 'T' (Φᵀ) or 'H' (Φᴴ), got {other:?}"
-        ))),
     }
 }
 

@@ -8,7 +8,7 @@ use super::operator::op_of;
 use crate::dynamics::{self as dy, Asymptotics, Convergence, Formation, FormationFit, Time};
 use num_complex::Complex64;
 use numpy::PyArray1;
-use pyo3::exceptions::{PyDeprecationWarning, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
@@ -300,9 +300,8 @@ pub(crate) fn _asymptotics_from_state(state: &Bound<'_, PyAny>) -> PyResult<PyAs
 /// The long-run formation: asymptotics(op, p0=None, time="discrete", tie_rtol=None).
 ///
 /// Modes tie when their rates differ by at most tie_rtol·max|μ|; the default is the
-/// eigenvalues' error bound 4ε·max(1, log₂N). The GIL is released while it runs. The old
-/// positional form asymptotics(op, time, p0) (a str in p0's place) still works, with a
-/// DeprecationWarning.
+/// eigenvalues' error bound 4ε·max(1, log₂N). The GIL is released while it runs. A str in
+/// p0's place is a TypeError (p0 comes before time, as in evolve(op, p0, t, time)).
 #[pyfunction]
 #[pyo3(
     signature = (op, p0 = None, time = None, tie_rtol = None),
@@ -316,20 +315,14 @@ pub(crate) fn asymptotics(
     tie_rtol: Option<f64>,
 ) -> PyResult<PyAsymptotics> {
     let o = op_of(op)?;
-    // asymptotics(op, "discrete", p0): the time in p0's place and p0 in time's.
-    let (p0, time) = match p0 {
-        Some(t) if t.is_instance_of::<PyString>() => {
-            PyErr::warn(
-                py,
-                &py.get_type::<PyDeprecationWarning>(),
-                c"asymptotics(op, time, p0) is deprecated: use asymptotics(op, p0, time) or \
-                  keywords (asymptotics(op, p0=p0, time=time))",
-                1,
-            )?;
-            (time, Some(t))
-        }
-        _ => (p0, time),
-    };
+    if let Some(t) = p0.filter(|t| t.is_instance_of::<PyString>()) {
+        return Err(PyTypeError::new_err(format!(
+            "p0 must be an array of positions, got the str {}: the order is \
+             asymptotics(op, p0, time) (or keywords: asymptotics(op, time={}))",
+            t.repr()?,
+            t.repr()?
+        )));
+    }
     let tm = match time {
         None => Time::Discrete,
         // PyBackedStr, not &str: abi3 before Python 3.10 cannot borrow a str's UTF-8.

@@ -7,7 +7,7 @@
 //!
 //! * `convert`: arrays in and out, the GIL around the work, rust-numpy's borrow tracking
 //!   ([`convert::Input`]); `gather`: products along an inner axis through blocked copies;
-//!   `args`: scalar and string arguments; `errors`: the one `From<Error> for PyErr`;
+//!   `args`: scalar arguments; `choices`: the string options as enums; `errors`: the one `From<Error> for PyErr`;
 //! * the classes and functions by topic: `operator` (`LambdaCirculant`) and `products` (its
 //!   products and solves on arrays, in numpy's layouts), `dynamics`
 //!   (`evolve`, `trajectory`, modes, beacons), `asymptotics` (`Asymptotics`, `classify`),
@@ -16,6 +16,7 @@
 
 mod args;
 mod asymptotics;
+mod choices;
 mod convert;
 mod dynamics;
 mod errors;
@@ -27,6 +28,7 @@ mod plans;
 mod preconditioners;
 mod presets;
 mod products;
+mod pyoperator;
 mod sweep;
 mod toeplitz;
 mod toeplitz_solve;

@@ -4,11 +4,13 @@
 //! makes one call into the core; the shape rules of the products and solves on arrays are in
 //! `products`.
 
-use super::args::{axis_index, scalar_operand, short_str, trans_arg, LamArg};
-use super::convert::{array_of, complex_array, new_array, vector_arg};
+use super::args::{scalar_operand, short_str, LamArg};
+use super::choices::SingularArg;
+use super::convert::{array_of, vector_arg};
+use super::pyoperator::{operator_pymethods, PyOperator};
 use crate::operator::{LambdaCirculant, Op};
 use num_complex::Complex64;
-use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::PyArrayDyn;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -118,8 +120,51 @@ pub(crate) fn fmt_complex(z: C) -> String {
     format!("{}{sign}{}j", fmt_g(z.re), fmt_g(z.im.abs()))
 }
 
-#[pymethods]
-impl PyLambdaCirculant {
+impl PyOperator for PyLambdaCirculant {
+    const CLASS: &'static str = "LambdaCirculant";
+    const NOUN: &'static str = "the operator";
+    const SYMBOL: &'static str = "op";
+    fn size(&self) -> usize {
+        self.inner.n()
+    }
+    fn is_real(&self) -> bool {
+        self.inner.is_real()
+    }
+    fn apply_complex(&self, x: &[C], y: &mut [C], op: Op) -> crate::Result<()> {
+        self.inner.apply_into(x, y, op)
+    }
+    fn apply_real(&self, x: &[f64], y: &mut [f64], op: Op) -> crate::Result<()> {
+        self.inner.apply_real_into(x, y, op)
+    }
+    fn dense(&self, d: &mut [C]) {
+        let op = &*self.inner;
+        let n = op.n();
+        let (row, lam) = (op.first_row(), op.lambda());
+        // Row j is m shifted right by j, its first j entries (wrapped, k < j) times λ.
+        for (j, dj) in d.chunks_exact_mut(n).enumerate() {
+            let (below, above) = dj.split_at_mut(j);
+            for (v, &m) in below.iter_mut().zip(&row[n - j..]) {
+                *v = lam * m;
+            }
+            above.copy_from_slice(&row[..n - j]);
+        }
+    }
+    /// `op @ other` for another LambdaCirculant: the product operator (same N and λ).
+    fn operator_product<'py>(
+        &self,
+        py: Python<'py>,
+        other: &Bound<'py, PyAny>,
+    ) -> PyResult<Option<Bound<'py, PyAny>>> {
+        match Self::other_op(other) {
+            Some(o) => Ok(Some(
+                Bound::new(py, Self::wrap(self.inner.product(&o)?))?.into_any(),
+            )),
+            None => Ok(None),
+        }
+    }
+}
+
+operator_pymethods!(PyLambdaCirculant, {
     #[new]
     #[pyo3(signature = (m, lam = LamArg::Default), text_signature = "(m, lam=1.0)")]
     fn py_new(py: Python<'_>, m: &Bound<'_, PyAny>, lam: LamArg<'_>) -> PyResult<Self> {
@@ -136,30 +181,6 @@ impl PyLambdaCirculant {
         let col = vector_arg(py, c, "c")?;
         let lam = lam.value()?;
         Ok(Self::wrap(LambdaCirculant::from_first_column(col, lam)?))
-    }
-
-    /// numpy defers `x @ op` to ``__rmatmul__`` (and ufuncs to us) when this is None.
-    #[classattr]
-    fn __array_ufunc__(py: Python<'_>) -> Py<PyAny> {
-        py.None()
-    }
-
-    /// The size N.
-    #[getter]
-    fn n(&self) -> usize {
-        self.inner.n()
-    }
-
-    /// (N, N), as for a matrix or scipy LinearOperator.
-    #[getter]
-    fn shape(&self) -> (usize, usize) {
-        (self.inner.n(), self.inner.n())
-    }
-
-    /// numpy.dtype('complex128').
-    #[getter]
-    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        py.import("numpy")?.getattr("dtype")?.call1(("complex128",))
     }
 
     /// The factor λ.
@@ -207,149 +228,6 @@ impl PyLambdaCirculant {
         array_of(py, self.inner.eigenvalues())
     }
 
-    /// The dense N×N matrix (O(N²) memory; `MemoryError` naming its size when it does not fit).
-    fn to_dense<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        let op = &*self.inner;
-        let n = op.n();
-        crate::alloc::checked_len::<C>("the dense matrix", "", n, n)?;
-        let arr = new_array(py, &[n, n])?;
-        // SAFETY: the array was just created and not yet handed to Python.
-        let d = unsafe { arr.as_slice_mut()? };
-        let (row, lam) = (op.first_row(), op.lambda());
-        // Row j is m shifted right by j, its first j entries (wrapped, k < j) times λ.
-        for (j, dj) in d.chunks_exact_mut(n).enumerate() {
-            let (below, above) = dj.split_at_mut(j);
-            for (v, &m) in below.iter_mut().zip(&row[n - j..]) {
-                *v = lam * m;
-            }
-            above.copy_from_slice(&row[..n - j]);
-        }
-        Ok(arr)
-    }
-
-    /// numpy's array protocol: ``np.asarray(op)``, ``np.array(op, dtype=...)`` give the dense
-    /// matrix (as `to_dense`, with its size check: ``MemoryError`` naming the bytes), cast to
-    /// `dtype` when given. ``copy=False`` raises ValueError (numpy 2's "never copy": the matrix
-    /// exists only once it is made, so there is nothing to share).
-    #[pyo3(signature = (dtype = None, copy = None))]
-    fn __array__<'py>(
-        &self,
-        py: Python<'py>,
-        dtype: Option<&Bound<'py, PyAny>>,
-        copy: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        if let Some(c) = copy.filter(|c| !c.is_none()) {
-            let c: bool = c.extract().map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "copy must be True, False or None, got {}",
-                    short_str(c)
-                ))
-            })?;
-            if !c {
-                return Err(PyValueError::new_err(
-                    "a LambdaCirculant cannot be converted to an array with copy=False: its \
-                     dense matrix is made anew (use np.asarray(op) or op.to_dense())",
-                ));
-            }
-        }
-        let dense = self.to_dense(py)?.into_any();
-        match dtype.filter(|d| !d.is_none()) {
-            Some(d) => dense.call_method1("astype", (d,)),
-            None => Ok(dense),
-        }
-    }
-
-    /// Φx for one vector x of shape (N,) or (N, 1), the result of x's shape (scipy's
-    /// LinearOperator convention; into `out` when given: complex128, C-contiguous, x's shape,
-    /// not overlapping x). Batches: ``op @ X`` (columns) or ``op.apply(X)`` (rows).
-    #[pyo3(signature = (x, out = None))]
-    fn matvec<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        super::products::vector_product(py, &self.inner, x, out, Op::Plain, "matvec")
-    }
-
-    /// Φᴴx (the adjoint) for one vector x of shape (N,) or (N, 1) (`out` as for `matvec`).
-    #[pyo3(signature = (x, out = None))]
-    fn rmatvec<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        super::products::vector_product(py, &self.inner, x, out, Op::Adjoint, "rmatvec")
-    }
-
-    /// Φᵀx for one vector x of shape (N,) or (N, 1) (`out` as for `matvec`).
-    #[pyo3(signature = (x, out = None))]
-    fn tmatvec<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        super::products::vector_product(py, &self.inner, x, out, Op::Transpose, "tmatvec")
-    }
-
-    /// Φ (trans="N"), Φᵀ ("T") or Φᴴ ("H") applied to every vector along `axis` of x (default
-    /// the last axis: the rows of a (B, N) swarm batch), the result of x's shape (into `out`
-    /// as for `matvec`). The last axis is the fast layout; other axes are gathered in blocks.
-    #[pyo3(
-        signature = (x, *, axis = -1, trans = "N", out = None),
-        text_signature = "($self, /, x, *, axis=-1, trans='N', out=None)"
-    )]
-    fn apply<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        axis: isize,
-        trans: &str,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let which = trans_arg(trans)?;
-        if let Some(r) = super::products::real_input(py, &self.inner, x, out)? {
-            let axis = axis_index(axis, r.shape().len(), "x")?;
-            return super::products::real_axis_product(py, &self.inner, &r, axis, out, which);
-        }
-        let xa = complex_array(py, x, "x")?;
-        let axis = axis_index(axis, xa.shape().len(), "x")?;
-        Ok(super::products::axis_product(py, &self.inner, &xa, axis, out, which)?.into_any())
-    }
-
-    /// Whether the operator is real (real first row and real λ): its products with real x
-    /// (float64, float32, integer or bool arrays) are float64, by real FFTs.
-    #[getter]
-    fn is_real(&self) -> bool {
-        self.inner.is_real()
-    }
-
-    /// numpy's matmul: Φx for x of shape (N,), ΦX for each matrix X of x of shape (..., N, K);
-    /// the product in the algebra when other is a LambdaCirculant.
-    fn __matmul__<'py>(
-        &self,
-        py: Python<'py>,
-        other: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        if let Some(o) = Self::other_op(other) {
-            let p = self.inner.product(&o)?;
-            return Ok(Bound::new(py, Self::wrap(p))?.into_any());
-        }
-        super::products::matmul(py, &self.inner, other)
-    }
-
-    /// numpy's matmul x @ Φ: the row vector xᵀΦ = Φᵀx for x of shape (N,), XΦ for each
-    /// matrix X of x of shape (..., K, N) (Φᵀ along the last axis).
-    fn __rmatmul__<'py>(
-        &self,
-        py: Python<'py>,
-        other: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        super::products::rmatmul(py, &self.inner, other)
-    }
-
     /// Φᵀ as a LambdaCirculant: for λ ≠ 0 it is the (1/λ)-circulant with first row
     /// (m_0, λm_{N−1}, …, λm_1). λ = 0 raises ValueError (use tmatvec or x @ op).
     #[getter(T)]
@@ -366,17 +244,23 @@ impl PyLambdaCirculant {
     /// x with Φx = b, as numpy.linalg.solve: b of shape (N,) is one vector, b of shape
     /// (..., N, K) a stack of K right-hand sides each (axis −2); with `axis` given, every
     /// vector along that axis (axis=-1: the rows). singular="raise" (numpy.linalg.LinAlgError)
-    /// or "lstsq" (modal pseudo-inverse); rtol: relative singularity tolerance (default N·ε).
-    #[pyo3(signature = (b, singular = "raise", rtol = None, *, axis = None))]
+    /// or "lstsq" (modal pseudo-inverse); rcond: the singularity cutoff, as
+    /// numpy.linalg.lstsq's (eigenvalues with |μ| ≤ rcond·max|μ| count as zero; default N·ε).
+    /// A real Φ (``is_real``) and a real b give float64 (as scipy.linalg.solve_circulant),
+    /// otherwise complex128.
+    #[pyo3(
+        signature = (b, singular = SingularArg::Raise, rcond = None, *, axis = None),
+        text_signature = "($self, /, b, singular='raise', rcond=None, *, axis=None)"
+    )]
     fn solve<'py>(
         &self,
         py: Python<'py>,
         b: &Bound<'py, PyAny>,
-        singular: &str,
-        rtol: Option<f64>,
+        singular: SingularArg,
+        rcond: Option<f64>,
         axis: Option<isize>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        super::products::solve(py, &self.inner, b, singular, rtol, axis)
+    ) -> PyResult<Bound<'py, PyAny>> {
+        super::products::solve(py, &self.inner, b, singular, rcond, axis)
     }
 
     /// Φ⁻¹ as a LambdaCirculant (LinAlgError if singular).
@@ -457,18 +341,6 @@ impl PyLambdaCirculant {
         Ok(Self::wrap(self.inner.powi(k)?))
     }
 
-    /// A scipy.sparse.linalg.LinearOperator for this Φ (needs scipy): an instance of
-    /// ``lambdacirc._linop.LinearOperatorAdapter``, which holds this operator and pickles.
-    fn aslinearoperator<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
-        let py = slf.py();
-        let m = py.import("lambdacirc._linop").map_err(|e| {
-            pyo3::exceptions::PyImportError::new_err(format!(
-                "aslinearoperator needs scipy (pip install scipy): {e}"
-            ))
-        })?;
-        m.getattr("LinearOperatorAdapter")?.call1((slf,))
-    }
-
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
         let py = slf.py();
         let cls = slf.get_type();
@@ -502,4 +374,4 @@ impl PyLambdaCirculant {
             shown.join(", ")
         )
     }
-}
+});

@@ -4,9 +4,11 @@
 //! checks the shape, then runs one batch kernel of the core through `convert`.
 
 use super::args::axis_index;
-use super::convert::{complex_array, map_axis_out, map_last_axis_out, tuple_str, Input};
+use super::choices::SingularArg;
+use super::convert::{complex_array, map_axis_out, map_last_axis_out, tuple_str};
+use super::pyoperator::PyOperator;
 use crate::operator::{LambdaCirculant, Op};
-use crate::solve::{Singular, SolveOptions};
+use crate::solve::SolveOptions;
 use num_complex::Complex64;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -14,187 +16,187 @@ use pyo3::prelude::*;
 
 type C = Complex64;
 
-/// Φx, Φᵀx or Φᴴx for one vector x of shape (N,) or (N, 1), as scipy's
+/// Ax, Aᵀx or Aᴴx for one vector x of shape (N,) or (N, 1), as scipy's
 /// `LinearOperator.matvec` takes it; `name` is the method's name, for the error.
-pub(crate) fn vector_product<'py>(
+pub(crate) fn vector_product<'py, A: PyOperator>(
     py: Python<'py>,
-    op: &LambdaCirculant,
+    a: &A,
     x: &Bound<'py, PyAny>,
     out: Option<&Bound<'py, PyAny>>,
     which: Op,
     name: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let real = real_input(py, op, x, out)?;
-    let n = op.n();
-    let shape = match &real {
-        Some(r) => r.shape().to_vec(),
-        None => Vec::new(),
-    };
-    let xa = match real {
-        Some(r) => {
-            vector_shape(&shape, n, name)?;
-            return real_axis_product(py, op, &r, 0, out, which);
-        }
-        None => complex_array(py, x, "x")?,
-    };
-    vector_shape(xa.shape(), n, name)?;
-    Ok(map_axis_out(py, &xa, n, 0, out, |x, y| op.apply_into(x, y, which))?.into_any())
+    let n = a.size();
+    if let Some(r) = real_input_for(py, a.is_real(), x, out)? {
+        vector_shape::<A>(r.shape(), n, name)?;
+        return real_axis_product(py, a, &r, 0, out, which);
+    }
+    let xa = complex_array(py, x, "x")?;
+    vector_shape::<A>(xa.shape(), n, name)?;
+    Ok(map_axis_out(py, &xa, n, 0, out, |x, y| a.apply_complex(x, y, which))?.into_any())
 }
 
 /// The shape check of [`vector_product`].
-fn vector_shape(shape: &[usize], n: usize, name: &str) -> PyResult<()> {
+fn vector_shape<A: PyOperator>(shape: &[usize], n: usize, name: &str) -> PyResult<()> {
     match shape {
         [k] | [k, 1] if *k == n => {}
         shape => {
             return Err(PyValueError::new_err(format!(
                 "{name} takes one vector x of shape (N,) or (N, 1) with N = {n} (as scipy's \
                  LinearOperator.{name}), got shape {}; for several vectors use \
-                 op.apply(x, axis=...) (axis=-1: the rows of x) or op @ x (the columns)",
-                tuple_str(shape)
+                 {s}.apply(x, axis=...) (axis=-1: the rows of x) or {s} @ x (the columns)",
+                tuple_str(shape),
+                s = A::SYMBOL
             )))
         }
     }
     Ok(())
 }
 
-/// Φ, Φᵀ or Φᴴ along `axis` of x.
-pub(crate) fn axis_product<'py>(
+/// A, Aᵀ or Aᴴ along `axis` of x (`apply`), into `out` when given.
+pub(crate) fn apply<'py>(
     py: Python<'py>,
-    op: &LambdaCirculant,
-    xa: &Input<'py>,
-    axis: usize,
-    out: Option<&Bound<'py, PyAny>>,
+    a: &impl PyOperator,
+    x: &Bound<'py, PyAny>,
+    axis: isize,
     which: Op,
-) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-    map_axis_out(py, xa, op.n(), axis, out, |x, y| op.apply_into(x, y, which))
+    out: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    if let Some(r) = real_input_for(py, a.is_real(), x, out)? {
+        let axis = axis_index(axis, r.shape().len(), "x")?;
+        return real_axis_product(py, a, &r, axis, out, which);
+    }
+    let xa = complex_array(py, x, "x")?;
+    let axis = axis_index(axis, xa.shape().len(), "x")?;
+    Ok(map_axis_out(py, &xa, a.size(), axis, out, |x, y| {
+        a.apply_complex(x, y, which)
+    })?
+    .into_any())
 }
 
-/// numpy's matmul `op @ x` for an array x: Φx for x of shape (N,), ΦX for each matrix X of x
+/// numpy's matmul `A @ x` for an array x: Ax for x of shape (N,), AX for each matrix X of x
 /// of shape (..., N, K).
-pub(crate) fn matmul<'py>(
+pub(crate) fn matmul<'py, A: PyOperator>(
     py: Python<'py>,
-    op: &LambdaCirculant,
+    a: &A,
     other: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let n = op.n();
-    if let Some(r) = real_input(py, op, other, None)? {
+    let n = a.size();
+    let plain = |x: &[C], y: &mut [C]| a.apply_complex(x, y, Op::Plain);
+    if let Some(r) = real_input_for(py, a.is_real(), other, None)? {
         let shape = r.shape().to_vec();
         return match shape.len() {
-            0 => Err(matmul_scalar()),
-            1 if shape[0] == n => real_axis_product(py, op, &r, 0, None, Op::Plain),
-            1 => Err(PyValueError::new_err(format!(
-                "matmul: x has length {}, but the operator has N = {n}",
-                shape[0]
-            ))),
-            d if shape[d - 2] == n => real_axis_product(py, op, &r, d - 2, None, Op::Plain),
-            d => Err(PyValueError::new_err(format!(
-                "matmul: x has {} rows along axis -2 (shape {}), but the operator has N = \
-                 {n}; for a batch of vectors as rows use op.apply(x) or x @ op.T",
-                shape[d - 2],
-                tuple_str(&shape)
-            ))),
+            0 => Err(matmul_scalar::<A>()),
+            1 if shape[0] == n => real_axis_product(py, a, &r, 0, None, Op::Plain),
+            1 => Err(matmul_length::<A>(shape[0], n)),
+            d if shape[d - 2] == n => real_axis_product(py, a, &r, d - 2, None, Op::Plain),
+            _ => Err(matmul_rows::<A>(&shape, n)),
         };
     }
     // A Fortran-ordered complex128 (N, K) matrix (such as P.T for a C-ordered P of
     // shape (K, N)) holds its columns contiguously: its transpose is a row batch, mapped
     // in place of a gather, and the result is returned as the transpose of that batch.
-    if let Ok(a) = other.cast::<PyArrayDyn<C>>() {
-        if a.ndim() == 2 && a.shape()[0] == n && !a.is_c_contiguous() && a.is_fortran_contiguous() {
-            let rows = complex_array(py, &a.getattr("T")?, "x")?;
-            let y = map_last_axis_out(py, &rows, n, None, |x, y| op.apply_into(x, y, Op::Plain))?;
+    if let Ok(x) = other.cast::<PyArrayDyn<C>>() {
+        if x.ndim() == 2 && x.shape()[0] == n && !x.is_c_contiguous() && x.is_fortran_contiguous() {
+            let rows = complex_array(py, &x.getattr("T")?, "x")?;
+            let y = map_last_axis_out(py, &rows, n, None, plain)?;
             return y.getattr("T");
         }
     }
     let xa = complex_array(py, other, "x")?;
     let shape = xa.shape();
     match shape.len() {
-        0 => Err(matmul_scalar()),
-        1 if shape[0] == n => {
-            Ok(
-                map_last_axis_out(py, &xa, n, None, |x, y| op.apply_into(x, y, Op::Plain))?
-                    .into_any(),
-            )
-        }
-        1 => Err(PyValueError::new_err(format!(
-            "matmul: x has length {}, but the operator has N = {n}",
-            shape[0]
-        ))),
-        d if shape[d - 2] == n => Ok(axis_product(py, op, &xa, d - 2, None, Op::Plain)?.into_any()),
-        d => Err(PyValueError::new_err(format!(
-            "matmul: x has {} rows along axis -2 (shape {}), but the operator has N = \
-             {n}; for a batch of vectors as rows use op.apply(x) or x @ op.T",
-            shape[d - 2],
-            tuple_str(shape)
-        ))),
+        0 => Err(matmul_scalar::<A>()),
+        1 if shape[0] == n => Ok(map_last_axis_out(py, &xa, n, None, plain)?.into_any()),
+        1 => Err(matmul_length::<A>(shape[0], n)),
+        d if shape[d - 2] == n => Ok(map_axis_out(py, &xa, n, d - 2, None, plain)?.into_any()),
+        _ => Err(matmul_rows::<A>(shape, n)),
     }
 }
 
-/// numpy's matmul `x @ op`: the row vector xᵀΦ = Φᵀx for x of shape (N,), XΦ for each matrix
-/// X of x of shape (..., K, N) (Φᵀ along the last axis).
-pub(crate) fn rmatmul<'py>(
+/// numpy's error for a vector of the wrong length in `A @ x`.
+fn matmul_length<A: PyOperator>(len: usize, n: usize) -> PyErr {
+    PyValueError::new_err(format!(
+        "matmul: x has length {len}, but {} has N = {n}",
+        A::NOUN
+    ))
+}
+
+/// numpy's error for matrices of the wrong row count in `A @ x`.
+fn matmul_rows<A: PyOperator>(shape: &[usize], n: usize) -> PyErr {
+    let d = shape.len();
+    PyValueError::new_err(format!(
+        "matmul: x has {} rows along axis -2 (shape {}), but {} has N = {n}; for a batch \
+         of vectors as rows use {s}.apply(x) or x @ {s}.T",
+        shape[d - 2],
+        tuple_str(shape),
+        A::NOUN,
+        s = A::SYMBOL
+    ))
+}
+
+/// numpy's matmul `x @ A`: the row vector xᵀA = Aᵀx for x of shape (N,), XA for each matrix
+/// X of x of shape (..., K, N) (Aᵀ along the last axis).
+pub(crate) fn rmatmul<'py, A: PyOperator>(
     py: Python<'py>,
-    op: &LambdaCirculant,
+    a: &A,
     other: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let n = op.n();
-    if let Some(r) = real_input(py, op, other, None)? {
+    let n = a.size();
+    let columns = |shape: &[usize], k: usize| {
+        PyValueError::new_err(format!(
+            "matmul: x has {k} columns along its last axis (shape {}), but {} has N = {n}",
+            tuple_str(shape),
+            A::NOUN
+        ))
+    };
+    if let Some(r) = real_input_for(py, a.is_real(), other, None)? {
         let shape = r.shape().to_vec();
         return match shape.last() {
-            None => Err(matmul_scalar()),
-            Some(&k) if k != n => Err(PyValueError::new_err(format!(
-                "matmul: x has {k} columns along its last axis (shape {}), but the \
-                 operator has N = {n}",
-                tuple_str(&shape)
-            ))),
-            Some(_) => real_axis_product(py, op, &r, shape.len() - 1, None, Op::Transpose),
+            None => Err(matmul_scalar::<A>()),
+            Some(&k) if k != n => Err(columns(&shape, k)),
+            Some(_) => real_axis_product(py, a, &r, shape.len() - 1, None, Op::Transpose),
         };
     }
     let xa = complex_array(py, other, "x")?;
     let shape = xa.shape();
     match shape.last() {
-        None => Err(matmul_scalar()),
-        Some(&k) if k != n => Err(PyValueError::new_err(format!(
-            "matmul: x has {k} columns along its last axis (shape {}), but the \
-             operator has N = {n}",
-            tuple_str(shape)
-        ))),
-        Some(_) => {
-            Ok(
-                map_last_axis_out(py, &xa, n, None, |x, y| op.apply_into(x, y, Op::Transpose))?
-                    .into_any(),
-            )
-        }
+        None => Err(matmul_scalar::<A>()),
+        Some(&k) if k != n => Err(columns(shape, k)),
+        Some(_) => Ok(map_last_axis_out(py, &xa, n, None, |x, y| {
+            a.apply_complex(x, y, Op::Transpose)
+        })?
+        .into_any()),
     }
 }
 
-/// x with Φx = b in numpy.linalg.solve's layout (see `LambdaCirculant.solve`).
+/// x with Φx = b in numpy.linalg.solve's layout (see `LambdaCirculant.solve`): float64 when
+/// [`real_input_for`] says so (a real Φ and a real b), else complex128.
 pub(crate) fn solve<'py>(
     py: Python<'py>,
     op: &LambdaCirculant,
     b: &Bound<'py, PyAny>,
-    singular: &str,
-    rtol: Option<f64>,
+    singular: SingularArg,
+    rcond: Option<f64>,
     axis: Option<isize>,
-) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-    let singular = match singular {
-        "raise" => Singular::Error,
-        "lstsq" => Singular::LeastSquares,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "singular must be 'raise' or 'lstsq', got {other:?}"
-            )))
-        }
-    };
-    if let Some(r) = rtol {
+) -> PyResult<Bound<'py, PyAny>> {
+    if let Some(r) = rcond {
         // Checked here as well, so that an empty b does not accept it.
         if !(r.is_finite() && r >= 0.0) {
             return Err(PyValueError::new_err(format!(
-                "rtol must be finite and ≥ 0, got {r}"
+                "rcond must be finite and ≥ 0, got {r}"
             )));
         }
     }
-    let opts = SolveOptions { singular, rtol };
-    let ba = complex_array(py, b, "b")?;
+    let opts = SolveOptions {
+        singular: singular.into(),
+        rtol: rcond,
+    };
+    let real = real_input_for(py, op.is_real(), b, None)?;
+    let ba = match &real {
+        Some(r) => complex_array(py, r.as_any(), "b")?,
+        None => complex_array(py, b, "b")?,
+    };
     let n = op.n();
     let shape = ba.shape();
     let axis = match (axis, shape.len()) {
@@ -216,29 +218,27 @@ pub(crate) fn solve<'py>(
             )))
         }
     };
-    map_axis_out(py, &ba, n, axis, None, |b, x| {
+    let x = map_axis_out(py, &ba, n, axis, None, |b, x| {
         let r = op.solve_batch(b, opts)?;
         x.copy_from_slice(&r);
         Ok(())
-    })
+    })?;
+    if real.is_none() {
+        return Ok(x.into_any());
+    }
+    // A real Φ has a real inverse (and a real modal pseudo-inverse: the modes of μ and of
+    // conj μ pair up), so the imaginary parts of the complex solve are rounding errors of
+    // exact zeros; the residual of Re x, b − Φ·Re x = Re(b − Φx), is never larger.
+    py.import("numpy")?
+        .call_method1("ascontiguousarray", (x.getattr("real")?,))
 }
 
-/// x as a float64 array when the real-data path applies (`LambdaCirculant::apply_real`): a
-/// real operator, an x of a real dtype (bool, integer or floating; lists of Python floats
-/// and ints included) and no `out`, or an `out` of dtype float64. `None` otherwise: a complex
-/// operator or x, or a complex128 `out` (which keeps the complex product), and then the
-/// complex path runs as before (and reports what it cannot read).
-pub(crate) fn real_input<'py>(
-    py: Python<'py>,
-    op: &LambdaCirculant,
-    x: &Bound<'py, PyAny>,
-    out: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
-    real_input_for(py, op.is_real(), x, out)
-}
-
-/// [`real_input`] for any operator: `real` says whether it is real (so the Toeplitz class
-/// follows the same rules).
+/// The result-dtype rule of every product and solve, in one place: x as a float64 array
+/// when the real-data path applies — a real operator (`real`), an x of a real dtype (bool,
+/// integer or floating; lists of Python floats and ints included) and no `out`, or an `out`
+/// of dtype float64 — so the result is float64. `None` otherwise (a complex operator or x,
+/// or a complex128 `out`, which keeps the complex product): the complex path runs, its
+/// result complex128 (and it reports what it cannot read).
 pub(crate) fn real_input_for<'py>(
     py: Python<'py>,
     real: bool,
@@ -279,15 +279,13 @@ pub(crate) fn real_input_for<'py>(
 /// contiguous (a copy unless it already is), the rows mapped, and the axis moved back.
 pub(crate) fn real_axis_product<'py>(
     py: Python<'py>,
-    op: &LambdaCirculant,
+    a: &impl PyOperator,
     x: &Bound<'py, PyArrayDyn<f64>>,
     axis: usize,
     out: Option<&Bound<'py, PyAny>>,
     which: Op,
 ) -> PyResult<Bound<'py, PyAny>> {
-    real_axis_map(py, op.n(), x, axis, out, |x, y| {
-        op.apply_real_into(x, y, which)
-    })
+    real_axis_map(py, a.size(), x, axis, out, |x, y| a.apply_real(x, y, which))
 }
 
 /// [`real_axis_product`] for any real kernel `f` mapping rows of length `n` (x holding one
@@ -369,9 +367,11 @@ pub(crate) fn real_axis_map<'py>(
 }
 
 /// numpy's error for a 0-d operand of matmul.
-fn matmul_scalar() -> PyErr {
-    PyValueError::new_err(
-        "matmul: x is a scalar (0-d), but matmul needs at least one axis; to scale the \
-         operator use op * x",
-    )
+fn matmul_scalar<A: PyOperator>() -> PyErr {
+    PyValueError::new_err(format!(
+        "matmul: x is a scalar (0-d), but matmul needs at least one axis; to scale {} use \
+         {} * x",
+        A::NOUN,
+        A::SYMBOL
+    ))
 }

@@ -4,18 +4,17 @@
 //! rows), with the same shape rules as `LambdaCirculant` (see `products`). Each converts its
 //! arguments and makes one call into `crate::toeplitz`.
 
-use super::args::{axis_index, short_str, trans_arg};
-use super::convert::{
-    array_of, complex_array, map_axis_out, map_last_axis_out, new_array, tuple_str, vector_arg,
-};
-use super::products::{real_axis_map, real_input_for};
+use super::args::short_str;
+use super::choices::MethodArg;
+use super::convert::{array_of, complex_array, tuple_str, vector_arg};
+use super::pyoperator::{operator_pymethods, PyOperator};
 use super::toeplitz_solve::PrecArg;
 use crate::operator::Op;
 use crate::toeplitz::{
     piecewise_coefficients, piecewise_rule, symbol_coefficients, symbol_grid, Toeplitz,
 };
 use num_complex::Complex64;
-use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::PyArrayDyn;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -66,10 +65,6 @@ impl PyToeplitz {
     }
 }
 
-fn matmul_scalar() -> PyErr {
-    PyValueError::new_err("matmul: x is a scalar (0-d), but matmul needs at least one axis")
-}
-
 /// A short list "[a, b, c, ..., x, y, z]" of a vector for repr.
 fn short_list(v: &[C]) -> String {
     let f = |z: &C| super::operator::fmt_complex(*z);
@@ -84,8 +79,38 @@ fn short_list(v: &[C]) -> String {
     format!("[{}]", shown.join(", "))
 }
 
-#[pymethods]
-impl PyToeplitz {
+impl PyOperator for PyToeplitz {
+    const CLASS: &'static str = "Toeplitz";
+    const NOUN: &'static str = "the Toeplitz matrix";
+    const SYMBOL: &'static str = "T";
+    fn size(&self) -> usize {
+        self.inner.n()
+    }
+    fn is_real(&self) -> bool {
+        self.inner.is_real()
+    }
+    fn apply_complex(&self, x: &[C], y: &mut [C], op: Op) -> crate::Result<()> {
+        self.inner.apply_into(x, y, op)
+    }
+    fn apply_real(&self, x: &[f64], y: &mut [f64], op: Op) -> crate::Result<()> {
+        self.inner.apply_real_into(x, y, op)
+    }
+    fn dense(&self, d: &mut [C]) {
+        let t = &*self.inner;
+        let n = t.n();
+        let (col, row) = (t.first_column(), t.first_row());
+        // Row j: t_j, …, t_1 (the column reversed), then t_0, t_{-1}, … (the row).
+        for (j, dj) in d.chunks_exact_mut(n).enumerate() {
+            let (below, above) = dj.split_at_mut(j);
+            for (v, &c) in below.iter_mut().zip(col[1..=j].iter().rev()) {
+                *v = c;
+            }
+            above.copy_from_slice(&row[..n - j]);
+        }
+    }
+}
+
+operator_pymethods!(PyToeplitz, {
     #[new]
     #[pyo3(signature = (c, r = None), text_signature = "(c, r=None)")]
     fn py_new(
@@ -140,72 +165,63 @@ impl PyToeplitz {
         Ok(Self::wrap(Toeplitz::new(s.column, s.row)?))
     }
 
-    /// x with T x = b for b of shape (N,) or (N, K) (each column). ``preconditioner``:
-    /// "strang" (default), "optimal", None or a LambdaCirculant of size N; ``method``: "auto"
-    /// (triangular → "triangular", Hermitian → "cg", otherwise "gmres"), "cg", "gmres",
-    /// "triangular" (substitution; the λ = 0 solve for large N), "levinson" (refined, then
-    /// PCG if needed). Every method succeeds only when its computed true residual
-    /// ‖b − Tx‖/‖b‖ ≤ rtol (the direct ones included; GMRES also stops when it stagnates,
-    /// default maxiter min(10N + 100, 10000)); not reaching it raises numpy.linalg.LinAlgError unless ``full_output=True``, which returns
-    /// (x, info) with info a dict (method, iterations, residual, converged) — a list of
-    /// dicts for 2-D b — and never raises for non-convergence (scipy's info > 0). A real T
-    /// with real b (float64, float32, integer or bool) gives float64 x, solved in real
-    /// arithmetic (real-FFT products) unless x0 or the preconditioner is complex or the
+    /// x with T x = b for b of shape (N,) or (N, K) (each column).
+    ///
+    /// ``method``: "auto" (triangular → "triangular", Hermitian → "cg", otherwise "gmres"),
+    /// "cg", "gmres", "triangular" (substitution; the λ = 0 solve for large N), "levinson"
+    /// (refined, then PCG if needed). Preconditioning (CG and GMRES): ``preconditioner``,
+    /// an approximation of T — "strang" (default), "optimal", None or a LambdaCirculant of
+    /// size N — whose inverse is applied; or ``M``, scipy's: an operator approximating T⁻¹
+    /// (a matrix, a LinearOperator or anything scipy.sparse.linalg.aslinearoperator takes),
+    /// applied as is. Giving both is a ValueError.
+    ///
+    /// Every method succeeds only when its computed true residual meets
+    /// ‖b − Tx‖ ≤ max(rtol·‖b‖, atol) (the direct ones included). ``maxiter`` and
+    /// ``restart`` are scipy's: for CG the most iterations, for GMRES the most restart
+    /// cycles of ``restart`` Arnoldi steps each (default None: at most min(10N + 100, 10000)
+    /// steps in all, for CG 10N + 100; GMRES also stops when it stagnates). Not converged:
+    /// ``check=True`` raises numpy.linalg.LinAlgError naming the iterations and the residual
+    /// reached; ``check=False`` returns the unconverged x. ``full_output=True`` returns a
+    /// ``lambdacirc.SolveResult`` (x, converged, iterations, residual, residuals, method;
+    /// for 2-D b, iterations and residual per column) instead of x.
+    ///
+    /// A real T with real b (float64, float32, integer or bool) gives float64 x, solved in
+    /// real arithmetic (real-FFT products) unless x0 or the preconditioner is complex or the
     /// triangular T is too large for substitution (then the complex solve's real part);
     /// otherwise complex128. A solution that overflows is a ValueError ("overflows").
     #[pyo3(
-        signature = (b, *, preconditioner = PrecArg::Default, method = "auto", rtol = 1e-10, maxiter = None, restart = 50, x0 = None, full_output = false),
-        text_signature = "($self, /, b, *, preconditioner='strang', method='auto', rtol=1e-10, maxiter=None, restart=50, x0=None, full_output=False)"
+        signature = (b, *, M = None, preconditioner = PrecArg::Default, method = MethodArg::Auto, rtol = 1e-10, atol = 0.0, maxiter = None, restart = 50, x0 = None, check = true, full_output = false),
+        text_signature = "($self, /, b, *, M=None, preconditioner='strang', method='auto', rtol=1e-10, atol=0.0, maxiter=None, restart=50, x0=None, check=True, full_output=False)"
     )]
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments, non_snake_case)]
     fn solve<'py>(
         &self,
         py: Python<'py>,
         b: &Bound<'py, PyAny>,
+        M: Option<&Bound<'py, PyAny>>,
         preconditioner: PrecArg<'py>,
-        method: &str,
+        method: MethodArg,
         rtol: f64,
+        atol: f64,
         maxiter: Option<usize>,
         restart: usize,
         x0: Option<&Bound<'py, PyAny>>,
+        check: bool,
         full_output: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        super::toeplitz_solve::solve(
-            &self.inner,
-            py,
-            b,
+        let args = super::toeplitz_solve::SolveArgs {
+            m: M.filter(|m| !m.is_none()).cloned(),
             preconditioner,
             method,
             rtol,
+            atol,
             maxiter,
             restart,
-            x0,
+            x0: x0.filter(|x| !x.is_none()).cloned(),
+            check,
             full_output,
-        )
-    }
-
-    /// numpy defers `x @ T` to ``__rmatmul__`` when this is None.
-    #[classattr]
-    fn __array_ufunc__(py: Python<'_>) -> Py<PyAny> {
-        py.None()
-    }
-
-    /// The size N.
-    #[getter]
-    fn n(&self) -> usize {
-        self.inner.n()
-    }
-
-    /// (N, N).
-    #[getter]
-    fn shape(&self) -> (usize, usize) {
-        (self.inner.n(), self.inner.n())
-    }
-
-    /// numpy.dtype('complex128').
-    #[getter]
-    fn dtype<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        py.import("numpy")?.getattr("dtype")?.call1(("complex128",))
+        };
+        super::toeplitz_solve::solve(&self.inner, py, b, args)
     }
 
     /// The first column (t_0, t_1, …, t_{N-1}) (a copy).
@@ -220,179 +236,6 @@ impl PyToeplitz {
         array_of(py, self.inner.first_row())
     }
 
-    /// The dense N×N matrix (MemoryError naming its size when it does not fit).
-    fn to_dense<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-        let t = &*self.inner;
-        let n = t.n();
-        crate::alloc::checked_len::<C>("the dense matrix", "", n, n)?;
-        let arr = new_array(py, &[n, n])?;
-        // SAFETY: the array was just created and not yet handed to Python.
-        let d = unsafe { arr.as_slice_mut()? };
-        let (col, row) = (t.first_column(), t.first_row());
-        // Row j: t_j, …, t_1 (the column reversed), then t_0, t_{-1}, … (the row).
-        for (j, dj) in d.chunks_exact_mut(n).enumerate() {
-            let (below, above) = dj.split_at_mut(j);
-            for (v, &c) in below.iter_mut().zip(col[1..=j].iter().rev()) {
-                *v = c;
-            }
-            above.copy_from_slice(&row[..n - j]);
-        }
-        Ok(arr)
-    }
-
-    /// ``np.asarray(T)``: the dense matrix (as `to_dense`), cast to `dtype` when given.
-    #[pyo3(signature = (dtype = None, copy = None))]
-    fn __array__<'py>(
-        &self,
-        py: Python<'py>,
-        dtype: Option<&Bound<'py, PyAny>>,
-        copy: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        if let Some(c) = copy.filter(|c| !c.is_none()) {
-            if !c.is_truthy()? {
-                return Err(PyValueError::new_err(
-                    "a Toeplitz cannot be converted to an array with copy=False: its dense \
-                     matrix is made anew (use np.asarray(T) or T.to_dense())",
-                ));
-            }
-        }
-        let dense = self.to_dense(py)?.into_any();
-        match dtype.filter(|d| !d.is_none()) {
-            Some(d) => dense.call_method1("astype", (d,)),
-            None => Ok(dense),
-        }
-    }
-
-    /// Tx for one vector x of shape (N,) or (N, 1) (scipy's LinearOperator convention).
-    fn matvec<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        self.vector_product(py, x, Op::Plain, "matvec")
-    }
-
-    /// Tᴴx for one vector x of shape (N,) or (N, 1).
-    fn rmatvec<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        self.vector_product(py, x, Op::Adjoint, "rmatvec")
-    }
-
-    /// Tᵀx for one vector x of shape (N,) or (N, 1).
-    fn tmatvec<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        self.vector_product(py, x, Op::Transpose, "tmatvec")
-    }
-
-    /// T (trans="N"), Tᵀ ("T") or Tᴴ ("H") applied to every vector along `axis` of x
-    /// (default the last axis), the result of x's shape.
-    #[pyo3(
-        signature = (x, *, axis = -1, trans = "N"),
-        text_signature = "($self, /, x, *, axis=-1, trans='N')"
-    )]
-    fn apply<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        axis: isize,
-        trans: &str,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let which = trans_arg(trans)?;
-        let t = &*self.inner;
-        if let Some(r) = real_input_for(py, t.is_real(), x, None)? {
-            let axis = axis_index(axis, r.shape().len(), "x")?;
-            return real_rows(py, t, &r, axis, which);
-        }
-        let xa = complex_array(py, x, "x")?;
-        let axis = axis_index(axis, xa.shape().len(), "x")?;
-        Ok(map_axis_out(py, &xa, t.n(), axis, None, |x, y| t.apply_into(x, y, which))?.into_any())
-    }
-
-    /// Whether T is real (real first column and first row): its products with real x
-    /// (float64, float32, integer or bool arrays) are float64, by real FFTs.
-    #[getter]
-    fn is_real(&self) -> bool {
-        self.inner.is_real()
-    }
-
-    /// numpy's matmul: Tx for x of shape (N,), TX for each matrix X of x of shape (..., N, K).
-    fn __matmul__<'py>(
-        &self,
-        py: Python<'py>,
-        other: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let t = &*self.inner;
-        let n = t.n();
-        let real = real_input_for(py, t.is_real(), other, None)?;
-        let xa = match real {
-            Some(r) => {
-                let shape = r.shape();
-                let axis = match shape.len() {
-                    0 => return Err(matmul_scalar()),
-                    1 => 0,
-                    d => d - 2,
-                };
-                if shape[axis] == n {
-                    return real_rows(py, t, &r, axis, Op::Plain);
-                }
-                // The complex path below reports the shape error.
-                complex_array(py, other, "x")?
-            }
-            None => complex_array(py, other, "x")?,
-        };
-        let shape = xa.shape();
-        match shape.len() {
-            0 => Err(matmul_scalar()),
-            1 if shape[0] == n => {
-                Ok(
-                    map_last_axis_out(py, &xa, n, None, |x, y| t.apply_into(x, y, Op::Plain))?
-                        .into_any(),
-                )
-            }
-            1 => Err(PyValueError::new_err(format!(
-                "matmul: x has length {}, but the Toeplitz matrix has N = {n}",
-                shape[0]
-            ))),
-            d if shape[d - 2] == n => Ok(map_axis_out(py, &xa, n, d - 2, None, |x, y| {
-                t.apply_into(x, y, Op::Plain)
-            })?
-            .into_any()),
-            d => Err(PyValueError::new_err(format!(
-                "matmul: x has {} rows along axis -2 (shape {}), but the Toeplitz matrix has \
-                 N = {n}; for a batch of vectors as rows use T.apply(x) or x @ T.T",
-                shape[d - 2],
-                tuple_str(shape)
-            ))),
-        }
-    }
-
-    /// numpy's matmul x @ T: xᵀT = Tᵀx for x of shape (N,), XT for each matrix X of x of
-    /// shape (..., K, N).
-    fn __rmatmul__<'py>(
-        &self,
-        py: Python<'py>,
-        other: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let t = &*self.inner;
-        let n = t.n();
-        if let Some(r) = real_input_for(py, t.is_real(), other, None)? {
-            let d = r.shape().len();
-            if d > 0 && r.shape()[d - 1] == n {
-                return real_rows(py, t, &r, d - 1, Op::Transpose);
-            }
-        }
-        let xa = complex_array(py, other, "x")?;
-        let shape = xa.shape();
-        match shape.last() {
-            None => Err(matmul_scalar()),
-            Some(&k) if k != n => Err(PyValueError::new_err(format!(
-                "matmul: x has {k} columns along its last axis (shape {}), but the Toeplitz \
-                 matrix has N = {n}",
-                tuple_str(shape)
-            ))),
-            Some(_) => {
-                Ok(
-                    map_last_axis_out(py, &xa, n, None, |x, y| t.apply_into(x, y, Op::Transpose))?
-                        .into_any(),
-                )
-            }
-        }
-    }
-
     /// Tᵀ as a Toeplitz (column and row swapped).
     #[getter(T)]
     fn transpose(&self) -> PyResult<Self> {
@@ -403,19 +246,6 @@ impl PyToeplitz {
     #[getter(H)]
     fn adjoint(&self) -> PyResult<Self> {
         Ok(Self::wrap(self.inner.adjoint()?))
-    }
-
-    /// A scipy.sparse.linalg.LinearOperator for T (needs scipy): a
-    /// ``lambdacirc._linop.LinearOperatorAdapter`` holding this Toeplitz (the class works
-    /// through ``apply(x, axis=, trans=)``, which both types have), which pickles.
-    fn aslinearoperator<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
-        let py = slf.py();
-        let m = py.import("lambdacirc._linop").map_err(|e| {
-            pyo3::exceptions::PyImportError::new_err(format!(
-                "aslinearoperator needs scipy (pip install scipy): {e}"
-            ))
-        })?;
-        m.getattr("LinearOperatorAdapter")?.call1((slf,))
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
@@ -441,49 +271,7 @@ impl PyToeplitz {
             short_list(self.inner.first_row())
         )
     }
-}
-
-impl PyToeplitz {
-    fn vector_product<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        which: Op,
-        name: &str,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let t = &*self.inner;
-        let n = t.n();
-        let check = |shape: &[usize]| match shape {
-            [k] | [k, 1] if *k == n => Ok(()),
-            shape => Err(PyValueError::new_err(format!(
-                "{name} takes one vector x of shape (N,) or (N, 1) with N = {n}, got shape \
-                 {}; for several vectors use T.apply(x, axis=...) or T @ x (the columns)",
-                tuple_str(shape)
-            ))),
-        };
-        if let Some(r) = real_input_for(py, t.is_real(), x, None)? {
-            check(r.shape())?;
-            return real_rows(py, t, &r, 0, which);
-        }
-        let xa = complex_array(py, x, "x")?;
-        check(xa.shape())?;
-        Ok(map_axis_out(py, &xa, n, 0, None, |x, y| t.apply_into(x, y, which))?.into_any())
-    }
-}
-
-/// T or Tᵀ (= Tᴴ) along `axis` of a float64 x by the real path (`Toeplitz::apply_real_into`),
-/// the result float64 of x's shape.
-fn real_rows<'py>(
-    py: Python<'py>,
-    t: &Toeplitz,
-    x: &Bound<'py, PyArrayDyn<f64>>,
-    axis: usize,
-    which: Op,
-) -> PyResult<Bound<'py, PyAny>> {
-    real_axis_map(py, t.n(), x, axis, None, |x, y| {
-        t.apply_real_into(x, y, which)
-    })
-}
+});
 
 /// A size argument: a non-negative integer (not a bool).
 pub(super) fn size_arg(n: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {

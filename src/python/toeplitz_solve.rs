@@ -1,64 +1,90 @@
-//! `Toeplitz.solve`: the arguments (method, preconditioner, x0, b's shape and field)
-//! converted, every column of b solved by `crate::toeplitz`, and the result as numpy's
-//! array (with scipy-style info dicts for ``full_output``).
+//! `Toeplitz.solve`: the arguments (method, preconditioner or M, tolerances, x0, b's shape
+//! and field) converted, every column of b solved by `crate::toeplitz`, and the result as
+//! numpy's array or a `lambdacirc.SolveResult`.
 
 use super::args::short_str;
+use super::choices::{method_name, MethodArg, PrecName};
 use super::convert::{complex_array, new_array, tuple_str, vector_arg};
 use super::products::real_input_for;
+use crate::operator::Op;
+use crate::solve::linop::{LinearOperator, Precond};
+use crate::solve::Scalar;
 use crate::toeplitz::{Method, Preconditioner, SolveInfo, Toeplitz, ToeplitzSolveOptions};
-use numpy::{PyArrayMethods, PyUntypedArrayMethods};
+use num_complex::Complex64;
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::PyDict;
+use std::sync::Arc;
 
-/// The body of `Toeplitz.solve` (its docstring states the rules).
-#[allow(clippy::too_many_arguments)]
+type C = Complex64;
+
+/// The keyword arguments of `Toeplitz.solve` (its docstring states the rules).
+pub(super) struct SolveArgs<'py> {
+    pub m: Option<Bound<'py, PyAny>>,
+    pub preconditioner: PrecArg<'py>,
+    pub method: MethodArg,
+    pub rtol: f64,
+    pub atol: f64,
+    pub maxiter: Option<usize>,
+    pub restart: usize,
+    pub x0: Option<Bound<'py, PyAny>>,
+    pub check: bool,
+    pub full_output: bool,
+}
+
+/// The body of `Toeplitz.solve`.
 pub(super) fn solve<'py>(
     t: &Toeplitz,
     py: Python<'py>,
     b: &Bound<'py, PyAny>,
-    preconditioner: PrecArg<'py>,
-    method: &str,
-    rtol: f64,
-    maxiter: Option<usize>,
-    restart: usize,
-    x0: Option<&Bound<'py, PyAny>>,
-    full_output: bool,
+    args: SolveArgs<'py>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let n = t.n();
-    let method = match method {
-        "auto" => Method::Auto,
-        "cg" => Method::Cg,
-        "gmres" => Method::Gmres,
-        "triangular" => Method::Triangular,
-        "levinson" => Method::Levinson,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "method must be 'auto', 'cg', 'gmres', 'triangular' or 'levinson', got {other:?}"
-            )))
+    if !(args.atol.is_finite() && args.atol >= 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "atol must be finite and ≥ 0, got {}",
+            args.atol
+        )));
+    }
+    let preconditioner = match (args.m, args.preconditioner) {
+        (Some(_), PrecArg::Given(_)) => {
+            return Err(PyValueError::new_err(
+                "give M (an approximation of T⁻¹, applied as is) or preconditioner (an \
+                 approximation of T, inverted), not both",
+            ))
         }
+        (Some(m), PrecArg::Default) => {
+            Preconditioner::Inverse(Arc::new(PyInverse::new(py, &m, n)?))
+        }
+        (None, p) => p.value()?,
     };
-    let preconditioner = preconditioner.value()?;
-    let x0 = match x0 {
-        Some(x) if !x.is_none() => {
-            let v = vector_arg(py, x, "x0")?;
-            Some(v)
-        }
-        _ => None,
+    let method: Method = args.method.into();
+    let x0 = match &args.x0 {
+        Some(x) => Some(vector_arg(py, x, "x0")?),
+        None => None,
+    };
+    // scipy's maxiter: GMRES counts restart cycles, the core Krylov steps.
+    let restart = args.restart.max(1);
+    let gmres = method == Method::Gmres
+        || (method == Method::Auto
+            && !(t.is_lower_triangular() || t.is_upper_triangular() || t.is_hermitian()));
+    let maxiter = match args.maxiter {
+        Some(m) if gmres => Some(m.saturating_mul(restart)),
+        m => m,
     };
     let opts = ToeplitzSolveOptions {
         method,
         preconditioner,
-        rtol,
+        rtol: args.rtol,
         maxiter,
         restart,
         x0,
     };
-    // A real T and a real b: Toeplitz::solve_real_info (real arithmetic, but for the
-    // cases of its docs) and x is float64; otherwise complex, complex128.
-    let real_b = real_input_for(py, t.is_real(), b, None)?;
-    // Ok: the float64 b of the real solve; Err: the complex128 b of the complex one.
-    let rhs = match real_b {
+    // The result-dtype rule of every product and solve (`real_input_for`): a real T and a
+    // real b solve in real arithmetic (Toeplitz::solve_real_info) and x is float64;
+    // otherwise complex, complex128.
+    let rhs = match real_input_for(py, t.is_real(), b, None)? {
         Some(a) => Ok(a),
         None => Err(complex_array(py, b, "b")?),
     };
@@ -76,20 +102,15 @@ pub(super) fn solve<'py>(
             )))
         }
     };
+    let atol = args.atol;
     let (arr, infos) = match rhs {
         Ok(a) => {
             // Row-major (logical order, whatever the strides).
             let bv: Vec<f64> = a.readonly().as_array().iter().copied().collect();
             let run = || {
-                solve_columns(
-                    &bv,
-                    n,
-                    cols,
-                    full_output,
-                    method,
-                    |col| t.solve_real_info(col, &opts),
-                    |col| t.solve_real(col, &opts),
-                )
+                solve_columns(&bv, n, cols, &opts, atol, |col, o| {
+                    t.solve_real_info(col, o)
+                })
             };
             let (x, infos) = if n >= 4096 { py.detach(run)? } else { run()? };
             let arr = numpy::PyArray1::from_vec(py, x)
@@ -99,17 +120,7 @@ pub(super) fn solve<'py>(
         }
         Err(ba) => {
             let bv = ba.to_vec()?;
-            let run = || {
-                solve_columns(
-                    &bv,
-                    n,
-                    cols,
-                    full_output,
-                    method,
-                    |col| t.solve_info(col, &opts),
-                    |col| t.solve(col, &opts),
-                )
-            };
+            let run = || solve_columns(&bv, n, cols, &opts, atol, |col, o| t.solve_info(col, o));
             let (x, infos) = if n >= 4096 { py.detach(run)? } else { run()? };
             let arr = new_array(py, &shape)?;
             // SAFETY: the array was just created and not yet handed to Python.
@@ -117,53 +128,86 @@ pub(super) fn solve<'py>(
             (arr.into_any(), infos)
         }
     };
-    if !full_output {
+    let result = py.import("lambdacirc._result")?;
+    let converged = infos.iter().all(|i| i.converged);
+    if args.check && !converged {
+        let (j, i) = infos
+            .iter()
+            .enumerate()
+            .find(|(_, i)| !i.converged)
+            .expect("some column did not converge");
+        let what = if cols == 1 {
+            format!("the Toeplitz {} solve", method_name(i.method))
+        } else {
+            format!("the Toeplitz {} solve of column {j}", method_name(i.method))
+        };
+        let err = result.getattr("not_converged")?.call1((
+            what,
+            i.iterations,
+            i.residual,
+            args.rtol,
+            atol,
+            "preconditioner",
+        ))?;
+        return Err(PyErr::from_value(err));
+    }
+    if !args.full_output {
         return Ok(arr);
     }
-    let dicts: Vec<Bound<'py, PyDict>> = infos
-        .iter()
-        .map(|i| info_dict(py, i))
-        .collect::<PyResult<_>>()?;
-    let info = if shape.len() == 1 {
-        dicts[0].clone().into_any()
+    let kw = PyDict::new(py);
+    kw.set_item("x", &arr)?;
+    kw.set_item("converged", converged)?;
+    let np = py.import("numpy")?;
+    if shape.len() == 1 {
+        kw.set_item("iterations", infos[0].iterations)?;
+        kw.set_item("residual", infos[0].residual)?;
     } else {
-        pyo3::types::PyList::new(py, dicts)?.into_any()
-    };
-    Ok(PyTuple::new(py, [arr, info])?.into_any())
+        let its: Vec<i64> = infos.iter().map(|i| i.iterations as i64).collect();
+        let res: Vec<f64> = infos.iter().map(|i| i.residual).collect();
+        kw.set_item("iterations", numpy::PyArray1::from_vec(py, its))?;
+        kw.set_item("residual", numpy::PyArray1::from_vec(py, res))?;
+    }
+    // The core's solvers keep no residual history.
+    kw.set_item(
+        "residuals",
+        np.call_method1("zeros", (0, np.getattr("float64")?))?,
+    )?;
+    let ran = infos.first().map_or(method, |i| i.method);
+    kw.set_item("method", method_name(ran))?;
+    result.getattr("SolveResult")?.call((), Some(&kw))
 }
 
-/// The solve of every column of the row-major n×cols b: `info` (full_output) or `solve` per
-/// column, the columns gathered back into row-major x, and their infos.
-#[allow(clippy::type_complexity)]
-fn solve_columns<S: Copy + Default>(
+/// The solve of every column of the row-major n×cols b by `info`, each with the target
+/// ‖b − Tx‖ ≤ max(rtol·‖b‖, atol) as the core's relative one, rtol' = max(rtol, atol/‖b‖);
+/// the columns gathered back into row-major x, and their infos.
+fn solve_columns<S: Scalar>(
     b: &[S],
     n: usize,
     cols: usize,
-    full_output: bool,
-    method: Method,
-    info: impl Fn(&[S]) -> Result<(Vec<S>, SolveInfo), crate::Error>,
-    solve: impl Fn(&[S]) -> Result<Vec<S>, crate::Error>,
+    opts: &ToeplitzSolveOptions,
+    atol: f64,
+    info: impl Fn(&[S], &ToeplitzSolveOptions) -> Result<(Vec<S>, SolveInfo), crate::Error>,
 ) -> Result<(Vec<S>, Vec<SolveInfo>), crate::Error> {
-    let mut x = vec![S::default(); b.len()];
+    let mut x = vec![S::ZERO; b.len()];
     let mut infos = Vec::with_capacity(cols);
-    let mut col = vec![S::default(); n];
+    let mut col = vec![S::ZERO; n];
+    let mut own = None;
     for j in 0..cols {
         for i in 0..n {
             col[i] = b[i * cols + j];
         }
-        let (xj, i) = if full_output {
-            info(&col)?
+        let norm = S::norm2(&col);
+        let o = if atol > 0.0 && norm > 0.0 {
+            // atol/‖b‖ = ∞ (‖b‖ subnormal): every residual meets it; the core takes a
+            // finite rtol.
+            let r = opts.rtol.max(atol / norm).min(f64::MAX);
+            let o = own.get_or_insert_with(|| opts.clone());
+            o.rtol = r;
+            &*o
         } else {
-            (
-                solve(&col)?,
-                SolveInfo {
-                    method,
-                    iterations: 0,
-                    residual: 0.0,
-                    converged: true,
-                },
-            )
+            opts
         };
+        let (xj, i) = info(&col, o)?;
         for i in 0..n {
             x[i * cols + j] = xj[i];
         }
@@ -194,37 +238,143 @@ impl PrecArg<'_> {
         if obj.is_none() {
             return Ok(Preconditioner::None);
         }
-        if let Ok(s) = obj.extract::<String>() {
-            return match s.as_str() {
-                "strang" => Ok(Preconditioner::Strang),
-                "optimal" => Ok(Preconditioner::Optimal),
-                other => Err(PyValueError::new_err(format!(
-                    "preconditioner must be 'strang', 'optimal', None or a LambdaCirculant, got {other:?}"
-                ))),
-            };
+        if obj.is_instance_of::<pyo3::types::PyString>() {
+            return Ok(match obj.extract::<PrecName>()? {
+                PrecName::Strang => Preconditioner::Strang,
+                PrecName::Optimal => Preconditioner::Optimal,
+            });
         }
         match obj.cast::<super::operator::PyLambdaCirculant>() {
             Ok(p) => Ok(Preconditioner::Given(Box::new((*p.get().inner).clone()))),
             Err(_) => Err(PyTypeError::new_err(format!(
-                "preconditioner must be 'strang', 'optimal', None or a LambdaCirculant, got {}",
+                "preconditioner must be 'strang', 'optimal', None or a LambdaCirculant \
+                 (for an operator approximating T⁻¹ use M=), got {}",
                 short_str(&obj)
             ))),
         }
     }
 }
 
-fn info_dict<'py>(py: Python<'py>, i: &SolveInfo) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    let m = match i.method {
-        Method::Auto => "auto",
-        Method::Cg => "cg",
-        Method::Gmres => "gmres",
-        Method::Triangular => "triangular",
-        Method::Levinson => "levinson",
-    };
-    d.set_item("method", m)?;
-    d.set_item("iterations", i.iterations)?;
-    d.set_item("residual", i.residual)?;
-    d.set_item("converged", i.converged)?;
-    Ok(d)
+/// scipy's `M` of `Toeplitz.solve`: any operator scipy.sparse.linalg.aslinearoperator
+/// takes, applied by its `matvec` (with the GIL, which the solve otherwise releases).
+#[derive(Debug)]
+struct PyInverse {
+    op: Py<PyAny>,
+    n: usize,
+    real: bool,
 }
+
+impl PyInverse {
+    /// `m` as a scipy LinearOperator of shape (n, n) (TypeError for what scipy refuses,
+    /// ValueError for another shape).
+    fn new(py: Python<'_>, m: &Bound<'_, PyAny>, n: usize) -> PyResult<Self> {
+        let lin = py
+            .import("scipy.sparse.linalg")
+            .map_err(|e| {
+                pyo3::exceptions::PyImportError::new_err(format!(
+                    "M= needs scipy (pip install scipy): {e}"
+                ))
+            })?
+            .call_method1("aslinearoperator", (m,))
+            .map_err(|e| {
+                PyTypeError::new_err(format!(
+                    "M must be an operator approximating T⁻¹ that \
+                     scipy.sparse.linalg.aslinearoperator takes (a matrix or a \
+                     LinearOperator), got {} ({e})",
+                    short_str(m)
+                ))
+            })?;
+        let shape: (usize, usize) = lin.getattr("shape")?.extract()?;
+        if shape != (n, n) {
+            return Err(PyValueError::new_err(format!(
+                "M has shape ({}, {}), but T has N = {n} (M approximates T⁻¹: ({n}, {n}))",
+                shape.0, shape.1
+            )));
+        }
+        let kind: String = lin.getattr("dtype")?.getattr("kind")?.extract()?;
+        Ok(Self {
+            op: lin.unbind(),
+            n,
+            real: kind != "c",
+        })
+    }
+
+    /// y = M x in the field S: x handed to `matvec` as float64 or complex128, the result
+    /// read back (an error for a result of another length, a complex result in a real
+    /// solve, or a NaN/∞).
+    fn matvec<S: Scalar>(&self, x: &[S], y: &mut [S]) -> crate::Result<()> {
+        let failed = |e: PyErr| crate::Error::InvalidArgument(format!("M's matvec failed: {e}"));
+        // The field: f64 keeps no imaginary part.
+        let real_field = S::from_complex(C::new(0.0, 1.0)).im() == 0.0;
+        Python::attach(|py| -> crate::Result<()> {
+            let xs: Vec<C> = x.iter().map(|v| v.to_complex()).collect();
+            let arg = numpy::PyArray1::from_vec(py, xs).into_any();
+            let arg = if real_field {
+                arg.getattr("real").map_err(failed)?
+            } else {
+                arg
+            };
+            let r = self
+                .op
+                .bind(py)
+                .call_method1("matvec", (arg,))
+                .map_err(failed)?;
+            let r = py
+                .import("numpy")
+                .and_then(|np| np.call_method1("asarray", (r, "complex128")))
+                .and_then(|a| a.call_method1("reshape", (-1,)))
+                .map_err(failed)?;
+            let r = r
+                .cast_into::<PyArrayDyn<C>>()
+                .map_err(|e| failed(e.into()))?;
+            let v = r.to_vec().map_err(|e| failed(e.into()))?;
+            if v.len() != self.n {
+                return Err(crate::Error::InvalidArgument(format!(
+                    "M's matvec returned {} entries, but T has N = {}",
+                    v.len(),
+                    self.n
+                )));
+            }
+            for (k, (yk, z)) in y.iter_mut().zip(&v).enumerate() {
+                if !(z.re.is_finite() && z.im.is_finite()) {
+                    return Err(crate::Error::NonFinite {
+                        what: "M's matvec",
+                        index: k,
+                    });
+                }
+                if real_field && z.im != 0.0 {
+                    return Err(crate::Error::InvalidArgument(
+                        "M's matvec returned complex values for a real operator".into(),
+                    ));
+                }
+                *yk = S::from_complex(*z);
+            }
+            Ok(())
+        })
+    }
+}
+
+impl<S: Scalar> LinearOperator<S> for PyInverse {
+    fn nrows(&self) -> usize {
+        self.n
+    }
+    fn ncols(&self) -> usize {
+        self.n
+    }
+    fn is_real(&self) -> bool {
+        self.real
+    }
+    fn scratch_len(&self) -> usize {
+        0
+    }
+    fn apply_with_scratch(&self, x: &[S], y: &mut [S], _: &mut [C], op: Op) -> crate::Result<()> {
+        if op != Op::Plain {
+            return Err(crate::Error::InvalidArgument(
+                "M is applied only as M x".into(),
+            ));
+        }
+        self.matvec(x, y)
+    }
+}
+
+impl<S: Scalar> Precond<S> for PyInverse {}

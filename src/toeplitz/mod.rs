@@ -51,7 +51,7 @@ mod triangular;
 
 pub use levinson::LEVINSON_MAX;
 pub use piecewise::{piecewise_coefficients, piecewise_rule, PiecewiseRule, PIECEWISE_MAX};
-pub use solve::{Method, Preconditioner, SolveInfo, ToeplitzSolveOptions};
+pub use solve::{ApproximateInverse, Method, Preconditioner, SolveInfo, ToeplitzSolveOptions};
 pub use symbol::{symbol_coefficients, symbol_grid, SymbolCoefficients};
 
 type C = Complex64;

@@ -67,7 +67,7 @@ use super::triangular::substitution;
 use super::Toeplitz;
 use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{Error, Result};
-use crate::operator::LambdaCirculant;
+use crate::operator::{LambdaCirculant, Op};
 use crate::pow2::exponent;
 use crate::solve::cg::{conjugate_gradient, CgParams};
 use crate::solve::gmres::{gmres, GmresParams};
@@ -98,6 +98,12 @@ pub enum Method {
     Levinson,
 }
 
+/// An operator approximating T⁻¹ (scipy's `M`), applied as is ([`Precond::apply_precond`])
+/// in the field of the solve: what [`Preconditioner::Inverse`] holds.
+pub trait ApproximateInverse: Precond<f64> + Precond<C> + std::fmt::Debug + Send + Sync {}
+
+impl<T: Precond<f64> + Precond<C> + std::fmt::Debug + Send + Sync> ApproximateInverse for T {}
+
 /// The preconditioner M ≈ T of the iterative methods.
 #[derive(Debug, Clone, Default)]
 pub enum Preconditioner {
@@ -110,6 +116,42 @@ pub enum Preconditioner {
     Optimal,
     /// A given λ-circulant of size N (boxed: the operator is large).
     Given(Box<LambdaCirculant>),
+    /// A given operator of size N approximating T⁻¹ (not M ≈ T: it is applied, not
+    /// inverted); real when its [`LinearOperator::is_real`] says so.
+    Inverse(std::sync::Arc<dyn ApproximateInverse>),
+}
+
+/// [`Preconditioner::Inverse`]'s operator as a sized [`Precond`] (the solvers take one).
+struct GivenInverse<'a>(&'a (dyn ApproximateInverse + 'static));
+
+impl<S: Scalar> LinearOperator<S> for GivenInverse<'_>
+where
+    dyn ApproximateInverse: Precond<S>,
+{
+    fn nrows(&self) -> usize {
+        LinearOperator::<S>::nrows(self.0)
+    }
+    fn ncols(&self) -> usize {
+        LinearOperator::<S>::ncols(self.0)
+    }
+    fn is_real(&self) -> bool {
+        LinearOperator::<S>::is_real(self.0)
+    }
+    fn scratch_len(&self) -> usize {
+        LinearOperator::<S>::scratch_len(self.0)
+    }
+    fn apply_with_scratch(&self, x: &[S], y: &mut [S], scratch: &mut [C], op: Op) -> Result<()> {
+        LinearOperator::<S>::apply_with_scratch(self.0, x, y, scratch, op)
+    }
+}
+
+impl<S: Scalar> Precond<S> for GivenInverse<'_>
+where
+    dyn ApproximateInverse: Precond<S>,
+{
+    fn apply_precond(&self, r: &[S], z: &mut [S], scratch: &mut [C]) -> Result<()> {
+        Precond::<S>::apply_precond(self.0, r, z, scratch)
+    }
 }
 
 /// Options of [`Toeplitz::solve`].
@@ -209,6 +251,7 @@ impl Toeplitz {
             .is_none_or(|v| v.iter().all(|z| z.im == 0.0));
         let real_preconditioner = match &opts.preconditioner {
             Preconditioner::Given(m) => m.is_real(),
+            Preconditioner::Inverse(m) => LinearOperator::<C>::is_real(&**m),
             _ => true,
         };
         if real_x0 && real_preconditioner {
@@ -232,6 +275,7 @@ impl Toeplitz {
     where
         Toeplitz: LinearOperator<S>,
         LambdaCirculant: Precond<S>,
+        dyn ApproximateInverse: Precond<S>,
     {
         let n = self.n();
         if b.len() != n {
@@ -327,6 +371,7 @@ impl Toeplitz {
     where
         Toeplitz: LinearOperator<S>,
         LambdaCirculant: Precond<S>,
+        dyn ApproximateInverse: Precond<S>,
     {
         let n = self.n();
         if S::norm2(b) == 0.0 {
@@ -344,7 +389,24 @@ impl Toeplitz {
         if let Some(v) = x0 {
             x.copy_from_slice(v);
         }
-        let minv = self.preconditioner_inverse(&opts.preconditioner, method)?;
+        let given = match &opts.preconditioner {
+            Preconditioner::Inverse(m) => {
+                let m = GivenInverse(&**m);
+                let size = LinearOperator::<S>::nrows(&m);
+                if size != n || LinearOperator::<S>::ncols(&m) != n {
+                    return Err(Error::SizeMismatch {
+                        left: n,
+                        right: size,
+                    });
+                }
+                Some(m)
+            }
+            _ => None,
+        };
+        let minv = match given {
+            Some(_) => None,
+            None => self.preconditioner_inverse(&opts.preconditioner, method)?,
+        };
         if method == Method::Cg && !self.is_hermitian() {
             return Err(Error::InvalidArgument(
                 "conjugate gradients need a Hermitian Toeplitz matrix (first row = conj(first \
@@ -352,9 +414,10 @@ impl Toeplitz {
                     .into(),
             ));
         }
-        let (iterations, residual, converged) = match &minv {
-            Some(m) => krylov_with(self, m, b, &mut x, opts, method, maxiter)?,
-            None => krylov_with(self, &Identity::new(n), b, &mut x, opts, method, maxiter)?,
+        let (iterations, residual, converged) = match (&given, &minv) {
+            (Some(m), _) => krylov_with(self, m, b, &mut x, opts, method, maxiter)?,
+            (None, Some(m)) => krylov_with(self, m, b, &mut x, opts, method, maxiter)?,
+            (None, None) => krylov_with(self, &Identity::new(n), b, &mut x, opts, method, maxiter)?,
         };
         Ok((
             x,
@@ -462,6 +525,8 @@ impl Toeplitz {
             Preconditioner::None => return Ok(None),
             Preconditioner::Strang => super::preconditioners::strang_row(self, one)?,
             Preconditioner::Optimal => super::preconditioners::optimal_row(self, one)?,
+            // Applied as given (`krylov`), never inverted.
+            Preconditioner::Inverse(_) => return Ok(None),
             Preconditioner::Given(m) => {
                 if m.n() != self.n() {
                     return Err(Error::SizeMismatch {

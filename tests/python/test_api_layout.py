@@ -1,4 +1,4 @@
-"""the asymptotics signature and its deprecated positional form, the tuning
+"""the asymptotics signature (p0 before time; the old order is a TypeError), the tuning
 thresholds out of the public namespace, and the results the bindings now take from the core
 (trajectories of batches, planar trajectories by steps, the centroid-gathering spectrum)."""
 
@@ -39,25 +39,13 @@ def test_asymptotics_takes_p0_before_time(darboux_case):
     assert "p0=None, time='discrete'" in lc.asymptotics.__text_signature__
 
 
-def test_old_positional_asymptotics_warns_and_agrees(darboux_case):
+def test_time_in_p0s_place_is_a_type_error(darboux_case):
+    # p0 comes before time (as in evolve); the old order is an error, not a second form.
     op, p0 = darboux_case
-    with pytest.warns(DeprecationWarning, match="asymptotics\\(op, time, p0\\) is deprecated"):
-        old = lc.asymptotics(op, "discrete", p0)
-    _same(old, lc.asymptotics(op, p0=p0, time="discrete"))
-    with pytest.warns(DeprecationWarning):
-        old = lc.asymptotics(op, "continuous")
-    _same(old, lc.asymptotics(op, time="continuous"))
-    with pytest.warns(DeprecationWarning):
-        old = lc.asymptotics(op, "discrete", p0, 1e-3)
-    _same(old, lc.asymptotics(op, p0, "discrete", 1e-3))
-    # The warning points at the caller.
-    with warnings.catch_warnings(record=True) as w:
-        warnings.simplefilter("always")
+    with pytest.raises(TypeError, match=r"p0 must be an array of positions, got the str 'discrete'"):
         lc.asymptotics(op, "discrete", p0)
-    assert w[0].filename == __file__
-    # Errors stay what they were.
-    with pytest.warns(DeprecationWarning), pytest.raises(ValueError, match="time must be"):
-        lc.asymptotics(op, "sideways", p0)
+    with pytest.raises(TypeError, match=r"asymptotics\(op, time='continuous'\)"):
+        lc.asymptotics(op, "continuous")
     with pytest.raises(ValueError, match="time must be"):
         lc.asymptotics(op, p0, "sideways")
     with pytest.raises(TypeError, match="time must be"):

@@ -212,7 +212,7 @@ def test_rows_by_transpose_and_apply_agree():
         ({"axis": 3}, r"axis 3 is out of bounds for x of 2 dimensions"),
         ({"axis": -3}, r"axis -3 is out of bounds"),
         ({"axis": 0}, r"length 2 along axis 0.*N = 5"),
-        ({"trans": "C"}, r"trans must be 'N'.*got \"C\""),
+        ({"trans": "C"}, r"trans must be one of 'N', 'T', 'H', got 'C'"),
     ],
 )
 def test_apply_argument_errors(kwargs, pattern):

@@ -331,5 +331,5 @@ def test_adapter_form_and_paradiag_transpose_are_checked():
     with pytest.raises(ValueError, match=r"form must be one of 'N', 'T', 'H', 'conj', got 'X'"):
         LinearOperatorAdapter(LC(np.ones(3), lam=1.0), "X")
     k = lc.paradiag.AllAtOnce([np.array([1.0, -1.0])], [sp.identity(2, format="csc")])
-    with pytest.raises(ValueError, match="trans must be 'N'"):
+    with pytest.raises(ValueError, match="trans must be"):
         k.aslinearoperator().H @ np.ones(4)

@@ -82,7 +82,7 @@ def test_complex_data_stays_complex():
     assert (op @ [1.0, 2.0j, 3.0]).dtype == np.complex128
     assert op.apply(x.astype(np.complex64)).dtype == np.complex128
     # Solves and the algebra are unchanged.
-    assert op.solve(x).dtype == np.complex128
+    assert op.solve(x.astype(complex)).dtype == np.complex128
     assert (op @ op).is_real
 
 

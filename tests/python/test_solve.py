@@ -1,5 +1,5 @@
 """``op.solve(b)`` (one vector and batches along an axis), its singular options
-(``singular="raise"`` / ``"lstsq"``, ``rtol``) and argument errors, and the backward stability
+(``singular="raise"`` / ``"lstsq"``, the cutoff ``rcond``) and argument errors, and the backward stability
 of ``solve``, ``inv()`` and ``** -k`` for every λ and every scale of the entries. The numpy-style shapes of ``solve`` are in test_matmul.py, ``inv()`` and ``** -k`` as
 algebra in test_algebra.py.
 
@@ -140,18 +140,18 @@ def test_singular_lstsq_lambda_zero_is_an_error():
 def test_lstsq_matches_scipy_solve_circulant(n, which):
     rng = rng_for("scipy-lstsq", n, which)
     if which == "ones":
-        m, rtol = np.ones(n), None
+        m, rcond = np.ones(n), None
     elif which == "one-minus-z":
-        m, rtol = np.r_[1.0, -1.0, np.zeros(n - 2)] if n > 1 else np.zeros(1), None
+        m, rcond = np.r_[1.0, -1.0, np.zeros(n - 2)] if n > 1 else np.zeros(1), None
     else:
         mu = crandn(rng, n)
         mu[rng.choice(n, size=min(2, n), replace=False)] = 0
-        m, rtol = np.fft.ifft(mu), 1e-10  # computed zeros are ~1e-16: classify explicitly
+        m, rcond = np.fft.ifft(mu), 1e-10  # computed zeros are ~1e-16: classify explicitly
     b = crandn(rng, n)
-    x = LC(m, lam=1.0).solve(b, singular="lstsq", rtol=rtol)
+    x = LC(m, lam=1.0).solve(b, singular="lstsq", rcond=rcond)
     # scipy's c is the FIRST COLUMN of the circulant: (m_0, m_{N−1}, …, m_1).
     c = dense(m, 1.0)[:, 0]
-    tol = None if rtol is None else rtol * np.max(np.abs(np.fft.fft(c)))
+    tol = None if rcond is None else rcond * np.max(np.abs(np.fft.fft(c)))
     ref = scipy.linalg.solve_circulant(c, b, singular="lstsq", tol=tol)
     # Both are the min-norm least-squares solution through a unitary DFT; its condition is
     # max|μ|/min_{μ≠0}|μ| (≤ ~1e3 for these data), hence 1e-12.
@@ -163,13 +163,13 @@ def test_lstsq_matches_scipy_solve_circulant(n, which):
 def test_lstsq_unit_modulus_is_pseudoinverse(n, lam):
     # |λ| = 1: the eigenvector matrix D·F is unitary, so the modal least-squares solution is
     # the Moore–Penrose one, pinv(Φ) b. Singular modes are made exactly zero (up to rounding)
-    # and classified with an explicit rtol = 1e-10.
+    # and classified with an explicit rcond = 1e-10.
     rng = rng_for("pinv", n, lam)
     mu = np.exp(2j * np.pi * rng.uniform(size=n)) * rng.uniform(1, 2, size=n)
     mu[[0, n // 2]] = 0
     m = row_from_eigenvalues(mu, lam)
     b = crandn(rng, n)
-    x = LC(m, lam=lam).solve(b, singular="lstsq", rtol=1e-10)
+    x = LC(m, lam=lam).solve(b, singular="lstsq", rcond=1e-10)
     ref = np.linalg.pinv(dense(m, lam), rcond=1e-10) @ b
     assert relerr(x, ref) <= 1e-12
 
@@ -185,7 +185,7 @@ def test_lstsq_non_unit_modulus_is_modal(n, lam):
     mu[1] = 0
     m = row_from_eigenvalues(mu, lam)
     b = crandn(rng, n)
-    x = LC(m, lam=lam).solve(b, singular="lstsq", rtol=1e-10)
+    x = LC(m, lam=lam).solve(b, singular="lstsq", rcond=1e-10)
     g = principal_root(lam, n)
     z = g * np.exp(-2j * np.pi * np.arange(n) / n)
     t = z[None, :] ** np.arange(n)[:, None]  # column l is v_l = (z_l^k)_k
@@ -195,8 +195,8 @@ def test_lstsq_non_unit_modulus_is_modal(n, lam):
     assert relerr(x, ref) <= 1e-10
 
 
-def test_solve_rtol_controls_singularity():
-    # min|μ|/max|μ| = 1e-9: regular under the default N·ε, singular under rtol = 1e-6.
+def test_solve_rcond_controls_singularity():
+    # min|μ|/max|μ| = 1e-9: regular under the default N·ε, singular under rcond = 1e-6.
     n = 16
     rng = rng_for("rtol")
     mu = np.exp(2j * np.pi * rng.uniform(size=n)) * rng.uniform(1, 2, size=n)
@@ -208,8 +208,8 @@ def test_solve_rtol_controls_singularity():
     # κ = 1e9 (normal matrix): forward error ≲ κ·ε ≈ 1e-7 relative.
     assert relerr(x, np.linalg.solve(dense(m, 1.0), b)) <= 1e-6
     with pytest.raises(np.linalg.LinAlgError):
-        op.solve(b, rtol=1e-6)
-    xl = op.solve(b, singular="lstsq", rtol=1e-6)
+        op.solve(b, rcond=1e-6)
+    xl = op.solve(b, singular="lstsq", rcond=1e-6)
     c = dense(m, 1.0)[:, 0]
     ref = scipy.linalg.solve_circulant(c, b, singular="lstsq", tol=1e-6 * np.max(np.abs(mu)))
     assert relerr(xl, ref) <= 1e-12
@@ -228,24 +228,31 @@ def test_solve_invalid_singular_option(bad):
     assert_msg(ei, r"(?i)singular")
 
 
-@pytest.mark.parametrize("rtol", [-1.0, float("nan"), float("inf")])
-def test_solve_invalid_rtol(rtol):
+@pytest.mark.parametrize("rcond", [-1.0, float("nan"), float("inf")])
+def test_solve_invalid_rcond(rcond):
     op = LC([2.0, 1.0, 0.0], lam=1.0)
     with pytest.raises(ValueError) as ei:
-        op.solve([1.0, 2.0, 3.0], rtol=rtol)
-    assert_msg(ei, r"(?i)rtol")
+        op.solve([1.0, 2.0, 3.0], rcond=rcond)
+    assert_msg(ei, r"(?i)rcond")
+
+
+def test_solve_rtol_is_not_the_cutoff():
+    # The singularity cutoff is rcond (numpy.linalg.lstsq's name); rtol is the residual target
+    # of the iterative solves and not a parameter of this direct solve.
+    with pytest.raises(TypeError, match="rtol"):
+        LC([2.0, 1.0, 0.0]).solve([1.0, 2.0, 3.0], rtol=1e-6)  # type: ignore[call-arg]
 
 
 def test_solve_argument_messages():
     op = LC([2.0, 1.0, 0.0])
-    with pytest.raises(ValueError, match=r"singular must be 'raise' or 'lstsq', got \"foo\""):
+    with pytest.raises(ValueError, match=r"singular must be one of 'raise', 'lstsq', got 'foo'"):
         op.solve([1.0, 2.0, 3.0], singular="foo")
     for r, shown in ((-1.0, "-1"), (float("nan"), "NaN"), (float("inf"), "inf")):
-        with pytest.raises(ValueError, match=rf"rtol must be finite and ≥ 0, got {shown}"):
-            op.solve([1.0, 2.0, 3.0], rtol=r)
+        with pytest.raises(ValueError, match=rf"rcond must be finite and ≥ 0, got {shown}"):
+            op.solve([1.0, 2.0, 3.0], rcond=r)
         # Also when b holds no vector (nothing reaches the solver).
-        with pytest.raises(ValueError, match=r"rtol"):
-            op.solve(np.empty((0, 3)), axis=-1, rtol=r)
+        with pytest.raises(ValueError, match=r"rcond"):
+            op.solve(np.empty((0, 3)), axis=-1, rcond=r)
 
 
 # ---------------------------------------------------------------------------------------

@@ -213,8 +213,10 @@ def test_solves_match_scipy():
     b = rng.normal(size=n)
     want = sl.solve_toeplitz(c, b)
     for prec in ["strang", "optimal", None, pc.from_symbol(theta4, n, -1)]:
-        x, info = T.solve(b, preconditioner=prec, full_output=True)
-        assert info["method"] == "cg" and info["converged"] and info["residual"] <= 1e-10
+        res = T.solve(b, preconditioner=prec, full_output=True)
+        assert isinstance(res, lc.SolveResult)
+        assert res.method == "cg" and res.converged and res.residual <= 1e-10
+        x = res.x
         assert rel(x, want) < 1e-5  # κ ≈ 1e10: forward error ≤ κ·rtol
     x = T.solve(b, method="gmres")
     assert np.linalg.norm(T @ x - b) / np.linalg.norm(b) <= 1e-10
@@ -222,15 +224,16 @@ def test_solves_match_scipy():
     assert rel(x, want) < 1e-6
     # Columns of a 2-D b.
     B = rng.normal(size=(n, 2))
-    X, infos = T.solve(B, full_output=True)
-    assert len(infos) == 2 and rel(X[:, 1], sl.solve_toeplitz(c, B[:, 1])) < 1e-5
+    res = T.solve(B, full_output=True)
+    assert res.iterations.shape == (2,) and res.residual.shape == (2,) and res.converged
+    assert rel(res.x[:, 1], sl.solve_toeplitz(c, B[:, 1])) < 1e-5
     # A non-Hermitian T: GMRES.
     cn, rn = crand(n) * 0.3 / n, crand(n) * 0.3 / n
     cn[0] = 2
     N = lc.Toeplitz(cn, rn)
     bn = crand(n)
-    x, info = N.solve(bn, full_output=True)
-    assert info["method"] == "gmres" and rel(x, sl.solve_toeplitz((cn, rn), bn)) < 1e-9
+    res = N.solve(bn, full_output=True)
+    assert res.method == "gmres" and rel(res.x, sl.solve_toeplitz((cn, rn), bn)) < 1e-9
 
 
 def test_triangular_and_failures():
@@ -239,18 +242,23 @@ def test_triangular_and_failures():
     c[0] = 3
     L = lc.Toeplitz(c, np.zeros(n))
     b = crand(n)
-    x, info = L.solve(b, full_output=True)
-    assert info["method"] == "triangular" and info["iterations"] == 0
-    assert rel(x, np.linalg.solve(sl.toeplitz(c, np.zeros(n)), b)) < 1e-12
+    res = L.solve(b, full_output=True)
+    assert res.method == "triangular" and res.iterations == 0
+    assert rel(res.x, np.linalg.solve(sl.toeplitz(c, np.zeros(n)), b)) < 1e-12
     U = lc.Toeplitz(np.r_[c[0], np.zeros(n - 1)], c)
     assert rel(U.solve(b), np.linalg.solve(sl.toeplitz(np.r_[c[0], np.zeros(n - 1)], c), b)) < 1e-12
     with pytest.raises(np.linalg.LinAlgError):
         lc.Toeplitz(np.r_[0, c[1:]], np.zeros(n)).solve(b)
     T = lc.Toeplitz.from_symbol(theta4, 128)
-    with pytest.raises(np.linalg.LinAlgError, match="did not converge"):
+    with pytest.raises(np.linalg.LinAlgError, match=r"did not converge in 3 iterations: relative residual"):
         T.solve(np.ones(128), preconditioner=None, maxiter=3)
-    x, info = T.solve(np.ones(128), preconditioner=None, maxiter=3, full_output=True)
-    assert not info["converged"] and info["iterations"] == 3
+    # full_output alone still raises: check is the one switch.
+    with pytest.raises(np.linalg.LinAlgError, match="did not converge"):
+        T.solve(np.ones(128), preconditioner=None, maxiter=3, full_output=True)
+    res = T.solve(np.ones(128), preconditioner=None, maxiter=3, check=False, full_output=True)
+    assert not res.converged and res.iterations == 3 and res.residual > 1e-10
+    x = T.solve(np.ones(128), preconditioner=None, maxiter=3, check=False)
+    assert np.array_equal(x, res.x)
     ind = lc.Toeplitz([1.0, 2.0])
     with pytest.raises(np.linalg.LinAlgError, match="positive definite"):
         ind.solve(np.ones(2), method="levinson")
@@ -262,9 +270,9 @@ def pcg_iterations(f, n, prec):
     T = lc.Toeplitz.from_symbol(f, n)
     if prec == "symbol":
         prec = pc.from_symbol(f, n, -1)
-    _, info = T.solve(np.ones(n), preconditioner=prec, method="cg", rtol=1e-7, full_output=True)
-    assert info["converged"]
-    return info["iterations"]
+    res = T.solve(np.ones(n), preconditioner=prec, method="cg", rtol=1e-7, full_output=True)
+    assert res.converged
+    return res.iterations
 
 
 def test_pcg_counts_are_bounded():
@@ -288,15 +296,17 @@ def test_small_and_edge_cases():
     T = lc.Toeplitz.from_symbol(theta4, 64)
     b = np.ones(64)
     x = T.solve(b)
-    x2, info = T.solve(b, x0=x, full_output=True)
-    assert info["iterations"] == 0 and info["converged"]
+    res = T.solve(b, x0=x, full_output=True)
+    assert res.iterations == 0 and res.converged
     with pytest.raises(ValueError):
         T.solve(b, x0=np.ones(3))
-    # GMRES that runs out of iterations reports it (or raises).
-    x, info = T.solve(b, method="gmres", preconditioner=None, maxiter=2, full_output=True)
-    assert not info["converged"] and info["iterations"] == 2
+    # GMRES that runs out of iterations reports it (or raises); maxiter counts restart
+    # cycles (scipy's), so 2 cycles of 1 step are 2 Arnoldi steps.
+    res = T.solve(b, method="gmres", preconditioner=None, maxiter=2, restart=1, check=False,
+                  full_output=True)
+    assert not res.converged and res.iterations == 2
     with pytest.raises(np.linalg.LinAlgError):
-        T.solve(b, method="gmres", preconditioner=None, maxiter=2)
+        T.solve(b, method="gmres", preconditioner=None, maxiter=2, restart=1)
     # A LambdaCirculant preconditioner of the wrong size.
     with pytest.raises(ValueError, match="size"):
         T.solve(b, preconditioner=lc.LambdaCirculant(np.ones(8), 1))
@@ -374,8 +384,8 @@ def test_real_complex_data_stays_complex():
     assert (T @ [1.0, 2.0j, 3.0]).dtype == np.complex128
     assert T.apply(x.astype(np.complex64)).dtype == np.complex128
     assert T.matvec(x.astype(complex)).dtype == np.complex128
-    # The dense matrix and dtype are unchanged.
-    assert T.to_dense().dtype == np.complex128
+    # The dtype tells the truth: a real T's dense matrix is float64 (its entries exactly).
+    assert T.to_dense().dtype == np.float64 and T.dtype == np.float64
 
 
 def test_real_errors():
@@ -430,9 +440,10 @@ def test_real_linearoperator_and_solve():
     assert info == 0 and y.dtype == np.float64
     want = sl.solve_toeplitz(c, b)
     for method in ["cg", "gmres", "levinson"]:
-        xs, inf = T.solve(b, method=method, full_output=True)
+        inf = T.solve(b, method=method, check=False, full_output=True)
+        xs = inf.x
         assert xs.dtype == np.float64 and rel(xs, want) < 1e-9, method
-        assert np.linalg.norm(T @ xs - b) <= max(1.01 * inf["residual"], 1e-12) * np.linalg.norm(b)
+        assert np.linalg.norm(T @ xs - b) <= max(1.01 * inf.residual, 1e-12) * np.linalg.norm(b)
     X = T.solve(np.stack([b, 2 * b], axis=1))
     assert X.dtype == np.float64 and X.shape == (n, 2) and rel(X[:, 1], 2 * want) < 1e-9
     # Integer b is real; complex b, or a complex T, keep complex128.
@@ -494,9 +505,10 @@ def test_real_solve_matches_solve_toeplitz(n):
     b = rng.normal(size=n)
     want = sl.solve_toeplitz(c, b)
     for prec in ["strang", "optimal", None]:
-        x, info = T.solve(b, preconditioner=prec, full_output=True)
-        assert x.dtype == np.float64 and info["method"] == ("triangular" if n == 1 else "cg")
-        assert info["converged"]
+        info = T.solve(b, preconditioner=prec, check=False, full_output=True)
+        x = info.x
+        assert x.dtype == np.float64 and info.method == ("triangular" if n == 1 else "cg")
+        assert info.converged
         # κ(T) ≤ 1e10 at n = 300: forward error ≤ κ·rtol (rtol 1e-10).
         assert rel(x, want) < 1e-5, prec
         # The same solve in complex arithmetic (complex b) agrees to the same accuracy.
@@ -506,11 +518,12 @@ def test_real_solve_matches_solve_toeplitz(n):
     cn, rn = rng.normal(size=n) * 0.3 / n, rng.normal(size=n) * 0.3 / n
     cn[0] = 2.0
     N = lc.Toeplitz(cn, rn)
-    x, info = N.solve(b, full_output=True)
+    info = N.solve(b, check=False, full_output=True)
+    x = info.x
     assert x.dtype == np.float64
     assert rel(x, sl.solve_toeplitz((cn, rn), b)) < 1e-9
     if n > 1:
-        assert info["method"] == "gmres"
+        assert info.method == "gmres"
     # Real T and b give float64 whatever x0 (a complex x0: the complex solve's real part).
     assert T.solve(b, x0=np.zeros(n)).dtype == np.float64
     assert T.solve(b, x0=np.zeros(n) + 0j).dtype == np.float64
@@ -523,8 +536,9 @@ def test_real_solve_errors_surface():
     b = np.ones(128)
     with pytest.raises(np.linalg.LinAlgError, match="did not converge"):
         T.solve(b, preconditioner=None, maxiter=3)
-    x, info = T.solve(b, preconditioner=None, maxiter=3, full_output=True)
-    assert x.dtype == np.float64 and not info["converged"] and info["iterations"] == 3
+    info = T.solve(b, preconditioner=None, maxiter=3, check=False, full_output=True)
+    x = info.x
+    assert x.dtype == np.float64 and not info.converged and info.iterations == 3
     ind = lc.Toeplitz([1.0, 2.0])
     assert ind.is_real
     with pytest.raises(np.linalg.LinAlgError, match="positive definite"):

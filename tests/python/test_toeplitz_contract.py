@@ -4,7 +4,7 @@ result or a clear error, never success with a wrong answer, an abort or a hang.
 * triangular solves of growing solutions (x_k = a^k): accurate (forward error against the
   exact a^k) or OverflowError-class ValueError where the solution overflows;
 * Levinson on ill-conditioned HPD matrices: the true residual meets rtol, or LinAlgError
-  (``full_output``: converged False);
+  (``check=False``: converged False);
 * every solver at scales 1e±300 of T and of b: the right answer to its rtol or an error;
 * strang/optimal at extreme λ against the formula evaluated in mpmath;
 * from_symbol's allocations (subprocess under an address-space limit), a stagnating GMRES
@@ -43,11 +43,12 @@ def test_triangular_growing_solution_is_accurate(a, n):
         (lower([1, -a], n), b, False),
         (lc.Toeplitz(np.r_[1.0, np.zeros(n - 1)], np.r_[1.0, -a, np.zeros(n - 2)]), b[::-1].copy(), True),
     ]:
-        x, info = T.solve(rhs, full_output=True)
+        info = T.solve(rhs, check=False, full_output=True)
+        x = info.x
         if flip:
             x = x[::-1]
-        assert info["method"] == "triangular"
-        assert info["converged"] and info["residual"] <= 1e-10
+        assert info.method == "triangular"
+        assert info.converged and info.residual <= 1e-10
         assert np.max(np.abs(x - want) / np.abs(want)) < 1e-12
 
 
@@ -70,8 +71,9 @@ def test_triangular_large_dense_checks_its_residual():
     c[0] = 4.0
     T = lc.Toeplitz(c, np.zeros(n))
     b = rng.standard_normal(n)
-    x, info = T.solve(b, full_output=True)
-    assert info["method"] == "triangular" and info["converged"]
+    info = T.solve(b, check=False, full_output=True)
+    x = info.x
+    assert info.method == "triangular" and info.converged
     r = b - np.convolve(c, x)[:n]
     assert np.linalg.norm(r) <= 1e-10 * np.linalg.norm(b)
     # A growing solution on this path cannot meet rtol: LinAlgError, never converged.
@@ -93,20 +95,21 @@ def test_levinson_meets_rtol_or_raises(eps):
     T = lc.Toeplitz.from_symbol(lambda th: th**4 + eps, n)
     A = T.to_dense().real
     b = np.ones(n)
-    x, info = T.solve(b, method="levinson", full_output=True)
+    info = T.solve(b, method="levinson", check=False, full_output=True)
+    x = info.x
     # numpy's dense residual carries ~N·ε‖A‖‖x‖; the solver's is the accurate product.
     r = np.linalg.norm(b - A @ x) / np.linalg.norm(b)
     noise = n * np.finfo(float).eps * np.linalg.norm(A, 2) * np.linalg.norm(x) / np.linalg.norm(b)
-    if info["converged"]:
-        assert info["residual"] <= 1e-10
+    if info.converged:
+        assert info.residual <= 1e-10
         assert r <= 1e-10 + noise
     else:
-        assert info["residual"] > 1e-10
+        assert info.residual > 1e-10
         with pytest.raises(np.linalg.LinAlgError):
             T.solve(b, method="levinson")
     if eps >= 1e-4:
         # Well enough conditioned for refinement: it must succeed.
-        assert info["converged"]
+        assert info.converged
 
 
 # ---------------------------------------------------------------- scales
@@ -141,14 +144,15 @@ def test_every_solver_at_extreme_scales(st, sb):
         x1 = T1.solve(b1, method=method)
         T = lc.Toeplitz(c * st, r * st)
         try:
-            x, info = T.solve(b1 * sb, method=method, full_output=True)
+            info = T.solve(b1 * sb, method=method, check=False, full_output=True)
+            x = info.x
         except (ValueError, np.linalg.LinAlgError):
             assert not (1e-290 < sb / st < 1e290), (method, st, sb)
             continue
-        if not info["converged"]:
-            assert not info["residual"] <= 1e-10, (method, st, sb, info)
+        if not info.converged:
+            assert not info.residual <= 1e-10, (method, st, sb, info)
             continue
-        assert np.isfinite(info["residual"]) and info["residual"] <= 1e-10
+        assert np.isfinite(info.residual) and info.residual <= 1e-10
         want = x1 * (sb / st)
         if 1e-290 < sb / st < 1e290:
             err = np.linalg.norm((x - want) / (sb / st)) / np.linalg.norm(x1)
@@ -166,14 +170,15 @@ c = np.zeros(n); c[1] = 1.0
 r = np.zeros(n); r[n - 1] = 1.0
 T = lc.Toeplitz(c, r)
 b = np.zeros(n); b[0] = 1.0
-x, info = T.solve(b, method="gmres", preconditioner=None, full_output=True)
-assert not info["converged"], info
+info = T.solve(b, method="gmres", preconditioner=None, check=False, full_output=True)
+x = info.x
+assert not info.converged, info
 try:
     T.solve(b, method="gmres", preconditioner=None)
     raise SystemExit("no error")
 except np.linalg.LinAlgError:
     pass
-print("ok", info["iterations"])
+print("ok", info.iterations)
 """
 
 

@@ -129,11 +129,12 @@ def test_every_public_callable_has_a_stub():
     public = {n for n in dir(_core) if not n.startswith("__") and callable(getattr(_core, n))}
     assert public - stubbed == set()
     assert stubbed - public == set()
-    # The core's callables need a stub; the package's own Python functions (lc.sweep) carry
-    # their annotations, which scripts/typecheck.sh checks with mypy --strict.
+    # The core's callables need a stub; the package's own Python functions and classes
+    # (lc.sweep, lc.SolveResult) carry their annotations, which scripts/typecheck.sh checks
+    # with mypy --strict.
     for name in lc.__all__:
         obj = getattr(lc, name)
-        if callable(obj) and not inspect.isfunction(obj):
+        if callable(obj) and not inspect.isfunction(obj) and obj.__module__ == "lambdacirc._core":
             assert name in stubbed, name
     for name in lc.presets.__all__:
         assert name in stubbed or name == "eigenvalues_closed_form", name

@@ -42,9 +42,9 @@ assert_type(op.lam, complex)
 # products, solves, arrays
 assert_type(op.matvec(x), PArray)
 assert_type(op.apply(np.ones((4, 3)), trans="H"), PArray)
-assert_type(op.solve(x, singular="lstsq", rtol=1e-10), CArray)
-assert_type(op.to_dense(), CArray)
-assert_type(np.asarray(op), npt.NDArray[np.complex128])
+assert_type(op.solve(x, singular="lstsq", rcond=1e-10), PArray)
+assert_type(op.to_dense(), PArray)
+assert_type(op.__array__(), PArray)
 assert_type(op.__array__(np.float32), npt.NDArray[Any])
 
 # dynamics

@@ -8,12 +8,13 @@ import enum
 import math
 import numbers
 from dataclasses import dataclass
-from typing import List, Optional, Sequence, Tuple, Union
+from typing import Any, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 from .._choices import choice
+from .._result import SolveResult, not_converged
 from ._all_at_once import AllAtOnce
 from ._args import _as_alpha, _as_rhs
 from ._preconditioner import Preconditioner
@@ -39,10 +40,10 @@ class Adaptive(enum.Enum):
 
 
 @dataclass(frozen=True)
-class ParadiagResult:
-    """The outcome of ``solve``.
+class ParadiagResult(SolveResult):
+    """The outcome of ``solve``: a :class:`lambdacirc.SolveResult` with ParaDiag's extras.
 
-    ``U``: the solution, (N_t, N_x). ``iterations``: GMRES inner iterations over all cycles
+    ``x`` (also ``U``, the same array): the solution, (N_t, N_x). ``iterations``: GMRES inner iterations over all cycles
     (Arnoldi steps, one P_α⁻¹ and one K product each) or stationary steps. ``residuals``: the history, one
     entry per iteration: for GMRES scipy's estimate of the left-preconditioned residual
     ‖P_α⁻¹(F − K U_k)‖ divided by ‖F‖ (``callback_type="pr_norm"``); for the stationary
@@ -53,13 +54,12 @@ class ParadiagResult:
     ‖F − K U‖ ≤ max(rtol·‖F‖, atol) (for GMRES also scipy's info == 0).
     """
 
-    U: Array
-    iterations: int
-    residuals: Array
-    residual: float
-    alphas: Tuple[complex, ...]
-    converged: bool
-    method: str
+    alphas: Tuple[complex, ...] = ()
+
+    @property
+    def U(self) -> Array:
+        """The solution, (N_t, N_x): the same array as ``x``."""
+        return self.x
 
 
 class _ScaledSolver:
@@ -95,8 +95,44 @@ def _adaptive_alpha(alpha: complex, u_norm: float, step_norm: Optional[float],
     return complex(alpha / mag * min(mag, cand))
 
 
+class _Rescaled:
+    """A user's Preconditioner (``M=``) of the given problem, applied to the problem scaled
+    by ``_scaled_terms``: P'_α = 2^−E P_α (linear in the c_j), so P'_α⁻¹ = 2^E P_α⁻¹."""
+
+    def __init__(self, pc: Preconditioner, big: int) -> None:
+        self.pc, self.big = pc, big
+
+    def solve(self, r: Array) -> Array:
+        return np.asarray(_ldexp(np.asarray(self.pc.solve(r)), self.big))
+
+    def aslinearoperator(self) -> Any:
+        from scipy.sparse.linalg import LinearOperator
+
+        base = self.pc.aslinearoperator()
+        return LinearOperator(base.shape, dtype=base.dtype, matvec=lambda v: np.asarray(
+            _ldexp(np.asarray(base.matvec(v)), self.big)))
+
+
+def _given_preconditioner(m: object, alpha: Optional[complex], n_t: int, n_x: int,
+                          terms: int) -> Preconditioner:
+    """``M=`` checked: a Preconditioner of K's grid and number of terms, without ``alpha``."""
+    if not isinstance(m, Preconditioner):
+        raise TypeError("M must be a lambdacirc.paradiag.Preconditioner (built once, reused "
+                        f"across solves), got {type(m).__name__}")
+    if alpha is not None:
+        raise ValueError("give alpha or M, not both: M is a built preconditioner with its "
+                         f"own alpha ({m.alpha!r})")
+    if (m.n_t, m.n_x) != (n_t, n_x) or m._columns.shape[0] != terms:
+        raise ValueError(
+            f"M is a preconditioner of N_t = {m.n_t}, N_x = {m.n_x} with "
+            f"{m._columns.shape[0]} terms, but K has N_t = {n_t}, N_x = {n_x} with {terms} "
+            "terms")
+    return m
+
+
 def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt.ArrayLike, *,
-          alpha: complex = 1e-4, method: str = "gmres", rtol: float = 1e-10,
+          alpha: Optional[complex] = None, M: Optional[Preconditioner] = None,
+          method: str = "gmres", rtol: float = 1e-10,
           atol: float = 0.0, maxiter: Optional[int] = None, restart: Optional[int] = None,
           x0: Optional[npt.ArrayLike] = None, adaptive: Union[bool, str] = False,
           check: bool = True, solver: Optional[Solver] = None,
@@ -110,6 +146,11 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
     also ends when scipy's preconditioned estimate meets the tolerance, and the next one starts
     if the true residual does not). ``method="stationary"``: U ← U +
     P_α⁻¹(F − K U) until ‖F − KU‖ ≤ max(rtol·‖F‖, atol) (default maxiter 50).
+
+    ``alpha``: the preconditioner's α (default 1e-4). ``M``: a built :class:`Preconditioner`
+    of the same grid and number of terms, used instead of building one from ``alpha`` (so its
+    factorisations serve many solves; giving both ``alpha`` and ``M``, or ``M`` with
+    ``adaptive``, is a ValueError). As scipy's ``M``, it approximates K⁻¹ (it is P_α⁻¹).
 
     ``adaptive=True`` (or ``"alpha"``, stationary only): a new α each step by error balancing
     (after Čaklović, Speck, Frank, CAMCoS 18:55, 2023): |α_k| = min(|alpha|,
@@ -144,12 +185,21 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
     if isinstance(maxiter, bool) or not isinstance(maxiter, numbers.Integral) or maxiter < 1:
         raise ValueError(f"maxiter must be a positive integer, got {maxiter!r}")
     maxiter = int(maxiter)
-    a0 = _as_alpha(alpha)
     given = AllAtOnce(columns, matrices)
     n_t, n_x = given.n_t, given.n_x
+    pc_given = None if M is None else _given_preconditioner(M, alpha, n_t, n_x,
+                                                            given._columns.shape[0])
+    if pc_given is not None and adapt:
+        raise ValueError("adaptive alpha builds a new preconditioner every step; it cannot "
+                         "reuse M")
+    if pc_given is not None and (solver is not None or executor is not None):
+        raise ValueError("solver and executor build a preconditioner; with M (built) give "
+                         "them to its constructor instead")
+    a0 = pc_given.alpha if pc_given is not None else _as_alpha(1e-4 if alpha is None else alpha)
     f_in, _ = _as_rhs(rhs, n_t, n_x, "rhs")
     u_in = None if x0 is None else _as_rhs(x0, n_t, n_x, "x0")[0]
     real = given.real and f_in.dtype.kind != "c" and a0.imag == 0 and \
+        (pc_given is None or pc_given.is_real) and \
         (u_in is None or u_in.dtype.kind != "c")
     dtype = np.float64 if real else np.complex128
     # The problem is solved scaled by powers of two (exact): K' = 2^−E K (the largest term
@@ -199,11 +249,8 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
                 f"about 2^{top - shift}, below the normal range): it is not representable "
                 f"(relative residual {rel:.3e} of the rounded U); scale F up")
         if check and not converged:
-            raise np.linalg.LinAlgError(
-                f"ParaDiag {method} did not converge in {its} iterations: relative residual "
-                f"{rel:.3e} > rtol {rtol:.3e} (atol {atol:.3e}); raise maxiter, choose another "
-                "alpha, or pass check=False for the unconverged result")
-        return ParadiagResult(U=out, iterations=its, residuals=np.array(hist, dtype=np.float64),
+            raise not_converged(f"ParaDiag {method}", its, rel, rtol, atol, "alpha")
+        return ParadiagResult(x=out, iterations=its, residuals=np.array(hist, dtype=np.float64),
                               residual=rel, alphas=tuple(alphas), converged=converged,
                               method=method)
 
@@ -213,7 +260,9 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
     if how is Method.GMRES:
         from scipy.sparse.linalg import gmres
 
-        pc = Preconditioner(list(cols), mats, a0, solver=solver, executor=executor)
+        pc: Union[Preconditioner, _Rescaled] = (
+            _Rescaled(pc_given, big) if pc_given is not None else
+            Preconditioner(list(cols), mats, a0, solver=solver, executor=executor))
         hist: List[float] = []
         rs = 20 if restart is None else restart
         if isinstance(rs, bool) or not isinstance(rs, numbers.Integral) or rs < 1:
@@ -231,8 +280,10 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
     u = np.zeros((n_t, n_x), dtype=dtype) if u0 is None else u0.astype(dtype)
     hist = []
     alphas: List[complex] = []
-    pc_fixed = None if adapt else Preconditioner(list(cols), mats, a0, solver=solver,
-                                                    executor=executor)
+    pc_fixed: Union[None, Preconditioner, _Rescaled] = (
+        _Rescaled(pc_given, big) if pc_given is not None else
+        None if adapt else Preconditioner(list(cols), mats, a0, solver=solver,
+                                          executor=executor))
     step: Optional[float] = None
     its = 0
     while True:
