@@ -35,8 +35,8 @@ type C = Complex64;
 /// Conventions: the eigenvalues are μ_l = Σ_k m_k (γ ω^{−l})^k with γ = λ^(1/N) (the
 /// principal root) and ω = e^{2πi/N} (``eigenvalues()``, l = 0…N−1, the paper's order);
 /// ``from_first_column`` builds the column convention Φᵀ (the α-circulant of
-/// parallel-in-time methods). Arrays are complex128, or float64 for a real operator
-/// (``is_real``) applied to real input.
+/// parallel-in-time methods). Results (products, solves, ``to_dense``) are float64 for a
+/// real operator (``is_real``) with real data, else complex128.
 ///
 /// Operators: ``op @ x`` is Φx (x of shape (N,), or (..., N, K): each column), ``x @ op``
 /// is xᵀΦ; ``op @ other`` (both λ-circulants with the same λ and N) is the product

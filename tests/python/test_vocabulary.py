@@ -173,6 +173,17 @@ def test_m_bad_inputs():
     nan = spl.LinearOperator((N, N), matvec=lambda v: np.full(N, np.nan), dtype=np.float64)
     with pytest.raises(ValueError, match="M's matvec"):
         T.solve(b, M=nan)
+    def boom(v):
+        raise RuntimeError("boom")
+
+    with pytest.raises(ValueError, match="M's matvec failed: RuntimeError: boom"):
+        T.solve(b, M=spl.LinearOperator((N, N), matvec=boom, dtype=np.float64))
+    # A large solve releases the GIL; M's matvec takes it back (N ≥ 4096).
+    big = hpd_toeplitz(4096)
+    Pi = lc.LambdaCirculant(lc.preconditioners.strang(big).inv().first_row.real, 1.0)
+    res = big.solve(np.ones(4096), M=spl.LinearOperator((4096, 4096), matvec=Pi.matvec,
+                                                          dtype=np.float64), full_output=True)
+    assert res.converged and res.iterations < 20
     short = spl.LinearOperator((N, N), matvec=lambda v: np.ones(3), dtype=np.float64)
     with pytest.raises(ValueError, match="M's matvec"):
         T.solve(b, M=short)
