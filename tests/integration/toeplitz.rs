@@ -726,6 +726,48 @@ mod solves {
             }
         }
     }
+
+    /// `Preconditioner::Inverse` applies its operator as M⁻¹: given the inverse of Strang's
+    /// λ-circulant it runs the same preconditioned iteration as `Given(strang)` (the same
+    /// counts; solutions within rtol's reach, 1e-8 for κ(T) < 100), in both fields; one of
+    /// another size is `SizeMismatch`.
+    #[test]
+    fn inverse_preconditioner_is_applied_as_given() {
+        use std::sync::Arc;
+        let n = 96;
+        let t = symbol(|x| x.powi(4) + 1.0, n);
+        let strang = lambdacirc::preconditioners::strang(&t, C::new(1.0, 0.0)).unwrap();
+        let inv = strang.inverse().unwrap();
+        // A real M⁻¹ (the real part: a real matrix has a real inverse), so the real solve
+        // stays in real arithmetic.
+        let row: Vec<C> = inv.first_row().iter().map(|z| C::new(z.re, 0.0)).collect();
+        let inv = lambdacirc::LambdaCirculant::new(row, C::new(1.0, 0.0)).unwrap();
+        let b: Vec<f64> = (0..n).map(|k| ((k * 7) % 11) as f64 - 5.0).collect();
+        let bc = complexify(&b);
+        for method in [Method::Cg, Method::Gmres] {
+            let given = opts(method, Preconditioner::Given(Box::new(strang.clone())));
+            let inverse = opts(method, Preconditioner::Inverse(Arc::new(inv.clone())));
+            let (xg, ig) = t.solve_info(&bc, &given).unwrap();
+            let (xi, ii) = t.solve_info(&bc, &inverse).unwrap();
+            assert!(ig.converged && ii.converged, "{ig:?} {ii:?}");
+            assert!(ig.iterations.abs_diff(ii.iterations) <= 1, "{ig:?} {ii:?}");
+            assert!(rel_err(&xi, &xg) < 1e-8);
+            let (xr, ir) = t.solve_real_info(&b, &inverse).unwrap();
+            assert!(
+                ir.converged && rel_err(&complexify(&xr), &xg) < 1e-8,
+                "{ir:?}"
+            );
+        }
+        let small =
+            lambdacirc::LambdaCirculant::new(vec![C::new(1.0, 0.0); 4], C::new(1.0, 0.0)).unwrap();
+        assert!(matches!(
+            t.solve_info(
+                &bc,
+                &opts(Method::Cg, Preconditioner::Inverse(Arc::new(small)))
+            ),
+            Err(Error::SizeMismatch { .. })
+        ));
+    }
 }
 
 /// The contract of the direct solves and the range of the preconditioners: success only
