@@ -59,6 +59,7 @@
 //! with its own scratch.
 
 mod all_at_once;
+pub mod collocation;
 mod diagonal;
 mod linop;
 mod passes;
