@@ -63,11 +63,13 @@ pub mod collocation;
 mod diagonal;
 mod linop;
 mod passes;
+mod stages;
 mod tiles;
 mod transform;
 
 pub use all_at_once::{time_products, AllAtOnce};
 pub use diagonal::{apply_inverse_with, DiagonalPreconditioner};
+pub use stages::{Spatial, StageModes, StageTerm};
 pub use transform::{TimeTransform, MAX_ROUNDOFF};
 
 use crate::error::{Error, Result};
