@@ -49,6 +49,9 @@
 //!   supplied by the caller.
 //! * [`AllAtOnce`] and [`time_products`]: K U for diagonal A_j, and the products B_j U (the
 //!   λ = 0 lower-triangular Toeplitz products of the operator).
+//! * [`StageModes`] and [`StageAllAtOnce`]: P_α⁻¹ and K for s stages per step (collocation
+//!   and implicit Runge–Kutta methods, K = Σ_j B_j ⊗ S_j ⊗ A_j with A_j ∈ {M, A}); the
+//!   tableaus of [`collocation`].
 //!
 //! # Performance
 //! Every map along time runs over tiles of a few contiguous spatial columns: the tile is
@@ -69,7 +72,7 @@ mod transform;
 
 pub use all_at_once::{time_products, AllAtOnce};
 pub use diagonal::{apply_inverse_with, DiagonalPreconditioner};
-pub use stages::{Spatial, StageModes, StageTerm};
+pub use stages::{Spatial, StageAllAtOnce, StageModes, StageTerm};
 pub use transform::{TimeTransform, MAX_ROUNDOFF};
 
 use crate::error::{Error, Result};

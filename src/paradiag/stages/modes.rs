@@ -1,0 +1,256 @@
+//! The per-mode factors W_k, Λ_k of P_α⁻¹ and its application (see [`super`]).
+
+use super::super::transform::{TimeTransform, MAX_ROUNDOFF};
+use super::super::{check_grid, grid_len};
+use super::{check_terms, Spatial, StageTerm};
+use crate::alloc::{checked_len, try_filled};
+use crate::error::{Error, Result};
+use nalgebra::{DMatrix, Schur};
+use num_complex::Complex64 as C;
+use rayon::prelude::*;
+
+/// The per-mode factors of P_α⁻¹ for an s-stage system (see the module documentation).
+#[derive(Clone, Debug)]
+pub struct StageModes {
+    stages: usize,
+    transform: TimeTransform,
+    /// Per mode k, W_k⁻¹G_M⁻¹ (s×s, row-major).
+    left: Vec<C>,
+    /// Per mode k, W_k (s×s, row-major).
+    right: Vec<C>,
+    /// Per mode k, λ_{k,0…s−1}.
+    shifts: Vec<C>,
+    condition: f64,
+}
+
+impl StageModes {
+    /// The factors for N_t steps, s stages and the terms, with the α-circulant completion.
+    ///
+    /// # Errors
+    /// [`Error::InvalidArgument`] for s = 0, no term of either spatial kind, a stage matrix
+    /// that is not s×s or a G_M singular at some mode, a nearly defective H_k
+    /// (ε·cond(W_k) > [`MAX_ROUNDOFF`]); the errors of [`TimeTransform::new`] and
+    /// [`TimeTransform::shifts`] (lengths, NaN/∞, α).
+    pub fn new(n_t: usize, stages: usize, terms: &[StageTerm], alpha: C) -> Result<Self> {
+        let s = stages;
+        let ss = check_terms(s, terms)?;
+        let transform = TimeTransform::new(n_t, alpha)?;
+        let d: Vec<Vec<C>> = terms
+            .iter()
+            .map(|t| transform.shifts(&t.column))
+            .collect::<Result<_>>()?;
+        let per_mode = checked_len::<C>("the stage factors", "", n_t, ss)?;
+        let mut left = try_filled("the stage factors", "", per_mode, C::new(0.0, 0.0))?;
+        let mut right = try_filled("the stage factors", "", per_mode, C::new(0.0, 0.0))?;
+        let mut shifts = try_filled("the stage shifts", "", n_t * s, C::new(0.0, 0.0))?;
+        let mut condition: f64 = 1.0;
+        for k in 0..n_t {
+            let mut gm = DMatrix::<C>::zeros(s, s);
+            let mut ga = DMatrix::<C>::zeros(s, s);
+            for (t, dj) in terms.iter().zip(&d) {
+                let g = if t.spatial == Spatial::Mass {
+                    &mut gm
+                } else {
+                    &mut ga
+                };
+                *g += DMatrix::from_row_slice(s, s, &t.stage) * dj[k];
+            }
+            let gm_inv = gm.try_inverse().ok_or_else(|| {
+                Error::InvalidArgument(format!(
+                    "the mass stage matrix Σ d_j S_j is singular at time mode {k}"
+                ))
+            })?;
+            let (w, lam) = eigen(&(&gm_inv * &ga)).ok_or_else(|| defective(k, f64::INFINITY))?;
+            let w_inv = w
+                .clone()
+                .try_inverse()
+                .ok_or_else(|| defective(k, f64::INFINITY))?;
+            let cond = norm1(&w) * norm1(&w_inv);
+            if !cond.is_finite() || f64::EPSILON * cond > MAX_ROUNDOFF {
+                return Err(defective(k, cond));
+            }
+            condition = condition.max(cond);
+            let l = w_inv * gm_inv;
+            for i in 0..s {
+                for j in 0..s {
+                    left[k * ss + i * s + j] = l[(i, j)];
+                    right[k * ss + i * s + j] = w[(i, j)];
+                }
+                shifts[k * s + i] = lam[i];
+            }
+        }
+        Ok(StageModes {
+            stages,
+            transform,
+            left,
+            right,
+            shifts,
+            condition,
+        })
+    }
+
+    /// N_t.
+    pub fn n_t(&self) -> usize {
+        self.transform.n_t()
+    }
+
+    /// s.
+    pub fn stages(&self) -> usize {
+        self.stages
+    }
+
+    /// The time transform (Γ, α).
+    pub fn transform(&self) -> &TimeTransform {
+        &self.transform
+    }
+
+    /// λ_{k,i} at index k·s + i: the shifted systems are M + λ_{k,i}A.
+    pub fn shifts(&self) -> &[C] {
+        &self.shifts
+    }
+
+    /// max_k cond₁(W_k): with [`TimeTransform::condition`] the amplification of rounding.
+    pub fn condition(&self) -> f64 {
+        self.condition
+    }
+
+    /// out = P_α⁻¹ r for r of shape (N_t, s, N_x), with the shifted solve of mode k, stage i
+    /// supplied by the caller: `solve(k, i, y)` replaces y (length N_x) by (M + λ_{k,i}A)⁻¹y.
+    ///
+    /// # Errors
+    /// As [`TimeTransform::to_modes`]; the caller's errors; [`Error::NonFinite`] when a
+    /// shifted solve returns NaN/∞ (the index names the entry of the modes).
+    pub fn apply_inverse_with<F>(&self, r: &[C], n_x: usize, out: &mut [C], solve: F) -> Result<()>
+    where
+        F: Fn(usize, usize, &mut [C]) -> Result<()> + Sync,
+    {
+        let s = self.stages;
+        let width = checked_len::<C>("the stage layout", "", s, n_x)?;
+        check_grid(self.n_t(), width, r.len(), out.len())?;
+        if out.is_empty() {
+            return Ok(());
+        }
+        self.transform.to_modes(r, width, out)?;
+        let ss = s * s;
+        let one = |(k, row): (usize, &mut [C])| -> Result<()> {
+            let mut tmp = try_filled("a mode's stage values", "", width, C::new(0.0, 0.0))?;
+            mix(&self.left[k * ss..(k + 1) * ss], row, &mut tmp, s, n_x);
+            for (i, y) in tmp.chunks_mut(n_x).enumerate() {
+                solve(k, i, y)?;
+            }
+            if let Some(i) = tmp
+                .iter()
+                .position(|z| !(z.re.is_finite() && z.im.is_finite()))
+            {
+                return Err(Error::NonFinite {
+                    what: "the shifted solves' result",
+                    index: k * width + i,
+                });
+            }
+            mix(&self.right[k * ss..(k + 1) * ss], &tmp, row, s, n_x);
+            Ok(())
+        };
+        if self.n_t() == 1 {
+            out.chunks_mut(width).enumerate().try_for_each(one)?;
+        } else {
+            out.par_chunks_mut(width).enumerate().try_for_each(one)?;
+        }
+        debug_assert_eq!(Ok(out.len()), grid_len(self.n_t(), width));
+        self.transform.inverse_in_place(out, width)
+    }
+
+    /// P_α⁻¹ r for diagonal M = diag(m), A = diag(a) (length N_x each; spatial operators
+    /// already diagonalised): each shifted solve is a division.
+    ///
+    /// # Errors
+    /// As [`apply_inverse_with`](Self::apply_inverse_with); [`Error::ShiftedSingular`]-style
+    /// [`Error::InvalidArgument`] naming mode, stage and point where m + λa = 0.
+    pub fn solve_diagonal(&self, r: &[C], m: &[C], a: &[C]) -> Result<Vec<C>> {
+        if m.len() != a.len() {
+            return Err(Error::LengthMismatch {
+                expected: m.len(),
+                actual: a.len(),
+            });
+        }
+        crate::error::check_finite("the mass diagonal", m)?;
+        crate::error::check_finite("the stiffness diagonal", a)?;
+        let n_x = m.len();
+        let mut out = try_filled("P_α⁻¹ r", "", r.len(), C::new(0.0, 0.0))?;
+        let s = self.stages;
+        self.apply_inverse_with(r, n_x, &mut out, |k, i, y| {
+            let lam = self.shifts[k * s + i];
+            for (x, ((yi, mi), ai)) in y.iter_mut().zip(m).zip(a).enumerate() {
+                let den = mi + lam * ai;
+                if den == C::new(0.0, 0.0) {
+                    return Err(Error::InvalidArgument(format!(
+                        "the shifted system M + λA is singular at time mode {k}, stage {i}, \
+                         point {x} (λ = {lam})"
+                    )));
+                }
+                *yi /= den;
+            }
+            Ok(())
+        })?;
+        Ok(out)
+    }
+}
+
+/// dst[i, x] = Σ_j w[i, j]·src[j, x] for the s×N_x stage blocks of one mode.
+fn mix(w: &[C], src: &[C], dst: &mut [C], s: usize, n_x: usize) {
+    for i in 0..s {
+        let d = &mut dst[i * n_x..(i + 1) * n_x];
+        d.fill(C::new(0.0, 0.0));
+        for j in 0..s {
+            let wij = w[i * s + j];
+            for (dx, sx) in d.iter_mut().zip(&src[j * n_x..(j + 1) * n_x]) {
+                *dx += wij * sx;
+            }
+        }
+    }
+}
+
+fn defective(k: usize, cond: f64) -> Error {
+    Error::InvalidArgument(format!(
+        "the stage matrix G_M⁻¹G_A of time mode {k} is not safely diagonalisable \
+         (eigenvector condition number {cond:.3e})"
+    ))
+}
+
+/// ‖X‖₁, the largest column sum.
+fn norm1(x: &DMatrix<C>) -> f64 {
+    x.column_iter()
+        .map(|c| c.iter().map(|z| z.norm()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// H = W·diag(λ)·W⁻¹ from the complex Schur form H = Z T Zᴴ: the eigenvectors of the upper
+/// triangular T by back-substitution (v_i = 1, v_j = 0 for j > i), mapped by Z and scaled
+/// to unit 2-norm. None when the Schur iteration fails or two eigenvalues coincide.
+fn eigen(h: &DMatrix<C>) -> Option<(DMatrix<C>, Vec<C>)> {
+    let s = h.nrows();
+    let (z, t) = Schur::try_new(h.clone(), f64::EPSILON, 10_000)?.unpack();
+    let lam: Vec<C> = (0..s).map(|i| t[(i, i)]).collect();
+    let scale = t
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let mut v = DMatrix::<C>::zeros(s, s);
+    for i in 0..s {
+        v[(i, i)] = C::new(1.0, 0.0);
+        for j in (0..i).rev() {
+            let sum: C = (j + 1..=i).map(|l| t[(j, l)] * v[(l, i)]).sum();
+            let den = t[(j, j)] - lam[i];
+            if den.norm() <= f64::EPSILON * scale {
+                return None;
+            }
+            v[(j, i)] = -sum / den;
+        }
+    }
+    let mut w = z * v;
+    for mut col in w.column_iter_mut() {
+        let n = col.norm();
+        col /= C::new(n, 0.0);
+    }
+    Some((w, lam))
+}
