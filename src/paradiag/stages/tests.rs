@@ -4,6 +4,16 @@ use super::*;
 use crate::paradiag::collocation::{Family, Tableau};
 use nalgebra::DMatrix;
 
+/// max_i |want_i − got_i| and max_i |want_i|.
+fn max_error(want: &[C], got: &[C]) -> (f64, f64) {
+    let err = want
+        .iter()
+        .zip(got)
+        .map(|(w, y)| (w - y).norm())
+        .fold(0.0, f64::max);
+    (err, want.iter().map(|w| w.norm()).fold(0.0, f64::max))
+}
+
 fn cr(x: f64) -> C {
     C::new(x, 0.0)
 }
@@ -100,12 +110,7 @@ fn inverse_matches_dense() {
             let y = modes.solve_diagonal(&r, &m, &a).unwrap();
             let p = dense(&terms, s, &m, &a, alpha);
             let want = p.lu().solve(&nalgebra::DVector::from_vec(r)).unwrap();
-            let err = want
-                .iter()
-                .zip(&y)
-                .map(|(w, y)| (w - y).norm())
-                .fold(0.0, f64::max);
-            let size = want.iter().map(|w| w.norm()).fold(0.0, f64::max);
+            let (err, size) = max_error(want.as_slice(), &y);
             assert!(err <= 1e-12 * size, "{family:?} s={s} α={alpha}: {err:e}");
             assert!(
                 modes.condition() < 10.0,
@@ -170,11 +175,7 @@ fn small_alpha_gives_sequential_stepping() {
         for alpha in [1e-4, 1e-6, 1e-8] {
             let modes = StageModes::new(n_t, s, &terms, cr(alpha)).unwrap();
             let y = modes.solve_diagonal(&r, &m, &a).unwrap();
-            let err = want
-                .iter()
-                .zip(&y)
-                .map(|(w, y)| (w - y).norm())
-                .fold(0.0, f64::max);
+            let (err, _) = max_error(&want, &y);
             assert!(err <= 0.5 * alpha, "{family:?} s={s} α={alpha:e}: {err:e}");
         }
     }
@@ -263,12 +264,7 @@ fn product_matches_dense() {
             .collect();
         let y = k.apply(&u).unwrap();
         let want = dense(&terms, s, &m, &a, cr(0.0)) * nalgebra::DVector::from_vec(u);
-        let err = want
-            .iter()
-            .zip(&y)
-            .map(|(w, y)| (w - y).norm())
-            .fold(0.0, f64::max);
-        let size = want.iter().map(|w| w.norm()).fold(0.0, f64::max);
+        let (err, size) = max_error(want.as_slice(), &y);
         assert!(err <= 1e-14 * size, "{family:?} s={s}: {err:e}");
     }
     let t = Tableau::new(Family::Gauss, 2).unwrap();
