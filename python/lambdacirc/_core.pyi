@@ -20,6 +20,7 @@ __all__ = [
     "_ParadiagDiagonal",
     "_paradiag_time_products",
     "_paradiag_apply_diagonal",
+    "_collocation_tableau",
     "asymptotics",
     "classify",
     "Asymptotics",
@@ -380,3 +381,7 @@ def _paradiag_time_products(columns: ArrayLike, u: ArrayLike) -> CArray:
     """B_j U for each column c_j: shape (J,) + u.shape (private)."""
 def _paradiag_apply_diagonal(columns: ArrayLike, diagonals: ArrayLike, u: ArrayLike) -> CArray:
     """K U = Σ_j (B_j ⊗ diag(a_j)) U, u time-major (private)."""
+def _collocation_tableau(
+    scheme: str, stages: int
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], int]:
+    """(Q, b, c, order) of an implicit Runge–Kutta method (private)."""

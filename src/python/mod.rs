@@ -12,10 +12,12 @@
 //!   products and solves on arrays, in numpy's layouts), `dynamics`
 //!   (`evolve`, `trajectory`, modes, beacons), `asymptotics` (`Asymptotics`, `classify`),
 //!   `planar` (`PlanarSystem`), `presets`, `plans` (the FFT plan cache), `paradiag` (the
-//!   private ParaDiag classes that `lambdacirc.paradiag` builds on).
+//!   private ParaDiag classes that `lambdacirc.paradiag` builds on), `collocation` (the
+//!   Runge–Kutta tableaus).
 
 mod args;
 mod asymptotics;
+mod collocation;
 mod convert;
 mod dynamics;
 mod errors;
@@ -55,6 +57,8 @@ mod _core {
     use super::_thresholds;
     #[pymodule_export]
     use super::asymptotics::{_asymptotics_from_state, asymptotics, classify, PyAsymptotics};
+    #[pymodule_export]
+    use super::collocation::_collocation_tableau;
     #[pymodule_export]
     use super::dynamics::{
         beacon_trajectory, evolve, evolve_about_beacon, evolve_modes, from_modes,

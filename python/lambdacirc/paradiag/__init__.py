@@ -27,7 +27,8 @@ This package needs scipy.
 Layout: the public API is here; ``_preconditioner`` (P_α⁻¹), ``_all_at_once`` (K),
 ``_solve`` (the solve and its result), ``_factors/`` (one class per path of the shifted
 systems: sparse, dense, a user's solver), ``_distribute`` (the per-mode solves, serial or on an
-executor), ``_args`` (argument checks), ``_scaling`` (exact power-of-two scaling).
+executor), ``_args`` (argument checks), ``_scaling`` (exact power-of-two scaling), ``_tableau`` (the
+implicit Runge–Kutta tableaus).
 """
 
 from __future__ import annotations
@@ -35,10 +36,11 @@ from __future__ import annotations
 from ._all_at_once import AllAtOnce
 from ._preconditioner import Preconditioner
 from ._solve import ParadiagResult, solve
+from ._tableau import Tableau, tableau
 
-__all__ = ["AllAtOnce", "ParadiagResult", "Preconditioner", "solve"]
+__all__ = ["AllAtOnce", "ParadiagResult", "Preconditioner", "Tableau", "solve", "tableau"]
 
 # Pickles and reprs name the public path, whichever module defines the class.
-for _cls in (AllAtOnce, ParadiagResult, Preconditioner):
+for _cls in (AllAtOnce, ParadiagResult, Preconditioner, Tableau):
     _cls.__module__ = __name__
 del _cls
