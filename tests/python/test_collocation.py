@@ -95,3 +95,12 @@ def test_bad_arguments():
         lc.paradiag.tableau("gauss", True)
     with pytest.raises(TypeError):
         lc.paradiag.tableau(3, 2)  # type: ignore[arg-type]
+
+
+def test_docstring_example_runs():
+    import doctest
+
+    from lambdacirc.paradiag import _tableau
+
+    result = doctest.testmod(_tableau, raise_on_error=False)
+    assert result.attempted == 2 and result.failed == 0
