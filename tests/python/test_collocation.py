@@ -103,4 +103,4 @@ def test_docstring_example_runs():
     from lambdacirc.paradiag import _tableau
 
     result = doctest.testmod(_tableau, raise_on_error=False)
-    assert result.attempted == 2 and result.failed == 0
+    assert result.attempted == 3 and result.failed == 0

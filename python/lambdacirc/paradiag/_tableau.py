@@ -33,10 +33,10 @@ def tableau(scheme: str, stages: int) -> Tableau:
     Lobatto IIIC: Q_i1 = b_1 and the conditions C(s − 1)). Every entry is within 2.5e-16 of
     its exact value.
 
-    >>> import lambdacirc as lc
-    >>> t = lc.paradiag.tableau("radau-iia", 2)
-    >>> t.Q.tolist(), t.b.tolist(), t.c.tolist(), t.order
-    ([[0.4166666666666667, -0.08333333333333333], [0.75, 0.25]], [0.75, 0.25], [0.3333333333333333, 1.0], 3)
+    >>> import numpy as np, lambdacirc as lc
+    >>> t = lc.paradiag.tableau("radau-iia", 2)  # Q = [[5, -1], [9, 3]]/12, b = [3, 1]/4
+    >>> np.round(12 * t.Q, 14).tolist(), np.round(4 * t.b, 14).tolist(), t.c.tolist(), t.order
+    ([[5.0, -1.0], [9.0, 3.0]], [3.0, 1.0], [0.3333333333333333, 1.0], 3)
     """
     if isinstance(stages, bool) or not isinstance(stages, (int, np.integer)):
         raise TypeError(f"stages must be an integer, got {type(stages).__name__}")
