@@ -5,6 +5,7 @@
 
 use super::args::short_str;
 use crate::operator::Op;
+use crate::paradiag::collocation::Family;
 use crate::solve::Singular;
 use crate::toeplitz::Method;
 use pyo3::exceptions::PyValueError;
@@ -152,3 +153,25 @@ option_enum!(
         "optimal" => Optimal,
     }
 );
+
+option_enum!(
+    /// `scheme` of `lambdacirc.paradiag.tableau`: a collocation-type Runge–Kutta family.
+    SchemeArg, "scheme", {
+        /// Gauss–Legendre collocation.
+        "gauss" => Gauss,
+        /// Radau IIA collocation.
+        "radau-iia" => RadauIIA,
+        /// Lobatto IIIC.
+        "lobatto-iiic" => LobattoIIIC,
+    }
+);
+
+impl From<SchemeArg> for Family {
+    fn from(s: SchemeArg) -> Family {
+        match s {
+            SchemeArg::Gauss => Family::Gauss,
+            SchemeArg::RadauIIA => Family::RadauIIA,
+            SchemeArg::LobattoIIIC => Family::LobattoIIIC,
+        }
+    }
+}
