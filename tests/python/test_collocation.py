@@ -52,11 +52,8 @@ def exact_tableau(scheme: str, s: int, approx_c: np.ndarray):
                 np.array([float(x) for x in c]))
 
 
-@pytest.mark.parametrize("scheme", FAMILIES)
-@pytest.mark.parametrize("s", range(1, 9))
+@pytest.mark.parametrize("scheme, s", [(f, s) for f, low in FAMILIES.items() for s in range(low, 9)])
 def test_entries_match_40_digit_values(scheme, s):
-    if s < FAMILIES[scheme]:
-        pytest.skip("Lobatto IIIC needs two stages")
     t = lc.paradiag.tableau(scheme, s)
     q, b, c = exact_tableau(scheme, s, t.c)
     # 2.5e-16: the measured worst entry over all families and s ≤ 8 is 2.43e-16 (1.1 ε); the
