@@ -14,6 +14,7 @@ import select
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -286,7 +287,8 @@ def test_ctrl_c_inside_a_long_core_call(tmp_path):
     """SIGINT while the core computes a 1e7-step trajectory (1.1 GiB, one long call): the
     core does not poll for signals, so the CLI must still exit 130 at once, not when the call
     returns. The process is interrupted once its memory shows the trajectory being written
-    (400 MB: above the imports and the 80 MB time array, a third of the trajectory's)."""
+    (400 MB: above the imports and the 80 MB time array, a third of the trajectory's); it
+    exited before the call returned when its peak memory stayed below the whole trajectory's."""
     p = subprocess.Popen([sys.executable, "-m", "lambdacirc", "simulate", "--steps", "10000000",
                           "--out", "run.npz"], cwd=tmp_path, stdin=subprocess.DEVNULL,
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
@@ -298,17 +300,25 @@ def test_ctrl_c_inside_a_long_core_call(tmp_path):
             time.sleep(0.02)
         assert p.poll() is None, "the run ended before it could be interrupted"
         p.send_signal(signal.SIGINT)
-        t0 = time.monotonic()
-        _, err = p.communicate(timeout=TIMEOUT)
-        took = time.monotonic() - t0
+        # stderr to its end, then the exit status with the child's own resource usage (wait4:
+        # its peak RSS, not the other children's); a hang is killed after TIMEOUT
+        killer = threading.Timer(TIMEOUT, p.kill)
+        killer.start()
+        try:
+            err = p.stderr.read()
+            _, status, usage = os.wait4(p.pid, 0)
+        finally:
+            killer.cancel()
+        p.returncode = os.waitstatus_to_exitcode(status)
     finally:
-        if p.poll() is None:
+        if p.returncode is None:
             p.kill()
             p.wait()
     assert "Traceback" not in err, err
     assert p.returncode == 130, (p.returncode, err)
-    # the wait is interrupted at once; the bound leaves room for interpreter shutdown
-    assert took < 5.0, took
+    # Peak RSS (ru_maxrss, KiB) below the 1.12e9-byte trajectory alone: the process exited
+    # while the core was still writing it (waiting for the call would have touched all of it).
+    assert usage.ru_maxrss * 1024 < 1.0e9, usage.ru_maxrss
     assert not (tmp_path / "run.npz").exists()
 
 

@@ -3,13 +3,13 @@ array in use by a call that released the GIL (``out=`` written, x read) makes a 
 raise ValueError ("another thread"), never a PanicException; and long analyses
 (``asymptotics``) release the GIL.
 
-References: the serial results of the same calls (bit for bit). The GIL test measures a
-spinning thread's rate during the call against its rate before (median of three ≥ 0.3).
+References: the serial results of the same calls (bit for bit). The GIL test finds, without
+timing, whether another thread runs while the call is under way.
 """
 
 import cmath
+import sys
 import threading
-import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -110,34 +110,31 @@ def test_arrays_in_use_by_another_thread_raise_value_error():
 
 
 def test_asymptotics_releases_the_gil():
-    # A Python thread spinning a counter while asymptotics runs at N = 2^17 (≈ 0.2 s): with the
-    # GIL released it keeps most of its rate (the call runs on the other core); with the GIL
-    # held it gets 0.03–0.22 of it (measured, 6 calls). 0.3 fails a call that holds the GIL
-    # and leaves room for a loaded 2-core machine (the median of three calls is used).
+    # With the switch interval set beyond any call, a thread holding the GIL never hands it
+    # over on request: the main thread, woken by the worker just before its asymptotics call
+    # at N = 2^17 (≈ 0.2 s), runs again only when the worker releases the GIL. It finds the
+    # call still running if the call released it, and finished if the call held it.
     n = 2**17
     op = lc.presets.darboux(n, 1)
     p0 = np.random.default_rng(0).standard_normal(n) + 0j
     lc.asymptotics(op, p0=p0, time="discrete")  # warm (plans, modal basis)
-    state = {"count": 0, "stop": False}
+    about_to_call = threading.Event()
+    state = {"returned": False}
 
-    def spin():
-        while not state["stop"]:
-            state["count"] += 1
+    def work():
+        about_to_call.set()
+        lc.asymptotics(op, p0=p0, time="discrete")
+        state["returned"] = True
 
-    th = threading.Thread(target=spin, daemon=True)
-    th.start()
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e3)
     try:
-        time.sleep(0.1)
-        ratios = []
-        for _ in range(3):
-            c0, t0 = state["count"], time.perf_counter()
-            time.sleep(0.3)
-            base = (state["count"] - c0) / (time.perf_counter() - t0)
-            c0, t0 = state["count"], time.perf_counter()
-            lc.asymptotics(op, p0=p0, time="discrete")
-            during = (state["count"] - c0) / (time.perf_counter() - t0)
-            ratios.append(during / base)
-    finally:
-        state["stop"] = True
+        th = threading.Thread(target=work)
+        th.start()
+        about_to_call.wait()
+        returned_when_woken = state["returned"]
         th.join()
-    assert sorted(ratios)[1] >= 0.3, ratios
+    finally:
+        sys.setswitchinterval(interval)
+    assert state["returned"]
+    assert not returned_when_woken, "asymptotics held the GIL for the whole call"
