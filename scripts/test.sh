@@ -1,31 +1,74 @@
 #!/usr/bin/env bash
-# The whole test suite on a fresh machine: Rust (unit, integration, doc tests, README
-# example), then the sdist and the manylinux2014 wheel built and checked (scripts/wheel.sh),
-# then that wheel installed into a fresh virtual environment, the type checks, then pytest.
+# The whole test suite on a fresh machine, in two tracks that run side by side:
+#
+#   Rust:   cargo fmt --check, clippy (twice: without and with the python feature), cargo doc;
+#           then cargo test (unit, integration, the allocation-counting binaries, each bench
+#           routine once, the doc tests with the README's Rust example);
+#   Python: the sdist and the manylinux2014 wheel built and checked (scripts/wheel.sh), that
+#           wheel installed into a fresh virtual environment, the type checks, then pytest.
+#
+# Why side by side: pytest, the type checks and the wheel's final codegen-units = 1 crate use
+# one core each; the Rust compiles fill the other (docs/performance.md, "The test loop").
+# Each step prints its start time since the beginning; the Rust track's own output goes to
+# target/test-logs/rust.log and is printed when the Python track is done (or as soon as the
+# Rust track fails). The exit status is non-zero when either track fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
 VENV=${LAMBDACIRC_TEST_VENV:-.venv-test}
+LOGS=target/test-logs
+mkdir -p "$LOGS"
+RUST_LOG=$LOGS/rust.log
 
-# Each step with the time since the start, so a slow step shows where the time goes.
 step() {
     printf '== [%dm%02ds] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"
 }
 
-step "cargo fmt --check, cargo clippy -D warnings"
-cargo fmt --check
-cargo clippy --all-targets -- -D warnings
-cargo clippy --features python -- -D warnings
-RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
+# The Rust track (its output in $RUST_LOG; fd 3 is the terminal, where its steps are shown).
+rust_track() {
+    rstep() {
+        step "rust: $*"
+        step "rust: $*" >&3
+    }
+    rstep "cargo fmt --check, cargo clippy -D warnings, cargo doc"
+    cargo fmt --check
+    cargo clippy --all-targets -- -D warnings
+    cargo clippy --features python -- -D warnings
+    RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
+    rstep "cargo test (optimised, profile test-release: the accuracy tests sweep N up to 1e5)"
+    cargo test --profile test-release --all-targets
+    cargo test --profile test-release --doc
+    rstep "done"
+}
 
-step "cargo test (optimised, profile test-release: the accuracy tests sweep N up to 1e5)"
-cargo test --profile test-release --all-targets
-cargo test --profile test-release --doc
+exec 3>&1
+# Its own process group (set -m), so that a failure of the Python track stops it whole.
+set -m
+rust_track >"$RUST_LOG" 2>&1 </dev/null &
+RUST_PID=$!
+set +m
+RUST_STATUS=
+trap '[ -n "$RUST_STATUS" ] || kill -- -"$RUST_PID" 2>/dev/null || true' EXIT
 
-step "the sdist and the wheel, built and checked (scripts/wheel.sh)"
+# rust_status [wait]: sets RUST_STATUS once the Rust track has ended (waits for it with
+# "wait"); a failure prints its log and ends the run.
+rust_status() {
+    if [ -z "$RUST_STATUS" ] && { [ "${1:-}" = wait ] || ! kill -0 "$RUST_PID" 2>/dev/null; }; then
+        RUST_STATUS=0
+        wait "$RUST_PID" || RUST_STATUS=$?
+        if [ "$RUST_STATUS" != 0 ]; then
+            cat "$RUST_LOG"
+            step "the Rust track failed (exit $RUST_STATUS; its log above, also in $RUST_LOG)"
+            exit 1
+        fi
+    fi
+}
+
+step "python: the sdist and the wheel, built and checked (scripts/wheel.sh)"
 bash scripts/wheel.sh target/dist
+rust_status
 
-step "fresh virtual environment: install that wheel with the test extras"
+step "python: fresh virtual environment: install that wheel with the test extras"
 rm -rf "$VENV"
 "$PY" -m venv "$VENV"
 # Every package at the version scripts/constraints.txt pins (scripts/lock.py writes it), so a
@@ -33,10 +76,16 @@ rm -rf "$VENV"
 "$VENV/bin/python" -m pip install --quiet -c scripts/constraints.txt --upgrade pip
 WHEEL=$(ls target/dist/lambdacirc-*.whl)
 "$VENV/bin/python" -m pip install --quiet -c scripts/constraints.txt "$WHEEL[test]"
+rust_status
 
-step "type checks (stubtest, mypy --strict, basedpyright)"
+step "python: type checks (stubtest, mypy --strict, basedpyright)"
 PYTHON="$VENV/bin/python" bash scripts/typecheck.sh
+rust_status
 
-step "pytest"
-cd tests/python
-MPLBACKEND=Agg "../../$VENV/bin/python" -m pytest -q -p no:cacheprovider .
+step "python: pytest"
+(cd tests/python && MPLBACKEND=Agg "../../$VENV/bin/python" -m pytest -q -p no:cacheprovider .)
+
+step "python: done; waiting for the Rust track"
+rust_status wait
+cat "$RUST_LOG"
+step "all passed (the Rust track's log above, also in $RUST_LOG)"
