@@ -1,10 +1,10 @@
 //! Accuracy contracts of the operator, each with its tolerance.
 //!
-//! Products: normwise relative error ≤ 1e-13 against a double-double reference (about 32
-//! digits), for every λ of `common::lambdas()` (0, ±1e±12, ±1e±8, …, unit-modulus, complex)
-//! and N from 1 to 1e5 including primes. The measured errors are ~1e-15: the tolerance leaves
-//! a margin of ~100 for unlucky data but would catch the textbook D-scaled route, whose error
-//! at |λ| = 1e±8 is ~3e-10.
+//! Products: normwise relative error ≤ 1e-13 against an extended-precision reference (Dot2:
+//! as if in twice the working precision), for every λ of `common::lambdas()` (0, ±1e±12,
+//! ±1e±8, …, unit-modulus, complex) and N from 1 to 1e5 including primes. The measured errors
+//! are ~1e-15: the tolerance leaves a margin of ~100 for unlucky data but would catch the
+//! textbook D-scaled route, whose error at |λ| = 1e±8 is ~3e-10.
 
 use crate::common::*;
 use lambdacirc::{LambdaCirculant, Op};

@@ -58,18 +58,33 @@ impl Dd {
     }
 }
 
-/// Σ_k a_k b_k with complex a, b in double-double (about 32 significant digits).
+/// Σ_k a_k b_k with complex a, b as double-doubles, computed as if in twice the working
+/// precision: Ogita, Rump and Oishi's Dot2 (SIAM J. Sci. Comput. 26, 2005, Alg. 5.3), error
+/// ≤ ε|s| + γ_n²·Σ|a_k b_k| per real part (ε = 2^−53, γ_n = nε/(1 − nε); ~1e-21 relative
+/// even at N = 2^18). Each product's error term (two_prod) and each sum's (two_sum) go to a
+/// plain running correction, so the dependent chain per term is one two_sum, not a
+/// double-double addition: the reference costs a third of the time.
 pub fn dot_dd(a: impl Iterator<Item = C>, b: impl Iterator<Item = C>) -> (Dd, Dd) {
-    let (mut re, mut im) = (Dd::default(), Dd::default());
+    // [re·re, −im·im, re·im, im·re]: four independent (sum, correction) chains.
+    let mut s = [0.0f64; 4];
+    let mut c = [0.0f64; 4];
     for (x, y) in a.zip(b) {
-        re = re.add_prod(x.re, y.re).add_prod(-x.im, y.im);
-        im = im.add_prod(x.re, y.im).add_prod(x.im, y.re);
+        for (l, (u, v)) in [(x.re, y.re), (-x.im, y.im), (x.re, y.im), (x.im, y.re)]
+            .into_iter()
+            .enumerate()
+        {
+            let (p, pe) = two_prod(u, v);
+            let (t, te) = two_sum(s[l], p);
+            s[l] = t;
+            c[l] += te + pe;
+        }
     }
-    (re, im)
+    let part = |i: usize, j: usize| Dd(s[i], 0.0).add_f(s[j]).add_f(c[i]).add_f(c[j]);
+    (part(0, 1), part(2, 3))
 }
 
-/// (Φx)_j to about 1e-30 relative accuracy: the two partial sums are accumulated in
-/// double-double, and λ·(lower sum) is formed in double-double too.
+/// (Φx)_j to about 1e-21 relative accuracy (the bound of `dot_dd`, far inside the 1e-13
+/// contract): both partial sums by `dot_dd`, and λ·(lower sum) formed in double-double.
 pub fn apply_component_dd(row: &[C], lam: C, x: &[C], j: usize) -> C {
     let n = row.len();
     let (ur, ui) = dot_dd((j..n).map(|k| row[k - j]), (j..n).map(|k| x[k]));
