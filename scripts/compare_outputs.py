@@ -334,7 +334,7 @@ def presets() -> Dict[str, Any]:
     return out
 
 
-@quantity(0.0, "sweep rows equal the per-λ asymptotics bit for bit")
+@quantity(ROUNDOFF, "sweep rates from the spectrum: round-off only; labels must be equal")
 def sweep_rows() -> Dict[str, Any]:
     import lambdacirc as lc
 
@@ -555,7 +555,7 @@ def figures() -> Dict[str, Any]:
     return out
 
 
-@quantity(0.0, "phase map: the sweep's rows, bit for bit")
+@quantity(ROUNDOFF, "phase map: the sweep rows on a grid; labels must be equal")
 def phase_map() -> Dict[str, Any]:
     from lambdacirc import phase_map as pm
 
@@ -692,14 +692,23 @@ def compare(old_path: str, new_path: str) -> int:
         else:
             ok, verdict = compare_one(k, old[k], new[k])
         bad += not ok
-        tag = verdict.split(":")[0] if not ok else verdict.split(",")[0].split(" (")[0]
+        if not ok:
+            tag = "beyond tolerance"
+        elif verdict in ("bit-identical", "equal"):
+            tag = "bit-identical"
+        else:
+            tag = "within tolerance" if "max rel." in verdict else "values equal"
         counts[tag] = counts.get(tag, 0) + 1
+        if verdict.startswith("dtype:"):
+            counts["of them with a dtype change"] = counts.get("of them with a dtype change", 0) + 1
         print(f"{k:<{width}}  {verdict}")
     for k in new.files:
         if k not in old.files and not k.startswith("__meta__/"):
             print(f"{k:<{width}}  new in NEW (not compared)")
-    summary = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
-    print(f"{len(keys)} arrays: {summary}; {bad} beyond tolerance")
+    order = ["bit-identical", "values equal", "within tolerance", "beyond tolerance",
+             "of them with a dtype change"]
+    summary = ", ".join(f"{counts[k]} {k}" for k in order if k in counts)
+    print(f"{len(keys)} arrays: {summary}")
     return 1 if bad else 0
 
 
