@@ -212,8 +212,8 @@ def lc_powers_algebra() -> Dict[str, Any]:
             out[f"{key}/sub"] = (op - op2).first_row
             out[f"{key}/scale"] = (op * (0.5 - 2j)).first_row
             out[f"{key}/div"] = (op / 3.0).first_row
-            out[f"{key}/T"] = op.T.first_row
-            out[f"{key}/H"] = op.H.first_row
+            out[f"{key}/T"] = _call(lambda: op.T.first_row)
+            out[f"{key}/H"] = _call(lambda: op.H.first_row)
             out[f"{key}/first_column"] = op.first_column
             out[f"{key}/gamma"] = op.gamma
             out[f"{key}/scaling_condition"] = op.scaling_condition
@@ -312,7 +312,7 @@ def shapes_and_classify() -> Dict[str, Any]:
     out["normalised_deviation"] = shapes.normalised_deviation(traj[-1])
     out["last_shapes"] = shapes.last_shapes(traj, last=5)
     out["last_shapes_rate"] = shapes.last_shapes(traj, last=5, rate=0.9)
-    out["formation_order"] = np.asarray(shapes.formation_order(traj[-1]))
+    _flatten("formation_order", shapes.formation_order(traj[-1]), out)
     return out
 
 
