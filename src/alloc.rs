@@ -53,6 +53,20 @@ pub(crate) fn try_filled<T: Clone>(
     Ok(v)
 }
 
+/// [`Error::TooLarge`] unless the n² complex entries of a dense n×n matrix can be allocated
+/// (reserved and released; for the `try_to_dense` of operators, as DMatrix allocates
+/// infallibly).
+pub(crate) fn check_dense(n: usize) -> Result<()> {
+    let hint = "apply the operator instead";
+    let len = checked_len::<num_complex::Complex64>("the dense matrix", hint, n, n)?;
+    drop(try_with_capacity::<num_complex::Complex64>(
+        "the dense matrix",
+        hint,
+        len,
+    )?);
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -61,6 +61,7 @@ mod direct;
 pub mod dynamics;
 pub mod error;
 mod fft;
+pub mod multilevel;
 pub use solve::linop;
 pub mod operator;
 pub mod paradiag;

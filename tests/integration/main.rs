@@ -9,6 +9,7 @@ mod accuracy;
 mod dense_proptest;
 mod dynamics;
 mod dynamics_limits;
+mod multilevel;
 mod overflow;
 mod paradiag;
 mod real_products;

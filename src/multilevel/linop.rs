@@ -1,0 +1,37 @@
+//! The operator traits of [`crate::linop`] for the multilevel operators: products with
+//! caller scratch, in Complex64 and (real operators) f64; a multilevel λ-circulant used as a
+//! preconditioner is applied as it is (it holds M⁻¹).
+
+use super::circulant::MultilevelCirculant;
+use crate::error::Result;
+use crate::operator::Op;
+use crate::solve::linop::{square_dims, LinearOperator, Precond};
+use num_complex::Complex64;
+
+type C = Complex64;
+
+impl LinearOperator<C> for MultilevelCirculant {
+    square_dims!(MultilevelCirculant);
+    fn scratch_len(&self) -> usize {
+        MultilevelCirculant::scratch_len(self)
+    }
+    fn apply_with_scratch(&self, x: &[C], y: &mut [C], s: &mut [C], op: Op) -> Result<()> {
+        MultilevelCirculant::apply_with_scratch(self, x, y, s, op)
+    }
+}
+
+/// The real-data products ([`MultilevelCirculant::apply_real_with_scratch`]); for an
+/// operator that is not real, the product is an `InvalidArgument`.
+impl LinearOperator<f64> for MultilevelCirculant {
+    square_dims!(MultilevelCirculant);
+    fn scratch_len(&self) -> usize {
+        self.real_scratch_len()
+    }
+    fn apply_with_scratch(&self, x: &[f64], y: &mut [f64], s: &mut [C], op: Op) -> Result<()> {
+        self.apply_real_with_scratch(x, y, s, op)
+    }
+}
+
+impl Precond<C> for MultilevelCirculant {}
+
+impl Precond<f64> for MultilevelCirculant {}
