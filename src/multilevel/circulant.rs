@@ -1,7 +1,7 @@
 //! The multilevel λ-circulant Φ: its construction, spectrum and products.
 
 use super::kernel::{Kernel, Level};
-use super::shape::{check_batch, checked_size, for_each_index, strides};
+use super::shape::{checked_size, for_each_index, strides};
 use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::operator::Op;
@@ -364,7 +364,7 @@ impl MultilevelCirculant {
     /// needs: the complex product's and 2N for the complex copies of x and y.
     #[must_use]
     pub fn real_scratch_len(&self) -> usize {
-        self.scratch_len() + 2 * self.n()
+        self.kernel.real_scratch_len()
     }
 
     /// Φx or Φᵀx of a real operator on real x (x one vector or several back to back),
@@ -401,19 +401,7 @@ impl MultilevelCirculant {
                     .into(),
             ));
         }
-        let n = self.n();
-        check_batch(n, x.len(), y.len(), scratch.len(), self.real_scratch_len())?;
-        let (xc, rest) = scratch.split_at_mut(n);
-        let (yc, ks) = rest.split_at_mut(n);
-        let op = if op == Op::Adjoint { Op::Transpose } else { op };
-        for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
-            xc.iter_mut()
-                .zip(xi)
-                .for_each(|(c, r)| *c = C::new(*r, 0.0));
-            self.kernel.apply(xc, yc, ks, op)?;
-            yi.iter_mut().zip(yc.iter()).for_each(|(r, c)| *r = c.re);
-        }
-        Ok(())
+        self.kernel.apply_real(x, y, scratch, op)
     }
 }
 

@@ -226,6 +226,37 @@ impl Kernel {
         Ok(())
     }
 
+    /// The scratch of [`apply_real`](Self::apply_real): [`scratch_len`](Self::scratch_len)
+    /// and 2N for the complex copies of x and y.
+    pub(crate) fn real_scratch_len(&self) -> usize {
+        self.scratch_len() + 2 * self.n
+    }
+
+    /// y = Ax or Aᵀx (`op`; [`Op::Adjoint`] is [`Op::Transpose`]) of a real A on real x, on
+    /// the complex product (lengths checked as [`apply`](Self::apply), scratch ≥
+    /// [`real_scratch_len`](Self::real_scratch_len)).
+    pub(crate) fn apply_real(
+        &self,
+        x: &[f64],
+        y: &mut [f64],
+        scratch: &mut [C],
+        op: Op,
+    ) -> Result<()> {
+        let n = self.n;
+        check_batch(n, x.len(), y.len(), scratch.len(), self.real_scratch_len())?;
+        let (xc, rest) = scratch.split_at_mut(n);
+        let (yc, ks) = rest.split_at_mut(n);
+        let op = if op == Op::Adjoint { Op::Transpose } else { op };
+        for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
+            xc.iter_mut()
+                .zip(xi)
+                .for_each(|(c, r)| *c = C::new(*r, 0.0));
+            self.apply(xc, yc, ks, op)?;
+            yi.iter_mut().zip(yc.iter()).for_each(|(r, c)| *r = c.re);
+        }
+        Ok(())
+    }
+
     /// One product (module docs): x·2^−t copied in (reversed and conjugated for Aᵀ, Aᴴ:
     /// A is persymmetric, Aᵀ = JAJ), transformed, multiplied, transformed back, copied out.
     fn apply_one(&self, x: &[C], y: &mut [C], work: &mut [C], fs: &mut [C], op: Op, t: i32) {

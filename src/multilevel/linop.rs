@@ -3,6 +3,7 @@
 //! preconditioner is applied as it is (it holds M⁻¹).
 
 use super::circulant::MultilevelCirculant;
+use super::toeplitz::MultilevelToeplitz;
 use crate::error::Result;
 use crate::operator::Op;
 use crate::solve::linop::{square_dims, LinearOperator, Precond};
@@ -35,3 +36,24 @@ impl LinearOperator<f64> for MultilevelCirculant {
 impl Precond<C> for MultilevelCirculant {}
 
 impl Precond<f64> for MultilevelCirculant {}
+
+impl LinearOperator<C> for MultilevelToeplitz {
+    square_dims!(MultilevelToeplitz);
+    fn scratch_len(&self) -> usize {
+        MultilevelToeplitz::scratch_len(self)
+    }
+    fn apply_with_scratch(&self, x: &[C], y: &mut [C], s: &mut [C], op: Op) -> Result<()> {
+        MultilevelToeplitz::apply_with_scratch(self, x, y, s, op)
+    }
+}
+
+/// The real-data products ([`MultilevelToeplitz::apply_real_with_scratch`]).
+impl LinearOperator<f64> for MultilevelToeplitz {
+    square_dims!(MultilevelToeplitz);
+    fn scratch_len(&self) -> usize {
+        self.real_scratch_len()
+    }
+    fn apply_with_scratch(&self, x: &[f64], y: &mut [f64], s: &mut [C], op: Op) -> Result<()> {
+        self.apply_real_with_scratch(x, y, s, op)
+    }
+}

@@ -6,6 +6,10 @@
 //!   the first level varies slowest.
 //! * [`MultilevelCirculant`]: Φ\[j,k\] = m\[(k − j) mod n\]·Π_l (λ_l if k_l < j_l else 1), the
 //!   row convention of [`crate::LambdaCirculant`] on every level.
+//! * [`MultilevelToeplitz`]: T\[j,k\] = t\[k − j\], t stored as an array of shape
+//!   (2n_1 − 1, …, 2n_d − 1), offset d_l at index d_l + n_l − 1.
+//! * [`preconditioners`]: the level-wise Strang and T. Chan optimal multilevel λ-circulants
+//!   of a multilevel Toeplitz matrix.
 //!
 //! The formulas and measured accuracy are in `docs/multilevel.md`.
 
@@ -14,7 +18,14 @@ mod circulant;
 mod fftn;
 mod kernel;
 mod linop;
+pub mod preconditioners;
 mod shape;
 mod solve;
+mod toeplitz;
+mod toeplitz_solve;
 
 pub use circulant::MultilevelCirculant;
+pub use toeplitz::MultilevelToeplitz;
+pub use toeplitz_solve::{
+    MultilevelMethod, MultilevelPreconditioner, MultilevelSolveInfo, MultilevelSolveOptions,
+};

@@ -72,3 +72,14 @@ pub(crate) fn check_batch(n: usize, x: usize, y: usize, scratch: usize, need: us
     }
     Ok(())
 }
+
+/// [`Error::LengthMismatch`] unless b has length n, [`Error::NonFinite`] for NaN/∞ in it.
+pub(crate) fn check_rhs(n: usize, b: &[Complex64]) -> Result<()> {
+    if b.len() != n {
+        return Err(Error::LengthMismatch {
+            expected: n,
+            actual: b.len(),
+        });
+    }
+    crate::error::check_finite("b", b)
+}

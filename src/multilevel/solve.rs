@@ -22,7 +22,7 @@ use super::circulant::MultilevelCirculant;
 use super::kernel::Kernel;
 use super::shape::for_each_index;
 use crate::alloc::try_filled;
-use crate::error::{check_finite, Error, Result};
+use crate::error::{Error, Result};
 use crate::operator::Op;
 use crate::pow2::scalbn_c;
 use crate::solve::gmres::{gmres, GmresParams};
@@ -46,7 +46,7 @@ const DENSE_DIRECT_MAX: usize = 16;
 const MAX_REFINE: usize = 30;
 
 /// M⁻¹ = V′·diag(w)·V′⁻¹ as a preconditioner of the crate's Krylov solvers.
-struct ModalInverse {
+pub(crate) struct ModalInverse {
     kernel: Kernel,
     n: usize,
 }
@@ -70,6 +70,37 @@ impl LinearOperator<C> for ModalInverse {
 }
 
 impl Precond<C> for ModalInverse {}
+
+impl ModalInverse {
+    /// Φ⁻¹ = V·diag(1/μ)·V⁻¹ of a multilevel λ-circulant (the inverse of a preconditioner
+    /// M ≈ A, applied as M⁻¹): [`Error::InvalidArgument`] for a λ_l = 0 (no eigenbasis),
+    /// [`Error::Singular`] when some |μ| ≤ N·ε·max|μ|.
+    pub(crate) fn of(c: &MultilevelCirculant) -> Result<Self> {
+        if let Some(l) = c.lambdas().iter().position(|z| *z == C::new(0.0, 0.0)) {
+            return Err(Error::InvalidArgument(format!(
+                "a multilevel preconditioner needs every lambda_l ≠ 0 (it is applied through \
+                 its eigenvalues), but lambda_{l} = 0"
+            )));
+        }
+        let (tol, mode, modulus) = c.singular_mode(None);
+        if modulus <= tol || modulus == 0.0 {
+            return Err(Error::Singular {
+                mode,
+                modulus,
+                tolerance: tol,
+            });
+        }
+        let w: Vec<C> = c
+            .eigenvalues()
+            .iter()
+            .map(|&mu| crate::solve::scale::cdiv(C::new(1.0, 0.0), mu))
+            .collect();
+        Ok(Self {
+            kernel: Kernel::modal(c.shape(), c.lambdas(), &w)?,
+            n: c.n(),
+        })
+    }
+}
 
 /// The backward-error certificate (module docs, step 4).
 struct Certificate {
@@ -199,13 +230,7 @@ impl MultilevelCirculant {
     /// [`Singular::LeastSquares`] (the modal pseudo-inverse solution).
     pub fn solve_with(&self, b: &[C], opts: SolveOptions) -> Result<Vec<C>> {
         let n = self.n();
-        if b.len() != n {
-            return Err(Error::LengthMismatch {
-                expected: n,
-                actual: b.len(),
-            });
-        }
-        check_finite("b", b)?;
+        super::shape::check_rhs(n, b)?;
         if let Some(r) = opts.rtol {
             if !(r.is_finite() && r >= 0.0) {
                 return Err(Error::InvalidArgument(format!(

@@ -10,6 +10,7 @@ mod dense_proptest;
 mod dynamics;
 mod dynamics_limits;
 mod multilevel;
+mod multilevel_toeplitz;
 mod overflow;
 mod paradiag;
 mod real_products;
