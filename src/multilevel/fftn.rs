@@ -104,3 +104,42 @@ fn along_axis(buf: &mut [C], len: usize, inner: usize, fft: &dyn Fft<f64>, scrat
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::multilevel::shape::for_each_index;
+
+    /// The d-dimensional transform against the defining sum, with a strided axis wider
+    /// than one block (40 > BLOCK columns) and lengths 1 and a prime; forward then inverse
+    /// is N times the identity. Tolerance: the sum's and the FFT's rounding, a few ε·N·‖x‖∞.
+    #[test]
+    fn transform_is_the_dft() {
+        for dims in [vec![3usize, 40], vec![2, 1, 7], vec![5, 4, 3], vec![11]] {
+            let n: usize = dims.iter().product();
+            let x: Vec<C> = (0..n)
+                .map(|k| C::new((k as f64 * 0.37).sin(), (k as f64 * 0.11).cos()))
+                .collect();
+            let axes = Axes::new(&dims);
+            let mut y = x.clone();
+            let mut s = vec![C::new(0.0, 0.0); axes.scratch_len()];
+            axes.transform(&mut y, true, &mut s);
+            let mut idx = Vec::new();
+            for_each_index(&dims, |_, i| idx.push(i.to_vec()));
+            for (a, l) in idx.iter().enumerate() {
+                let mut want = C::new(0.0, 0.0);
+                for (b, k) in idx.iter().enumerate() {
+                    let phase: f64 = (0..dims.len())
+                        .map(|d| (l[d] * k[d]) as f64 / dims[d] as f64)
+                        .sum();
+                    want += x[b] * C::from_polar(1.0, -std::f64::consts::TAU * phase);
+                }
+                assert!((y[a] - want).norm() <= 1e-13 * n as f64, "{dims:?} {l:?}");
+            }
+            axes.transform(&mut y, false, &mut s);
+            for (a, b) in y.iter().zip(&x) {
+                assert!((a / n as f64 - b).norm() <= 1e-14, "{dims:?}");
+            }
+        }
+    }
+}

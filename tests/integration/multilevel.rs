@@ -120,27 +120,31 @@ proptest! {
     }
 }
 
-/// The worst product error over every pair and triple of λ classes, for the figures of
-/// docs/multilevel.md (printed) and the contract's 1e-13.
+/// The worst product error over every pair of λ classes on two levels (and a third level
+/// from the classes), against the contract's 1e-13; the worst per class (over the pairs
+/// that hold it) is printed for docs/multilevel.md.
 #[test]
 fn every_lambda_class_on_every_level() {
     let classes = lambda_classes();
+    let mut per_class = vec![0.0f64; classes.len()];
     for shape in [vec![5usize, 7], vec![3, 4, 5], vec![11, 6]] {
         let n: usize = shape.iter().product();
         let m = Rng(n as u64).vec(n);
-        let mut worst: f64 = 0.0;
-        for a in &classes {
-            for b in &classes {
+        for (ia, a) in classes.iter().enumerate() {
+            for (ib, b) in classes.iter().enumerate() {
                 let lams: Vec<C> = match shape.len() {
                     2 => vec![*a, *b],
                     _ => vec![*a, *b, classes[(n + 3) % classes.len()]],
                 };
                 let err = product_error(&m, &shape, &lams, 7);
                 assert!(err <= 1e-13, "{shape:?} {lams:?}: {err:e}");
-                worst = worst.max(err);
+                per_class[ia] = per_class[ia].max(err);
+                per_class[ib] = per_class[ib].max(err);
             }
         }
-        println!("multilevel products {shape:?}: worst normwise error {worst:e}");
+    }
+    for (c, e) in classes.iter().zip(&per_class) {
+        println!("multilevel products, lambda_l = {c:.1e}: worst normwise error {e:.1e}");
     }
 }
 
