@@ -26,6 +26,10 @@
 //! * [`dynamics`]: P(t+1) = ΦP(t) and dP/dt = ΦP(t): evolution to any t in O(N log N),
 //!   streaming trajectories, modal coordinates, the asymptotic formation, beacons, planar
 //!   (x/y) dynamics.
+//! * [`multilevel`]: multilevel λ-circulants (one factor per level) and multilevel Toeplitz
+//!   matrices of shape (n_1, …, n_d), C order: products on d-dimensional FFTs accurate for
+//!   every λ_l, eigenvalues, certified solves, the algebra, PCG/GMRES with level-wise Strang
+//!   and optimal preconditioners.
 //! * [`paradiag`]: ParaDiag (all-at-once time-parallel solves): the scaled time FFT, the
 //!   block α-circulant preconditioner P_α⁻¹ (one pass for diagonal spatial blocks) and K U.
 //! * [`plans`]: the process-wide FFT plan cache, bounded by a byte budget (LRU).

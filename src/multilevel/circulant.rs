@@ -47,7 +47,7 @@ const ENTRY_EXP: i32 = 256;
 /// One d-dimensional FFT kernel (`kernel.rs`): a level with κ(D_l) small enough (the
 /// product over such levels ≤ 100) is diagonalised by its scaled DFT of length n_l; every
 /// other level (λ_l = 0, tiny, huge) is a zero-padded linear convolution of length
-/// L_l ≥ 2n_l − 1 of the exact generator m·λ_l^{[d_l<0]}, which amplifies nothing. So
+/// L_l ≥ 2n_l − 1 of the exact generator m·λ_l^{\[d_l<0\]}, which amplifies nothing. So
 /// products are accurate normwise (a few ε·log₂N·‖Φ‖·‖x‖) for every λ_l; measured figures in
 /// `docs/multilevel.md`. Φᵀ = JΦJ (J the reversal of the flat index; Φ is Toeplitz on every
 /// level, hence persymmetric) and Φᴴ = J·conj(Φ·conj(Jx)) run on the same kernel.

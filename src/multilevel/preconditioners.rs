@@ -11,7 +11,7 @@
 //!   1/λ_l on d_l = e_l − n_l for e_l > n_l/2, and half of each for e_l = n_l/2.
 //! * [`optimal`] (any λ_l): the Frobenius-nearest multilevel λ-circulant,
 //!   m\[e\] = Σ_d c(d)·conj(w(d))·t\[d\] / Σ_d c(d)·|w(d)|² with c(d) = Π_l (n_l − |d_l|) the
-//!   number of entries of offset d and w(d) = Π_l λ_l^{[d_l<0]}; the denominator factorises,
+//!   number of entries of offset d and w(d) = Π_l λ_l^{\[d_l<0\]}; the denominator factorises,
 //!   Π_l ((n_l − e_l) + e_l|λ_l|²), so the weights are w⁺ = (n_l − e_l)/den_l and
 //!   w⁻ = e_l·conj(λ_l)/den_l (λ = 1: T. Chan's (n_l − |d_l|)/n_l per level).
 //!
