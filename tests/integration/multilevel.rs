@@ -509,3 +509,49 @@ fn batches_real_data_and_range() {
         assert!(err <= 1e-13 * norm(&want), "2^{em}, 2^{ex}: {err:e}");
     }
 }
+
+/// Solves beyond the dense fallback (N = 768 > 512), where the refinement and GMRES must
+/// certify: the certificate's bound √N‖r‖/(‖Φ‖_F‖x‖) ≤ 3Nε (an upper bound of the backward
+/// error, ‖Φ‖₂ ≥ ‖Φ‖_F/√N) is checked here with r from the accurate product and ‖Φ‖_F
+/// summed entry by entry. Generators with a dominant diagonal and without one (random m,
+/// where the refinement stagnates for some λ and GMRES certifies).
+#[test]
+fn large_solves_certify_without_dense_fallback() {
+    let shape = vec![32usize, 24];
+    let n = 768;
+    let classes = lambda_classes();
+    let mut worst: f64 = 0.0;
+    let pairs = classes.iter().flat_map(|a| {
+        [
+            C::new(1.0, 0.0),
+            C::new(0.0, 0.0),
+            C::new(1e8, 0.0),
+            C::new(0.0, 1.0),
+        ]
+        .map(|b| (*a, b))
+    });
+    for dominance in [1.0, 0.0] {
+        for (a, b) in pairs.clone() {
+            let lams = vec![a, b];
+            let big = lams.iter().map(|l| l.norm()).fold(1.0, f64::max);
+            let mut m = Rng(21).vec(n);
+            m[0] = C::new(2.0 * n as f64 * big * dominance, 0.5);
+            let phi = MultilevelCirculant::new(m.clone(), shape.clone(), lams.clone()).unwrap();
+            let rhs = Rng(22).vec(n);
+            let x = phi.solve(&rhs).unwrap_or_else(|e| panic!("{lams:?}: {e}"));
+            let px = phi.apply(&x, Op::Plain).unwrap();
+            let r: Vec<C> = rhs.iter().zip(&px).map(|(b, p)| b - p).collect();
+            let mut f2 = 0.0;
+            for (i, mi) in m.iter().enumerate() {
+                let (e0, e1) = (i / 24, i % 24);
+                let w0 = (32 - e0) as f64 + e0 as f64 * lams[0].norm_sqr();
+                let w1 = (24 - e1) as f64 + e1 as f64 * lams[1].norm_sqr();
+                f2 += mi.norm_sqr() * w0 * w1;
+            }
+            let eta = (n as f64).sqrt() * norm(&r) / (f2.sqrt() * norm(&x));
+            assert!(eta <= 3.0 * n as f64 * f64::EPSILON, "{lams:?}: {eta:e}");
+            worst = worst.max(eta);
+        }
+    }
+    println!("multilevel solve (32, 24): worst certified backward-error bound {worst:e}");
+}
