@@ -9,6 +9,8 @@ mod accuracy;
 mod dense_proptest;
 mod dynamics;
 mod dynamics_limits;
+mod multilevel;
+mod multilevel_toeplitz;
 mod overflow;
 mod paradiag;
 mod real_products;
