@@ -6,7 +6,8 @@
 //! unchanged: run it before and after and `diff` the outputs.
 //!
 //! `cargo run --release --example fingerprint > after.txt` (add `-- --cases` for one line
-//! per case). An error is hashed by its message, so a changed error also shows.
+//! per case). An error is hashed by its variant (`Error::NonFinite`, …), not its message, so
+//! that rewording a message (e.g. one naming a renamed function) leaves the hashes alone.
 
 use lambdacirc::paradiag::{AllAtOnce, DiagonalPreconditioner};
 use lambdacirc::toeplitz::{Method, Preconditioner, Toeplitz, ToeplitzSolveOptions};
@@ -40,6 +41,13 @@ impl Fnv {
     fn text(&mut self, s: &str) {
         s.bytes().for_each(|b| self.word(u64::from(b)));
     }
+    /// An error, by its variant's name.
+    fn error(&mut self, e: &lambdacirc::Error) {
+        let d = format!("{e:?}");
+        let end = d.find(|c: char| !c.is_alphanumeric()).unwrap_or(d.len());
+        self.text("Err:");
+        self.text(&d[..end]);
+    }
 }
 
 /// The groups' hashes, and the cases' when asked.
@@ -71,7 +79,7 @@ impl Report {
         let mut h = Fnv::new();
         match r {
             Ok(v) => h.complex(&v),
-            Err(e) => h.text(&e.to_string()),
+            Err(e) => h.error(&e),
         }
         self.case(label, h);
     }
@@ -79,7 +87,7 @@ impl Report {
         let mut h = Fnv::new();
         match r {
             Ok(v) => h.reals(&v),
-            Err(e) => h.text(&e.to_string()),
+            Err(e) => h.error(&e),
         }
         self.case(label, h);
     }
@@ -269,7 +277,7 @@ fn toeplitz(rep: &mut Report) {
                             h.complex(&v);
                             h.text(&info(&i));
                         }
-                        Err(e) => h.text(&e.to_string()),
+                        Err(e) => h.error(&e),
                     }
                     rep.case(&label, h);
                     let mut h = Fnv::new();
@@ -278,7 +286,7 @@ fn toeplitz(rep: &mut Report) {
                             h.reals(&v);
                             h.text(&info(&i));
                         }
-                        Err(e) => h.text(&e.to_string()),
+                        Err(e) => h.error(&e),
                     }
                     rep.case(&format!("{label} real"), h);
                 }
