@@ -70,14 +70,14 @@ fn product(n: usize, lambda: f64) -> impl FnMut() {
     }
 }
 
-/// The real-data product (`apply_real_into`) of a real operator on real x.
+/// The real-data product (`apply_into` on f64 vectors) of a real operator on real x.
 fn real_product(n: usize, lambda: f64) -> impl FnMut() {
     let row: Vec<C> = vec(n, 7).iter().map(|z| C::new(z.re, 0.0)).collect();
     let op = LambdaCirculant::new(row, C::new(lambda, 0.0)).unwrap();
     let x: Vec<f64> = vec(n, 1).iter().map(|z| z.re).collect();
     let mut y = vec![0.0; n];
     move || {
-        op.apply_real_into(black_box(&x), black_box(&mut y), Op::Plain)
+        op.apply_into(black_box(&x), black_box(&mut y), Op::Plain)
             .unwrap()
     }
 }

@@ -112,11 +112,7 @@ impl Lcg {
     }
 }
 
-const OPS: [(Op, &str); 3] = [
-    (Op::Plain, "N"),
-    (Op::Transpose, "T"),
-    (Op::Adjoint, "H"),
-];
+const OPS: [(Op, &str); 3] = [(Op::Plain, "N"), (Op::Transpose, "T"), (Op::Adjoint, "H")];
 
 fn lambdas() -> Vec<(C, &'static str)> {
     vec![
@@ -154,27 +150,29 @@ fn circulants(rep: &mut Report) {
                         continue;
                     }
                 };
-                rep.complex(&format!("{label} eigenvalues"), Ok(phi.eigenvalues().to_vec()));
+                rep.complex(
+                    &format!("{label} eigenvalues"),
+                    Ok(phi.eigenvalues().to_vec()),
+                );
                 for (op, oname) in OPS {
                     rep.complex(&format!("{label} apply {oname}"), phi.apply(&x, op));
-                    rep.reals(&format!("{label} apply_real {oname}"), phi.apply_real(&xr, op));
+                    rep.reals(&format!("{label} apply_real {oname}"), phi.apply(&xr, op));
                     if n <= 4096 {
                         rep.complex(&format!("{label} batch {oname}"), phi.apply(&batch, op));
                         rep.reals(
                             &format!("{label} batch_real {oname}"),
-                            phi.apply_real(&batch_r, op),
+                            phi.apply(&batch_r, op),
                         );
                     }
                     // The caller-scratch forms.
                     let mut y = vec![C::new(0.0, 0.0); n];
-                    let mut s = vec![C::new(0.0, 0.0); phi.scratch_len()];
+                    let mut s = vec![C::new(0.0, 0.0); phi.scratch_len::<C>().unwrap()];
                     let r = phi.apply_with_scratch(&x, &mut y, &mut s, op).map(|()| y);
                     rep.complex(&format!("{label} apply_with_scratch {oname}"), r);
-                    let r = phi.real_scratch_len().and_then(|len| {
+                    let r = phi.scratch_len::<f64>().and_then(|len| {
                         let mut y = vec![0.0; n];
                         let mut s = vec![C::new(0.0, 0.0); len];
-                        phi.apply_real_with_scratch(&xr, &mut y, &mut s, op)
-                            .map(|()| y)
+                        phi.apply_with_scratch(&xr, &mut y, &mut s, op).map(|()| y)
                     });
                     rep.reals(&format!("{label} apply_real_with_scratch {oname}"), r);
                 }
@@ -252,7 +250,7 @@ fn toeplitz(rep: &mut Report) {
             for (op, oname) in OPS {
                 rep.complex(&format!("{tname} apply {oname}"), t.apply(&x, op));
                 rep.complex(&format!("{tname} batch {oname}"), t.apply(&batch, op));
-                rep.reals(&format!("{tname} apply_real {oname}"), t.apply_real(&xr, op));
+                rep.reals(&format!("{tname} apply_real {oname}"), t.apply(&xr, op));
             }
             for (method, mname) in methods {
                 for (pc, pname) in &preconds {
@@ -281,7 +279,7 @@ fn toeplitz(rep: &mut Report) {
                     }
                     rep.case(&label, h);
                     let mut h = Fnv::new();
-                    match t.solve_real_info(&xr, &opts) {
+                    match t.solve_info(&xr, &opts) {
                         Ok((v, i)) => {
                             h.reals(&v);
                             h.text(&info(&i));
@@ -294,7 +292,7 @@ fn toeplitz(rep: &mut Report) {
             // The converged-or-error forms.
             let opts = ToeplitzSolveOptions::default();
             rep.complex(&format!("{tname} solve"), t.solve(&x, &opts));
-            rep.reals(&format!("{tname} solve_real"), t.solve_real(&xr, &opts));
+            rep.reals(&format!("{tname} solve_real"), t.solve(&xr, &opts));
         }
     }
 }
@@ -331,8 +329,8 @@ fn paradiag(rep: &mut Report) {
                 .map(|v| v.into_iter().flatten().collect()),
         );
         for alpha in [C::new(1e-2, 0.0), C::new(1e-4, 0.0), C::new(0.5, 0.5)] {
-            let r = DiagonalPreconditioner::new(&columns, &diagonals, alpha)
-                .and_then(|p| p.solve(&u));
+            let r =
+                DiagonalPreconditioner::new(&columns, &diagonals, alpha).and_then(|p| p.solve(&u));
             rep.complex(&format!("{label} P_α⁻¹ α={alpha}"), r);
         }
     }

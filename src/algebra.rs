@@ -270,7 +270,7 @@ impl LambdaCirculant {
             let lam = self.lambda();
             let mut row = Vec::with_capacity(n);
             row.push(col[0]);
-            row.extend((1..n).map(|k| crate::solve::scale::cdiv(col[n - k], lam)));
+            row.extend((1..n).map(|k| crate::scale::cdiv(col[n - k], lam)));
             return Self::finite_row(row, lam, "the inverse");
         }
         // r = Φ⁻ᵀe₀ = JΦ⁻¹Je₀: the solve with the last unit vector, reversed.

@@ -67,6 +67,8 @@ pub mod paradiag;
 mod pointwise;
 mod pow2;
 pub mod presets;
+pub mod scalar;
+mod scale;
 mod simd;
 pub mod solve;
 pub mod spectrum;

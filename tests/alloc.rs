@@ -114,7 +114,7 @@ fn products_allocate_nothing_after_the_first_call() {
         let mut yb = vec![c(0.0, 0.0); 2 * n];
         batch_allocates_nothing(&op, &xb, &mut yb, &format!("N = {n}, λ = {lam}"));
         // Caller-provided scratch: never allocates, even on the first call.
-        let mut s = vec![c(0.0, 0.0); op.scratch_len()];
+        let mut s = vec![c(0.0, 0.0); op.scratch_len::<C>().unwrap()];
         let count = allocations(|| {
             op.apply_with_scratch(&x, &mut y, &mut s, Op::Plain)
                 .unwrap()

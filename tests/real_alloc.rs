@@ -61,16 +61,15 @@ fn real_products_allocate_nothing_after_the_first_call() {
         let op = LambdaCirculant::new(row, C::new(lam, 0.0)).unwrap();
         let x: Vec<f64> = (0..3 * n).map(|k| (k as f64 * 0.37).cos()).collect();
         let mut y = vec![0.0; 3 * n];
-        let mut s = vec![C::new(0.0, 0.0); op.real_scratch_len().unwrap()];
+        let mut s = vec![C::new(0.0, 0.0); op.scratch_len::<f64>().unwrap()];
         for op_kind in [Op::Plain, Op::Transpose] {
             // Warm up: the kernel, the pool's buffer (grown for the transposed products).
-            op.apply_real_into(&x[..n], &mut y[..n], op_kind).unwrap();
-            op.apply_real_into(&x, &mut y, op_kind).unwrap();
+            op.apply_into(&x[..n], &mut y[..n], op_kind).unwrap();
+            op.apply_into(&x, &mut y, op_kind).unwrap();
             let a = allocations(|| {
-                op.apply_real_into(&x[..n], &mut y[..n], op_kind).unwrap();
-                op.apply_real_into(&x, &mut y, op_kind).unwrap();
-                op.apply_real_with_scratch(&x, &mut y, &mut s, op_kind)
-                    .unwrap();
+                op.apply_into(&x[..n], &mut y[..n], op_kind).unwrap();
+                op.apply_into(&x, &mut y, op_kind).unwrap();
+                op.apply_with_scratch(&x, &mut y, &mut s, op_kind).unwrap();
             });
             assert_eq!(a, 0, "n={n} λ={lam} {op_kind:?}");
         }

@@ -122,6 +122,7 @@ pub(crate) use kernel::{DIRECT_CONVOLUTION_MAX, KAPPA_DIAGONAL};
 use crate::alloc::{checked_len, try_filled, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::pow2::{pow2, scale_pow2};
+use crate::scalar::{Pair, Scalar};
 use crate::spectrum;
 use batch::Batch;
 use kernel::{choose_method, preflight, Kernel};
@@ -399,12 +400,26 @@ impl LambdaCirculant {
         })
     }
 
-    /// Length of the scratch buffer [`apply_with_scratch`](Self::apply_with_scratch) needs
-    /// for every [`Op`] (the buffers of the kernel, and for Φᵀx, Φᴴx of the FFT kernels N
-    /// more for the reversed input; Φx alone is content with N less, which is what
-    /// `apply_with_scratch` checks).
-    #[must_use]
-    pub fn scratch_len(&self) -> usize {
+    /// Length of the (complex) scratch buffer
+    /// [`apply_with_scratch`](Self::apply_with_scratch) needs on vectors of the field S for
+    /// every [`Op`]: for complex vectors the buffers of the kernel, and for Φᵀx, Φᴴx of the
+    /// FFT kernels N more for the reversed input (Φx alone is content with N less, which is
+    /// what `apply_with_scratch` checks); for real vectors the real kernel's buffers (carved
+    /// out of the complex scratch, two reals per entry), building that kernel.
+    ///
+    /// Errors: for S = f64, [`Error::InvalidArgument`] naming the complex entry (or λ) when
+    /// the operator is not real ([`is_real`](Self::is_real)); never for complex vectors.
+    pub fn scratch_len<S: Scalar>(&self) -> Result<usize> {
+        if S::REAL {
+            let b = self.real_batch()?;
+            Ok(b.kernel.scratch_len_for(self.n(), Op::Transpose))
+        } else {
+            Ok(self.complex_scratch_len())
+        }
+    }
+
+    /// [`scratch_len`](Self::scratch_len) of the complex products.
+    pub(crate) fn complex_scratch_len(&self) -> usize {
         self.kernel.scratch_len_for(self.n(), Op::Transpose)
     }
 
@@ -419,13 +434,21 @@ impl LambdaCirculant {
         }
     }
 
-    /// Φx, Φᵀx or Φᴴx (`op`), allocating the result: x holds one vector of length N, or
-    /// several back to back (a length that is a multiple of N; each is mapped, as by
-    /// [`apply_into`](Self::apply_into)).
+    /// Φx, Φᵀx or Φᴴx (`op`) on complex or real vectors (S = [`Complex64`] or f64),
+    /// allocating the result: x holds one vector of length N, or several back to back (a
+    /// length that is a multiple of N; each is mapped, as by [`apply_into`](Self::apply_into)).
+    ///
+    /// Real x (S = f64) takes the real-data products of a real operator
+    /// ([`is_real`](Self::is_real)), by real FFTs (about half the work of the complex product
+    /// on the same data; `src/fft/real/` has the kernels, built on the first call); there
+    /// [`Op::Adjoint`] is [`Op::Transpose`] (Φ is real). Same accuracy and range as the
+    /// complex products (module docs).
     ///
     /// Errors: [`Error::BatchShape`] (naming both lengths) when x's length is not a multiple
-    /// of N, [`Error::NonFinite`] with the index for NaN/∞ in x, [`Error::TooLarge`] when the
-    /// result or the scratch cannot be allocated.
+    /// of N (or, for real x, x is empty), [`Error::NonFinite`] with the index for NaN/∞ in x,
+    /// [`Error::TooLarge`] when the result or the scratch cannot be allocated; for real x,
+    /// [`Error::InvalidArgument`] naming the complex entry (or λ) when the operator is not
+    /// real.
     ///
     /// ```
     /// use lambdacirc::{Complex64, LambdaCirculant, Op};
@@ -436,51 +459,71 @@ impl LambdaCirculant {
     /// // Two vectors back to back: each is mapped.
     /// let yy = phi.apply(&[c(1.0), c(0.0), c(0.0), c(1.0), c(0.0), c(0.0)], Op::Plain)?;
     /// assert_eq!(yy[..3], yy[3..]);
+    /// // Real data on a real operator: the real products.
+    /// assert!(phi.is_real());
+    /// let y = phi.apply(&[1.0, 0.0, 0.0], Op::Plain)?; // the first column: (1, −3, −2)
+    /// assert!((y[1] + 3.0).abs() < 1e-14 && (y[2] + 2.0).abs() < 1e-14);
     /// # Ok::<(), lambdacirc::Error>(())
     /// ```
-    pub fn apply(&self, x: &[C], op: Op) -> Result<Vec<C>> {
+    pub fn apply<S: Scalar>(&self, x: &[S], op: Op) -> Result<Vec<S>> {
         let n = self.n();
+        if S::REAL {
+            // The operator is checked first, so a complex one is named whatever x's length.
+            self.real_batch()?;
+            if x.is_empty() {
+                return Err(Error::BatchShape { n, len: 0 });
+            }
+        }
         let mut y = if x.len() == n {
-            vec![C::new(0.0, 0.0); n]
+            vec![S::ZERO; n]
         } else {
             if !x.len().is_multiple_of(n) {
                 return Err(Error::BatchShape { n, len: x.len() });
             }
-            try_filled("the product", "", x.len(), C::new(0.0, 0.0))?
+            try_filled("the product", "", x.len(), S::ZERO)?
         };
         self.apply_into(x, &mut y, op)?;
         Ok(y)
     }
 
-    /// Φx, Φᵀx or Φᴴx (`op`) into `y` (of x's length): x holds one vector of length N, or
-    /// several back to back, each mapped; batches large enough to pay for the hand-off are
-    /// split over the rayon thread pool. Allocates nothing once the operator's scratch pool
-    /// is warm (after the first call on a thread that is not running another product
-    /// concurrently), but on the slow path for an x whose largest part lies outside
-    /// [2^−400, 2^400). On error the contents of `y` are unspecified.
+    /// Φx, Φᵀx or Φᴴx (`op`; for real x [`Op::Adjoint`] = [`Op::Transpose`]) into `y` (of
+    /// x's length): x holds one vector of length N, or several back to back, each mapped;
+    /// batches large enough to pay for the hand-off are split over the rayon thread pool.
+    /// Allocates nothing once the operator's scratch pool is warm (after the first call on a
+    /// thread that is not running another product concurrently), but on the slow path for an
+    /// x whose largest part lies outside [2^−400, 2^400). On error the contents of `y` are
+    /// unspecified.
     ///
     /// Errors: as [`apply`](Self::apply), and [`Error::LengthMismatch`] when y's length is
     /// not x's.
-    pub fn apply_into(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
-        self.batch().run(x, y, op)
+    pub fn apply_into<S: Scalar>(&self, x: &[S], y: &mut [S], op: Op) -> Result<()> {
+        match S::split(x, y) {
+            Pair::Complex(x, y) => self.batch().run(x, y, op),
+            Pair::Real(x, y) => self.real_batch()?.run(x, y, op),
+        }
     }
 
-    /// Φx, Φᵀx or Φᴴx (`op`) into `y` with caller-provided scratch of length ≥
-    /// [`scratch_len`](Self::scratch_len) (rustfft style): x holds one vector or several back
-    /// to back, mapped one after the other on this thread. Never locks, and allocates only
-    /// on the slow path of "Range" (an x whose largest part lies outside [2^−400, 2^400)).
-    /// On error the contents of `y` are unspecified.
+    /// Φx, Φᵀx or Φᴴx (`op`) into `y` with caller-provided (complex) scratch of length ≥
+    /// [`scratch_len::<S>`](Self::scratch_len) (rustfft style): x holds one vector or
+    /// several back to back, mapped one after the other on this thread. Never locks, and
+    /// allocates only on the slow path of "Range" (an x whose largest part lies outside
+    /// [2^−400, 2^400)); for real x the half-length complex products inside (skew-circulant
+    /// parts of the real kernels) take their scratch from their own pool, so the first call
+    /// may allocate. On error the contents of `y` are unspecified.
     ///
     /// Errors: as [`apply_into`](Self::apply_into), and [`Error::LengthMismatch`] when the
     /// scratch is shorter than `op` needs.
-    pub fn apply_with_scratch(
+    pub fn apply_with_scratch<S: Scalar>(
         &self,
-        x: &[C],
-        y: &mut [C],
+        x: &[S],
+        y: &mut [S],
         scratch: &mut [C],
         op: Op,
     ) -> Result<()> {
-        self.batch().run_with_scratch(x, y, scratch, op)
+        match S::split(x, y) {
+            Pair::Complex(x, y) => self.batch().run_with_scratch(x, y, scratch, op),
+            Pair::Real(x, y) => self.real_batch()?.run_with_scratch(x, y, scratch, op),
+        }
     }
 
     /// A product without the length checks (callers inside the crate have checked); errors
@@ -490,8 +533,8 @@ impl LambdaCirculant {
     }
 
     /// Whether the operator is real: every entry of the first row and λ have imaginary part
-    /// zero (±0). A real operator has the real-data products
-    /// [`apply_real`](Self::apply_real) and its siblings.
+    /// zero (±0). A real operator has the real-data products: [`apply`](Self::apply) and its
+    /// siblings on f64 vectors.
     #[must_use]
     pub fn is_real(&self) -> bool {
         self.real
@@ -499,7 +542,7 @@ impl LambdaCirculant {
 
     /// The real kernel, built on first use; [`Error::InvalidArgument`] naming the complex
     /// entry (or λ) when the operator is not real.
-    fn real_batch(&self, what: &str) -> Result<RealBatch<'_>> {
+    fn real_batch(&self) -> Result<RealBatch<'_>> {
         if !self.real {
             let why = if self.lambda.im != 0.0 {
                 format!("lambda = {} is complex", self.lambda)
@@ -508,8 +551,8 @@ impl LambdaCirculant {
                 format!("first row entry {k} = {} is complex", self.row[k])
             };
             return Err(Error::InvalidArgument(format!(
-                "{what} needs a real operator (real first row and real lambda), but {why}; \
-                 use apply with complex vectors instead"
+                "products on real vectors need a real operator (real first row and real \
+                 lambda), but {why}; use complex vectors instead"
             )));
         }
         let kernel = match self.real_kernel.get() {
@@ -533,74 +576,6 @@ impl LambdaCirculant {
             n: self.n(),
             pool: &self.scratch,
         })
-    }
-
-    /// Φx or Φᵀx of a real operator ([`is_real`](Self::is_real)) on real x, by real FFTs
-    /// (about half the work of [`apply`](Self::apply) on the same data; `src/operator/real.rs`
-    /// has the kernels), allocating the result: x holds one vector of length N or several
-    /// back to back. [`Op::Adjoint`] is [`Op::Transpose`] (Φ is real). Same accuracy and
-    /// range as the complex products (module docs); the kernel is built on the first call.
-    ///
-    /// Errors: [`Error::InvalidArgument`] naming the complex entry (or λ) when the operator
-    /// is not real, and as [`apply`](Self::apply).
-    ///
-    /// ```
-    /// use lambdacirc::{Complex64, LambdaCirculant, Op};
-    /// let c = |re: f64| Complex64::new(re, 0.0);
-    /// let phi = LambdaCirculant::new(vec![c(1.0), c(2.0), c(3.0)], c(-1.0))?;
-    /// assert!(phi.is_real());
-    /// let y = phi.apply_real(&[1.0, 0.0, 0.0], Op::Plain)?; // the first column: (1, −3, −2)
-    /// assert!((y[1] + 3.0).abs() < 1e-14 && (y[2] + 2.0).abs() < 1e-14);
-    /// # Ok::<(), lambdacirc::Error>(())
-    /// ```
-    pub fn apply_real(&self, x: &[f64], op: Op) -> Result<Vec<f64>> {
-        let batch = self.real_batch("apply_real")?;
-        let n = self.n();
-        if x.is_empty() || !x.len().is_multiple_of(n) {
-            return Err(Error::BatchShape { n, len: x.len() });
-        }
-        let mut y = try_filled("the product", "", x.len(), 0.0)?;
-        batch.run(x, &mut y, op)?;
-        Ok(y)
-    }
-
-    /// Φx or Φᵀx (`op`; [`Op::Adjoint`] = [`Op::Transpose`]) of a real operator on real x
-    /// into `y` (of x's length), x holding one vector or several back to back; large batches
-    /// are split over the rayon pool. On error the contents of `y` are unspecified.
-    ///
-    /// Errors: as [`apply_real`](Self::apply_real), and [`Error::LengthMismatch`] when y's
-    /// length is not x's.
-    pub fn apply_real_into(&self, x: &[f64], y: &mut [f64], op: Op) -> Result<()> {
-        self.real_batch("apply_real_into")?.run(x, y, op)
-    }
-
-    /// Length of the (complex) scratch buffer
-    /// [`apply_real_with_scratch`](Self::apply_real_with_scratch) needs for every [`Op`]
-    /// (real buffers are carved out of it, two reals per entry); builds the real kernel.
-    ///
-    /// Errors: as [`apply_real`](Self::apply_real) when the operator is not real.
-    pub fn real_scratch_len(&self) -> Result<usize> {
-        let b = self.real_batch("real_scratch_len")?;
-        Ok(b.kernel.scratch_len_for(self.n(), Op::Transpose))
-    }
-
-    /// As [`apply_real_into`](Self::apply_real_into) with caller-provided scratch of length
-    /// ≥ [`real_scratch_len`](Self::real_scratch_len), serially on this thread. The
-    /// half-length complex products inside (skew-circulant parts, `real.rs`) take their
-    /// scratch from their own pool, so the first call may allocate; later ones allocate only
-    /// on the slow path of "Range".
-    ///
-    /// Errors: as [`apply_real_into`](Self::apply_real_into), and [`Error::LengthMismatch`]
-    /// when the scratch is shorter than `op` needs.
-    pub fn apply_real_with_scratch(
-        &self,
-        x: &[f64],
-        y: &mut [f64],
-        scratch: &mut [C],
-        op: Op,
-    ) -> Result<()> {
-        self.real_batch("apply_real_with_scratch")?
-            .run_with_scratch(x, y, scratch, op)
     }
 }
 

@@ -74,7 +74,11 @@ impl AllAtOnce {
         for a in diagonals {
             flat.extend_from_slice(a);
         }
-        let scratch = ops.iter().map(|o| o.scratch_len()).max().unwrap_or(0);
+        let scratch = ops
+            .iter()
+            .map(|o| o.complex_scratch_len())
+            .max()
+            .unwrap_or(0);
         Ok(Self {
             n_t,
             n_x,
@@ -160,14 +164,18 @@ pub fn time_products(columns: &[Vec<C>], u: &[C], n_x: usize) -> Result<Vec<Vec<
         outs.push(try_filled("the time products", "", len, C::new(0.0, 0.0))?);
     }
     for (op, out) in ops.iter().zip(outs.iter_mut()) {
-        plain_map(n_t, n_x, 1, op.scratch_len()).run(Some(u), out, |_, tile, scratch| {
-            let (tmp, s) = scratch.split_at_mut(n_t);
-            for v in tile.vectors() {
-                op.apply_with_scratch(v, tmp, s, Op::Transpose)?;
-                v.copy_from_slice(tmp);
-            }
-            Ok(true)
-        })?;
+        plain_map(n_t, n_x, 1, op.complex_scratch_len()).run(
+            Some(u),
+            out,
+            |_, tile, scratch| {
+                let (tmp, s) = scratch.split_at_mut(n_t);
+                for v in tile.vectors() {
+                    op.apply_with_scratch(v, tmp, s, Op::Transpose)?;
+                    v.copy_from_slice(tmp);
+                }
+                Ok(true)
+            },
+        )?;
     }
     Ok(outs)
 }

@@ -223,7 +223,7 @@ pub(crate) fn solve<'py>(
     })
 }
 
-/// x as a float64 array when the real-data path applies (`LambdaCirculant::apply_real`): a
+/// x as a float64 array when the real-data path applies (`LambdaCirculant::apply` on f64 vectors): a
 /// real operator, an x of a real dtype (bool, integer or floating; lists of Python floats
 /// and ints included) and no `out`, or an `out` of dtype float64. `None` otherwise: a complex
 /// operator or x, or a complex128 `out` (which keeps the complex product), and then the
@@ -285,9 +285,7 @@ pub(crate) fn real_axis_product<'py>(
     out: Option<&Bound<'py, PyAny>>,
     which: Op,
 ) -> PyResult<Bound<'py, PyAny>> {
-    real_axis_map(py, op.n(), x, axis, out, |x, y| {
-        op.apply_real_into(x, y, which)
-    })
+    real_axis_map(py, op.n(), x, axis, out, |x, y| op.apply_into(x, y, which))
 }
 
 /// [`real_axis_product`] for any real kernel `f` mapping rows of length `n` (x holding one

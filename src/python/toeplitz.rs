@@ -471,7 +471,7 @@ impl PyToeplitz {
     }
 }
 
-/// T or Tᵀ (= Tᴴ) along `axis` of a float64 x by the real path (`Toeplitz::apply_real_into`),
+/// T or Tᵀ (= Tᴴ) along `axis` of a float64 x by the real path (`Toeplitz::apply_into` on f64 vectors),
 /// the result float64 of x's shape.
 fn real_rows<'py>(
     py: Python<'py>,
@@ -480,9 +480,7 @@ fn real_rows<'py>(
     axis: usize,
     which: Op,
 ) -> PyResult<Bound<'py, PyAny>> {
-    real_axis_map(py, t.n(), x, axis, None, |x, y| {
-        t.apply_real_into(x, y, which)
-    })
+    real_axis_map(py, t.n(), x, axis, None, |x, y| t.apply_into(x, y, which))
 }
 
 /// A size argument: a non-negative integer (not a bool).

@@ -54,7 +54,7 @@ pub(super) fn solve<'py>(
         restart,
         x0,
     };
-    // A real T and a real b: Toeplitz::solve_real_info (real arithmetic, but for the
+    // A real T and a real b: Toeplitz::solve_info of f64 (real arithmetic, but for the
     // cases of its docs) and x is float64; otherwise complex, complex128.
     let real_b = real_input_for(py, t.is_real(), b, None)?;
     // Ok: the float64 b of the real solve; Err: the complex128 b of the complex one.
@@ -87,8 +87,8 @@ pub(super) fn solve<'py>(
                     cols,
                     full_output,
                     method,
-                    |col| t.solve_real_info(col, &opts),
-                    |col| t.solve_real(col, &opts),
+                    |col| t.solve_info(col, &opts),
+                    |col| t.solve(col, &opts),
                 )
             };
             let (x, infos) = if n >= 4096 { py.detach(run)? } else { run()? };

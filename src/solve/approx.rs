@@ -1,9 +1,9 @@
 //! The approximate inverse M⁻¹ that the refinement and GMRES are preconditioned with.
 
-use super::scale::cdiv;
 use super::{KAPPA_SOLVE, KAPPA_SOLVE_EXACT};
 use crate::error::Result;
 use crate::operator::LambdaCirculant;
+use crate::scale::cdiv;
 use crate::spectrum::{self, ModalBasis};
 use num_complex::Complex64;
 

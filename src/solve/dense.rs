@@ -6,10 +6,10 @@
 //! largest max(|re|, |im|) of its column, a homogeneous choice, so the factorisation of
 //! 2^k·A is 2^k times that of A bit for bit.
 
-use super::scale::{cdiv, max_part};
 use crate::alloc::{checked_len, try_filled};
 use crate::error::Result;
 use crate::operator::LambdaCirculant;
+use crate::scale::{cdiv, max_part};
 use num_complex::Complex64;
 
 type C = Complex64;

@@ -7,16 +7,16 @@
 //! the accurate one of [`crate::operator`], so MGS-GMRES's backward stability (Paige,
 //! Rozložník & Strakoš, 2006) carries over up to the preconditioner's rounding; the caller
 //! certifies each restart's x by its true residual anyway. Every norm and rotation is built
-//! from the homogeneous helpers of [`super::scale`], so a power-of-two scaling of Φ or b
+//! from the homogeneous helpers of `src/scale.rs`, so a power-of-two scaling of Φ or b
 //! scales the iterates exactly.
 
 use super::approx::Approx;
 use super::krylov::Arnoldi;
-use super::scale::norm2;
 use super::Certificate;
 use crate::alloc::try_filled;
 use crate::error::Result;
 use crate::operator::LambdaCirculant;
+use crate::scale::norm2;
 use num_complex::Complex64;
 
 type C = Complex64;

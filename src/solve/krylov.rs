@@ -5,170 +5,17 @@
 //! operator-generic restarted GMRES (`src/solve/gmres.rs`, real and complex), so both run the
 //! same Arnoldi process.
 //!
-//! Every norm, rotation and division is homogeneous (see [`super::scale`]): a power-of-two
+//! Every norm, rotation and division is homogeneous (see `src/scale.rs`): a power-of-two
 //! scaling of the operator or the right-hand side scales the iterates exactly, which the
 //! λ-circulant solve's scaling step relies on.
 
-use super::scale::{cabs, cdiv, norm2};
 use crate::alloc::{checked_len, try_filled};
 use crate::error::Result;
-use crate::pow2::{exponent, scalbn, scalbn_c};
+pub use crate::scalar::Scalar;
+use crate::scale::cabs;
 use num_complex::Complex64;
-use std::iter::Sum;
-use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
 type C = Complex64;
-
-mod sealed {
-    /// Only f64 and Complex64 are fields of the crate's solvers.
-    pub trait Sealed {}
-    impl Sealed for f64 {}
-    impl Sealed for num_complex::Complex64 {}
-}
-
-/// The field of a Krylov iteration and of a [`crate::solve::linop::LinearOperator`]: f64 (real
-/// data, conj the identity) or Complex64. Sealed: only these two implement it.
-pub trait Scalar:
-    sealed::Sealed
-    + Copy
-    + PartialEq
-    + std::fmt::Debug
-    + std::fmt::Display
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Neg<Output = Self>
-    + AddAssign
-    + SubAssign
-    + Mul<f64, Output = Self>
-    + Div<f64, Output = Self>
-    + MulAssign<f64>
-    + DivAssign<f64>
-    + Sum
-    + Send
-    + Sync
-{
-    /// 0.
-    const ZERO: Self;
-    /// The scalar with real part x (imaginary part 0).
-    fn from_re(x: f64) -> Self;
-    /// The complex conjugate (the identity for f64).
-    fn conj(self) -> Self;
-    /// The real part.
-    fn re(self) -> f64;
-    /// The imaginary part (0 for f64).
-    fn im(self) -> f64;
-    /// |z|, homogeneous and free of overflow before |z| itself overflows.
-    fn abs(self) -> f64;
-    /// Whether every part is finite.
-    fn is_finite(self) -> bool;
-    /// a/b, homogeneous (never forms |b|² of a raw b).
-    fn hdiv(self, b: Self) -> Self;
-    /// ‖v‖₂, homogeneous (as `norm2` of `src/solve/scale.rs`).
-    fn norm2(v: &[Self]) -> f64;
-    /// 2^k·z, exact unless it under- or overflows.
-    fn scale2(self, k: i32) -> Self;
-    /// z as an element of this field: z itself, or Re z for f64 (for data known real).
-    fn from_complex(z: C) -> Self;
-    /// The value as a complex number.
-    fn to_complex(self) -> C;
-}
-
-impl Scalar for f64 {
-    const ZERO: Self = 0.0;
-    fn from_re(x: f64) -> Self {
-        x
-    }
-    fn conj(self) -> Self {
-        self
-    }
-    fn re(self) -> f64 {
-        self
-    }
-    fn im(self) -> f64 {
-        0.0
-    }
-    fn abs(self) -> f64 {
-        f64::abs(self)
-    }
-    fn is_finite(self) -> bool {
-        f64::is_finite(self)
-    }
-    fn hdiv(self, b: Self) -> Self {
-        self / b
-    }
-    fn norm2(v: &[Self]) -> f64 {
-        norm2_real(v)
-    }
-    fn scale2(self, k: i32) -> Self {
-        scalbn(self, k)
-    }
-    fn from_complex(z: C) -> Self {
-        z.re
-    }
-    fn to_complex(self) -> C {
-        C::new(self, 0.0)
-    }
-}
-
-impl Scalar for C {
-    const ZERO: Self = C::new(0.0, 0.0);
-    fn from_re(x: f64) -> Self {
-        C::new(x, 0.0)
-    }
-    fn conj(self) -> Self {
-        C::conj(&self)
-    }
-    fn re(self) -> f64 {
-        self.re
-    }
-    fn im(self) -> f64 {
-        self.im
-    }
-    fn abs(self) -> f64 {
-        cabs(self)
-    }
-    fn is_finite(self) -> bool {
-        self.re.is_finite() && self.im.is_finite()
-    }
-    fn hdiv(self, b: Self) -> Self {
-        cdiv(self, b)
-    }
-    fn norm2(v: &[Self]) -> f64 {
-        norm2(v)
-    }
-    fn scale2(self, k: i32) -> Self {
-        scalbn_c(self, k)
-    }
-    fn from_complex(z: C) -> Self {
-        z
-    }
-    fn to_complex(self) -> C {
-        self
-    }
-}
-
-/// ‖v‖₂ of a real vector, as [`super::scale::norm2`]: one pass when Σv_k² lies safely inside
-/// the normal range, else after scaling by the power of two of max|v_k|.
-fn norm2_real(v: &[f64]) -> f64 {
-    let s: f64 = v.iter().map(|x| x * x).sum();
-    if (2f64.powi(-900)..=2f64.powi(900)).contains(&s) {
-        return s.sqrt();
-    }
-    let a = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let Some(e) = exponent(a) else {
-        // All zero, or a non-finite entry.
-        return if a == 0.0 { 0.0 } else { f64::NAN };
-    };
-    let s: f64 = v
-        .iter()
-        .map(|x| {
-            let w = scalbn(*x, -e);
-            w * w
-        })
-        .sum();
-    scalbn(s.sqrt(), e)
-}
 
 /// What a Krylov solve did ([`super::cg::CgInfo`], [`super::gmres::GmresInfo`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -321,6 +168,8 @@ impl<S: Scalar> Arnoldi<S> {
 mod tests {
     use super::*;
     use crate::pow2::scalbn;
+    use crate::scalar::norm2_real;
+    use crate::scale::norm2;
 
     /// The real norm is homogeneous bit for bit and safe at extreme scales.
     #[test]

@@ -140,19 +140,19 @@ pub(crate) use square_dims;
 impl LinearOperator<C> for LambdaCirculant {
     square_dims!(LambdaCirculant);
     fn scratch_len(&self) -> usize {
-        LambdaCirculant::scratch_len(self)
+        self.complex_scratch_len()
     }
     fn apply_with_scratch(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) -> Result<()> {
         LambdaCirculant::apply_with_scratch(self, x, y, scratch, op)
     }
 }
 
-/// The real-data products ([`LambdaCirculant::apply_real_with_scratch`]); for an operator
+/// The real-data products ([`LambdaCirculant::apply_with_scratch`] on f64 vectors); for an operator
 /// that is not real, `scratch_len` is 0 and the product is [`Error::InvalidArgument`].
 impl LinearOperator<f64> for LambdaCirculant {
     square_dims!(LambdaCirculant);
     fn scratch_len(&self) -> usize {
-        self.real_scratch_len().unwrap_or(0)
+        LambdaCirculant::scratch_len::<f64>(self).unwrap_or(0)
     }
     fn apply_with_scratch(
         &self,
@@ -161,7 +161,7 @@ impl LinearOperator<f64> for LambdaCirculant {
         scratch: &mut [C],
         op: Op,
     ) -> Result<()> {
-        self.apply_real_with_scratch(x, y, scratch, op)
+        LambdaCirculant::apply_with_scratch(self, x, y, scratch, op)
     }
 }
 
@@ -221,7 +221,7 @@ mod tests {
             let mut yr = LinearOperator::<f64>::make_output_vec(&phi).unwrap();
             let mut s = LinearOperator::<f64>::make_scratch_vec(&phi).unwrap();
             LinearOperator::apply_with_scratch(&phi, &xr, &mut yr, &mut s, op).unwrap();
-            assert_eq!(yr, phi.apply_real(&xr, op).unwrap());
+            assert_eq!(yr, phi.apply(&xr, op).unwrap());
         }
         let t = Toeplitz::new(row.clone(), row.iter().map(|z| z * 2.0).collect()).unwrap();
         let mut y = vec![C::ZERO; n];
@@ -229,7 +229,7 @@ mod tests {
         assert_eq!(y, t.apply(&x, Op::Transpose).unwrap());
         let mut yr = vec![0.0; n];
         LinearOperator::apply_with_scratch(&t, &xr, &mut yr, &mut [], Op::Plain).unwrap();
-        assert_eq!(yr, t.apply_real(&xr, Op::Plain).unwrap());
+        assert_eq!(yr, t.apply(&xr, Op::Plain).unwrap());
         // A complex λ-circulant has no real products.
         let cplx = LambdaCirculant::new(row, c(0.0, 1.0)).unwrap();
         let err = LinearOperator::apply_with_scratch(&cplx, &xr, &mut yr, &mut [], Op::Plain);

@@ -75,15 +75,14 @@ mod fallback;
 pub mod gmres;
 pub(crate) mod krylov;
 pub mod linop;
-pub(crate) mod scale;
 
 use crate::error::{check_finite, Error, Result};
 use crate::operator::{LambdaCirculant, Op, DIRECT_MAX};
 use crate::pow2::{exponent, scalbn, scalbn_c};
+use crate::scale::{max_abs, max_part, norm2};
 use approx::Approx;
 pub(crate) use approx::DiagonalInverse;
 use num_complex::Complex64;
-use scale::{max_abs, max_part, norm2};
 use std::borrow::Cow;
 
 pub use krylov::{KrylovInfo, Scalar};

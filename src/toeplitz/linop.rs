@@ -18,7 +18,7 @@ impl LinearOperator<C> for Toeplitz {
     }
 }
 
-/// The real-data products ([`Toeplitz::apply_real_into`]); [`crate::error::Error::InvalidArgument`] for a
+/// The real-data products ([`Toeplitz::apply_into`] on f64 vectors); [`crate::error::Error::InvalidArgument`] for a
 /// T that is not real.
 impl LinearOperator<f64> for Toeplitz {
     square_dims!(Toeplitz);
@@ -26,6 +26,6 @@ impl LinearOperator<f64> for Toeplitz {
         0
     }
     fn apply_with_scratch(&self, x: &[f64], y: &mut [f64], _: &mut [C], op: Op) -> Result<()> {
-        self.apply_real_into(x, y, op)
+        self.apply_into(x, y, op)
     }
 }

@@ -30,7 +30,7 @@
 //!
 //! # Real data
 //! C₊ and C₋ are real exactly when c and r are ([`Toeplitz::is_real`]); then
-//! [`Toeplitz::apply_real`] / [`Toeplitz::apply_real_into`] map real x by the real forms of the
+//! [`Toeplitz::apply`] / [`Toeplitz::apply_into`] on f64 vectors map real x by the real forms of the
 //! same kernels (the circulant part by real FFTs, the skew-circulant part as a complex
 //! product of half the length; odd N by the real convolution), with the same accuracy and
 //! range, at about half the cost of the complex products.
@@ -38,6 +38,7 @@
 use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{Error, Result};
 use crate::operator::{Op, ToeplitzProducts};
+use crate::scalar::{Pair, Scalar};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -214,27 +215,51 @@ impl Toeplitz {
         }))
     }
 
-    /// Tx, Tᵀx or Tᴴx (`op`), allocating the result; x holds one vector of length N or several
-    /// back to back. Errors as [`apply_into`](Self::apply_into).
-    pub fn apply(&self, x: &[C], op: Op) -> Result<Vec<C>> {
+    /// Tx, Tᵀx or Tᴴx (`op`) on complex or real vectors (S = [`C`] or f64), allocating the
+    /// result; x holds one vector of length N or several back to back. Real x (S = f64)
+    /// takes the real-FFT products of the two parts of a real T ([`is_real`](Self::is_real);
+    /// there [`Op::Adjoint`] = [`Op::Transpose`]), with the same accuracy and range. Errors
+    /// as [`apply_into`](Self::apply_into).
+    ///
+    /// ```
+    /// use lambdacirc::{Complex64, Op};
+    /// use lambdacirc::toeplitz::Toeplitz;
+    /// let c = |re: f64| Complex64::new(re, 0.0);
+    /// let t = Toeplitz::new(vec![c(1.0), c(2.0), c(3.0)], vec![c(9.0), c(4.0), c(5.0)])?;
+    /// assert!(t.is_real());
+    /// // [[1, 4, 5], [2, 1, 4], [3, 2, 1]] · (1, 1, 1) = (10, 7, 6)
+    /// let y = t.apply(&[1.0, 1.0, 1.0], Op::Plain)?;
+    /// assert!((y[0] - 10.0).abs() < 1e-14 && (y[2] - 6.0).abs() < 1e-14);
+    /// # Ok::<(), lambdacirc::Error>(())
+    /// ```
+    pub fn apply<S: Scalar>(&self, x: &[S], op: Op) -> Result<Vec<S>> {
+        if S::REAL {
+            // T is checked first, so a complex one is named whatever x's length.
+            self.check_real()?;
+        }
         let n = self.n();
-        if !x.len().is_multiple_of(n) {
+        if (S::REAL && x.is_empty()) || !x.len().is_multiple_of(n) {
             return Err(Error::BatchShape { n, len: x.len() });
         }
-        let mut y = try_filled("the product", "", x.len(), C::new(0.0, 0.0))?;
+        let mut y = try_filled("the product", "", x.len(), S::ZERO)?;
         self.apply_into(x, &mut y, op)?;
         Ok(y)
     }
 
-    /// Tx, Tᵀx or Tᴴx (`op`) into y (of x's length): x holds one vector of length N, or several
-    /// back to back, each mapped. On error the contents of y are unspecified.
+    /// Tx, Tᵀx or Tᴴx (`op`; for real x [`Op::Adjoint`] = [`Op::Transpose`]) into y (of x's
+    /// length): x holds one vector of length N, or several back to back, each mapped. On
+    /// error the contents of y are unspecified.
     ///
-    /// Errors: [`Error::BatchShape`] when x's length is not a multiple of N,
-    /// [`Error::LengthMismatch`] when y's is not x's, [`Error::NonFinite`] for NaN/∞ in x,
-    /// [`Error::TooLarge`] when the scratch cannot be allocated.
-    pub fn apply_into(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
+    /// Errors: [`Error::BatchShape`] when x's length is not a multiple of N (or, for real x,
+    /// x is empty), [`Error::LengthMismatch`] when y's is not x's, [`Error::NonFinite`] for
+    /// NaN/∞ in x, [`Error::TooLarge`] when the scratch cannot be allocated; for real x,
+    /// [`Error::InvalidArgument`] naming the complex entry when T is not real.
+    pub fn apply_into<S: Scalar>(&self, x: &[S], y: &mut [S], op: Op) -> Result<()> {
+        if S::REAL {
+            self.check_real()?;
+        }
         let n = self.n();
-        if !x.len().is_multiple_of(n) {
+        if (S::REAL && x.is_empty()) || !x.len().is_multiple_of(n) {
             return Err(Error::BatchShape { n, len: x.len() });
         }
         if y.len() != x.len() {
@@ -243,18 +268,24 @@ impl Toeplitz {
                 actual: y.len(),
             });
         }
-        self.products.apply_into(x, y, op)
+        match S::split(x, y) {
+            Pair::Complex(x, y) => self.products.apply_into(x, y, op),
+            Pair::Real(x, y) => self
+                .products
+                .apply_real_into(&self.col, &self.row, x, y, op),
+        }
     }
 
     /// Whether T is real: every entry of the first column and first row has imaginary part ±0
-    /// (then both parts C₊, C₋ are real and [`apply_real`](Self::apply_real) applies).
+    /// (then both parts C₊, C₋ are real and [`apply`](Self::apply) and
+    /// [`solve`](Self::solve) take real vectors).
     #[must_use]
     pub fn is_real(&self) -> bool {
         self.real
     }
 
     /// [`Error::InvalidArgument`] naming the first complex entry when T is not real.
-    fn check_real(&self, what: &str) -> Result<()> {
+    fn check_real(&self) -> Result<()> {
         if self.real {
             return Ok(());
         }
@@ -267,63 +298,9 @@ impl Toeplitz {
             return Ok(());
         };
         Err(Error::InvalidArgument(format!(
-            "{what} needs a real Toeplitz matrix (real first column and first row), but {why}; \
-             use apply with complex vectors instead"
+            "real vectors need a real Toeplitz matrix (real first column and first row), but \
+             {why}; use complex vectors instead"
         )))
-    }
-
-    /// Tx or Tᵀx (`op`; [`Op::Adjoint`] = [`Op::Transpose`], T being real) of a real T
-    /// ([`is_real`](Self::is_real)) on real x, by the real-FFT products of its two parts,
-    /// allocating the result; x holds one vector of length N or several back to back. Same
-    /// accuracy and range as [`apply`](Self::apply).
-    ///
-    /// Errors: [`Error::InvalidArgument`] naming the complex entry when T is not real, and as
-    /// [`apply_real_into`](Self::apply_real_into).
-    ///
-    /// ```
-    /// use lambdacirc::{Complex64, Op};
-    /// use lambdacirc::toeplitz::Toeplitz;
-    /// let c = |re: f64| Complex64::new(re, 0.0);
-    /// let t = Toeplitz::new(vec![c(1.0), c(2.0), c(3.0)], vec![c(9.0), c(4.0), c(5.0)])?;
-    /// assert!(t.is_real());
-    /// // [[1, 4, 5], [2, 1, 4], [3, 2, 1]] · (1, 1, 1) = (10, 7, 6)
-    /// let y = t.apply_real(&[1.0, 1.0, 1.0], Op::Plain)?;
-    /// assert!((y[0] - 10.0).abs() < 1e-14 && (y[2] - 6.0).abs() < 1e-14);
-    /// # Ok::<(), lambdacirc::Error>(())
-    /// ```
-    pub fn apply_real(&self, x: &[f64], op: Op) -> Result<Vec<f64>> {
-        self.check_real("apply_real")?;
-        let n = self.n();
-        if x.is_empty() || !x.len().is_multiple_of(n) {
-            return Err(Error::BatchShape { n, len: x.len() });
-        }
-        let mut y = try_filled("the product", "", x.len(), 0.0)?;
-        self.apply_real_into(x, &mut y, op)?;
-        Ok(y)
-    }
-
-    /// Tx or Tᵀx (`op`; [`Op::Adjoint`] = [`Op::Transpose`]) of a real T on real x into y
-    /// (of x's length), x holding one vector of length N or several back to back. On error
-    /// the contents of y are unspecified.
-    ///
-    /// Errors: [`Error::InvalidArgument`] naming the complex entry when T is not real,
-    /// [`Error::BatchShape`] when x is empty or its length is not a multiple of N,
-    /// [`Error::LengthMismatch`] when y's length is not x's, [`Error::NonFinite`] for NaN/∞
-    /// in x, [`Error::TooLarge`] when the scratch cannot be allocated.
-    pub fn apply_real_into(&self, x: &[f64], y: &mut [f64], op: Op) -> Result<()> {
-        self.check_real("apply_real_into")?;
-        let n = self.n();
-        if x.is_empty() || !x.len().is_multiple_of(n) {
-            return Err(Error::BatchShape { n, len: x.len() });
-        }
-        if y.len() != x.len() {
-            return Err(Error::LengthMismatch {
-                expected: x.len(),
-                actual: y.len(),
-            });
-        }
-        self.products
-            .apply_real_into(&self.col, &self.row, x, y, op)
     }
 
     /// Tᵀ (first column and first row swapped).

@@ -40,7 +40,7 @@ use crate::alloc::try_with_capacity;
 use crate::error::{Error, Result};
 use crate::operator::LambdaCirculant;
 use crate::pow2::{exponent, max_exponent, scalbn, scalbn_c, scale_pow2};
-use crate::solve::scale::{cdiv, max_part};
+use crate::scale::{cdiv, max_part};
 use num_complex::Complex64;
 use rustfft::FftDirection;
 

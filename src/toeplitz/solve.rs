@@ -45,11 +45,11 @@
 //! (a false [`Error::NotPositiveDefinite`]). The relative residual is unchanged by it.
 //!
 //! # Real data
-//! [`Toeplitz::solve_real`] / [`Toeplitz::solve_real_info`] solve a real T
+//! [`Toeplitz::solve`] / [`Toeplitz::solve_info`] of real b solve a real T
 //! ([`Toeplitz::is_real`]) with a real b (`&[f64]`, the result `Vec<f64>`), with the same
 //! options, stopping rule and errors. PCG, GMRES and Levinson then run in real arithmetic
 //! (the same code as the complex solve, generic over the field): every product is a
-//! real-FFT one, [`Toeplitz::apply_real_into`] and [`LambdaCirculant::apply_real_into`].
+//! real-FFT one, [`Toeplitz::apply_into`] and [`LambdaCirculant::apply_into`] on f64 vectors.
 //! This needs a real M⁻¹: the `Strang` and `Optimal` preconditioners of a real T are real
 //! (λ = 1), and the inverse of a real λ-circulant is the real λ-circulant with the same λ
 //! (Φ⁻¹ commutes with the λ-shift, and a real matrix has a real inverse), so M⁻¹'s row is
@@ -69,11 +69,11 @@ use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{Error, Result};
 use crate::operator::LambdaCirculant;
 use crate::pow2::exponent;
+use crate::scalar::{Scalar, Slice};
+use crate::scale::cdiv;
 use crate::solve::cg::{conjugate_gradient, CgParams};
 use crate::solve::gmres::{gmres, GmresParams};
 use crate::solve::linop::{relative_residual, Identity, LinearOperator, Precond};
-use crate::solve::scale::cdiv;
-use crate::solve::Scalar;
 use num_complex::Complex64;
 
 type C = Complex64;
@@ -158,23 +158,9 @@ pub struct SolveInfo {
 }
 
 impl Toeplitz {
-    /// x with Tx = b (see the module docs of `solve` for the methods and the stopping rule);
-    /// [`Error::NotConverged`] when rtol is not reached.
-    pub fn solve(&self, b: &[C], opts: &ToeplitzSolveOptions) -> Result<Vec<C>> {
-        let (x, info) = self.solve_info(b, opts)?;
-        converged(x, &info, opts)
-    }
-
-    /// x and what the solve did; a solve that does not reach rtol returns its last iterate
-    /// with `converged = false` (errors only for invalid input, a preconditioner or T
-    /// unfit for the method, singular triangular T, or allocation).
-    pub fn solve_info(&self, b: &[C], opts: &ToeplitzSolveOptions) -> Result<(Vec<C>, SolveInfo)> {
-        self.solve_in(b, opts.x0.as_deref(), opts)
-    }
-
-    /// x with Tx = b for a real T and a real b, in real arithmetic (see "Real data" in the
-    /// module docs of `solve`); [`Error::NotConverged`] when rtol is not reached, and the
-    /// errors of [`solve_real_info`](Self::solve_real_info).
+    /// x with Tx = b for complex or real b (S = [`C`] or f64; see the module docs of `solve`
+    /// for the methods, the stopping rule and "Real data"); [`Error::NotConverged`] when
+    /// rtol is not reached, and the errors of [`solve_info`](Self::solve_info).
     ///
     /// ```
     /// use lambdacirc::Complex64;
@@ -182,27 +168,45 @@ impl Toeplitz {
     /// // T = [[4, 1, 0], [1, 4, 1], [0, 1, 4]]: symmetric positive definite, so PCG.
     /// let c: Vec<Complex64> = [4.0, 1.0, 0.0].iter().map(|&v| Complex64::new(v, 0.0)).collect();
     /// let t = Toeplitz::hermitian(c)?;
-    /// let x = t.solve_real(&[5.0, 6.0, 5.0], &ToeplitzSolveOptions::default())?;
+    /// // Real b: the solve runs in real arithmetic.
+    /// let x = t.solve(&[5.0, 6.0, 5.0], &ToeplitzSolveOptions::default())?;
     /// assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-9));
     /// # Ok::<(), lambdacirc::Error>(())
     /// ```
-    pub fn solve_real(&self, b: &[f64], opts: &ToeplitzSolveOptions) -> Result<Vec<f64>> {
-        let (x, info) = self.solve_real_info(b, opts)?;
+    pub fn solve<S: Scalar>(&self, b: &[S], opts: &ToeplitzSolveOptions) -> Result<Vec<S>> {
+        let (x, info) = self.solve_info(b, opts)?;
         converged(x, &info, opts)
     }
 
-    /// x and what the solve did, for a real T and a real b, as
-    /// [`solve_info`](Self::solve_info) (the same options, stopping rule and errors) in real
-    /// arithmetic (see "Real data" in the module docs of `solve`).
+    /// x and what the solve did, for complex or real b (S = [`C`] or f64); a solve that does
+    /// not reach rtol returns its last iterate with `converged = false`. Real b is solved in
+    /// real arithmetic (see "Real data" in the module docs of `solve`) for a real T, M and
+    /// x0, and as Re of the complex solution for a complex M or x0.
     ///
-    /// Errors: [`Error::InvalidArgument`] naming the complex entry when T is not real
-    /// ([`is_real`](Self::is_real)); otherwise those of [`solve_info`](Self::solve_info).
-    pub fn solve_real_info(
+    /// Errors: only for invalid input, a preconditioner or T unfit for the method, singular
+    /// triangular T, or allocation; for real b, [`Error::InvalidArgument`] naming the complex
+    /// entry when T is not real ([`is_real`](Self::is_real)).
+    pub fn solve_info<S: Scalar>(
         &self,
-        b: &[f64],
+        b: &[S],
         opts: &ToeplitzSolveOptions,
-    ) -> Result<(Vec<f64>, SolveInfo)> {
-        self.check_real("solve_real")?;
+    ) -> Result<(Vec<S>, SolveInfo)> {
+        // The result is of b's field; the maps below are the identity on it.
+        match S::view(b) {
+            Slice::Complex(b) => {
+                let (x, info) = self.solve_in(b, opts.x0.as_deref(), opts)?;
+                Ok((x.into_iter().map(S::from_complex).collect(), info))
+            }
+            Slice::Real(b) => {
+                let (x, info) = self.solve_real(b, opts)?;
+                Ok((x.into_iter().map(S::from_re).collect(), info))
+            }
+        }
+    }
+
+    /// [`solve_info`](Self::solve_info) of a real b.
+    fn solve_real(&self, b: &[f64], opts: &ToeplitzSolveOptions) -> Result<(Vec<f64>, SolveInfo)> {
+        self.check_real()?;
         let real_x0 = opts
             .x0
             .as_ref()
@@ -218,7 +222,7 @@ impl Toeplitz {
         // A complex M or x0 (module docs): Re of the complex solution.
         let mut bc = try_with_capacity("the complex right-hand side", "", b.len())?;
         bc.extend(b.iter().map(|&v| C::new(v, 0.0)));
-        let (x, info) = self.solve_info(&bc, opts)?;
+        let (x, info) = self.solve_in(&bc, opts.x0.as_deref(), opts)?;
         Ok((x.iter().map(|z| z.re).collect(), info))
     }
 

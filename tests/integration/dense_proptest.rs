@@ -73,7 +73,7 @@ proptest! {
         prop_assert_eq!(&yb[..n], &op.apply(&x, Op::Plain).unwrap()[..]);
         // apply (one vector or a batch) and apply_with_scratch (with scratch_len(), enough for
         // every op) give the same bits for every op.
-        let mut s = vec![C::new(0.0, 0.0); op.scratch_len()];
+        let mut s = vec![C::new(0.0, 0.0); op.scratch_len::<C>().unwrap()];
         for which in [Op::Plain, Op::Transpose, Op::Adjoint] {
             let single = op.apply(&x, which).unwrap();
             let batch = op.apply(&xb, which).unwrap();
@@ -253,7 +253,7 @@ fn errors_name_what_is_wrong() {
         "{err}"
     );
     // Zero vectors are an empty batch, as before.
-    assert_eq!(op.apply(&[], Op::Plain).unwrap(), vec![]);
+    assert_eq!(op.apply::<C>(&[], Op::Plain).unwrap(), vec![]);
     // Every error displays its numbers.
     let msg = Error::LengthMismatch {
         expected: 3,

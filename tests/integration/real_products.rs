@@ -72,7 +72,7 @@ fn check(row: &[f64], lam: f64, x: &[f64], what: &str) {
     let op = LambdaCirculant::new(to_c(row), C::new(lam, 0.0)).unwrap();
     assert!(op.is_real());
     for which in [Op::Plain, Op::Transpose, Op::Adjoint] {
-        let y = op.apply_real(x, which).unwrap();
+        let y = op.apply(x, which).unwrap();
         let want = reference(row, lam, x, which);
         let e = err_real(&y, &want);
         assert!(
@@ -90,14 +90,14 @@ fn check(row: &[f64], lam: f64, x: &[f64], what: &str) {
     let mut xs = x.to_vec();
     xs.extend(x.iter().map(|v| -2.0 * v));
     xs.extend_from_slice(x);
-    let ys = op.apply_real(&xs, Op::Plain).unwrap();
-    let y = op.apply_real(x, Op::Plain).unwrap();
+    let ys = op.apply(&xs, Op::Plain).unwrap();
+    let y = op.apply(x, Op::Plain).unwrap();
     assert_eq!(ys[..n], y[..], "n={n} λ={lam}");
     assert_eq!(ys[2 * n..], y[..], "n={n} λ={lam}");
     // With the caller's scratch: the same values.
-    let mut s = vec![C::new(0.0, 0.0); op.real_scratch_len().unwrap()];
+    let mut s = vec![C::new(0.0, 0.0); op.scratch_len::<f64>().unwrap()];
     let mut yw = vec![0.0; 3 * n];
-    op.apply_real_with_scratch(&xs, &mut yw, &mut s, Op::Plain)
+    op.apply_with_scratch(&xs, &mut yw, &mut s, Op::Plain)
         .unwrap();
     assert_eq!(yw, ys);
 }
@@ -159,7 +159,7 @@ fn large_sizes() {
             let x = real_vec(&mut rng, n, 1.0);
             let op = LambdaCirculant::new(to_c(&row), C::new(lam, 0.0)).unwrap();
             for which in [Op::Plain, Op::Transpose] {
-                let y = op.apply_real(&x, which).unwrap();
+                let y = op.apply(&x, which).unwrap();
                 let yc = op.apply(&to_c(&x), which).unwrap();
                 // Sampled rows against the double-double reference, and the whole vector
                 // against the complex path (within both tolerances).
@@ -194,34 +194,37 @@ fn errors_name_the_problem() {
     let op =
         LambdaCirculant::new(vec![c(1.0, 0.0), c(2.0, 0.5), c(3.0, 0.0)], c(2.0, 0.0)).unwrap();
     assert!(!op.is_real());
-    match op.apply_real(&[1.0, 2.0, 3.0], Op::Plain) {
+    match op.apply(&[1.0, 2.0, 3.0], Op::Plain) {
         Err(Error::InvalidArgument(m)) => {
             assert!(m.contains("first row entry 1"), "{m}");
-            assert!(m.contains("apply_real needs a real operator"), "{m}");
+            assert!(
+                m.contains("products on real vectors need a real operator"),
+                "{m}"
+            );
         }
         r => panic!("{r:?}"),
     }
     let op = LambdaCirculant::new(vec![c(1.0, 0.0); 4], c(0.0, 1.0)).unwrap();
-    match op.apply_real(&[1.0; 4], Op::Plain) {
+    match op.apply(&[1.0; 4], Op::Plain) {
         Err(Error::InvalidArgument(m)) => assert!(m.contains("lambda = 0+1i is complex"), "{m}"),
         r => panic!("{r:?}"),
     }
-    assert!(op.real_scratch_len().is_err());
+    assert!(op.scratch_len::<f64>().is_err());
 
     // −0.0 imaginary parts are real.
     let op = LambdaCirculant::new(vec![c(1.0, -0.0); 40], c(-1.0, -0.0)).unwrap();
     assert!(op.is_real());
     assert_eq!(
-        op.apply_real(&[1.0; 41], Op::Plain),
+        op.apply(&[1.0; 41], Op::Plain),
         Err(Error::BatchShape { n: 40, len: 41 })
     );
     assert_eq!(
-        op.apply_real(&[], Op::Plain),
+        op.apply::<f64>(&[], Op::Plain),
         Err(Error::BatchShape { n: 40, len: 0 })
     );
     let mut y = vec![0.0; 79];
     assert_eq!(
-        op.apply_real_into(&[1.0; 80], &mut y, Op::Plain),
+        op.apply_into(&[1.0; 80], &mut y, Op::Plain),
         Err(Error::LengthMismatch {
             expected: 80,
             actual: 79
@@ -231,7 +234,7 @@ fn errors_name_the_problem() {
     x[57] = f64::NAN;
     let mut y = vec![0.0; 80];
     assert_eq!(
-        op.apply_real_into(&x, &mut y, Op::Transpose),
+        op.apply_into(&x, &mut y, Op::Transpose),
         Err(Error::NonFinite {
             what: "x",
             index: 57
@@ -239,17 +242,17 @@ fn errors_name_the_problem() {
     );
     x[57] = f64::INFINITY;
     assert_eq!(
-        op.apply_real(&x, Op::Plain),
+        op.apply(&x, Op::Plain),
         Err(Error::NonFinite {
             what: "x",
             index: 57
         })
     );
-    let mut s = vec![C::new(0.0, 0.0); op.real_scratch_len().unwrap() - 1];
+    let mut s = vec![C::new(0.0, 0.0); op.scratch_len::<f64>().unwrap() - 1];
     let x = vec![1.0; 40];
     let mut y = vec![0.0; 40];
     assert!(matches!(
-        op.apply_real_with_scratch(&x, &mut y, &mut s, Op::Transpose),
+        op.apply_with_scratch(&x, &mut y, &mut s, Op::Transpose),
         Err(Error::LengthMismatch { .. })
     ));
 }
@@ -264,7 +267,7 @@ fn overflow_is_infinite_not_nan() {
             let op = LambdaCirculant::new(to_c(&row), C::new(lam, 0.0)).unwrap();
             let mut x = vec![1.0; n];
             x[3] = 1e10;
-            let y = op.apply_real(&x, Op::Plain).unwrap();
+            let y = op.apply(&x, Op::Plain).unwrap();
             assert!(y.iter().all(|v| !v.is_nan()), "n={n} λ={lam}");
             assert_eq!(y[3], f64::INFINITY, "n={n} λ={lam}");
             assert!((y[0] - 1e300).abs() <= 1e297, "n={n} λ={lam} {}", y[0]);
@@ -281,9 +284,9 @@ fn parallel_batches() {
     for lam in [1.0, -1.0, 1e-6] {
         let op = LambdaCirculant::new(to_c(&row), C::new(lam, 0.0)).unwrap();
         let x = real_vec(&mut rng, n * 300, 1.0);
-        let y = op.apply_real(&x, Op::Transpose).unwrap();
+        let y = op.apply(&x, Op::Transpose).unwrap();
         for (xi, yi) in x.chunks(n).zip(y.chunks(n)) {
-            assert_eq!(op.apply_real(xi, Op::Transpose).unwrap(), yi);
+            assert_eq!(op.apply(xi, Op::Transpose).unwrap(), yi);
         }
     }
 }

@@ -80,7 +80,7 @@ fn check_x(n: usize, real: bool, scale: f64, xscale: f64, seed: u64) {
             assert!(y.iter().all(|z| z.im == 0.0 || z.im.abs() <= 1e-14 * wn));
             // The real path: the same reference, the same tolerance.
             let xr: Vec<f64> = x.iter().map(|z| z.re).collect();
-            let yr = as_complex(&t.apply_real(&xr, op).unwrap());
+            let yr = as_complex(&t.apply(&xr, op).unwrap());
             let e = rel_err_sampled(&yr, &want, &idx, wn);
             assert!(
                 e <= TOL,
@@ -177,7 +177,7 @@ fn range_never_nan_real_n(n: usize) {
     let mut x = vec![0.0; n];
     x[0] = 1.0;
     x[1] = 4.0;
-    let y = t.apply_real(&x, Op::Plain).unwrap();
+    let y = t.apply(&x, Op::Plain).unwrap();
     assert!(y.iter().all(|v| !v.is_nan()), "{y:?}");
     assert!((y[0] - 1.0).abs() < 1e-14 * 1.5e308 * 4.2);
     assert!((y[n - 1] - 1.5e308).abs() <= 1e-15 * 1.5e308);
@@ -185,12 +185,12 @@ fn range_never_nan_real_n(n: usize) {
     let mut xt = vec![0.0; n];
     xt[0] = 4.0;
     xt[1] = 1.0;
-    let yt = t.apply_real(&xt, Op::Transpose).unwrap();
+    let yt = t.apply(&xt, Op::Transpose).unwrap();
     assert!(yt.iter().all(|v| !v.is_nan()), "{yt:?}");
     assert!((yt[1] - 1.0).abs() < 1e-14 * 1.5e308 * 4.2);
     assert!((yt[0] - 4.0).abs() < 1e-14 * 1.5e308 * 4.2);
     x[0] = 2.0;
-    let y = t.apply_real(&x, Op::Plain).unwrap();
+    let y = t.apply(&x, Op::Plain).unwrap();
     assert_eq!(y[n - 1], f64::INFINITY);
     assert!(y.iter().all(|v| !v.is_nan()));
 }
@@ -205,40 +205,40 @@ fn real_path_batches_and_errors() {
     assert!(t.is_real());
     let x: Vec<f64> = (0..3 * n).map(|_| rng.unit() - 0.5).collect();
     for op in [Op::Plain, Op::Transpose, Op::Adjoint] {
-        let y = t.apply_real(&x, op).unwrap();
+        let y = t.apply(&x, op).unwrap();
         for (xi, yi) in x.chunks(n).zip(y.chunks(n)) {
-            assert_eq!(t.apply_real(xi, op).unwrap(), yi);
+            assert_eq!(t.apply(xi, op).unwrap(), yi);
             // The complex path on the same data, within the contract's tolerance.
             let yc = t.apply(&as_complex(xi), op).unwrap();
             assert!(rel_err(&as_complex(yi), &yc) <= TOL);
         }
         let mut y2 = vec![0.0; x.len()];
-        t.apply_real_into(&x, &mut y2, op).unwrap();
+        t.apply_into(&x, &mut y2, op).unwrap();
         assert_eq!(y2, y);
     }
     // The adjoint is the transpose for real T.
     assert_eq!(
-        t.apply_real(&x, Op::Adjoint).unwrap(),
-        t.apply_real(&x, Op::Transpose).unwrap()
+        t.apply(&x, Op::Adjoint).unwrap(),
+        t.apply(&x, Op::Transpose).unwrap()
     );
     use lambdacirc::Error;
     assert!(matches!(
-        t.apply_real(&x[..n + 1], Op::Plain),
+        t.apply(&x[..n + 1], Op::Plain),
         Err(Error::BatchShape { n: 97, len: 98 })
     ));
     assert!(matches!(
-        t.apply_real(&[], Op::Plain),
+        t.apply::<f64>(&[], Op::Plain),
         Err(Error::BatchShape { .. })
     ));
     let mut y = vec![0.0; n - 1];
     assert!(matches!(
-        t.apply_real_into(&x[..n], &mut y, Op::Plain),
+        t.apply_into(&x[..n], &mut y, Op::Plain),
         Err(Error::LengthMismatch { .. })
     ));
     let mut xn = x[..n].to_vec();
     xn[5] = f64::NAN;
     assert!(matches!(
-        t.apply_real(&xn, Op::Plain),
+        t.apply(&xn, Op::Plain),
         Err(Error::NonFinite {
             what: "x",
             index: 5
@@ -250,14 +250,14 @@ fn real_path_batches_and_errors() {
     cc[2] = C::new(1.0, 2.0);
     let tc = Toeplitz::new(cc, vec![one; 4]).unwrap();
     assert!(!tc.is_real());
-    match tc.apply_real(&[1.0; 4], Op::Plain) {
+    match tc.apply(&[1.0; 4], Op::Plain) {
         Err(Error::InvalidArgument(m)) => assert!(m.contains("first column entry 2"), "{m}"),
         other => panic!("{other:?}"),
     }
     let mut rc = vec![one; 4];
     rc[3] = C::new(0.0, -1.0);
     let tc = Toeplitz::new(vec![one; 4], rc).unwrap();
-    match tc.apply_real_into(&[1.0; 4], &mut [0.0; 4], Op::Transpose) {
+    match tc.apply_into(&[1.0; 4], &mut [0.0; 4], Op::Transpose) {
         Err(Error::InvalidArgument(m)) => assert!(m.contains("first row entry 3"), "{m}"),
         other => panic!("{other:?}"),
     }
@@ -518,7 +518,7 @@ mod solves {
                     rtol,
                     ..opts(Method::Auto, p.clone())
                 };
-                let (x, info) = t.solve_real_info(&b, &o).unwrap();
+                let (x, info) = t.solve_info(&b, &o).unwrap();
                 let (xc, infoc) = t.solve_info(&complexify(&b), &o).unwrap();
                 assert_eq!(info.method, Method::Cg);
                 assert!(info.converged && info.residual <= rtol, "{p:?} {info:?}");
@@ -529,7 +529,7 @@ mod solves {
                 let (ed, ec) = (rel_err_real(&x, &want), rel_err_real(&x, &xc));
                 assert!(ed < tol_dense, "{p:?} dense {ed:e}");
                 assert!(ec < tol_complex, "{p:?} complex {ec:e}");
-                assert_eq!(t.solve_real(&b, &o).unwrap(), x);
+                assert_eq!(t.solve(&b, &o).unwrap(), x);
             }
         }
     }
@@ -561,7 +561,7 @@ mod solves {
             Preconditioner::None,
         ] {
             let o = opts(Method::Auto, p.clone());
-            let (x, info) = t.solve_real_info(&b, &o).unwrap();
+            let (x, info) = t.solve_info(&b, &o).unwrap();
             assert_eq!(info.method, Method::Gmres);
             assert!(info.converged, "{p:?} {info:?}");
             let xc = t.solve(&complexify(&b), &o).unwrap();
@@ -573,14 +573,14 @@ mod solves {
             restart: 3,
             ..opts(Method::Gmres, Preconditioner::None)
         };
-        let (x, info) = t.solve_real_info(&b, &o).unwrap();
+        let (x, info) = t.solve_info(&b, &o).unwrap();
         assert!(info.converged && info.iterations > 3, "{info:?}");
         assert!(rel_err_real(&x, &want) < 1e-9);
 
         let h = symbol(|x| x * x + 1.0, 64);
         let b = real_vec(&mut rng, 64);
         let o = opts(Method::Levinson, Preconditioner::None);
-        let x = h.solve_real(&b, &o).unwrap();
+        let x = h.solve(&b, &o).unwrap();
         assert!(rel_err_real(&x, &dense_solve(&h, &complexify(&b))) < 1e-12);
         assert!(rel_err_real(&x, &h.solve(&complexify(&b), &o).unwrap()) < 1e-12);
 
@@ -589,7 +589,7 @@ mod solves {
         let lower = Toeplitz::new(complexify(&lc), vec![C::new(0.0, 0.0); 50]).unwrap();
         let b = real_vec(&mut rng, 50);
         let (x, info) = lower
-            .solve_real_info(&b, &ToeplitzSolveOptions::default())
+            .solve_info(&b, &ToeplitzSolveOptions::default())
             .unwrap();
         assert_eq!(info.method, Method::Triangular);
         assert!(rel_err_real(&x, &dense_solve(&lower, &complexify(&b))) < 1e-12);
@@ -604,12 +604,12 @@ mod solves {
         let n = 128;
         let t = symbol(|x| x.powi(4) + 1.0, n);
         let b = vec![1.0; n];
-        let x = t.solve_real(&b, &ToeplitzSolveOptions::default()).unwrap();
+        let x = t.solve(&b, &ToeplitzSolveOptions::default()).unwrap();
         let o = ToeplitzSolveOptions {
             x0: Some(complexify(&x)),
             ..ToeplitzSolveOptions::default()
         };
-        let (x1, info) = t.solve_real_info(&b, &o).unwrap();
+        let (x1, info) = t.solve_info(&b, &o).unwrap();
         assert!(
             info.iterations <= 1 && rel_err_real(&x1, &complexify(&x)) < 1e-9,
             "{info:?}"
@@ -622,14 +622,14 @@ mod solves {
             x0: Some(x0),
             ..ToeplitzSolveOptions::default()
         };
-        let (x2, info) = t.solve_real_info(&b, &o).unwrap();
+        let (x2, info) = t.solve_info(&b, &o).unwrap();
         assert!(info.converged, "{info:?}");
         assert!(rel_err_real(&x2, &complexify(&x)) < 1e-5);
         let mut cc = vec![C::new(1.0, 0.0); 4];
         cc[2] = C::new(0.1, 0.1);
         let tc = Toeplitz::hermitian(cc).unwrap();
         assert!(matches!(
-            tc.solve_real(&[1.0; 4], &ToeplitzSolveOptions::default()),
+            tc.solve(&[1.0; 4], &ToeplitzSolveOptions::default()),
             Err(Error::InvalidArgument(m)) if m.contains("complex")
         ));
         // A complex (Hermitian positive definite) preconditioner: the complex solve, Re x.
@@ -643,7 +643,7 @@ mod solves {
             method: Method::Gmres,
             ..ToeplitzSolveOptions::default()
         };
-        let (xg, info) = t.solve_real_info(&b, &o).unwrap();
+        let (xg, info) = t.solve_info(&b, &o).unwrap();
         assert!(info.converged, "{info:?}");
         assert!(rel_err_real(&xg, &complexify(&x)) < 1e-5);
         // Not converged: Err from solve_real, converged = false from solve_real_info.
@@ -652,32 +652,28 @@ mod solves {
             maxiter: Some(3),
             ..ToeplitzSolveOptions::default()
         };
-        let (_, info) = t.solve_real_info(&b, &o).unwrap();
+        let (_, info) = t.solve_info(&b, &o).unwrap();
         assert!(!info.converged && info.iterations == 3);
-        assert!(matches!(
-            t.solve_real(&b, &o),
-            Err(Error::NotConverged { .. })
-        ));
+        assert!(matches!(t.solve(&b, &o), Err(Error::NotConverged { .. })));
         // Not positive definite: Levinson and CG on [[1, 2], [2, 1]].
         let ind = Toeplitz::new(complexify(&[1.0, 2.0]), complexify(&[1.0, 2.0])).unwrap();
         assert!(matches!(
-            ind.solve_real(&[1.0; 2], &opts(Method::Levinson, Preconditioner::None)),
+            ind.solve(&[1.0; 2], &opts(Method::Levinson, Preconditioner::None)),
             Err(Error::NotPositiveDefinite { .. })
         ));
         assert!(matches!(
-            ind.solve_real(&[1.0, -1.0], &opts(Method::Cg, Preconditioner::None)),
+            ind.solve(&[1.0, -1.0], &opts(Method::Cg, Preconditioner::None)),
             Err(Error::NotPositiveDefinite { .. })
         ));
         // b: length and finiteness.
         assert!(matches!(
-            t.solve_real(&[1.0; 3], &ToeplitzSolveOptions::default()),
+            t.solve(&[1.0; 3], &ToeplitzSolveOptions::default()),
             Err(Error::LengthMismatch { .. })
         ));
         let mut bn = b.clone();
         bn[7] = f64::NAN;
         assert_eq!(
-            t.solve_real(&bn, &ToeplitzSolveOptions::default())
-                .unwrap_err(),
+            t.solve(&bn, &ToeplitzSolveOptions::default()).unwrap_err(),
             Error::NonFinite {
                 what: "b",
                 index: 7
@@ -702,7 +698,7 @@ mod solves {
                 rtol: 1e-12,
                 ..opts(method, Preconditioner::Strang)
             };
-            let x = t.solve_real(&b, &o).unwrap();
+            let x = t.solve(&b, &o).unwrap();
             for (st, sb) in [
                 (2f64.powi(500), 2f64.powi(-500)),
                 (2f64.powi(-500), 2f64.powi(500)),
@@ -714,7 +710,7 @@ mod solves {
                 let ts = Toeplitz::hermitian(c).unwrap();
                 assert!(ts.is_real());
                 let bs: Vec<f64> = b.iter().map(|v| v * sb).collect();
-                let xs = ts.solve_real(&bs, &o).unwrap();
+                let xs = ts.solve(&bs, &o).unwrap();
                 let back: Vec<f64> = xs.iter().map(|v| v * (st / sb)).collect();
                 let e = rel_err_real(&back, &complexify(&x));
                 assert!(e < 1e-10, "{method:?} {st:e} {sb:e}: {e:e}");
@@ -761,7 +757,7 @@ mod contract {
             }
             // The real path: the same substitution in f64.
             let br: Vec<f64> = b.iter().map(|z| z.re).collect();
-            let xr = t.solve_real(&br, &ToeplitzSolveOptions::default()).unwrap();
+            let xr = t.solve(&br, &ToeplitzSolveOptions::default()).unwrap();
             assert!(xr.iter().zip(&x).all(|(u, v)| *u == v.re));
         }
         // 2^k past 1e308: Err(Overflow), never a finite x.
