@@ -2,7 +2,7 @@
 repetitions, the minimum of each):
 
 T = T_n(θ⁴ + 1) (lc.Toeplitz.from_symbol: an even symbol, so T is real), b = ones, Strang PCG
-to rtol 1e-10, n = 2^16 and 2^20. "real": T.solve(b) with float64 b (Toeplitz::solve_real:
+to rtol 1e-10, n = 2^16 and 2^20. "real": T.solve(b) with float64 b (Toeplitz::solve of f64:
 real-FFT products, float64 x); "complex": the same T and the same b as complex128 (the complex
 solve, which the real data took before). Also prints both solves' iteration counts and
 residuals and the relative difference of the two solutions.

@@ -1,37 +1,118 @@
-//! Running the kernel over x holding one or several vectors of length N back to back: one
+//! Running a kernel over x holding one or several vectors of length N back to back, for
+//! complex and real data alike (one driver generic over the field, [`RowKernel`]): one
 //! vector directly, a batch serially or split over the rayon pool (each worker with its own
 //! region of one pooled scratch buffer), then the pass that scales the results back and
 //! takes the slow path of [`range`](super::range) where a vector needs it.
 
 use super::kernel::{Kernel, Op};
 use super::range::{needs_rescale, rescale_exponent};
+use super::real::RealKernel;
 use super::scratch::{Regions, ScratchCache};
 use crate::alloc::{checked_len, try_with_capacity};
-use crate::error::{check_finite, Error, Result};
-use crate::pow2::{max_exponent, scale_pow2};
+use crate::error::{Error, Result};
+use crate::pow2::{ilogb, max_exponent, pow2, scalbn, scale_pow2};
+use crate::scalar::Scalar;
 use num_complex::Complex64;
 
 type C = Complex64;
 
+/// The per-field pieces of the driver: scaling by 2^e and the largest exponent of a vector.
+pub(super) trait Entry: Scalar {
+    /// v_k ·= 2^e, each rounded once; nothing for e = 0.
+    fn scale_pow2(v: &mut [Self], e: i32);
+    /// ⌊log₂ of the largest part⌋, `None` when every entry is 0 (v finite).
+    fn max_exponent(v: &[Self]) -> Option<i32>;
+}
+
+impl Entry for C {
+    fn scale_pow2(v: &mut [C], e: i32) {
+        scale_pow2(v, e);
+    }
+    fn max_exponent(v: &[C]) -> Option<i32> {
+        max_exponent(v)
+    }
+}
+
+impl Entry for f64 {
+    fn scale_pow2(v: &mut [f64], e: i32) {
+        if e == 0 {
+        } else if (-1022..=1023).contains(&e) {
+            let f = pow2(e);
+            v.iter_mut().for_each(|z| *z *= f);
+        } else {
+            v.iter_mut().for_each(|z| *z = scalbn(*z, e));
+        }
+    }
+    fn max_exponent(v: &[f64]) -> Option<i32> {
+        let m = v.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+        (m > 0.0).then(|| ilogb(m))
+    }
+}
+
+/// A kernel mapping one vector of length N of the field S with complex scratch (the real
+/// kernels carve their real buffers out of it). Its products never call into rayon (the
+/// parallel batches below rely on it).
+pub(super) trait RowKernel<S: Entry>: Sync {
+    /// Scratch for one vector's product with `op`.
+    fn scratch_len_for(&self, n: usize, op: Op) -> usize;
+    /// y = op(Φ)·x for one vector; returns what [`needs_rescale`] reads.
+    fn apply_row(&self, x: &[S], y: &mut [S], s: &mut [C], op: Op) -> Result<f64>;
+}
+
+impl RowKernel<C> for Kernel {
+    #[inline]
+    fn scratch_len_for(&self, n: usize, op: Op) -> usize {
+        Kernel::scratch_len_for(self, n, op)
+    }
+    #[inline]
+    fn apply_row(&self, x: &[C], y: &mut [C], s: &mut [C], op: Op) -> Result<f64> {
+        Ok(self.apply(x, y, s, op))
+    }
+}
+
+impl RowKernel<f64> for RealKernel {
+    #[inline]
+    fn scratch_len_for(&self, n: usize, op: Op) -> usize {
+        RealKernel::scratch_len_for(self, n, op)
+    }
+    #[inline]
+    fn apply_row(&self, x: &[f64], y: &mut [f64], s: &mut [C], op: Op) -> Result<f64> {
+        self.apply(x, y, s, op)
+    }
+}
+
 /// What the products of one operator need: its kernel (on 2^−exp·Φ), N and its scratch pool.
-#[derive(Clone, Copy)]
-pub(super) struct Batch<'a> {
-    pub(super) kernel: &'a Kernel,
+pub(super) struct Batch<'a, K> {
+    pub(super) kernel: &'a K,
     pub(super) exp: i32,
     pub(super) n: usize,
     pub(super) pool: &'a ScratchCache,
 }
 
-impl Batch<'_> {
+impl<K> Clone for Batch<'_, K> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<K> Copy for Batch<'_, K> {}
+
+impl<K> Batch<'_, K> {
     /// Scratch for one vector's product with `op`.
-    fn scratch_len_for(&self, op: Op) -> usize {
+    fn scratch_len_for<S: Entry>(&self, op: Op) -> usize
+    where
+        K: RowKernel<S>,
+    {
         self.kernel.scratch_len_for(self.n, op)
     }
 
     /// `op` applied to each vector of x into y, with pooled scratch; batches large enough to
     /// pay for the hand-off run on the rayon pool. On error the contents of `y` are
     /// unspecified.
-    pub(super) fn run(self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
+    pub(super) fn run<S: Entry>(self, x: &[S], y: &mut [S], op: Op) -> Result<()>
+    where
+        K: RowKernel<S>,
+    {
         let n = self.n;
         if x.len() == n {
             // One vector: skip the three integer divisions below (a measurable share of a
@@ -54,7 +135,7 @@ impl Batch<'_> {
             // Regions start 128 bytes apart at least (padding `GAP`), so that no cache line
             // is written by two workers (adjacent regions run a batch at the serial speed).
             const GAP: usize = 8;
-            let len = self.scratch_len_for(op);
+            let len = self.scratch_len_for::<S>(op);
             let stride = len.next_multiple_of(GAP) + GAP;
             let all_len = checked_len::<C>("the batch's scratch", "", workers, stride)?;
             let mut all = self.pool.take(all_len)?;
@@ -66,13 +147,15 @@ impl Batch<'_> {
                     Some(i) if i < workers => {
                         // SAFETY: `all` holds workers·stride entries and outlives the parallel
                         // iterator. Worker i of the pool uses only region i; a worker runs one
-                        // task at a time to completion (`rows_with` never calls into rayon, so
-                        // no other task is stolen onto this thread while it runs), and the
+                        // task at a time to completion (`rows_with` never calls into rayon, by
+                        // the contract of `RowKernel`: the real kernels' inner complex products
+                        // are single vectors, which run on the calling thread; so no other
+                        // task is stolen onto this thread while it runs), and the
                         // index of a thread is unique within its pool, so tasks that run at
                         // the same time have disjoint regions (len ≤ stride).
                         let s =
                             unsafe { std::slice::from_raw_parts_mut(regions.at(i * stride), len) };
-                        Ok(self.rows_with(xs, ys, s, op))
+                        self.rows_with(xs, ys, s, op)
                     }
                     _ => self.rows(xs, ys, op),
                 })
@@ -85,42 +168,51 @@ impl Batch<'_> {
 
     /// `op` applied to each vector of x into y, serially, with the caller's scratch (never
     /// locks; allocates only on the slow path). On error the contents of `y` are unspecified.
-    pub(super) fn run_with_scratch(
+    pub(super) fn run_with_scratch<S: Entry>(
         self,
-        x: &[C],
-        y: &mut [C],
+        x: &[S],
+        y: &mut [S],
         scratch: &mut [C],
         op: Op,
-    ) -> Result<()> {
+    ) -> Result<()>
+    where
+        K: RowKernel<S>,
+    {
         self.check_shape(x, y)?;
-        let len = self.scratch_len_for(op);
+        let len = self.scratch_len_for::<S>(op);
         if scratch.len() < len {
             return Err(Error::LengthMismatch {
                 expected: len,
                 actual: scratch.len(),
             });
         }
-        let needs_rescale = self.rows_with(x, y, scratch, op);
+        let needs_rescale = self.rows_with(x, y, scratch, op)?;
         self.finish(x, y, op, needs_rescale, Some(scratch))
     }
 
     /// A product without the shape checks (callers inside the crate have checked), serially
     /// with pooled scratch; errors only for a non-finite x or when the scratch cannot be
     /// allocated.
-    pub(super) fn run_unchecked(self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
+    pub(super) fn run_unchecked<S: Entry>(self, x: &[S], y: &mut [S], op: Op) -> Result<()>
+    where
+        K: RowKernel<S>,
+    {
         let needs_rescale = self.rows(x, y, op)?;
         self.finish(x, y, op, needs_rescale, None)
     }
 
     /// One vector with pooled scratch.
-    fn pooled(self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
+    fn pooled<S: Entry>(self, x: &[S], y: &mut [S], op: Op) -> Result<()>
+    where
+        K: RowKernel<S>,
+    {
         self.check_len(x, y)?;
         let needs_rescale = self.rows(x, y, op)?;
         self.finish(x, y, op, needs_rescale, None)
     }
 
     /// x and y of length N.
-    fn check_len(&self, x: &[C], y: &[C]) -> Result<()> {
+    fn check_len<S>(&self, x: &[S], y: &[S]) -> Result<()> {
         let n = self.n;
         if x.len() != n {
             return Err(Error::LengthMismatch {
@@ -138,14 +230,21 @@ impl Batch<'_> {
     }
 
     /// x of a length that is a multiple of N ([`Error::BatchShape`] otherwise, naming both),
-    /// and y of x's length.
-    fn check_shape(&self, x: &[C], y: &[C]) -> Result<()> {
+    /// and y of x's length; an empty x is an empty complex batch, but for real data
+    /// [`Error::LengthMismatch`] (the real products refuse it).
+    fn check_shape<S: Entry>(&self, x: &[S], y: &[S]) -> Result<()> {
         let n = self.n;
         if x.len() == n {
             return self.check_len(x, y);
         }
         if !x.len().is_multiple_of(n) {
             return Err(Error::BatchShape { n, len: x.len() });
+        }
+        if S::REAL && x.is_empty() {
+            return Err(Error::LengthMismatch {
+                expected: n,
+                actual: 0,
+            });
         }
         if y.len() != x.len() {
             return Err(Error::LengthMismatch {
@@ -158,25 +257,31 @@ impl Batch<'_> {
 
     /// Products of consecutive rows with one pooled scratch buffer; whether some row needs
     /// the slow path ([`finish`](Self::finish)).
-    fn rows(&self, x: &[C], y: &mut [C], op: Op) -> Result<bool> {
-        let mut s = self.pool.take(self.scratch_len_for(op))?;
+    fn rows<S: Entry>(&self, x: &[S], y: &mut [S], op: Op) -> Result<bool>
+    where
+        K: RowKernel<S>,
+    {
+        let mut s = self.pool.take(self.scratch_len_for::<S>(op))?;
         let needs_rescale = self.rows_with(x, y, &mut s, op);
         self.pool.give(s);
-        Ok(needs_rescale)
+        needs_rescale
     }
 
     /// Products of consecutive rows with the given scratch (≥ scratch_len_for(op)); whether
     /// some row needs the slow path.
-    fn rows_with(&self, x: &[C], y: &mut [C], s: &mut [C], op: Op) -> bool {
+    fn rows_with<S: Entry>(&self, x: &[S], y: &mut [S], s: &mut [C], op: Op) -> Result<bool>
+    where
+        K: RowKernel<S>,
+    {
         let n = self.n;
         if x.len() == n {
-            return needs_rescale(self.kernel.apply(x, y, s, op));
+            return Ok(needs_rescale(self.kernel.apply_row(x, y, s, op)?));
         }
         let mut any = false;
         for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
-            any |= needs_rescale(self.kernel.apply(xi, yi, s, op));
+            any |= needs_rescale(self.kernel.apply_row(xi, yi, s, op)?);
         }
-        any
+        Ok(any)
     }
 
     /// After the kernels ran on every row of x into y: the scaling back by 2^exp of an
@@ -185,44 +290,49 @@ impl Batch<'_> {
     /// index), and each row whose largest part lies outside [2^−400, 2^400)
     /// ([`rescale_exponent`]) is recomputed on x·2^−t and scaled by 2^(exp+t). `scratch`: the
     /// caller's, or None for a pooled one.
-    fn finish(
+    fn finish<S: Entry>(
         &self,
-        x: &[C],
-        y: &mut [C],
+        x: &[S],
+        y: &mut [S],
         op: Op,
         needs_rescale: bool,
         scratch: Option<&mut [C]>,
-    ) -> Result<()> {
+    ) -> Result<()>
+    where
+        K: RowKernel<S>,
+    {
         if !needs_rescale {
-            scale_pow2(y, self.exp);
+            S::scale_pow2(y, self.exp);
             return Ok(());
         }
-        check_finite("x", x)?;
+        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { what: "x", index });
+        }
         let n = self.n;
         let mut pooled: Option<Box<Vec<C>>> = None;
-        let mut scaled: Vec<C> = Vec::new();
+        let mut scaled: Vec<S> = Vec::new();
         let mut scratch = scratch;
         for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
-            match rescale_exponent(max_exponent(xi)) {
+            match rescale_exponent(S::max_exponent(xi)) {
                 Some(t) => {
                     if scaled.is_empty() {
                         scaled = try_with_capacity("the rescaled x", "", n)?;
                     }
                     scaled.clear();
                     scaled.extend_from_slice(xi);
-                    scale_pow2(&mut scaled, -t);
+                    S::scale_pow2(&mut scaled, -t);
                     let s: &mut [C] = match (scratch.as_deref_mut(), &mut pooled) {
                         (Some(s), _) => s,
                         (None, Some(b)) => b.as_mut_slice(),
                         (None, p @ None) => p
-                            .insert(self.pool.take(self.scratch_len_for(op))?)
+                            .insert(self.pool.take(self.scratch_len_for::<S>(op))?)
                             .as_mut_slice(),
                     };
-                    self.kernel.apply(&scaled, yi, s, op);
+                    self.kernel.apply_row(&scaled, yi, s, op)?;
                     // exp + t cannot overflow: both are exponents of doubles.
-                    scale_pow2(yi, self.exp + t);
+                    S::scale_pow2(yi, self.exp + t);
                 }
-                None => scale_pow2(yi, self.exp),
+                None => S::scale_pow2(yi, self.exp),
             }
         }
         if let Some(s) = pooled {

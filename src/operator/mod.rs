@@ -128,7 +128,7 @@ use batch::Batch;
 use kernel::{choose_method, preflight, Kernel};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
-use real::{RealBatch, RealKernel};
+use real::RealKernel;
 use scratch::ScratchCache;
 
 type C = Complex64;
@@ -425,7 +425,7 @@ impl LambdaCirculant {
 
     /// What the product code needs from this operator.
     #[inline]
-    fn batch(&self) -> Batch<'_> {
+    fn batch(&self) -> Batch<'_, Kernel> {
         Batch {
             kernel: &self.kernel,
             exp: self.exp,
@@ -542,7 +542,7 @@ impl LambdaCirculant {
 
     /// The real kernel, built on first use; [`Error::InvalidArgument`] naming the complex
     /// entry (or λ) when the operator is not real.
-    fn real_batch(&self) -> Result<RealBatch<'_>> {
+    fn real_batch(&self) -> Result<Batch<'_, RealKernel>> {
         if !self.real {
             let why = if self.lambda.im != 0.0 {
                 format!("lambda = {} is complex", self.lambda)
@@ -570,7 +570,7 @@ impl LambdaCirculant {
                 self.real_kernel.get_or_init(|| k)
             }
         };
-        Ok(RealBatch {
+        Ok(Batch {
             kernel,
             exp: self.exp,
             n: self.n(),

@@ -35,13 +35,10 @@
 //! norm of the (scaled) input accumulated in the copy-in pass ([`super::range`]).
 
 use super::kernel::{convolution_len, Method, Op};
-use super::range::{needs_rescale, rescale_exponent};
-use super::scratch::ScratchCache;
 use super::LambdaCirculant;
-use crate::alloc::{checked_len, try_filled};
+use crate::alloc::try_filled;
 use crate::error::{Error, Result};
 use crate::fft::{is_smooth, real_plans, RealPlans};
-use crate::pow2::{ilogb, pow2, scalbn};
 use num_complex::Complex64;
 
 type C = Complex64;
@@ -742,8 +739,8 @@ impl RealKernel {
     }
 
     /// The product of one vector (x, y of length N) with `op`; returns the squared norm of
-    /// the (scaled) input, for [`needs_rescale`] (NaN for a non-finite x).
-    fn apply(&self, x: &[f64], y: &mut [f64], s: &mut [C], op: Op) -> Result<f64> {
+    /// the (scaled) input, for `needs_rescale` of `range.rs` (NaN for a non-finite x).
+    pub(super) fn apply(&self, x: &[f64], y: &mut [f64], s: &mut [C], op: Op) -> Result<f64> {
         let n = x.len();
         if let RealKernel::Direct(t) = self {
             return Ok(direct(t, x, y, op != Op::Plain));
@@ -856,160 +853,4 @@ fn as_real(s: &mut [C]) -> &mut [f64] {
 /// A real buffer of even length as complex entries (re, im pairs).
 fn as_complex(s: &mut [f64]) -> &mut [C] {
     bytemuck::cast_slice_mut(s)
-}
-
-/// v_k ·= 2^e, each rounded once; nothing for e = 0 (as `pow2::scale_pow2`).
-fn scale_pow2_real(v: &mut [f64], e: i32) {
-    if e == 0 {
-    } else if (-1022..=1023).contains(&e) {
-        let f = pow2(e);
-        v.iter_mut().for_each(|z| *z *= f);
-    } else {
-        v.iter_mut().for_each(|z| *z = scalbn(*z, e));
-    }
-}
-
-/// ⌊log₂ max_k |v_k|⌋, `None` when every v_k is 0 (v finite).
-fn max_exponent_real(v: &[f64]) -> Option<i32> {
-    let m = v.iter().fold(0.0f64, |m, z| m.max(z.abs()));
-    (m > 0.0).then(|| ilogb(m))
-}
-
-/// What the real products of one operator need (as the complex `Batch`).
-#[derive(Clone, Copy)]
-pub(super) struct RealBatch<'a> {
-    pub(super) kernel: &'a RealKernel,
-    pub(super) exp: i32,
-    pub(super) n: usize,
-    pub(super) pool: &'a ScratchCache,
-}
-
-impl RealBatch<'_> {
-    /// x of a length that is a multiple of N, y of x's length.
-    fn check_shape(&self, x: &[f64], y: &[f64]) -> Result<()> {
-        let n = self.n;
-        if x.len() != n && !x.len().is_multiple_of(n) {
-            return Err(Error::BatchShape { n, len: x.len() });
-        }
-        if x.is_empty() {
-            return Err(Error::LengthMismatch {
-                expected: n,
-                actual: 0,
-            });
-        }
-        if y.len() != x.len() {
-            return Err(Error::LengthMismatch {
-                expected: x.len(),
-                actual: y.len(),
-            });
-        }
-        Ok(())
-    }
-
-    /// `op` on each vector of x into y with pooled scratch; large batches on the rayon pool
-    /// (each task takes a buffer from the pool).
-    pub(super) fn run(self, x: &[f64], y: &mut [f64], op: Op) -> Result<()> {
-        self.check_shape(x, y)?;
-        let n = self.n;
-        let rows = x.len() / n;
-        // As the complex batches: split only when each task has ~32k points of work.
-        const MIN_POINTS_PER_TASK: usize = 1 << 15;
-        let per_task = (MIN_POINTS_PER_TASK / n).max(1);
-        let len = self.kernel.scratch_len_for(n, op);
-        let needs = if rows <= per_task || rayon::current_num_threads() == 1 {
-            let mut s = self.pool.take(len)?;
-            let r = self.rows_with(x, y, &mut s, op);
-            self.pool.give(s);
-            r?
-        } else {
-            use rayon::prelude::*;
-            x.par_chunks(per_task * n)
-                .zip(y.par_chunks_mut(per_task * n))
-                .map(|(xs, ys)| -> Result<bool> {
-                    let mut s = self.pool.take(len)?;
-                    let r = self.rows_with(xs, ys, &mut s, op);
-                    self.pool.give(s);
-                    r
-                })
-                .reduce(|| Ok(false), |a, b| Ok(a? | b?))?
-        };
-        self.finish(x, y, op, needs, None)
-    }
-
-    /// `op` on each vector of x into y, serially, with the caller's scratch.
-    pub(super) fn run_with_scratch(
-        self,
-        x: &[f64],
-        y: &mut [f64],
-        scratch: &mut [C],
-        op: Op,
-    ) -> Result<()> {
-        self.check_shape(x, y)?;
-        let len = self.kernel.scratch_len_for(self.n, op);
-        if scratch.len() < len {
-            return Err(Error::LengthMismatch {
-                expected: len,
-                actual: scratch.len(),
-            });
-        }
-        let needs = self.rows_with(x, y, scratch, op)?;
-        self.finish(x, y, op, needs, Some(scratch))
-    }
-
-    fn rows_with(&self, x: &[f64], y: &mut [f64], s: &mut [C], op: Op) -> Result<bool> {
-        let mut any = false;
-        for (xi, yi) in x.chunks_exact(self.n).zip(y.chunks_exact_mut(self.n)) {
-            any |= needs_rescale(self.kernel.apply(xi, yi, s, op)?);
-        }
-        Ok(any)
-    }
-
-    /// The scaling back by 2^exp, and the slow path of "Range" (as the complex batches):
-    /// a non-finite x is an [`Error::NonFinite`] with the index, and each vector whose
-    /// largest entry lies outside [2^−400, 2^400) is recomputed on x·2^−t.
-    fn finish(
-        &self,
-        x: &[f64],
-        y: &mut [f64],
-        op: Op,
-        needs: bool,
-        scratch: Option<&mut [C]>,
-    ) -> Result<()> {
-        if !needs {
-            scale_pow2_real(y, self.exp);
-            return Ok(());
-        }
-        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NonFinite { what: "x", index });
-        }
-        let n = self.n;
-        let len = self.kernel.scratch_len_for(n, op);
-        let mut pooled: Option<Box<Vec<C>>> = None;
-        let mut scaled: Vec<f64> = Vec::new();
-        let mut scratch = scratch;
-        for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
-            match rescale_exponent(max_exponent_real(xi)) {
-                Some(t) => {
-                    if scaled.is_empty() {
-                        checked_len::<f64>("the rescaled x", "", n, 1)?;
-                        scaled = try_filled("the rescaled x", "", n, 0.0)?;
-                    }
-                    scaled.copy_from_slice(xi);
-                    scale_pow2_real(&mut scaled, -t);
-                    let s: &mut [C] = match (scratch.as_deref_mut(), &mut pooled) {
-                        (Some(s), _) => s,
-                        (None, Some(b)) => b.as_mut_slice(),
-                        (None, p @ None) => p.insert(self.pool.take(len)?).as_mut_slice(),
-                    };
-                    self.kernel.apply(&scaled, yi, s, op)?;
-                    scale_pow2_real(yi, self.exp + t);
-                }
-                None => scale_pow2_real(yi, self.exp),
-            }
-        }
-        if let Some(s) = pooled {
-            self.pool.give(s);
-        }
-        Ok(())
-    }
 }

@@ -27,7 +27,7 @@
 
 use super::batch::Batch;
 use super::kernel::{preflight, Kernel, Method, Op, DIRECT_CONVOLUTION_MAX};
-use super::real::{RealBatch, RealKernel};
+use super::real::RealKernel;
 use super::scratch::ScratchCache;
 use crate::alloc::try_with_capacity;
 use crate::direct::Taps;
@@ -155,7 +155,7 @@ impl ToeplitzProducts {
                 self.real_kernel.get_or_init(|| k)
             }
         };
-        RealBatch {
+        Batch {
             kernel,
             exp: self.exp,
             n: self.n,
