@@ -61,6 +61,7 @@ mod direct;
 pub mod dynamics;
 pub mod error;
 mod fft;
+mod kernel;
 pub use solve::linop;
 pub mod operator;
 pub mod paradiag;

@@ -100,36 +100,28 @@
 //! This file holds the type, its constructors and accessors, and the product API
 //! ([`LambdaCirculant::apply`], [`apply_into`](LambdaCirculant::apply_into),
 //! [`apply_with_scratch`](LambdaCirculant::apply_with_scratch), with [`Op`] choosing Φ, Φᵀ
-//! or Φᴴ). `kernel.rs` chooses and builds the kernel and applies it to one vector;
-//! `batch.rs` runs it over one or several vectors (serially or on rayon) and finishes each
-//! product; `range.rs` says when an input must be rescaled; `scratch.rs` is the scratch
-//! pool.
+//! or Φᴴ). The kernels live in `src/kernel/`: `choice.rs` chooses and builds the kernel and
+//! applies it to one vector; `real.rs` the real-data kernels; `batch.rs` runs either over
+//! one or several vectors (serially or on rayon) and finishes each product; `range.rs` says
+//! when an input must be rescaled; `scratch.rs` is the scratch pool.
 
-mod batch;
-mod kernel;
-mod range;
-mod real;
-mod scratch;
-mod toeplitz;
-
-pub(crate) use kernel::DIRECT_MAX;
-pub use kernel::{Method, Op};
-pub(crate) use toeplitz::ToeplitzProducts;
+pub(crate) use crate::kernel::ToeplitzProducts;
+pub(crate) use crate::kernel::DIRECT_MAX;
+pub use crate::kernel::{Method, Op};
 // Read by the Python module's constants (which the bindings are dropping).
 #[cfg(feature = "python")]
-pub(crate) use kernel::{DIRECT_CONVOLUTION_MAX, KAPPA_DIAGONAL};
+pub(crate) use crate::kernel::{DIRECT_CONVOLUTION_MAX, KAPPA_DIAGONAL};
 
 use crate::alloc::{checked_len, try_filled, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
-use crate::pow2::{pow2, scale_pow2};
+use crate::kernel::{
+    choose_method, preflight, reciprocal, row_of_column, Batch, Circulant, RealKernel,
+};
+use crate::pow2::scale_pow2;
 use crate::scalar::{Pair, Scalar};
 use crate::spectrum;
-use batch::Batch;
-use kernel::{choose_method, preflight, Kernel};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
-use real::RealKernel;
-use scratch::ScratchCache;
 
 type C = Complex64;
 
@@ -142,15 +134,12 @@ pub struct LambdaCirculant {
     lambda: C,
     gamma: C,
     mu: Vec<C>,
-    /// The kernel holds 2^−exp·Φ (0 unless Φ's entries are extreme; see "Range").
-    exp: i32,
-    kernel: Kernel,
-    scratch: ScratchCache,
+    /// The product kernels (complex, and real built on the first real product) and the
+    /// scratch pool (`src/kernel/`).
+    product: Circulant,
     modal: std::sync::OnceLock<spectrum::ModalBasis>,
     /// Whether the first row and λ are real ([`LambdaCirculant::is_real`]).
     real: bool,
-    /// The real-data kernel (`real.rs`), built on the first real product.
-    real_kernel: std::sync::OnceLock<RealKernel>,
 }
 
 impl std::fmt::Debug for LambdaCirculant {
@@ -173,12 +162,9 @@ impl Clone for LambdaCirculant {
             lambda: self.lambda,
             gamma: self.gamma,
             mu: self.mu.clone(),
-            exp: self.exp,
-            kernel: self.kernel.clone(),
-            scratch: ScratchCache::new(),
+            product: self.product.clone(),
             modal: self.modal.clone(),
             real: self.real,
-            real_kernel: self.real_kernel.clone(),
         }
     }
 }
@@ -216,18 +202,9 @@ impl LambdaCirculant {
         let method = choose_method(n, lambda);
         preflight(n, method)?;
         let gamma = spectrum::principal_root(lambda, n);
-        // The kernels are built from 2^−exp·m (see "Range"); exp = 0 for all but extreme
-        // entries, and then nothing is copied.
-        let exp = spectrum::scale_exponent(&first_row, lambda);
-        let scaled;
-        let row: &[C] = if exp == 0 {
-            &first_row
-        } else {
-            scaled = spectrum::scaled_row(&first_row, exp);
-            &scaled
-        };
-        let mu_k = spectrum::eigenvalues_of(row, lambda);
-        let kernel = Kernel::new(row, lambda, &mu_k, method)?;
+        // The kernels are built from 2^−exp·m (see "Range").
+        let (product, mu_k) = Circulant::new(&first_row, lambda, method)?;
+        let exp = product.exp();
         let mu = if exp == 0 {
             mu_k
         } else {
@@ -241,12 +218,9 @@ impl LambdaCirculant {
             lambda,
             gamma,
             mu,
-            exp,
-            kernel,
-            scratch: ScratchCache::new(),
+            product,
             modal: std::sync::OnceLock::new(),
             real,
-            real_kernel: std::sync::OnceLock::new(),
         })
     }
 
@@ -296,10 +270,7 @@ impl LambdaCirculant {
                 lambda.norm()
             )));
         }
-        let n = first_column.len();
-        let mut row = try_with_capacity("the first row", "", n)?;
-        row.push(first_column[0]);
-        row.extend((1..n).map(|k| lambda * first_column[n - k]));
+        let row = row_of_column(&first_column, lambda)?;
         Self::new(row, inv)
     }
 
@@ -375,7 +346,7 @@ impl LambdaCirculant {
     /// The product kernel this operator uses.
     #[must_use]
     pub fn method(&self) -> Method {
-        self.kernel.method()
+        self.product.method()
     }
 
     /// κ(D) = max(|λ|, 1/|λ|)^((N−1)/N), the condition number of the eigenvector scaling.
@@ -411,8 +382,7 @@ impl LambdaCirculant {
     /// the operator is not real ([`is_real`](Self::is_real)); never for complex vectors.
     pub fn scratch_len<S: Scalar>(&self) -> Result<usize> {
         if S::REAL {
-            let b = self.real_batch()?;
-            Ok(b.kernel.scratch_len_for(self.n(), Op::Transpose))
+            Ok(self.real_batch()?.scratch_len_for::<f64>(Op::Transpose))
         } else {
             Ok(self.complex_scratch_len())
         }
@@ -420,18 +390,7 @@ impl LambdaCirculant {
 
     /// [`scratch_len`](Self::scratch_len) of the complex products.
     pub(crate) fn complex_scratch_len(&self) -> usize {
-        self.kernel.scratch_len_for(self.n(), Op::Transpose)
-    }
-
-    /// What the product code needs from this operator.
-    #[inline]
-    fn batch(&self) -> Batch<'_, Kernel> {
-        Batch {
-            kernel: &self.kernel,
-            exp: self.exp,
-            n: self.n(),
-            pool: &self.scratch,
-        }
+        self.product.batch().scratch_len_for::<C>(Op::Transpose)
     }
 
     /// Φx, Φᵀx or Φᴴx (`op`) on complex or real vectors (S = [`Complex64`] or f64),
@@ -498,7 +457,7 @@ impl LambdaCirculant {
     /// not x's.
     pub fn apply_into<S: Scalar>(&self, x: &[S], y: &mut [S], op: Op) -> Result<()> {
         match S::split(x, y) {
-            Pair::Complex(x, y) => self.batch().run(x, y, op),
+            Pair::Complex(x, y) => self.product.batch().run(x, y, op),
             Pair::Real(x, y) => self.real_batch()?.run(x, y, op),
         }
     }
@@ -521,7 +480,7 @@ impl LambdaCirculant {
         op: Op,
     ) -> Result<()> {
         match S::split(x, y) {
-            Pair::Complex(x, y) => self.batch().run_with_scratch(x, y, scratch, op),
+            Pair::Complex(x, y) => self.product.batch().run_with_scratch(x, y, scratch, op),
             Pair::Real(x, y) => self.real_batch()?.run_with_scratch(x, y, scratch, op),
         }
     }
@@ -529,7 +488,7 @@ impl LambdaCirculant {
     /// A product without the length checks (callers inside the crate have checked); errors
     /// only for a non-finite x or when the scratch cannot be allocated.
     pub(crate) fn apply_unchecked(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
-        self.batch().run_unchecked(x, y, op)
+        self.product.batch().run_unchecked(x, y, op)
     }
 
     /// Whether the operator is real: every entry of the first row and λ have imaginary part
@@ -555,48 +514,7 @@ impl LambdaCirculant {
                  lambda), but {why}; use complex vectors instead"
             )));
         }
-        let kernel = match self.real_kernel.get() {
-            Some(k) => k,
-            None => {
-                let scaled;
-                let row: &[C] = if self.exp == 0 {
-                    &self.row
-                } else {
-                    scaled = spectrum::scaled_row(&self.row, self.exp);
-                    &scaled
-                };
-                let re: Vec<f64> = row.iter().map(|m| m.re).collect();
-                let k = RealKernel::new(&re, self.lambda.re, self.method())?;
-                self.real_kernel.get_or_init(|| k)
-            }
-        };
-        Ok(Batch {
-            kernel,
-            exp: self.exp,
-            n: self.n(),
-            pool: &self.scratch,
-        })
-    }
-}
-
-/// 1/λ, as `1/λ` in complex arithmetic where that is safe (|λ| ∈ [2^−500, 2^500], so the
-/// result is bit-identical to it), and by Smith's algorithm elsewhere, which forms no |λ|²
-/// and so neither overflows nor underflows where 1/λ fits (λ = 1e−200: 1e200, where
-/// 1/λ gives ∞). λ ≠ 0.
-fn reciprocal(lambda: C) -> C {
-    let (a, b) = (lambda.re, lambda.im);
-    let m = a.abs().max(b.abs());
-    if (pow2(-500)..=pow2(500)).contains(&m) {
-        return C::new(1.0, 0.0) / lambda;
-    }
-    if a.abs() >= b.abs() {
-        let r = b / a;
-        let d = a + b * r;
-        C::new(1.0 / d, -r / d)
-    } else {
-        let r = a / b;
-        let d = a * r + b;
-        C::new(r / d, -1.0 / d)
+        self.product.real_batch(&self.row, self.lambda.re)
     }
 }
 

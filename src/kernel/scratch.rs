@@ -11,7 +11,7 @@ type C = Complex64;
 
 /// The base of a scratch buffer shared by the tasks of a parallel batch, each of which uses
 /// its own region (see `batch.rs`).
-pub(super) struct Regions(*mut C);
+pub(crate) struct Regions(*mut C);
 
 // SAFETY: the pointer is only used to form disjoint regions, one per rayon worker (see the
 // SAFETY comment in `batch.rs`).
@@ -20,12 +20,12 @@ unsafe impl Send for Regions {}
 
 impl Regions {
     /// The regions of the buffer starting at `base`.
-    pub(super) fn new(base: *mut C) -> Self {
+    pub(crate) fn new(base: *mut C) -> Self {
         Self(base)
     }
 
     /// The pointer to entry `offset`.
-    pub(super) fn at(&self, offset: usize) -> *mut C {
+    pub(crate) fn at(&self, offset: usize) -> *mut C {
         self.0.wrapping_add(offset)
     }
 }
@@ -36,14 +36,14 @@ impl Regions {
 /// Buffers travel as `Box<Vec<C>>`: the box is the thin pointer the atomic slot needs, and
 /// keeping it boxed in the overflow list means moving a buffer never allocates.
 #[allow(clippy::vec_box, clippy::box_collection)]
-pub(super) struct ScratchCache {
+pub(crate) struct ScratchCache {
     slot: AtomicPtr<Vec<C>>,
     spare: Mutex<Vec<Box<Vec<C>>>>,
 }
 
 #[allow(clippy::box_collection)]
 impl ScratchCache {
-    pub(super) fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Self {
             slot: AtomicPtr::new(std::ptr::null_mut()),
             spare: Mutex::new(Vec::new()),
@@ -52,7 +52,7 @@ impl ScratchCache {
 
     /// A buffer of at least `len` entries (a pooled one, grown if it is shorter), or
     /// [`Error::TooLarge`] if it cannot be grown (the pooled buffer is kept).
-    pub(super) fn take(&self, len: usize) -> Result<Box<Vec<C>>> {
+    pub(crate) fn take(&self, len: usize) -> Result<Box<Vec<C>>> {
         let p = self.slot.swap(std::ptr::null_mut(), Ordering::Acquire);
         let mut s = if p.is_null() {
             let spare = self.spare.lock().unwrap_or_else(|e| e.into_inner()).pop();
@@ -77,7 +77,7 @@ impl ScratchCache {
     }
 
     /// Return a buffer to the pool (the slot if it is free, else the overflow list).
-    pub(super) fn give(&self, s: Box<Vec<C>>) {
+    pub(crate) fn give(&self, s: Box<Vec<C>>) {
         let p = Box::into_raw(s);
         let published = self
             .slot

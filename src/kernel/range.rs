@@ -23,7 +23,7 @@ const NORM_SQR_MAX: f64 = pow2(780);
 /// Whether a kernel's squared norm q of x sends the product to the slow path (x may need
 /// rescaling, or holds a non-finite entry).
 #[inline(always)]
-pub(super) fn needs_rescale(q: f64) -> bool {
+pub(crate) fn needs_rescale(q: f64) -> bool {
     // NaN is outside every range.
     !(NORM_SQR_MIN..NORM_SQR_MAX).contains(&q)
 }
@@ -31,6 +31,6 @@ pub(super) fn needs_rescale(q: f64) -> bool {
 /// The exponent t by which a vector whose largest part has exponent `max_exp` is rescaled
 /// (x·2^−t) on the slow path, or None when it is used as it is.
 #[inline]
-pub(super) fn rescale_exponent(max_exp: Option<i32>) -> Option<i32> {
+pub(crate) fn rescale_exponent(max_exp: Option<i32>) -> Option<i32> {
     max_exp.filter(|t| !(-X_EXP_SAFE..X_EXP_SAFE).contains(t))
 }

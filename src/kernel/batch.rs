@@ -4,7 +4,7 @@
 //! region of one pooled scratch buffer), then the pass that scales the results back and
 //! takes the slow path of [`range`](super::range) where a vector needs it.
 
-use super::kernel::{Kernel, Op};
+use super::choice::{Kernel, Op};
 use super::range::{needs_rescale, rescale_exponent};
 use super::real::RealKernel;
 use super::scratch::{Regions, ScratchCache};
@@ -17,7 +17,7 @@ use num_complex::Complex64;
 type C = Complex64;
 
 /// The per-field pieces of the driver: scaling by 2^e and the largest exponent of a vector.
-pub(super) trait Entry: Scalar {
+pub(crate) trait Entry: Scalar {
     /// v_k ·= 2^e, each rounded once; nothing for e = 0.
     fn scale_pow2(v: &mut [Self], e: i32);
     /// ⌊log₂ of the largest part⌋, `None` when every entry is 0 (v finite).
@@ -52,7 +52,7 @@ impl Entry for f64 {
 /// A kernel mapping one vector of length N of the field S with complex scratch (the real
 /// kernels carve their real buffers out of it). Its products never call into rayon (the
 /// parallel batches below rely on it).
-pub(super) trait RowKernel<S: Entry>: Sync {
+pub(crate) trait RowKernel<S: Entry>: Sync {
     /// Scratch for one vector's product with `op`.
     fn scratch_len_for(&self, n: usize, op: Op) -> usize;
     /// y = op(Φ)·x for one vector; returns what [`needs_rescale`] reads.
@@ -82,11 +82,11 @@ impl RowKernel<f64> for RealKernel {
 }
 
 /// What the products of one operator need: its kernel (on 2^−exp·Φ), N and its scratch pool.
-pub(super) struct Batch<'a, K> {
-    pub(super) kernel: &'a K,
-    pub(super) exp: i32,
-    pub(super) n: usize,
-    pub(super) pool: &'a ScratchCache,
+pub(crate) struct Batch<'a, K> {
+    pub(crate) kernel: &'a K,
+    pub(crate) exp: i32,
+    pub(crate) n: usize,
+    pub(crate) pool: &'a ScratchCache,
 }
 
 impl<K> Clone for Batch<'_, K> {
@@ -99,7 +99,7 @@ impl<K> Copy for Batch<'_, K> {}
 
 impl<K> Batch<'_, K> {
     /// Scratch for one vector's product with `op`.
-    fn scratch_len_for<S: Entry>(&self, op: Op) -> usize
+    pub(crate) fn scratch_len_for<S: Entry>(&self, op: Op) -> usize
     where
         K: RowKernel<S>,
     {
@@ -109,7 +109,7 @@ impl<K> Batch<'_, K> {
     /// `op` applied to each vector of x into y, with pooled scratch; batches large enough to
     /// pay for the hand-off run on the rayon pool. On error the contents of `y` are
     /// unspecified.
-    pub(super) fn run<S: Entry>(self, x: &[S], y: &mut [S], op: Op) -> Result<()>
+    pub(crate) fn run<S: Entry>(self, x: &[S], y: &mut [S], op: Op) -> Result<()>
     where
         K: RowKernel<S>,
     {
@@ -168,7 +168,7 @@ impl<K> Batch<'_, K> {
 
     /// `op` applied to each vector of x into y, serially, with the caller's scratch (never
     /// locks; allocates only on the slow path). On error the contents of `y` are unspecified.
-    pub(super) fn run_with_scratch<S: Entry>(
+    pub(crate) fn run_with_scratch<S: Entry>(
         self,
         x: &[S],
         y: &mut [S],
@@ -193,7 +193,7 @@ impl<K> Batch<'_, K> {
     /// A product without the shape checks (callers inside the crate have checked), serially
     /// with pooled scratch; errors only for a non-finite x or when the scratch cannot be
     /// allocated.
-    pub(super) fn run_unchecked<S: Entry>(self, x: &[S], y: &mut [S], op: Op) -> Result<()>
+    pub(crate) fn run_unchecked<S: Entry>(self, x: &[S], y: &mut [S], op: Op) -> Result<()>
     where
         K: RowKernel<S>,
     {

@@ -26,7 +26,7 @@
 //! is ±∞ only where its exact value overflows.
 
 use super::batch::Batch;
-use super::kernel::{preflight, Kernel, Method, Op, DIRECT_CONVOLUTION_MAX};
+use super::choice::{preflight, Kernel, Method, Op, DIRECT_CONVOLUTION_MAX};
 use super::real::RealKernel;
 use super::scratch::ScratchCache;
 use crate::alloc::try_with_capacity;

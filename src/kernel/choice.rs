@@ -61,7 +61,7 @@ pub enum Op {
 /// The kernel an operator's products run, holding 2^−exp·Φ's data (see "Range" in the
 /// module docs of [`crate::operator`]).
 #[derive(Clone)]
-pub(super) enum Kernel {
+pub(crate) enum Kernel {
     /// The O(N²) sum with the Toeplitz symbol stored once (`src/direct/`).
     Direct(Taps),
     /// Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)): one spectral product with S_in = D⁻¹, S_out = D (none when
@@ -98,7 +98,7 @@ pub(super) enum Kernel {
 
 /// The kernel for size N and factor λ: the direct sum for small N, the diagonalised kernel
 /// where κ(D) is small and N 7-smooth, the convolution otherwise.
-pub(super) fn choose_method(n: usize, lambda: C) -> Method {
+pub(crate) fn choose_method(n: usize, lambda: C) -> Method {
     let diagonal = is_smooth(n) && spectrum::scaling_condition(lambda, n) <= KAPPA_DIAGONAL;
     if n <= DIRECT_MAX || (n <= DIRECT_CONVOLUTION_MAX && !diagonal) {
         Method::Direct
@@ -112,7 +112,7 @@ pub(super) fn choose_method(n: usize, lambda: C) -> Method {
 impl Kernel {
     /// The kernel of `method` for the (scaled) first row `row` and factor λ, whose
     /// eigenvalues are `mu_k`. Errors only when the convolution's symbol cannot be allocated.
-    pub(super) fn new(row: &[C], lambda: C, mu_k: &[C], method: Method) -> Result<Self> {
+    pub(crate) fn new(row: &[C], lambda: C, mu_k: &[C], method: Method) -> Result<Self> {
         let n = row.len();
         Ok(match method {
             Method::Direct => Kernel::Direct(Taps::new(row, lambda)),
@@ -145,7 +145,7 @@ impl Kernel {
 
     /// The split kernel Circ(a) + Skew(b) of [`Kernel::Split`] for the first rows `a` (of the
     /// circulant) and `b` (of the skew-circulant), of one 7-smooth length N.
-    pub(super) fn split(a: &[C], b: &[C]) -> Self {
+    pub(crate) fn split(a: &[C], b: &[C]) -> Self {
         let nf = a.len() as f64;
         let part = |r: &[C], lam: C| -> Vec<C> {
             let mut e = spectrum::eigenvalues_of(r, lam);
@@ -175,7 +175,7 @@ impl Kernel {
     /// The convolution kernel of [`Kernel::Convolution`] for the N×N Toeplitz matrix with
     /// entries `above(e)` at offset e = k − j ≥ 0 (e < N; `above(0)` the diagonal) and
     /// `below(d)` at d = j − k ≥ 1 (d < N). Errors only when the symbol cannot be allocated.
-    pub(super) fn convolution(
+    pub(crate) fn convolution(
         n: usize,
         above: impl Fn(usize) -> C,
         below: impl Fn(usize) -> C,
@@ -204,7 +204,7 @@ impl Kernel {
     }
 
     /// The [`Method`] this kernel implements.
-    pub(super) fn method(&self) -> Method {
+    pub(crate) fn method(&self) -> Method {
         match self {
             Kernel::Direct(_) => Method::Direct,
             Kernel::Diagonal { .. } => Method::Diagonal,
@@ -214,7 +214,7 @@ impl Kernel {
 
     /// Length of the scratch Φx needs for size N (the buffers of the kernel; for the direct
     /// sum N rounded up to a multiple of 4).
-    pub(super) fn scratch_len(&self, n: usize) -> usize {
+    pub(crate) fn scratch_len(&self, n: usize) -> usize {
         match self {
             Kernel::Direct(taps) => taps.scratch_len(),
             Kernel::Diagonal(p) => p.scratch_len(),
@@ -226,7 +226,7 @@ impl Kernel {
     /// Scratch for `op`: Φᵀx and Φᴴx need N more, in front, for the reversed input. The
     /// pool's buffers grow to this on the first transposed product, so an operator used only
     /// for Φx never holds those N.
-    pub(super) fn scratch_len_for(&self, n: usize, op: Op) -> usize {
+    pub(crate) fn scratch_len_for(&self, n: usize, op: Op) -> usize {
         match (self, op) {
             (Kernel::Direct(_), _) | (_, Op::Plain) => self.scratch_len(n),
             _ => n + self.scratch_len(n),
@@ -242,7 +242,7 @@ impl Kernel {
     /// Φᵀ = JΦJ and Φᴴ = J·conj(Φ·conj(J·)) (J the reversal): the input is reversed (and
     /// conjugated) into the first N of `scratch`, Φ is applied with the rest, and the map is
     /// undone on y.
-    pub(super) fn apply(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) -> f64 {
+    pub(crate) fn apply(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) -> f64 {
         let n = x.len();
         if let Kernel::Direct(taps) = self {
             return taps.apply(x, y, op != Op::Plain, op == Op::Adjoint, scratch);
@@ -332,7 +332,7 @@ const PREFLIGHT_MIN: u128 = 1 << 26;
 /// [`Error::TooLarge`] when the buffers of an operator of size N with `method`
 /// ([`construction_bytes`]) cannot be allocated: reserved fallibly and released before any
 /// of them is built (the row itself is the caller's).
-pub(super) fn preflight(n: usize, method: Method) -> Result<()> {
+pub(crate) fn preflight(n: usize, method: Method) -> Result<()> {
     let bytes = construction_bytes(n, method);
     if bytes < PREFLIGHT_MIN {
         return Ok(());
@@ -353,7 +353,7 @@ pub(super) fn preflight(n: usize, method: Method) -> Result<()> {
 
 /// The length L of the convolution kernel for N (not 7-smooth, N > [`DIRECT_CONVOLUTION_MAX`]),
 /// on this CPU ([`convolution_len_for`]).
-pub(super) fn convolution_len(n: usize) -> usize {
+pub(crate) fn convolution_len(n: usize) -> usize {
     convolution_len_for(n, tfhe_uses_avx512())
 }
 

@@ -34,8 +34,9 @@
 //! built from 2^−exp·Φ and inputs outside [2^−400, 2^400) are rescaled, caught by the squared
 //! norm of the (scaled) input accumulated in the copy-in pass ([`super::range`]).
 
-use super::kernel::{convolution_len, Method, Op};
-use super::LambdaCirculant;
+use super::choice::{choose_method, preflight};
+use super::choice::{convolution_len, Method, Op};
+use super::circulant::{reciprocal, row_of_column, Circulant};
 use crate::alloc::try_filled;
 use crate::error::{Error, Result};
 use crate::fft::{is_smooth, real_plans, RealPlans};
@@ -48,7 +49,7 @@ const ZERO: C = C::new(0.0, 0.0);
 /// A real cyclic convolution y = h ⊛ x of length L by realfft (one forward and one inverse
 /// real FFT around the multiplier rfft(h)/L).
 #[derive(Clone)]
-pub(super) struct RealConv {
+pub(crate) struct RealConv {
     len: usize,
     plans: RealPlans,
     /// rfft(h)/L: L/2 + 1 entries.
@@ -120,9 +121,9 @@ impl RealConv {
 /// docs): the column-convention i-circulant Ψ(G, i) of size N/2 with G_p = g_p + i·g_{p+N/2},
 /// an operator of the crate (κ(D) = 1, so its diagonal kernel and its tuned forms apply).
 #[derive(Clone)]
-pub(super) struct RealNega {
+pub(crate) struct RealNega {
     half: usize,
-    op: Box<LambdaCirculant>,
+    op: Box<Circulant>,
 }
 
 impl RealNega {
@@ -132,7 +133,14 @@ impl RealNega {
         for (p, z) in packed.iter_mut().enumerate() {
             *z = C::new(g[p], g[p + half]);
         }
-        let op = LambdaCirculant::from_first_column(packed, C::new(0.0, 1.0))?;
+        // The column-convention i-circulant is the row-convention (1/i)-circulant with the
+        // first row of `row_of_column` (as `LambdaCirculant::from_first_column`).
+        let i = C::new(0.0, 1.0);
+        let inv = reciprocal(i);
+        let row = row_of_column(&packed, i)?;
+        let method = choose_method(half, inv);
+        preflight(half, method)?;
+        let (op, _) = Circulant::new(&row, inv, method)?;
         Ok(Self {
             half,
             op: Box::new(op),
@@ -147,7 +155,7 @@ impl RealNega {
     /// py = Ψ·px on the packed input px_p = x_p + i·x_{p+N/2} (its output packed alike);
     /// a non-finite input leaves a non-finite output (the caller reports it).
     fn apply_packed(&self, px: &[C], py: &mut [C]) -> Result<()> {
-        match self.op.apply_into(px, py, Op::Plain) {
+        match self.op.batch().run(px, py, Op::Plain) {
             // The outer product reports it, with x's own index.
             Err(Error::NonFinite { .. }) => {
                 py.fill(C::new(f64::NAN, 0.0));
@@ -193,7 +201,7 @@ impl RealNega {
                 }
             }
         }
-        match self.op.apply_into(px, py, Op::Plain) {
+        match self.op.batch().run(px, py, Op::Plain) {
             Ok(()) => {}
             // The outer product reports it, with x's own index.
             Err(Error::NonFinite { .. }) => return Ok(f64::NAN),
@@ -243,7 +251,7 @@ const CRT_MIN: usize = 4096;
 
 /// A real cyclic convolution y = h ⊛ x of length L.
 #[derive(Clone)]
-pub(super) enum RealCyclic {
+pub(crate) enum RealCyclic {
     /// realfft's transforms of length L.
     Fft(RealConv),
     /// With M = L/2, x⁺ = x_lo + x_hi, x⁻ = x_lo − x_hi: y⁺ = h⁺ ⊛ x⁺ (cyclic, length M),
@@ -479,7 +487,7 @@ const SCALE_BLOCK: usize = 512;
 /// beside x. The passes that apply D read the parts of x that share i mod P together
 /// (P = N/4 for the CRT butterflies, N/2 for the skew-circulant packing, N otherwise).
 #[derive(Clone)]
-pub(super) struct RealScale {
+pub(crate) struct RealScale {
     period: usize,
     /// r^p and r^{pB} for p < B and p < ⌈P/B⌉.
     fwd: Table,
@@ -571,7 +579,7 @@ impl RealScale {
 
 /// The real kernel of a real operator (see the module docs), holding 2^−exp·Φ.
 #[derive(Clone)]
-pub(super) enum RealKernel {
+pub(crate) enum RealKernel {
     /// The O(N²) sum: t[d + N − 1] = Φ[j, j + d], d ∈ (−N, N).
     Direct(Vec<f64>),
     /// Φ = D·Circ·D⁻¹ (λ > 0; D = I for λ = 1).
@@ -612,7 +620,7 @@ fn skew_kernel(s: &[f64]) -> Result<Vec<f64>> {
 impl RealKernel {
     /// The kernel for the (scaled) real first row `row` and real λ, where the complex
     /// operator uses `method`.
-    pub(super) fn new(row: &[f64], lambda: f64, method: Method) -> Result<Self> {
+    pub(crate) fn new(row: &[f64], lambda: f64, method: Method) -> Result<Self> {
         let n = row.len();
         let even = n.is_multiple_of(2);
         Ok(match method {
@@ -663,7 +671,7 @@ impl RealKernel {
 
     /// The direct sum of the N×N real Toeplitz matrix with entries `above(e)` at offset
     /// e = k − j ≥ 0 (e < N) and `below(d)` at d = j − k ≥ 1 (d < N).
-    pub(super) fn direct(
+    pub(crate) fn direct(
         n: usize,
         above: impl Fn(usize) -> f64,
         below: impl Fn(usize) -> f64,
@@ -680,7 +688,7 @@ impl RealKernel {
 
     /// Circ(a) + Skew(b) for the real first rows `a` (circulant) and `b` (skew-circulant) of
     /// one even length N.
-    pub(super) fn split(a: &[f64], b: &[f64]) -> Result<Self> {
+    pub(crate) fn split(a: &[f64], b: &[f64]) -> Result<Self> {
         Ok(RealKernel::Split {
             circ: RealCyclic::new(circ_kernel(a)?)?,
             nega: RealNega::new(&skew_kernel(b)?)?,
@@ -690,7 +698,7 @@ impl RealKernel {
     /// The whole symbol of the N×N real Toeplitz matrix (entries as [`direct`](Self::direct))
     /// as one cyclic convolution of the complex kernel's length L ≥ N, with the corner of an
     /// aliased L.
-    pub(super) fn conv(
+    pub(crate) fn conv(
         n: usize,
         above: impl Fn(usize) -> f64,
         below: impl Fn(usize) -> f64,
@@ -721,7 +729,7 @@ impl RealKernel {
 
     /// Complex scratch entries the product of one vector with `op` needs (real buffers are
     /// carved out of it, two reals per entry).
-    pub(super) fn scratch_len_for(&self, n: usize, op: Op) -> usize {
+    pub(crate) fn scratch_len_for(&self, n: usize, op: Op) -> usize {
         let reals = |k: usize| k.div_ceil(2);
         let plain = match self {
             RealKernel::Direct(_) => return 0,
@@ -740,7 +748,7 @@ impl RealKernel {
 
     /// The product of one vector (x, y of length N) with `op`; returns the squared norm of
     /// the (scaled) input, for `needs_rescale` of `range.rs` (NaN for a non-finite x).
-    pub(super) fn apply(&self, x: &[f64], y: &mut [f64], s: &mut [C], op: Op) -> Result<f64> {
+    pub(crate) fn apply(&self, x: &[f64], y: &mut [f64], s: &mut [C], op: Op) -> Result<f64> {
         let n = x.len();
         if let RealKernel::Direct(t) = self {
             return Ok(direct(t, x, y, op != Op::Plain));
