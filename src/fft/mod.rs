@@ -39,6 +39,7 @@ mod pair;
 pub mod plans;
 mod product;
 mod radix4;
+pub(crate) mod real;
 #[cfg(test)]
 mod reference;
 mod scaling;
