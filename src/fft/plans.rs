@@ -190,7 +190,7 @@ pub(crate) fn plan(n: usize, dir: FftDirection) -> Arc<dyn Fft<f64>> {
     p
 }
 
-/// realfft's plans of length `n` (the real-data products of `src/operator/real.rs`), planned
+/// realfft's plans of length `n` (the real-data products of `src/kernel/real/`), planned
 /// with a fresh planner like [`plan`], and counted against the budget as a rustfft plan of
 /// n/2 with its scratch, plus n/2 complex twiddles for the two plans' post- and pre-passes.
 pub(crate) fn real_plans(n: usize) -> RealPlans {

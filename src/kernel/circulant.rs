@@ -1,7 +1,7 @@
 //! A λ-circulant's product kernels as one value: the complex kernel on 2^−exp·Φ, the real
 //! kernel (built on the first real product) and the scratch pool, with the batches that run
 //! them. [`crate::LambdaCirculant`] holds one; so does each real skew-circulant part
-//! (`real.rs`), which is a λ-circulant of half the length.
+//! (`real/cyclic.rs`), which is a λ-circulant of half the length.
 
 use super::batch::Batch;
 use super::choice::{Kernel, Method};

@@ -1,7 +1,7 @@
 //! The product kernels of the λ-circulants and of the Toeplitz matrices, for complex and real
 //! data: which kernel an operator of size N and factor λ takes and its product on one vector
 //! (`choice.rs`; [`Method`], [`Op`]), the real-data kernels built on the real FFT engines of
-//! `src/fft/real/` (`real.rs`), one batch driver generic over the field (`batch.rs`, with
+//! `src/fft/real/` (`real/`), one batch driver generic over the field (`batch.rs`, with
 //! the rescaling rule of `range.rs` and the scratch pool of `scratch.rs`), a λ-circulant's
 //! kernels as one value (`circulant.rs`, what [`crate::LambdaCirculant`] and the real
 //! skew-circulant parts hold) and a Toeplitz matrix's (`toeplitz.rs`).

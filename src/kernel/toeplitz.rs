@@ -16,7 +16,7 @@
 //! * Other N: the whole symbol as one zero-padded cyclic convolution (with the corner
 //!   correction of an aliased power of two).
 //!
-//! Real data (real t and real x) take the real forms of the same kernels (`real.rs`: the
+//! Real data (real t and real x) take the real forms of the same kernels (`real/`: the
 //! circulant part by real FFTs, the skew-circulant part as a complex product of half the
 //! length; the convolution by real FFTs; odd N the convolution), the result real.
 //!

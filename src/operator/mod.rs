@@ -23,7 +23,7 @@
 //! * [`Method::Diagonal`]: Φ = D·Circ·D⁻¹ with D = diag(γ^k) and Circ the circulant with first
 //!   row m_k γ^k, so Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)) with two length-N FFTs. Rounding errors are
 //!   amplified by κ(D) = max(|λ|, 1/|λ|)^((N−1)/N) ([`crate::spectrum::scaling_condition`]),
-//!   so this kernel is used only when κ(D) ≤ 100 (`KAPPA_DIAGONAL` in `kernel.rs`) and N is
+//!   so this kernel is used only when κ(D) ≤ 100 (`KAPPA_DIAGONAL` in `src/kernel/choice.rs`) and N is
 //!   7-smooth.
 //! * [`Method::Convolution`], for every other case, in one of two forms. For 7-smooth N,
 //!   Φ = Circ(a) + Skew(b), a circulant plus a skew-circulant with first rows
@@ -77,14 +77,14 @@
 //! Powers of two from 512 (from 64 where tfhe-fft runs AVX-512 kernels) use tfhe-fft's
 //! unordered pair (the spectrum stays permuted and μ is stored in that order); from 2^13 for
 //! λ ≠ 1, and for every λ from 2^16, they take
-//! the radix-4 form of `src/fft/radix4.rs`: four quarter-length products (the Chinese remainder
+//! the radix-4 form of `src/fft/radix4/`: four quarter-length products (the Chinese remainder
 //! theorem for z^N − λ), with D⁻¹, D and one radix-4 butterfly stage of each FFT fused into
 //! one pass on each side. Other 7-smooth lengths use rustfft, from N = 2^17 on (2^18 for the
 //! split kernel's two products) in the four-step (Bailey) factorisation with D, μ and the
 //! twiddles folded into three passes whose transforms run in L1. The convolution kernel
 //! (N not 7-smooth) takes a power of two when that is cheaper than the 7-smooth length, and
 //! may take one shorter than 2N − 1, with the e(e+1)/2 products of the aliased corner
-//! corrected directly (e = 2N − 1 − L; `convolution_len` in `kernel.rs` has the rule).
+//! corrected directly (e = 2N − 1 − L; `convolution_len` in `src/kernel/choice.rs` has the rule).
 //! The reference for speed is a bare rustfft forward + inverse pair of length N
 //! (`benches/targets.rs`; figures in `docs/performance.md`).
 //!

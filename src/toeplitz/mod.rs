@@ -215,7 +215,7 @@ impl Toeplitz {
         }))
     }
 
-    /// Tx, Tᵀx or Tᴴx (`op`) on complex or real vectors (S = [`C`] or f64), allocating the
+    /// Tx, Tᵀx or Tᴴx (`op`) on complex or real vectors (S = [`Complex64`] or f64), allocating the
     /// result; x holds one vector of length N or several back to back. Real x (S = f64)
     /// takes the real-FFT products of the two parts of a real T ([`is_real`](Self::is_real);
     /// there [`Op::Adjoint`] = [`Op::Transpose`]), with the same accuracy and range. Errors

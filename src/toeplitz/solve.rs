@@ -158,7 +158,7 @@ pub struct SolveInfo {
 }
 
 impl Toeplitz {
-    /// x with Tx = b for complex or real b (S = [`C`] or f64; see the module docs of `solve`
+    /// x with Tx = b for complex or real b (S = [`Complex64`] or f64; see the module docs of `solve`
     /// for the methods, the stopping rule and "Real data"); [`Error::NotConverged`] when
     /// rtol is not reached, and the errors of [`solve_info`](Self::solve_info).
     ///
@@ -178,7 +178,7 @@ impl Toeplitz {
         converged(x, &info, opts)
     }
 
-    /// x and what the solve did, for complex or real b (S = [`C`] or f64); a solve that does
+    /// x and what the solve did, for complex or real b (S = [`Complex64`] or f64); a solve that does
     /// not reach rtol returns its last iterate with `converged = false`. Real b is solved in
     /// real arithmetic (see "Real data" in the module docs of `solve`) for a real T, M and
     /// x0, and as Re of the complex solution for a complex M or x0.
