@@ -142,7 +142,7 @@ impl MultilevelCirculant {
                      Op::Transpose) instead"
                 )));
             }
-            let r = crate::solve::scale::cdiv(C::new(1.0, 0.0), lam);
+            let r = crate::scale::cdiv(C::new(1.0, 0.0), lam);
             if !(r.re.is_finite() && r.im.is_finite()) {
                 return Err(Error::InvalidArgument(format!(
                     "the transpose has factor 1/lambda_{l}, which overflows double precision \

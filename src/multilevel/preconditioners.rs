@@ -24,7 +24,7 @@ use super::shape::for_each_index;
 use super::toeplitz::MultilevelToeplitz;
 use crate::alloc::try_filled;
 use crate::error::{check_finite, Error, Result};
-use crate::solve::scale::cdiv;
+use crate::scale::cdiv;
 use num_complex::Complex64;
 
 type C = Complex64;

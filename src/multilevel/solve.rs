@@ -25,9 +25,9 @@ use crate::alloc::try_filled;
 use crate::error::{Error, Result};
 use crate::operator::Op;
 use crate::pow2::scalbn_c;
+use crate::scale::norm2;
 use crate::solve::gmres::{gmres, GmresParams};
 use crate::solve::linop::{LinearOperator, Precond};
-use crate::solve::scale::norm2;
 use crate::solve::{Singular, SolveOptions};
 use num_complex::Complex64;
 use std::borrow::Cow;
@@ -93,7 +93,7 @@ impl ModalInverse {
         let w: Vec<C> = c
             .eigenvalues()
             .iter()
-            .map(|&mu| crate::solve::scale::cdiv(C::new(1.0, 0.0), mu))
+            .map(|&mu| crate::scale::cdiv(C::new(1.0, 0.0), mu))
             .collect();
         Ok(Self {
             kernel: Kernel::modal(c.shape(), c.lambdas(), &w)?,
@@ -263,7 +263,7 @@ impl MultilevelCirculant {
                     if mu.norm() <= tol {
                         C::new(0.0, 0.0)
                     } else {
-                        crate::solve::scale::cdiv(C::new(1.0, 0.0), mu)
+                        crate::scale::cdiv(C::new(1.0, 0.0), mu)
                     }
                 })
                 .collect();
@@ -307,7 +307,7 @@ fn approximate_inverse(op: &MultilevelCirculant) -> Result<ModalInverse> {
             if mu == C::new(0.0, 0.0) {
                 mu
             } else {
-                crate::solve::scale::cdiv(C::new(1.0, 0.0), mu)
+                crate::scale::cdiv(C::new(1.0, 0.0), mu)
             }
         })
         .collect();

@@ -23,7 +23,7 @@
 //! * [`Method::Diagonal`]: Φ = D·Circ·D⁻¹ with D = diag(γ^k) and Circ the circulant with first
 //!   row m_k γ^k, so Φx = D·F(μ/N ⊙ F⁻¹(D⁻¹x)) with two length-N FFTs. Rounding errors are
 //!   amplified by κ(D) = max(|λ|, 1/|λ|)^((N−1)/N) ([`crate::spectrum::scaling_condition`]),
-//!   so this kernel is used only when κ(D) ≤ 100 (`KAPPA_DIAGONAL` in `kernel.rs`) and N is
+//!   so this kernel is used only when κ(D) ≤ 100 (`KAPPA_DIAGONAL` in `src/kernel/choice.rs`) and N is
 //!   7-smooth.
 //! * [`Method::Convolution`], for every other case, in one of two forms. For 7-smooth N,
 //!   Φ = Circ(a) + Skew(b), a circulant plus a skew-circulant with first rows
@@ -77,14 +77,14 @@
 //! Powers of two from 512 (from 64 where tfhe-fft runs AVX-512 kernels) use tfhe-fft's
 //! unordered pair (the spectrum stays permuted and μ is stored in that order); from 2^13 for
 //! λ ≠ 1, and for every λ from 2^16, they take
-//! the radix-4 form of `src/fft/radix4.rs`: four quarter-length products (the Chinese remainder
+//! the radix-4 form of `src/fft/radix4/`: four quarter-length products (the Chinese remainder
 //! theorem for z^N − λ), with D⁻¹, D and one radix-4 butterfly stage of each FFT fused into
 //! one pass on each side. Other 7-smooth lengths use rustfft, from N = 2^17 on (2^18 for the
 //! split kernel's two products) in the four-step (Bailey) factorisation with D, μ and the
 //! twiddles folded into three passes whose transforms run in L1. The convolution kernel
 //! (N not 7-smooth) takes a power of two when that is cheaper than the 7-smooth length, and
 //! may take one shorter than 2N − 1, with the e(e+1)/2 products of the aliased corner
-//! corrected directly (e = 2N − 1 − L; `convolution_len` in `kernel.rs` has the rule).
+//! corrected directly (e = 2N − 1 − L; `convolution_len` in `src/kernel/choice.rs` has the rule).
 //! The reference for speed is a bare rustfft forward + inverse pair of length N
 //! (`benches/targets.rs`; figures in `docs/performance.md`).
 //!
@@ -100,35 +100,28 @@
 //! This file holds the type, its constructors and accessors, and the product API
 //! ([`LambdaCirculant::apply`], [`apply_into`](LambdaCirculant::apply_into),
 //! [`apply_with_scratch`](LambdaCirculant::apply_with_scratch), with [`Op`] choosing Φ, Φᵀ
-//! or Φᴴ). `kernel.rs` chooses and builds the kernel and applies it to one vector;
-//! `batch.rs` runs it over one or several vectors (serially or on rayon) and finishes each
-//! product; `range.rs` says when an input must be rescaled; `scratch.rs` is the scratch
-//! pool.
+//! or Φᴴ). The kernels live in `src/kernel/`: `choice.rs` chooses and builds the kernel and
+//! applies it to one vector; `real.rs` the real-data kernels; `batch.rs` runs either over
+//! one or several vectors (serially or on rayon) and finishes each product; `range.rs` says
+//! when an input must be rescaled; `scratch.rs` is the scratch pool.
 
-mod batch;
-mod kernel;
-mod range;
-mod real;
-mod scratch;
-mod toeplitz;
-
-pub(crate) use kernel::DIRECT_MAX;
-pub use kernel::{Method, Op};
-pub(crate) use toeplitz::ToeplitzProducts;
+pub(crate) use crate::kernel::ToeplitzProducts;
+pub(crate) use crate::kernel::DIRECT_MAX;
+pub use crate::kernel::{Method, Op};
 // Read by the Python module's constants (which the bindings are dropping).
 #[cfg(feature = "python")]
-pub(crate) use kernel::{DIRECT_CONVOLUTION_MAX, KAPPA_DIAGONAL};
+pub(crate) use crate::kernel::{DIRECT_CONVOLUTION_MAX, KAPPA_DIAGONAL};
 
 use crate::alloc::{checked_len, try_filled, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
-use crate::pow2::{pow2, scale_pow2};
+use crate::kernel::{
+    choose_method, preflight, reciprocal, row_of_column, Batch, Circulant, RealKernel,
+};
+use crate::pow2::scale_pow2;
+use crate::scalar::{Pair, Scalar};
 use crate::spectrum;
-use batch::Batch;
-use kernel::{choose_method, preflight, Kernel};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
-use real::{RealBatch, RealKernel};
-use scratch::ScratchCache;
 
 type C = Complex64;
 
@@ -141,15 +134,12 @@ pub struct LambdaCirculant {
     lambda: C,
     gamma: C,
     mu: Vec<C>,
-    /// The kernel holds 2^−exp·Φ (0 unless Φ's entries are extreme; see "Range").
-    exp: i32,
-    kernel: Kernel,
-    scratch: ScratchCache,
+    /// The product kernels (complex, and real built on the first real product) and the
+    /// scratch pool (`src/kernel/`).
+    product: Circulant,
     modal: std::sync::OnceLock<spectrum::ModalBasis>,
     /// Whether the first row and λ are real ([`LambdaCirculant::is_real`]).
     real: bool,
-    /// The real-data kernel (`real.rs`), built on the first real product.
-    real_kernel: std::sync::OnceLock<RealKernel>,
 }
 
 impl std::fmt::Debug for LambdaCirculant {
@@ -172,12 +162,9 @@ impl Clone for LambdaCirculant {
             lambda: self.lambda,
             gamma: self.gamma,
             mu: self.mu.clone(),
-            exp: self.exp,
-            kernel: self.kernel.clone(),
-            scratch: ScratchCache::new(),
+            product: self.product.clone(),
             modal: self.modal.clone(),
             real: self.real,
-            real_kernel: self.real_kernel.clone(),
         }
     }
 }
@@ -215,18 +202,9 @@ impl LambdaCirculant {
         let method = choose_method(n, lambda);
         preflight(n, method)?;
         let gamma = spectrum::principal_root(lambda, n);
-        // The kernels are built from 2^−exp·m (see "Range"); exp = 0 for all but extreme
-        // entries, and then nothing is copied.
-        let exp = spectrum::scale_exponent(&first_row, lambda);
-        let scaled;
-        let row: &[C] = if exp == 0 {
-            &first_row
-        } else {
-            scaled = spectrum::scaled_row(&first_row, exp);
-            &scaled
-        };
-        let mu_k = spectrum::eigenvalues_of(row, lambda);
-        let kernel = Kernel::new(row, lambda, &mu_k, method)?;
+        // The kernels are built from 2^−exp·m (see "Range").
+        let (product, mu_k) = Circulant::new(&first_row, lambda, method)?;
+        let exp = product.exp();
         let mu = if exp == 0 {
             mu_k
         } else {
@@ -240,12 +218,9 @@ impl LambdaCirculant {
             lambda,
             gamma,
             mu,
-            exp,
-            kernel,
-            scratch: ScratchCache::new(),
+            product,
             modal: std::sync::OnceLock::new(),
             real,
-            real_kernel: std::sync::OnceLock::new(),
         })
     }
 
@@ -295,10 +270,7 @@ impl LambdaCirculant {
                 lambda.norm()
             )));
         }
-        let n = first_column.len();
-        let mut row = try_with_capacity("the first row", "", n)?;
-        row.push(first_column[0]);
-        row.extend((1..n).map(|k| lambda * first_column[n - k]));
+        let row = row_of_column(&first_column, lambda)?;
         Self::new(row, inv)
     }
 
@@ -374,7 +346,7 @@ impl LambdaCirculant {
     /// The product kernel this operator uses.
     #[must_use]
     pub fn method(&self) -> Method {
-        self.kernel.method()
+        self.product.method()
     }
 
     /// κ(D) = max(|λ|, 1/|λ|)^((N−1)/N), the condition number of the eigenvector scaling.
@@ -399,33 +371,43 @@ impl LambdaCirculant {
         })
     }
 
-    /// Length of the scratch buffer [`apply_with_scratch`](Self::apply_with_scratch) needs
-    /// for every [`Op`] (the buffers of the kernel, and for Φᵀx, Φᴴx of the FFT kernels N
-    /// more for the reversed input; Φx alone is content with N less, which is what
-    /// `apply_with_scratch` checks).
-    #[must_use]
-    pub fn scratch_len(&self) -> usize {
-        self.kernel.scratch_len_for(self.n(), Op::Transpose)
-    }
-
-    /// What the product code needs from this operator.
-    #[inline]
-    fn batch(&self) -> Batch<'_> {
-        Batch {
-            kernel: &self.kernel,
-            exp: self.exp,
-            n: self.n(),
-            pool: &self.scratch,
+    /// Length of the (complex) scratch buffer
+    /// [`apply_with_scratch`](Self::apply_with_scratch) needs on vectors of the field S for
+    /// every [`Op`]: for complex vectors the buffers of the kernel, and for Φᵀx, Φᴴx of the
+    /// FFT kernels N more for the reversed input (Φx alone is content with N less, which is
+    /// what `apply_with_scratch` checks); for real vectors the real kernel's buffers (carved
+    /// out of the complex scratch, two reals per entry), building that kernel.
+    ///
+    /// Errors: for S = f64, [`Error::InvalidArgument`] naming the complex entry (or λ) when
+    /// the operator is not real ([`is_real`](Self::is_real)); never for complex vectors.
+    pub fn scratch_len<S: Scalar>(&self) -> Result<usize> {
+        if S::REAL {
+            Ok(self.real_batch()?.scratch_len_for::<f64>(Op::Transpose))
+        } else {
+            Ok(self.complex_scratch_len())
         }
     }
 
-    /// Φx, Φᵀx or Φᴴx (`op`), allocating the result: x holds one vector of length N, or
-    /// several back to back (a length that is a multiple of N; each is mapped, as by
-    /// [`apply_into`](Self::apply_into)).
+    /// [`scratch_len`](Self::scratch_len) of the complex products.
+    pub(crate) fn complex_scratch_len(&self) -> usize {
+        self.product.batch().scratch_len_for::<C>(Op::Transpose)
+    }
+
+    /// Φx, Φᵀx or Φᴴx (`op`) on complex or real vectors (S = [`Complex64`] or f64),
+    /// allocating the result: x holds one vector of length N, or several back to back (a
+    /// length that is a multiple of N; each is mapped, as by [`apply_into`](Self::apply_into)).
+    ///
+    /// Real x (S = f64) takes the real-data products of a real operator
+    /// ([`is_real`](Self::is_real)), by real FFTs (about half the work of the complex product
+    /// on the same data; `src/fft/real/` has the kernels, built on the first call); there
+    /// [`Op::Adjoint`] is [`Op::Transpose`] (Φ is real). Same accuracy and range as the
+    /// complex products (module docs).
     ///
     /// Errors: [`Error::BatchShape`] (naming both lengths) when x's length is not a multiple
-    /// of N, [`Error::NonFinite`] with the index for NaN/∞ in x, [`Error::TooLarge`] when the
-    /// result or the scratch cannot be allocated.
+    /// of N (or, for real x, x is empty), [`Error::NonFinite`] with the index for NaN/∞ in x,
+    /// [`Error::TooLarge`] when the result or the scratch cannot be allocated; for real x,
+    /// [`Error::InvalidArgument`] naming the complex entry (or λ) when the operator is not
+    /// real.
     ///
     /// ```
     /// use lambdacirc::{Complex64, LambdaCirculant, Op};
@@ -436,62 +418,82 @@ impl LambdaCirculant {
     /// // Two vectors back to back: each is mapped.
     /// let yy = phi.apply(&[c(1.0), c(0.0), c(0.0), c(1.0), c(0.0), c(0.0)], Op::Plain)?;
     /// assert_eq!(yy[..3], yy[3..]);
+    /// // Real data on a real operator: the real products.
+    /// assert!(phi.is_real());
+    /// let y = phi.apply(&[1.0, 0.0, 0.0], Op::Plain)?; // the first column: (1, −3, −2)
+    /// assert!((y[1] + 3.0).abs() < 1e-14 && (y[2] + 2.0).abs() < 1e-14);
     /// # Ok::<(), lambdacirc::Error>(())
     /// ```
-    pub fn apply(&self, x: &[C], op: Op) -> Result<Vec<C>> {
+    pub fn apply<S: Scalar>(&self, x: &[S], op: Op) -> Result<Vec<S>> {
         let n = self.n();
+        if S::REAL {
+            // The operator is checked first, so a complex one is named whatever x's length.
+            self.real_batch()?;
+            if x.is_empty() {
+                return Err(Error::BatchShape { n, len: 0 });
+            }
+        }
         let mut y = if x.len() == n {
-            vec![C::new(0.0, 0.0); n]
+            vec![S::ZERO; n]
         } else {
             if !x.len().is_multiple_of(n) {
                 return Err(Error::BatchShape { n, len: x.len() });
             }
-            try_filled("the product", "", x.len(), C::new(0.0, 0.0))?
+            try_filled("the product", "", x.len(), S::ZERO)?
         };
         self.apply_into(x, &mut y, op)?;
         Ok(y)
     }
 
-    /// Φx, Φᵀx or Φᴴx (`op`) into `y` (of x's length): x holds one vector of length N, or
-    /// several back to back, each mapped; batches large enough to pay for the hand-off are
-    /// split over the rayon thread pool. Allocates nothing once the operator's scratch pool
-    /// is warm (after the first call on a thread that is not running another product
-    /// concurrently), but on the slow path for an x whose largest part lies outside
-    /// [2^−400, 2^400). On error the contents of `y` are unspecified.
+    /// Φx, Φᵀx or Φᴴx (`op`; for real x [`Op::Adjoint`] = [`Op::Transpose`]) into `y` (of
+    /// x's length): x holds one vector of length N, or several back to back, each mapped;
+    /// batches large enough to pay for the hand-off are split over the rayon thread pool.
+    /// Allocates nothing once the operator's scratch pool is warm (after the first call on a
+    /// thread that is not running another product concurrently), but on the slow path for an
+    /// x whose largest part lies outside [2^−400, 2^400). On error the contents of `y` are
+    /// unspecified.
     ///
     /// Errors: as [`apply`](Self::apply), and [`Error::LengthMismatch`] when y's length is
     /// not x's.
-    pub fn apply_into(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
-        self.batch().run(x, y, op)
+    pub fn apply_into<S: Scalar>(&self, x: &[S], y: &mut [S], op: Op) -> Result<()> {
+        match S::split(x, y) {
+            Pair::Complex(x, y) => self.product.batch().run(x, y, op),
+            Pair::Real(x, y) => self.real_batch()?.run(x, y, op),
+        }
     }
 
-    /// Φx, Φᵀx or Φᴴx (`op`) into `y` with caller-provided scratch of length ≥
-    /// [`scratch_len`](Self::scratch_len) (rustfft style): x holds one vector or several back
-    /// to back, mapped one after the other on this thread. Never locks, and allocates only
-    /// on the slow path of "Range" (an x whose largest part lies outside [2^−400, 2^400)).
-    /// On error the contents of `y` are unspecified.
+    /// Φx, Φᵀx or Φᴴx (`op`) into `y` with caller-provided (complex) scratch of length ≥
+    /// [`scratch_len::<S>`](Self::scratch_len) (rustfft style): x holds one vector or
+    /// several back to back, mapped one after the other on this thread. Never locks, and
+    /// allocates only on the slow path of "Range" (an x whose largest part lies outside
+    /// [2^−400, 2^400)); for real x the half-length complex products inside (skew-circulant
+    /// parts of the real kernels) take their scratch from their own pool, so the first call
+    /// may allocate. On error the contents of `y` are unspecified.
     ///
     /// Errors: as [`apply_into`](Self::apply_into), and [`Error::LengthMismatch`] when the
     /// scratch is shorter than `op` needs.
-    pub fn apply_with_scratch(
+    pub fn apply_with_scratch<S: Scalar>(
         &self,
-        x: &[C],
-        y: &mut [C],
+        x: &[S],
+        y: &mut [S],
         scratch: &mut [C],
         op: Op,
     ) -> Result<()> {
-        self.batch().run_with_scratch(x, y, scratch, op)
+        match S::split(x, y) {
+            Pair::Complex(x, y) => self.product.batch().run_with_scratch(x, y, scratch, op),
+            Pair::Real(x, y) => self.real_batch()?.run_with_scratch(x, y, scratch, op),
+        }
     }
 
     /// A product without the length checks (callers inside the crate have checked); errors
     /// only for a non-finite x or when the scratch cannot be allocated.
     pub(crate) fn apply_unchecked(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
-        self.batch().run_unchecked(x, y, op)
+        self.product.batch().run_unchecked(x, y, op)
     }
 
     /// Whether the operator is real: every entry of the first row and λ have imaginary part
-    /// zero (±0). A real operator has the real-data products
-    /// [`apply_real`](Self::apply_real) and its siblings.
+    /// zero (±0). A real operator has the real-data products: [`apply`](Self::apply) and its
+    /// siblings on f64 vectors.
     #[must_use]
     pub fn is_real(&self) -> bool {
         self.real
@@ -499,7 +501,7 @@ impl LambdaCirculant {
 
     /// The real kernel, built on first use; [`Error::InvalidArgument`] naming the complex
     /// entry (or λ) when the operator is not real.
-    fn real_batch(&self, what: &str) -> Result<RealBatch<'_>> {
+    fn real_batch(&self) -> Result<Batch<'_, RealKernel>> {
         if !self.real {
             let why = if self.lambda.im != 0.0 {
                 format!("lambda = {} is complex", self.lambda)
@@ -508,120 +510,11 @@ impl LambdaCirculant {
                 format!("first row entry {k} = {} is complex", self.row[k])
             };
             return Err(Error::InvalidArgument(format!(
-                "{what} needs a real operator (real first row and real lambda), but {why}; \
-                 use apply with complex vectors instead"
+                "products on real vectors need a real operator (real first row and real \
+                 lambda), but {why}; use complex vectors instead"
             )));
         }
-        let kernel = match self.real_kernel.get() {
-            Some(k) => k,
-            None => {
-                let scaled;
-                let row: &[C] = if self.exp == 0 {
-                    &self.row
-                } else {
-                    scaled = spectrum::scaled_row(&self.row, self.exp);
-                    &scaled
-                };
-                let re: Vec<f64> = row.iter().map(|m| m.re).collect();
-                let k = RealKernel::new(&re, self.lambda.re, self.method())?;
-                self.real_kernel.get_or_init(|| k)
-            }
-        };
-        Ok(RealBatch {
-            kernel,
-            exp: self.exp,
-            n: self.n(),
-            pool: &self.scratch,
-        })
-    }
-
-    /// Φx or Φᵀx of a real operator ([`is_real`](Self::is_real)) on real x, by real FFTs
-    /// (about half the work of [`apply`](Self::apply) on the same data; `src/operator/real.rs`
-    /// has the kernels), allocating the result: x holds one vector of length N or several
-    /// back to back. [`Op::Adjoint`] is [`Op::Transpose`] (Φ is real). Same accuracy and
-    /// range as the complex products (module docs); the kernel is built on the first call.
-    ///
-    /// Errors: [`Error::InvalidArgument`] naming the complex entry (or λ) when the operator
-    /// is not real, and as [`apply`](Self::apply).
-    ///
-    /// ```
-    /// use lambdacirc::{Complex64, LambdaCirculant, Op};
-    /// let c = |re: f64| Complex64::new(re, 0.0);
-    /// let phi = LambdaCirculant::new(vec![c(1.0), c(2.0), c(3.0)], c(-1.0))?;
-    /// assert!(phi.is_real());
-    /// let y = phi.apply_real(&[1.0, 0.0, 0.0], Op::Plain)?; // the first column: (1, −3, −2)
-    /// assert!((y[1] + 3.0).abs() < 1e-14 && (y[2] + 2.0).abs() < 1e-14);
-    /// # Ok::<(), lambdacirc::Error>(())
-    /// ```
-    pub fn apply_real(&self, x: &[f64], op: Op) -> Result<Vec<f64>> {
-        let batch = self.real_batch("apply_real")?;
-        let n = self.n();
-        if x.is_empty() || !x.len().is_multiple_of(n) {
-            return Err(Error::BatchShape { n, len: x.len() });
-        }
-        let mut y = try_filled("the product", "", x.len(), 0.0)?;
-        batch.run(x, &mut y, op)?;
-        Ok(y)
-    }
-
-    /// Φx or Φᵀx (`op`; [`Op::Adjoint`] = [`Op::Transpose`]) of a real operator on real x
-    /// into `y` (of x's length), x holding one vector or several back to back; large batches
-    /// are split over the rayon pool. On error the contents of `y` are unspecified.
-    ///
-    /// Errors: as [`apply_real`](Self::apply_real), and [`Error::LengthMismatch`] when y's
-    /// length is not x's.
-    pub fn apply_real_into(&self, x: &[f64], y: &mut [f64], op: Op) -> Result<()> {
-        self.real_batch("apply_real_into")?.run(x, y, op)
-    }
-
-    /// Length of the (complex) scratch buffer
-    /// [`apply_real_with_scratch`](Self::apply_real_with_scratch) needs for every [`Op`]
-    /// (real buffers are carved out of it, two reals per entry); builds the real kernel.
-    ///
-    /// Errors: as [`apply_real`](Self::apply_real) when the operator is not real.
-    pub fn real_scratch_len(&self) -> Result<usize> {
-        let b = self.real_batch("real_scratch_len")?;
-        Ok(b.kernel.scratch_len_for(self.n(), Op::Transpose))
-    }
-
-    /// As [`apply_real_into`](Self::apply_real_into) with caller-provided scratch of length
-    /// ≥ [`real_scratch_len`](Self::real_scratch_len), serially on this thread. The
-    /// half-length complex products inside (skew-circulant parts, `real.rs`) take their
-    /// scratch from their own pool, so the first call may allocate; later ones allocate only
-    /// on the slow path of "Range".
-    ///
-    /// Errors: as [`apply_real_into`](Self::apply_real_into), and [`Error::LengthMismatch`]
-    /// when the scratch is shorter than `op` needs.
-    pub fn apply_real_with_scratch(
-        &self,
-        x: &[f64],
-        y: &mut [f64],
-        scratch: &mut [C],
-        op: Op,
-    ) -> Result<()> {
-        self.real_batch("apply_real_with_scratch")?
-            .run_with_scratch(x, y, scratch, op)
-    }
-}
-
-/// 1/λ, as `1/λ` in complex arithmetic where that is safe (|λ| ∈ [2^−500, 2^500], so the
-/// result is bit-identical to it), and by Smith's algorithm elsewhere, which forms no |λ|²
-/// and so neither overflows nor underflows where 1/λ fits (λ = 1e−200: 1e200, where
-/// 1/λ gives ∞). λ ≠ 0.
-fn reciprocal(lambda: C) -> C {
-    let (a, b) = (lambda.re, lambda.im);
-    let m = a.abs().max(b.abs());
-    if (pow2(-500)..=pow2(500)).contains(&m) {
-        return C::new(1.0, 0.0) / lambda;
-    }
-    if a.abs() >= b.abs() {
-        let r = b / a;
-        let d = a + b * r;
-        C::new(1.0 / d, -r / d)
-    } else {
-        let r = a / b;
-        let d = a * r + b;
-        C::new(r / d, -1.0 / d)
+        self.product.real_batch(&self.row, self.lambda.re)
     }
 }
 

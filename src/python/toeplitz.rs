@@ -93,7 +93,7 @@ impl PyOperator for PyToeplitz {
         self.inner.apply_into(x, y, op)
     }
     fn apply_real(&self, x: &[f64], y: &mut [f64], op: Op) -> crate::Result<()> {
-        self.inner.apply_real_into(x, y, op)
+        self.inner.apply_into(x, y, op)
     }
     fn dense(&self, d: &mut [C]) {
         let t = &*self.inner;

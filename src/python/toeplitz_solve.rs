@@ -107,11 +107,7 @@ pub(super) fn solve<'py>(
         Ok(a) => {
             // Row-major (logical order, whatever the strides).
             let bv: Vec<f64> = a.readonly().as_array().iter().copied().collect();
-            let run = || {
-                solve_columns(&bv, n, cols, &opts, atol, |col, o| {
-                    t.solve_real_info(col, o)
-                })
-            };
+            let run = || solve_columns(&bv, n, cols, &opts, atol, |col, o| t.solve_info(col, o));
             let (x, infos) = if n >= 4096 { py.detach(run)? } else { run()? };
             let arr = numpy::PyArray1::from_vec(py, x)
                 .reshape(shape.clone())?

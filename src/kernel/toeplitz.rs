@@ -16,7 +16,7 @@
 //! * Other N: the whole symbol as one zero-padded cyclic convolution (with the corner
 //!   correction of an aliased power of two).
 //!
-//! Real data (real t and real x) take the real forms of the same kernels (`real.rs`: the
+//! Real data (real t and real x) take the real forms of the same kernels (`real/`: the
 //! circulant part by real FFTs, the skew-circulant part as a complex product of half the
 //! length; the convolution by real FFTs; odd N the convolution), the result real.
 //!
@@ -26,8 +26,8 @@
 //! is ±∞ only where its exact value overflows.
 
 use super::batch::Batch;
-use super::kernel::{preflight, Kernel, Method, Op, DIRECT_CONVOLUTION_MAX};
-use super::real::{RealBatch, RealKernel};
+use super::choice::{preflight, Kernel, Method, Op, DIRECT_CONVOLUTION_MAX};
+use super::real::RealKernel;
 use super::scratch::ScratchCache;
 use crate::alloc::try_with_capacity;
 use crate::direct::Taps;
@@ -155,7 +155,7 @@ impl ToeplitzProducts {
                 self.real_kernel.get_or_init(|| k)
             }
         };
-        RealBatch {
+        Batch {
             kernel,
             exp: self.exp,
             n: self.n,
