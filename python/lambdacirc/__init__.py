@@ -43,6 +43,7 @@ from ._core import Toeplitz
 from ._core import (
     Asymptotics,
     LambdaCirculant,
+    MultilevelCirculant,
     PlanarSystem,
     asymptotics,
     beacon_trajectory,
@@ -66,6 +67,7 @@ _signatures.install(_core)
 __all__ = [
     "Asymptotics",
     "LambdaCirculant",
+    "MultilevelCirculant",
     "PlanarSystem",
     "asymptotics",
     "beacon_trajectory",

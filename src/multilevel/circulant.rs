@@ -6,6 +6,7 @@ use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::operator::Op;
 use crate::pow2::{ilogb, scalbn_c, scale_pow2};
+use crate::scalar::{Pair, Scalar};
 use crate::spectrum::{root_powers, scaling_condition};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -288,7 +289,7 @@ impl MultilevelCirculant {
     }
 
     /// The entry Φ[j, k] for flat indices j, k (< N).
-    fn entry(&self, j: usize, k: usize) -> C {
+    pub(crate) fn entry(&self, j: usize, k: usize) -> C {
         let mut rj = j;
         let mut rk = k;
         let mut flat = 0;
@@ -316,20 +317,30 @@ impl MultilevelCirculant {
         Ok(DMatrix::from_fn(n, n, |j, k| self.entry(j, k)))
     }
 
-    /// The scratch [`apply_with_scratch`](Self::apply_with_scratch) needs for every [`Op`].
+    /// The scratch (complex entries) [`apply_with_scratch`](Self::apply_with_scratch) needs
+    /// for every [`Op`] on vectors of the field S: for real x (S = f64) also 2N for the
+    /// complex copies of x and y.
     #[must_use]
-    pub fn scratch_len(&self) -> usize {
-        self.kernel.scratch_len()
+    pub fn scratch_len<S: Scalar>(&self) -> usize {
+        if S::REAL {
+            self.kernel.real_scratch_len()
+        } else {
+            self.kernel.scratch_len()
+        }
     }
 
-    /// Φx, Φᵀx or Φᴴx (`op`), allocating the result; x holds one vector of length N or
-    /// several back to back (each mapped).
+    /// Φx, Φᵀx or Φᴴx (`op`) on complex or real vectors (S = [`Complex64`] or f64),
+    /// allocating the result; x holds one vector of length N or several back to back (each
+    /// mapped). Real x needs a real operator ([`is_real`](Self::is_real)); there
+    /// [`Op::Adjoint`] is [`Op::Transpose`], and the product runs on the complex kernel (the
+    /// complex products' accuracy).
     ///
-    /// Errors: [`Error::BatchShape`] when x's length is not a positive multiple of N,
+    /// Errors: [`Error::InvalidArgument`] for real x on an operator that is not real,
+    /// [`Error::BatchShape`] when x's length is not a positive multiple of N,
     /// [`Error::NonFinite`] with the index for NaN/∞ in x, [`Error::TooLarge`] when the
     /// result or the scratch cannot be allocated.
-    pub fn apply(&self, x: &[C], op: Op) -> Result<Vec<C>> {
-        let mut y = try_filled("the product", "", x.len(), C::new(0.0, 0.0))?;
+    pub fn apply<S: Scalar>(&self, x: &[S], op: Op) -> Result<Vec<S>> {
+        let mut y = try_filled("the product", "", x.len(), S::ZERO)?;
         self.apply_into(x, &mut y, op)?;
         Ok(y)
     }
@@ -337,71 +348,39 @@ impl MultilevelCirculant {
     /// As [`apply`](Self::apply) into `y` (of x's length), allocating the scratch; on error
     /// y is unspecified. Errors: as [`apply`](Self::apply), and [`Error::LengthMismatch`]
     /// when y's length is not x's.
-    pub fn apply_into(&self, x: &[C], y: &mut [C], op: Op) -> Result<()> {
+    pub fn apply_into<S: Scalar>(&self, x: &[S], y: &mut [S], op: Op) -> Result<()> {
         let mut s = try_filled(
             "the product's scratch",
             "",
-            self.scratch_len(),
+            self.scratch_len::<S>(),
             C::new(0.0, 0.0),
         )?;
         self.apply_with_scratch(x, y, &mut s, op)
     }
 
     /// As [`apply_into`](Self::apply_into) with caller-provided scratch of length ≥
-    /// [`scratch_len`](Self::scratch_len) (allocates nothing). Errors: as
+    /// [`scratch_len::<S>`](Self::scratch_len) (allocates nothing). Errors: as
     /// [`apply_into`](Self::apply_into), and [`Error::LengthMismatch`] for short scratch.
-    pub fn apply_with_scratch(
+    pub fn apply_with_scratch<S: Scalar>(
         &self,
-        x: &[C],
-        y: &mut [C],
+        x: &[S],
+        y: &mut [S],
         scratch: &mut [C],
         op: Op,
     ) -> Result<()> {
-        self.kernel.apply(x, y, scratch, op)
-    }
-
-    /// The scratch (complex entries) [`apply_real_with_scratch`](Self::apply_real_with_scratch)
-    /// needs: the complex product's and 2N for the complex copies of x and y.
-    #[must_use]
-    pub fn real_scratch_len(&self) -> usize {
-        self.kernel.real_scratch_len()
-    }
-
-    /// Φx or Φᵀx of a real operator on real x (x one vector or several back to back),
-    /// allocating the result; [`Op::Adjoint`] is [`Op::Transpose`]. The product runs on the
-    /// complex kernel, so the accuracy is the complex products'.
-    ///
-    /// Errors: [`Error::InvalidArgument`] when the operator is not real, and as
-    /// [`apply`](Self::apply).
-    pub fn apply_real(&self, x: &[f64], op: Op) -> Result<Vec<f64>> {
-        let mut y = try_filled("the product", "", x.len(), 0.0)?;
-        let mut s = try_filled(
-            "the product's scratch",
-            "",
-            self.real_scratch_len(),
-            C::new(0.0, 0.0),
-        )?;
-        self.apply_real_with_scratch(x, &mut y, &mut s, op)?;
-        Ok(y)
-    }
-
-    /// As [`apply_real`](Self::apply_real) into `y` with scratch of length ≥
-    /// [`real_scratch_len`](Self::real_scratch_len).
-    pub fn apply_real_with_scratch(
-        &self,
-        x: &[f64],
-        y: &mut [f64],
-        scratch: &mut [C],
-        op: Op,
-    ) -> Result<()> {
-        if !self.real {
-            return Err(Error::InvalidArgument(
-                "real products need a real multilevel operator (real generator and real \
-                 lambdas); use apply with complex vectors instead"
-                    .into(),
-            ));
+        match S::split(x, y) {
+            Pair::Complex(x, y) => self.kernel.apply(x, y, scratch, op),
+            Pair::Real(x, y) => {
+                if !self.real {
+                    return Err(Error::InvalidArgument(
+                        "real products need a real multilevel operator (real generator and \
+                         real lambdas); use complex vectors instead"
+                            .into(),
+                    ));
+                }
+                self.kernel.apply_real(x, y, scratch, op)
+            }
         }
-        self.kernel.apply_real(x, y, scratch, op)
     }
 }
 

@@ -14,22 +14,22 @@ type C = Complex64;
 impl LinearOperator<C> for MultilevelCirculant {
     square_dims!(MultilevelCirculant);
     fn scratch_len(&self) -> usize {
-        MultilevelCirculant::scratch_len(self)
+        MultilevelCirculant::scratch_len::<C>(self)
     }
     fn apply_with_scratch(&self, x: &[C], y: &mut [C], s: &mut [C], op: Op) -> Result<()> {
         MultilevelCirculant::apply_with_scratch(self, x, y, s, op)
     }
 }
 
-/// The real-data products ([`MultilevelCirculant::apply_real_with_scratch`]); for an
+/// The real-data products ([`MultilevelCirculant::apply_with_scratch`] on f64); for an
 /// operator that is not real, the product is an `InvalidArgument`.
 impl LinearOperator<f64> for MultilevelCirculant {
     square_dims!(MultilevelCirculant);
     fn scratch_len(&self) -> usize {
-        self.real_scratch_len()
+        self.scratch_len::<f64>()
     }
     fn apply_with_scratch(&self, x: &[f64], y: &mut [f64], s: &mut [C], op: Op) -> Result<()> {
-        self.apply_real_with_scratch(x, y, s, op)
+        MultilevelCirculant::apply_with_scratch(self, x, y, s, op)
     }
 }
 
@@ -40,20 +40,20 @@ impl Precond<f64> for MultilevelCirculant {}
 impl LinearOperator<C> for MultilevelToeplitz {
     square_dims!(MultilevelToeplitz);
     fn scratch_len(&self) -> usize {
-        MultilevelToeplitz::scratch_len(self)
+        MultilevelToeplitz::scratch_len::<C>(self)
     }
     fn apply_with_scratch(&self, x: &[C], y: &mut [C], s: &mut [C], op: Op) -> Result<()> {
         MultilevelToeplitz::apply_with_scratch(self, x, y, s, op)
     }
 }
 
-/// The real-data products ([`MultilevelToeplitz::apply_real_with_scratch`]).
+/// The real-data products ([`MultilevelToeplitz::apply_with_scratch`] on f64).
 impl LinearOperator<f64> for MultilevelToeplitz {
     square_dims!(MultilevelToeplitz);
     fn scratch_len(&self) -> usize {
-        self.real_scratch_len()
+        self.scratch_len::<f64>()
     }
     fn apply_with_scratch(&self, x: &[f64], y: &mut [f64], s: &mut [C], op: Op) -> Result<()> {
-        self.apply_real_with_scratch(x, y, s, op)
+        MultilevelToeplitz::apply_with_scratch(self, x, y, s, op)
     }
 }

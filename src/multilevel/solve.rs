@@ -329,7 +329,7 @@ fn certified_solve(op: &MultilevelCirculant, b: &[C]) -> Result<Vec<C>> {
         return dense_solve(op, b, &cert);
     }
     let approx = approximate_inverse(op)?;
-    let mut sa = try_filled("the scratch", "", op.scratch_len(), zero)?;
+    let mut sa = try_filled("the scratch", "", op.scratch_len::<C>(), zero)?;
     let mut sm = try_filled("the scratch", "", approx.scratch_len(), zero)?;
     let mut x = try_filled("the solution", "", n, zero)?;
     let mut r = try_filled("the residual", "", n, zero)?;
@@ -417,7 +417,7 @@ fn dense_solve(op: &MultilevelCirculant, b: &[C], cert: &Certificate) -> Result<
             what: "the solution",
         });
     }
-    let mut s = try_filled("the scratch", "", op.scratch_len(), C::new(0.0, 0.0))?;
+    let mut s = try_filled("the scratch", "", op.scratch_len::<C>(), C::new(0.0, 0.0))?;
     let mut r = vec![C::new(0.0, 0.0); n];
     let mut best = f64::INFINITY;
     for _ in 0..4 {

@@ -6,6 +6,7 @@ use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::operator::Op;
 use crate::pow2::{max_exponent, scale_pow2};
+use crate::scalar::{Pair, Scalar};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -186,22 +187,29 @@ impl MultilevelToeplitz {
         }))
     }
 
-    /// The scratch [`apply_with_scratch`](Self::apply_with_scratch) needs.
+    /// The scratch (complex entries) [`apply_with_scratch`](Self::apply_with_scratch) needs
+    /// on vectors of the field S (for real x also the complex copies of x and y).
     #[must_use]
-    pub fn scratch_len(&self) -> usize {
-        self.kernel.scratch_len()
+    pub fn scratch_len<S: Scalar>(&self) -> usize {
+        if S::REAL {
+            self.kernel.real_scratch_len()
+        } else {
+            self.kernel.scratch_len()
+        }
     }
 
-    /// Tx, Tᵀx or Tᴴx (`op`), allocating the result; x one vector or several back to back.
+    /// Tx, Tᵀx or Tᴴx (`op`) on complex or real vectors (S = [`Complex64`](C) or f64; real x
+    /// needs a real T and there [`Op::Adjoint`] = [`Op::Transpose`]), allocating the result;
+    /// x one vector or several back to back.
     ///
-    /// Errors: [`Error::BatchShape`], [`Error::NonFinite`] (naming the index),
-    /// [`Error::TooLarge`].
-    pub fn apply(&self, x: &[C], op: Op) -> Result<Vec<C>> {
-        let mut y = try_filled("the product", "", x.len(), C::new(0.0, 0.0))?;
+    /// Errors: [`Error::InvalidArgument`] for real x on a complex T, [`Error::BatchShape`],
+    /// [`Error::NonFinite`] (naming the index), [`Error::TooLarge`].
+    pub fn apply<S: Scalar>(&self, x: &[S], op: Op) -> Result<Vec<S>> {
+        let mut y = try_filled("the product", "", x.len(), S::ZERO)?;
         let mut s = try_filled(
             "the product's scratch",
             "",
-            self.scratch_len(),
+            self.scratch_len::<S>(),
             C::new(0.0, 0.0),
         )?;
         self.apply_with_scratch(x, &mut y, &mut s, op)?;
@@ -209,33 +217,26 @@ impl MultilevelToeplitz {
     }
 
     /// As [`apply`](Self::apply) into `y` with caller scratch of length ≥
-    /// [`scratch_len`](Self::scratch_len).
-    pub fn apply_with_scratch(&self, x: &[C], y: &mut [C], s: &mut [C], op: Op) -> Result<()> {
-        self.kernel.apply(x, y, s, op)
-    }
-
-    /// The scratch of [`apply_real_with_scratch`](Self::apply_real_with_scratch).
-    #[must_use]
-    pub fn real_scratch_len(&self) -> usize {
-        self.kernel.real_scratch_len()
-    }
-
-    /// Tx or Tᵀx of a real T on real x ([`Op::Adjoint`] = [`Op::Transpose`]) with caller
-    /// scratch, on the complex kernel; [`Error::InvalidArgument`] for a complex T.
-    pub fn apply_real_with_scratch(
+    /// [`scratch_len::<S>`](Self::scratch_len), on the complex kernel for either field.
+    pub fn apply_with_scratch<S: Scalar>(
         &self,
-        x: &[f64],
-        y: &mut [f64],
+        x: &[S],
+        y: &mut [S],
         scratch: &mut [C],
         op: Op,
     ) -> Result<()> {
-        if !self.real {
-            return Err(Error::InvalidArgument(
-                "real products need real multilevel Toeplitz coefficients; use apply with \
-                 complex vectors instead"
-                    .into(),
-            ));
+        match S::split(x, y) {
+            Pair::Complex(x, y) => self.kernel.apply(x, y, scratch, op),
+            Pair::Real(x, y) => {
+                if !self.real {
+                    return Err(Error::InvalidArgument(
+                        "real products need real multilevel Toeplitz coefficients; use \
+                         complex vectors instead"
+                            .into(),
+                    ));
+                }
+                self.kernel.apply_real(x, y, scratch, op)
+            }
         }
-        self.kernel.apply_real(x, y, scratch, op)
     }
 }

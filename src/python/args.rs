@@ -169,3 +169,29 @@ pub(crate) fn time_and_t(time: &str, t: &Bound<'_, PyAny>) -> PyResult<(Time, f6
     };
     Ok((tm, t))
 }
+
+/// The exponent of `op ** k` (and `pow(op, k)`): an integer (``__index__``, not bool) that
+/// fits in i64; a modulus is a TypeError.
+pub(crate) fn power_exponent(
+    k: &Bound<'_, PyAny>,
+    modulo: Option<&Bound<'_, PyAny>>,
+) -> PyResult<i64> {
+    if modulo.is_some_and(|m| !m.is_none()) {
+        return Err(PyTypeError::new_err(
+            "pow() with a modulus is not defined for operators",
+        ));
+    }
+    if k.is_instance_of::<pyo3::types::PyBool>() || !k.hasattr("__index__")? {
+        return Err(PyTypeError::new_err(format!(
+            "operator powers need an integer exponent, got {}",
+            k.get_type().name()?
+        )));
+    }
+    let k = k.call_method0("__index__")?;
+    k.extract().map_err(|_| {
+        PyValueError::new_err(format!(
+            "the exponent k = {} does not fit in a 64-bit integer",
+            short_str(&k)
+        ))
+    })
+}

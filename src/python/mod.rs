@@ -13,7 +13,7 @@
 //!   (`evolve`, `trajectory`, modes, beacons), `asymptotics` (`Asymptotics`, `classify`),
 //!   `planar` (`PlanarSystem`), `presets`, `plans` (the FFT plan cache), `paradiag` (the
 //!   private ParaDiag classes that `lambdacirc.paradiag` builds on), `collocation` (the
-//!   Runge–Kutta tableaus).
+//!   Runge–Kutta tableaus), `multilevel` (`MultilevelCirculant`).
 
 mod args;
 mod asymptotics;
@@ -23,6 +23,7 @@ mod convert;
 mod dynamics;
 mod errors;
 mod gather;
+mod multilevel;
 mod operator;
 mod paradiag;
 mod planar;
@@ -66,6 +67,8 @@ mod _core {
         beacon_trajectory, evolve, evolve_about_beacon, evolve_modes, from_modes,
         is_similarity_invariant, modes, trajectory, trajectory_iter, PyTrajectoryIter,
     };
+    #[pymodule_export]
+    use super::multilevel::PyMultilevelCirculant;
     #[pymodule_export]
     use super::operator::PyLambdaCirculant;
     #[pymodule_export]

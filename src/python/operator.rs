@@ -4,14 +4,14 @@
 //! makes one call into the core; the shape rules of the products and solves on arrays are in
 //! `products`.
 
-use super::args::{scalar_operand, short_str, LamArg};
+use super::args::{power_exponent, scalar_operand, LamArg};
 use super::choices::SingularArg;
 use super::convert::{array_of, vector_arg};
 use super::pyoperator::{operator_pymethods, PyOperator};
 use crate::operator::{LambdaCirculant, Op};
 use num_complex::Complex64;
 use numpy::PyArrayDyn;
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use std::sync::Arc;
@@ -320,24 +320,7 @@ operator_pymethods!(PyLambdaCirculant, {
     }
 
     fn __pow__(&self, k: &Bound<'_, PyAny>, modulo: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        if modulo.is_some_and(|m| !m.is_none()) {
-            return Err(PyTypeError::new_err(
-                "pow() with a modulus is not defined for operators",
-            ));
-        }
-        if k.is_instance_of::<pyo3::types::PyBool>() || !k.hasattr("__index__")? {
-            return Err(PyTypeError::new_err(format!(
-                "operator powers need an integer exponent, got {}",
-                k.get_type().name()?
-            )));
-        }
-        let k = k.call_method0("__index__")?;
-        let k: i64 = k.extract().map_err(|_| {
-            PyValueError::new_err(format!(
-                "the exponent k = {} does not fit in a 64-bit integer",
-                short_str(&k)
-            ))
-        })?;
+        let k = power_exponent(k, modulo)?;
         Ok(Self::wrap(self.inner.powi(k)?))
     }
 

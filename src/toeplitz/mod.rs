@@ -44,6 +44,7 @@ use num_complex::Complex64;
 
 mod levinson;
 mod linop;
+mod options;
 mod piecewise;
 pub mod preconditioners;
 mod solve;
@@ -51,8 +52,8 @@ mod symbol;
 mod triangular;
 
 pub use levinson::LEVINSON_MAX;
+pub use options::{ApproximateInverse, Method, Preconditioner, SolveInfo, ToeplitzSolveOptions};
 pub use piecewise::{piecewise_coefficients, piecewise_rule, PiecewiseRule, PIECEWISE_MAX};
-pub use solve::{ApproximateInverse, Method, Preconditioner, SolveInfo, ToeplitzSolveOptions};
 pub use symbol::{symbol_coefficients, symbol_grid, SymbolCoefficients};
 
 type C = Complex64;

@@ -469,7 +469,7 @@ fn bad_inputs_are_errors() {
     // A real product of a complex operator.
     let cplx = MultilevelCirculant::new(m.clone(), vec![2, 3], vec![c1, C::new(0.0, 1.0)]).unwrap();
     assert!(matches!(
-        cplx.apply_real(&[1.0; 6], Op::Plain),
+        cplx.apply(&[1.0f64; 6], Op::Plain),
         Err(Error::InvalidArgument(_))
     ));
     // A dense matrix that cannot be allocated.
@@ -494,7 +494,7 @@ fn batches_real_data_and_range() {
     let xr: Vec<f64> = x.iter().map(|z| z.re).collect();
     let xc: Vec<C> = xr.iter().map(|&r| C::new(r, 0.0)).collect();
     for op in OPS {
-        let yr = phi.apply_real(&xr, op).unwrap();
+        let yr = phi.apply(&xr, op).unwrap();
         let yc = phi.apply(&xc, op).unwrap();
         assert!(yr.iter().zip(&yc).all(|(a, b)| *a == b.re));
     }

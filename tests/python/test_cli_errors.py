@@ -35,9 +35,14 @@ TIMEOUT = 60
 
 
 def _limit_memory():
+    """The child's preexec: its address space capped, and SIGINT at its default action. A
+    suite started from a background job inherits SIGINT ignored (POSIX shells ignore it for
+    asynchronous commands), and Python installs no KeyboardInterrupt handler for an ignored
+    signal, so the Ctrl-C tests would see the signal lost rather than the CLI's handling."""
     import resource
 
     resource.setrlimit(resource.RLIMIT_AS, (AS_LIMIT, AS_LIMIT))
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _env():
