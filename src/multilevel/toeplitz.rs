@@ -198,7 +198,7 @@ impl MultilevelToeplitz {
         }
     }
 
-    /// Tx, Tᵀx or Tᴴx (`op`) on complex or real vectors (S = [`Complex64`](C) or f64; real x
+    /// Tx, Tᵀx or Tᴴx (`op`) on complex or real vectors (S = `Complex64` or f64; real x
     /// needs a real T and there [`Op::Adjoint`] = [`Op::Transpose`]), allocating the result;
     /// x one vector or several back to back.
     ///
