@@ -6,7 +6,7 @@ use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::operator::Op;
 use crate::pow2::{ilogb, scalbn_c, scale_pow2};
-use crate::scalar::{Pair, Scalar};
+use crate::scalar::Scalar;
 use crate::spectrum::{root_powers, scaling_condition};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -322,11 +322,7 @@ impl MultilevelCirculant {
     /// complex copies of x and y.
     #[must_use]
     pub fn scratch_len<S: Scalar>(&self) -> usize {
-        if S::REAL {
-            self.kernel.real_scratch_len()
-        } else {
-            self.kernel.scratch_len()
-        }
+        self.kernel.scratch_len_for::<S>()
     }
 
     /// Φx, Φᵀx or Φᴴx (`op`) on complex or real vectors (S = [`Complex64`] or f64),
@@ -368,19 +364,14 @@ impl MultilevelCirculant {
         scratch: &mut [C],
         op: Op,
     ) -> Result<()> {
-        match S::split(x, y) {
-            Pair::Complex(x, y) => self.kernel.apply(x, y, scratch, op),
-            Pair::Real(x, y) => {
-                if !self.real {
-                    return Err(Error::InvalidArgument(
-                        "real products need a real multilevel operator (real generator and \
-                         real lambdas); use complex vectors instead"
-                            .into(),
-                    ));
-                }
-                self.kernel.apply_real(x, y, scratch, op)
-            }
-        }
+        self.kernel.apply_field(
+            x,
+            y,
+            scratch,
+            op,
+            self.real,
+            "a real multilevel operator (real generator and real lambdas)",
+        )
     }
 }
 

@@ -36,6 +36,7 @@ use crate::alloc::{checked_len, try_filled};
 use crate::error::{Error, Result};
 use crate::operator::Op;
 use crate::pow2::{ilogb, scalbn_c};
+use crate::scalar::{Pair, Scalar};
 use num_complex::Complex64;
 
 type C = Complex64;
@@ -224,6 +225,36 @@ impl Kernel {
             self.apply_one(xi, yi, work, fs, op, input_exp);
         }
         Ok(())
+    }
+
+    /// The scratch of [`apply_field`](Self::apply_field) on vectors of the field S.
+    pub(crate) fn scratch_len_for<S: Scalar>(&self) -> usize {
+        if S::REAL {
+            self.real_scratch_len()
+        } else {
+            self.scratch_len()
+        }
+    }
+
+    /// [`apply`](Self::apply) or, for S = f64, [`apply_real`](Self::apply_real) — the latter
+    /// only for a real operator (`real`; else [`Error::InvalidArgument`] naming `what`, the
+    /// operator's real data): the generic products of both multilevel types.
+    pub(crate) fn apply_field<S: Scalar>(
+        &self,
+        x: &[S],
+        y: &mut [S],
+        scratch: &mut [C],
+        op: Op,
+        real: bool,
+        what: &str,
+    ) -> Result<()> {
+        match S::split(x, y) {
+            Pair::Complex(x, y) => self.apply(x, y, scratch, op),
+            Pair::Real(..) if !real => Err(Error::InvalidArgument(format!(
+                "real products need {what}; use complex vectors instead"
+            ))),
+            Pair::Real(x, y) => self.apply_real(x, y, scratch, op),
+        }
     }
 
     /// The scratch of [`apply_real`](Self::apply_real): [`scratch_len`](Self::scratch_len)

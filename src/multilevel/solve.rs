@@ -192,17 +192,10 @@ impl MultilevelCirculant {
         Ok((Cow::Owned(op), e))
     }
 
-    /// (τ, the flat index of the smallest |μ|, that modulus) for this operator's own entries.
+    /// (τ, the flat index of the smallest |μ|, that modulus) for this operator's own entries:
+    /// 1-D's rule, [`crate::solve::smallest_mode`].
     fn singular_mode(&self, rtol: Option<f64>) -> (f64, usize, f64) {
-        let mu = self.eigenvalues();
-        let max = mu.iter().map(|z| z.norm()).fold(0.0, f64::max);
-        let tol = rtol.unwrap_or(self.n() as f64 * f64::EPSILON) * max;
-        let (l, m) = mu
-            .iter()
-            .enumerate()
-            .map(|(l, z)| (l, z.norm()))
-            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
-        (tol, l, m)
+        crate::solve::smallest_mode(self.eigenvalues(), self.n(), rtol)
     }
 
     /// Whether Φ is singular to the default tolerance N·ε·max|μ|.

@@ -6,7 +6,7 @@ use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::operator::Op;
 use crate::pow2::{max_exponent, scale_pow2};
-use crate::scalar::{Pair, Scalar};
+use crate::scalar::Scalar;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -191,11 +191,7 @@ impl MultilevelToeplitz {
     /// on vectors of the field S (for real x also the complex copies of x and y).
     #[must_use]
     pub fn scratch_len<S: Scalar>(&self) -> usize {
-        if S::REAL {
-            self.kernel.real_scratch_len()
-        } else {
-            self.kernel.scratch_len()
-        }
+        self.kernel.scratch_len_for::<S>()
     }
 
     /// Tx, Tᵀx or Tᴴx (`op`) on complex or real vectors (S = `Complex64` or f64; real x
@@ -225,18 +221,13 @@ impl MultilevelToeplitz {
         scratch: &mut [C],
         op: Op,
     ) -> Result<()> {
-        match S::split(x, y) {
-            Pair::Complex(x, y) => self.kernel.apply(x, y, scratch, op),
-            Pair::Real(x, y) => {
-                if !self.real {
-                    return Err(Error::InvalidArgument(
-                        "real products need real multilevel Toeplitz coefficients; use \
-                         complex vectors instead"
-                            .into(),
-                    ));
-                }
-                self.kernel.apply_real(x, y, scratch, op)
-            }
-        }
+        self.kernel.apply_field(
+            x,
+            y,
+            scratch,
+            op,
+            self.real,
+            "real multilevel Toeplitz coefficients",
+        )
     }
 }

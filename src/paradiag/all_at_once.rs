@@ -11,7 +11,7 @@ use crate::operator::{LambdaCirculant, Op};
 use num_complex::Complex64 as C;
 
 /// The products B_j of the columns: Φ(c_j, 0) (applied transposed).
-fn time_operators(columns: &[Vec<C>]) -> Result<Vec<LambdaCirculant>> {
+pub(super) fn time_operators(columns: &[Vec<C>]) -> Result<Vec<LambdaCirculant>> {
     let mut ops = try_with_capacity("the time operators", "", columns.len())?;
     for c in columns {
         ops.push(LambdaCirculant::new(c.clone(), C::new(0.0, 0.0))?);
@@ -164,18 +164,27 @@ pub fn time_products(columns: &[Vec<C>], u: &[C], n_x: usize) -> Result<Vec<Vec<
         outs.push(try_filled("the time products", "", len, C::new(0.0, 0.0))?);
     }
     for (op, out) in ops.iter().zip(outs.iter_mut()) {
-        plain_map(n_t, n_x, 1, op.complex_scratch_len()).run(
-            Some(u),
-            out,
-            |_, tile, scratch| {
-                let (tmp, s) = scratch.split_at_mut(n_t);
-                for v in tile.vectors() {
-                    op.apply_with_scratch(v, tmp, s, Op::Transpose)?;
-                    v.copy_from_slice(tmp);
-                }
-                Ok(true)
-            },
-        )?;
+        time_product_into(op, u, n_x, out)?;
     }
     Ok(outs)
+}
+
+/// out = (B ⊗ I) u for the time operator `op` (B = Φ(c, 0)ᵀ, from [`time_operators`]) and a
+/// time-major u of shape (N_t, n_x): the product of one term, for callers that hold their
+/// time operators (built once) and apply them repeatedly.
+pub(super) fn time_product_into(
+    op: &LambdaCirculant,
+    u: &[C],
+    n_x: usize,
+    out: &mut [C],
+) -> Result<()> {
+    let n_t = op.n();
+    plain_map(n_t, n_x, 1, op.complex_scratch_len()).run(Some(u), out, |_, tile, scratch| {
+        let (tmp, s) = scratch.split_at_mut(n_t);
+        for v in tile.vectors() {
+            op.apply_with_scratch(v, tmp, s, Op::Transpose)?;
+            v.copy_from_slice(tmp);
+        }
+        Ok(true)
+    })
 }

@@ -274,6 +274,13 @@ fn integrate_lagrange(rule: &(Vec<f64>, Vec<f64>), nodes: &[f64], j: usize, uppe
             .sum::<f64>()
 }
 
+/// b_j = ∫₀¹ ℓ_j by the rule.
+fn weights(rule: &(Vec<f64>, Vec<f64>), c: &[f64]) -> Vec<f64> {
+    (0..c.len())
+        .map(|j| integrate_lagrange(rule, c, j, 1.0))
+        .collect()
+}
+
 /// Q_ij = ∫₀^{c_i} ℓ_j and b_j = ∫₀¹ ℓ_j by the s-point Gauss–Legendre rule.
 fn collocation_weights(c: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let s = c.len();
@@ -284,10 +291,7 @@ fn collocation_weights(c: &[f64]) -> (Vec<f64>, Vec<f64>) {
             q[i * s + j] = integrate_lagrange(&rule, c, j, c[i]);
         }
     }
-    let b = (0..s)
-        .map(|j| integrate_lagrange(&rule, c, j, 1.0))
-        .collect();
-    (q, b)
+    (q, weights(&rule, c))
 }
 
 /// Lobatto IIIC: b the Lobatto weights, Q_i1 = b_1 and C(s − 1). Written in the Lagrange
@@ -296,8 +300,8 @@ fn collocation_weights(c: &[f64]) -> (Vec<f64>, Vec<f64>) {
 /// entry is an integral and a product, with no linear solve.
 fn lobatto_iiic(c: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let s = c.len();
-    let (_, b) = collocation_weights(c);
     let rule = gauss_legendre(s);
+    let b = weights(&rule, c);
     let tail = &c[1..];
     let mut q = vec![0.0; s * s];
     for i in 0..s {

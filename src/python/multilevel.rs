@@ -64,8 +64,9 @@ impl PyMultilevelCirculant {
             .map(|o| o.get().inner.clone())
     }
 
-    fn new_op(op: PyResult<Self>, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        Ok(Bound::new(py, op?)?.into_any().unbind())
+    /// A new Python object of `op` (the algebra's results).
+    fn new_op(op: MultilevelCirculant, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        Ok(Bound::new(py, Self::wrap(op))?.into_any().unbind())
     }
 
     /// The generator as an array of shape `levels`.
@@ -239,21 +240,21 @@ operator_pymethods!(PyMultilevelCirculant, {
 
     fn __add__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
         match Self::other_op(other) {
-            Some(o) => Self::new_op(Ok(Self::wrap(self.inner.sum(&o)?)), py),
+            Some(o) => Self::new_op(self.inner.sum(&o)?, py),
             None => Ok(py.NotImplemented()),
         }
     }
 
     fn __sub__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
         match Self::other_op(other) {
-            Some(o) => Self::new_op(Ok(Self::wrap(self.inner.difference(&o)?)), py),
+            Some(o) => Self::new_op(self.inner.difference(&o)?, py),
             None => Ok(py.NotImplemented()),
         }
     }
 
     fn __mul__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
         match scalar_operand(other)? {
-            Some(s) => Self::new_op(Ok(Self::wrap(self.inner.scale(s)?)), py),
+            Some(s) => Self::new_op(self.inner.scale(s)?, py),
             None => Ok(py.NotImplemented()),
         }
     }

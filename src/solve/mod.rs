@@ -258,19 +258,24 @@ fn unscale(x: &mut [C], k: i32) -> Result<()> {
     Ok(())
 }
 
+/// The singularity tolerance τ = rtol·max|μ| (rtol default N·ε) and the index and modulus
+/// of the smallest |μ| among the eigenvalues `mu` of an operator of size n: the one rule of
+/// "singular" for the λ-circulants of every level count.
+pub(crate) fn smallest_mode(mu: &[C], n: usize, rtol: Option<f64>) -> (f64, usize, f64) {
+    let max = mu.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let tol = rtol.unwrap_or(n as f64 * f64::EPSILON) * max;
+    let (l, m) = mu
+        .iter()
+        .enumerate()
+        .map(|(l, z)| (l, z.norm()))
+        .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+    (tol, l, m)
+}
+
 impl LambdaCirculant {
-    /// The singularity tolerance τ = rtol·max|μ| and the index and modulus of the smallest μ,
-    /// all for this operator's own entries (no scaling).
+    /// [`smallest_mode`] of this operator's own eigenvalues (no scaling).
     fn singular_mode_unscaled(&self, rtol: Option<f64>) -> (f64, usize, f64) {
-        let mu = self.eigenvalues();
-        let max = mu.iter().map(|z| z.norm()).fold(0.0, f64::max);
-        let tol = rtol.unwrap_or(self.n() as f64 * f64::EPSILON) * max;
-        let (l, m) = mu
-            .iter()
-            .enumerate()
-            .map(|(l, z)| (l, z.norm()))
-            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
-        (tol, l, m)
+        smallest_mode(self.eigenvalues(), self.n(), rtol)
     }
 
     /// [`singular_mode_unscaled`](Self::singular_mode_unscaled) of the normalized operator,

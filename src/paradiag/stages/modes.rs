@@ -132,9 +132,13 @@ impl StageModes {
         }
         self.transform.to_modes(r, width, out)?;
         let ss = s * s;
-        let one = |(k, row): (usize, &mut [C])| -> Result<()> {
-            let mut tmp = try_filled("a mode's stage values", "", width, C::new(0.0, 0.0))?;
-            mix(&self.left[k * ss..(k + 1) * ss], row, &mut tmp, s, n_x);
+        // One stage buffer per worker (not per mode), allocated on its first mode.
+        let one = |tmp: &mut Vec<C>, (k, row): (usize, &mut [C])| -> Result<()> {
+            if tmp.len() != width {
+                *tmp = try_filled("a mode's stage values", "", width, C::new(0.0, 0.0))?;
+            }
+            let tmp = &mut tmp[..];
+            mix(&self.left[k * ss..(k + 1) * ss], row, tmp, s, n_x);
             for (i, y) in tmp.chunks_mut(n_x).enumerate() {
                 solve(k, i, y)?;
             }
@@ -147,13 +151,18 @@ impl StageModes {
                     index: k * width + i,
                 });
             }
-            mix(&self.right[k * ss..(k + 1) * ss], &tmp, row, s, n_x);
+            mix(&self.right[k * ss..(k + 1) * ss], tmp, row, s, n_x);
             Ok(())
         };
         if self.n_t() == 1 {
-            out.chunks_mut(width).enumerate().try_for_each(one)?;
+            let mut tmp = Vec::new();
+            out.chunks_mut(width)
+                .enumerate()
+                .try_for_each(|item| one(&mut tmp, item))?;
         } else {
-            out.par_chunks_mut(width).enumerate().try_for_each(one)?;
+            out.par_chunks_mut(width)
+                .enumerate()
+                .try_for_each_init(Vec::new, one)?;
         }
         debug_assert_eq!(Ok(out.len()), grid_len(self.n_t(), width));
         self.transform.inverse_in_place(out, width)

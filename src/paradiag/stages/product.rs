@@ -1,9 +1,11 @@
 //! K U for the stage form with diagonal spatial matrices (see [`super`]).
 
-use super::super::{all_at_once::time_products, grid_len};
+use super::super::all_at_once::{time_operators, time_product_into};
+use super::super::check_grid;
 use super::{check_terms, Spatial, StageTerm};
 use crate::alloc::{checked_len, try_filled};
 use crate::error::{Error, Result};
+use crate::operator::LambdaCirculant;
 use num_complex::Complex64 as C;
 
 /// K = Σ_j B_j ⊗ S_j ⊗ A_j with diagonal M = diag(m), A = diag(a): the all-at-once operator
@@ -13,8 +15,12 @@ pub struct StageAllAtOnce {
     n_t: usize,
     stages: usize,
     terms: Vec<StageTerm>,
+    /// B_j as λ = 0 time operators, built once (their plans and kernels reused per product).
+    ops: Vec<LambdaCirculant>,
     m: Vec<C>,
     a: Vec<C>,
+    /// N_t·s·N_x, checked at construction.
+    size: usize,
 }
 
 impl StageAllAtOnce {
@@ -49,26 +55,24 @@ impl StageAllAtOnce {
         }
         crate::error::check_finite("the mass diagonal", m)?;
         crate::error::check_finite("the stiffness diagonal", a)?;
+        let width = checked_len::<C>("the stage layout", "", stages, m.len())?;
+        let size = checked_len::<C>("the (N_t, s, N_x) array", "", n_t, width)?;
+        let columns: Vec<Vec<C>> = terms.iter().map(|t| t.column.clone()).collect();
         Ok(Self {
             n_t,
             stages,
             terms: terms.to_vec(),
+            ops: time_operators(&columns)?,
             m: m.to_vec(),
             a: a.to_vec(),
+            size,
         })
     }
 
-    /// The length N_t·s·N_x of U.
-    pub fn len(&self) -> Result<usize> {
-        grid_len(
-            self.n_t,
-            checked_len::<C>("the stage layout", "", self.stages, self.m.len())?,
-        )
-    }
-
-    /// Whether U is empty (never: N_t, s, N_x ≥ 1).
-    pub fn is_empty(&self) -> bool {
-        false
+    /// N_t·s·N_x, the length of U.
+    #[must_use]
+    pub fn size(&self) -> usize {
+        self.size
     }
 
     /// K U for U of shape (N_t, s, N_x), flat.
@@ -79,16 +83,21 @@ impl StageAllAtOnce {
     /// [`Error::TooLarge`].
     pub fn apply(&self, u: &[C]) -> Result<Vec<C>> {
         let (s, n_x) = (self.stages, self.m.len());
-        let width = checked_len::<C>("the stage layout", "", s, n_x)?;
-        let columns: Vec<Vec<C>> = self.terms.iter().map(|t| t.column.clone()).collect();
-        // B_j U along time for every term, on the (N_t, s·N_x) layout.
-        let bu = time_products(&columns, u, width)?;
-        let mut out = try_filled("K U", "", u.len(), C::new(0.0, 0.0))?;
-        for (t, bu) in self.terms.iter().zip(&bu) {
-            let diag = match t.spatial {
+        let width = s * n_x; // ≤ size, checked at construction
+        check_grid(self.n_t, width, u.len(), self.size)?;
+        let mut out = try_filled("K U", "", self.size, C::new(0.0, 0.0))?;
+        // One term at a time: B_j U along time on the (N_t, s·N_x) layout, then S_j ⊗ A_j.
+        let mut bu = try_filled("B_j U", "", self.size, C::new(0.0, 0.0))?;
+        for ((t, op), diag) in self
+            .terms
+            .iter()
+            .zip(&self.ops)
+            .zip(self.terms.iter().map(|t| match t.spatial {
                 Spatial::Mass => &self.m,
                 Spatial::Stiffness => &self.a,
-            };
+            }))
+        {
+            time_product_into(op, u, width, &mut bu)?;
             for (o, b) in out.chunks_mut(width).zip(bu.chunks(width)) {
                 for i in 0..s {
                     let oi = &mut o[i * n_x..(i + 1) * n_x];

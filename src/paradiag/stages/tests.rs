@@ -259,7 +259,7 @@ fn product_matches_dense() {
         let t = Tableau::new(family, s).unwrap();
         let terms = collocation_terms(&t, n_t, 0.2);
         let k = StageAllAtOnce::new(s, &terms, &m, &a).unwrap();
-        let u: Vec<C> = (0..k.len().unwrap())
+        let u: Vec<C> = (0..k.size())
             .map(|i| C::new((i as f64 * 0.37).cos(), (i as f64 * 0.11).sin()))
             .collect();
         let y = k.apply(&u).unwrap();
@@ -272,7 +272,7 @@ fn product_matches_dense() {
     assert!(StageAllAtOnce::new(2, &terms, &m, &a[..1]).is_err());
     let k = StageAllAtOnce::new(2, &terms, &m, &a).unwrap();
     assert!(k.apply(&[cr(1.0); 3]).is_err());
-    let mut bad = vec![cr(1.0); k.len().unwrap()];
+    let mut bad = vec![cr(1.0); k.size()];
     bad[3] = C::new(f64::INFINITY, 0.0);
     assert!(k.apply(&bad).is_err());
 }
