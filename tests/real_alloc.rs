@@ -40,6 +40,10 @@ fn allocations<F: FnMut()>(mut f: F) -> usize {
 
 #[test]
 fn real_products_allocate_nothing_after_the_first_call() {
+    // Start the rayon pool and wait until every worker has run, as tests/alloc.rs does: a
+    // worker still starting allocates (its deque, its thread data) on its own thread, inside
+    // a measured window.
+    rayon::broadcast(|_| ());
     // Every kernel form: direct, circulant (realfft; CRT from 4096), skew (packed), split,
     // zero-padded convolution (aliased power of two at 4099), D-scaled.
     let cases = [
