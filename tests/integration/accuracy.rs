@@ -1,7 +1,7 @@
 //! Accuracy contracts of the operator, each with its tolerance.
 //!
-//! Products: normwise relative error ≤ 1e-13 against an extended-precision reference (Dot2:
-//! as if in twice the working precision), for every λ of `common::lambdas()` (0, ±1e±12,
+//! Products: normwise relative error ≤ 1e-13 against the exact product rounded once (data on
+//! a 2^−16 grid, whose sums are exact in double precision: `apply_component_exact`), for every λ of `common::lambdas()` (0, ±1e±12,
 //! ±1e±8, …, unit-modulus, complex) and N from 1 to 1e5 including primes. The measured errors
 //! are ~1e-15: the tolerance leaves a margin of ~100 for unlucky data but would catch the
 //! textbook D-scaled route, whose error at |λ| = 1e±8 is ~3e-10.
@@ -14,8 +14,8 @@ const PRODUCT_TOL: f64 = 1e-13;
 fn check_products(n: usize, sample: Option<usize>, seed: u64) {
     let mut rng = Rng(seed);
     for lam in lambdas() {
-        let row = rng.vec(n);
-        let x = rng.vec(n);
+        let row = rng.grid_vec(n);
+        let x = rng.grid_vec(n);
         let op = LambdaCirculant::new(row.clone(), lam).unwrap();
         let idx: Vec<usize> = match sample {
             None => (0..n).collect(),
@@ -27,7 +27,7 @@ fn check_products(n: usize, sample: Option<usize>, seed: u64) {
                 .collect(),
         };
         let y = op.apply(&x, Op::Plain).unwrap();
-        let want = apply_dd(&row, lam, &x, &idx);
+        let want = apply_exact(&row, lam, &x, &idx);
         let want_norm = match sample {
             None => norm(&want),
             // The full ‖y‖ is known to double precision from y itself.
@@ -46,7 +46,7 @@ fn check_products(n: usize, sample: Option<usize>, seed: u64) {
         let mut xr = x.clone();
         xr.reverse();
         let idx_r: Vec<usize> = idx.iter().map(|&k| n - 1 - k).collect();
-        let want_t: Vec<C> = apply_dd(&row, lam, &xr, &idx_r);
+        let want_t: Vec<C> = apply_exact(&row, lam, &xr, &idx_r);
         let e = rel_err_sampled(
             &yt,
             &want_t,
@@ -60,7 +60,7 @@ fn check_products(n: usize, sample: Option<usize>, seed: u64) {
 
         let yh = op.apply(&x, Op::Adjoint).unwrap();
         let xc: Vec<C> = xr.iter().map(|z| z.conj()).collect();
-        let want_h: Vec<C> = apply_dd(&row, lam, &xc, &idx_r)
+        let want_h: Vec<C> = apply_exact(&row, lam, &xc, &idx_r)
             .iter()
             .map(|z| z.conj())
             .collect();
@@ -74,6 +74,23 @@ fn check_products(n: usize, sample: Option<usize>, seed: u64) {
             },
         );
         assert!(e <= PRODUCT_TOL, "Φᴴx: n={n} λ={lam} err={e:e}");
+    }
+}
+
+#[test]
+fn exact_reference_agrees_with_the_double_double_one() {
+    // Both are the exact product rounded (once; Dot2 to ~1e-21 before its last rounding), so
+    // on grid data they agree to one rounding: ≤ 2ε normwise.
+    let mut rng = Rng(99);
+    for n in [1usize, 2, 7, 64, 257, 1031] {
+        let idx: Vec<usize> = (0..n).collect();
+        for lam in lambdas() {
+            let (row, x) = (rng.grid_vec(n), rng.grid_vec(n));
+            let exact = apply_exact(&row, lam, &x, &idx);
+            let dd = apply_dd(&row, lam, &x, &idx);
+            let e = rel_err(&exact, &dd);
+            assert!(e <= 2.0 * f64::EPSILON, "n={n} λ={lam} err={e:e}");
+        }
     }
 }
 
@@ -94,7 +111,7 @@ fn products_small_and_prime_sizes() {
     }
 }
 
-// Full double-double references are O(N²); for N ≥ 4096 the first and last 8 components and
+// Full exact references are O(N²); for N ≥ 4096 the first and last 8 components and
 // 64 more are checked and the normwise error is estimated from them (see `rel_err_sampled`).
 // Powers of two take tfhe-fft's unordered pair or, for λ ≠ 1 from 2^13 and every λ from
 // 2^17 (2^16 with AVX-512), the radix-4 form (four quarter-length products); N = 3·2^16

@@ -26,7 +26,18 @@ impl Rng {
     pub fn vec(&mut self, n: usize) -> Vec<C> {
         (0..n).map(|_| self.complex()).collect()
     }
+    /// Uniform on the grid 2^−16·ℤ ∩ [−1, 1] in each part: data whose products
+    /// [`apply_component_exact`] sums without rounding.
+    pub fn grid(&mut self) -> f64 {
+        ((self.next_u64() % ((2 << 16) + 1)) as i64 - (1 << 16)) as f64 / GRID
+    }
+    pub fn grid_vec(&mut self, n: usize) -> Vec<C> {
+        (0..n).map(|_| C::new(self.grid(), self.grid())).collect()
+    }
 }
+
+/// The spacing of [`Rng::grid`]'s values is 1/GRID.
+const GRID: f64 = (1u64 << 16) as f64;
 
 /// A double-double real: hi + lo with |lo| ≤ ulp(hi)/2.
 #[derive(Clone, Copy, Default)]
@@ -98,6 +109,47 @@ pub fn apply_component_dd(row: &[C], lam: C, x: &[C], j: usize) -> C {
         .add_f(mul(lr, lam.im).value())
         .add_f(mul(li, lam.re).value());
     C::new(re.value(), im.value())
+}
+
+/// (Φx)_j for row and x on [`Rng::grid`]'s grid and N ≤ 2^20, rounded once from the exact
+/// value: every product of two parts is a multiple of 2^−32 of size ≤ 1, every partial sum a
+/// multiple of 2^−32 of size ≤ 2N ≤ 2^21, so all of them are exact in double precision (53
+/// bits) in any order; only λ·(lower sum) + (upper sum) is formed in double-double. Five
+/// times cheaper than [`apply_component_dd`], for the sampled products at N up to 2^18.
+pub fn apply_component_exact(row: &[C], lam: C, x: &[C], j: usize) -> C {
+    let n = row.len();
+    assert!(n <= 1 << 20, "the exact sums need N ≤ 2^20 (N = {n})");
+    let sum = |a: &[C], b: &[C]| -> C {
+        debug_assert!(a.iter().chain(b).all(|z| (z.re * GRID).fract() == 0.0
+            && (z.im * GRID).fract() == 0.0
+            && z.re.abs() <= 1.0
+            && z.im.abs() <= 1.0));
+        // Exact, so the four chains may run side by side (no order changes a value).
+        let (mut rr, mut ii, mut ri, mut ir) = (0.0, 0.0, 0.0, 0.0);
+        for (u, v) in a.iter().zip(b) {
+            rr += u.re * v.re;
+            ii += u.im * v.im;
+            ri += u.re * v.im;
+            ir += u.im * v.re;
+        }
+        C::new(rr - ii, ri + ir)
+    };
+    let upper = sum(&row[..n - j], &x[j..]);
+    let lower = sum(&row[n - j..], &x[..j]);
+    let re = Dd(upper.re, 0.0)
+        .add_prod(lower.re, lam.re)
+        .add_prod(-lower.im, lam.im);
+    let im = Dd(upper.im, 0.0)
+        .add_prod(lower.re, lam.im)
+        .add_prod(lower.im, lam.re);
+    C::new(re.value(), im.value())
+}
+
+/// [`apply_component_exact`] at the given components.
+pub fn apply_exact(row: &[C], lam: C, x: &[C], idx: &[usize]) -> Vec<C> {
+    idx.iter()
+        .map(|&j| apply_component_exact(row, lam, x, j))
+        .collect()
 }
 
 /// The extended-precision product at the given components (all of them when `idx` is None).
