@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite on a fresh machine, in two tracks that run side by side:
 #
-#   Rust:   cargo fmt --check, clippy (twice: without and with the python feature), cargo doc;
+#   Rust:   cargo fmt --check, clippy (every target, with the python feature), cargo doc;
 #           then cargo test (unit, integration, the allocation-counting binaries, each bench
 #           routine once, the doc tests with the README's Rust example);
 #   Python: the sdist and the manylinux2014 wheel built and checked (scripts/wheel.sh), that
@@ -32,8 +32,8 @@ rust_track() {
     }
     rstep "cargo fmt --check, cargo clippy -D warnings, cargo doc"
     cargo fmt --check
-    cargo clippy --all-targets -- -D warnings
-    cargo clippy --features python -- -D warnings
+    # One pass over every target with the bindings on: no code is compiled only without them.
+    cargo clippy --all-targets --features python -- -D warnings
     RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
     rstep "cargo test (optimised, profile test-release: the accuracy tests sweep N up to 1e5)"
     cargo test --profile test-release --all-targets
@@ -65,7 +65,8 @@ rust_status() {
 }
 
 step "python: the sdist and the wheel, built and checked (scripts/wheel.sh)"
-bash scripts/wheel.sh target/dist
+# Its own install check runs below, in the test environment (one environment, not two).
+LAMBDACIRC_WHEEL_INSTALL_CHECK=0 bash scripts/wheel.sh target/dist
 rust_status
 
 step "python: fresh virtual environment: install that wheel with the test extras"
@@ -75,7 +76,10 @@ rm -rf "$VENV"
 # fresh machine resolves the same tools and gets the same answer.
 "$VENV/bin/python" -m pip install --quiet -c scripts/constraints.txt --upgrade pip
 WHEEL=$(ls target/dist/lambdacirc-*.whl)
-"$VENV/bin/python" -m pip install --quiet -c scripts/constraints.txt "$WHEEL[test]"
+# --no-compile: the bytecode of the modules a test imports is written when it is first
+# imported; compiling every installed module up front costs 14 s of CPU.
+"$VENV/bin/python" -m pip install --quiet --no-compile -c scripts/constraints.txt "$WHEEL[test]"
+"$VENV/bin/python" scripts/check_install.py Cargo.toml
 rust_status
 
 step "python: type checks (stubtest, mypy --strict, basedpyright)"

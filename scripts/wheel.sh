@@ -41,7 +41,7 @@ step "build tools (maturin, ziglang, auditwheel) into $TOOLS"
 # At the versions scripts/constraints.txt pins (their ranges: BUILD_TOOLS in scripts/lock.py).
 CONSTRAINTS=$ROOT/scripts/constraints.txt
 "$TOOLS/bin/python" -m pip install --quiet -c "$CONSTRAINTS" --upgrade pip
-"$TOOLS/bin/python" -m pip install --quiet -c "$CONSTRAINTS" maturin ziglang auditwheel
+"$TOOLS/bin/python" -m pip install --quiet --no-compile -c "$CONSTRAINTS" maturin ziglang auditwheel
 # maturin --zig runs `python -m ziglang` with the python it finds first on PATH.
 export PATH="$TOOLS/bin:$PATH"
 
@@ -91,42 +91,20 @@ if command -v objdump >/dev/null; then
 fi
 
 # check_install VENV: the installed package imports, reports Cargo.toml's version, and one
-# product matches numpy's dense product.
+# product matches numpy's dense product (scripts/check_install.py).
 check_install() {
-    (cd "$WORK" && "$1/bin/python" - "$ROOT/Cargo.toml") <<'EOF'
-import re
-import sys
-
-import numpy as np
-
-import lambdacirc as lc
-
-cargo = open(sys.argv[1], encoding="utf-8").read()
-version = re.search(r'^version\s*=\s*"([^"]+)"', cargo, re.M).group(1)
-assert lc.__version__ == version, (lc.__version__, version)
-assert "site-packages" in lc.__file__, lc.__file__
-
-n, lam = 64, -0.75 + 0.5j
-rng = np.random.default_rng(19)
-m = rng.standard_normal(n) + 1j * rng.standard_normal(n)
-x = rng.standard_normal(n) + 1j * rng.standard_normal(n)
-j, k = np.indices((n, n))
-dense = m[(k - j) % n] * np.where(k < j, lam, 1.0)
-y = lc.LambdaCirculant(m, lam=lam) @ x
-ref = dense @ x
-# Both are sums of 64 terms of size ~1: an FFT product and the dense one agree to a few
-# hundred ulps of the largest entry.
-err = np.max(np.abs(y - ref)) / np.max(np.abs(ref))
-assert err < 1e-13, err
-print(f"   lambdacirc {lc.__version__} from {lc.__file__}: op @ x matches dense (rel. err {err:.1e})")
-EOF
+    (cd "$WORK" && "$1/bin/python" "$ROOT/scripts/check_install.py" "$ROOT/Cargo.toml")
 }
 
-step "fresh environment: install the wheel, import, one product"
-"$PY" -m venv "$WORK/venv-wheel"
-"$WORK/venv-wheel/bin/python" -m pip install --quiet -c "$CONSTRAINTS" --upgrade pip
-"$WORK/venv-wheel/bin/python" -m pip install --quiet -c "$CONSTRAINTS" "$WHEEL"
-check_install "$WORK/venv-wheel"
+# LAMBDACIRC_WHEEL_INSTALL_CHECK=0 leaves this check to the caller (scripts/test.sh runs it
+# in its own test environment).
+if [ "${LAMBDACIRC_WHEEL_INSTALL_CHECK:-1}" != 0 ]; then
+    step "fresh environment: install the wheel, import, one product"
+    "$PY" -m venv "$WORK/venv-wheel"
+    "$WORK/venv-wheel/bin/python" -m pip install --quiet -c "$CONSTRAINTS" --upgrade pip
+    "$WORK/venv-wheel/bin/python" -m pip install --quiet --no-compile -c "$CONSTRAINTS" "$WHEEL"
+    check_install "$WORK/venv-wheel"
+fi
 
 if [ "${LAMBDACIRC_SDIST_INSTALL:-0}" = 1 ]; then
     step "fresh environment: install the sdist with pip (compiles again)"

@@ -98,6 +98,7 @@ USAGE_CASES = [
     (["phase-map", "--json", "/nonexistent/x.json"], "--json"),
     (["phase-map", "--out", "x.txt"], "--out"),
     (["phase-map", "--preset", "centroid_gathering", "--alpha", "nan"], "--alpha"),
+    (["phase-map", "--connect-timeout", "0"], "--connect-timeout"),
     (["phase-map", "--re-min", "1e308", "--re-max", "1e308"], "--re-min"),
     (["phase-map", "--im-min", "0", "--im-max", "0"], "--im-min"),  # an empty range
     (["phase-map", "--re-min", "1", "--re-max", "0"], "--re-min"),  # inverted

@@ -251,8 +251,9 @@ def test_cli_phase_map_on_a_dask_scheduler(dask_client, tmp_path):
 @pytest.mark.parametrize("address", ["nonsense-protocol://nowhere", "tcp://127.0.0.1:9"])
 def test_cli_scheduler_that_does_not_answer_is_a_usage_error(address):
     pytest.importorskip("distributed", reason="dask.distributed is not installed")
+    # One second is ample for a refused connection; the default wait is ten.
     r = _cli("phase-map", "--n", 5, "--res", 3, "--out", "", "--quiet", "--scheduler", address,
-             timeout=120)
+             "--connect-timeout", 1, timeout=120)
     assert r.returncode == 2, (r.returncode, r.stderr)
     assert f"--scheduler {address}: cannot connect" in r.stderr and "Traceback" not in r.stderr
 

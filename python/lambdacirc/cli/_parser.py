@@ -192,5 +192,8 @@ def build_parser():
                     help="compute the grid on the Dask cluster whose scheduler is at ADDRESS "
                          "(e.g. tcp://10.0.0.5:8786; needs lambdacirc[dask]; default: none, "
                          "computed in this process)")
+    pm.add_argument("--connect-timeout", type=positive_float, default=10.0, metavar="SECONDS",
+                    help="how long to wait for the --scheduler to answer before the usage "
+                         "error (default: %(default)s)")
     pm.set_defaults(handler=_phase_map.run_phase_map, command_parser=pm)
     return parser

@@ -44,7 +44,8 @@ def run_phase_map(parser, args):
             except (ValueError, OverflowError) as exc:
                 parser.error(f"at the corner λ = {complex_text(lam)} of the --re/--im range: {exc}")
     # the Dask client lives until the command ends (the process exits on an error)
-    client = _dask_client(parser, args.scheduler) if args.scheduler is not None else None
+    client = (_dask_client(parser, args.scheduler, args.connect_timeout)
+              if args.scheduler is not None else None)
     # steps: the grid's rows, then writing the JSON and drawing the image
     total = args.res + int(bool(args.json)) + int(bool(args.out))
     with _progress.bar(total, "phase map", quiet=args.quiet) as bar:
@@ -70,14 +71,14 @@ def run_phase_map(parser, args):
     return EXIT_OK
 
 
-def _dask_client(parser, address):
+def _dask_client(parser, address, timeout):
     """A Dask client connected to the scheduler at ``address``; a usage error when
-    distributed is missing or the scheduler does not answer."""
+    distributed is missing or the scheduler does not answer within ``timeout`` seconds."""
     try:
         import distributed
     except ImportError:
         parser.error("--scheduler needs dask.distributed (pip install 'lambdacirc[dask]')")
     try:
-        return distributed.Client(address, timeout=10)
+        return distributed.Client(address, timeout=timeout)
     except (OSError, ValueError, TypeError) as exc:  # TimeoutError is an OSError
         parser.error(f"--scheduler {address}: cannot connect to a Dask scheduler there ({exc})")
