@@ -1,7 +1,7 @@
 //! Inputs and the floor shared by the benches.
 
+use lambdacirc::plans::{self, Fft, FftDirection};
 use lambdacirc::Complex64 as C;
-use rustfft::{Fft, FftPlanner};
 use std::sync::Arc;
 
 /// Deterministic pseudo-random complex vector (SplitMix64).
@@ -19,7 +19,8 @@ pub fn vec(n: usize, seed: u64) -> Vec<C> {
 }
 
 /// The floor: a bare rustfft forward + inverse pair of length N, in place, with its plans
-/// and scratch made once.
+/// and scratch made once (rustfft's plans, through lambdacirc's plan cache: the planning is
+/// the same, and the benches do not compile rustfft's planner again).
 pub struct RustfftPair {
     fwd: Arc<dyn Fft<f64>>,
     inv: Arc<dyn Fft<f64>>,
@@ -29,9 +30,8 @@ pub struct RustfftPair {
 impl RustfftPair {
     /// The pair of length `n`.
     pub fn new(n: usize) -> Self {
-        let mut planner = FftPlanner::<f64>::new();
-        let fwd = planner.plan_fft_forward(n);
-        let inv = planner.plan_fft_inverse(n);
+        let fwd = plans::plan(n, FftDirection::Forward);
+        let inv = plans::plan(n, FftDirection::Inverse);
         let len = fwd
             .get_inplace_scratch_len()
             .max(inv.get_inplace_scratch_len());

@@ -19,7 +19,9 @@
 use super::sizes::unordered_min;
 use super::unordered::Unordered;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
-use rustfft::{Fft, FftDirection, FftPlanner};
+use rustfft::FftPlanner;
+/// rustfft's plan trait and direction, re-exported for [`plan`]'s callers.
+pub use rustfft::{Fft, FftDirection};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
@@ -175,8 +177,12 @@ fn unordered_bytes(n: usize) -> usize {
     n.saturating_mul(64).saturating_add(33792)
 }
 
-/// An FFT plan of length `n` (unnormalised, rustfft's sign convention: forward uses e^{−2πi jk/n}).
-pub(crate) fn plan(n: usize, dir: FftDirection) -> Arc<dyn Fft<f64>> {
+/// rustfft's plan of length `n` in direction `dir`, from this cache: the plan every operator
+/// of length n uses (planned by a fresh [`rustfft::FftPlanner`], unnormalised, rustfft's sign
+/// convention: forward uses e^{−2πi jk/n}). For code that runs its own transforms beside the
+/// operators' without planning them again (the benches' bare-rustfft floor takes its plans
+/// here, so that the bench binaries do not compile rustfft's planner a second time).
+pub fn plan(n: usize, dir: FftDirection) -> Arc<dyn Fft<f64>> {
     let key = Key::Rust(n, dir == FftDirection::Forward);
     if let Some(Cached::Rust(p)) = cache().get(key) {
         return p;
