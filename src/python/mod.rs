@@ -13,7 +13,8 @@
 //!   (`evolve`, `trajectory`, modes, beacons), `asymptotics` (`Asymptotics`, `classify`),
 //!   `planar` (`PlanarSystem`), `presets`, `plans` (the FFT plan cache), `paradiag` (the
 //!   private ParaDiag classes that `lambdacirc.paradiag` builds on), `collocation` (the
-//!   Runge–Kutta tableaus), `multilevel` (`MultilevelCirculant`).
+//!   Runge–Kutta tableaus), `stages` (the private s-stage ParaDiag classes of
+//!   `lambdacirc.paradiag.integrate`), `multilevel` (`MultilevelCirculant`).
 
 mod args;
 mod asymptotics;
@@ -32,6 +33,7 @@ mod preconditioners;
 mod presets;
 mod products;
 mod pyoperator;
+mod stages;
 mod sweep;
 mod toeplitz;
 mod toeplitz_solve;
@@ -87,6 +89,8 @@ mod _core {
     use super::presets::{
         centroid_gathering, centroid_gathering_weights, cyclic_pursuit, darboux, preset_eigenvalues,
     };
+    #[pymodule_export]
+    use super::stages::{PyStageAllAtOnce, PyStageModes};
     #[pymodule_export]
     use super::sweep::_sweep;
     #[pymodule_export]

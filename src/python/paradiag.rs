@@ -17,7 +17,7 @@ use std::sync::Arc;
 type C = Complex64;
 
 /// α as a complex number (TypeError for a non-number, OverflowError beyond a double).
-fn alpha_arg(obj: &Bound<'_, PyAny>) -> PyResult<C> {
+pub(crate) fn alpha_arg(obj: &Bound<'_, PyAny>) -> PyResult<C> {
     if obj.is_none() || obj.is_instance_of::<PyString>() {
         return Err(PyTypeError::new_err(format!(
             "alpha must be a number, got {}",

@@ -4,12 +4,17 @@ factorisations kept in each worker process, and the check of the solutions."""
 
 from __future__ import annotations
 
+import concurrent.futures as cf
+import math
 import threading
+import uuid
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any, Dict, Optional, Tuple, Type
 
 import numpy as np
+
+from .._executor import gather, submit, workers
 
 from ._args import _aligned
 from ._factors import ModeFactor, checked
@@ -112,3 +117,68 @@ def _remote_chunk(token: str, plan: _Plan, modes: Array, partners: Array,
     _solve_rows(plan, _worker_cache(token), modes, partners, coeffs,
                 None if rhat is None else _aligned(rhat), irep, ipar, y, real_rhs)
     return y
+
+
+class ModeSolves:
+    """The solves of a list of shifted systems, row r being Σ_j coeffs[r, j]·mats[j] (the
+    time modes of ``Preconditioner``, the N_t·s stage systems M + λ_{k,i}A of the stage
+    schemes): factorised once, at construction (errors are raised then), and applied to the
+    rows of a transformed right-hand side, serially in place or in chunks of ``chunksize``
+    representative rows on ``executor`` (default: :data:`CHUNKS_PER_WORKER` chunks per
+    worker). ``reps`` are the rows solved, ``partners[i]`` (−1: none) the row whose system
+    is the conjugate of that of reps[i] (see :func:`_solve_rows`)."""
+
+    def __init__(self, plan: _Plan, coeffs: ComplexArray, reps: Array, partners: Array,
+                 executor: Optional[cf.Executor], chunksize: Optional[int]) -> None:
+        self.plan, self.reps, self.partners = plan, reps, partners
+        self.coeffs = coeffs[reps]
+        self.executor = executor
+        self.token = uuid.uuid4().hex
+        self.factors: Dict[int, Any] = {}
+        n_chunks = 1 if executor is None else CHUNKS_PER_WORKER * workers(executor)
+        self.chunksize = int(chunksize) if chunksize is not None else \
+            max(1, math.ceil(len(reps) / n_chunks))
+        if plan.factor.factorises:
+            self.run(None)  # factorise now (singular systems are reported here)
+
+    def run(self, rhat: Optional[ComplexArray], real_rhs: bool = False,
+            label: str = "time modes") -> Optional[ComplexArray]:
+        """The solutions of every row of ``rhat`` (None: only factorise); ``real_rhs``: rhat
+        is the transform of a real right-hand side (conjugate-symmetric rows); ``label``
+        names the rows in the errors of a chunk."""
+        reps, partners, coeffs = self.reps, self.partners, self.coeffs
+        y = None if rhat is None else np.empty_like(rhat)
+        if self.executor is None:
+            # In place on the full arrays: no gathering or scattering of rows.
+            _solve_rows(self.plan, self.factors, reps, partners, coeffs, rhat, reps,
+                        partners, y, real_rhs)
+            return y
+        cs = self.chunksize
+        starts = range(0, len(reps), cs)
+
+        def rows(s: int) -> Optional[ComplexArray]:
+            if rhat is None:
+                return None
+            sl = slice(s, s + cs)
+            if real_rhs:
+                return rhat[reps[sl]]
+            pp = partners[sl]
+            return np.concatenate([rhat[reps[sl]], rhat[np.where(pp >= 0, pp, 0)]])
+
+        def describe(i: int) -> str:
+            return f"chunk {i} ({label} {[int(k) for k in reps[starts[i]:starts[i] + cs]]})"
+
+        futures = submit(self.executor,
+                         [(_remote_chunk, self.token, self.plan, reps[s:s + cs],
+                           partners[s:s + cs], coeffs[s:s + cs], rows(s), real_rhs)
+                          for s in starts], describe)
+        parts = gather(futures, self.executor, None, describe)
+        if rhat is None or y is None:
+            return None
+        for s, part in zip(starts, parts):
+            r, pp = reps[s:s + cs], partners[s:s + cs]
+            m = len(r)
+            y[r] = part[:m]
+            has = pp >= 0
+            y[pp[has]] = np.conj(part[:m][has]) if real_rhs else part[m:][has]
+        return y

@@ -5,17 +5,15 @@ shifted systems by the path of the A_j (:mod:`._factors`), serially or on an exe
 from __future__ import annotations
 
 import concurrent.futures as cf
-import math
-import uuid
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
 
 from .. import _core
-from .._executor import chunksize_arg, gather, submit, workers
+from .._executor import chunksize_arg
 from ._args import _aligned, _apply_along, _as_alpha, _as_columns, _as_rhs, _Spatial
-from ._distribute import CHUNKS_PER_WORKER, _Plan, _remote_chunk, _solve_rows
+from ._distribute import ModeSolves, _Plan
 from ._factors import FACTORS
 from ._types import Array, ComplexArray, Matrix, Solver
 
@@ -93,7 +91,6 @@ class Preconditioner:
                                                 dtype=np.complex128)
         self.real: bool = (self._columns.dtype.kind != "c" and self._spatial.real and
                            self._alpha.imag == 0)
-        self._token = uuid.uuid4().hex
         self._factors: Dict[int, Any] = {}
         self._diagonal: Any = None
         if solver is not None:
@@ -106,11 +103,9 @@ class Preconditioner:
             return
         self._plan = _Plan(FACTORS[self.kind], tuple(self._spatial.mats), solver)
         self._reps, self._partners = self._pairs()
-        n_chunks = 1 if executor is None else CHUNKS_PER_WORKER * workers(executor)
-        self._chunksize = int(chunksize) if chunksize is not None else \
-            max(1, math.ceil(len(self._reps) / n_chunks))
-        if self._plan.factor.factorises:
-            self._run(None)  # factorise now (singular systems are reported here)
+        self._solves = ModeSolves(self._plan, self._shifts, self._reps, self._partners,
+                                  executor, chunksize)
+        self._factors = self._solves.factors
 
     # -- structure --
 
@@ -160,45 +155,6 @@ class Preconditioner:
 
     # -- solving --
 
-    def _run(self, rhat: Optional[ComplexArray], real_rhs: bool = False) -> Optional[ComplexArray]:
-        reps, partners = self._reps, self._partners
-        coeffs = self._shifts[reps]
-        y = None if rhat is None else np.empty_like(rhat)
-        if self._executor is None:
-            # In place on the full arrays: no gathering or scattering of rows.
-            _solve_rows(self._plan, self._factors, reps, partners, coeffs, rhat, reps,
-                        partners, y, real_rhs)
-            return y
-        cs = self._chunksize
-        starts = range(0, len(reps), cs)
-
-        def rows(s: int) -> Optional[ComplexArray]:
-            if rhat is None:
-                return None
-            sl = slice(s, s + cs)
-            if real_rhs:
-                return rhat[reps[sl]]
-            pp = partners[sl]
-            return np.concatenate([rhat[reps[sl]], rhat[np.where(pp >= 0, pp, 0)]])
-
-        def describe(i: int) -> str:
-            return f"chunk {i} (time modes {[int(k) for k in reps[starts[i]:starts[i] + cs]]})"
-
-        futures = submit(self._executor,
-                         [(_remote_chunk, self._token, self._plan, reps[s:s + cs],
-                           partners[s:s + cs], coeffs[s:s + cs], rows(s), real_rhs)
-                          for s in starts], describe)
-        parts = gather(futures, self._executor, None, describe)
-        if rhat is None or y is None:
-            return None
-        for s, part in zip(starts, parts):
-            r, pp = reps[s:s + cs], partners[s:s + cs]
-            m = len(r)
-            y[r] = part[:m]
-            has = pp >= 0
-            y[pp[has]] = np.conj(part[:m][has]) if real_rhs else part[m:][has]
-        return y
-
     def solve(self, r: npt.ArrayLike) -> Array:
         """P_α⁻¹R for R of shape (N_t, N_x) or flat (N_t·N_x,) time-major; the same shape back.
         Real (float64) by the real rule, else complex128."""
@@ -208,7 +164,7 @@ class Preconditioner:
             y = np.asarray(self._diagonal.solve(_aligned(rr)))
         else:
             rhat = np.asarray(self._time.to_modes(_aligned(rr)), dtype=np.complex128)
-            yhat = self._run(rhat, real_rhs=real and self._plan.factor.conjugate_pairs)
+            yhat = self._solves.run(rhat, real_rhs=real and self._plan.factor.conjugate_pairs)
             assert yhat is not None
             y = np.asarray(self._time.from_modes(yhat))
         out: Array = np.ascontiguousarray(y.real) if real else y.astype(np.complex128, copy=False)

@@ -17,6 +17,7 @@ from .._choices import choice
 from .._result import SolveResult, not_converged
 from ._all_at_once import AllAtOnce
 from ._args import _as_alpha, _as_rhs
+from ._krylov import GMRES_MAXITER, GMRES_RESTART, gmres_cycles
 from ._preconditioner import Preconditioner
 from ._scaling import _exponent, _ldexp, _scaled_terms, _term_exponents
 from ._types import Array, ComplexArray, Matrix, Solver
@@ -181,7 +182,7 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
         if not isinstance(v, numbers.Real) or not math.isfinite(v) or v < 0:
             raise ValueError(f"{name} must be a finite number ≥ 0, got {v!r}")
     if maxiter is None:
-        maxiter = 10 if how is Method.GMRES else 50
+        maxiter = GMRES_MAXITER if how is Method.GMRES else 50
     if isinstance(maxiter, bool) or not isinstance(maxiter, numbers.Integral) or maxiter < 1:
         raise ValueError(f"maxiter must be a positive integer, got {maxiter!r}")
     maxiter = int(maxiter)
@@ -258,24 +259,17 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
         return finish(np.zeros((n_t, n_x), dtype=dtype), 0, [], [a0])
 
     if how is Method.GMRES:
-        from scipy.sparse.linalg import gmres
-
         pc: Union[Preconditioner, _Rescaled] = (
             _Rescaled(pc_given, big) if pc_given is not None else
             Preconditioner(list(cols), mats, a0, solver=solver, executor=executor))
-        hist: List[float] = []
-        rs = 20 if restart is None else restart
+        rs = GMRES_RESTART if restart is None else restart
         if isinstance(rs, bool) or not isinstance(rs, numbers.Integral) or rs < 1:
             raise ValueError(f"restart must be a positive integer, got {restart!r}")
-        rs, outer = int(rs), maxiter
-        x, info = gmres(k_op.aslinearoperator(), f.astype(dtype).ravel(),
-                        x0=None if u0 is None else u0.astype(dtype).ravel(), rtol=rtol,
-                        atol=math.ldexp(atol, -ef), restart=rs, maxiter=outer,
-                        M=pc.aslinearoperator(), callback=lambda pr: hist.append(float(pr)),
-                        callback_type="pr_norm")
-        if info < 0:
-            raise ValueError(f"scipy's gmres reported an illegal input (info={info})")
-        return finish(np.asarray(x), len(hist), hist, [a0], info == 0)
+        x, hist, ok = gmres_cycles(
+            k_op.aslinearoperator(), pc.aslinearoperator(), f.astype(dtype).ravel(),
+            None if u0 is None else u0.astype(dtype).ravel(), rtol, math.ldexp(atol, -ef),
+            int(rs), maxiter)
+        return finish(x, len(hist), hist, [a0], ok)
 
     u = np.zeros((n_t, n_x), dtype=dtype) if u0 is None else u0.astype(dtype)
     hist = []

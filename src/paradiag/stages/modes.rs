@@ -114,6 +114,74 @@ impl StageModes {
         self.condition
     }
 
+    /// out = (blockdiag_k W_k⁻¹G_M⁻¹ ⊗ I)·V⁻¹r for r of shape (N_t, s, N_x): the right-hand
+    /// sides of the N_t·s shifted systems M + λ_{k,i}A, at out[k, i, :] (the first half of
+    /// P_α⁻¹, for callers that make the shifted solves themselves).
+    ///
+    /// # Errors
+    /// As [`TimeTransform::to_modes`]; [`Error::InvalidArgument`] for lengths that are not
+    /// N_t·s·N_x.
+    pub fn to_stage_modes(&self, r: &[C], n_x: usize, out: &mut [C]) -> Result<()> {
+        let width = checked_len::<C>("the stage layout", "", self.stages, n_x)?;
+        check_grid(self.n_t(), width, r.len(), out.len())?;
+        if out.is_empty() {
+            return Ok(());
+        }
+        self.transform.to_modes(r, width, out)?;
+        self.mix_modes(&self.left, out, n_x)
+    }
+
+    /// y ← V·(blockdiag_k W_k ⊗ I)·y in place for y of shape (N_t, s, N_x) holding the
+    /// solutions of the shifted systems (the second half of P_α⁻¹).
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] when y has NaN/∞ (a shifted solve failed; the index names the
+    /// entry); [`Error::InvalidArgument`] for a length that is not N_t·s·N_x.
+    pub fn from_stage_modes(&self, y: &mut [C], n_x: usize) -> Result<()> {
+        let width = checked_len::<C>("the stage layout", "", self.stages, n_x)?;
+        check_grid(self.n_t(), width, y.len(), y.len())?;
+        if y.is_empty() {
+            return Ok(());
+        }
+        if let Some(i) = y
+            .iter()
+            .position(|z| !(z.re.is_finite() && z.im.is_finite()))
+        {
+            return Err(Error::NonFinite {
+                what: "the shifted solves' result",
+                index: i,
+            });
+        }
+        self.mix_modes(&self.right, y, n_x)?;
+        debug_assert_eq!(Ok(y.len()), grid_len(self.n_t(), width));
+        self.transform.inverse_in_place(y, width)
+    }
+
+    /// Each mode's (s, N_x) block of `data` replaced by w_k·block (w per mode s×s,
+    /// row-major), with one stage buffer per worker (not per mode).
+    fn mix_modes(&self, w: &[C], data: &mut [C], n_x: usize) -> Result<()> {
+        let s = self.stages;
+        let (ss, width) = (s * s, s * n_x);
+        let one = |tmp: &mut Vec<C>, (k, row): (usize, &mut [C])| -> Result<()> {
+            if tmp.len() != width {
+                *tmp = try_filled("a mode's stage values", "", width, C::new(0.0, 0.0))?;
+            }
+            mix(&w[k * ss..(k + 1) * ss], row, tmp, s, n_x);
+            row.copy_from_slice(tmp);
+            Ok(())
+        };
+        if self.n_t() == 1 {
+            let mut tmp = Vec::new();
+            data.chunks_mut(width)
+                .enumerate()
+                .try_for_each(|item| one(&mut tmp, item))
+        } else {
+            data.par_chunks_mut(width)
+                .enumerate()
+                .try_for_each_init(Vec::new, one)
+        }
+    }
+
     /// out = P_α⁻¹ r for r of shape (N_t, s, N_x), with the shifted solve of mode k, stage i
     /// supplied by the caller: `solve(k, i, y)` replaces y (length N_x) by (M + λ_{k,i}A)⁻¹y.
     ///
@@ -124,56 +192,32 @@ impl StageModes {
     where
         F: Fn(usize, usize, &mut [C]) -> Result<()> + Sync,
     {
-        let s = self.stages;
-        let width = checked_len::<C>("the stage layout", "", s, n_x)?;
-        check_grid(self.n_t(), width, r.len(), out.len())?;
+        self.to_stage_modes(r, n_x, out)?;
         if out.is_empty() {
             return Ok(());
         }
-        self.transform.to_modes(r, width, out)?;
-        let ss = s * s;
-        // One stage buffer per worker (not per mode), allocated on its first mode.
-        let one = |tmp: &mut Vec<C>, (k, row): (usize, &mut [C])| -> Result<()> {
-            if tmp.len() != width {
-                *tmp = try_filled("a mode's stage values", "", width, C::new(0.0, 0.0))?;
-            }
-            let tmp = &mut tmp[..];
-            mix(&self.left[k * ss..(k + 1) * ss], row, tmp, s, n_x);
-            for (i, y) in tmp.chunks_mut(n_x).enumerate() {
+        let width = self.stages * n_x; // checked by to_stage_modes
+        let one = |(k, row): (usize, &mut [C])| -> Result<()> {
+            for (i, y) in row.chunks_mut(n_x).enumerate() {
                 solve(k, i, y)?;
             }
-            if let Some(i) = tmp
-                .iter()
-                .position(|z| !(z.re.is_finite() && z.im.is_finite()))
-            {
-                return Err(Error::NonFinite {
-                    what: "the shifted solves' result",
-                    index: k * width + i,
-                });
-            }
-            mix(&self.right[k * ss..(k + 1) * ss], tmp, row, s, n_x);
             Ok(())
         };
         if self.n_t() == 1 {
-            let mut tmp = Vec::new();
-            out.chunks_mut(width)
-                .enumerate()
-                .try_for_each(|item| one(&mut tmp, item))?;
+            out.chunks_mut(width).enumerate().try_for_each(one)?;
         } else {
-            out.par_chunks_mut(width)
-                .enumerate()
-                .try_for_each_init(Vec::new, one)?;
+            out.par_chunks_mut(width).enumerate().try_for_each(one)?;
         }
-        debug_assert_eq!(Ok(out.len()), grid_len(self.n_t(), width));
-        self.transform.inverse_in_place(out, width)
+        self.from_stage_modes(out, n_x)
     }
 
     /// P_α⁻¹ r for diagonal M = diag(m), A = diag(a) (length N_x each; spatial operators
     /// already diagonalised): each shifted solve is a division.
     ///
     /// # Errors
-    /// As [`apply_inverse_with`](Self::apply_inverse_with); [`Error::ShiftedSingular`]-style
-    /// [`Error::InvalidArgument`] naming mode, stage and point where m + λa = 0.
+    /// As [`apply_inverse_with`](Self::apply_inverse_with); [`Error::ShiftedSingular`] naming
+    /// the mode k, the point and the shift coefficients (1, λ_{k,i}) where m + λa vanishes to
+    /// within the rounding of its sum.
     pub fn solve_diagonal(&self, r: &[C], m: &[C], a: &[C]) -> Result<Vec<C>> {
         if m.len() != a.len() {
             return Err(Error::LengthMismatch {
@@ -190,11 +234,17 @@ impl StageModes {
             let lam = self.shifts[k * s + i];
             for (x, ((yi, mi), ai)) in y.iter_mut().zip(m).zip(a).enumerate() {
                 let den = mi + lam * ai;
-                if den == C::new(0.0, 0.0) {
-                    return Err(Error::InvalidArgument(format!(
-                        "the shifted system M + λA is singular at time mode {k}, stage {i}, \
-                         point {x} (λ = {lam})"
-                    )));
+                // Zero to within the rounding of its sum: the same rule as the one-stage
+                // diagonal path (a larger quotient would be rounding, not the solution).
+                let tolerance = 4.0 * f64::EPSILON * (mi.norm() + (lam * ai).norm());
+                if den.norm() <= tolerance {
+                    return Err(Error::ShiftedSingular {
+                        mode: k,
+                        index: x,
+                        shifts: vec![(1.0, 0.0), (lam.re, lam.im)],
+                        value: (den.re, den.im),
+                        tolerance,
+                    });
                 }
                 *yi /= den;
             }
