@@ -310,16 +310,24 @@ def test_gmres_converges_in_two_iterations_as_alpha_goes_to_zero():
 
 
 def test_adaptive_alpha_balances_round_off_and_contraction():
+    """The rule of the residual-correction form: step 0 takes the given α; step k takes
+    |α_k| = sqrt(γ/ρ) with γ = N_t·3ε and ρ = (q − γ/|α_{k−1}|)/|α_{k−1}| from the observed
+    contraction q = ‖r_k‖/‖r_{k−1}‖ (α kept when q ≥ 1/2), capped at the given |α|."""
     cols, mats, f, u_seq = heat()
+    n_t = len(cols[0])
     res = pd.solve(cols, mats, f, method="stationary", adaptive=True, alpha=0.1, rtol=1e-13)
     fixed = pd.solve(cols, mats, f, method="stationary", alpha=0.1, rtol=1e-13)
     assert res.converged and res.residual <= 1e-13
-    assert abs(res.alphas[0] - np.sqrt(EPS)) <= 1e-3 * np.sqrt(EPS)
     a = np.abs(res.alphas)
-    assert np.all(np.diff(a) >= 0) and a.max() <= 0.1 and len(a) == res.iterations
-    # the predicted error falls by orders of magnitude per step, so α grows (measured:
-    # 1.5e-8, 8.6e-5, 8.5e-3)
-    assert a[1] > 1e3 * a[0]
+    assert len(a) == res.iterations and a[0] == 0.1 and a.max() <= 0.1
+    gamma = n_t * 3 * EPS
+    for k in range(1, len(a)):
+        q = res.residuals[k] / res.residuals[k - 1]
+        rho = (q - gamma / a[k - 1]) / a[k - 1]
+        want = a[k - 1] if q >= 0.5 or rho <= 0 else min(0.1, max(1e-12, np.sqrt(gamma / rho)))
+        assert abs(a[k] - want) <= 1e-12 * want
+    # the balanced α is far below the given one (measured 1.8e-6 after the first step)
+    assert a[1] < 1e-4
     assert res.iterations < fixed.iterations
     assert np.abs(res.U - u_seq).max() <= 1e-12 * np.abs(u_seq).max()
     assert len(res.residuals) == res.iterations + 1

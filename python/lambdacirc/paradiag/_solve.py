@@ -23,6 +23,8 @@ from ._scaling import _exponent, _ldexp, _scaled_terms, _term_exponents
 from ._types import Array, ComplexArray, Matrix, Solver
 
 _EPS = float(np.finfo(np.float64).eps)
+# The smallest |α| the balanced rule picks: accepted by the preconditioner for every N_t.
+MIN_ALPHA = 1e-12
 
 
 class Method(enum.Enum):
@@ -78,22 +80,30 @@ class _ScaledSolver:
         return np.asarray(_ldexp(y.astype(np.complex128, copy=False), self.big))
 
 
-def _adaptive_alpha(alpha: complex, u_norm: float, step_norm: Optional[float],
-                    prev: Optional[complex]) -> complex:
-    """The error-balancing α of the next step. Model: a step with α that starts from an error
-    e leaves |α|·e (contraction) plus ε‖U‖/|α| (round-off of V, cond V ≈ 1/|α|); the sum is
-    least at |α| = sqrt(ε‖U‖/e). The current error e is the model's prediction for the step
-    just made, |α_prev|·‖δ_prev‖ + ε‖U‖/|α_prev| (its correction δ_prev estimates the error it
-    started from). Capped at the given |alpha|, with alpha's phase; the first step (no
-    estimate: e = ‖U‖) takes |α| = sqrt(ε)."""
+def _balanced_alpha(alpha: complex, prev: complex, ratio: Optional[float], n_t: int,
+                    tol_inner: float = 0.0) -> complex:
+    """The α of the next step of the residual-correction iteration U ← U + P_α⁻¹(F − KU).
+
+    Error model of one step with α (the form iterated here, where P_α⁻¹ acts on the residual,
+    so its rounding is relative to the correction, not to ‖U‖): the error contracts by
+    q(α) = ρ·|α| + γ/|α|, ρ|α| the α-circulant's contraction and γ/|α| the relative
+    inexactness of P_α⁻¹ (γ = N_t·(3ε + tol_inner): the rounding of the time transforms
+    and the tolerance of the inner solves, tol_inner = 0 for the direct factorisations,
+    amplified by cond(V) ≈ 1/|α|). q is least at |α| = sqrt(γ/ρ). ρ is estimated from the
+    step just made, ρ = (q_prev − γ/|α_prev|)/|α_prev| with q_prev = ‖r_k‖/‖r_{k−1}‖; when the
+    ratio says nothing (the first step, q_prev within the rounding term, or q_prev ≥ 1/2: the
+    iteration has reached the floor of the residual, where the model does not hold) α stays.
+    The result is capped at the given |alpha|, kept ≥ 1e-12 (the α accepted for every N_t)
+    and takes alpha's phase."""
     mag = abs(alpha)
-    if step_norm is None or prev is None or u_norm == 0:
-        cand = math.sqrt(_EPS)
-    else:
-        p = abs(prev)
-        err = p * step_norm + _EPS * u_norm / p
-        cand = math.sqrt(_EPS * u_norm / err)
-    return complex(alpha / mag * min(mag, cand))
+    if ratio is None or not math.isfinite(ratio) or ratio >= 0.5:
+        return prev
+    gamma = n_t * (3 * _EPS + tol_inner)
+    p = abs(prev)
+    rho = (ratio - gamma / p) / p
+    if rho <= 0:
+        return prev
+    return complex(alpha / mag * min(mag, max(MIN_ALPHA, math.sqrt(gamma / rho))))
 
 
 class _Rescaled:
@@ -143,9 +153,10 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
     ``method="gmres"``: scipy.sparse.linalg.gmres on K with M = P_α⁻¹ (left preconditioned;
     scipy stops its inner loop on the preconditioned residual and accepts on the true one,
     ‖F − KU‖ ≤ max(rtol·‖F‖, atol)); ``maxiter`` and ``restart`` are scipy's: at most
-    ``maxiter`` cycles (default 10) of at most ``restart`` Arnoldi steps (default 20; a cycle
-    also ends when scipy's preconditioned estimate meets the tolerance, and the next one starts
-    if the true residual does not). ``method="stationary"``: U ← U +
+    ``maxiter`` cycles (default 10) of at most ``restart`` Arnoldi steps (default 20), each
+    cycle its own scipy call from the previous U: a cycle that ends on scipy's preconditioned
+    estimate, or on a breakdown, without the true residual meeting the request is followed by
+    the next. ``method="stationary"``: U ← U +
     P_α⁻¹(F − K U) until ‖F − KU‖ ≤ max(rtol·‖F‖, atol) (default maxiter 50).
 
     ``alpha``: the preconditioner's α (default 1e-4). ``M``: a built :class:`Preconditioner`
@@ -153,11 +164,12 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
     factorisations serve many solves; giving both ``alpha`` and ``M``, or ``M`` with
     ``adaptive``, is a ValueError). As scipy's ``M``, it approximates K⁻¹ (it is P_α⁻¹).
 
-    ``adaptive=True`` (or ``"alpha"``, stationary only): a new α each step by error balancing
-    (after Čaklović, Speck, Frank, CAMCoS 18:55, 2023): |α_k| = min(|alpha|,
-    sqrt(ε‖U_k‖/e_k)) with e_k = |α_{k−1}|·‖δ_{k−1}‖ + ε‖U_k‖/|α_{k−1}| the predicted error
-    (δ_{k−1} the previous correction; |α_0| = sqrt(ε)), alpha's phase; each step factorises
-    its shifted systems again.
+    ``adaptive=True`` (or ``"alpha"``, stationary only): a new α each step, balancing the
+    contraction ρ|α| of a step against the relative inexactness γ/|α| of P_α⁻¹ in the
+    residual-correction form iterated here (γ = N_t·3ε): step 0 takes ``alpha``, step k
+    |α_k| = min(|alpha|, max(1e-12, sqrt(γ/ρ))) with ρ = (q − γ/|α_{k−1}|)/|α_{k−1}| from the
+    observed q = ‖r_k‖/‖r_{k−1}‖ (α kept when q ≥ 1/2 or ρ ≤ 0), alpha's phase; a step with a
+    new α factorises its shifted systems again.
 
     Not converged within maxiter: ``numpy.linalg.LinAlgError`` (with the iteration count and
     the residual reached) unless ``check=False``, which returns the result with
@@ -278,8 +290,8 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
         _Rescaled(pc_given, big) if pc_given is not None else
         None if adapt else Preconditioner(list(cols), mats, a0, solver=solver,
                                           executor=executor))
-    step: Optional[float] = None
     its = 0
+    pc_adapt: Optional[Preconditioner] = None
     while True:
         r = f - k_op.matvec(u)
         rn = float(np.linalg.norm(r))
@@ -291,12 +303,13 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
             if not alphas:
                 alphas.append(a0)
         else:
-            ak = _adaptive_alpha(a0, float(np.linalg.norm(u)), step,
-                                 alphas[-1] if alphas else None)
+            ratio = hist[-1] / hist[-2] if len(hist) >= 2 and hist[-2] > 0 else None
+            ak = a0 if not alphas else _balanced_alpha(a0, alphas[-1], ratio, n_t)
             alphas.append(ak)
-            pc = Preconditioner(list(cols), mats, ak, solver=solver, executor=executor)
-        d = pc.solve(r)
-        step = float(np.linalg.norm(d))
-        u = u + d
+            if pc_adapt is None or ak != pc_adapt.alpha:  # a new α: factorised again
+                pc_adapt = Preconditioner(list(cols), mats, ak, solver=solver,
+                                          executor=executor)
+            pc = pc_adapt
+        u = u + pc.solve(r)
         its += 1
     return finish(u, its, hist, alphas or [a0])
