@@ -22,6 +22,8 @@ __all__ = [
     "_paradiag_time_products",
     "_paradiag_apply_diagonal",
     "_collocation_tableau",
+    "_StageModes",
+    "_StageAllAtOnce",
     "MultilevelCirculant",
     "asymptotics",
     "classify",
@@ -496,3 +498,36 @@ def _collocation_tableau(
     scheme: str, stages: int
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], int]:
     """(Q, b, c, order) of an implicit Runge–Kutta method (private)."""
+
+@final
+class _StageModes:
+    """The per-mode factors of P_α⁻¹ for an s-stage all-at-once system (private; see
+    ``lambdacirc.paradiag.integrate``)."""
+
+    def __new__(
+        cls, n_t: int, columns: ArrayLike, stage_matrices: ArrayLike, mass: Sequence[bool],
+        alpha: Number
+    ) -> "_StageModes": ...
+    @property
+    def n_t(self) -> int: ...
+    @property
+    def stages(self) -> int: ...
+    @property
+    def condition(self) -> float: ...
+    @property
+    def time_condition(self) -> float: ...
+    @property
+    def shifts(self) -> CArray: ...
+    def to_modes(self, r: ArrayLike, n_x: int) -> CArray: ...
+    def from_modes(self, y: ArrayLike, n_x: int) -> CArray: ...
+    def solve_diagonal(self, r: ArrayLike, m: ArrayLike, a: ArrayLike) -> CArray: ...
+
+@final
+class _StageAllAtOnce:
+    """K U for an s-stage all-at-once system with diagonal M, A (private)."""
+
+    def __new__(
+        cls, columns: ArrayLike, stage_matrices: ArrayLike, mass: Sequence[bool],
+        m: ArrayLike, a: ArrayLike
+    ) -> "_StageAllAtOnce": ...
+    def apply(self, u: ArrayLike) -> CArray: ...

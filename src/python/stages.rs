@@ -4,7 +4,7 @@
 //! P_α⁻¹ for diagonal M, A) and `_StageAllAtOnce` (K U for diagonal M, A). Arrays have the
 //! stage layout (N_t, s, N_x) (or flat); results are complex128 of the input's shape.
 
-use super::convert::{complex_array, new_array, tuple_str, vector_arg, Input};
+use super::convert::{complex_array, map_last_axis_out, new_array, tuple_str, vector_arg, Input};
 use crate::paradiag::{Spatial, StageAllAtOnce, StageModes, StageTerm};
 use num_complex::Complex64;
 use numpy::{PyArrayDyn, PyArrayMethods};
@@ -80,20 +80,16 @@ fn stage_input(x: &Input<'_>, n_t: usize, s: usize, n_x: usize, what: &str) -> P
     )))
 }
 
-/// The whole array as one vector (the stage layout's blocks are not along the last axis).
+/// `f(input, output)` on the whole of x (all its entries, in order) into a new array of
+/// x's shape, with the GIL released for large work: the stage layout's blocks are not along
+/// the last axis, so the kernels take the flat arrays.
 fn whole<'py>(
     py: Python<'py>,
     x: &Input<'py>,
     f: impl FnOnce(&[C], &mut [C]) -> crate::error::Result<()> + Send,
 ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
-    let n = x.shape().iter().product();
-    let flat = x.to_vec()?;
-    let arr = new_array(py, x.shape())?;
-    let mut out = crate::alloc::try_filled("the stage values", "", n, C::new(0.0, 0.0))?;
-    py.detach(|| f(&flat, &mut out))?;
-    // SAFETY: the array was just created and not yet handed to Python.
-    unsafe { arr.as_slice_mut()? }.copy_from_slice(&out);
-    Ok(arr)
+    let last = *x.shape().last().unwrap_or(&0);
+    map_last_axis_out(py, x, last, None, f)
 }
 
 /// The per-mode factors of P_α⁻¹ for an s-stage all-at-once system (private; see
@@ -205,11 +201,7 @@ impl PyStageModes {
         let x = complex_array(py, r, "r")?;
         stage_input(&x, self.inner.n_t(), self.inner.stages(), mv.len(), "r")?;
         let p = &self.inner;
-        whole(py, &x, |xs, ys| {
-            let y = p.solve_diagonal(xs, &mv, &av)?;
-            ys.copy_from_slice(&y);
-            Ok(())
-        })
+        whole(py, &x, |xs, ys| p.solve_diagonal_into(xs, &mv, &av, ys))
     }
 
     fn __repr__(&self) -> String {

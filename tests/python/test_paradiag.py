@@ -533,3 +533,18 @@ def test_the_docs_page_examples_run():
     assert blocks, "docs/paradiag.md has Python examples"
     for code in blocks:
         exec(compile(code, "docs/paradiag.md", "exec"), {})
+
+
+@pytest.mark.parametrize("n_t", [1, 2, 8, 64])
+@pytest.mark.parametrize("alpha", [1e-8, 1e-4, 0.1, -1e-4, 1e-4j, 3e-5 * (1 + 1j), 10.0])
+def test_cond_v_is_max_alpha_inverse_alpha_to_the_power_n_minus_1_over_n(n_t, alpha):
+    """cond₂(V) of V = Γ⁻¹F⁻¹ (the dense matrix) is max(|α|, 1/|α|)^((N_t−1)/N_t) exactly
+    (F/√N_t is unitary, so cond(V) = cond(Γ) = the ratio of the extreme |α|^{n/N_t}), not
+    1/|α|: e.g. 8.66e3 at α = 1e-4, N_t = 64. The dense condition number is accurate to
+    about ε·cond(V)² relative, 1e-9 at cond(V) = 7.5e7."""
+    n = np.arange(n_t)
+    g = abs(alpha) ** (n / n_t) * np.exp(1j * np.angle(alpha) * n / n_t)
+    v = np.diag(1 / g) @ np.linalg.inv(np.fft.fft(np.eye(n_t)))
+    want = max(abs(alpha), 1 / abs(alpha)) ** ((n_t - 1) / n_t)
+    assert abs(np.linalg.cond(v) / want - 1) <= 1e-8
+    assert abs(lc._core._ParadiagTime(n_t, alpha).condition / want - 1) <= 1e-14

@@ -219,6 +219,17 @@ impl StageModes {
     /// the mode k, the point and the shift coefficients (1, λ_{k,i}) where m + λa vanishes to
     /// within the rounding of its sum.
     pub fn solve_diagonal(&self, r: &[C], m: &[C], a: &[C]) -> Result<Vec<C>> {
+        let mut out = try_filled("P_α⁻¹ r", "", r.len(), C::new(0.0, 0.0))?;
+        self.solve_diagonal_into(r, m, a, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`solve_diagonal`](Self::solve_diagonal) into `out` (of r's length).
+    ///
+    /// # Errors
+    /// As [`solve_diagonal`](Self::solve_diagonal); [`Error::LengthMismatch`] when `out`
+    /// is not of r's length.
+    pub fn solve_diagonal_into(&self, r: &[C], m: &[C], a: &[C], out: &mut [C]) -> Result<()> {
         if m.len() != a.len() {
             return Err(Error::LengthMismatch {
                 expected: m.len(),
@@ -228,9 +239,8 @@ impl StageModes {
         crate::error::check_finite("the mass diagonal", m)?;
         crate::error::check_finite("the stiffness diagonal", a)?;
         let n_x = m.len();
-        let mut out = try_filled("P_α⁻¹ r", "", r.len(), C::new(0.0, 0.0))?;
         let s = self.stages;
-        self.apply_inverse_with(r, n_x, &mut out, |k, i, y| {
+        self.apply_inverse_with(r, n_x, out, |k, i, y| {
             let lam = self.shifts[k * s + i];
             for (x, ((yi, mi), ai)) in y.iter_mut().zip(m).zip(a).enumerate() {
                 let den = mi + lam * ai;
@@ -249,8 +259,7 @@ impl StageModes {
                 *yi /= den;
             }
             Ok(())
-        })?;
-        Ok(out)
+        })
     }
 }
 
