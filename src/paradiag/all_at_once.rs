@@ -25,6 +25,7 @@ fn plain_map(n_t: usize, n_x: usize, vectors: usize, scratch: usize) -> Map<'sta
     Map {
         n_t,
         n_x,
+        groups: 1,
         pre: None,
         post: None,
         vectors,

@@ -287,7 +287,7 @@ impl DiagonalPreconditioner {
 
 /// 1/d by Smith's algorithm, which forms no |d|² (so it neither overflows nor underflows
 /// where 1/d fits, as it does for every |d| ≥ the smallest normal double).
-fn smith_reciprocal(d: C) -> C {
+pub(super) fn smith_reciprocal(d: C) -> C {
     if d.re.abs() >= d.im.abs() {
         let r = d.im / d.re;
         let t = d.re + d.im * r;

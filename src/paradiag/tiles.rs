@@ -27,10 +27,11 @@ const PARALLEL_MIN: usize = 1 << 15;
 /// transformed, large enough that each row of the input is read in runs of 16–32 values.
 const TILE_BYTES: usize = 256 << 10;
 
-/// The number of columns per tile for N_t: [`TILE_BYTES`] of time vectors, at least 4 (a
-/// cache line of each row is read whole) and at most 32 (wider runs gain nothing measurable).
-pub(super) fn tile_width(n_t: usize, n_x: usize) -> usize {
-    let w = TILE_BYTES / (std::mem::size_of::<C>() * n_t.max(1));
+/// The number of columns per tile (of each of `groups` column groups) for N_t:
+/// [`TILE_BYTES`] of time vectors, at least 4 (a cache line of each row is read whole) and at
+/// most 32 (wider runs gain nothing measurable).
+fn tile_width(n_t: usize, n_x: usize, groups: usize) -> usize {
+    let w = TILE_BYTES / (std::mem::size_of::<C>() * n_t.max(1) * groups.max(1));
     w.clamp(4, 32).min(n_x.max(1))
 }
 
@@ -38,6 +39,11 @@ pub(super) fn tile_width(n_t: usize, n_x: usize) -> usize {
 pub(super) struct Map<'a> {
     pub(super) n_t: usize,
     pub(super) n_x: usize,
+    /// The rows hold `groups` blocks of n_x columns (row length groups·n_x: the stage
+    /// layout (N_t, s, N_x) has s); a tile takes the same columns i0…i0+nb−1 of every block,
+    /// its vectors ordered block by block (vector g·nb + b is column g·n_x + i0 + b). 1 for
+    /// the plain (N_t, N_x) layout.
+    pub(super) groups: usize,
     /// Scales time step n by `pre[n]` on the way in (in the gather).
     pub(super) pre: Option<&'a [C]>,
     /// Scales time step n by `post[n]` on the way out (in the scatter).
@@ -84,15 +90,16 @@ impl Map<'_> {
     where
         F: Fn(usize, &mut Tile<'_>, &mut [C]) -> Result<bool> + Sync,
     {
-        let (n_t, n_x) = (self.n_t, self.n_x);
-        let len = checked_len::<C>("the (N_t, N_x) array", "", n_t, n_x)?;
+        let (n_t, n_x, groups) = (self.n_t, self.n_x, self.groups.max(1));
+        let row = checked_len::<C>("the (N_t, groups, N_x) array", "", groups, n_x)?;
+        let len = checked_len::<C>("the (N_t, N_x) array", "", n_t, row)?;
         debug_assert!(dst.len() == len && src.is_none_or(|s| s.len() == len));
         if len == 0 {
             return Ok(());
         }
-        let width = tile_width(n_t, n_x);
+        let width = tile_width(n_t, n_x, groups);
         let ld = leading_dimension(n_t);
-        let cap = checked_len::<C>("a tile", "", width, ld)?;
+        let cap = checked_len::<C>("a tile", "", width * groups, ld)?;
         let extra = checked_len::<C>("a tile's scratch", "", self.vectors, n_t)?;
         let work_len = cap
             .checked_add(extra)
@@ -112,24 +119,33 @@ impl Map<'_> {
                 let nb = width.min(n_x - i0);
                 let (buf, rest) = w.split_at_mut(cap);
                 let mut tile = Tile {
-                    data: &mut buf[..nb * ld],
+                    data: &mut buf[..groups * nb * ld],
                     n_t,
                     ld,
                 };
-                // SAFETY: the tile's columns i0..i0+nb of every row lie inside the input and
-                // the output (len = N_t·N_x); no other tile reads or writes these columns,
-                // and in place (inp == out) they are read whole before they are written.
-                let span = Span {
+                // SAFETY: the tile's columns g·n_x + i0..i0+nb of every row (g < groups) lie
+                // inside the input and the output (len = N_t·groups·n_x); no other tile reads
+                // or writes these columns, and in place (inp == out) they are read whole
+                // before they are written.
+                let span = |g: usize| Span {
                     n_t,
-                    n_x,
-                    i0,
+                    n_x: row,
+                    i0: g * n_x + i0,
                     nb,
                     ld,
                 };
-                unsafe { gather(inp.get(), span, tile.data, self.pre) };
+                for g in 0..groups {
+                    let part = &mut tile.data[g * nb * ld..(g + 1) * nb * ld];
+                    unsafe { gather(inp.get(), span(g), part, self.pre) };
+                }
                 let finite = kernel(i0, &mut tile, rest)?;
-                // SAFETY: as above.
-                Ok(unsafe { scatter(tile.data, out.get(), span, self.post) } && finite)
+                let mut all = finite;
+                for g in 0..groups {
+                    let part = &tile.data[g * nb * ld..(g + 1) * nb * ld];
+                    // SAFETY: as above.
+                    all &= unsafe { scatter(part, out.get(), span(g), self.post) };
+                }
+                Ok(all)
             })
         };
         let finite = if len < PARALLEL_MIN || tiles == 1 || rayon::current_num_threads() == 1 {
@@ -169,6 +185,26 @@ pub(super) struct Tile<'a> {
 }
 
 impl Tile<'_> {
+    /// The number of time vectors (groups·nb).
+    pub(super) fn len(&self) -> usize {
+        self.data.len() / self.ld
+    }
+
+    /// Time vector `v` (of N_t values).
+    pub(super) fn vector(&mut self, v: usize) -> &mut [C] {
+        &mut self.data[v * self.ld..v * self.ld + self.n_t]
+    }
+
+    /// The entry n of every time vector v is at `raw()[v·ld + n]` (ld = [`Self::ld`]).
+    pub(super) fn raw(&mut self) -> &mut [C] {
+        self.data
+    }
+
+    /// The distance between the time vectors.
+    pub(super) fn ld(&self) -> usize {
+        self.ld
+    }
+
     /// The time vectors, one after the other.
     pub(super) fn vectors(&mut self) -> impl Iterator<Item = &mut [C]> {
         let n_t = self.n_t;

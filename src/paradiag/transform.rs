@@ -234,6 +234,7 @@ impl TimeTransform {
         Map {
             n_t: self.n_t,
             n_x,
+            groups: 1,
             pre,
             post,
             vectors: 0,

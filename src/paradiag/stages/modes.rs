@@ -1,5 +1,6 @@
 //! The per-mode factors W_k, Λ_k of P_α⁻¹ and its application (see [`super`]).
 
+use super::super::diagonal::smith_reciprocal;
 use super::super::transform::{TimeTransform, MAX_ROUNDOFF};
 use super::super::{check_grid, grid_len};
 use super::{check_terms, Spatial, StageTerm};
@@ -240,27 +241,92 @@ impl StageModes {
         crate::error::check_finite("the stiffness diagonal", a)?;
         let n_x = m.len();
         let s = self.stages;
-        self.apply_inverse_with(r, n_x, out, |k, i, y| {
-            let lam = self.shifts[k * s + i];
-            for (x, ((yi, mi), ai)) in y.iter_mut().zip(m).zip(a).enumerate() {
-                let den = mi + lam * ai;
-                // Zero to within the rounding of its sum: the same rule as the one-stage
-                // diagonal path (a larger quotient would be rounding, not the solution).
-                let tolerance = 4.0 * f64::EPSILON * (mi.norm() + (lam * ai).norm());
-                if den.norm() <= tolerance {
-                    return Err(Error::ShiftedSingular {
-                        mode: k,
-                        index: x,
-                        shifts: vec![(1.0, 0.0), (lam.re, lam.im)],
-                        value: (den.re, den.im),
-                        tolerance,
-                    });
-                }
-                *yi /= den;
+        let n_t = self.n_t();
+        let width = checked_len::<C>("the stage layout", "", s, n_x)?;
+        check_grid(n_t, width, r.len(), out.len())?;
+        // One pass over memory: tiles of spatial points with all s stages (the tile engine's
+        // column groups), transformed along time, mixed, divided and mixed per (mode, point)
+        // in cache, transformed back.
+        let t = &self.transform;
+        let (fwd, bwd) = t.plans();
+        let mut map = t.map(
+            n_x,
+            Some(t.gamma()),
+            Some(t.gamma_inv_scaled()),
+            "r",
+            "P_α⁻¹ r",
+        );
+        map.groups = s;
+        let fft_scratch = map.scratch;
+        map.scratch += 2 * s; // one (mode, point)'s s values and their mix
+        let ss = s * s;
+        // |λ_{k,i}|, for the singularity tolerance 4ε(|m| + |λ||a|) of each division.
+        let lam_abs: Vec<f64> = self.shifts.iter().map(|l| l.norm()).collect();
+        map.run(Some(r), out, |i0, tile, scratch| {
+            let (fs, rest) = scratch.split_at_mut(fft_scratch);
+            let (z, w) = rest.split_at_mut(s);
+            let vectors = tile.len();
+            for v in 0..vectors {
+                fwd.process_with_scratch(tile.vector(v), fs);
             }
-            Ok(())
+            let (nb, ld) = (vectors / s, tile.ld());
+            let stride = nb * ld; // from stage i to stage i + 1 of one point
+            let data = tile.raw();
+            // Mode by mode (its mixes and shifts stay in registers), the tile's points inner.
+            for k in 0..n_t {
+                let left = &self.left[k * ss..(k + 1) * ss];
+                let right = &self.right[k * ss..(k + 1) * ss];
+                let lams = &self.shifts[k * s..(k + 1) * s];
+                let lam_n = &lam_abs[k * s..(k + 1) * s];
+                for b in 0..nb {
+                    let x = i0 + b;
+                    let (mx, ax) = (m[x], a[x]);
+                    let base = b * ld + k;
+                    for (i, zi) in z.iter_mut().enumerate() {
+                        *zi = data[base + i * stride];
+                    }
+                    for i in 0..s {
+                        let den = mx + lams[i] * ax;
+                        // Zero to within the rounding of its sum (the one-stage diagonal
+                        // path's rule; a larger quotient would be rounding), with the 1-norms
+                        // |re| + |im| of m and a (within √2 of their moduli, no square root).
+                        let tolerance = 4.0 * f64::EPSILON * (l1(mx) + lam_n[i] * l1(ax));
+                        if den.re.abs().max(den.im.abs()) <= tolerance {
+                            return Err(Error::ShiftedSingular {
+                                mode: k,
+                                index: x,
+                                shifts: vec![(1.0, 0.0), (lams[i].re, lams[i].im)],
+                                value: (den.re, den.im),
+                                tolerance,
+                            });
+                        }
+                        let mut acc = C::new(0.0, 0.0);
+                        for j in 0..s {
+                            acc += left[i * s + j] * z[j];
+                        }
+                        // 1/den by Smith's algorithm: no |den|² that could over- or underflow.
+                        w[i] = acc * smith_reciprocal(den);
+                    }
+                    for i in 0..s {
+                        let mut acc = C::new(0.0, 0.0);
+                        for j in 0..s {
+                            acc += right[i * s + j] * w[j];
+                        }
+                        data[base + i * stride] = acc;
+                    }
+                }
+            }
+            for v in 0..vectors {
+                bwd.process_with_scratch(tile.vector(v), fs);
+            }
+            Ok(true)
         })
     }
+}
+
+/// |re| + |im|.
+fn l1(z: C) -> f64 {
+    z.re.abs() + z.im.abs()
 }
 
 /// dst[i, x] = Σ_j w[i, j]·src[j, x] for the s×N_x stage blocks of one mode.

@@ -276,3 +276,67 @@ fn product_matches_dense() {
     bad[3] = C::new(f64::INFINITY, 0.0);
     assert!(k.apply(&bad).is_err());
 }
+
+// The tiled one-pass solve_diagonal (tiles of up to 32 points with all their stages) against
+// the generic path (the two halves around caller-made divisions) on grids of several tiles
+// and a ragged last tile: the same operations in another order, so equal to within the
+// rounding of P_α⁻¹, ε·cond(V)·cond(W) (measured up to 5.4e-13 relative for Lobatto IIIC
+// s = 5, N_t = 64, α = 1e-3, where that floor is 2e-12; bound 10× it); a wrong stage or
+// point offset in a tile gives O(1).
+#[test]
+fn tiled_diagonal_solve_matches_the_generic_path() {
+    for (family, s) in [
+        (Family::RadauIIA, 1),
+        (Family::Gauss, 2),
+        (Family::LobattoIIIC, 5),
+    ] {
+        for (n_t, n_x) in [(8, 70), (64, 33), (1, 5)] {
+            let t = Tableau::new(family, s).unwrap();
+            let terms = collocation_terms(&t, n_t, 0.05);
+            let modes = StageModes::new(n_t, s, &terms, cr(1e-3)).unwrap();
+            let m: Vec<C> = (0..n_x).map(|x| cr(1.0 + 0.1 * (x as f64).cos())).collect();
+            let a: Vec<C> = (0..n_x).map(|x| C::new(1.0 + x as f64, 0.2)).collect();
+            let r: Vec<C> = (0..n_t * s * n_x)
+                .map(|i| C::new((i as f64 * 0.37).sin(), (i as f64 * 0.11).cos()))
+                .collect();
+            let got = modes.solve_diagonal(&r, &m, &a).unwrap();
+            let mut want = vec![cr(0.0); r.len()];
+            let lam = modes.shifts().to_vec();
+            modes
+                .apply_inverse_with(&r, n_x, &mut want, |k, i, y| {
+                    for ((v, mi), ai) in y.iter_mut().zip(&m).zip(&a) {
+                        *v /= mi + lam[k * s + i] * ai;
+                    }
+                    Ok(())
+                })
+                .unwrap();
+            let (err, size) = max_error(&want, &got);
+            let floor = f64::EPSILON * modes.transform().condition() * modes.condition();
+            assert!(
+                err <= 10.0 * floor * size,
+                "{family:?} s={s} ({n_t}, {n_x}): {err:e}"
+            );
+        }
+    }
+    // a singular shifted system is named: M + λA = 0 at point 0 for a = −m/λ_{0,0}
+    let t = Tableau::new(Family::Gauss, 2).unwrap();
+    let terms = collocation_terms(&t, 4, 0.1);
+    let modes = StageModes::new(4, 2, &terms, cr(1e-2)).unwrap();
+    let lam = modes.shifts()[0];
+    let m = vec![cr(1.0); 3];
+    let a = vec![-cr(1.0) / lam, cr(1.0), cr(1.0)];
+    let err = modes
+        .solve_diagonal(&vec![cr(1.0); 4 * 2 * 3], &m, &a)
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::ShiftedSingular {
+                mode: 0,
+                index: 0,
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
