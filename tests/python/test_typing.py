@@ -165,7 +165,7 @@ def test_classes_cannot_be_subclassed_as_the_stub_says():
              and any(isinstance(d, ast.Name) and d.id == "final" for d in node.decorator_list)]
     assert sorted(final) == ["Asymptotics", "LambdaCirculant", "MultilevelCirculant",
                              "PlanarSystem", "Toeplitz", "TrajectoryIter", "_ParadiagDiagonal",
-                             "_ParadiagTime"]
+                             "_ParadiagTime", "_StageAllAtOnce", "_StageModes"]
     for name in final:
         with pytest.raises(TypeError):
             type("Sub", (getattr(_core, name),), {})

@@ -200,9 +200,11 @@ def integrate(M: Optional[Matrix], A: Matrix, u0: npt.ArrayLike, t_end: float, n
     (f averaged at the step ends), "bdf2" (the first step one backward-Euler step, eliminated
     before the all-at-once solve), "radau-iia" (stages 1–5), "gauss" (1–5) or "lobatto-iiic"
     (2–5). ``alpha``, ``method``, ``rtol``, ``atol``, ``maxiter``, ``restart``, ``check``,
-    ``executor``, ``chunksize`` as for :func:`solve`. ``solver(c, rhs)``: the solution of
-    (c[0]·M + c[1]·A) y = rhs for every shifted system (complex c of shape (2,), rhs of shape
-    (N_x,)), in place of the factorisations.
+    ``executor`` as for :func:`solve`; ``chunksize``: the stage systems per chunk on the
+    executor for the s-stage schemes (the one-stage schemes use the preconditioner's
+    default). ``solver(c, rhs)``: the solution of (c[0]·M + c[1]·A) y = rhs for every
+    shifted system (complex c of shape (2,), rhs of shape (N_x,)), in place of the
+    factorisations.
 
     Returns an :class:`IntegrateResult`: ``U`` (n_steps, N_x) = u(t_1) … u(t_N), ``t``,
     ``stages`` (n_steps, s, N_x) for the s-stage schemes, and the solve's ``iterations``,
@@ -237,8 +239,12 @@ def integrate(M: Optional[Matrix], A: Matrix, u0: npt.ArrayLike, t_end: float, n
     u_init = u_init.astype(np.complex128 if u_init.dtype.kind == "c" else np.float64)
     m_op, a_op = spatial.original
     times = float(t0) + dt * np.arange(1, n_t + 1)
-    opts = dict(alpha=a0, method=how.value, rtol=rtol, atol=atol, maxiter=maxiter,
-                restart=restart, check=check, solver=solver, executor=executor)
+
+    def run(columns: List[Array], rhs: Array) -> ParadiagResult:
+        """K U = F of a one-stage scheme, K = B_M ⊗ M + B_A ⊗ A, through ``solve``."""
+        return solve(columns, [m_op, a_op], rhs, alpha=a0, method=how.value, rtol=rtol,
+                     atol=atol, maxiter=maxiter, restart=restart, check=check,
+                     solver=solver, executor=executor)
 
     def mul(op: Any, v: Array) -> Array:
         return np.asarray(_apply_spatial(op, v[None, :].astype(np.complex128))[0])
@@ -265,6 +271,7 @@ def integrate(M: Optional[Matrix], A: Matrix, u0: npt.ArrayLike, t_end: float, n
     fa = _forcing(f, np.concatenate([[float(t0)], times]), n_x)
     real = real_data and (fa is None or fa.dtype.kind != "c")
     zeros = np.zeros((n_t, n_x))
+    rhs1: Array
     if sch is Scheme.BACKWARD_EULER:
         rhs1 = zeros if fa is None else dt * fa[1:]
         rhs1 = rhs1 + 0j
@@ -281,7 +288,7 @@ def integrate(M: Optional[Matrix], A: Matrix, u0: npt.ArrayLike, t_end: float, n
         # then the Toeplitz system of steps 2 … N with u_0, u_1 on the right side.
         be = np.zeros((1, n_x), dtype=np.complex128)
         be[0] = mul(m_op, u_init) + (0 if fa is None else dt * fa[1])
-        r1 = solve([np.ones(1), np.full(1, dt)], [m_op, a_op], cast(be), **opts)
+        r1 = run([np.ones(1), np.full(1, dt)], cast(be))
         u1 = np.asarray(r1.x)[0]
         first = [u1]
         n_sys = n_t - 1
@@ -292,7 +299,7 @@ def integrate(M: Optional[Matrix], A: Matrix, u0: npt.ArrayLike, t_end: float, n
         if n_sys > 1:
             rhs1[1] += -0.5 * mul(m_op, u1)
     cm, ca = one_step_columns(sch, n_sys, dt)
-    res1 = solve([cm, ca], [m_op, a_op], cast(rhs1), **opts)
+    res1 = run([cm, ca], cast(rhs1))
     u = np.asarray(res1.x)
     if first:
         u = np.concatenate([np.asarray(first)[:, :].astype(u.dtype), u])
