@@ -304,3 +304,19 @@ def test_the_result_is_a_solve_result():
     res = pd.integrate(None, A, np.ones(5), 1.0, 4, scheme="gauss", stages=2)
     assert isinstance(res, lc.SolveResult) and isinstance(res, pd.ParadiagResult)
     assert isinstance(res, pd.IntegrateResult) and res.x is res.U and res.scheme == "gauss"
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+@pytest.mark.parametrize("scheme,stages", [("bdf2", None), ("crank-nicolson", None),
+                                           ("gauss", 2), ("lobatto-iiic", 3)])
+def test_a_few_steps(scheme, stages, n):
+    """N_t = 1, 2, 3 (BDF2: only its first step; its first step and one BDF2 step; …)
+    against the sequential reference, to the tolerance of the main test."""
+    nx = 7
+    M, A = operators("dense", nx, mass=True)
+    u0 = np.linspace(-1, 1, nx)
+    f = forcing(nx)
+    res = pd.integrate(M, A, u0, 0.3, n, f=f, scheme=scheme, stages=stages, rtol=1e-12)
+    ref = reference(scheme, stages, M, A, u0, 0.3, n, f)
+    assert res.U.shape == (n, nx)
+    assert np.abs(res.U - ref).max() <= 2e-9 * np.abs(ref).max()
