@@ -320,3 +320,17 @@ def test_a_few_steps(scheme, stages, n):
     ref = reference(scheme, stages, M, A, u0, 0.3, n, f)
     assert res.U.shape == (n, nx)
     assert np.abs(res.U - ref).max() <= 2e-9 * np.abs(ref).max()
+
+
+def test_a_singular_stage_system_is_a_linalg_error_naming_the_mode():
+    """Diagonal M, A with M + λ_{0,0}A = 0 at point 0: the core's division check raises
+    numpy.linalg.LinAlgError naming time mode 0 and the shift coefficients (1, λ)."""
+    from lambdacirc.paradiag._integrate import stage_terms
+
+    n, dt = 4, 0.25
+    terms = stage_terms(pd.tableau("gauss", 2), n, dt)
+    modes = lc._core._StageModes(n, terms.columns, terms.stages, list(terms.mass), 1e-4)
+    lam = complex(modes.shifts[0, 0])
+    a = np.array([-1 / lam, 1.0, 2.0])
+    with pytest.raises(np.linalg.LinAlgError, match="time mode k = 0 is singular"):
+        pd.integrate(np.ones(3), a, np.ones(3), n * dt, n, scheme="gauss", stages=2)
