@@ -32,8 +32,11 @@ const TILE_BYTES: usize = 256 << 10;
 /// most 32 (wider runs gain nothing measurable).
 fn tile_width(n_t: usize, n_x: usize, groups: usize) -> usize {
     let w = TILE_BYTES / (std::mem::size_of::<C>() * n_t.max(1) * groups.max(1));
-    w.clamp(4, 32).min(n_x.max(1))
+    w.clamp(4, MAX_TILE_WIDTH).min(n_x.max(1))
 }
+
+/// The most columns (of each group) a tile holds.
+pub(super) const MAX_TILE_WIDTH: usize = 32;
 
 /// What a map needs besides its kernel.
 pub(super) struct Map<'a> {

@@ -1,6 +1,7 @@
 //! The per-mode factors W_k, Λ_k of P_α⁻¹ and its application (see [`super`]).
 
 use super::super::diagonal::smith_reciprocal;
+use super::super::tiles::MAX_TILE_WIDTH;
 use super::super::transform::{TimeTransform, MAX_ROUNDOFF};
 use super::super::{check_grid, grid_len};
 use super::{check_terms, Spatial, StageTerm};
@@ -258,62 +259,78 @@ impl StageModes {
         );
         map.groups = s;
         let fft_scratch = map.scratch;
-        map.scratch += 2 * s; // one (mode, point)'s s values and their mix
+        // One mode's values of the tile (s·nb), their mix, and nb reciprocals; nb ≤ the
+        // widest tile (32 points).
+        let most = checked_len::<C>("a tile's stage scratch", "", 2 * s + 1, MAX_TILE_WIDTH)?;
+        map.scratch += most;
         let ss = s * s;
         // |λ_{k,i}|, for the singularity tolerance 4ε(|m| + |λ||a|) of each division.
         let lam_abs: Vec<f64> = self.shifts.iter().map(|l| l.norm()).collect();
         map.run(Some(r), out, |i0, tile, scratch| {
             let (fs, rest) = scratch.split_at_mut(fft_scratch);
-            let (z, w) = rest.split_at_mut(s);
             let vectors = tile.len();
             for v in 0..vectors {
                 fwd.process_with_scratch(tile.vector(v), fs);
             }
             let (nb, ld) = (vectors / s, tile.ld());
-            let stride = nb * ld; // from stage i to stage i + 1 of one point
+            let (z, rest) = rest.split_at_mut(vectors);
+            let (w, rest) = rest.split_at_mut(vectors);
+            let recip = &mut rest[..nb];
+            let (mt, at) = (&m[i0..i0 + nb], &a[i0..i0 + nb]);
             let data = tile.raw();
-            // Mode by mode (its mixes and shifts stay in registers), the tile's points inner.
+            // Mode by mode: the tile's values of mode k gathered (vector v = i·nb + b), mixed
+            // and divided point by point in contiguous runs, scattered back.
             for k in 0..n_t {
+                for (v, zv) in z.iter_mut().enumerate() {
+                    *zv = data[v * ld + k];
+                }
                 let left = &self.left[k * ss..(k + 1) * ss];
                 let right = &self.right[k * ss..(k + 1) * ss];
-                let lams = &self.shifts[k * s..(k + 1) * s];
-                let lam_n = &lam_abs[k * s..(k + 1) * s];
-                for b in 0..nb {
-                    let x = i0 + b;
-                    let (mx, ax) = (m[x], a[x]);
-                    let base = b * ld + k;
-                    for (i, zi) in z.iter_mut().enumerate() {
-                        *zi = data[base + i * stride];
-                    }
-                    for i in 0..s {
-                        let den = mx + lams[i] * ax;
+                for i in 0..s {
+                    let lam = self.shifts[k * s + i];
+                    let ln = lam_abs[k * s + i];
+                    for (b, (rb, (mx, ax))) in recip.iter_mut().zip(mt.iter().zip(at)).enumerate() {
+                        let den = mx + lam * ax;
                         // Zero to within the rounding of its sum (the one-stage diagonal
                         // path's rule; a larger quotient would be rounding), with the 1-norms
                         // |re| + |im| of m and a (within √2 of their moduli, no square root).
-                        let tolerance = 4.0 * f64::EPSILON * (l1(mx) + lam_n[i] * l1(ax));
+                        let tolerance = 4.0 * f64::EPSILON * (l1(*mx) + ln * l1(*ax));
                         if den.re.abs().max(den.im.abs()) <= tolerance {
                             return Err(Error::ShiftedSingular {
                                 mode: k,
-                                index: x,
-                                shifts: vec![(1.0, 0.0), (lams[i].re, lams[i].im)],
+                                index: i0 + b,
+                                shifts: vec![(1.0, 0.0), (lam.re, lam.im)],
                                 value: (den.re, den.im),
                                 tolerance,
                             });
                         }
-                        let mut acc = C::new(0.0, 0.0);
-                        for j in 0..s {
-                            acc += left[i * s + j] * z[j];
-                        }
-                        // 1/den by Smith's algorithm: no |den|² that could over- or underflow.
-                        w[i] = acc * smith_reciprocal(den);
+                        // Smith's algorithm: no |den|² that could over- or underflow.
+                        *rb = smith_reciprocal(den);
                     }
-                    for i in 0..s {
-                        let mut acc = C::new(0.0, 0.0);
-                        for j in 0..s {
-                            acc += right[i * s + j] * w[j];
+                    let wi = &mut w[i * nb..(i + 1) * nb];
+                    wi.fill(C::new(0.0, 0.0));
+                    for j in 0..s {
+                        let l = left[i * s + j];
+                        for (wb, zb) in wi.iter_mut().zip(&z[j * nb..(j + 1) * nb]) {
+                            *wb += l * zb;
                         }
-                        data[base + i * stride] = acc;
                     }
+                    for (wb, rb) in wi.iter_mut().zip(recip.iter()) {
+                        *wb *= rb;
+                    }
+                }
+                for i in 0..s {
+                    let zi = &mut z[i * nb..(i + 1) * nb];
+                    zi.fill(C::new(0.0, 0.0));
+                    for j in 0..s {
+                        let rt = right[i * s + j];
+                        for (zb, wb) in zi.iter_mut().zip(&w[j * nb..(j + 1) * nb]) {
+                            *zb += rt * wb;
+                        }
+                    }
+                }
+                for (v, zv) in z.iter().enumerate() {
+                    data[v * ld + k] = *zv;
                 }
             }
             for v in 0..vectors {
