@@ -259,9 +259,8 @@ impl StageModes {
         );
         map.groups = s;
         let fft_scratch = map.scratch;
-        // One mode's values of the tile (s·nb), their mix, and nb reciprocals; nb ≤ the
-        // widest tile (32 points).
-        let most = checked_len::<C>("a tile's stage scratch", "", 2 * s + 1, MAX_TILE_WIDTH)?;
+        // One mode's values of the tile (s·nb) and their mix; nb ≤ the widest tile.
+        let most = checked_len::<C>("a tile's stage scratch", "", 2 * s, MAX_TILE_WIDTH)?;
         map.scratch += most;
         let ss = s * s;
         // |λ_{k,i}|, for the singularity tolerance 4ε(|m| + |λ||a|) of each division.
@@ -274,8 +273,7 @@ impl StageModes {
             }
             let (nb, ld) = (vectors / s, tile.ld());
             let (z, rest) = rest.split_at_mut(vectors);
-            let (w, rest) = rest.split_at_mut(vectors);
-            let recip = &mut rest[..nb];
+            let w = &mut rest[..vectors];
             let (mt, at) = (&m[i0..i0 + nb], &a[i0..i0 + nb]);
             let data = tile.raw();
             // Mode by mode: the tile's values of mode k gathered (vector v = i·nb + b), mixed
@@ -284,12 +282,12 @@ impl StageModes {
                 for (v, zv) in z.iter_mut().enumerate() {
                     *zv = data[v * ld + k];
                 }
-                let left = &self.left[k * ss..(k + 1) * ss];
-                let right = &self.right[k * ss..(k + 1) * ss];
+                mix(&self.left[k * ss..(k + 1) * ss], z, w, s, nb);
                 for i in 0..s {
                     let lam = self.shifts[k * s + i];
                     let ln = lam_abs[k * s + i];
-                    for (b, (rb, (mx, ax))) in recip.iter_mut().zip(mt.iter().zip(at)).enumerate() {
+                    let wi = &mut w[i * nb..(i + 1) * nb];
+                    for (b, (wb, (mx, ax))) in wi.iter_mut().zip(mt.iter().zip(at)).enumerate() {
                         let den = mx + lam * ax;
                         // Zero to within the rounding of its sum (the one-stage diagonal
                         // path's rule; a larger quotient would be rounding), with the 1-norms
@@ -305,30 +303,10 @@ impl StageModes {
                             });
                         }
                         // Smith's algorithm: no |den|² that could over- or underflow.
-                        *rb = smith_reciprocal(den);
-                    }
-                    let wi = &mut w[i * nb..(i + 1) * nb];
-                    wi.fill(C::new(0.0, 0.0));
-                    for j in 0..s {
-                        let l = left[i * s + j];
-                        for (wb, zb) in wi.iter_mut().zip(&z[j * nb..(j + 1) * nb]) {
-                            *wb += l * zb;
-                        }
-                    }
-                    for (wb, rb) in wi.iter_mut().zip(recip.iter()) {
-                        *wb *= rb;
+                        *wb *= smith_reciprocal(den);
                     }
                 }
-                for i in 0..s {
-                    let zi = &mut z[i * nb..(i + 1) * nb];
-                    zi.fill(C::new(0.0, 0.0));
-                    for j in 0..s {
-                        let rt = right[i * s + j];
-                        for (zb, wb) in zi.iter_mut().zip(&w[j * nb..(j + 1) * nb]) {
-                            *zb += rt * wb;
-                        }
-                    }
-                }
+                mix(&self.right[k * ss..(k + 1) * ss], w, z, s, nb);
                 for (v, zv) in z.iter().enumerate() {
                     data[v * ld + k] = *zv;
                 }
