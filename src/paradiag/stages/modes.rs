@@ -1,5 +1,7 @@
 //! The per-mode factors W_k, Λ_k of P_α⁻¹ and its application (see [`super`]).
 
+use super::super::diagonal::smith_reciprocal;
+use super::super::tiles::MAX_TILE_WIDTH;
 use super::super::transform::{TimeTransform, MAX_ROUNDOFF};
 use super::super::{check_grid, grid_len};
 use super::{check_terms, Spatial, StageTerm};
@@ -114,6 +116,74 @@ impl StageModes {
         self.condition
     }
 
+    /// out = (blockdiag_k W_k⁻¹G_M⁻¹ ⊗ I)·V⁻¹r for r of shape (N_t, s, N_x): the right-hand
+    /// sides of the N_t·s shifted systems M + λ_{k,i}A, at out[k, i, :] (the first half of
+    /// P_α⁻¹, for callers that make the shifted solves themselves).
+    ///
+    /// # Errors
+    /// As [`TimeTransform::to_modes`]; [`Error::InvalidArgument`] for lengths that are not
+    /// N_t·s·N_x.
+    pub fn to_stage_modes(&self, r: &[C], n_x: usize, out: &mut [C]) -> Result<()> {
+        let width = checked_len::<C>("the stage layout", "", self.stages, n_x)?;
+        check_grid(self.n_t(), width, r.len(), out.len())?;
+        if out.is_empty() {
+            return Ok(());
+        }
+        self.transform.to_modes(r, width, out)?;
+        self.mix_modes(&self.left, out, n_x)
+    }
+
+    /// y ← V·(blockdiag_k W_k ⊗ I)·y in place for y of shape (N_t, s, N_x) holding the
+    /// solutions of the shifted systems (the second half of P_α⁻¹).
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] when y has NaN/∞ (a shifted solve failed; the index names the
+    /// entry); [`Error::InvalidArgument`] for a length that is not N_t·s·N_x.
+    pub fn from_stage_modes(&self, y: &mut [C], n_x: usize) -> Result<()> {
+        let width = checked_len::<C>("the stage layout", "", self.stages, n_x)?;
+        check_grid(self.n_t(), width, y.len(), y.len())?;
+        if y.is_empty() {
+            return Ok(());
+        }
+        if let Some(i) = y
+            .iter()
+            .position(|z| !(z.re.is_finite() && z.im.is_finite()))
+        {
+            return Err(Error::NonFinite {
+                what: "the shifted solves' result",
+                index: i,
+            });
+        }
+        self.mix_modes(&self.right, y, n_x)?;
+        debug_assert_eq!(Ok(y.len()), grid_len(self.n_t(), width));
+        self.transform.inverse_in_place(y, width)
+    }
+
+    /// Each mode's (s, N_x) block of `data` replaced by w_k·block (w per mode s×s,
+    /// row-major), with one stage buffer per worker (not per mode).
+    fn mix_modes(&self, w: &[C], data: &mut [C], n_x: usize) -> Result<()> {
+        let s = self.stages;
+        let (ss, width) = (s * s, s * n_x);
+        let one = |tmp: &mut Vec<C>, (k, row): (usize, &mut [C])| -> Result<()> {
+            if tmp.len() != width {
+                *tmp = try_filled("a mode's stage values", "", width, C::new(0.0, 0.0))?;
+            }
+            mix(&w[k * ss..(k + 1) * ss], row, tmp, s, n_x);
+            row.copy_from_slice(tmp);
+            Ok(())
+        };
+        if self.n_t() == 1 {
+            let mut tmp = Vec::new();
+            data.chunks_mut(width)
+                .enumerate()
+                .try_for_each(|item| one(&mut tmp, item))
+        } else {
+            data.par_chunks_mut(width)
+                .enumerate()
+                .try_for_each_init(Vec::new, one)
+        }
+    }
+
     /// out = P_α⁻¹ r for r of shape (N_t, s, N_x), with the shifted solve of mode k, stage i
     /// supplied by the caller: `solve(k, i, y)` replaces y (length N_x) by (M + λ_{k,i}A)⁻¹y.
     ///
@@ -124,57 +194,44 @@ impl StageModes {
     where
         F: Fn(usize, usize, &mut [C]) -> Result<()> + Sync,
     {
-        let s = self.stages;
-        let width = checked_len::<C>("the stage layout", "", s, n_x)?;
-        check_grid(self.n_t(), width, r.len(), out.len())?;
+        self.to_stage_modes(r, n_x, out)?;
         if out.is_empty() {
             return Ok(());
         }
-        self.transform.to_modes(r, width, out)?;
-        let ss = s * s;
-        // One stage buffer per worker (not per mode), allocated on its first mode.
-        let one = |tmp: &mut Vec<C>, (k, row): (usize, &mut [C])| -> Result<()> {
-            if tmp.len() != width {
-                *tmp = try_filled("a mode's stage values", "", width, C::new(0.0, 0.0))?;
-            }
-            let tmp = &mut tmp[..];
-            mix(&self.left[k * ss..(k + 1) * ss], row, tmp, s, n_x);
-            for (i, y) in tmp.chunks_mut(n_x).enumerate() {
+        let width = self.stages * n_x; // checked by to_stage_modes
+        let one = |(k, row): (usize, &mut [C])| -> Result<()> {
+            for (i, y) in row.chunks_mut(n_x).enumerate() {
                 solve(k, i, y)?;
             }
-            if let Some(i) = tmp
-                .iter()
-                .position(|z| !(z.re.is_finite() && z.im.is_finite()))
-            {
-                return Err(Error::NonFinite {
-                    what: "the shifted solves' result",
-                    index: k * width + i,
-                });
-            }
-            mix(&self.right[k * ss..(k + 1) * ss], tmp, row, s, n_x);
             Ok(())
         };
         if self.n_t() == 1 {
-            let mut tmp = Vec::new();
-            out.chunks_mut(width)
-                .enumerate()
-                .try_for_each(|item| one(&mut tmp, item))?;
+            out.chunks_mut(width).enumerate().try_for_each(one)?;
         } else {
-            out.par_chunks_mut(width)
-                .enumerate()
-                .try_for_each_init(Vec::new, one)?;
+            out.par_chunks_mut(width).enumerate().try_for_each(one)?;
         }
-        debug_assert_eq!(Ok(out.len()), grid_len(self.n_t(), width));
-        self.transform.inverse_in_place(out, width)
+        self.from_stage_modes(out, n_x)
     }
 
     /// P_α⁻¹ r for diagonal M = diag(m), A = diag(a) (length N_x each; spatial operators
     /// already diagonalised): each shifted solve is a division.
     ///
     /// # Errors
-    /// As [`apply_inverse_with`](Self::apply_inverse_with); [`Error::ShiftedSingular`]-style
-    /// [`Error::InvalidArgument`] naming mode, stage and point where m + λa = 0.
+    /// As [`apply_inverse_with`](Self::apply_inverse_with); [`Error::ShiftedSingular`] naming
+    /// the mode k, the point and the shift coefficients (1, λ_{k,i}) where m + λa vanishes to
+    /// within the rounding of its sum.
     pub fn solve_diagonal(&self, r: &[C], m: &[C], a: &[C]) -> Result<Vec<C>> {
+        let mut out = try_filled("P_α⁻¹ r", "", r.len(), C::new(0.0, 0.0))?;
+        self.solve_diagonal_into(r, m, a, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`solve_diagonal`](Self::solve_diagonal) into `out` (of r's length).
+    ///
+    /// # Errors
+    /// As [`solve_diagonal`](Self::solve_diagonal); [`Error::LengthMismatch`] when `out`
+    /// is not of r's length.
+    pub fn solve_diagonal_into(&self, r: &[C], m: &[C], a: &[C], out: &mut [C]) -> Result<()> {
         if m.len() != a.len() {
             return Err(Error::LengthMismatch {
                 expected: m.len(),
@@ -184,24 +241,87 @@ impl StageModes {
         crate::error::check_finite("the mass diagonal", m)?;
         crate::error::check_finite("the stiffness diagonal", a)?;
         let n_x = m.len();
-        let mut out = try_filled("P_α⁻¹ r", "", r.len(), C::new(0.0, 0.0))?;
         let s = self.stages;
-        self.apply_inverse_with(r, n_x, &mut out, |k, i, y| {
-            let lam = self.shifts[k * s + i];
-            for (x, ((yi, mi), ai)) in y.iter_mut().zip(m).zip(a).enumerate() {
-                let den = mi + lam * ai;
-                if den == C::new(0.0, 0.0) {
-                    return Err(Error::InvalidArgument(format!(
-                        "the shifted system M + λA is singular at time mode {k}, stage {i}, \
-                         point {x} (λ = {lam})"
-                    )));
-                }
-                *yi /= den;
+        let n_t = self.n_t();
+        let width = checked_len::<C>("the stage layout", "", s, n_x)?;
+        check_grid(n_t, width, r.len(), out.len())?;
+        // One pass over memory: tiles of spatial points with all s stages (the tile engine's
+        // column groups), transformed along time, mixed, divided and mixed per (mode, point)
+        // in cache, transformed back.
+        let t = &self.transform;
+        let (fwd, bwd) = t.plans();
+        let mut map = t.map(
+            n_x,
+            Some(t.gamma()),
+            Some(t.gamma_inv_scaled()),
+            "r",
+            "P_α⁻¹ r",
+        );
+        map.groups = s;
+        let fft_scratch = map.scratch;
+        // One mode's values of the tile (s·nb) and their mix; nb ≤ the widest tile.
+        let most = checked_len::<C>("a tile's stage scratch", "", 2 * s, MAX_TILE_WIDTH)?;
+        map.scratch += most;
+        let ss = s * s;
+        // |λ_{k,i}|, for the singularity tolerance 4ε(|m| + |λ||a|) of each division.
+        let lam_abs: Vec<f64> = self.shifts.iter().map(|l| l.norm()).collect();
+        map.run(Some(r), out, |i0, tile, scratch| {
+            let (fs, rest) = scratch.split_at_mut(fft_scratch);
+            let vectors = tile.len();
+            for v in 0..vectors {
+                fwd.process_with_scratch(tile.vector(v), fs);
             }
-            Ok(())
-        })?;
-        Ok(out)
+            let (nb, ld) = (vectors / s, tile.ld());
+            let (z, rest) = rest.split_at_mut(vectors);
+            let w = &mut rest[..vectors];
+            let (mt, at) = (&m[i0..i0 + nb], &a[i0..i0 + nb]);
+            let data = tile.raw();
+            // Mode by mode: the tile's values of mode k gathered (vector v = i·nb + b), mixed
+            // and divided point by point in contiguous runs, scattered back.
+            for k in 0..n_t {
+                for (v, zv) in z.iter_mut().enumerate() {
+                    *zv = data[v * ld + k];
+                }
+                mix(&self.left[k * ss..(k + 1) * ss], z, w, s, nb);
+                for i in 0..s {
+                    let lam = self.shifts[k * s + i];
+                    let ln = lam_abs[k * s + i];
+                    let wi = &mut w[i * nb..(i + 1) * nb];
+                    for (b, (wb, (mx, ax))) in wi.iter_mut().zip(mt.iter().zip(at)).enumerate() {
+                        let den = mx + lam * ax;
+                        // Zero to within the rounding of its sum (the one-stage diagonal
+                        // path's rule; a larger quotient would be rounding), with the 1-norms
+                        // |re| + |im| of m and a (within √2 of their moduli, no square root).
+                        let tolerance = 4.0 * f64::EPSILON * (l1(*mx) + ln * l1(*ax));
+                        if den.re.abs().max(den.im.abs()) <= tolerance {
+                            return Err(Error::ShiftedSingular {
+                                mode: k,
+                                index: i0 + b,
+                                shifts: vec![(1.0, 0.0), (lam.re, lam.im)],
+                                value: (den.re, den.im),
+                                tolerance,
+                            });
+                        }
+                        // Smith's algorithm: no |den|² that could over- or underflow.
+                        *wb *= smith_reciprocal(den);
+                    }
+                }
+                mix(&self.right[k * ss..(k + 1) * ss], w, z, s, nb);
+                for (v, zv) in z.iter().enumerate() {
+                    data[v * ld + k] = *zv;
+                }
+            }
+            for v in 0..vectors {
+                bwd.process_with_scratch(tile.vector(v), fs);
+            }
+            Ok(true)
+        })
     }
+}
+
+/// |re| + |im|.
+fn l1(z: C) -> f64 {
+    z.re.abs() + z.im.abs()
 }
 
 /// dst[i, x] = Σ_j w[i, j]·src[j, x] for the s×N_x stage blocks of one mode.
