@@ -171,6 +171,33 @@ impl MultilevelToeplitz {
         self.hermitian
     }
 
+    /// Tᵀ: t\[d\] ↦ t\[−d\] (the coefficient array reversed; T\[k,j\] = t\[j − k\]).
+    ///
+    /// Errors: [`Error::TooLarge`] when the copy cannot be allocated.
+    pub fn transpose(&self) -> Result<Self> {
+        self.reflected(false)
+    }
+
+    /// Tᴴ: t\[d\] ↦ conj(t\[−d\]).
+    ///
+    /// Errors: as [`transpose`](Self::transpose).
+    pub fn adjoint(&self) -> Result<Self> {
+        self.reflected(true)
+    }
+
+    /// The reversed (and conjugated) coefficients: in the C-order layout offset −d sits at
+    /// the flat reversal of offset d.
+    fn reflected(&self, conj: bool) -> Result<Self> {
+        let mut t = try_with_capacity::<C>("the transposed coefficients", "", self.t.len())?;
+        t.extend(
+            self.t
+                .iter()
+                .rev()
+                .map(|z| if conj { z.conj() } else { *z }),
+        );
+        Self::new(t, self.shape.clone())
+    }
+
     /// The dense N×N matrix, or [`Error::TooLarge`] when it cannot be allocated (checked
     /// first).
     pub fn try_to_dense(&self) -> Result<DMatrix<C>> {

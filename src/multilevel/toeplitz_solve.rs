@@ -12,6 +12,7 @@ use crate::solve::cg::{conjugate_gradient, CgParams};
 use crate::solve::gmres::{gmres, GmresParams};
 use crate::solve::linop::{Identity, Precond};
 use crate::solve::KrylovInfo;
+use crate::toeplitz::{ApproximateInverse, GivenInverse};
 use num_complex::Complex64;
 
 type C = Complex64;
@@ -40,6 +41,8 @@ pub enum MultilevelPreconditioner {
     Optimal,
     /// A given multilevel λ-circulant M of T's shape (every λ_l ≠ 0).
     Given(Box<MultilevelCirculant>),
+    /// A given operator of size N approximating T⁻¹ (scipy's `M`: applied, not inverted).
+    Inverse(std::sync::Arc<dyn ApproximateInverse>),
 }
 
 /// Options of [`MultilevelToeplitz::solve`] (scipy's vocabulary).
@@ -113,9 +116,9 @@ impl MultilevelToeplitz {
     ) -> Result<(Vec<C>, MultilevelSolveInfo)> {
         let n = self.n();
         super::shape::check_rhs(n, b)?;
-        if !(opts.rtol > 0.0 && opts.rtol < 1.0) {
+        if !(opts.rtol.is_finite() && opts.rtol > 0.0) {
             return Err(Error::InvalidArgument(format!(
-                "rtol must lie in (0, 1), got {}",
+                "rtol must be finite and > 0, got {}",
                 opts.rtol
             )));
         }
@@ -138,8 +141,18 @@ impl MultilevelToeplitz {
             m => m,
         };
         let ones = vec![C::new(1.0, 0.0); self.shape().len()];
+        if let MultilevelPreconditioner::Inverse(m) = &opts.preconditioner {
+            let size = crate::solve::linop::LinearOperator::<C>::nrows(&**m);
+            if size != n {
+                return Err(Error::InvalidArgument(format!(
+                    "M has size {size}, the matrix N = {n}"
+                )));
+            }
+            let info = run(self, &GivenInverse(&**m), b, &mut x, method, opts)?;
+            return Ok((x, MultilevelSolveInfo::of(method, info)));
+        }
         let m = match &opts.preconditioner {
-            MultilevelPreconditioner::None => None,
+            MultilevelPreconditioner::None | MultilevelPreconditioner::Inverse(_) => None,
             MultilevelPreconditioner::Strang => Some(ModalInverse::of(&strang(self, &ones)?)?),
             MultilevelPreconditioner::Optimal => Some(ModalInverse::of(&optimal(self, &ones)?)?),
             MultilevelPreconditioner::Given(c) => {
@@ -157,15 +170,18 @@ impl MultilevelToeplitz {
             Some(m) => run(self, &m, b, &mut x, method, opts)?,
             None => run(self, &Identity::new(n), b, &mut x, method, opts)?,
         };
-        Ok((
-            x,
-            MultilevelSolveInfo {
-                method,
-                iterations: info.iterations,
-                residual: info.residual,
-                converged: info.converged,
-            },
-        ))
+        Ok((x, MultilevelSolveInfo::of(method, info)))
+    }
+}
+
+impl MultilevelSolveInfo {
+    fn of(method: MultilevelMethod, info: KrylovInfo) -> Self {
+        Self {
+            method,
+            iterations: info.iterations,
+            residual: info.residual,
+            converged: info.converged,
+        }
     }
 }
 

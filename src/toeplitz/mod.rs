@@ -52,8 +52,10 @@ mod symbol;
 mod triangular;
 
 pub use levinson::LEVINSON_MAX;
+pub(crate) use options::GivenInverse;
 pub use options::{ApproximateInverse, Method, Preconditioner, SolveInfo, ToeplitzSolveOptions};
 pub use piecewise::{piecewise_coefficients, piecewise_rule, PiecewiseRule, PIECEWISE_MAX};
+pub(crate) use symbol::{periodic_grid, romberg};
 pub use symbol::{symbol_coefficients, symbol_grid, SymbolCoefficients};
 
 type C = Complex64;

@@ -50,7 +50,7 @@ pub enum Preconditioner {
 }
 
 /// [`Preconditioner::Inverse`]'s operator as a sized [`Precond`] (the solvers take one).
-pub(super) struct GivenInverse<'a>(pub(super) &'a (dyn ApproximateInverse + 'static));
+pub(crate) struct GivenInverse<'a>(pub(crate) &'a (dyn ApproximateInverse + 'static));
 
 impl<S: Scalar> LinearOperator<S> for GivenInverse<'_>
 where

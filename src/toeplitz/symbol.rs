@@ -85,7 +85,12 @@ pub fn symbol_grid(n: usize) -> Result<Vec<f64>> {
             hint: "",
         });
     }
-    let m = finest(n);
+    periodic_grid(finest(n))
+}
+
+/// θ_j = 2π(j − M/2)/M, j = 0…M, for a power of two M: the grid of [`symbol_grid`] with M
+/// intervals (also each level's grid of the multilevel rule).
+pub(crate) fn periodic_grid(m: usize) -> Result<Vec<f64>> {
     let two_pi = 2.0 * std::f64::consts::PI;
     let half = (m / 2) as f64;
     let mut v = try_with_capacity("the symbol's quadrature grid", "", m + 1)?;
@@ -220,32 +225,7 @@ pub fn symbol_coefficients(values: &[C], n: usize) -> Result<SymbolCoefficients>
             levels.push(r);
         }
     }
-    // Romberg: level j eliminates the M^{−2j} term.
-    let mut prev = levels;
-    let mut second = Vec::new();
-    for j in 1..=LEVELS {
-        let w = 4f64.powi(j as i32);
-        let cur: Vec<Vec<C>> = prev
-            .windows(2)
-            .map(|p| {
-                p[1].iter()
-                    .zip(&p[0])
-                    .map(|(fine, coarse)| (fine * w - coarse) / (w - 1.0))
-                    .collect()
-            })
-            .collect();
-        if j == LEVELS {
-            second = prev.pop().unwrap_or_default();
-            // The previous column's finest entry R^{(3)} on the two finest grids.
-        }
-        prev = cur;
-    }
-    let best = prev.pop().unwrap_or_default();
-    let est = best
-        .iter()
-        .zip(&second)
-        .map(|(a, b)| (a - b).norm())
-        .fold(0.0, f64::max);
+    let (best, est) = romberg(levels);
     let big = best.iter().map(|z| z.norm()).fold(0.0, f64::max);
     if est > REL_TOL * big {
         return Err(Error::InvalidArgument(format!(
@@ -280,6 +260,40 @@ pub fn symbol_coefficients(values: &[C], n: usize) -> Result<SymbolCoefficients>
         row,
         error_estimate: est,
     })
+}
+
+/// Romberg extrapolation of trapezoid results on grids of M_0, 2M_0, …, 2^L·M_0 points
+/// (`levels[l]` on 2^l·M_0, each a set of coefficients): column j eliminates the M^{−2j}
+/// term. Returns the extrapolated set and the estimate max|R^{(L)} − R^{(L−1)}| (the last
+/// two diagonal entries of the table); one level: no extrapolation, estimate 0.
+pub(crate) fn romberg(levels: Vec<Vec<C>>) -> (Vec<C>, f64) {
+    let depth = levels.len().saturating_sub(1);
+    let mut prev = levels;
+    let mut second = Vec::new();
+    for j in 1..=depth {
+        let w = 4f64.powi(j as i32);
+        let cur: Vec<Vec<C>> = prev
+            .windows(2)
+            .map(|p| {
+                p[1].iter()
+                    .zip(&p[0])
+                    .map(|(fine, coarse)| (fine * w - coarse) / (w - 1.0))
+                    .collect()
+            })
+            .collect();
+        if j == depth {
+            // The previous column's finest entry R^{(L−1)}.
+            second = prev.pop().unwrap_or_default();
+        }
+        prev = cur;
+    }
+    let best = prev.pop().unwrap_or_default();
+    let est = best
+        .iter()
+        .zip(&second)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    (best, est)
 }
 
 impl Toeplitz {
