@@ -13,27 +13,37 @@ pass it to ``T.solve(b, preconditioner=...)``. Formulas (see docs/toeplitz.md):
 * ``from_symbol(f, n, lam)``: eigenvalues ``f(θ_l)`` on the λ-grid
   ``θ_l = (2πl - arg lam)/n`` (in [-π, π)), |lam| = 1; lam = -1 avoids θ = 0.
 
+A :class:`lambdacirc.MultilevelToeplitz` gets the multilevel λ-circulant of the same rule on
+every level (a :class:`lambdacirc.MultilevelCirculant`; ``lam`` one number for every level
+or a sequence of d): ``strang``/``optimal`` level by level (docs/multilevel.md), and
+``from_symbol(f, shape, lam)`` for a tuple ``shape``: eigenvalues ``f(θ_1, …, θ_d)`` on the
+levels' λ-grids, f called once with level l's angles along axis l (open grids).
+
 A singular result raises ``numpy.linalg.LinAlgError``. ``strang`` and ``optimal`` are accurate
 for any finite lam (T is scaled by a power of two, t/lam is divided without forming |lam|²,
 and optimal's |lam|² is scaled by 4^-k); an entry that overflows raises ValueError naming lam.
 """
 
-from typing import Any
+from typing import Any, Sequence, Union
 
 from . import _core
-from ._core import LambdaCirculant, Toeplitz
-from ._typing import Number
+from ._core import LambdaCirculant, MultilevelToeplitz, Toeplitz
 
 __all__ = ["from_symbol", "optimal", "strang", "superoptimal"]
 
 
-def strang(T: Toeplitz, lam: Number = 1.0) -> LambdaCirculant:
-    """The Strang-type λ-circulant of ``T`` (lam ≠ 0)."""
+def strang(T: Any, lam: Any = 1.0) -> Any:
+    """The Strang-type λ-circulant of ``T`` (lam ≠ 0); level-wise for a MultilevelToeplitz."""
+    if isinstance(T, MultilevelToeplitz):
+        return _core._precond_ml_strang(T, lam)
     return _core._precond_strang(T, lam)
 
 
-def optimal(T: Toeplitz, lam: Number = 1.0) -> LambdaCirculant:
-    """The Frobenius-optimal λ-circulant of ``T`` (T. Chan's circulant for lam = 1)."""
+def optimal(T: Any, lam: Any = 1.0) -> Any:
+    """The Frobenius-optimal λ-circulant of ``T`` (T. Chan's circulant for lam = 1);
+    level-wise for a MultilevelToeplitz."""
+    if isinstance(T, MultilevelToeplitz):
+        return _core._precond_ml_optimal(T, lam)
     return _core._precond_optimal(T, lam)
 
 
@@ -42,7 +52,10 @@ def superoptimal(T: Toeplitz) -> LambdaCirculant:
     return _core._precond_superoptimal(T)
 
 
-def from_symbol(f: Any, n: int, lam: Number) -> LambdaCirculant:
+def from_symbol(f: Any, n: Union[int, Sequence[int]], lam: Any) -> Any:
     """The λ-circulant whose eigenvalues are ``f`` on the λ-grid (``f`` called once on a
-    float64 array of the n angles, returning n values)."""
+    float64 array of the n angles, returning n values); for a sequence ``n`` = (n_1, …, n_d)
+    the MultilevelCirculant with eigenvalues ``f(θ_1, …, θ_d)`` on the levels' λ-grids."""
+    if not isinstance(n, int) and hasattr(n, "__len__"):
+        return _core._precond_ml_from_symbol(f, n, lam)
     return _core._precond_from_symbol(f, n, lam)

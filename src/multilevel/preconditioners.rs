@@ -156,3 +156,74 @@ pub fn optimal(t: &MultilevelToeplitz, lambdas: &[C]) -> Result<MultilevelCircul
         .collect();
     from_weights(t, lambdas, &w)
 }
+
+/// The angles of each level's λ-grid, θ_{l,k} = (2πk − arg λ_l)/n_l in [−π, π) (the 1-D
+/// [`crate::toeplitz::preconditioners::lambda_grid`] per level): mode k of the multilevel
+/// λ-circulant has the eigenvalue f(θ_{1,k_1}, …, θ_{d,k_d}) in [`from_symbol`].
+///
+/// Errors: [`Error::InvalidArgument`] for a wrong number of factors or a |λ_l| ≠ 1 (to
+/// 1e-12); [`Error::TooLarge`].
+pub fn lambda_grids(shape: &[usize], lambdas: &[C]) -> Result<Vec<Vec<f64>>> {
+    super::shape::checked_size(shape, "the preconditioner")?;
+    if lambdas.len() != shape.len() {
+        return Err(Error::InvalidArgument(format!(
+            "a preconditioner of shape {shape:?} needs {} factors lambda (one per level), got {}",
+            shape.len(),
+            lambdas.len()
+        )));
+    }
+    check_finite("lambdas", lambdas)?;
+    if let Some(l) = lambdas.iter().position(|z| (z.norm() - 1.0).abs() > 1e-12) {
+        return Err(Error::InvalidArgument(format!(
+            "from_symbol needs every |lambda_l| = 1 (the eigenvalues are the symbol on the unit \
+             circle), got |lambda_{l}| = {}",
+            lambdas[l].norm()
+        )));
+    }
+    shape
+        .iter()
+        .zip(lambdas)
+        .map(|(&n, &lam)| crate::toeplitz::preconditioners::lambda_grid(n, lam))
+        .collect()
+}
+
+/// The multilevel λ-circulant (every |λ_l| = 1) whose eigenvalues are `mu` (C order, shape
+/// `shape`, each level in the 1-D mode order): m\[j\] = Π_l γ_l^{−j_l}·(1/N)Σ_k μ\[k\]·Π_l
+/// ω_l^{k_l j_l} (γ_l = λ_l^{1/n_l} principal, ω_l = e^{2πi/n_l}), the inverse of the
+/// eigenvalue formula of [`MultilevelCirculant::eigenvalues`]. With `mu` the symbol on
+/// [`lambda_grids`] it is the symbol preconditioner.
+///
+/// Errors: those of [`lambda_grids`]; [`Error::LengthMismatch`] for mu,
+/// [`Error::NonFinite`]; [`Error::Singular`] when some |μ| ≤ N·ε·max|μ|.
+pub fn from_symbol(mu: Vec<C>, shape: &[usize], lambdas: &[C]) -> Result<MultilevelCirculant> {
+    lambda_grids(shape, lambdas)?;
+    let n: usize = shape.iter().product();
+    if mu.len() != n {
+        return Err(Error::LengthMismatch {
+            expected: n,
+            actual: mu.len(),
+        });
+    }
+    check_finite("the symbol's values", &mu)?;
+    crate::toeplitz::preconditioners::check_nonsingular(&mu)?;
+    let mut m = mu;
+    let axes = super::fftn::Axes::new(shape);
+    let mut scratch = try_filled(
+        "the inverse transform's scratch",
+        "",
+        axes.scratch_len(),
+        C::new(0.0, 0.0),
+    )?;
+    axes.transform(&mut m, false, &mut scratch);
+    let inv = 1.0 / n as f64;
+    // γ_l^{−j_l} from its exact phase (no powers: their rounding grows with j_l).
+    for_each_index(shape, |flat, j| {
+        let phase: f64 = (0..shape.len())
+            .map(|l| -lambdas[l].arg() * j[l] as f64 / shape[l] as f64)
+            .sum();
+        m[flat] *= C::from_polar(inv, phase);
+    });
+    let c = MultilevelCirculant::new(m, shape.to_vec(), lambdas.to_vec())?;
+    crate::toeplitz::preconditioners::check_nonsingular(c.eigenvalues())?;
+    Ok(c)
+}

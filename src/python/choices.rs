@@ -145,6 +145,28 @@ pub(crate) fn method_name(m: Method) -> &'static str {
 }
 
 option_enum!(
+    /// `method` of `MultilevelToeplitz.solve`.
+    MultilevelMethodArg, "method", {
+        /// CG for a Hermitian T, GMRES otherwise.
+        "auto" => Auto,
+        /// Preconditioned conjugate gradients.
+        "cg" => Cg,
+        /// Restarted GMRES.
+        "gmres" => Gmres,
+    }
+);
+
+impl From<MultilevelMethodArg> for crate::multilevel::MultilevelMethod {
+    fn from(m: MultilevelMethodArg) -> Self {
+        match m {
+            MultilevelMethodArg::Auto => Self::Auto,
+            MultilevelMethodArg::Cg => Self::Cg,
+            MultilevelMethodArg::Gmres => Self::Gmres,
+        }
+    }
+}
+
+option_enum!(
     /// The string form of `Toeplitz.solve`'s `preconditioner`.
     PrecName, "preconditioner", {
         /// Strang's λ = 1 preconditioner.

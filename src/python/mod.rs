@@ -13,7 +13,8 @@
 //!   (`evolve`, `trajectory`, modes, beacons), `asymptotics` (`Asymptotics`, `classify`),
 //!   `planar` (`PlanarSystem`), `presets`, `plans` (the FFT plan cache), `paradiag` (the
 //!   private ParaDiag classes that `lambdacirc.paradiag` builds on), `collocation` (the
-//!   Runge–Kutta tableaus), `multilevel` (`MultilevelCirculant`).
+//!   Runge–Kutta tableaus), `multilevel` (`MultilevelCirculant`), `multilevel_toeplitz`
+//!   (`MultilevelToeplitz`).
 
 mod args;
 mod asymptotics;
@@ -24,6 +25,7 @@ mod dynamics;
 mod errors;
 mod gather;
 mod multilevel;
+mod multilevel_toeplitz;
 mod operator;
 mod paradiag;
 mod planar;
@@ -70,6 +72,8 @@ mod _core {
     #[pymodule_export]
     use super::multilevel::PyMultilevelCirculant;
     #[pymodule_export]
+    use super::multilevel_toeplitz::PyMultilevelToeplitz;
+    #[pymodule_export]
     use super::operator::PyLambdaCirculant;
     #[pymodule_export]
     use super::paradiag::{
@@ -81,7 +85,8 @@ mod _core {
     use super::plans::{plan_cache_budget, plan_cache_bytes, set_plan_cache_budget};
     #[pymodule_export]
     use super::preconditioners::{
-        _precond_from_symbol, _precond_optimal, _precond_strang, _precond_superoptimal,
+        _precond_from_symbol, _precond_ml_from_symbol, _precond_ml_optimal, _precond_ml_strang,
+        _precond_optimal, _precond_strang, _precond_superoptimal,
     };
     #[pymodule_export]
     use super::presets::{

@@ -51,7 +51,7 @@ pub struct PyMultilevelCirculant {
 }
 
 impl PyMultilevelCirculant {
-    fn wrap(op: MultilevelCirculant) -> Self {
+    pub(crate) fn wrap(op: MultilevelCirculant) -> Self {
         Self {
             inner: Arc::new(op),
         }
@@ -124,6 +124,9 @@ impl PyOperator for PyMultilevelCirculant {
     }
     fn is_real(&self) -> bool {
         self.inner.is_real()
+    }
+    fn levels(&self) -> Option<&[usize]> {
+        Some(self.inner.shape())
     }
     fn apply_complex(&self, x: &[C], y: &mut [C], op: Op) -> crate::Result<()> {
         self.inner.apply_into(x, y, op)

@@ -62,6 +62,9 @@ pub(crate) fn apply<'py>(
     which: Op,
     out: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    if let Some(y) = apply_grid(py, a, x, axis, which, out)? {
+        return Ok(y);
+    }
     if let Some(r) = real_input_for(py, a.is_real(), x, out)? {
         let axis = axis_index(axis, r.shape().len(), "x")?;
         return real_axis_product(py, a, &r, axis, out, which);
@@ -72,6 +75,67 @@ pub(crate) fn apply<'py>(
         a.apply_complex(x, y, which)
     })?
     .into_any())
+}
+
+/// `apply` of a multilevel operator to X of shape (…, n_1, …, n_d) (axis = −1, d ≥ 2, the
+/// trailing axes the levels): the flat product of X reshaped to (…, N), reshaped back (into
+/// `out`, of X's shape, when given). None when X is not of that form (the flat rules apply),
+/// a ValueError naming both accepted shapes when its last axis fits neither.
+fn apply_grid<'py>(
+    py: Python<'py>,
+    a: &impl PyOperator,
+    x: &Bound<'py, PyAny>,
+    axis: isize,
+    which: Op,
+    out: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Option<Bound<'py, PyAny>>> {
+    let Some(levels) = a.levels().filter(|l| l.len() >= 2) else {
+        return Ok(None);
+    };
+    if axis != -1 {
+        return Ok(None);
+    }
+    let np = py.import("numpy")?;
+    let xa = np.call_method1("asarray", (x,))?;
+    let shape: Vec<usize> = xa.getattr("shape")?.extract()?;
+    let d = levels.len();
+    let n = a.size();
+    if shape.len() < d || shape[shape.len() - d..] != *levels {
+        if shape.last().is_some_and(|&k| k != n) {
+            return Err(PyValueError::new_err(format!(
+                "apply takes x of shape (..., N) with N = {n} or (..., {}) (the levels), got \
+                 shape {}",
+                levels
+                    .iter()
+                    .map(|l| l.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                tuple_str(&shape)
+            )));
+        }
+        return Ok(None);
+    }
+    let mut flat = shape[..shape.len() - d].to_vec();
+    flat.push(n);
+    let xf = xa.call_method1("reshape", (flat,))?;
+    let y = apply(py, a, &xf, -1, which, None)?.call_method1("reshape", (shape.clone(),))?;
+    match out {
+        None => Ok(Some(y)),
+        Some(o) => {
+            let oshape: Vec<usize> = o.getattr("shape")?.extract()?;
+            if oshape != shape {
+                return Err(PyValueError::new_err(format!(
+                    "out must have x's shape {}, got {}",
+                    tuple_str(&shape),
+                    tuple_str(&oshape)
+                )));
+            }
+            let kw = pyo3::types::PyDict::new(py);
+            kw.set_item("casting", "same_kind")?;
+            np.getattr("copyto")?.call((o, &y), Some(&kw))?;
+            Ok(Some(o.clone()))
+        }
+    }
 }
 
 /// numpy's matmul `A @ x` for an array x: Ax for x of shape (N,), AX for each matrix X of x

@@ -34,6 +34,11 @@ pub(crate) trait PyOperator: Sync {
     fn apply_real(&self, x: &[f64], y: &mut [f64], op: Op) -> crate::Result<()>;
     /// Writes the dense N×N matrix, row-major, into `d` (length N²).
     fn dense(&self, d: &mut [C]);
+    /// The levels (n_1, …, n_d) of a multilevel operator (None: a 1-D one): `apply` then
+    /// also takes X whose trailing axes are the levels.
+    fn levels(&self) -> Option<&[usize]> {
+        None
+    }
     /// `A @ other` when other is an operator that multiplies with A in its algebra (None:
     /// other is data).
     fn operator_product<'py>(

@@ -41,23 +41,10 @@ pub(super) fn solve<'py>(
     args: SolveArgs<'py>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let n = t.n();
-    if !(args.atol.is_finite() && args.atol >= 0.0) {
-        return Err(PyValueError::new_err(format!(
-            "atol must be finite and ≥ 0, got {}",
-            args.atol
-        )));
-    }
-    let preconditioner = match (args.m, args.preconditioner) {
-        (Some(_), PrecArg::Given(_)) => {
-            return Err(PyValueError::new_err(
-                "give M (an approximation of T⁻¹, applied as is) or preconditioner (an \
-                 approximation of T, inverted), not both",
-            ))
-        }
-        (Some(m), PrecArg::Default) => {
-            Preconditioner::Inverse(Arc::new(PyInverse::new(py, &m, n)?))
-        }
-        (None, p) => p.value()?,
+    let given = matches!(args.preconditioner, PrecArg::Given(_));
+    let preconditioner = match check_atol_and_m(py, args.atol, args.m.as_ref(), given, n)? {
+        Some(m) => Preconditioner::Inverse(m),
+        None => args.preconditioner.value()?,
     };
     let method: Method = args.method.into();
     let x0 = match &args.x0 {
@@ -124,42 +111,91 @@ pub(super) fn solve<'py>(
             (arr.into_any(), infos)
         }
     };
+    let outcomes: Vec<ColumnOutcome> = infos
+        .iter()
+        .map(|i| ColumnOutcome {
+            method: method_name(i.method),
+            iterations: i.iterations,
+            residual: i.residual,
+            converged: i.converged,
+        })
+        .collect();
+    let flags = ResultFlags {
+        single: shape.len() == 1,
+        check: args.check,
+        full_output: args.full_output,
+        rtol: args.rtol,
+        atol,
+        default_method: method_name(method),
+    };
+    finish(py, arr, &outcomes, &flags, "the Toeplitz")
+}
+
+/// One column's outcome of an iterative solve, as `lambdacirc.SolveResult` reports it.
+pub(super) struct ColumnOutcome {
+    pub method: &'static str,
+    pub iterations: usize,
+    pub residual: f64,
+    pub converged: bool,
+}
+
+/// How a solve reports: one vector (scalars in the result) or columns (arrays), `check=`,
+/// `full_output=`, the tolerances for the error, the method named when nothing ran.
+pub(super) struct ResultFlags {
+    pub single: bool,
+    pub check: bool,
+    pub full_output: bool,
+    pub rtol: f64,
+    pub atol: f64,
+    pub default_method: &'static str,
+}
+
+/// The end of every iterative solve of the bindings: with `check`, the LinAlgError of the
+/// first column that did not converge ("`what` cg solve of column j", the iterations and
+/// residual reached); then x, or the `lambdacirc.SolveResult` with `full_output`.
+pub(super) fn finish<'py>(
+    py: Python<'py>,
+    arr: Bound<'py, PyAny>,
+    outcomes: &[ColumnOutcome],
+    flags: &ResultFlags,
+    what: &str,
+) -> PyResult<Bound<'py, PyAny>> {
     let result = py.import("lambdacirc._result")?;
-    let converged = infos.iter().all(|i| i.converged);
-    if args.check && !converged {
-        let (j, i) = infos
+    let converged = outcomes.iter().all(|i| i.converged);
+    if flags.check && !converged {
+        let (j, i) = outcomes
             .iter()
             .enumerate()
             .find(|(_, i)| !i.converged)
             .expect("some column did not converge");
-        let what = if cols == 1 {
-            format!("the Toeplitz {} solve", method_name(i.method))
+        let what = if outcomes.len() == 1 {
+            format!("{what} {} solve", i.method)
         } else {
-            format!("the Toeplitz {} solve of column {j}", method_name(i.method))
+            format!("{what} {} solve of column {j}", i.method)
         };
         let err = result.getattr("not_converged")?.call1((
             what,
             i.iterations,
             i.residual,
-            args.rtol,
-            atol,
+            flags.rtol,
+            flags.atol,
             "preconditioner",
         ))?;
         return Err(PyErr::from_value(err));
     }
-    if !args.full_output {
+    if !flags.full_output {
         return Ok(arr);
     }
     let kw = PyDict::new(py);
     kw.set_item("x", &arr)?;
     kw.set_item("converged", converged)?;
     let np = py.import("numpy")?;
-    if shape.len() == 1 {
-        kw.set_item("iterations", infos[0].iterations)?;
-        kw.set_item("residual", infos[0].residual)?;
+    if flags.single {
+        kw.set_item("iterations", outcomes[0].iterations)?;
+        kw.set_item("residual", outcomes[0].residual)?;
     } else {
-        let its: Vec<i64> = infos.iter().map(|i| i.iterations as i64).collect();
-        let res: Vec<f64> = infos.iter().map(|i| i.residual).collect();
+        let its: Vec<i64> = outcomes.iter().map(|i| i.iterations as i64).collect();
+        let res: Vec<f64> = outcomes.iter().map(|i| i.residual).collect();
         kw.set_item("iterations", numpy::PyArray1::from_vec(py, its))?;
         kw.set_item("residual", numpy::PyArray1::from_vec(py, res))?;
     }
@@ -168,9 +204,33 @@ pub(super) fn solve<'py>(
         "residuals",
         np.call_method1("zeros", (0, np.getattr("float64")?))?,
     )?;
-    let ran = infos.first().map_or(method, |i| i.method);
-    kw.set_item("method", method_name(ran))?;
+    let ran = outcomes.first().map_or(flags.default_method, |i| i.method);
+    kw.set_item("method", ran)?;
     result.getattr("SolveResult")?.call((), Some(&kw))
+}
+
+/// The atol check and the M-or-preconditioner rule of every binding's solve: M given (an
+/// approximation of T⁻¹ for n unknowns) as an operator, or None.
+pub(super) fn check_atol_and_m<'py>(
+    py: Python<'py>,
+    atol: f64,
+    m: Option<&Bound<'py, PyAny>>,
+    preconditioner_given: bool,
+    n: usize,
+) -> PyResult<Option<Arc<PyInverse>>> {
+    if !(atol.is_finite() && atol >= 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "atol must be finite and ≥ 0, got {atol}"
+        )));
+    }
+    match m.filter(|m| !m.is_none()) {
+        Some(_) if preconditioner_given => Err(PyValueError::new_err(
+            "give M (an approximation of T⁻¹, applied as is) or preconditioner (an \
+             approximation of T, inverted), not both",
+        )),
+        Some(m) => Ok(Some(Arc::new(PyInverse::new(py, m, n)?))),
+        None => Ok(None),
+    }
 }
 
 /// The solve of every column of the row-major n×cols b by `info`, each with the target
@@ -254,7 +314,7 @@ impl PrecArg<'_> {
 /// scipy's `M` of `Toeplitz.solve`: any operator scipy.sparse.linalg.aslinearoperator
 /// takes, applied by its `matvec` (with the GIL, which the solve otherwise releases).
 #[derive(Debug)]
-struct PyInverse {
+pub(super) struct PyInverse {
     op: Py<PyAny>,
     n: usize,
     real: bool,
@@ -263,7 +323,7 @@ struct PyInverse {
 impl PyInverse {
     /// `m` as a scipy LinearOperator of shape (n, n) (TypeError for what scipy refuses,
     /// ValueError for another shape).
-    fn new(py: Python<'_>, m: &Bound<'_, PyAny>, n: usize) -> PyResult<Self> {
+    pub(super) fn new(py: Python<'_>, m: &Bound<'_, PyAny>, n: usize) -> PyResult<Self> {
         let lin = py
             .import("scipy.sparse.linalg")
             .map_err(|e| {

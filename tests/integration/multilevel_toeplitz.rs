@@ -384,3 +384,95 @@ fn bad_inputs_are_errors() {
         Err(Error::NotConverged { .. })
     ));
 }
+
+/// Tᵀ and Tᴴ as multilevel Toeplitz matrices are the dense transpose and adjoint exactly
+/// (the coefficient array reversed, conjugated).
+#[test]
+fn transpose_and_adjoint_operators() {
+    for shape in [vec![3usize, 5], vec![2, 3, 4], vec![7]] {
+        let t = Rng(11).vec(coef_len(&shape));
+        let op = MultilevelToeplitz::new(t.clone(), shape.clone()).unwrap();
+        let a = dense(&t, &shape);
+        assert_eq!(
+            op.transpose().unwrap().try_to_dense().unwrap(),
+            a.transpose()
+        );
+        assert_eq!(op.adjoint().unwrap().try_to_dense().unwrap(), a.adjoint());
+    }
+}
+
+/// The symbol preconditioner's eigenvalues are the given values (mode order per level, as
+/// `eigenvalues()`), for |λ_l| = 1 mixed across levels; 1e-13 relative to max|μ| (one
+/// FFT pair and the phases' rounding). Wrong factor counts, |λ| ≠ 1 and zero eigenvalues
+/// are errors.
+#[test]
+fn symbol_preconditioner_has_the_given_eigenvalues() {
+    let i = C::new(0.0, 1.0);
+    for (shape, lams) in [
+        (vec![4usize, 7], vec![C::new(1.0, 0.0), C::new(-1.0, 0.0)]),
+        (
+            vec![3, 2, 5],
+            vec![i, C::from_polar(1.0, 0.3), C::new(1.0, 0.0)],
+        ),
+    ] {
+        let n: usize = shape.iter().product();
+        let mu: Vec<C> = Rng(5).vec(n).iter().map(|z| z + C::new(3.0, 0.0)).collect();
+        let c = preconditioners::from_symbol(mu.clone(), &shape, &lams).unwrap();
+        let big = mu.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        for (a, b) in c.eigenvalues().iter().zip(&mu) {
+            assert!((a - b).norm() <= 1e-13 * big, "{shape:?}: {a} vs {b}");
+        }
+        let grids = preconditioners::lambda_grids(&shape, &lams).unwrap();
+        assert_eq!(grids.len(), shape.len());
+        assert!(grids.iter().zip(&shape).all(|(g, &n)| g.len() == n));
+    }
+    let one = C::new(1.0, 0.0);
+    assert!(matches!(
+        preconditioners::from_symbol(vec![one; 6], &[2, 3], &[one]),
+        Err(Error::InvalidArgument(_))
+    ));
+    assert!(matches!(
+        preconditioners::lambda_grids(&[2, 3], &[one, one * 2.0]),
+        Err(Error::InvalidArgument(_))
+    ));
+    let mut mu = vec![one; 6];
+    mu[2] = C::new(0.0, 0.0);
+    assert!(matches!(
+        preconditioners::from_symbol(mu, &[2, 3], &[one, one]),
+        Err(Error::Singular { .. })
+    ));
+}
+
+/// scipy's M (an approximate inverse, applied as is): the optimal circulant's inverse given
+/// as an operator takes the same iterations (±1) as the optimal preconditioner itself, and
+/// an M of another size is an error.
+#[test]
+fn approximate_inverse_preconditioner() {
+    let t = stencil_toeplitz(12, 4.01, [-1.0, -1.0, -1.0, -1.0]);
+    let n = t.n();
+    let b: Vec<C> = Rng(3).vec(n);
+    let ones = vec![C::new(1.0, 0.0); 2];
+    let p = preconditioners::optimal(&t, &ones).unwrap();
+    let inv = std::sync::Arc::new(p.inverse().unwrap());
+    let run = |pre| {
+        let opts = MultilevelSolveOptions {
+            method: MultilevelMethod::Cg,
+            preconditioner: pre,
+            ..Default::default()
+        };
+        t.solve_info(&b, &opts).unwrap().1
+    };
+    let a = run(MultilevelPreconditioner::Optimal);
+    let m = run(MultilevelPreconditioner::Inverse(inv));
+    assert!(a.converged && m.converged);
+    assert!(a.iterations.abs_diff(m.iterations) <= 1, "{a:?} {m:?}");
+    let small = MultilevelCirculant::new(vec![C::new(1.0, 0.0); 4], vec![2, 2], ones).unwrap();
+    let opts = MultilevelSolveOptions {
+        preconditioner: MultilevelPreconditioner::Inverse(std::sync::Arc::new(small)),
+        ..Default::default()
+    };
+    assert!(matches!(
+        t.solve_info(&b, &opts),
+        Err(Error::InvalidArgument(_))
+    ));
+}

@@ -164,6 +164,7 @@ def test_classes_cannot_be_subclassed_as_the_stub_says():
     final = [node.name for node in _stub_tree().body if isinstance(node, ast.ClassDef)
              and any(isinstance(d, ast.Name) and d.id == "final" for d in node.decorator_list)]
     assert sorted(final) == ["Asymptotics", "LambdaCirculant", "MultilevelCirculant",
+                             "MultilevelToeplitz",
                              "PlanarSystem", "Toeplitz", "TrajectoryIter", "_ParadiagDiagonal",
                              "_ParadiagTime"]
     for name in final:
