@@ -2,7 +2,10 @@
 //! crate's plan cache, `src/fft/plans.rs`), run with `process_with_scratch` on contiguous
 //! rows. The last axis is contiguous; along another axis, blocks of [`BLOCK`] columns are
 //! gathered into contiguous rows, transformed together and scattered back, so every pass
-//! reads and writes runs of [`BLOCK`] adjacent values.
+//! reads and writes runs of [`BLOCK`] adjacent values. Arrays of at least [`PARALLEL_MIN`]
+//! values split each pass over the rayon pool (rows, or column blocks, in contiguous shares
+//! per worker), each worker with its own region of the caller's scratch: the FFTs are
+//! independent, so the result is bit-identical to the serial pass.
 
 use crate::fft::plan;
 use num_complex::Complex64;
@@ -14,13 +17,28 @@ type C = Complex64;
 /// Columns gathered per pass along a strided axis (16 complex values: four cache lines).
 const BLOCK: usize = 16;
 
+/// Arrays of at least this many values run each pass on the rayon pool (2^15: below it the
+/// hand-off costs more than a share of the pass).
+const PARALLEL_MIN: usize = 1 << 15;
+
+/// A pointer into the array shared by the workers of a strided pass, each of which touches
+/// only its own columns.
+#[derive(Clone, Copy)]
+struct Shared(*mut C);
+// SAFETY: the workers of `along_axis_parallel` access disjoint columns (see there).
+unsafe impl Send for Shared {}
+unsafe impl Sync for Shared {}
+
 /// Forward and inverse plans along each axis of an array of shape `dims`.
 #[derive(Clone)]
 pub(crate) struct Axes {
     dims: Vec<usize>,
     fwd: Vec<Arc<dyn Fft<f64>>>,
     inv: Vec<Arc<dyn Fft<f64>>>,
+    /// One worker's scratch.
     scratch: usize,
+    /// Workers a pass splits over (1: serial).
+    workers: usize,
 }
 
 impl Axes {
@@ -41,11 +59,18 @@ impl Axes {
             .max()
             .unwrap_or(0);
         let longest = dims.iter().copied().max().unwrap_or(1);
+        let len: usize = dims.iter().product();
+        let workers = if len >= PARALLEL_MIN {
+            rayon::current_num_threads().max(1)
+        } else {
+            1
+        };
         Self {
             dims: dims.to_vec(),
             fwd,
             inv,
             scratch: BLOCK * longest + fft_scratch,
+            workers,
         }
     }
 
@@ -54,9 +79,9 @@ impl Axes {
         self.dims.iter().product()
     }
 
-    /// The scratch [`transform`](Self::transform) needs.
+    /// The scratch [`transform`](Self::transform) needs (a region per worker).
     pub(crate) fn scratch_len(&self) -> usize {
-        self.scratch
+        self.scratch * self.workers
     }
 
     /// The unnormalised d-dimensional DFT of `buf` (length [`len`](Self::len)) in place:
@@ -66,10 +91,92 @@ impl Axes {
         let plans = if forward { &self.fwd } else { &self.inv };
         let mut inner = 1;
         for a in (0..self.dims.len()).rev() {
-            along_axis(buf, self.dims[a], inner, plans[a].as_ref(), scratch);
+            if self.workers > 1 && scratch.len() >= self.scratch * self.workers {
+                along_axis_parallel(
+                    buf,
+                    self.dims[a],
+                    inner,
+                    plans[a].as_ref(),
+                    scratch,
+                    self.scratch,
+                    self.workers,
+                );
+            } else {
+                along_axis(buf, self.dims[a], inner, plans[a].as_ref(), scratch);
+            }
             inner *= self.dims[a];
         }
     }
+}
+
+/// [`along_axis`] split over `workers` tasks of the rayon pool, task i with region i (of
+/// `per` values) of `scratch`: along the contiguous axis, each task a contiguous share of
+/// the rows; along a strided one, each task a contiguous share of the columns of every
+/// block, gathered and scattered as the serial pass does.
+fn along_axis_parallel(
+    buf: &mut [C],
+    len: usize,
+    inner: usize,
+    fft: &dyn Fft<f64>,
+    scratch: &mut [C],
+    per: usize,
+    workers: usize,
+) {
+    if len == 1 {
+        return;
+    }
+    let regions = scratch[..per * workers].chunks_exact_mut(per);
+    if inner == 1 {
+        let rows = buf.len() / len;
+        let share = rows.div_ceil(workers) * len;
+        rayon::scope(|s| {
+            for (part, region) in buf.chunks_mut(share).zip(regions) {
+                s.spawn(move |_| along_axis(part, len, 1, fft, region));
+            }
+        });
+        return;
+    }
+    let total = buf.len();
+    let ptr = Shared(buf.as_mut_ptr());
+    // Columns per task, a multiple of BLOCK so that the tasks' gathers stay aligned.
+    let share = inner.div_ceil(workers).next_multiple_of(BLOCK);
+    rayon::scope(|s| {
+        for (i, region) in regions.enumerate() {
+            let (c_lo, c_hi) = (i * share, ((i + 1) * share).min(inner));
+            if c_lo >= c_hi {
+                break;
+            }
+            s.spawn(move |_| {
+                let p = ptr;
+                let (tmp, fs) = region.split_at_mut(BLOCK * len);
+                let mut base = 0;
+                while base < total {
+                    let mut c0 = c_lo;
+                    while c0 < c_hi {
+                        let w = BLOCK.min(c_hi - c0);
+                        for r in 0..len {
+                            for c in 0..w {
+                                // SAFETY: base + r·inner + c0 + c < total (c0 + c < inner, r <
+                                // len, base a multiple of len·inner below total); this task
+                                // alone touches columns [c_lo, c_hi) of every block, and
+                                // `buf` is borrowed mutably for the whole scope.
+                                tmp[c * len + r] = unsafe { *p.0.add(base + r * inner + c0 + c) };
+                            }
+                        }
+                        fft.process_with_scratch(&mut tmp[..w * len], fs);
+                        for r in 0..len {
+                            for c in 0..w {
+                                // SAFETY: as for the gather above.
+                                unsafe { *p.0.add(base + r * inner + c0 + c) = tmp[c * len + r] };
+                            }
+                        }
+                        c0 += w;
+                    }
+                    base += len * inner;
+                }
+            });
+        }
+    });
 }
 
 /// The FFT `fft` of length `len` along the axis whose stride is `inner` (the product of the
@@ -113,6 +220,25 @@ mod tests {
     /// The d-dimensional transform against the defining sum, with a strided axis wider
     /// than one block (40 > BLOCK columns) and lengths 1 and a prime; forward then inverse
     /// is N times the identity. Tolerance: the sum's and the FFT's rounding, a few ε·N·‖x‖∞.
+    #[test]
+    fn parallel_passes_equal_the_serial_ones() {
+        // Bit-identical: the same FFTs on the same data, in another order.
+        for dims in [vec![256usize, 300], vec![5, 96, 80], vec![1 << 15]] {
+            let n: usize = dims.iter().product();
+            let x: Vec<C> = (0..n)
+                .map(|k| C::new((k as f64 * 0.37).sin(), (k as f64 * 0.11).cos()))
+                .collect();
+            let axes = Axes::new(&dims);
+            let mut par = x.clone();
+            let mut s = vec![C::new(0.0, 0.0); axes.scratch_len()];
+            axes.transform(&mut par, true, &mut s);
+            let mut ser = x.clone();
+            let mut s1 = vec![C::new(0.0, 0.0); axes.scratch];
+            axes.transform(&mut ser, true, &mut s1);
+            assert!(par == ser, "{dims:?}");
+        }
+    }
+
     #[test]
     fn transform_is_the_dft() {
         for dims in [vec![3usize, 40], vec![2, 1, 7], vec![5, 4, 3], vec![11]] {

@@ -12,7 +12,8 @@
 //! (the cross terms M_a^{−2i}M_b^{−2j} are powers of 2^{−2s} too), so the 1-D Romberg table
 //! ([`crate::toeplitz::romberg`]) over s = 0…L removes the terms j = 1…L. M_{0,l} is the
 //! power of two ≥ max(4n_l, 32); L is the largest of 4, 3, 2, 1 whose finest tensor grid
-//! Π(2^L·M_{0,l} + 1) has at most [`GRID_BUDGET`] points (f is evaluated on it). With
+//! has at most [`GRID_BUDGET`] cells, Π 2^L·M_{0,l} ≤ 2^24 (f is evaluated on its
+//! Π(2^L·M_{0,l} + 1) points). With
 //! L = 4 (2-D up to n_l = 64 per level) the error is at the rounding level for the symbols
 //! of `docs/multilevel.md`; a smaller L is detected by the estimate
 //! max|R^{(L)} − R^{(L−1)}|: above 1e-10·max|f̂| it is an error (a larger shape needs the
@@ -34,7 +35,8 @@ use num_complex::Complex64;
 
 type C = Complex64;
 
-/// Most points of the finest tensor grid (f's samples: 256 MiB of complex values).
+/// Most cells Π M_l of the finest tensor grid (f is sampled on its Π(M_l + 1) points, about
+/// 256 MiB of complex values at the limit).
 pub const GRID_BUDGET: usize = 1 << 24;
 
 /// Most Romberg levels above the coarsest grid.
@@ -63,18 +65,15 @@ impl MultilevelSymbolRule {
             .iter()
             .map(|&n| (n as u128 * 4).max(32).next_power_of_two())
             .collect();
-        let points = |l: usize| -> u128 {
-            coarse
-                .iter()
-                .fold(1u128, |p, &m| p.saturating_mul((m << l) + 1))
-        };
+        let cells =
+            |l: usize| -> u128 { coarse.iter().fold(1u128, |p, &m| p.saturating_mul(m << l)) };
         let Some(levels) = (1..=LEVELS)
             .rev()
-            .find(|&l| points(l) <= GRID_BUDGET as u128)
+            .find(|&l| cells(l) <= GRID_BUDGET as u128)
         else {
             return Err(Error::TooLarge {
                 what: "the symbol's quadrature grid",
-                bytes: bytes_of::<C>(points(1)),
+                bytes: bytes_of::<C>(cells(1)),
                 hint: "",
             });
         };
