@@ -110,7 +110,8 @@ def bttb_case():
 
 def main():
     print(f"lambdacirc, numpy {np.__version__}, scipy {scipy.__version__}, pyFFTW "
-          f"{pyfftw.__version__ if HAVE_FFTW else 'not installed'}; shape {SHAPE}\n")
+          f"{pyfftw.__version__ if HAVE_FFTW else 'not installed'}; shape {SHAPE}; load average "
+          f"{os.getloadavg()[0]:.1f}\n")
     print("| case | library | baseline | baseline time | ratio (baseline/library) |")
     print("|---|---|---|---|---|")
     t = circulant_case((1.0, 1.0))
@@ -125,6 +126,7 @@ def main():
     t = bttb_case()
     print(f"| BTTB (real) | {fmt(median(t['op']))} | scipy.signal.fftconvolve valid "
           f"| {fmt(median(t['fftconvolve']))} | {ratios(t['fftconvolve'], t['op']):.2f} |")
+    print(f"\nload average at the end {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

@@ -170,7 +170,7 @@ def test_docs_example_runs():
     import re
 
     text = (pathlib.Path(__file__).parents[2] / "docs" / "multilevel.md").read_text()
-    (code,) = re.findall(r"```python\n(.*?)```", text, re.S)
+    (code,) = [c for c in re.findall(r"```python\n(.*?)```", text, re.S) if "MultilevelCirculant(m," in c]
     scope: dict = {}
     exec(compile(code, "docs/multilevel.md", "exec"), scope)
     op, x = scope["op"], scope["x"]

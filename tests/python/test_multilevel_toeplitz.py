@@ -342,3 +342,24 @@ def test_bad_inputs():
         lc.MultilevelToeplitz.from_symbol(lambda a, b: a + b, (4096, 4096))
     with pytest.raises(MemoryError, match="bytes|GiB"):
         lc.MultilevelToeplitz(np.zeros((1, 2 * 200000 - 1)), (1, 200000)).to_dense()
+
+
+def test_docs_deblurring_example_runs():
+    """The deblurring example of docs/multilevel.md, as written there."""
+    import pathlib
+    import re
+
+    text = (pathlib.Path(__file__).parents[2] / "docs" / "multilevel.md").read_text()
+    (code,) = [c for c in re.findall(r"```python\n(.*?)```", text, re.S) if "Tikhonov" in c]
+    scope: dict = {}
+    exec(compile(code, "docs/multilevel.md", "exec"), scope)
+    r, x, img, b, T, A = (scope[k] for k in ("r", "x", "img", "b", "T", "A"))
+    assert r.converged and r.method == "cg" and x.dtype == np.float64
+    # The true residual meets rtol (recomputed here), and the PCG count is the docs' (50).
+    rhs = A.T @ b
+    assert np.linalg.norm(rhs - T @ r.x) <= 1e-8 * np.linalg.norm(rhs) * 1.01
+    assert r.iterations == 50
+    # The restoration is closer to the image than the blurred data (docs: 0.23 → 0.14).
+    e_b = np.linalg.norm(b.reshape(img.shape) - img) / np.linalg.norm(img)
+    e_x = np.linalg.norm(x - img) / np.linalg.norm(img)
+    assert e_x < 0.7 * e_b, (e_b, e_x)
