@@ -15,11 +15,16 @@ accuracy); for n ≤ 64 the script checks they equal from_symbol's to 1e-12.
 """
 
 import argparse
+import os
+import sys
 import time
 
 import numpy as np
 
 import lambdacirc as lc
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "python"))
+from reference import dense_pcg  # noqa: E402
 
 MU = 1e-2
 RTOL = 1e-8
@@ -57,28 +62,6 @@ SYMBOLS = {
     "θ₁² + θ₂² + 0.01": (square, lambda a, b: a**2 + b**2 + 0.01),
     "blur e^{−|θ|²} + 0.01": (blur, lambda a, b: np.exp(-(a**2 + b**2)) + MU),
 }
-
-
-def dense_pcg(A, Minv, b, rtol, maxiter=100000):
-    """Textbook PCG from x0 = 0, stopping when the recursive ‖r‖ ≤ rtol·‖b‖."""
-    x = np.zeros_like(b)
-    r = b.copy()
-    z = Minv @ r
-    p = z.copy()
-    rz = np.vdot(r, z)
-    nb = np.linalg.norm(b)
-    for k in range(1, maxiter + 1):
-        q = A @ p
-        a = rz / np.vdot(p, q)
-        x += a * p
-        r -= a * q
-        if np.linalg.norm(r) <= rtol * nb:
-            return k
-        z = Minv @ r
-        rz_new = np.vdot(r, z)
-        p = z + (rz_new / rz) * p
-        rz = rz_new
-    return maxiter
 
 
 def main():

@@ -401,7 +401,7 @@ class MultilevelToeplitz:
         b: ArrayLike,
         *,
         M: Any = None,
-        preconditioner: Union[Literal["strang", "optimal"], MultilevelCirculant, None] = "strang",
+        preconditioner: Optional[Literal["strang", "optimal"] | MultilevelCirculant] = "strang",
         method: Literal["auto", "cg", "gmres"] = "auto",
         rtol: float = 1e-10,
         atol: float = 0.0,

@@ -24,7 +24,7 @@ for any finite lam (T is scaled by a power of two, t/lam is divided without form
 and optimal's |lam|² is scaled by 4^-k); an entry that overflows raises ValueError naming lam.
 """
 
-from typing import Any, Sequence, Union
+from typing import Any, Sequence, Union, cast
 
 from . import _core
 from ._core import LambdaCirculant, MultilevelToeplitz, Toeplitz
@@ -56,6 +56,6 @@ def from_symbol(f: Any, n: Union[int, Sequence[int]], lam: Any) -> Any:
     """The λ-circulant whose eigenvalues are ``f`` on the λ-grid (``f`` called once on a
     float64 array of the n angles, returning n values); for a sequence ``n`` = (n_1, …, n_d)
     the MultilevelCirculant with eigenvalues ``f(θ_1, …, θ_d)`` on the levels' λ-grids."""
-    if not isinstance(n, int) and hasattr(n, "__len__"):
-        return _core._precond_ml_from_symbol(f, n, lam)
+    if hasattr(n, "__len__"):
+        return _core._precond_ml_from_symbol(f, cast(Sequence[int], n), lam)
     return _core._precond_from_symbol(f, n, lam)

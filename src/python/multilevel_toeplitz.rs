@@ -177,9 +177,7 @@ pub(super) fn symbol_values_nd(
                 tuple_str(&full)
             ))
         })?;
-    complex_array(py, &out, "f(theta)")?
-        .to_vec()
-        .map_err(Into::into)
+    complex_array(py, &out, "f(theta)")?.to_vec()
 }
 
 /// The preconditioner argument of `MultilevelToeplitz.solve`.

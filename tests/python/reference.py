@@ -11,6 +11,7 @@ compares the package with something that cannot share its bugs.
   from mpmath and the O(N²) sum in 80-bit long double (for N > 64); ``ref_eigenvalues``
   chooses. ``row_from_eigenvalues`` inverts the formula.
 - ``ref_solve``: numpy.linalg.solve of ``dense``, or scipy's Levinson solver for N > 257.
+- ``dense_pcg``: textbook PCG on dense matrices (the iteration count).
 - ``crandn``: complex Gaussian data; ``relerr``: the normwise relative error.
 - ``PROD_TOL``: the products' contract, 1e-13 normwise relative to the exact product.
 
@@ -202,3 +203,26 @@ def ref_solve(m, lam, b):
         return np.linalg.solve(dense(m, lam), b)
     col = dense(m, lam)[:, 0]
     return scipy.linalg.solve_toeplitz((col, np.asarray(m, dtype=complex)), b)
+
+
+def dense_pcg(A, Minv, b, rtol, maxiter=100000):
+    """Textbook PCG on the dense A with the dense preconditioner inverse Minv, from x0 = 0,
+    stopping when the recursive ‖r‖ ≤ rtol·‖b‖: the iteration count."""
+    x = np.zeros_like(b)
+    r = b.copy()
+    z = Minv @ r
+    p = z.copy()
+    rz = np.vdot(r, z)
+    nb = np.linalg.norm(b)
+    for k in range(1, maxiter + 1):
+        q = A @ p
+        a = rz / np.vdot(p, q)
+        x += a * p
+        r -= a * q
+        if np.linalg.norm(r) <= rtol * nb:
+            return k
+        z = Minv @ r
+        rz_new = np.vdot(r, z)
+        p = z + (rz_new / rz) * p
+        rz = rz_new
+    return maxiter

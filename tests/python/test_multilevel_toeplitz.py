@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import lambdacirc as lc
+from reference import dense_pcg
 from test_multilevel import dense as circulant_dense
 
 RNG = np.random.default_rng(7)
@@ -167,28 +168,6 @@ def test_solve_with_M_and_given_preconditioner():
         T.solve(b, maxiter=1, preconditioner=None)
     r = T.solve(b, maxiter=1, preconditioner=None, check=False, full_output=True)
     assert not r.converged
-
-
-def dense_pcg(A, Minv, b, rtol, maxiter=10000):
-    """Textbook PCG from x0 = 0, stopping when the recursive ‖r‖ ≤ rtol·‖b‖."""
-    x = np.zeros_like(b)
-    r = b.copy()
-    z = Minv @ r
-    p = z.copy()
-    rz = np.vdot(r, z)
-    nb = np.linalg.norm(b)
-    for k in range(1, maxiter + 1):
-        q = A @ p
-        a = rz / np.vdot(p, q)
-        x += a * p
-        r -= a * q
-        if np.linalg.norm(r) <= rtol * nb:
-            return k
-        z = Minv @ r
-        rz_new = np.vdot(r, z)
-        p = z + (rz_new / rz) * p
-        rz = rz_new
-    return maxiter
 
 
 def symbols():
