@@ -328,7 +328,9 @@ class MultilevelCirculant:
         axis: int = -1,
         trans: Literal["N", "T", "H"] = "N",
         out: Optional[PArray] = None,
-    ) -> PArray: ...
+    ) -> PArray:
+        """Along ``axis`` of x of shape (..., N), or on the grids of x of shape
+        (..., n_1, ..., n_d); the result of x's shape."""
     def solve(self, b: ArrayLike) -> CArray:
         """x with Φx = b for b of shape (N,) or ``levels`` (the result of b's shape)."""
     def inv(self) -> "MultilevelCirculant": ...
@@ -395,7 +397,9 @@ class MultilevelToeplitz:
         axis: int = -1,
         trans: Literal["N", "T", "H"] = "N",
         out: Optional[PArray] = None,
-    ) -> PArray: ...
+    ) -> PArray:
+        """Along ``axis`` of x of shape (..., N), or on the grids of x of shape
+        (..., n_1, ..., n_d); the result of x's shape."""
     def solve(
         self,
         b: ArrayLike,
