@@ -25,7 +25,7 @@ const PARALLEL_MIN: usize = 1 << 15;
 /// only its own columns.
 #[derive(Clone, Copy)]
 struct Shared(*mut C);
-// SAFETY: the workers of `along_axis_parallel` access disjoint columns (see there).
+// SAFETY: the workers of `Pass::parallel` access disjoint columns (see there).
 unsafe impl Send for Shared {}
 unsafe impl Sync for Shared {}
 
@@ -87,128 +87,180 @@ impl Axes {
     /// The unnormalised d-dimensional DFT of `buf` (length [`len`](Self::len)) in place:
     /// forward (e^{−2πi jk/n} along each axis) or inverse (e^{+2πi jk/n}).
     pub(crate) fn transform(&self, buf: &mut [C], forward: bool, scratch: &mut [C]) {
+        self.transform_pruned(buf, forward, scratch, &self.dims);
+    }
+
+    /// As [`transform`](Self::transform) where only the indices below `extent[l]` on every
+    /// level matter: forward, the input is zero elsewhere (a zero-padded array), so the
+    /// rows of a pass whose earlier levels lie outside the extent are zero and skipped;
+    /// inverse, only the outputs inside the extent are read, so the levels are taken first
+    /// to last and the rows whose earlier (already transformed) levels lie outside are
+    /// skipped. The values inside the extent are those of the full transform; outside
+    /// they are unspecified (inverse) or untouched zeros (forward).
+    pub(crate) fn transform_pruned(
+        &self,
+        buf: &mut [C],
+        forward: bool,
+        scratch: &mut [C],
+        extent: &[usize],
+    ) {
         debug_assert_eq!(buf.len(), self.len());
         let plans = if forward { &self.fwd } else { &self.inv };
-        let mut inner = 1;
-        for a in (0..self.dims.len()).rev() {
+        let d = self.dims.len();
+        let order: Vec<usize> = if forward {
+            (0..d).rev().collect()
+        } else {
+            (0..d).collect()
+        };
+        for a in order {
+            let inner: usize = self.dims[a + 1..].iter().product();
+            let pass = Pass {
+                len: self.dims[a],
+                inner,
+                fft: plans[a].as_ref(),
+                outer: &self.dims[..a],
+                extent: &extent[..a],
+            };
             if self.workers > 1 && scratch.len() >= self.scratch * self.workers {
-                along_axis_parallel(
-                    buf,
-                    self.dims[a],
-                    inner,
-                    plans[a].as_ref(),
-                    scratch,
-                    self.scratch,
-                    self.workers,
-                );
+                pass.parallel(buf, scratch, self.scratch, self.workers);
             } else {
-                along_axis(buf, self.dims[a], inner, plans[a].as_ref(), scratch);
+                pass.run(buf, 0, buf.len() / (pass.len * inner), scratch);
             }
-            inner *= self.dims[a];
         }
     }
 }
 
-/// [`along_axis`] split over `workers` tasks of the rayon pool, task i with region i (of
-/// `per` values) of `scratch`: along the contiguous axis, each task a contiguous share of
-/// the rows; along a strided one, each task a contiguous share of the columns of every
-/// block, gathered and scattered as the serial pass does.
-fn along_axis_parallel(
-    buf: &mut [C],
+/// One pass of 1-D FFTs of length `len` along the axis whose stride is `inner`, for the
+/// positions of the earlier levels (`outer`, C order) inside `extent` (the others skipped).
+struct Pass<'a> {
     len: usize,
     inner: usize,
-    fft: &dyn Fft<f64>,
-    scratch: &mut [C],
-    per: usize,
-    workers: usize,
-) {
-    if len == 1 {
-        return;
-    }
-    let regions = scratch[..per * workers].chunks_exact_mut(per);
-    if inner == 1 {
-        let rows = buf.len() / len;
-        let share = rows.div_ceil(workers) * len;
-        rayon::scope(|s| {
-            for (part, region) in buf.chunks_mut(share).zip(regions) {
-                s.spawn(move |_| along_axis(part, len, 1, fft, region));
-            }
-        });
-        return;
-    }
-    let total = buf.len();
-    let ptr = Shared(buf.as_mut_ptr());
-    // Columns per task, a multiple of BLOCK so that the tasks' gathers stay aligned.
-    let share = inner.div_ceil(workers).next_multiple_of(BLOCK);
-    rayon::scope(|s| {
-        for (i, region) in regions.enumerate() {
-            let (c_lo, c_hi) = (i * share, ((i + 1) * share).min(inner));
-            if c_lo >= c_hi {
-                break;
-            }
-            s.spawn(move |_| {
-                let p = ptr;
-                let (tmp, fs) = region.split_at_mut(BLOCK * len);
-                let mut base = 0;
-                while base < total {
-                    let mut c0 = c_lo;
-                    while c0 < c_hi {
-                        let w = BLOCK.min(c_hi - c0);
-                        for r in 0..len {
-                            for c in 0..w {
-                                // SAFETY: base + r·inner + c0 + c < total (c0 + c < inner, r <
-                                // len, base a multiple of len·inner below total); this task
-                                // alone touches columns [c_lo, c_hi) of every block, and
-                                // `buf` is borrowed mutably for the whole scope.
-                                tmp[c * len + r] = unsafe { *p.0.add(base + r * inner + c0 + c) };
-                            }
-                        }
-                        fft.process_with_scratch(&mut tmp[..w * len], fs);
-                        for r in 0..len {
-                            for c in 0..w {
-                                // SAFETY: as for the gather above.
-                                unsafe { *p.0.add(base + r * inner + c0 + c) = tmp[c * len + r] };
-                            }
-                        }
-                        c0 += w;
-                    }
-                    base += len * inner;
-                }
-            });
-        }
-    });
+    fft: &'a dyn Fft<f64>,
+    outer: &'a [usize],
+    extent: &'a [usize],
 }
 
-/// The FFT `fft` of length `len` along the axis whose stride is `inner` (the product of the
-/// later dimensions), for every position of the other axes.
-fn along_axis(buf: &mut [C], len: usize, inner: usize, fft: &dyn Fft<f64>, scratch: &mut [C]) {
-    if len == 1 {
-        return;
-    }
-    let (tmp, fs) = scratch.split_at_mut(BLOCK * len);
-    if inner == 1 {
-        fft.process_with_scratch(buf, fs);
-        return;
-    }
-    for block in buf.chunks_exact_mut(len * inner) {
-        let mut c0 = 0;
-        while c0 < inner {
-            let w = BLOCK.min(inner - c0);
-            for r in 0..len {
-                let row = &block[r * inner + c0..r * inner + c0 + w];
-                for (c, v) in row.iter().enumerate() {
-                    tmp[c * len + r] = *v;
-                }
+impl Pass<'_> {
+    /// Whether block o (the position of the earlier levels, C order) lies inside the extent.
+    fn active(&self, mut o: usize) -> bool {
+        for (&dim, &ext) in self.outer.iter().zip(self.extent).rev() {
+            if o % dim >= ext {
+                return false;
             }
-            fft.process_with_scratch(&mut tmp[..w * len], fs);
-            for r in 0..len {
-                let row = &mut block[r * inner + c0..r * inner + c0 + w];
-                for (c, v) in row.iter_mut().enumerate() {
-                    *v = tmp[c * len + r];
-                }
-            }
-            c0 += w;
+            o /= dim;
         }
+        true
+    }
+
+    /// The pass over blocks `first..last` (each len·inner values; `buf` starts at block
+    /// `first`), serially with `scratch`.
+    fn run(&self, buf: &mut [C], first: usize, last: usize, scratch: &mut [C]) {
+        let (len, inner) = (self.len, self.inner);
+        if len == 1 {
+            return;
+        }
+        let (tmp, fs) = scratch.split_at_mut(BLOCK * len);
+        for (o, block) in (first..last).zip(buf.chunks_exact_mut(len * inner)) {
+            if !self.active(o) {
+                continue;
+            }
+            if inner == 1 {
+                self.fft.process_with_scratch(block, fs);
+                continue;
+            }
+            let mut c0 = 0;
+            while c0 < inner {
+                let w = BLOCK.min(inner - c0);
+                for r in 0..len {
+                    let row = &block[r * inner + c0..r * inner + c0 + w];
+                    for (c, v) in row.iter().enumerate() {
+                        tmp[c * len + r] = *v;
+                    }
+                }
+                self.fft.process_with_scratch(&mut tmp[..w * len], fs);
+                for r in 0..len {
+                    let row = &mut block[r * inner + c0..r * inner + c0 + w];
+                    for (c, v) in row.iter_mut().enumerate() {
+                        *v = tmp[c * len + r];
+                    }
+                }
+                c0 += w;
+            }
+        }
+    }
+
+    /// The pass split over `workers` tasks of the rayon pool, task i with region i (of
+    /// `per` values) of `scratch`: along the contiguous axis each task a contiguous share
+    /// of the blocks; along a strided one, when there are fewer blocks than workers, each
+    /// task a contiguous share of the columns of every block, gathered and scattered as the
+    /// serial pass does.
+    fn parallel(&self, buf: &mut [C], scratch: &mut [C], per: usize, workers: usize) {
+        let (len, inner) = (self.len, self.inner);
+        if len == 1 {
+            return;
+        }
+        let blocks = buf.len() / (len * inner);
+        let regions = scratch[..per * workers].chunks_exact_mut(per);
+        if blocks >= workers {
+            let share = blocks.div_ceil(workers);
+            rayon::scope(|s| {
+                for (i, (part, region)) in
+                    buf.chunks_mut(share * len * inner).zip(regions).enumerate()
+                {
+                    let first = i * share;
+                    let last = (first + share).min(blocks);
+                    s.spawn(move |_| self.run(part, first, last, region));
+                }
+            });
+            return;
+        }
+        let total = buf.len();
+        let ptr = Shared(buf.as_mut_ptr());
+        // Columns per task, a multiple of BLOCK so that the tasks' gathers stay aligned.
+        let share = inner.div_ceil(workers).next_multiple_of(BLOCK);
+        rayon::scope(|s| {
+            for (i, region) in regions.enumerate() {
+                let (c_lo, c_hi) = (i * share, ((i + 1) * share).min(inner));
+                if c_lo >= c_hi {
+                    break;
+                }
+                s.spawn(move |_| {
+                    let p = ptr;
+                    let (tmp, fs) = region.split_at_mut(BLOCK * len);
+                    for o in 0..blocks {
+                        if !self.active(o) {
+                            continue;
+                        }
+                        let base = o * len * inner;
+                        let mut c0 = c_lo;
+                        while c0 < c_hi {
+                            let w = BLOCK.min(c_hi - c0);
+                            for r in 0..len {
+                                for c in 0..w {
+                                    // SAFETY: base + r·inner + c0 + c < total (c0 + c < inner,
+                                    // r < len, o < blocks); this task alone touches columns
+                                    // [c_lo, c_hi) of every block, and `buf` is borrowed
+                                    // mutably for the whole scope.
+                                    tmp[c * len + r] =
+                                        unsafe { *p.0.add(base + r * inner + c0 + c) };
+                                }
+                            }
+                            self.fft.process_with_scratch(&mut tmp[..w * len], fs);
+                            for r in 0..len {
+                                for c in 0..w {
+                                    // SAFETY: as for the gather above.
+                                    unsafe {
+                                        *p.0.add(base + r * inner + c0 + c) = tmp[c * len + r]
+                                    };
+                                }
+                            }
+                            c0 += w;
+                        }
+                    }
+                    debug_assert!(blocks * len * inner <= total);
+                });
+            }
+        });
     }
 }
 
@@ -236,6 +288,54 @@ mod tests {
             let mut s1 = vec![C::new(0.0, 0.0); axes.scratch];
             axes.transform(&mut ser, true, &mut s1);
             assert!(par == ser, "{dims:?}");
+        }
+    }
+
+    /// The pruned transforms agree with the full ones inside the extent: forward on
+    /// zero-padded input bit for bit (the same FFTs on the same rows), inverse to rounding
+    /// (the levels in the other order; 1e-13·N relative to |x| ≤ 1 scaled by N), serial and
+    /// split.
+    #[test]
+    fn pruned_transforms_inside_the_extent() {
+        for (dims, ext) in [
+            (vec![64usize, 40], vec![30usize, 17]),
+            (vec![8, 6, 1024], vec![3, 6, 500]),
+            (vec![256, 256], vec![100, 256]),
+        ] {
+            let n: usize = dims.iter().product();
+            let axes = Axes::new(&dims);
+            let mut inside = Vec::new();
+            for_each_index(&dims, |_, i| {
+                inside.push(i.iter().zip(&ext).all(|(a, b)| a < b))
+            });
+            let x: Vec<C> = (0..n)
+                .map(|k| {
+                    let v = C::new((k as f64 * 0.37).sin(), (k as f64 * 0.11).cos());
+                    if inside[k] {
+                        v
+                    } else {
+                        C::new(0.0, 0.0)
+                    }
+                })
+                .collect();
+            for scratch_len in [axes.scratch_len(), axes.scratch] {
+                let mut s = vec![C::new(0.0, 0.0); scratch_len];
+                let (mut full, mut pruned) = (x.clone(), x.clone());
+                axes.transform(&mut full, true, &mut s);
+                axes.transform_pruned(&mut pruned, true, &mut s, &ext);
+                assert!(full == pruned, "{dims:?} forward");
+                let (mut full_i, mut pruned_i) = (full.clone(), full.clone());
+                axes.transform(&mut full_i, false, &mut s);
+                axes.transform_pruned(&mut pruned_i, false, &mut s, &ext);
+                for k in 0..n {
+                    if inside[k] {
+                        assert!(
+                            (full_i[k] - pruned_i[k]).norm() <= 1e-13 * n as f64,
+                            "{dims:?} inverse {k}"
+                        );
+                    }
+                }
+            }
         }
     }
 

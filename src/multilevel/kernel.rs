@@ -328,9 +328,11 @@ impl Kernel {
             }
             row += 1;
         });
-        self.axes.transform(work, true, fs);
+        // x fills the indices below n_l of every level, and y is read from them: the padded
+        // levels' other rows are skipped (zero in, discarded out).
+        self.axes.transform_pruned(work, true, fs, &self.shape);
         work.iter_mut().zip(&self.spec).for_each(|(w, s)| *w *= s);
-        self.axes.transform(work, false, fs);
+        self.axes.transform_pruned(work, false, fs, &self.shape);
         let back = self.exp + t;
         let last_d = self.levels[d - 1].scaling.as_ref().map(|s| &s.0);
         let mut row = 0usize;
