@@ -72,7 +72,8 @@ def _sparse() -> Any:
 
 class _Spatial:
     """The spatial operators A_j, classified: ``kind`` "diagonal" (all 1-D), "dense" (2-D
-    arrays and diagonals) or "sparse" (any scipy.sparse; the others converted to sparse)."""
+    arrays and diagonals), "sparse" (any scipy.sparse; the others converted to sparse) or
+    "multilevel" (all MultilevelCirculant of the same levels and factors)."""
 
     def __init__(self, matrices: Any, n_blocks: int) -> None:
         if not isinstance(matrices, (list, tuple)):
@@ -85,8 +86,21 @@ class _Spatial:
         kinds: List[str] = []
         mats: List[Any] = []
         n_x: Optional[int] = None
+        from .._core import MultilevelCirculant
+
         for j, m in enumerate(matrices):
-            if sp.issparse(m):
+            if isinstance(m, MultilevelCirculant):
+                # A periodic space: all A_j must share the levels and factors (one V).
+                first = matrices[0]
+                if not (isinstance(first, MultilevelCirculant) and m.levels == first.levels
+                        and m.lams == first.lams):
+                    raise ValueError(
+                        f"matrices[{j}] is a MultilevelCirculant: every A_j must then be a "
+                        "MultilevelCirculant of the same levels and factors (one "
+                        "diagonalisation for all)")
+                kinds.append("multilevel")
+                size = m.n
+            elif sp.issparse(m):
                 if m.ndim != 2 or m.shape[0] != m.shape[1]:
                     raise ValueError(f"matrices[{j}] must be square, got shape {m.shape}")
                 m = sp.csc_matrix(m)
@@ -120,7 +134,12 @@ class _Spatial:
             raise ValueError("the spatial operators must have size N_x ≥ 1")
         self.n_x: int = n_x
         self.original: List[Any] = mats
-        if all(k == "diagonal" for k in kinds):
+        if "multilevel" in kinds:
+            if not all(k == "multilevel" for k in kinds):
+                raise ValueError("matrices mixes MultilevelCirculant with other operators: give "
+                                 "every A_j as a MultilevelCirculant of the same levels, or none")
+            self.kind = "multilevel"
+        elif all(k == "diagonal" for k in kinds):
             self.kind = "diagonal"
         elif "sparse" in kinds:
             self.kind = "sparse"
@@ -133,6 +152,8 @@ class _Spatial:
 
 def _real_matrix(m: Any) -> bool:
     sp = _sparse()
+    if hasattr(m, "is_real") and hasattr(m, "levels"):  # a MultilevelCirculant
+        return bool(m.is_real)
     return bool((m.data if sp.issparse(m) else m).dtype.kind != "c")
 
 
