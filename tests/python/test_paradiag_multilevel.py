@@ -78,3 +78,21 @@ def test_errors():
     lap = lc.MultilevelCirculant(np.array([[4.0, -1, 0, -1], [-1, 0, 0, 0], [-1, 0, 0, 0]]), (1, 1))
     with pytest.raises(np.linalg.LinAlgError, match="time mode"):
         pd.Preconditioner([np.zeros(6), cols[1]], [mats[0], lap], 0.3)
+
+
+@pytest.mark.parametrize("scale", [1.0, 2.0**-600, 2.0**500])
+def test_paradiag_solve_with_a_periodic_space(scale):
+    # lc.paradiag.solve (GMRES with P_α⁻¹) on K U = F with MultilevelCirculant A_j, F = K U
+    # for a known U, the A_j scaled by 2^±: the true residual meets rtol and U is recovered
+    # (K's condition here is below 100, so 1e-8 relative).
+    cols, mats = problem((3, 4), (1.0, -1.0), False)
+    mats = [m * scale for m in mats]
+    K = pd.AllAtOnce(cols, mats)
+    Kd = pd.AllAtOnce(cols, [m.to_dense() for m in mats])
+    U = np.random.default_rng(0).standard_normal((6, 12))
+    F = Kd @ U
+    assert np.abs(K @ U - F).max() <= 1e-13 * np.abs(F).max()
+    r = pd.solve(cols, mats, F, alpha=0.1)
+    assert r.converged
+    assert np.linalg.norm(F - Kd @ r.U) <= 1e-10 * np.linalg.norm(F) * 1.01
+    assert np.abs(r.U - U).max() <= 1e-8

@@ -11,8 +11,17 @@ import numpy as np
 from ._args import _sparse
 from ._types import Array, ComplexArray
 
+def _is_multilevel(m: Any) -> bool:
+    from .._core import MultilevelCirculant
+
+    return isinstance(m, MultilevelCirculant)
+
+
 def _max_part(m: Any) -> float:
-    """max(|re|, |im|) over the entries of an array or a sparse matrix (0 for none)."""
+    """max(|re|, |im|) over the entries of an array or a sparse matrix (0 for none); of a
+    MultilevelCirculant's generator (its entries without the factors: a scale, not a bound)."""
+    if _is_multilevel(m):
+        m = m.generator
     a = np.asarray(m.data if _sparse().issparse(m) else m)
     if a.size == 0:
         return 0.0
@@ -32,6 +41,9 @@ def _ldexp(m: Any, e: int) -> Any:
     pattern."""
     if e == 0:
         return m
+    if _is_multilevel(m):
+        # Its generator scaled (the algebra's product by the power of two, exact).
+        return m * math.ldexp(1.0, e)
     if _sparse().issparse(m):
         out = m.copy()
         out.data = _ldexp(np.asarray(m.data), e)
