@@ -25,6 +25,7 @@ __all__ = [
     "_StageModes",
     "_StageAllAtOnce",
     "MultilevelCirculant",
+    "MultilevelToeplitz",
     "asymptotics",
     "classify",
     "Asymptotics",
@@ -278,6 +279,9 @@ __all__ += [
     "_precond_optimal",
     "_precond_superoptimal",
     "_precond_from_symbol",
+    "_precond_ml_strang",
+    "_precond_ml_optimal",
+    "_precond_ml_from_symbol",
 ]
 
 @final
@@ -326,7 +330,9 @@ class MultilevelCirculant:
         axis: int = -1,
         trans: Literal["N", "T", "H"] = "N",
         out: Optional[PArray] = None,
-    ) -> PArray: ...
+    ) -> PArray:
+        """Along ``axis`` of x of shape (..., N), or on the grids of x of shape
+        (..., n_1, ..., n_d); the result of x's shape."""
     def solve(self, b: ArrayLike) -> CArray:
         """x with Φx = b for b of shape (N,) or ``levels`` (the result of b's shape)."""
     def inv(self) -> "MultilevelCirculant": ...
@@ -347,6 +353,74 @@ class MultilevelCirculant:
     def __pow__(self, k: int, modulo: None = None, /) -> "MultilevelCirculant": ...
     def __rpow__(self, other: Any, modulo: None = None, /) -> Any: ...
     def __reduce__(self) -> tuple[Any, tuple[CArray, tuple[complex, ...]]]: ...
+
+@final
+class MultilevelToeplitz:
+    """The d-level Toeplitz T[j, k] = t[k − j], t of shape (2n_1 − 1, …, 2n_d − 1) with offset
+    d at index d + n − 1, multi-indices flattened in C order: ``MultilevelToeplitz(t, shape)``
+    (see ``help(lambdacirc.MultilevelToeplitz)``)."""
+
+    __array_ufunc__: None
+    def __new__(cls, t: ArrayLike, shape: Sequence[int]) -> "MultilevelToeplitz": ...
+    @staticmethod
+    def from_symbol(f: Any, shape: Sequence[int]) -> "MultilevelToeplitz":
+        """T_n(f): T[j, k] = f̂(j − k), f called once as f(theta_1, …, theta_d) on open grids."""
+    @property
+    def n(self) -> int: ...
+    @property
+    def shape(self) -> tuple[int, int]: ...
+    @property
+    def levels(self) -> tuple[int, ...]: ...
+    @property
+    def coefficients(self) -> CArray: ...
+    @property
+    def is_hermitian(self) -> bool: ...
+    @property
+    def dtype(self) -> np.dtype[Any]:
+        """float64 for a real operator (``is_real``), else complex128."""
+    @property
+    def is_real(self) -> bool: ...
+    @property
+    def T(self) -> "MultilevelToeplitz": ...
+    @property
+    def H(self) -> "MultilevelToeplitz": ...
+    def to_dense(self) -> PArray: ...
+    @overload
+    def __array__(self, dtype: None = None, copy: Optional[bool] = None) -> PArray: ...
+    @overload
+    def __array__(self, dtype: npt.DTypeLike, copy: Optional[bool] = None) -> npt.NDArray[Any]: ...
+    def matvec(self, x: ArrayLike, out: Optional[PArray] = None) -> PArray: ...
+    def rmatvec(self, x: ArrayLike, out: Optional[PArray] = None) -> PArray: ...
+    def tmatvec(self, x: ArrayLike, out: Optional[PArray] = None) -> PArray: ...
+    def apply(
+        self,
+        x: ArrayLike,
+        *,
+        axis: int = -1,
+        trans: Literal["N", "T", "H"] = "N",
+        out: Optional[PArray] = None,
+    ) -> PArray:
+        """Along ``axis`` of x of shape (..., N), or on the grids of x of shape
+        (..., n_1, ..., n_d); the result of x's shape."""
+    def solve(
+        self,
+        b: ArrayLike,
+        *,
+        M: Any = None,
+        preconditioner: Optional[Literal["strang", "optimal"] | MultilevelCirculant] = "strang",
+        method: Literal["auto", "cg", "gmres"] = "auto",
+        rtol: float = 1e-10,
+        atol: float = 0.0,
+        maxiter: Optional[int] = None,
+        restart: int = 50,
+        x0: Optional[ArrayLike] = None,
+        check: bool = True,
+        full_output: bool = False,
+    ) -> Any: ...
+    def aslinearoperator(self) -> Any: ...
+    def __matmul__(self, other: ArrayLike, /) -> PArray: ...
+    def __rmatmul__(self, other: ArrayLike, /) -> PArray: ...
+    def __reduce__(self) -> tuple[Any, tuple[CArray, tuple[int, ...]]]: ...
 
 @final
 class Toeplitz:
@@ -451,6 +525,9 @@ def _precond_strang(t: Toeplitz, lam: Number = 1.0) -> LambdaCirculant: ...
 def _precond_optimal(t: Toeplitz, lam: Number = 1.0) -> LambdaCirculant: ...
 def _precond_superoptimal(t: Toeplitz) -> LambdaCirculant: ...
 def _precond_from_symbol(f: Any, n: int, lam: Number) -> LambdaCirculant: ...
+def _precond_ml_strang(t: MultilevelToeplitz, lam: Any) -> MultilevelCirculant: ...
+def _precond_ml_optimal(t: MultilevelToeplitz, lam: Any) -> MultilevelCirculant: ...
+def _precond_ml_from_symbol(f: Any, shape: Sequence[int], lam: Any) -> MultilevelCirculant: ...
 # --- pdrust ---
 @final
 class _ParadiagTime:

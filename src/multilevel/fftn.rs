@@ -2,7 +2,10 @@
 //! crate's plan cache, `src/fft/plans.rs`), run with `process_with_scratch` on contiguous
 //! rows. The last axis is contiguous; along another axis, blocks of [`BLOCK`] columns are
 //! gathered into contiguous rows, transformed together and scattered back, so every pass
-//! reads and writes runs of [`BLOCK`] adjacent values.
+//! reads and writes runs of [`BLOCK`] adjacent values. Arrays of at least [`PARALLEL_MIN`]
+//! values split each pass over the rayon pool (rows, or column blocks, in contiguous shares
+//! per worker), each worker with its own region of the caller's scratch: the FFTs are
+//! independent, so the result is bit-identical to the serial pass.
 
 use crate::fft::plan;
 use num_complex::Complex64;
@@ -14,13 +17,28 @@ type C = Complex64;
 /// Columns gathered per pass along a strided axis (16 complex values: four cache lines).
 const BLOCK: usize = 16;
 
+/// Arrays of at least this many values run each pass on the rayon pool (2^15: below it the
+/// hand-off costs more than a share of the pass).
+const PARALLEL_MIN: usize = 1 << 15;
+
+/// A pointer into the array shared by the workers of a strided pass, each of which touches
+/// only its own columns.
+#[derive(Clone, Copy)]
+struct Shared(*mut C);
+// SAFETY: the workers of `Pass::parallel` access disjoint columns (see there).
+unsafe impl Send for Shared {}
+unsafe impl Sync for Shared {}
+
 /// Forward and inverse plans along each axis of an array of shape `dims`.
 #[derive(Clone)]
 pub(crate) struct Axes {
     dims: Vec<usize>,
     fwd: Vec<Arc<dyn Fft<f64>>>,
     inv: Vec<Arc<dyn Fft<f64>>>,
+    /// One worker's scratch.
     scratch: usize,
+    /// Workers a pass splits over (1: serial).
+    workers: usize,
 }
 
 impl Axes {
@@ -41,11 +59,18 @@ impl Axes {
             .max()
             .unwrap_or(0);
         let longest = dims.iter().copied().max().unwrap_or(1);
+        let len: usize = dims.iter().product();
+        let workers = if len >= PARALLEL_MIN {
+            rayon::current_num_threads().max(1)
+        } else {
+            1
+        };
         Self {
             dims: dims.to_vec(),
             fwd,
             inv,
             scratch: BLOCK * longest + fft_scratch,
+            workers,
         }
     }
 
@@ -54,54 +79,188 @@ impl Axes {
         self.dims.iter().product()
     }
 
-    /// The scratch [`transform`](Self::transform) needs.
+    /// The scratch [`transform`](Self::transform) needs (a region per worker).
     pub(crate) fn scratch_len(&self) -> usize {
-        self.scratch
+        self.scratch * self.workers
     }
 
     /// The unnormalised d-dimensional DFT of `buf` (length [`len`](Self::len)) in place:
     /// forward (e^{−2πi jk/n} along each axis) or inverse (e^{+2πi jk/n}).
     pub(crate) fn transform(&self, buf: &mut [C], forward: bool, scratch: &mut [C]) {
+        self.transform_pruned(buf, forward, scratch, &self.dims);
+    }
+
+    /// As [`transform`](Self::transform) where only the indices below `extent[l]` on every
+    /// level matter: forward, the input is zero elsewhere (a zero-padded array), so the
+    /// rows of a pass whose earlier levels lie outside the extent are zero and skipped;
+    /// inverse, only the outputs inside the extent are read, so the levels are taken first
+    /// to last and the rows whose earlier (already transformed) levels lie outside are
+    /// skipped. The values inside the extent are those of the full transform; outside
+    /// they are unspecified (inverse) or untouched zeros (forward).
+    pub(crate) fn transform_pruned(
+        &self,
+        buf: &mut [C],
+        forward: bool,
+        scratch: &mut [C],
+        extent: &[usize],
+    ) {
         debug_assert_eq!(buf.len(), self.len());
         let plans = if forward { &self.fwd } else { &self.inv };
-        let mut inner = 1;
-        for a in (0..self.dims.len()).rev() {
-            along_axis(buf, self.dims[a], inner, plans[a].as_ref(), scratch);
-            inner *= self.dims[a];
+        let d = self.dims.len();
+        let order: Vec<usize> = if forward {
+            (0..d).rev().collect()
+        } else {
+            (0..d).collect()
+        };
+        for a in order {
+            let inner: usize = self.dims[a + 1..].iter().product();
+            let pass = Pass {
+                len: self.dims[a],
+                inner,
+                fft: plans[a].as_ref(),
+                outer: &self.dims[..a],
+                extent: &extent[..a],
+            };
+            if self.workers > 1 && scratch.len() >= self.scratch * self.workers {
+                pass.parallel(buf, scratch, self.scratch, self.workers);
+            } else {
+                pass.run(buf, 0, buf.len() / (pass.len * inner), scratch);
+            }
         }
     }
 }
 
-/// The FFT `fft` of length `len` along the axis whose stride is `inner` (the product of the
-/// later dimensions), for every position of the other axes.
-fn along_axis(buf: &mut [C], len: usize, inner: usize, fft: &dyn Fft<f64>, scratch: &mut [C]) {
-    if len == 1 {
-        return;
-    }
-    let (tmp, fs) = scratch.split_at_mut(BLOCK * len);
-    if inner == 1 {
-        fft.process_with_scratch(buf, fs);
-        return;
-    }
-    for block in buf.chunks_exact_mut(len * inner) {
-        let mut c0 = 0;
-        while c0 < inner {
-            let w = BLOCK.min(inner - c0);
-            for r in 0..len {
-                let row = &block[r * inner + c0..r * inner + c0 + w];
-                for (c, v) in row.iter().enumerate() {
-                    tmp[c * len + r] = *v;
-                }
+/// One pass of 1-D FFTs of length `len` along the axis whose stride is `inner`, for the
+/// positions of the earlier levels (`outer`, C order) inside `extent` (the others skipped).
+struct Pass<'a> {
+    len: usize,
+    inner: usize,
+    fft: &'a dyn Fft<f64>,
+    outer: &'a [usize],
+    extent: &'a [usize],
+}
+
+impl Pass<'_> {
+    /// Whether block o (the position of the earlier levels, C order) lies inside the extent.
+    fn active(&self, mut o: usize) -> bool {
+        for (&dim, &ext) in self.outer.iter().zip(self.extent).rev() {
+            if o % dim >= ext {
+                return false;
             }
-            fft.process_with_scratch(&mut tmp[..w * len], fs);
-            for r in 0..len {
-                let row = &mut block[r * inner + c0..r * inner + c0 + w];
-                for (c, v) in row.iter_mut().enumerate() {
-                    *v = tmp[c * len + r];
-                }
-            }
-            c0 += w;
+            o /= dim;
         }
+        true
+    }
+
+    /// The pass over blocks `first..last` (each len·inner values; `buf` starts at block
+    /// `first`), serially with `scratch`.
+    fn run(&self, buf: &mut [C], first: usize, last: usize, scratch: &mut [C]) {
+        let (len, inner) = (self.len, self.inner);
+        if len == 1 {
+            return;
+        }
+        let (tmp, fs) = scratch.split_at_mut(BLOCK * len);
+        for (o, block) in (first..last).zip(buf.chunks_exact_mut(len * inner)) {
+            if !self.active(o) {
+                continue;
+            }
+            if inner == 1 {
+                self.fft.process_with_scratch(block, fs);
+                continue;
+            }
+            let mut c0 = 0;
+            while c0 < inner {
+                let w = BLOCK.min(inner - c0);
+                for r in 0..len {
+                    let row = &block[r * inner + c0..r * inner + c0 + w];
+                    for (c, v) in row.iter().enumerate() {
+                        tmp[c * len + r] = *v;
+                    }
+                }
+                self.fft.process_with_scratch(&mut tmp[..w * len], fs);
+                for r in 0..len {
+                    let row = &mut block[r * inner + c0..r * inner + c0 + w];
+                    for (c, v) in row.iter_mut().enumerate() {
+                        *v = tmp[c * len + r];
+                    }
+                }
+                c0 += w;
+            }
+        }
+    }
+
+    /// The pass split over `workers` tasks of the rayon pool, task i with region i (of
+    /// `per` values) of `scratch`: along the contiguous axis each task a contiguous share
+    /// of the blocks; along a strided one, when there are fewer blocks than workers, each
+    /// task a contiguous share of the columns of every block, gathered and scattered as the
+    /// serial pass does.
+    fn parallel(&self, buf: &mut [C], scratch: &mut [C], per: usize, workers: usize) {
+        let (len, inner) = (self.len, self.inner);
+        if len == 1 {
+            return;
+        }
+        let blocks = buf.len() / (len * inner);
+        let regions = scratch[..per * workers].chunks_exact_mut(per);
+        if blocks >= workers {
+            let share = blocks.div_ceil(workers);
+            rayon::scope(|s| {
+                for (i, (part, region)) in
+                    buf.chunks_mut(share * len * inner).zip(regions).enumerate()
+                {
+                    let first = i * share;
+                    let last = (first + share).min(blocks);
+                    s.spawn(move |_| self.run(part, first, last, region));
+                }
+            });
+            return;
+        }
+        let total = buf.len();
+        let ptr = Shared(buf.as_mut_ptr());
+        // Columns per task, a multiple of BLOCK so that the tasks' gathers stay aligned.
+        let share = inner.div_ceil(workers).next_multiple_of(BLOCK);
+        rayon::scope(|s| {
+            for (i, region) in regions.enumerate() {
+                let (c_lo, c_hi) = (i * share, ((i + 1) * share).min(inner));
+                if c_lo >= c_hi {
+                    break;
+                }
+                s.spawn(move |_| {
+                    let p = ptr;
+                    let (tmp, fs) = region.split_at_mut(BLOCK * len);
+                    for o in 0..blocks {
+                        if !self.active(o) {
+                            continue;
+                        }
+                        let base = o * len * inner;
+                        let mut c0 = c_lo;
+                        while c0 < c_hi {
+                            let w = BLOCK.min(c_hi - c0);
+                            for r in 0..len {
+                                for c in 0..w {
+                                    // SAFETY: base + r·inner + c0 + c < total (c0 + c < inner,
+                                    // r < len, o < blocks); this task alone touches columns
+                                    // [c_lo, c_hi) of every block, and `buf` is borrowed
+                                    // mutably for the whole scope.
+                                    tmp[c * len + r] =
+                                        unsafe { *p.0.add(base + r * inner + c0 + c) };
+                                }
+                            }
+                            self.fft.process_with_scratch(&mut tmp[..w * len], fs);
+                            for r in 0..len {
+                                for c in 0..w {
+                                    // SAFETY: as for the gather above.
+                                    unsafe {
+                                        *p.0.add(base + r * inner + c0 + c) = tmp[c * len + r]
+                                    };
+                                }
+                            }
+                            c0 += w;
+                        }
+                    }
+                    debug_assert!(blocks * len * inner <= total);
+                });
+            }
+        });
     }
 }
 
@@ -113,6 +272,73 @@ mod tests {
     /// The d-dimensional transform against the defining sum, with a strided axis wider
     /// than one block (40 > BLOCK columns) and lengths 1 and a prime; forward then inverse
     /// is N times the identity. Tolerance: the sum's and the FFT's rounding, a few ε·N·‖x‖∞.
+    #[test]
+    fn parallel_passes_equal_the_serial_ones() {
+        // Bit-identical: the same FFTs on the same data, in another order.
+        for dims in [vec![256usize, 300], vec![5, 96, 80], vec![1 << 15]] {
+            let n: usize = dims.iter().product();
+            let x: Vec<C> = (0..n)
+                .map(|k| C::new((k as f64 * 0.37).sin(), (k as f64 * 0.11).cos()))
+                .collect();
+            let axes = Axes::new(&dims);
+            let mut par = x.clone();
+            let mut s = vec![C::new(0.0, 0.0); axes.scratch_len()];
+            axes.transform(&mut par, true, &mut s);
+            let mut ser = x.clone();
+            let mut s1 = vec![C::new(0.0, 0.0); axes.scratch];
+            axes.transform(&mut ser, true, &mut s1);
+            assert!(par == ser, "{dims:?}");
+        }
+    }
+
+    /// The pruned transforms agree with the full ones inside the extent: forward on
+    /// zero-padded input bit for bit (the same FFTs on the same rows), inverse to rounding
+    /// (the levels in the other order; 1e-13·N relative to |x| ≤ 1 scaled by N), serial and
+    /// split.
+    #[test]
+    fn pruned_transforms_inside_the_extent() {
+        for (dims, ext) in [
+            (vec![64usize, 40], vec![30usize, 17]),
+            (vec![8, 6, 1024], vec![3, 6, 500]),
+            (vec![256, 256], vec![100, 256]),
+        ] {
+            let n: usize = dims.iter().product();
+            let axes = Axes::new(&dims);
+            let mut inside = Vec::new();
+            for_each_index(&dims, |_, i| {
+                inside.push(i.iter().zip(&ext).all(|(a, b)| a < b))
+            });
+            let x: Vec<C> = (0..n)
+                .map(|k| {
+                    let v = C::new((k as f64 * 0.37).sin(), (k as f64 * 0.11).cos());
+                    if inside[k] {
+                        v
+                    } else {
+                        C::new(0.0, 0.0)
+                    }
+                })
+                .collect();
+            for scratch_len in [axes.scratch_len(), axes.scratch] {
+                let mut s = vec![C::new(0.0, 0.0); scratch_len];
+                let (mut full, mut pruned) = (x.clone(), x.clone());
+                axes.transform(&mut full, true, &mut s);
+                axes.transform_pruned(&mut pruned, true, &mut s, &ext);
+                assert!(full == pruned, "{dims:?} forward");
+                let (mut full_i, mut pruned_i) = (full.clone(), full.clone());
+                axes.transform(&mut full_i, false, &mut s);
+                axes.transform_pruned(&mut pruned_i, false, &mut s, &ext);
+                for k in 0..n {
+                    if inside[k] {
+                        assert!(
+                            (full_i[k] - pruned_i[k]).norm() <= 1e-13 * n as f64,
+                            "{dims:?} inverse {k}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn transform_is_the_dft() {
         for dims in [vec![3usize, 40], vec![2, 1, 7], vec![5, 4, 3], vec![11]] {

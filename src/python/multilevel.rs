@@ -33,8 +33,8 @@ type C = Complex64;
 ///     The factor λ_l of each level (finite; 0 allowed).
 ///
 /// Vectors are flat (N,) in C order (``x.reshape(levels)`` is the grid); ``op @ x`` for x of
-/// shape (N,) or (..., N, K) follows numpy's matmul, ``op.apply(X, axis=-1)`` maps the rows
-/// of X. ``eigenvalues()`` has shape ``levels``, each level in the 1-D mode order. Results
+/// shape (N,) or (..., N, K) follows numpy's matmul, ``op.apply(X)`` maps the rows of X of
+/// shape (..., N) or the grids of X of shape (..., n_1, …, n_d) (the result of X's shape). ``eigenvalues()`` has shape ``levels``, each level in the 1-D mode order. Results
 /// are float64 for a real operator (``is_real``) with real data, else complex128.
 ///
 /// Examples
@@ -51,7 +51,7 @@ pub struct PyMultilevelCirculant {
 }
 
 impl PyMultilevelCirculant {
-    fn wrap(op: MultilevelCirculant) -> Self {
+    pub(crate) fn wrap(op: MultilevelCirculant) -> Self {
         Self {
             inner: Arc::new(op),
         }
@@ -124,6 +124,9 @@ impl PyOperator for PyMultilevelCirculant {
     }
     fn is_real(&self) -> bool {
         self.inner.is_real()
+    }
+    fn levels(&self) -> Option<&[usize]> {
+        Some(self.inner.shape())
     }
     fn apply_complex(&self, x: &[C], y: &mut [C], op: Op) -> crate::Result<()> {
         self.inner.apply_into(x, y, op)
