@@ -5,7 +5,8 @@
 #           then cargo test (unit, integration, the allocation-counting binaries, each bench
 #           routine once, the doc tests with the README's Rust example);
 #   Python: the sdist and the manylinux2014 wheel built and checked (scripts/wheel.sh), that
-#           wheel installed into a fresh virtual environment, the type checks, then pytest.
+#           wheel installed into a fresh virtual environment, then the type checks and pytest
+#           side by side.
 #
 # Why side by side: pytest, the type checks and the wheel's final codegen-units = 1 crate use
 # one core each; the Rust compiles fill the other (docs/performance.md, "The test loop").
@@ -82,12 +83,21 @@ WHEEL=$(ls target/dist/lambdacirc-*.whl)
 "$VENV/bin/python" scripts/check_install.py Cargo.toml
 rust_status
 
-step "python: type checks (stubtest, mypy --strict, basedpyright)"
-PYTHON="$VENV/bin/python" bash scripts/typecheck.sh
-rust_status
-
-step "python: pytest"
-(cd tests/python && MPLBACKEND=Agg "../../$VENV/bin/python" -m pytest -q -p no:cacheprovider .)
+# The type checks beside pytest (each keeps one core busy; neither writes what the other
+# reads), their output in $TYPES_LOG, printed when pytest is done.
+TYPES_LOG=$LOGS/typecheck.log
+step "python: type checks (stubtest, mypy --strict, basedpyright) and pytest, side by side"
+PYTHON="$VENV/bin/python" bash scripts/typecheck.sh >"$TYPES_LOG" 2>&1 </dev/null &
+TYPES_PID=$!
+PYTEST_STATUS=0
+(cd tests/python && MPLBACKEND=Agg "../../$VENV/bin/python" -m pytest -q -p no:cacheprovider .) ||
+    PYTEST_STATUS=$?
+TYPES_STATUS=0
+wait "$TYPES_PID" || TYPES_STATUS=$?
+step "python: the type checks' log"
+cat "$TYPES_LOG"
+[ "$TYPES_STATUS" = 0 ] || { step "the type checks failed (exit $TYPES_STATUS; their log above)"; exit 1; }
+[ "$PYTEST_STATUS" = 0 ] || { step "pytest failed (exit $PYTEST_STATUS)"; exit 1; }
 
 step "python: done; waiting for the Rust track"
 rust_status wait
