@@ -27,6 +27,7 @@ This package needs scipy.
 Layout: the public API is here; ``_preconditioner`` (P_α⁻¹), ``_all_at_once`` (K),
 ``_solve`` (the solve and its result), ``_krylov`` (GMRES in cycles with the true-residual
 acceptance), ``_integrate`` (``integrate``: the schemes' terms, right sides and step values),
+``_nonlinear`` (``integrate_nonlinear``: Newton–GMRES on the all-at-once nonlinear residual),
 ``_stages`` (K and P_α⁻¹ of the s-stage form), ``_factors/`` (one class per path of the shifted
 systems: sparse, dense, a user's solver), ``_distribute`` (the per-mode solves, serial or on an
 executor), ``_args`` (argument checks), ``_scaling`` (exact power-of-two scaling), ``_tableau`` (the
@@ -37,14 +38,16 @@ from __future__ import annotations
 
 from ._all_at_once import AllAtOnce
 from ._integrate import IntegrateResult, integrate
+from ._nonlinear import NonlinearResult, integrate_nonlinear
 from ._preconditioner import Preconditioner
 from ._solve import ParadiagResult, solve
 from ._tableau import Tableau, tableau
 
-__all__ = ["AllAtOnce", "IntegrateResult", "ParadiagResult", "Preconditioner", "Tableau",
-           "integrate", "solve", "tableau"]
+__all__ = ["AllAtOnce", "IntegrateResult", "NonlinearResult", "ParadiagResult", "Preconditioner",
+           "Tableau", "integrate", "integrate_nonlinear", "solve", "tableau"]
 
 # Pickles and reprs name the public path, whichever module defines the class.
-for _cls in (AllAtOnce, IntegrateResult, ParadiagResult, Preconditioner, Tableau):
+for _cls in (AllAtOnce, IntegrateResult, NonlinearResult, ParadiagResult, Preconditioner,
+             Tableau):
     _cls.__module__ = __name__
 del _cls
