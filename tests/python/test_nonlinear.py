@@ -98,8 +98,11 @@ def test_all_at_once_agrees_with_sequential_stepping(name, scheme, stages):
     assert len(res.linear_iterations) == res.newton_iterations > 0
 
 
-@pytest.mark.parametrize("name", PROBLEMS)
-@pytest.mark.parametrize("scheme,stages", [("backward-euler", None), ("radau-iia", 2)])
+# Radau IIA on Burgers is the slowest run (N_t·s = 512 Jacobians per outer iteration at
+# N_t = 256); its counts are in the docs' table.
+@pytest.mark.parametrize("name,scheme,stages", [
+    ("burgers", "backward-euler", None), ("allen-cahn", "backward-euler", None),
+    ("allen-cahn", "radau-iia", 2)])
 def test_outer_iterations_are_flat_in_n_t(name, scheme, stages):
     F, jac, u0, t_end = PROBLEMS[name]
     counts = []

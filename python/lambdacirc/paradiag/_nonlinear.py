@@ -35,9 +35,10 @@ JacobianFn = Callable[[float, Array], Any]
 
 # The schemes of integrate_nonlinear (backward Euler runs as the one-stage Radau IIA).
 SCHEMES = (Scheme.BACKWARD_EULER, Scheme.RADAU_IIA)
-# The inner GMRES's relative tolerance when inner_rtol is None (measured: fewer total
-# Arnoldi steps than 1e-2 or 1e-6 on the docs' Burgers and Allen–Cahn runs at equal outer
-# counts; docs/paradiag.md, "Nonlinear problems").
+# The inner GMRES's relative tolerance when inner_rtol is None. Measured on the docs' Burgers
+# and Allen–Cahn runs: one outer iteration (N_t·s Jacobians and factorisations) fewer than
+# 1e-2, and 8 (Burgers) or 3 (Allen–Cahn) Arnoldi steps fewer than 1e-6 at the same outer
+# count (docs/paradiag.md, "Nonlinear problems").
 INNER_RTOL = 1e-4
 
 
@@ -100,10 +101,12 @@ class _Jacobians:
             blocks = [sps.diags(m) if getattr(m, "ndim", 2) == 1 and not sps.issparse(m)
                       else sps.csr_matrix(m) for m in mats]
             self.sparse = sps.block_diag(blocks, format="csr")
-            total = blocks[0].copy()
-            for b in blocks[1:]:
-                total = total + b
-            self.mean = sps.csc_matrix(total / len(blocks))
+            # The sum in one construction: the COO triplets of every block, duplicates added.
+            coo = [b.tocoo() for b in blocks]
+            self.mean = sps.csc_matrix((np.concatenate([c.data for c in coo]) / len(coo),
+                                        (np.concatenate([c.row for c in coo]),
+                                         np.concatenate([c.col for c in coo]))),
+                                       shape=(n_x, n_x))
         else:
             self.dense = np.stack([np.diag(m) if m.ndim == 1 else m for m in mats])
             self.mean = self.dense.mean(axis=0)
