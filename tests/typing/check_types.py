@@ -61,3 +61,10 @@ for p in lc.trajectory_iter(swarm, p0, 3):
     assert_type(p, CArray)
 label, fit = lc.classify(p0)
 assert_type(fit, dict[str, Any])
+
+# nonlinear ParaDiag (a typed module of the package, not a stub)
+nl = lc.paradiag.integrate_nonlinear(None, lambda t, u: -u, lambda t, u: -np.ones(3), x, 1.0,
+                                     4, scheme="radau-iia", stages=2, windows=2)
+assert_type(nl, lc.paradiag.NonlinearResult)
+assert_type(nl.newton_iterations, int)
+assert_type(nl.linear_iterations, tuple[int, ...])
