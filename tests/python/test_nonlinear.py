@@ -159,6 +159,14 @@ def test_mass_matrix_and_diagonal_and_dense_jacobians():
     assert np.linalg.norm(res.U - ref) <= 1e-8 * np.linalg.norm(ref)
 
 
+def test_a_local_dask_cluster_gives_the_serial_results(dask_client):
+    F, jac, u0, t_end = PROBLEMS["allen-cahn"]
+    ref = pd.integrate_nonlinear(None, F, jac, u0, t_end, 8, scheme="radau-iia", stages=2)
+    par = pd.integrate_nonlinear(None, F, jac, u0, t_end, 8, scheme="radau-iia", stages=2,
+                                 executor=dask_client.get_executor())
+    assert np.array_equal(par.U, ref.U)
+
+
 def test_an_executor_gives_the_serial_results():
     F, jac, u0, t_end = PROBLEMS["burgers"]
     ref = pd.integrate_nonlinear(None, F, jac, u0, t_end, 16, scheme="radau-iia", stages=2)
@@ -241,6 +249,18 @@ def test_divergence_is_a_linalg_error():
         pd.integrate_nonlinear(None, f, j, np.ones(3), 2.0, 4, max_newton=30)
     res = pd.integrate_nonlinear(None, f, j, np.ones(3), 2.0, 4, max_newton=30, check=False)
     assert not res.converged
+
+    # F finite at the initial guess only: NaN at the first Newton iterate is a divergence
+    # (LinAlgError naming the window and iteration), not an argument error.
+    def g(t, u):
+        return np.where(u == 1.0, -u, np.nan)
+
+    with pytest.raises(np.linalg.LinAlgError,
+                       match=r"window 1 of 1.*outer iteration 1.*divergence.*F\(t, u\)"):
+        pd.integrate_nonlinear(None, g, lambda t, u: -np.ones(3), np.ones(3), 1.0, 4)
+    res = pd.integrate_nonlinear(None, g, lambda t, u: -np.ones(3), np.ones(3), 1.0, 4,
+                                 check=False)
+    assert not res.converged and res.residual == np.inf and res.window_iterations == (1,)
 
 
 def test_a_steady_state_is_converged_at_once():

@@ -290,6 +290,8 @@ def _solve_window(w: _Window, u_start: Array, alpha: complex, newton_rtol: float
             r = w.residual(y, mu0, k)
             hist.append(float(np.linalg.norm(r)) / r0)
     except _Diverged as e:
+        if len(hist) == k:  # the residual of iterate k was not finite: recorded as ∞
+            hist.append(math.inf)
         return y, False, hist, inner, f"divergence: {e}"
 
 
