@@ -110,6 +110,9 @@ def test_outer_iterations_are_flat_in_n_t(name, scheme, stages):
         res = pd.integrate_nonlinear(None, F, jac, u0, t_end, n, scheme=scheme, stages=stages)
         assert res.converged
         counts.append(res.newton_iterations)
+        # P_α(J̄) keeps every inner solve short: measured at most 7 Arnoldi steps per outer
+        # iteration at every N_t; without J̄ in P_α (the mass matrix alone) 45–167.
+        assert max(res.linear_iterations) <= 10, res.linear_iterations
     assert max(counts) - min(counts) <= 2, counts
 
 
