@@ -82,6 +82,42 @@ def sequential(F, jac, u0, t_end, n, stages):
     return np.array(out)
 
 
+@pytest.mark.parametrize("s", [1, 2, 3])
+def test_the_residual_and_its_jacobian_are_the_dense_kronecker_forms(s):
+    from lambdacirc.paradiag._nonlinear import _Window
+
+    rng = np.random.default_rng(s)
+    nx, nt, dt, t0 = 5, 4, 0.1, 0.3
+    m = np.diag(1 + rng.random(nx))
+    a = rng.random((nx, nx))
+
+    def f(t, u):
+        return -a @ u - u**3 + np.sin(t)
+
+    def j(t, u):
+        return -a - np.diag(3 * u**2)
+
+    tab = pd.tableau("radau-iia", s)
+    w = _Window(m, f, j, tab, t0, dt, nt, nx, 0)
+    u0, y, v = rng.random(nx), rng.random((nt, s, nx)), rng.random((nt, s, nx))
+    # R = ((I − E) ⊗ I_s ⊗ M)Y − Δt(I ⊗ Q ⊗ I)F + Δt(E ⊗ (Q − 1bᵀ) ⊗ I)F − e_0 ⊗ 1 ⊗ M u_0.
+    e = np.eye(nt, k=-1)
+    q1 = tab.Q - np.outer(np.ones(s), tab.b)
+    fy = np.array([[f(t0 + (n + tab.c[i]) * dt, y[n, i]) for i in range(s)]
+                   for n in range(nt)]).ravel()
+    dense = (np.kron(np.eye(nt) - e, np.kron(np.eye(s), m)) @ y.ravel()
+             - dt * np.kron(np.eye(nt), np.kron(tab.Q, np.eye(nx))) @ fy
+             + dt * np.kron(e, np.kron(q1, np.eye(nx))) @ fy)
+    dense[:s * nx] -= np.tile(m @ u0, s)
+    r = w.residual(y, m @ u0, 0)
+    # Round-off of O(1) entries: a few ulps.
+    assert np.abs(r.ravel() - dense).max() <= 1e-14
+    # The Jacobian's action against central differences of R (step 1e-6: error ~1e-10).
+    jv = w.combine(w.mass(v), w.jacobians(y, 0).apply(v))
+    fd = (w.residual(y + 1e-6 * v, m @ u0, 0) - w.residual(y - 1e-6 * v, m @ u0, 0)) / 2e-6
+    assert np.abs(jv - fd).max() <= 1e-8 * np.abs(fd).max()
+
+
 @pytest.mark.parametrize("name", PROBLEMS)
 @pytest.mark.parametrize("scheme,stages", SCHEMES)
 def test_all_at_once_agrees_with_sequential_stepping(name, scheme, stages):

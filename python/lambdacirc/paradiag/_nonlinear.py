@@ -332,7 +332,7 @@ def integrate_nonlinear(M: Optional[Matrix], F: RightSide, jacobian: JacobianFn,
 
     ``M``: N_x × N_x (sparse, dense, 1-D diagonal) or None (identity). ``F(t, u)`` → (N_x,)
     and ``jacobian(t, u)`` → ∂F/∂u, N_x × N_x sparse/dense or a 1-D diagonal; real problems
-    only. ``alpha``, ``executor`` as for :func:`integrate`.
+    only. ``alpha`` (real), ``executor`` as for :func:`integrate`.
 
     Returns a :class:`NonlinearResult`. Not converged within max_newton (or diverged):
     numpy.linalg.LinAlgError naming the window and outer iteration, unless ``check=False``
