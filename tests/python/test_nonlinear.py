@@ -50,14 +50,16 @@ PROBLEMS = {
     "burgers": (burgers, burgers_jac, np.sin(np.pi * X), 1.0),
     "allen-cahn": (allen_cahn, allen_cahn_jac, 0.5 * np.sin(np.pi * X) + 0.3 * np.sin(3 * np.pi * X), 1.0),
 }
-SCHEMES = [("backward-euler", None), ("radau-iia", 2), ("radau-iia", 3)]
+SCHEMES = [("backward-euler", None), ("radau-iia", 2), ("radau-iia", 3), ("gauss", 2),
+           ("lobatto-iiic", 3)]
 
 
-def sequential(F, jac, u0, t_end, n, stages):
-    """Radau IIA (s = 1: backward Euler) step by step: each step's stage equations
-    Y_i − u_n − Δt Σ_j Q_ij F(t_n + c_jΔt, Y_j) = 0 solved by Newton (sparse LU of the full
-    stage Jacobian) until the Newton step is below 1e-12 relative; u_{n+1} = Y_s."""
-    tab = pd.tableau("radau-iia", stages or 1)
+def sequential(F, jac, u0, t_end, n, stages, scheme="radau-iia"):
+    """The collocation method (Radau IIA with s = 1: backward Euler) step by step: each
+    step's stage equations Y_i − u_n − Δt Σ_j Q_ij F(t_n + c_jΔt, Y_j) = 0 solved by Newton
+    (sparse LU of the full stage Jacobian) until the Newton step is below 1e-12 relative;
+    u_{n+1} = u_n + Δt Σ_j b_j F(t_n + c_jΔt, Y_j)."""
+    tab = pd.tableau("radau-iia" if scheme == "backward-euler" else scheme, stages or 1)
     s = tab.b.shape[0]
     dt = t_end / n
     u = u0.copy()
@@ -77,13 +79,14 @@ def sequential(F, jac, u0, t_end, n, stages):
                 break
         else:
             raise AssertionError("the reference Newton did not converge")
-        u = y[-1].copy()
+        u = u + dt * tab.b @ np.array([F(ts[j], y[j]) for j in range(s)])
         out.append(u)
     return np.array(out)
 
 
-@pytest.mark.parametrize("s", [1, 2, 3])
-def test_the_residual_and_its_jacobian_are_the_dense_kronecker_forms(s):
+@pytest.mark.parametrize("scheme,s", [("radau-iia", 1), ("radau-iia", 2), ("radau-iia", 3),
+                                      ("gauss", 2)])
+def test_the_residual_and_its_jacobian_are_the_dense_kronecker_forms(scheme, s):
     from lambdacirc.paradiag._nonlinear import _Window
 
     rng = np.random.default_rng(s)
@@ -97,7 +100,7 @@ def test_the_residual_and_its_jacobian_are_the_dense_kronecker_forms(s):
     def j(t, u):
         return -a - np.diag(3 * u**2)
 
-    tab = pd.tableau("radau-iia", s)
+    tab = pd.tableau(scheme, s)
     w = _Window(m, f, j, tab, t0, dt, nt, nx, 0)
     u0, y, v = rng.random(nx), rng.random((nt, s, nx)), rng.random((nt, s, nx))
     # R = ((I − E) ⊗ I_s ⊗ M)Y − Δt(I ⊗ Q ⊗ I)F + Δt(E ⊗ (Q − 1bᵀ) ⊗ I)F − e_0 ⊗ 1 ⊗ M u_0.
@@ -123,7 +126,7 @@ def test_the_residual_and_its_jacobian_are_the_dense_kronecker_forms(s):
 def test_all_at_once_agrees_with_sequential_stepping(name, scheme, stages):
     F, jac, u0, t_end = PROBLEMS[name]
     n = 32
-    ref = sequential(F, jac, u0, t_end, n, stages)
+    ref = sequential(F, jac, u0, t_end, n, stages, scheme)
     res = pd.integrate_nonlinear(None, F, jac, u0, t_end, n, scheme=scheme, stages=stages)
     assert res.converged and res.U.shape == (n, NX)
     # 1e-8: newton_rtol 1e-10 of the initial residual, amplified by the conditioning of the
@@ -228,6 +231,8 @@ def test_bad_arguments_name_the_argument():
         (dict(n_steps=0), ValueError, "n_steps"),
         (dict(t_end=0.0), ValueError, "t_end"),
         (dict(scheme="bdf2"), ValueError, "scheme"),
+        (dict(scheme="crank-nicolson"), ValueError, "scheme"),
+        (dict(scheme="lobatto-iiic", stages=1), ValueError, "stages"),
         (dict(scheme="radau-iia"), ValueError, "stages"),
         (dict(windows=100), ValueError, "windows"),
         (dict(newton_rtol=-1.0), ValueError, "newton_rtol"),

@@ -1,4 +1,5 @@
-"""``integrate_nonlinear``: M u' = F(t, u) over n_steps steps of backward Euler or Radau IIA,
+"""``integrate_nonlinear``: M u' = F(t, u) over n_steps steps of backward Euler or a collocation
+method (Radau IIA, Gauss, Lobatto IIIC),
 all steps of a window at once, by Newton–GMRES on the all-at-once nonlinear residual,
 preconditioned by the ParaDiag P_α of the time-averaged Jacobian J̄ (ParaDiag II).
 
@@ -34,7 +35,7 @@ RightSide = Callable[[float, Array], npt.ArrayLike]
 JacobianFn = Callable[[float, Array], Any]
 
 # The schemes of integrate_nonlinear (backward Euler runs as the one-stage Radau IIA).
-SCHEMES = (Scheme.BACKWARD_EULER, Scheme.RADAU_IIA)
+SCHEMES = (Scheme.BACKWARD_EULER, Scheme.RADAU_IIA, Scheme.GAUSS, Scheme.LOBATTO_IIIC)
 # The inner GMRES's relative tolerance when inner_rtol is None. Measured on the docs' Burgers
 # and Allen–Cahn runs: one outer iteration (N_t·s Jacobians and factorisations) fewer than
 # 1e-2, and 8 (Burgers) or 3 (Allen–Cahn) Arnoldi steps fewer than 1e-6 at the same outer
@@ -315,7 +316,9 @@ def integrate_nonlinear(M: Optional[Matrix], F: RightSide, jacobian: JacobianFn,
                         executor: Optional[cf.Executor] = None,
                         check: bool = True) -> NonlinearResult:
     """Integrate M u' = F(t, u), u(t0) = u0, over n_steps steps of Δt = (t_end − t0)/n_steps
-    of ``scheme`` ("backward-euler" or "radau-iia" with ``stages`` 1–5), all steps of each
+    of ``scheme`` ("backward-euler"; "radau-iia" or "gauss" with ``stages`` 1–5,
+    "lobatto-iiic" with 2–5; the step values u_{n+1} = R(∞)u_n + (bᵀQ⁻¹ ⊗ I)Y_n, the last
+    stage for the stiffly accurate Radau IIA and Lobatto IIIC), all steps of each
     window at once (ParaDiag II).
 
     Each window's all-at-once nonlinear residual R(Y) (docs/paradiag.md, "Nonlinear
@@ -379,7 +382,7 @@ def integrate_nonlinear(M: Optional[Matrix], F: RightSide, jacobian: JacobianFn,
     if not pair.real:
         raise TypeError("M must be real for integrate_nonlinear")
     m_op = pair.original[0]
-    tab = tableau("radau-iia", s)
+    tab = tableau("radau-iia" if sch is Scheme.BACKWARD_EULER else sch.value, s)
     dt = (t_b - t_a) / n_t
     sizes = [len(c) for c in np.array_split(np.arange(n_t), n_win)]
     ys: List[Array] = []
