@@ -99,15 +99,17 @@ class _Jacobians:
             self.diag = np.stack(mats).reshape(n_t, s, n_x)
             self.mean: Any = self.diag.reshape(-1, n_x).mean(axis=0)
         elif any(sps.issparse(m) for m in mats):
-            blocks = [sps.diags(m) if getattr(m, "ndim", 2) == 1 and not sps.issparse(m)
-                      else sps.csr_matrix(m) for m in mats]
-            self.sparse = sps.block_diag(blocks, format="csr")
-            # The sum in one construction: the COO triplets of every block, duplicates added.
-            coo = [b.tocoo() for b in blocks]
-            self.mean = sps.csc_matrix((np.concatenate([c.data for c in coo]) / len(coo),
-                                        (np.concatenate([c.row for c in coo]),
-                                         np.concatenate([c.col for c in coo]))),
-                                       shape=(n_x, n_x))
+            # Both from the blocks' COO triplets: the block diagonal (block p at rows and
+            # columns p·N_x …) and the sum (duplicates added by the CSC construction).
+            coo = [sps.coo_matrix(sps.diags(m) if getattr(m, "ndim", 2) == 1
+                                  and not sps.issparse(m) else m) for m in mats]
+            data = np.concatenate([c.data for c in coo])
+            row = np.concatenate([c.row for c in coo])
+            col = np.concatenate([c.col for c in coo])
+            shift = np.repeat(np.arange(len(coo)) * n_x, [c.nnz for c in coo])
+            big = len(coo) * n_x
+            self.sparse = sps.csr_matrix((data, (row + shift, col + shift)), shape=(big, big))
+            self.mean = sps.csc_matrix((data / len(coo), (row, col)), shape=(n_x, n_x))
         else:
             self.dense = np.stack([np.diag(m) if m.ndim == 1 else m for m in mats])
             self.mean = self.dense.mean(axis=0)
