@@ -226,6 +226,8 @@ def test_bad_arguments_name_the_argument():
     F, jac, u0, t_end = PROBLEMS["burgers"]
     cases = [
         (dict(u0=u0[:, None]), ValueError, "u0"),
+        (dict(u0=np.zeros(0)), ValueError, "u0"),
+        (dict(inner_rtol=np.nan), ValueError, "inner_rtol"),
         (dict(u0=np.full(NX, np.nan)), ValueError, "u0"),
         (dict(u0=u0 + 0j), TypeError, "u0"),
         (dict(n_steps=0), ValueError, "n_steps"),

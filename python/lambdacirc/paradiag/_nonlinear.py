@@ -367,8 +367,8 @@ def integrate_nonlinear(M: Optional[Matrix], F: RightSide, jacobian: JacobianFn,
         if not callable(fn):
             raise TypeError(f"{name} must be callable, {name}(t, u), got {type(fn).__name__}")
     u_init = np.asarray(u0)
-    if u_init.ndim != 1:
-        raise ValueError(f"u0 must be 1-D (N_x,), got shape {u_init.shape}")
+    if u_init.ndim != 1 or u_init.shape[0] == 0:
+        raise ValueError(f"u0 must be 1-D (N_x,) with N_x ≥ 1, got shape {u_init.shape}")
     n_x = u_init.shape[0]
     if u_init.dtype.kind not in "iuf":
         raise TypeError(f"u0 must hold real numbers, got dtype {u_init.dtype}")
