@@ -229,14 +229,21 @@ impl MultilevelToeplitz {
     /// [`Error::NonFinite`] (naming the index), [`Error::TooLarge`].
     pub fn apply<S: Scalar>(&self, x: &[S], op: Op) -> Result<Vec<S>> {
         let mut y = try_filled("the product", "", x.len(), S::ZERO)?;
+        self.apply_into(x, &mut y, op)?;
+        Ok(y)
+    }
+
+    /// As [`apply`](Self::apply) into `y` (of x's length), allocating the scratch; on error
+    /// y is unspecified. Errors: as [`apply`](Self::apply), and [`Error::LengthMismatch`]
+    /// when y's length is not x's.
+    pub fn apply_into<S: Scalar>(&self, x: &[S], y: &mut [S], op: Op) -> Result<()> {
         let mut s = try_filled(
             "the product's scratch",
             "",
             self.scratch_len::<S>(),
             C::new(0.0, 0.0),
         )?;
-        self.apply_with_scratch(x, &mut y, &mut s, op)?;
-        Ok(y)
+        self.apply_with_scratch(x, y, &mut s, op)
     }
 
     /// As [`apply`](Self::apply) into `y` with caller scratch of length ≥

@@ -107,22 +107,10 @@ impl PyOperator for PyMultilevelToeplitz {
         Some(self.inner.shape())
     }
     fn apply_complex(&self, x: &[C], y: &mut [C], op: Op) -> crate::Result<()> {
-        let mut s = crate::alloc::try_filled(
-            "the product's scratch",
-            "",
-            self.inner.scratch_len::<C>(),
-            C::new(0.0, 0.0),
-        )?;
-        self.inner.apply_with_scratch(x, y, &mut s, op)
+        self.inner.apply_into(x, y, op)
     }
     fn apply_real(&self, x: &[f64], y: &mut [f64], op: Op) -> crate::Result<()> {
-        let mut s = crate::alloc::try_filled(
-            "the product's scratch",
-            "",
-            self.inner.scratch_len::<f64>(),
-            C::new(0.0, 0.0),
-        )?;
-        self.inner.apply_with_scratch(x, y, &mut s, op)
+        self.inner.apply_into(x, y, op)
     }
     fn dense(&self, d: &mut [C]) {
         let shape = self.inner.shape();
