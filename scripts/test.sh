@@ -90,7 +90,10 @@ step "python: type checks (stubtest, mypy --strict, basedpyright) and pytest, si
 PYTHON="$VENV/bin/python" bash scripts/typecheck.sh >"$TYPES_LOG" 2>&1 </dev/null &
 TYPES_PID=$!
 PYTEST_STATUS=0
-(cd tests/python && MPLBACKEND=Agg "../../$VENV/bin/python" -m pytest -q -p no:cacheprovider .) ||
+# numpy's BLAS on one thread: the Rust track and the type checks keep the other core busy, so
+# BLAS worker threads would only spin (test_nonlinear.py: 16.6 → 11.8 s of CPU).
+(cd tests/python && MPLBACKEND=Agg OPENBLAS_NUM_THREADS=1 "../../$VENV/bin/python" -m pytest -q \
+    -p no:cacheprovider .) ||
     PYTEST_STATUS=$?
 TYPES_STATUS=0
 wait "$TYPES_PID" || TYPES_STATUS=$?

@@ -21,6 +21,16 @@ const BLOCK: usize = 16;
 /// hand-off costs more than a share of the pass).
 const PARALLEL_MIN: usize = 1 << 15;
 
+/// The gather buffer of a pass of length `len` along the axis of stride `inner`: BLOCK
+/// columns at most, none for the contiguous axis.
+fn gather_len(len: usize, inner: usize) -> usize {
+    if inner == 1 {
+        0
+    } else {
+        BLOCK.min(inner) * len
+    }
+}
+
 /// A pointer into the array shared by the workers of a strided pass, each of which touches
 /// only its own columns.
 #[derive(Clone, Copy)]
@@ -58,7 +68,13 @@ impl Axes {
             .map(|p| p.get_inplace_scratch_len())
             .max()
             .unwrap_or(0);
-        let longest = dims.iter().copied().max().unwrap_or(1);
+        // The gather buffer of a strided axis holds min(BLOCK, inner) of its columns; the
+        // contiguous last axis is transformed in place and needs none (a single long axis
+        // would otherwise reserve BLOCK times the array).
+        let gather = (0..dims.len())
+            .map(|a| gather_len(dims[a], dims[a + 1..].iter().product()))
+            .max()
+            .unwrap_or(0);
         let len: usize = dims.iter().product();
         let workers = if len >= PARALLEL_MIN {
             rayon::current_num_threads().max(1)
@@ -69,7 +85,7 @@ impl Axes {
             dims: dims.to_vec(),
             fwd,
             inv,
-            scratch: BLOCK * longest + fft_scratch,
+            scratch: gather + fft_scratch,
             workers,
         }
     }
@@ -159,7 +175,7 @@ impl Pass<'_> {
         if len == 1 {
             return;
         }
-        let (tmp, fs) = scratch.split_at_mut(BLOCK * len);
+        let (tmp, fs) = scratch.split_at_mut(gather_len(len, inner));
         for (o, block) in (first..last).zip(buf.chunks_exact_mut(len * inner)) {
             if !self.active(o) {
                 continue;
@@ -214,6 +230,12 @@ impl Pass<'_> {
             });
             return;
         }
+        if inner == 1 {
+            // Fewer rows than workers along the contiguous axis: nothing to split (a column
+            // of one value per row would only copy each row out and back).
+            self.run(buf, 0, blocks, &mut scratch[..per]);
+            return;
+        }
         let total = buf.len();
         let ptr = Shared(buf.as_mut_ptr());
         // Columns per task, a multiple of BLOCK so that the tasks' gathers stay aligned.
@@ -226,7 +248,7 @@ impl Pass<'_> {
                 }
                 s.spawn(move |_| {
                     let p = ptr;
-                    let (tmp, fs) = region.split_at_mut(BLOCK * len);
+                    let (tmp, fs) = region.split_at_mut(gather_len(len, inner));
                     for o in 0..blocks {
                         if !self.active(o) {
                             continue;
@@ -275,7 +297,12 @@ mod tests {
     #[test]
     fn parallel_passes_equal_the_serial_ones() {
         // Bit-identical: the same FFTs on the same data, in another order.
-        for dims in [vec![256usize, 300], vec![5, 96, 80], vec![1 << 15]] {
+        for dims in [
+            vec![256usize, 300],
+            vec![5, 96, 80],
+            vec![4096, 9],
+            vec![1 << 15],
+        ] {
             let n: usize = dims.iter().product();
             let x: Vec<C> = (0..n)
                 .map(|k| C::new((k as f64 * 0.37).sin(), (k as f64 * 0.11).cos()))
@@ -337,6 +364,26 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The scratch holds one gather buffer of min(BLOCK, inner) columns of the widest
+    /// strided pass and the FFT's own scratch: none for the contiguous axis, so a single
+    /// long axis needs only its plan's scratch, not BLOCK times the array.
+    #[test]
+    fn scratch_is_the_gather_buffer_and_the_plans() {
+        let plans = |n: usize| {
+            let f = plan(n, FftDirection::Forward).get_inplace_scratch_len();
+            f.max(plan(n, FftDirection::Inverse).get_inplace_scratch_len())
+        };
+        assert_eq!(Axes::new(&[1 << 20]).scratch, plans(1 << 20));
+        assert_eq!(
+            Axes::new(&[1 << 16, 3]).scratch,
+            3 * (1 << 16) + plans(1 << 16).max(plans(3))
+        );
+        assert_eq!(
+            Axes::new(&[7, 64, 40]).scratch,
+            BLOCK * 64 + plans(64).max(plans(7)).max(plans(40))
+        );
     }
 
     #[test]

@@ -32,20 +32,11 @@ def crandn(rng, *shape):
     return rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
 
 
-@functools.lru_cache(maxsize=16)
-def _index(n):
-    j = np.arange(n)[:, None]
-    k = np.arange(n)[None, :]
-    return (k - j) % n, k < j
-
-
 def dense(m, lam):
-    """The dense λ-circulant: Φ[j, k] = m[(k − j) % N], times λ when k < j."""
+    """The dense λ-circulant: Φ[j, k] = m[(k − j) % N], times λ when k < j (a Toeplitz matrix
+    with first row m and first column m_0, λ·m_{N−1}, …, λ·m_1)."""
     m = np.asarray(m, dtype=np.complex128)
-    idx, lower = _index(m.shape[0])
-    a = m[idx]
-    a[lower] *= complex(lam)
-    return a
+    return scipy.linalg.toeplitz(np.concatenate((m[:1], complex(lam) * m[:0:-1])), m)
 
 
 def relerr(a, b):

@@ -243,7 +243,7 @@ def test_writing_commands_end_with_what_they_wrote(tmp_path, capsys):
     from PIL import Image
 
     gif = tmp_path / "run.gif"
-    assert run(["simulate", "--preset", "centroid_gathering", "--lam", 0.5, "--steps", 24,
+    assert run(["simulate", "--preset", "centroid_gathering", "--lam", 0.5, "--steps", 4,
                 "--out", gif, "--quiet"]) == 0
     with Image.open(gif) as im:
         frames, size = im.n_frames, im.size
@@ -252,9 +252,9 @@ def test_writing_commands_end_with_what_they_wrote(tmp_path, capsys):
             im.seek(k)
             durations.append(im.info["duration"])
     w, h = (round(s * lplot.ANIMATION_DPI) for s in lplot.ANIMATION_FIGSIZE)
-    assert frames == 25 and size == (w, h)
+    assert frames == 5 and size == (w, h)
     assert set(durations) == {50}  # --fps 20
-    assert _last_line(capsys) == f"wrote {gif} (25 frames, {w}x{h})"
+    assert _last_line(capsys) == f"wrote {gif} (5 frames, {w}x{h})"
 
     png = tmp_path / "run.png"
     assert run(["simulate", "--steps", 5, "--dpi", 50, "--out", png]) == 0

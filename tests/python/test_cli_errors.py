@@ -2,9 +2,11 @@
 the argument, decided before any work; never a traceback, never a hang. I/O errors exit 3 with
 one line, Ctrl-C exits 130 quietly, a disagreeing prediction keeps exit 1.
 
-Every case runs ``python -m lambdacirc`` in a subprocess with a timeout (a hang fails the test
-instead of stalling the suite) and an address-space limit (a run that would take the machine's
-memory fails fast with MemoryError instead).
+A case that would hang or take the machine's memory if its check were missing runs
+``python -m lambdacirc`` in a subprocess with a timeout (a hang fails the test instead of
+stalling the suite) and an address-space limit (a runaway allocation fails fast with
+MemoryError instead); the others call ``cli.main`` in-process, which returns the same exit code
+and writes the same stderr without starting an interpreter per case.
 """
 
 import errno
@@ -57,6 +59,18 @@ def run_cli(args, cwd, timeout=TIMEOUT):
                           preexec_fn=_limit_memory)
 
 
+def run_in_process(args, cwd, monkeypatch, capsys):
+    """``cli.main(args)`` in ``cwd``: (exit code, stderr). An exception escaping main (a
+    traceback in the console script) fails the test."""
+    monkeypatch.chdir(cwd)
+    capsys.readouterr()
+    try:
+        code = cli.main([str(a) for a in args])
+    except SystemExit as exc:
+        code = exc.code
+    return code, capsys.readouterr().err
+
+
 @pytest.fixture
 def workdir(tmp_path):
     """A scratch directory with a regular file ``afile`` (paths under it cannot exist)."""
@@ -71,26 +85,32 @@ def _as_float_text(v):
         return v
 
 
-USAGE_CASES = [
+# Cases whose missing check would hang or allocate beyond any machine (subprocess).
+HAZARD_CASES = [
     # --lam: powers that hang or take gigabytes unless bounded before they are computed
     (["simulate", "--lam", "9**9**9"], "--lam"),
     (["simulate", "--lam", "10**10**10"], "--lam"),
     (["simulate", "--lam", "2**2**40"], "--lam"),
     (["spectrum", "--row", "1,2**2**40"], "--row"),
-    # output paths
-    (["simulate", "--out", "/nonexistent/dir/x.csv"], "--out"),
-    (["simulate", "--out", "afile/x.png"], "--out"),
-    # counts and sizes
-    (["simulate", "--out", "x.gif", "--fps", "0"], "--fps"),
-    (["simulate", "--out", "x.gif", "--fps", "-5"], "--fps"),
-    (["simulate", "--out", "x.gif", "--fps", "101"], "--fps"),  # GIF delays: 1/100 s
-    (["simulate", "--out", "x.png", "--dpi", "0"], "--dpi"),
-    (["simulate", "--out", "x.png", "--dpi", "-1"], "--dpi"),
+    # sizes
     (["simulate", "--out", "x.png", "--dpi", "6000"], "--dpi"),  # > 65535 pixels a side
     (["simulate", "--time", "continuous", "--t-end", "1e300"], "--t-end"),
     (["simulate", "--steps", "1000000000"], "--steps"),  # 112 GB of trajectory
     (["simulate", "--steps", "1000000", "--out", "x.gif"], "--steps"),  # 381 GiB of GIF frames
     (["spectrum", "--n", "100000000000"], "--n"),
+]
+
+# Cases whose missing check would give a wrong or late answer, not a hang (in-process).
+USAGE_CASES = [
+    # output paths
+    (["simulate", "--out", "/nonexistent/dir/x.csv"], "--out"),
+    (["simulate", "--out", "afile/x.png"], "--out"),
+    # counts
+    (["simulate", "--out", "x.gif", "--fps", "0"], "--fps"),
+    (["simulate", "--out", "x.gif", "--fps", "-5"], "--fps"),
+    (["simulate", "--out", "x.gif", "--fps", "101"], "--fps"),  # GIF delays: 1/100 s
+    (["simulate", "--out", "x.png", "--dpi", "0"], "--dpi"),
+    (["simulate", "--out", "x.png", "--dpi", "-1"], "--dpi"),
     # a trajectory that leaves the double range
     (["simulate", "--preset", "centroid_gathering", "--alpha", "1e308"], "--alpha"),
     # phase map: paths, format (failed only after the whole grid), ranges
@@ -109,18 +129,28 @@ USAGE_CASES = [
 ]
 
 
-@pytest.mark.parametrize("argv,arg", USAGE_CASES, ids=[" ".join(a) for a, _ in USAGE_CASES])
-def test_usage_error(argv, arg, workdir):
-    r = run_cli(argv, workdir)
-    assert "Traceback" not in r.stderr, r.stderr
-    assert r.returncode == 2, (r.returncode, r.stderr)
-    last = r.stderr.strip().splitlines()[-1]
+def _check_usage_error(argv, arg, code, stderr, workdir):
+    assert "Traceback" not in stderr, stderr
+    assert code == 2, (code, stderr)
+    last = stderr.strip().splitlines()[-1]
     assert "error:" in last and arg in last, last
     # the message shows the offending value (as given, or as the float it parses to)
     values = [v for v in argv[1:] if not v.startswith("--")] or [argv[1].split("=")[1]]
     assert any(v in last or _as_float_text(v) in last for v in values), last
     # nothing was written: the error came before the work
     assert sorted(p.name for p in workdir.iterdir()) == ["afile"]
+
+
+@pytest.mark.parametrize("argv,arg", HAZARD_CASES, ids=[" ".join(a) for a, _ in HAZARD_CASES])
+def test_usage_error_before_a_hazard(argv, arg, workdir):
+    r = run_cli(argv, workdir)
+    _check_usage_error(argv, arg, r.returncode, r.stderr, workdir)
+
+
+@pytest.mark.parametrize("argv,arg", USAGE_CASES, ids=[" ".join(a) for a, _ in USAGE_CASES])
+def test_usage_error(argv, arg, workdir, monkeypatch, capsys):
+    code, err = run_in_process(argv, workdir, monkeypatch, capsys)
+    _check_usage_error(argv, arg, code, err, workdir)
 
 
 def test_usage_errors_are_decided_before_work(workdir, monkeypatch, capsys):
@@ -144,16 +174,16 @@ def test_usage_errors_are_decided_before_work(workdir, monkeypatch, capsys):
 
 
 @pytest.mark.parametrize("ext", ["csv", "npz", "png"])
-def test_disk_full_is_one_line_exit_3(ext, tmp_path):
+def test_disk_full_is_one_line_exit_3(ext, tmp_path, monkeypatch, capsys):
     """An I/O error while writing (here /dev/full: ENOSPC) is one line on stderr, exit 3."""
     if not os.path.exists("/dev/full"):
         pytest.skip("needs /dev/full")
     out = tmp_path / f"run.{ext}"
     os.symlink("/dev/full", out)
-    r = run_cli(["simulate", "--steps", 5, "--out", out.name], tmp_path)
-    assert "Traceback" not in r.stderr, r.stderr
-    assert r.returncode == cli.EXIT_IO == 3, (r.returncode, r.stderr)
-    lines = r.stderr.strip().splitlines()
+    code, err = run_in_process(["simulate", "--steps", 5, "--out", out.name], tmp_path,
+                               monkeypatch, capsys)
+    assert code == cli.EXIT_IO == 3, (code, err)
+    lines = err.strip().splitlines()
     assert len(lines) == 1 and "No space left on device" in lines[0] and out.name in lines[0], lines
 
 

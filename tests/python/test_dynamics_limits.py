@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import lambdacirc as lc
+from reference import ld_eigenvalues, mp_eigenvalues
 
 EPS = np.finfo(float).eps
 # The tie tolerance's constant (lambdacirc::dynamics::TIE_C): ties within
@@ -216,24 +217,13 @@ def test_darboux_limit_is_the_centroid_at_scale():
     np.testing.assert_allclose(a.limit, np.full(n, p0.mean()), rtol=0, atol=1e-12)
 
 
-def _mp_eigenvalues(row, lam, n, ls):
-    lam = mpmath.mpc(lam.real, lam.imag)
-    g = mpmath.exp(mpmath.log(lam) / n)
-    out = []
-    for l in ls:
-        z = g * mpmath.exp(-2j * mpmath.pi * l / n)
-        acc = mpmath.mpc(0)
-        for m in reversed(row):
-            acc = acc * z + mpmath.mpc(m.real, m.imag)
-        out.append(complex(acc))
-    return np.array(out)
-
-
 @pytest.mark.parametrize("n", [7, 64, 1000])
 def test_tie_tolerance_bounds_the_eigenvalue_error(n):
-    # The tie tolerance TIE_C·ε·log₂N·max|μ| must exceed the eigenvalues' actual error
-    # (34-digit references), else an exact tie could be split; the worst measured in the
-    # Rust docs' sweep was 0.7·ε·log₂N·max|μ|.
+    # The tie tolerance TIE_C·ε·log₂N·max|μ| must exceed the eigenvalues' actual error,
+    # else an exact tie could be split; the worst measured in the Rust docs' sweep was
+    # 0.7·ε·log₂N·max|μ|. References: mpmath at 40 digits for N ≤ 64, else the long-double
+    # sum of reference.py (error ≲ N·u·Σ_k|m_k||γ|^k, u = 5.4e-20: at most a tenth of the
+    # bound checked, at N = 1000 and |λ| = 1e6).
     rng = np.random.default_rng(n)
     ops = [
         lc.presets.darboux(n, -1),
@@ -244,12 +234,15 @@ def test_tie_tolerance_bounds_the_eigenvalue_error(n):
         lc.LambdaCirculant(rng.standard_normal(n), 0.5 + 0.3j),
     ]
     ls = np.arange(n) if n <= 64 else rng.choice(n, 40, replace=False)
-    with mpmath.workdps(34):
-        for op in ops:
-            mu = op.eigenvalues()
-            err = np.abs(mu[ls] - _mp_eigenvalues(op.first_row, op.lam, n, ls)).max()
-            bound = TIE_C * EPS * max(1.0, math.log2(n)) * np.abs(mu).max()
-            assert err <= bound / 2, (op, err / bound)
+    for op in ops:
+        mu = op.eigenvalues()
+        if n <= 64:
+            ref = mp_eigenvalues(op.first_row, op.lam)[ls]
+        else:
+            ref = ld_eigenvalues(op.first_row, op.lam, modes=ls)
+        err = np.abs(mu[ls] - ref).max()
+        bound = TIE_C * EPS * max(1.0, math.log2(n)) * np.abs(mu).max()
+        assert err <= bound / 2, (op, err / bound)
 
 
 README_CASES = [

@@ -137,15 +137,15 @@ def test_all_at_once_agrees_with_sequential_stepping(name, scheme, stages):
     assert len(res.linear_iterations) == res.newton_iterations > 0
 
 
-# Radau IIA on Burgers is the slowest run (N_t·s = 512 Jacobians per outer iteration at
-# N_t = 256); its counts are in the docs' table.
+# N_t over a factor of 8 (16 … 128; the docs' table goes to 256). Radau IIA on Burgers is
+# the slowest run (N_t·s Jacobians per outer iteration); its counts are in the docs' table.
 @pytest.mark.parametrize("name,scheme,stages", [
     ("burgers", "backward-euler", None), ("allen-cahn", "backward-euler", None),
     ("allen-cahn", "radau-iia", 2)])
 def test_outer_iterations_are_flat_in_n_t(name, scheme, stages):
     F, jac, u0, t_end = PROBLEMS[name]
     counts = []
-    for n in (32, 64, 128, 256):
+    for n in (16, 32, 64, 128):
         res = pd.integrate_nonlinear(None, F, jac, u0, t_end, n, scheme=scheme, stages=stages)
         assert res.converged
         counts.append(res.newton_iterations)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import lambdacirc as lc
+import reference
 
 RNG = np.random.default_rng(21)
 LAMS = [1.0, -1.0, 0.5, 3.0, -7.0, 0.0, 1e-12, 1e12, -1e12, 1e-6]
@@ -17,10 +18,8 @@ SIZES = [1, 2, 5, 16, 17, 33, 64, 100, 128, 135, 257, 300, 4096]
 
 
 def dense(m, lam):
-    n = len(m)
-    j, k = np.indices((n, n))
-    a = m[(k - j) % n].astype(np.float64)
-    return np.where(k < j, lam * a, a)
+    """The real λ-circulant as a real matrix (reference.dense's entries, real)."""
+    return reference.dense(m, lam).real
 
 
 def err(got, want):
