@@ -4,17 +4,20 @@ the one-pass Rust kernel) against the numpy three-liner and the same with pyFFTW
 
     python benches/paradiag_bench.py         # after `maturin develop --release`
 
-For each size (N_t, N_x) (default (256, 16384) and (1024, 4096)) the problem is
+For each size (N_t, N_x) (default (256, 16384), (1024, 4096) and (64, 65536)) the problem is
 backward Euler for the heat equation with the spatial operator diagonalised (eigenvalues
 λ_i of the 1-D Dirichlet Laplacian, Δt = 1/N_t): columns c_0 = e_0, c_1 = −e_1, diagonals
 a_0 = 1 + Δt·λ, a_1 = 1, α = 1e-4; R is random complex of shape (N_t, N_x). Each round times,
 in turn:
 
-* ``numpy``: ``Γ⁻¹·ifft(fft(Γ·R, axis=0) / den, axis=0)`` with Γ (shape (N_t, 1)), Γ⁻¹ and
-  den = d @ diagonals (shape (N_t, N_x)) precomputed (the baseline);
+* ``numpy``: ``Γ⁻¹·ifft(fft(Γ·R, axis=0) / den, axis=0)`` with Γ (shape (N_t, 1); real, as
+  a user writes it for real α > 0), Γ⁻¹ and den = d @ diagonals (shape (N_t, N_x))
+  precomputed (the baseline);
 * ``pyfftw``: the same with ``pyfftw.builders.fft`` / ``ifft`` plans along axis 0,
   threads=2, FFTW_MEASURE, planned once before timing (if pyfftw is installed);
-* ``lambdacirc``: ``p.solve(R)`` (GIL released, the rayon pool over tiles of columns).
+* ``lambdacirc``: ``p.solve(R)`` (GIL released, the rayon pool over tiles of columns), and
+  ``lambdacirc out=``: ``p.solve(R, out=buf)`` into one reused result array, as an iteration
+  calls it.
 
 The results are checked equal to the numpy three-liner (relative 2-norm error ≤
 64·ε·log₂N_t·cond(V), the round-off floor of both)
@@ -24,7 +27,7 @@ actually free. Ratios are taken within each round (the machine's speed drifts be
 rounds) and their median over ROUNDS rounds is printed: numpy/lambdacirc (target ≥ 5) and
 pyfftw/lambdacirc (target ≥ 2).
 
-Environment: BENCH_ROUNDS (7), BENCH_SIZES ("256x16384,1024x4096"), BENCH_ALPHA (1e-4).
+Environment: BENCH_ROUNDS (7), BENCH_SIZES ("256x16384,1024x4096,64x65536"), BENCH_ALPHA (1e-4).
 """
 
 import os
@@ -37,7 +40,7 @@ from lambdacirc import _core
 
 ROUNDS = int(os.environ.get("BENCH_ROUNDS", "7"))
 SIZES = [tuple(int(v) for v in s.split("x"))
-         for s in os.environ.get("BENCH_SIZES", "256x16384,1024x4096").split(",")]
+         for s in os.environ.get("BENCH_SIZES", "256x16384,1024x4096,64x65536").split(",")]
 ALPHA = float(os.environ.get("BENCH_ALPHA", "1e-4"))
 
 
@@ -66,7 +69,11 @@ def timed(f):
 def paths_for(nt, nx):
     cols, diags, r = problem(nt, nx)
     n = np.arange(nt)
-    g = np.exp(n / nt * (np.log(abs(ALPHA)) + 1j * np.angle(ALPHA)))[:, None]
+    # As a user writes it: for real α > 0 the scaling Γ is real (a real-times-complex product).
+    if ALPHA > 0:
+        g = (ALPHA ** (n / nt))[:, None]
+    else:
+        g = np.exp(n / nt * (np.log(abs(ALPHA)) + 1j * np.angle(ALPHA)))[:, None]
     ginv = 1.0 / g
     d = np.fft.fft(g * cols.T, axis=0)
     den = d @ diags
@@ -75,7 +82,9 @@ def paths_for(nt, nx):
         return ginv * np.fft.ifft(np.fft.fft(g * r, axis=0) / den, axis=0)
 
     p = _core._ParadiagDiagonal(cols, diags, ALPHA)
-    paths = {"numpy": numpy_path, "lambdacirc": lambda: p.solve(r)}
+    out = np.empty((nt, nx), dtype=np.complex128)
+    paths = {"numpy": numpy_path, "lambdacirc": lambda: p.solve(r),
+             "lambdacirc out=": lambda: p.solve(r, out=out)}
     try:
         import pyfftw
         import pyfftw.builders
@@ -121,12 +130,15 @@ def main():
         for k, ts in times.items():
             print(f"| {k} | {statistics.median(ts) * 1e3:.1f} ms | "
                   f"{statistics.median(cpu[k]) * 1e3:.1f} ms |")
-        lc_t = times["lambdacirc"]
-        r_np = statistics.median(a / b for a, b in zip(times["numpy"], lc_t))
-        print(f"\nnumpy / lambdacirc (median of per-round ratios): {r_np:.1f}× (target ≥ 5×)")
-        if "pyfftw" in times:
-            r_fw = statistics.median(a / b for a, b in zip(times["pyfftw"], lc_t))
-            print(f"pyfftw / lambdacirc (median of per-round ratios): {r_fw:.2f}× (target ≥ 2×)")
+        print()
+        for lc_k in ("lambdacirc", "lambdacirc out="):
+            lc_t = times[lc_k]
+            r_np = statistics.median(a / b for a, b in zip(times["numpy"], lc_t))
+            print(f"numpy / {lc_k} (median of per-round ratios): {r_np:.1f}× (target ≥ 5×)")
+            if "pyfftw" in times:
+                r_fw = statistics.median(a / b for a, b in zip(times["pyfftw"], lc_t))
+                print(f"pyfftw / {lc_k} (median of per-round ratios): {r_fw:.2f}× "
+                      "(target ≥ 2×)")
         print()
 
 

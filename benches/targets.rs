@@ -12,53 +12,9 @@
 
 mod common;
 
-use common::{vec, RustfftPair};
+use common::{vec, Run, RustfftPair};
 use lambdacirc::{Complex64 as C, LambdaCirculant, Op};
 use std::hint::black_box;
-use std::time::Instant;
-
-/// Rounds per pair.
-const ROUNDS: usize = 21;
-
-/// Seconds per call of `f`, over `reps` calls.
-fn time(reps: usize, f: &mut dyn FnMut()) -> f64 {
-    let t = Instant::now();
-    for _ in 0..reps {
-        f();
-    }
-    t.elapsed().as_secs_f64() / reps as f64
-}
-
-/// Median and 10th/90th percentiles of the per-round ratios a/b, and the medians of a and b.
-fn interleaved(n: usize, a: &mut dyn FnMut(), b: &mut dyn FnMut()) -> ([f64; 3], f64, f64) {
-    // About 50 ms per side per round; one warm-up call each (plans, scratch pools).
-    let reps = (3_000_000 / n).clamp(2, 100_000);
-    a();
-    b();
-    let (mut r, mut ta, mut tb) = (vec![], vec![], vec![]);
-    for round in 0..ROUNDS {
-        let (x, y) = if round % 2 == 0 {
-            let x = time(reps, a);
-            (x, time(reps, b))
-        } else {
-            let y = time(reps, b);
-            (time(reps, a), y)
-        };
-        r.push(x / y);
-        ta.push(x);
-        tb.push(y);
-    }
-    let sort = |v: &mut Vec<f64>| v.sort_by(|p, q| p.total_cmp(q));
-    sort(&mut r);
-    sort(&mut ta);
-    sort(&mut tb);
-    let k = ROUNDS / 10;
-    (
-        [r[ROUNDS / 2], r[k], r[ROUNDS - 1 - k]],
-        ta[ROUNDS / 2],
-        tb[ROUNDS / 2],
-    )
-}
 
 fn product(n: usize, lambda: f64) -> impl FnMut() {
     let op = LambdaCirculant::new(vec(n, 7), C::new(lambda, 0.0)).unwrap();
@@ -100,67 +56,8 @@ fn floor(n: usize) -> impl FnMut() {
     move || pair.run(black_box(&mut buf))
 }
 
-fn us(t: f64) -> String {
-    if t >= 1e-3 {
-        format!("{:.2} ms", t * 1e3)
-    } else {
-        format!("{:.1} µs", t * 1e6)
-    }
-}
-
-/// How this run was invoked: `cargo bench` passes `--bench` (measure); `cargo test
-/// --all-targets` runs the binary without it, and then each pair is only called once, as
-/// criterion does in that mode. A further argument filters the rows by substring.
-struct Run {
-    measure: bool,
-    filter: Option<String>,
-}
-
-impl Run {
-    /// One row: `make` builds the product and its baseline (only for rows the filter keeps).
-    fn row<A: FnMut(), B: FnMut()>(
-        &self,
-        name: String,
-        base: &str,
-        target: &str,
-        n: usize,
-        make: impl FnOnce() -> (A, B),
-    ) {
-        if self
-            .filter
-            .as_ref()
-            .is_some_and(|f| !name.contains(f.as_str()))
-        {
-            return;
-        }
-        let (mut a, mut b) = make();
-        if !self.measure {
-            a();
-            b();
-            println!("{name} against {base}: ran");
-            return;
-        }
-        let ([m, lo, hi], ta, tb) = interleaved(n, &mut a, &mut b);
-        println!(
-            "| {name} | {base} | {m:.2}× | {lo:.2}–{hi:.2}× | {} | {} | {target} |",
-            us(ta),
-            us(tb)
-        );
-    }
-}
-
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let run = Run {
-        measure: args.iter().any(|a| a == "--bench"),
-        filter: args.into_iter().find(|a| !a.starts_with("--")),
-    };
-    if run.measure {
-        println!("| product | baseline | ratio (median) | 10th–90th percentile | product | baseline | target |");
-        println!("|---|---|---|---|---|---|---|");
-    } else {
-        println!("(test mode: each pair called once; `cargo bench --bench targets` measures)");
-    }
+    let run = Run::from_args("product", "targets");
     for lg in [16u32, 20] {
         let n = 1usize << lg;
         for (lambda, label, target) in [

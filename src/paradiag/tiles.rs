@@ -29,14 +29,16 @@ const TILE_BYTES: usize = 256 << 10;
 
 /// The number of columns per tile (of each of `groups` column groups) for N_t:
 /// [`TILE_BYTES`] of time vectors, at least 4 (a cache line of each row is read whole) and at
-/// most 32 (wider runs gain nothing measurable).
+/// most [`MAX_TILE_WIDTH`].
 fn tile_width(n_t: usize, n_x: usize, groups: usize) -> usize {
     let w = TILE_BYTES / (std::mem::size_of::<C>() * n_t.max(1) * groups.max(1));
     w.clamp(4, MAX_TILE_WIDTH).min(n_x.max(1))
 }
 
-/// The most columns (of each group) a tile holds.
-pub(super) const MAX_TILE_WIDTH: usize = 32;
+/// The most columns (of each group) a tile holds: 256, so that short time vectors still read
+/// each row in runs of up to 4 KiB (N_t = 64 takes 256 columns; capped at 32, the rows' runs
+/// of 512 B left the map of (64, 65536) at 1.75× its floor, against 1.29× with 256).
+pub(super) const MAX_TILE_WIDTH: usize = 256;
 
 /// What a map needs besides its kernel.
 pub(super) struct Map<'a> {

@@ -278,11 +278,15 @@ impl PyParadiagDiagonal {
         )
     }
 
-    /// P_α⁻¹ r for r of shape (N_t, N_x) or (N_t·N_x,) (time-major), the result of r's shape.
+    /// P_α⁻¹ r for r of shape (N_t, N_x) or (N_t·N_x,) (time-major), the result of r's shape;
+    /// into ``out`` when given (complex128, r's shape, C-contiguous, aligned, writeable, not
+    /// overlapping r), so that an iteration reuses one result array.
+    #[pyo3(signature = (r, out=None))]
     fn solve<'py>(
         &self,
         py: Python<'py>,
         r: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<C>>> {
         let x = complex_array(py, r, "r")?;
         let (n_t, n_x) = (self.inner.n_t(), self.inner.n_x());
@@ -300,7 +304,7 @@ impl PyParadiagDiagonal {
         }
         let last = *x.shape().last().unwrap_or(&0);
         let p = &self.inner;
-        map_last_axis_out(py, &x, last, None, |xs, ys| p.solve_into(xs, ys))
+        map_last_axis_out(py, &x, last, out, |xs, ys| p.solve_into(xs, ys))
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {

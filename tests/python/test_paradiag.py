@@ -113,6 +113,46 @@ def test_solve_is_the_dense_inverse(kind, alpha, cplx):
     assert np.abs(gotc - refc).max() <= tol(alpha) * np.abs(refc).max()
 
 
+@pytest.mark.parametrize("kind", ["diagonal", "dense", "sparse"])
+@pytest.mark.parametrize("cplx", [False, True])
+def test_solve_into_out_is_solve(kind, cplx):
+    cols, mats = problem(kind, cplx=cplx)
+    pc = pd.Preconditioner(cols, mats, 0.1)
+    rng = np.random.default_rng(2)
+    for r in (rng.standard_normal((7, 5)),
+              rng.standard_normal((7, 5)) + 1j * rng.standard_normal((7, 5)), ):
+        want = pc.solve(r)
+        out = np.full_like(want, np.nan)
+        assert pc.solve(r, out=out) is out
+        assert np.array_equal(out, want)
+        flat = np.empty(35, dtype=want.dtype)
+        assert np.array_equal(pc.solve(r.ravel(), out=flat), want.ravel())
+
+
+def test_solve_out_errors_are_named():
+    cols, mats = problem("diagonal")
+    pc = pd.Preconditioner(cols, mats, 0.1)
+    r = np.ones((7, 5))  # real data: the result is float64
+    rc = r + 0j
+    ro = np.empty((7, 5))
+    ro.flags.writeable = False
+    raw = np.zeros(8 * 35 + 4, dtype=np.uint8)
+    cases = [
+        (TypeError, "float64", r, [[0.0] * 5] * 7),
+        (TypeError, "float64", r, np.empty((7, 5), dtype=np.complex128)),
+        (TypeError, "complex128", rc, np.empty((7, 5))),
+        (ValueError, "shape", r, np.empty((5, 7))),
+        (ValueError, "shape", r, np.empty(35)),
+        (ValueError, "C-contiguous", r, np.empty((5, 7)).T),
+        (ValueError, "writeable", r, ro),
+        (ValueError, "aligned", r, raw[4:].view(np.float64).reshape(7, 5)),
+        (ValueError, "shares memory", rc, rc),
+    ]
+    for err, words, rhs, out in cases:
+        with pytest.raises(err, match=words):
+            pc.solve(rhs, out=out)
+
+
 @pytest.mark.parametrize("alpha", ALPHAS)
 def test_the_reference_completion_is_the_packages_column_convention(alpha):
     # C_j(α) (α in the upper-right corner) = LambdaCirculant.from_first_column(c_j, α)

@@ -140,3 +140,46 @@ def test_errors():
         _core._ParadiagDiagonal(cols, np.ones((2, 3)), 1.0)
     with pytest.raises(MemoryError):
         _core._ParadiagTime(1 << 58, 0.1)
+
+
+def test_solve_into_out_is_the_allocating_solve_bit_for_bit():
+    rng = np.random.default_rng(3)
+    nt, nx = 64, 600  # 38 400 points: the parallel tiled path
+    cols, diags = heat(nt, nx)
+    p = _core._ParadiagDiagonal(cols, diags, 1e-4)
+    r = rng.standard_normal((nt, nx)) + 1j * rng.standard_normal((nt, nx))
+    want = p.solve(r)
+    out = np.full((nt, nx), np.nan + 0j)
+    got = p.solve(r, out=out)
+    assert got is out and np.array_equal(out, want)
+    # Reused: every entry is overwritten again, whatever out held.
+    out[...] = 7.0
+    assert np.array_equal(p.solve(r, out), want)
+    flat = np.empty(nt * nx, dtype=np.complex128)
+    assert np.array_equal(p.solve(r.ravel(), out=flat), want.ravel())
+    assert p.solve(r, out=None).shape == (nt, nx)
+
+
+def test_solve_out_errors():
+    nt, nx = 8, 5
+    cols, diags = heat(nt, nx)
+    p = _core._ParadiagDiagonal(cols, diags, 0.1)
+    r = np.ones((nt, nx), dtype=np.complex128)
+    cases = [
+        (TypeError, "complex128", [[0j] * nx] * nt),  # not an array
+        (TypeError, "complex128", np.empty((nt, nx))),  # float64
+        (TypeError, "complex128", np.empty((nt, nx), dtype=np.complex64)),
+        (ValueError, "shape", np.empty((nt, nx + 1), dtype=np.complex128)),
+        (ValueError, "shape", np.empty(nt * nx, dtype=np.complex128)),  # r is 2-D
+        (ValueError, "C-contiguous", np.empty((nx, nt), dtype=np.complex128).T),
+        (ValueError, "C-contiguous", np.empty((nt, 2 * nx), dtype=np.complex128)[:, ::2]),
+        (ValueError, "shares memory", r),
+    ]
+    ro = np.empty((nt, nx), dtype=np.complex128)
+    ro.flags.writeable = False
+    cases.append((ValueError, "writeable", ro))
+    raw = np.zeros(16 * nt * nx + 4, dtype=np.uint8)
+    cases.append((ValueError, "aligned", raw[4:].view(np.complex128).reshape(nt, nx)))
+    for err, words, out in cases:
+        with pytest.raises(err, match=words):
+            p.solve(r, out=out)

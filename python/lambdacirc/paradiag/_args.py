@@ -183,6 +183,30 @@ def _as_rhs(r: Any, n_t: int, n_x: int, what: str = "R") -> Tuple[Array, bool]:
     return _numeric(a, what).reshape(n_t, n_x), flat
 
 
+def _check_out(out: Any, shape: Tuple[int, ...], dtype: Any, r: Array) -> Array:
+    """``out`` checked as the result array of P_α⁻¹ (the dtype and shape of the result,
+    C-contiguous, aligned, writeable, not overlapping R): TypeError for a non-array or another
+    dtype, ValueError for the rest, before any work."""
+    dt = np.dtype(dtype)
+    if not isinstance(out, np.ndarray) or out.dtype != dt:
+        got = (f"dtype {out.dtype}" if isinstance(out, np.ndarray) else type(out).__name__)
+        raise TypeError(f"out must be a numpy array of dtype {dt} and shape {shape} (the "
+                        f"result's), got {got}")
+    if out.shape != shape:
+        raise ValueError(f"out has shape {out.shape}, but the result has shape {shape}")
+    if not out.flags.c_contiguous:
+        raise ValueError(f"out must be C-contiguous, got an array of shape {out.shape} with "
+                         f"strides {out.strides}")
+    if not out.flags.aligned:
+        raise ValueError(f"out must be aligned for {dt}; pass an array numpy allocated, e.g. "
+                         "np.empty_like(r)")
+    if not out.flags.writeable:
+        raise ValueError("out must be writeable")
+    if np.may_share_memory(out, r):
+        raise ValueError("out shares memory with the input R")
+    return out
+
+
 def _aligned(a: Array, dtype: Any = None) -> Array:
     # Dask's zero-copy deserialisation can give misaligned buffers, which the core refuses.
     return np.require(a, dtype=dtype, requirements=["C", "A"])

@@ -12,7 +12,8 @@ import numpy.typing as npt
 
 from .. import _core
 from .._executor import chunksize_arg
-from ._args import _aligned, _apply_along, _as_alpha, _as_columns, _as_rhs, _Spatial
+from ._args import (_aligned, _apply_along, _as_alpha, _as_columns, _as_rhs, _check_out,
+                    _Spatial)
 from ._distribute import ModeSolves, _Plan
 from ._factors import FACTORS
 from ._types import Array, ComplexArray, Matrix, Solver
@@ -155,20 +156,35 @@ class Preconditioner:
 
     # -- solving --
 
-    def solve(self, r: npt.ArrayLike) -> Array:
+    def solve(self, r: npt.ArrayLike, *, out: Optional[Array] = None) -> Array:
         """P_α⁻¹R for R of shape (N_t, N_x) or flat (N_t·N_x,) time-major; the same shape back.
-        Real (float64) by the real rule, else complex128."""
+        Real (float64) by the real rule, else complex128.
+
+        ``out``: the array to write the result into (and return), of the result's shape and
+        dtype, C-contiguous, writeable and not overlapping R, so that an iteration reuses one
+        result array instead of allocating (and page-faulting in) a new one per application;
+        TypeError for a non-array or another dtype, ValueError for the rest. On the diagonal
+        path with a complex result the core writes into it directly."""
         rr, flat = _as_rhs(r, self.n_t, self.n_x)
         real = self.real and rr.dtype.kind != "c"
+        if out is not None:
+            shape = (self.n_t * self.n_x,) if flat else (self.n_t, self.n_x)
+            out = _check_out(out, shape, np.float64 if real else np.complex128, rr)
         if self.kind == "diagonal":
+            if out is not None and not real:
+                self._diagonal.solve(_aligned(rr), out.reshape(self.n_t, self.n_x))
+                return out
             y = np.asarray(self._diagonal.solve(_aligned(rr)))
         else:
             rhat = np.asarray(self._time.to_modes(_aligned(rr)), dtype=np.complex128)
             yhat = self._solves.run(rhat, real_rhs=real and self._plan.factor.conjugate_pairs)
             assert yhat is not None
             y = np.asarray(self._time.from_modes(yhat))
-        out: Array = np.ascontiguousarray(y.real) if real else y.astype(np.complex128, copy=False)
-        return out.ravel() if flat else out
+        if out is not None:
+            out.reshape(self.n_t, self.n_x)[...] = y.real if real else y
+            return out
+        res: Array = np.ascontiguousarray(y.real) if real else y.astype(np.complex128, copy=False)
+        return res.ravel() if flat else res
 
     @property
     def is_real(self) -> bool:

@@ -1,7 +1,7 @@
 //! The AVX2 + FMA forms of the passes (module docs of [`super`]); callers have checked
 //! that the CPU has both.
 
-use super::{Span, C};
+use super::{Span, C, PREFETCH_ROWS};
 use std::arch::x86_64::*;
 
 /// a·b for two complex values per register (interleaved re, im).
@@ -14,7 +14,17 @@ fn cmul(a: __m256d, b: __m256d) -> __m256d {
     _mm256_fmaddsub_pd(a, br, _mm256_mul_pd(asw, bi))
 }
 
-/// [`super::divide`], two entries per register. Caller: AVX2 + FMA present, s.len() ≥ a.len()·v.len(),
+/// A prefetch of the cache lines of `nb` complex values from `p` (a hint: nothing is read).
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn prefetch(p: *const f64, nb: usize) {
+    let p = p as *const i8;
+    for off in (0..nb * 16).step_by(64) {
+        _mm_prefetch(p.wrapping_add(off), _MM_HINT_T0);
+    }
+}
+
+/// [`super::divide`], four entries per step (then two, then one). Caller: AVX2 + FMA present, s.len() ≥ a.len()·v.len(),
 /// a not empty.
 #[target_feature(enable = "avx2,fma")]
 pub(super) unsafe fn divide(v: &mut [C], s: &[C], a: &[C]) {
@@ -30,6 +40,29 @@ pub(super) unsafe fn divide(v: &mut [C], s: &[C], a: &[C]) {
     }
     let aj = |j: usize| if j < 4 { first[j] } else { splat(a[j]) };
     let mut k = 0;
+    // Four entries per step: one division for the four |den|² (hadd of two registers).
+    while k + 4 <= n {
+        // SAFETY: k + 4 ≤ n, so entries k…k+3 of v and of every row j of s exist.
+        unsafe {
+            let mut d0 = cmul(_mm256_loadu_pd(sp.add(2 * k)), aj(0));
+            let mut d1 = cmul(_mm256_loadu_pd(sp.add(2 * k + 4)), aj(0));
+            for j in 1..a.len() {
+                let o = 2 * (j * n + k);
+                d0 = _mm256_add_pd(d0, cmul(_mm256_loadu_pd(sp.add(o)), aj(j)));
+                d1 = _mm256_add_pd(d1, cmul(_mm256_loadu_pd(sp.add(o + 4)), aj(j)));
+            }
+            // [|d_k|², |d_{k+2}|², |d_{k+1}|², |d_{k+3}|²]
+            let norm = _mm256_hadd_pd(_mm256_mul_pd(d0, d0), _mm256_mul_pd(d1, d1));
+            let inv = _mm256_div_pd(_mm256_set1_pd(1.0), norm);
+            let r0 = _mm256_xor_pd(_mm256_mul_pd(d0, _mm256_unpacklo_pd(inv, inv)), conj);
+            let r1 = _mm256_xor_pd(_mm256_mul_pd(d1, _mm256_unpackhi_pd(inv, inv)), conj);
+            let x0 = _mm256_loadu_pd(vp.add(2 * k));
+            let x1 = _mm256_loadu_pd(vp.add(2 * k + 4));
+            _mm256_storeu_pd(vp.add(2 * k), cmul(x0, r0));
+            _mm256_storeu_pd(vp.add(2 * k + 4), cmul(x1, r1));
+        }
+        k += 4;
+    }
     while k + 2 <= n {
         // SAFETY: k + 2 ≤ n, so entries k, k+1 of v and of every row j of s exist.
         unsafe {
@@ -68,6 +101,10 @@ pub(super) unsafe fn gather(src: *const C, s: Span, tile: &mut [C], pre: Option<
     // i0..i0+nb of src, and within time vectors b < nb (entries n, n+1 < N_t) of tile.
     unsafe {
         while n + 2 <= s.n_t {
+            if n + PREFETCH_ROWS + 1 < s.n_t {
+                prefetch(src.add(2 * ((n + PREFETCH_ROWS) * n_x + i0)), nb);
+                prefetch(src.add(2 * ((n + PREFETCH_ROWS + 1) * n_x + i0)), nb);
+            }
             let g = pre.map(|p| _mm256_loadu_pd(p.as_ptr().add(n) as *const f64));
             let r0 = src.add(2 * (n * n_x + i0));
             let r1 = src.add(2 * ((n + 1) * n_x + i0));
@@ -122,6 +159,10 @@ pub(super) unsafe fn scatter(tile: &[C], dst: *mut C, s: Span, post: Option<&[C]
     // SAFETY (the whole block): as in `gather`, for dst.
     unsafe {
         while n + 2 <= s.n_t {
+            if n + PREFETCH_ROWS + 1 < s.n_t {
+                prefetch(d.add(2 * ((n + PREFETCH_ROWS) * n_x + i0)), nb);
+                prefetch(d.add(2 * ((n + PREFETCH_ROWS + 1) * n_x + i0)), nb);
+            }
             let g = post.map(|p| _mm256_loadu_pd(p.as_ptr().add(n) as *const f64));
             let r0 = d.add(2 * (n * n_x + i0));
             let r1 = d.add(2 * ((n + 1) * n_x + i0));

@@ -5,15 +5,21 @@
 //! * [`divide`]: v_k ← v_k / Σ_j d_{j,k} a_j, the denominators formed on the fly. Both forms
 //!   compute 1/den = conj(den)·(1/|den|²) (one real division per entry; the caller
 //!   guarantees |den|² is normal and finite) and then v·(1/den), so no intermediate exceeds
-//!   the quotient.
+//!   the quotient. The AVX2 form divides four |den|² in one instruction (the same values).
 //! * [`gather`], [`scatter`]: the transposing copies, with the time scalings fused in:
 //!   `gather` reads columns i0…i0+nb−1 of a time-major array into time vectors (times
 //!   pre[n]), `scatter` writes them back (times post[n]) and reports whether every value
 //!   written is finite. The AVX2 form moves 2×2 blocks of complex values (two rows, two
-//!   columns). The finiteness check accumulates Σ v·0, which stays 0 for finite values and
+//!   columns) and prefetches the tile's part of the rows [`PREFETCH_ROWS`] ahead (the runs of
+//!   a row are short and far apart, which the hardware prefetchers do not follow). The finiteness check accumulates Σ v·0, which stays 0 for finite values and
 //!   becomes NaN at the first ±∞ or NaN (exact, and it cannot overflow).
 
 use num_complex::Complex64 as C;
+
+/// How many rows ahead the AVX2 gather and scatter prefetch their runs: about the time of 8
+/// rows' moves covers a miss to memory (measured at (1024, 4096): 1.67× → 1.48× the floor).
+#[cfg(target_arch = "x86_64")]
+const PREFETCH_ROWS: usize = 8;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;

@@ -6,7 +6,7 @@ use super::*;
 /// lengths and J = 1…3.
 #[test]
 fn avx2_matches_portable() {
-    for n in [1usize, 2, 3, 8, 17] {
+    for n in [1usize, 2, 3, 6, 7, 8, 17] {
         for j in 1..=3usize {
             let s: Vec<C> = (0..j * n)
                 .map(|m| C::new(1.0 + (m as f64).sin(), (m as f64 * 0.3).cos()))
@@ -29,6 +29,31 @@ fn avx2_matches_portable() {
                 assert!((got[k] * den - v0[k]).norm() <= 1e-14 * v0[k].norm().max(1.0));
             }
         }
+    }
+}
+
+/// The AVX2 pass's four-entry steps give the bits of its two-entry steps (the same
+/// operations, four |den|² in one division): each pair of a long vector against the pass
+/// on that pair alone.
+#[test]
+fn four_entry_steps_are_the_two_entry_steps() {
+    let (n, j) = (12usize, 3usize);
+    let s: Vec<C> = (0..j * n)
+        .map(|m| C::new(1.0 + (m as f64).sin(), (m as f64 * 0.7).cos()))
+        .collect();
+    let a: Vec<C> = (0..j).map(|m| C::new(0.5 + m as f64, -0.25)).collect();
+    let v0: Vec<C> = (0..n)
+        .map(|m| C::new(m as f64 - 3.5, 1.0 / (1.0 + m as f64)))
+        .collect();
+    let mut whole = v0.clone();
+    divide(&mut whole, &s, &a);
+    for k in (0..n).step_by(2) {
+        let mut pair = v0[k..k + 2].to_vec();
+        let sp: Vec<C> = (0..j)
+            .flat_map(|m| s[m * n + k..m * n + k + 2].to_vec())
+            .collect();
+        divide(&mut pair, &sp, &a);
+        assert_eq!(pair, whole[k..k + 2], "entries {k}, {}", k + 1);
     }
 }
 
