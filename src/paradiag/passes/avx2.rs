@@ -90,6 +90,34 @@ pub(super) unsafe fn divide(v: &mut [C], s: &[C], a: &[C]) {
     }
 }
 
+/// [`super::mul_add`], two entries per register. Caller: AVX2 + FMA present, c and x at least
+/// as long as acc.
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn mul_add(acc: &mut [C], c: &[C], x: &[C]) {
+    let n = acc.len();
+    let (ap, cp, xp) = (
+        acc.as_mut_ptr() as *mut f64,
+        c.as_ptr() as *const f64,
+        x.as_ptr() as *const f64,
+    );
+    let mut k = 0;
+    while k + 2 <= n {
+        // SAFETY: k + 2 ≤ n ≤ the lengths of acc, c and x.
+        unsafe {
+            let p = cmul(
+                _mm256_loadu_pd(cp.add(2 * k)),
+                _mm256_loadu_pd(xp.add(2 * k)),
+            );
+            let a = _mm256_loadu_pd(ap.add(2 * k));
+            _mm256_storeu_pd(ap.add(2 * k), _mm256_add_pd(a, p));
+        }
+        k += 2;
+    }
+    if k < n {
+        acc[k] += c[k] * x[k];
+    }
+}
+
 /// As [`super::gather`]. Caller: AVX2 + FMA present, and the guarantees of
 /// [`super::gather`].
 #[target_feature(enable = "avx2,fma")]

@@ -6,6 +6,7 @@
 //!   compute 1/den = conj(den)·(1/|den|²) (one real division per entry; the caller
 //!   guarantees |den|² is normal and finite) and then v·(1/den), so no intermediate exceeds
 //!   the quotient. The AVX2 form divides four |den|² in one instruction (the same values).
+//! * [`mul_add`]: acc ← acc + c·x entry by entry (the s-stage kernel's mixes, along k).
 //! * [`gather`], [`scatter`]: the transposing copies, with the time scalings fused in:
 //!   `gather` reads columns i0…i0+nb−1 of a time-major array into time vectors (times
 //!   pre[n]), `scatter` writes them back (times post[n]) and reports whether every value
@@ -50,6 +51,20 @@ pub(super) fn divide(v: &mut [C], s: &[C], a: &[C]) {
         return;
     }
     portable::divide(v, s, a);
+}
+
+/// acc[k] += c[k]·x[k] for k < acc.len() (the stage mixes along the modes; the AVX2 form
+/// with FMA, within an ulp or two of the portable one per term).
+pub(super) fn mul_add(acc: &mut [C], c: &[C], x: &[C]) {
+    assert!(c.len() >= acc.len() && x.len() >= acc.len());
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::avx2() {
+        // SAFETY: the thread's tier runs AVX2 + FMA only where the CPU has them; the lengths
+        // were checked above.
+        unsafe { avx2::mul_add(acc, c, x) };
+        return;
+    }
+    portable::mul_add(acc, c, x);
 }
 
 /// tile[b·ld + n] = pre[n]·src[n·N_x + i0 + b] (pre = None: ·1).

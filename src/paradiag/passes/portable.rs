@@ -15,6 +15,13 @@ pub(super) fn divide(v: &mut [C], s: &[C], a: &[C]) {
     }
 }
 
+/// [`super::mul_add`], one entry at a time.
+pub(super) fn mul_add(acc: &mut [C], c: &[C], x: &[C]) {
+    for ((a, c), x) in acc.iter_mut().zip(c).zip(x) {
+        *a += c * x;
+    }
+}
+
 /// [`super::gather`], one value at a time.
 ///
 /// # Safety

@@ -1,7 +1,7 @@
 //! The per-mode factors W_k, Λ_k of P_α⁻¹ and its application (see [`super`]).
 
 use super::super::diagonal::smith_reciprocal;
-use super::super::tiles::MAX_TILE_WIDTH;
+use super::super::passes;
 use super::super::transform::{TimeTransform, MAX_ROUNDOFF};
 use super::super::{check_grid, grid_len};
 use super::{check_terms, Spatial, StageTerm};
@@ -22,6 +22,13 @@ pub struct StageModes {
     right: Vec<C>,
     /// Per mode k, λ_{k,0…s−1}.
     shifts: Vec<C>,
+    /// W_k⁻¹G_M⁻¹ entry (i, j) of every mode together: [(i·s + j)·N_t + k] (the diagonal
+    /// kernel runs along k).
+    left_by_k: Vec<C>,
+    /// W_k entry (i, j) of every mode together, as `left_by_k`.
+    right_by_k: Vec<C>,
+    /// λ_{k,i} at [i·N_t + k].
+    shifts_by_k: Vec<C>,
     condition: f64,
 }
 
@@ -81,8 +88,21 @@ impl StageModes {
                 shifts[k * s + i] = lam[i];
             }
         }
+        // The same tables with k innermost (each entry copied, no arithmetic).
+        let by_k = |t: &[C], m: usize| -> Result<Vec<C>> {
+            let mut v = try_filled("the stage factors", "", t.len(), C::new(0.0, 0.0))?;
+            for k in 0..n_t {
+                for e in 0..m {
+                    v[e * n_t + k] = t[k * m + e];
+                }
+            }
+            Ok(v)
+        };
         Ok(StageModes {
             stages,
+            left_by_k: by_k(&left, ss)?,
+            right_by_k: by_k(&right, ss)?,
+            shifts_by_k: by_k(&shifts, s)?,
             transform,
             left,
             right,
@@ -259,12 +279,10 @@ impl StageModes {
         );
         map.groups = s;
         let fft_scratch = map.scratch;
-        // One mode's values of the tile (s·nb) and their mix; nb ≤ the widest tile.
-        let most = checked_len::<C>("a tile's stage scratch", "", 2 * s, MAX_TILE_WIDTH)?;
-        map.scratch += most;
-        let ss = s * s;
+        // The mixed stage values of one point over one block of modes.
+        map.scratch += s * MODE_BLOCK;
         // |λ_{k,i}|, for the singularity tolerance 4ε(|m| + |λ||a|) of each division.
-        let lam_abs: Vec<f64> = self.shifts.iter().map(|l| l.norm()).collect();
+        let lam_abs: Vec<f64> = self.shifts_by_k.iter().map(|l| l.norm()).collect();
         map.run(Some(r), out, |i0, tile, scratch| {
             let (fs, rest) = scratch.split_at_mut(fft_scratch);
             let vectors = tile.len();
@@ -272,43 +290,49 @@ impl StageModes {
                 fwd.process_with_scratch(tile.vector(v), fs);
             }
             let (nb, ld) = (vectors / s, tile.ld());
-            let (z, rest) = rest.split_at_mut(vectors);
-            let w = &mut rest[..vectors];
-            let (mt, at) = (&m[i0..i0 + nb], &a[i0..i0 + nb]);
+            let w = &mut rest[..s * MODE_BLOCK];
             let data = tile.raw();
-            // Mode by mode: the tile's values of mode k gathered (vector v = i·nb + b), mixed
-            // and divided point by point in contiguous runs, scattered back.
-            for k in 0..n_t {
-                for (v, zv) in z.iter_mut().enumerate() {
-                    *zv = data[v * ld + k];
-                }
-                mix(&self.left[k * ss..(k + 1) * ss], z, w, s, nb);
-                for i in 0..s {
-                    let lam = self.shifts[k * s + i];
-                    let ln = lam_abs[k * s + i];
-                    let wi = &mut w[i * nb..(i + 1) * nb];
-                    for (b, (wb, (mx, ax))) in wi.iter_mut().zip(mt.iter().zip(at)).enumerate() {
-                        let den = mx + lam * ax;
-                        // Zero to within the rounding of its sum (the one-stage diagonal
-                        // path's rule; a larger quotient would be rounding), with the 1-norms
-                        // |re| + |im| of m and a (within √2 of their moduli, no square root).
-                        let tolerance = 4.0 * f64::EPSILON * (l1(*mx) + ln * l1(*ax));
-                        if den.re.abs().max(den.im.abs()) <= tolerance {
-                            return Err(Error::ShiftedSingular {
-                                mode: k,
-                                index: i0 + b,
-                                shifts: vec![(1.0, 0.0), (lam.re, lam.im)],
-                                value: (den.re, den.im),
-                                tolerance,
-                            });
+            // Blocks of modes, point by point: the mixes and divisions run along k over
+            // contiguous runs of the time vectors (vector i·nb + b is stage i of point b) and
+            // of the k-innermost tables, the block's coefficients staying in L1.
+            for k0 in (0..n_t).step_by(MODE_BLOCK) {
+                let kl = MODE_BLOCK.min(n_t - k0);
+                for b in 0..nb {
+                    let (mx, ax) = (m[i0 + b], a[i0 + b]);
+                    let (lm, la) = (l1(mx), l1(ax));
+                    for i in 0..s {
+                        let wi = &mut w[i * MODE_BLOCK..i * MODE_BLOCK + kl];
+                        wi.fill(C::new(0.0, 0.0));
+                        for j in 0..s {
+                            let c = &self.left_by_k[(i * s + j) * n_t + k0..][..kl];
+                            let x = &data[(j * nb + b) * ld + k0..][..kl];
+                            passes::mul_add(wi, c, x);
                         }
-                        // Smith's algorithm: no |den|² that could over- or underflow.
-                        *wb *= smith_reciprocal(den);
+                        let lam = &self.shifts_by_k[i * n_t + k0..][..kl];
+                        let ln = &lam_abs[i * n_t + k0..][..kl];
+                        for (t, ((wk, l), labs)) in wi.iter_mut().zip(lam).zip(ln).enumerate() {
+                            let den = mx + l * ax;
+                            // Zero to within the rounding of its sum (the one-stage diagonal
+                            // path's rule; a larger quotient would be rounding), with the
+                            // 1-norms |re| + |im| of m and a (within √2 of their moduli).
+                            let tolerance = 4.0 * f64::EPSILON * (lm + labs * la);
+                            if den.re.abs().max(den.im.abs()) <= tolerance {
+                                let found = (k0 + t, i, b, den, tolerance);
+                                return Err(self.first_singular(m, a, i0, nb, found));
+                            }
+                            // Smith's algorithm: no |den|² that could over- or underflow.
+                            *wk *= smith_reciprocal(den);
+                        }
                     }
-                }
-                mix(&self.right[k * ss..(k + 1) * ss], w, z, s, nb);
-                for (v, zv) in z.iter().enumerate() {
-                    data[v * ld + k] = *zv;
+                    for i in 0..s {
+                        let x = &mut data[(i * nb + b) * ld + k0..][..kl];
+                        x.fill(C::new(0.0, 0.0));
+                        for j in 0..s {
+                            let c = &self.right_by_k[(i * s + j) * n_t + k0..][..kl];
+                            let wj = &w[j * MODE_BLOCK..j * MODE_BLOCK + kl];
+                            passes::mul_add(x, c, wj);
+                        }
+                    }
                 }
             }
             for v in 0..vectors {
@@ -317,7 +341,55 @@ impl StageModes {
             Ok(true)
         })
     }
+
+    /// The error for the first singular m + λ_{k,i}a of points i0…i0+nb−1 in the order of
+    /// k, then i, then the point (the order the error names whatever order found it);
+    /// `found` (the mode, stage, point, value and tolerance the kernel met) if the scan finds
+    /// none.
+    fn first_singular(
+        &self,
+        m: &[C],
+        a: &[C],
+        i0: usize,
+        nb: usize,
+        found: (usize, usize, usize, C, f64),
+    ) -> Error {
+        let s = self.stages;
+        for k in 0..self.n_t() {
+            for i in 0..s {
+                let lam = self.shifts[k * s + i];
+                let ln = lam.norm();
+                for b in 0..nb {
+                    let (mx, ax) = (m[i0 + b], a[i0 + b]);
+                    let den = mx + lam * ax;
+                    let tolerance = 4.0 * f64::EPSILON * (l1(mx) + ln * l1(ax));
+                    if den.re.abs().max(den.im.abs()) <= tolerance {
+                        return Error::ShiftedSingular {
+                            mode: k,
+                            index: i0 + b,
+                            shifts: vec![(1.0, 0.0), (lam.re, lam.im)],
+                            value: (den.re, den.im),
+                            tolerance,
+                        };
+                    }
+                }
+            }
+        }
+        let (k, i, b, den, tolerance) = found;
+        let lam = self.shifts[k * s + i];
+        Error::ShiftedSingular {
+            mode: k,
+            index: i0 + b,
+            shifts: vec![(1.0, 0.0), (lam.re, lam.im)],
+            value: (den.re, den.im),
+            tolerance,
+        }
+    }
 }
+
+/// The modes per block of the diagonal kernel: the block's s²·2 coefficients of each
+/// (i, j) and one point's s stage values stay in L1.
+const MODE_BLOCK: usize = 32;
 
 /// |re| + |im|.
 fn l1(z: C) -> f64 {
