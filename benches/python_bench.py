@@ -20,6 +20,13 @@ It prints one markdown table of medians and the ratios (baseline time / ``op @ x
 the same round, the median over the rounds, so > 1 means ``op @ x`` is faster). Every
 baseline is checked against ``op @ x`` first.
 
+A second table (``BENCH_TABLE=threads`` runs only it, ``BENCH_TABLE=products`` only the first)
+compares one long product on every core with FFTW's: ``op @ x`` at N = 2^20 and 2^22 for
+λ = 1, −1 and 1e-8 (lambdacirc splits one product over rayon's pool, two threads on a 2-core
+machine) against pyFFTW's bare pair on 2 threads (backward FFT, the multiply by w in place,
+forward FFT, FFTW_MEASURE plans on aligned buffers, no scaling passes: less work than any
+λ-circulant product) and on 1 thread.
+
 Environment: BENCH_REPEAT (rounds, 7), BENCH_SECONDS (per timed repeat, 0.05), BENCH_WARMUP
 (seconds of calls before timing, 0.3), BENCH_ROUND_WARMUP (seconds of calls before each
 timed repeat, 0.15) and BENCH_MAX_N (skip cases with a longer last axis).
@@ -189,12 +196,74 @@ def run_case(shape):
     return {k: times.get(k) for k in ("op", "op1", "numpy", "scipy", "fftw", "dense")}
 
 
+THREAD_CASES = [1 << 20, 1 << 22]
+
+
+def run_threads(n):
+    """Times of ``op @ x`` for λ = 1, −1, 1e-8 and of pyFFTW's bare pair on 2 and 1 threads."""
+    rng = np.random.default_rng(2)
+    m = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    x = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    ops = {lam: lambdacirc.LambdaCirculant(m, lam) for lam in (1.0, -1.0, 1e-8)}
+    fns = {f"op{lam:g}": (lambda op=op: op @ x) for lam, op in ops.items()}
+    if HAVE_FFTW:
+        # The bare pair is the circulant (λ = 1) product: checked against op @ x.
+        mu = np.asarray(ops[1.0].eigenvalues())
+        ref = ops[1.0] @ x
+        for threads in (2, 1):
+            a = pyfftw.empty_aligned(n, dtype="complex128")
+            b = pyfftw.empty_aligned(n, dtype="complex128")
+            c = pyfftw.empty_aligned(n, dtype="complex128")
+            bwd = pyfftw.FFTW(a, b, direction="FFTW_BACKWARD", flags=("FFTW_MEASURE",),
+                              threads=threads)
+            fwd = pyfftw.FFTW(b, c, direction="FFTW_FORWARD", flags=("FFTW_MEASURE",),
+                              threads=threads)
+            w = mu / n
+            a[:] = x
+
+            def pair(bwd=bwd, fwd=fwd, b=b, c=c, w=w):
+                bwd.execute()
+                np.multiply(b, w, out=b)
+                fwd.execute()
+                return c
+
+            err = np.linalg.norm(pair() - ref) / np.linalg.norm(ref)
+            assert err < 1e-10, f"pyFFTW pair: relative difference {err:.2e}"
+            fns[f"fftw{threads}"] = pair
+    return interleaved_times(fns)
+
+
+def threads_table():
+    print("\nOne product on every core: `op @ x` (rayon's pool) against pyFFTW's bare pair; "
+          "ratio = median over the rounds of pyFFTW-2 / op @ x (> 1: op @ x faster)\n")
+    print("| N | λ | op @ x | pyFFTW pair, 2 threads | pyFFTW pair, 1 thread "
+          "| pyFFTW-2/op | pyFFTW-1/op |")
+    print("|---|---|---|---|---|---|---|")
+    for n in THREAD_CASES:
+        if n > MAX_THREADS_N:
+            continue
+        t = run_threads(n)
+        for lam in (1.0, -1.0, 1e-8):
+            ours = t[f"op{lam:g}"]
+            f2, f1 = t.get("fftw2"), t.get("fftw1")
+            print(f"| 2^{n.bit_length() - 1} | {lam:g} | {fmt(median(ours))} "
+                  f"| {fmt(median(f2))} | {fmt(median(f1))} | {ratio(f2, ours)} "
+                  f"| {ratio(f1, ours)} |", flush=True)
+
+
+MAX_THREADS_N = int(os.environ.get("BENCH_MAX_THREADS_N", str(1 << 22)))
+TABLE = os.environ.get("BENCH_TABLE", "all")
+
+
 def main():
     print(f"lambdacirc {getattr(lambdacirc, '__version__', '?')}, numpy {np.__version__}, "
           f"scipy {scipy.__version__}, pyFFTW "
           f"{pyfftw.__version__ if HAVE_FFTW else 'not installed'}; "
           f"medians of {REPEAT} interleaved repeats; ratio = median of baseline / (op @ x, "
           f"λ = −1) in the same repeat\n")
+    if TABLE == "threads":
+        threads_table()
+        return
     print("| case | op @ x (λ=−1) | op @ x (λ=1) | numpy.fft | scipy.fft | pyFFTW | dense "
           "| numpy/op | scipy/op | pyFFTW/op | dense/op |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
@@ -207,6 +276,8 @@ def main():
               f"| {fmt(med['scipy'])} | {fmt(med['fftw'])} | {fmt(med['dense'])} "
               f"| {ratio(t['numpy'], t['op'])} | {ratio(t['scipy'], t['op'])} "
               f"| {ratio(t['fftw'], t['op'])} | {ratio(t['dense'], t['op'])} |", flush=True)
+    if TABLE != "products":
+        threads_table()
 
 
 if __name__ == "__main__":

@@ -7,8 +7,13 @@
 //!
 //! Pairs: the fast path (λ = 1, −1) and the robust path (λ = 1e-8) against the bare rustfft
 //! pair of the same N, at 2^16 and 2^20 (targets ≤ 1.2× and ≤ 2.5×); the awkward sizes 1000,
-//! 4099 and 100003 against the λ = 1 product of the nearest power of two (target ≤ 3×).
-//! Single thread. Under `cargo test --all-targets` (as in CI) each pair is only called once.
+//! 4099 and 100003 against the λ = 1 product of the nearest power of two (target ≤ 3×); the
+//! real-data products against the complex ones. Single thread, except the last rows: one
+//! product on a rayon pool of two threads against the same product on a pool of one (target
+//! at 2^20 and 2^22: ≤ 0.625×, i.e. ≥ 1.6× faster; the smaller sizes place the threshold
+//! from which a product splits, `PARALLEL_MIN` in src/fft/parallel.rs). Filter with an
+//! argument, e.g. `cargo bench --bench targets -- "2 threads"`. Under
+//! `cargo test --all-targets` (as in CI) each pair is only called once.
 
 mod common;
 
@@ -92,6 +97,20 @@ fn complex_of_real(n: usize, lambda: f64) -> impl FnMut() {
         op.apply_into(black_box(&x), black_box(&mut y), Op::Plain)
             .unwrap()
     }
+}
+
+/// The complex (or, with `real`, the real-data) product on a rayon pool of `threads` threads.
+fn on_threads(n: usize, lambda: f64, real: bool, threads: usize) -> Box<dyn FnMut()> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let mut f: Box<dyn FnMut() + Send> = if real {
+        Box::new(real_product(n, lambda))
+    } else {
+        Box::new(product(n, lambda))
+    };
+    Box::new(move || pool.install(|| f()))
 }
 
 fn floor(n: usize) -> impl FnMut() {
@@ -202,6 +221,45 @@ fn main() {
                 n,
                 || (real_product(n, lambda), complex_of_real(n, lambda)),
             );
+        }
+    }
+    // One product on two threads against one thread (the same pool machinery both sides).
+    for lg in [14u32, 15, 16, 17, 18, 20, 22] {
+        let n = 1usize << lg;
+        let target = if lg >= 20 {
+            "≤ 0.625× (1.6× faster)"
+        } else {
+            "threshold"
+        };
+        for (lambda, label) in [(1.0, "1"), (-1.0, "−1"), (1e-8, "1e-8 (robust)")] {
+            run.row(
+                format!("Φx on 2 threads, N = 2^{lg}, λ = {label}"),
+                "Φx on 1 thread",
+                target,
+                n,
+                || {
+                    (
+                        on_threads(n, lambda, false, 2),
+                        on_threads(n, lambda, false, 1),
+                    )
+                },
+            );
+        }
+        if lg >= 18 {
+            for (lambda, label) in [(1.0, "1"), (-1.0, "−1")] {
+                run.row(
+                    format!("real Φx on 2 threads, N = 2^{lg}, λ = {label}"),
+                    "real Φx on 1 thread",
+                    "",
+                    n,
+                    || {
+                        (
+                            on_threads(n, lambda, true, 2),
+                            on_threads(n, lambda, true, 1),
+                        )
+                    },
+                );
+            }
         }
     }
 }

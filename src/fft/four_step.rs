@@ -5,10 +5,12 @@
 //! L3 or DRAM.
 
 use super::form::{Dest, Form};
+use super::parallel::{self, Shared, PARALLEL_MIN};
 use super::plans::plan;
 use super::scaling::Scaling;
 use crate::pointwise::{self, Powers};
 use num_complex::Complex64 as C;
+use rayon::prelude::*;
 use rustfft::{Fft, FftDirection};
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -18,6 +20,10 @@ use std::sync::Arc;
 /// Wider tiles make fewer strided passes; beyond 64 columns they gained nothing.
 const TILE: usize = 64;
 const PAD: usize = 4;
+
+/// Scratch regions of a product from [`PARALLEL_MIN`]: the groups its passes split into (a
+/// fixed number, so the scratch length does not depend on the pool).
+const REGIONS: usize = 4;
 
 /// The four-step form of a spectral product of length L = R·C.
 ///
@@ -46,6 +52,12 @@ const PAD: usize = 4;
 /// The twiddles of row k1 are the geometric sequence r^{n2}, r = ω^{k1}ρ, kept as per-row
 /// two-level tables (r^{aB} and r^b, each entry formed directly from its exact angle
 /// 2π·(k1·m mod L)/L), O(R·√C) memory in all. All butterflies are rustfft's.
+///
+/// From [`PARALLEL_MIN`] each pass splits into [`REGIONS`] contiguous groups of tiles (rows
+/// in pass 2), each group on the rayon pool with its own region of the scratch (tile buffer
+/// and FFT scratch); the tiles write disjoint columns and the rows are disjoint, and the
+/// rows' squared norms are kept per row and added in row order, so the result is
+/// bit-identical to the serial one (see `super::parallel`).
 #[derive(Clone)]
 pub(super) struct FourStep {
     r: usize,
@@ -134,8 +146,9 @@ impl FourStep {
     }
 }
 
-impl Form for FourStep {
-    fn scratch_len(&self) -> usize {
+impl FourStep {
+    /// Scratch of one region: a tile buffer and the FFTs' scratch.
+    fn region_len(&self) -> usize {
         let fft = self
             .col
             .iter()
@@ -146,18 +159,14 @@ impl Form for FourStep {
         (self.r + PAD) * TILE + fft
     }
 
-    /// See [`Form::apply`]. The squared norm is the spectrum's, taken in the w pass
-    /// of pass 2 (in L1), divided by L. A non-finite x_k reaches every row after pass 1 (the
-    /// column transforms spread it down its column, and ±∞/NaN never turn finite under + and
-    /// ×), so it makes the sum non-finite.
-    fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> f64 {
+    /// Pass 1 for the tiles starting at columns `c0s`: columns of x (zero beyond its end),
+    /// scaled by ρ_in^{C·n1}, transformed, into `work` (through `work`, R·C entries; each
+    /// tile writes only its own columns).
+    fn columns_in(&self, x: &[C], work: Shared<C>, c0s: std::ops::Range<usize>, region: &mut [C]) {
         let (r, c, ld) = (self.r, self.c, self.r + PAD);
-        assert!(work.len() == r * c && x.len() <= r * c && scratch.len() >= self.scratch_len());
-        let (buf, fs) = scratch.split_at_mut(ld * TILE);
+        let (buf, fs) = region.split_at_mut(ld * TILE);
         let nx = x.len();
-
-        // 1. Column tiles of x (zero beyond nx), scaled by ρ_in^{C·n1}, transformed.
-        for c0 in (0..c).step_by(TILE) {
+        for c0 in c0s.step_by(TILE) {
             let t = TILE.min(c - c0);
             for n1 in 0..r {
                 let base = n1 * c + c0;
@@ -170,38 +179,48 @@ impl Form for FourStep {
                 self.col[0].process_with_scratch(&mut buf[j * ld..j * ld + r], fs);
             }
             for k1 in 0..r {
-                let row = &mut work[k1 * c + c0..k1 * c + c0 + t];
+                // SAFETY: `work` holds R·C entries; this tile's columns c0..c0 + t of row k1
+                // are written by this call only (tiles of concurrent calls are disjoint).
+                let row = unsafe { std::slice::from_raw_parts_mut(work.get().add(k1 * c + c0), t) };
                 pointwise::from_strided(row, &buf[k1..], ld, None, false);
             }
         }
+    }
 
-        // 2. Rows: twiddle, transform, w', transform back, twiddle.
-        let mut q = 0.0;
-        for k1 in 0..r {
-            let row = &mut work[k1 * c..(k1 + 1) * c];
+    /// Pass 2 for rows `k1s` of `work` (their entries only): twiddle, transform, w',
+    /// transform back, twiddle; row k1's share of the squared norm into `norms[k1 − start]`.
+    fn rows(&self, work: &mut [C], k1s: std::ops::Range<usize>, norms: &mut [f64], fs: &mut [C]) {
+        let c = self.c;
+        for ((k1, row), q) in k1s.zip(work.chunks_exact_mut(c)).zip(norms) {
             pointwise::mul_powers_assign(row, &self.tw[0][k1]);
             self.row[0].process_with_scratch(row, fs);
-            q += pointwise::mul_assign(row, &self.w[k1 * c..(k1 + 1) * c]);
+            *q = pointwise::mul_assign(row, &self.w[k1 * c..(k1 + 1) * c]);
             self.row[1].process_with_scratch(row, fs);
             pointwise::mul_powers_assign(row, &self.tw[1][k1]);
         }
+    }
 
-        // 3. Column tiles transformed back, scaled by ρ_out^{C·n1}, stored.
-        let add = matches!(dest, Dest::Add(_));
-        let ny = match &dest {
-            Dest::Work => r * c,
-            Dest::Store(y) | Dest::Add(y) => y.len(),
-        };
-        let mut dest = dest;
-        for c0 in (0..c).step_by(TILE) {
+    /// Pass 3 for the tiles starting at columns `c0s`: columns of `work` transformed back,
+    /// scaled by ρ_out^{C·n1}, stored (or added) into the first `ny` entries of `out` (which
+    /// may be `work` itself: each tile reads and writes only its own columns).
+    fn columns_out(
+        &self,
+        work: Shared<C>,
+        out: Shared<C>,
+        ny: usize,
+        add: bool,
+        c0s: std::ops::Range<usize>,
+        region: &mut [C],
+    ) {
+        let (r, c, ld) = (self.r, self.c, self.r + PAD);
+        let (buf, fs) = region.split_at_mut(ld * TILE);
+        for c0 in c0s.step_by(TILE) {
             let t = TILE.min(c - c0);
             for k1 in 0..r {
-                pointwise::to_strided(
-                    &mut buf[k1..],
-                    ld,
-                    &work[k1 * c + c0..k1 * c + c0 + t],
-                    None,
-                );
+                // SAFETY: as in `columns_in`: this tile's columns of row k1, read before this
+                // call writes them (below), by no other call.
+                let row = unsafe { std::slice::from_raw_parts(work.get().add(k1 * c + c0), t) };
+                pointwise::to_strided(&mut buf[k1..], ld, row, None);
             }
             for j in 0..t {
                 self.col[1].process_with_scratch(&mut buf[j * ld..j * ld + r], fs);
@@ -212,14 +231,99 @@ impl Form for FourStep {
                     break;
                 }
                 let m = t.min(ny - base);
-                let out: &mut [C] = match &mut dest {
-                    Dest::Work => &mut work[base..base + m],
-                    Dest::Store(y) | Dest::Add(y) => &mut y[base..base + m],
-                };
+                // SAFETY: `out` holds ny entries; base + m ≤ ny, and these are this tile's
+                // columns of row n1, written by this call only.
+                let y = unsafe { std::slice::from_raw_parts_mut(out.get().add(base), m) };
                 let p = self.post.as_ref().map(|p| p[n1]);
-                pointwise::from_strided(out, &buf[n1..], ld, p, add);
+                pointwise::from_strided(y, &buf[n1..], ld, p, add);
             }
         }
+    }
+}
+
+impl Form for FourStep {
+    /// One region (tile buffer and FFT scratch); from [`PARALLEL_MIN`], [`REGIONS`] of them
+    /// and room for the R squared norms of the rows.
+    fn scratch_len(&self) -> usize {
+        if self.r * self.c >= PARALLEL_MIN {
+            REGIONS * self.region_len() + self.r.div_ceil(2)
+        } else {
+            self.region_len()
+        }
+    }
+
+    /// See [`Form::apply`]. The squared norm is the spectrum's, taken in the w pass
+    /// of pass 2 (in L1), divided by L. A non-finite x_k reaches every row after pass 1 (the
+    /// column transforms spread it down its column, and ±∞/NaN never turn finite under + and
+    /// ×), so it makes the sum non-finite.
+    fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> f64 {
+        let (r, c) = (self.r, self.c);
+        assert!(work.len() == r * c && x.len() <= r * c && scratch.len() >= self.scratch_len());
+        let (add, ny) = match &dest {
+            Dest::Work => (false, r * c),
+            Dest::Store(y) => (false, y.len()),
+            Dest::Add(y) => (true, y.len()),
+        };
+        assert!(ny <= r * c);
+        let mut dest = dest;
+        let w = Shared(work.as_mut_ptr());
+        let out = match &mut dest {
+            Dest::Work => w,
+            Dest::Store(y) | Dest::Add(y) => Shared(y.as_mut_ptr()),
+        };
+        if !parallel::splits(r * c) {
+            let region = &mut scratch[..self.region_len()];
+            self.columns_in(x, w, 0..c, region);
+            // SAFETY: as in the split product below.
+            let all = unsafe { std::slice::from_raw_parts_mut(w.get(), r * c) };
+            let mut q = 0.0;
+            let fs = &mut region[(r + PAD) * TILE..];
+            for (k1, row) in all.chunks_exact_mut(c).enumerate() {
+                let mut qk = [0.0];
+                self.rows(row, k1..k1 + 1, &mut qk, fs);
+                q += qk[0];
+            }
+            self.columns_out(w, out, ny, add, 0..c, region);
+            return q / (r * c) as f64;
+        }
+        let len = self.region_len();
+        let (regions, norms) = scratch.split_at_mut(REGIONS * len);
+        let norms: &mut [f64] = &mut bytemuck::cast_slice_mut(norms)[..r];
+        // Groups of whole tiles (columns) and of rows, one per region.
+        let tiles = c.div_ceil(TILE);
+        let cols = |g: usize| {
+            let per = tiles.div_ceil(REGIONS) * TILE;
+            (g * per).min(c)..((g + 1) * per).min(c)
+        };
+        let per_row = r.div_ceil(REGIONS);
+        let q = parallel::on_pool(|| {
+            regions
+                .par_chunks_exact_mut(len)
+                .enumerate()
+                .for_each(|(g, region)| self.columns_in(x, w, cols(g), region));
+            let fs_at = (r + PAD) * TILE;
+            // SAFETY: no other reference to `work` is used while `rows` holds this one (the
+            // column passes before and after have returned).
+            let all = unsafe { std::slice::from_raw_parts_mut(w.get(), r * c) };
+            all.par_chunks_mut(per_row * c)
+                .zip(norms.par_chunks_mut(per_row))
+                .zip(regions.par_chunks_exact_mut(len))
+                .enumerate()
+                .for_each(|(g, ((rows, qs), region))| {
+                    let k0 = g * per_row;
+                    self.rows(rows, k0..k0 + qs.len(), qs, &mut region[fs_at..]);
+                });
+            regions
+                .par_chunks_exact_mut(len)
+                .enumerate()
+                .for_each(|(g, region)| self.columns_out(w, out, ny, add, cols(g), region));
+            // In row order whichever threads computed them: the same bits as serially.
+            let mut q = 0.0;
+            for v in norms.iter() {
+                q += v;
+            }
+            q
+        });
         q / (r * c) as f64
     }
 }
@@ -267,6 +371,45 @@ mod tests {
                 x[at] = C::new(0.0, bad);
                 let q = f.apply(&x, &mut work, Dest::Work, &mut s);
                 assert!(!q.is_finite(), "{at} {bad}");
+            }
+        }
+    }
+
+    /// The split product (groups of tiles and rows on a pool of two threads) against the
+    /// serial one (a pool of one): the same bits for every destination, with zero padding,
+    /// truncation and both scalings, and the same squared norm.
+    #[test]
+    fn split_products_are_bit_identical_to_serial() {
+        let len = 3 * PARALLEL_MIN;
+        let r = FourStep::factor(len).unwrap();
+        let (one, two) = (parallel::pool(1), parallel::pool(2));
+        let rho = C::from_polar(1.1, 0.4);
+        let f = FourStep::new(
+            r,
+            &vec(len, 0.2),
+            FftDirection::Forward,
+            Some(Scaling::new(rho, len, -1.0)),
+            Some(Scaling::new(rho, len, 1.0)),
+        );
+        let mut s = vec![C::default(); f.scratch_len()];
+        for (nx, ny) in [(len, len), (len - 7, len - 1000)] {
+            let x = vec(nx, 0.5);
+            let y0 = vec(ny, 1.7);
+            let mut run = |pool: &rayon::ThreadPool, dest: usize| {
+                let mut work = vec![C::default(); len];
+                let mut y = y0.clone();
+                let d = match dest {
+                    0 => Dest::Work,
+                    1 => Dest::Store(&mut y),
+                    _ => Dest::Add(&mut y),
+                };
+                let q = pool.install(|| f.apply(&x, &mut work, d, &mut s));
+                (q, work, y)
+            };
+            for dest in 0..3 {
+                let a = run(&one, dest);
+                let b = run(&two, dest);
+                assert!(a == b, "{nx} {ny} {dest}");
             }
         }
     }

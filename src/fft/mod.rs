@@ -28,6 +28,9 @@
 //!   transforms (L = R·C), with the transpose left out, because a product never needs the
 //!   spectrum in natural order.
 //!
+//! From [`parallel::PARALLEL_MIN`] the radix-4 and four-step forms split one product over the
+//! rayon pool (`parallel.rs` says when; the results are bit-identical to the serial ones).
+//!
 //! The other files: `scaling.rs`, the tables of D and D⁻¹ every form reads; `plans.rs`, the
 //! process-wide plan cache (public as `lambdacirc::plans`); `unordered.rs`, tfhe-fft's
 //! unordered plans; `sizes.rs`, the length rules. Dependencies run one way: product → forms →
@@ -36,6 +39,7 @@
 mod form;
 mod four_step;
 mod pair;
+mod parallel;
 pub mod plans;
 mod product;
 mod radix4;
@@ -47,6 +51,7 @@ mod sizes;
 mod unordered;
 
 pub(crate) use form::Dest;
+pub(crate) use parallel::serial;
 pub(crate) use plans::{plan, real_plans, RealPlans};
 pub(crate) use product::SpectralProduct;
 pub(crate) use scaling::root_power_polar;

@@ -50,8 +50,9 @@ impl Entry for f64 {
 }
 
 /// A kernel mapping one vector of length N of the field S with complex scratch (the real
-/// kernels carve their real buffers out of it). Its products never call into rayon (the
-/// parallel batches below rely on it).
+/// kernels carve their real buffers out of it). Inside [`crate::fft::serial`] its products
+/// never call into rayon (the parallel batches below rely on it); outside, one long product
+/// may split over the pool (`src/fft/parallel.rs`).
 pub(crate) trait RowKernel<S: Entry>: Sync {
     /// Scratch for one vector's product with `op`.
     fn scratch_len_for(&self, n: usize, op: Op) -> usize;
@@ -143,21 +144,28 @@ impl<K> Batch<'_, K> {
             let needs_rescale = x
                 .par_chunks(per_task * n)
                 .zip(y.par_chunks_mut(per_task * n))
-                .map(|(xs, ys)| match rayon::current_thread_index() {
-                    Some(i) if i < workers => {
-                        // SAFETY: `all` holds workers·stride entries and outlives the parallel
-                        // iterator. Worker i of the pool uses only region i; a worker runs one
-                        // task at a time to completion (`rows_with` never calls into rayon, by
-                        // the contract of `RowKernel`: the real kernels' inner complex products
-                        // are single vectors, which run on the calling thread; so no other
-                        // task is stolen onto this thread while it runs), and the
-                        // index of a thread is unique within its pool, so tasks that run at
-                        // the same time have disjoint regions (len ≤ stride).
-                        let s =
-                            unsafe { std::slice::from_raw_parts_mut(regions.at(i * stride), len) };
-                        self.rows_with(xs, ys, s, op)
-                    }
-                    _ => self.rows(xs, ys, op),
+                // Each task keeps its products on its thread (`serial`): the batch already
+                // uses every worker, and a product waiting on a split could have another task
+                // of this batch stolen onto its worker, which would reuse its region.
+                .map(|(xs, ys)| {
+                    crate::fft::serial(|| match rayon::current_thread_index() {
+                        Some(i) if i < workers => {
+                            // SAFETY: `all` holds workers·stride entries and outlives the parallel
+                            // iterator. Worker i of the pool uses only region i; a worker runs one
+                            // task at a time to completion (`rows_with` never calls into rayon, by
+                            // the contract of `RowKernel`: the real kernels' inner complex products
+                            // are single vectors, which run on the calling thread; so no other
+                            // task is stolen onto this thread while it runs; `serial` keeps the
+                            // long products' splits off), and the
+                            // index of a thread is unique within its pool, so tasks that run at
+                            // the same time have disjoint regions (len ≤ stride).
+                            let s = unsafe {
+                                std::slice::from_raw_parts_mut(regions.at(i * stride), len)
+                            };
+                            self.rows_with(xs, ys, s, op)
+                        }
+                        _ => self.rows(xs, ys, op),
+                    })
                 })
                 .reduce(|| Ok(false), |a, b| Ok(a? | b?));
             self.pool.give(all);

@@ -177,3 +177,56 @@ fn shared_operator_is_bit_identical_to_serial() {
         let _ = Method::Direct;
     }
 }
+
+/// One long product splits over the rayon pool (from 2^17, the radix-4 form for powers of two,
+/// the four-step form otherwise; the split kernel for λ = 1e-8 runs two of them): on pools of
+/// one and two threads its results are the same bits, for Φx, Φᵀx, Φᴴx, complex and real data,
+/// and a batch of one vector inside a batch of several (whose tasks keep their products on
+/// their threads) gives the bits of the lone product.
+#[test]
+fn long_products_are_bit_identical_across_thread_counts() {
+    let pool = |t| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .unwrap()
+    };
+    let (one, two) = (pool(1), pool(2));
+    let mut rng = Rng(15);
+    for (n, lam) in [
+        (1 << 17, C::new(1.0, 0.0)),
+        (1 << 18, C::new(-1.0, 0.0)),
+        (1 << 18, C::new(1e-8, 0.0)),
+        (1 << 20, C::new(0.0, 1.0)),
+        (3 << 17, C::new(-1.0, 0.0)),
+        (3 << 17, C::new(1e-8, 0.0)),
+    ] {
+        let row = rng.vec(n);
+        let op = LambdaCirculant::new(row.clone(), lam).unwrap();
+        let x = rng.vec(n);
+        for o in [Op::Plain, Op::Transpose, Op::Adjoint] {
+            let a = one.install(|| op.apply(&x, o).unwrap());
+            let b = two.install(|| op.apply(&x, o).unwrap());
+            assert!(a == b, "N = {n}, λ = {lam}, {o:?}");
+            // From outside either pool (the global pool, on the calling thread's behalf).
+            assert!(op.apply(&x, o).unwrap() == a, "N = {n}, λ = {lam}, {o:?}");
+        }
+        let xb: Vec<C> = x.iter().chain(&rng.vec(n)).copied().collect();
+        let yb = two.install(|| op.apply(&xb, Op::Plain).unwrap());
+        assert!(yb[..n] == one.install(|| op.apply(&x, Op::Plain).unwrap())[..]);
+        // The real-data product of a real operator (its negacyclic parts are long complex
+        // products of half and a quarter of the length).
+        if lam.im == 0.0 {
+            let re: Vec<C> = row.iter().map(|z| C::new(z.re, 0.0)).collect();
+            let op = LambdaCirculant::new(re, lam).unwrap();
+            let xr: Vec<f64> = x.iter().map(|z| z.re).collect();
+            for o in [Op::Plain, Op::Transpose] {
+                let mut a = vec![0.0; n];
+                let mut b = vec![0.0; n];
+                one.install(|| op.apply_into(&xr, &mut a, o).unwrap());
+                two.install(|| op.apply_into(&xr, &mut b, o).unwrap());
+                assert!(a == b, "real, N = {n}, λ = {lam}, {o:?}");
+            }
+        }
+    }
+}

@@ -31,13 +31,22 @@
 //!
 //! One level is kept: splitting the four products again, or a radix-8 form, costs more in the
 //! passes than the shorter FFTs save.
+//!
+//! From [`PARALLEL_MIN`] the form is parallel by construction (see `super::parallel` for
+//! when it splits): each pass is split into contiguous ranges of k' (whole blocks of the twist
+//! tables), each on its own thread, and the four quarter-length pairs run two by two, each
+//! with its own region of the scratch. Every entry is computed as in the serial product, and
+//! the four blocks' squared norms are added in the order q = 0…3, so the result is
+//! bit-identical whatever the number of threads.
 
 use super::form::{Dest, Form};
+use super::parallel::{self, Shared, PARALLEL_MIN};
 use super::plans::unordered;
 use super::scaling::Scaling;
 use super::unordered::Unordered;
 use crate::pointwise::{self, Powers};
 use num_complex::Complex64 as C;
+use rayon::prelude::*;
 use rustfft::FftDirection;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -127,51 +136,97 @@ impl Radix4 {
     }
 }
 
-impl Form for Radix4 {
-    fn scratch_len(&self) -> usize {
-        self.fft.scratch_len()
-    }
-
-    fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> f64 {
+impl Radix4 {
+    /// [`Form::apply`], split over the rayon pool when `par` (see the module docs).
+    fn run(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C], par: bool) -> f64 {
         let (m, len) = (self.m, 4 * self.m);
         assert!(work.len() == len && x.len() <= len);
+        assert!(!par || scratch.len() >= 4 * self.fft.scratch_len());
         if x.len() == len {
-            pass_in(Operands::Separate(work, x), m, &self.pre);
+            pass_in(Operands::Separate(work, x), m, &self.pre, par);
         } else {
             work[..x.len()].copy_from_slice(x);
             work[x.len()..].fill(C::new(0.0, 0.0));
-            pass_in(Operands::InPlace(work), m, &self.pre);
+            pass_in(Operands::InPlace(work), m, &self.pre, par);
         }
         // The four blocks hold the spectrum of S_in ⊙ x, so their squared norms sum to
         // L·‖S_in ⊙ x‖² (Parseval); it is taken in the w pass, in L2, not in the input pass.
         // A non-finite x_k makes every u_q(k mod M) non-finite (nonzero coefficients, and
         // ±∞/NaN never turn finite under + and ×), and the transform spreads it through the
         // whole block, so it makes the sum non-finite.
+        let mut norms = [0.0; 4];
+        self.blocks(work, &self.w, scratch, &mut norms, par);
+        // In the order q = 0…3 whichever threads computed them: the same bits as serially.
         let mut q = 0.0;
-        for (block, w) in work.chunks_exact_mut(m).zip(self.w.chunks_exact(m)) {
-            self.fft.fwd(block, scratch);
-            q += pointwise::mul_assign(block, w);
-            self.fft.inv(block, scratch);
+        for v in norms {
+            q += v;
         }
         match dest {
-            Dest::Work => pass_out(Operands::InPlace(work), m, &self.post, false),
+            Dest::Work => pass_out(Operands::InPlace(work), m, &self.post, false, par),
             Dest::Store(y) if y.len() == len => {
-                pass_out(Operands::Separate(y, work), m, &self.post, false)
+                pass_out(Operands::Separate(y, work), m, &self.post, false, par)
             }
             Dest::Add(y) if y.len() == len => {
-                pass_out(Operands::Separate(y, work), m, &self.post, true)
+                pass_out(Operands::Separate(y, work), m, &self.post, true, par)
             }
             Dest::Store(y) => {
-                pass_out(Operands::InPlace(work), m, &self.post, false);
+                pass_out(Operands::InPlace(work), m, &self.post, false, par);
                 y.copy_from_slice(&work[..y.len()]);
             }
             Dest::Add(y) => {
-                pass_out(Operands::InPlace(work), m, &self.post, false);
+                pass_out(Operands::InPlace(work), m, &self.post, false, par);
                 let ny = y.len();
                 y.iter_mut().zip(&work[..ny]).for_each(|(y, t)| *y += t);
             }
         }
         q / len as f64
+    }
+
+    /// The quarter-length pairs of the blocks of `work` (as many as `norms`), with their
+    /// shares of w, each norm into its slot; split in halves over the pool when `par`, each
+    /// half with its own regions of `scratch` (one per block).
+    fn blocks(&self, work: &mut [C], w: &[C], scratch: &mut [C], norms: &mut [f64], par: bool) {
+        let (m, s) = (self.m, self.fft.scratch_len());
+        if !par || norms.len() == 1 {
+            let scratch = &mut scratch[..s];
+            let blocks = work.chunks_exact_mut(m).zip(w.chunks_exact(m));
+            for ((block, w), q) in blocks.zip(norms.iter_mut()) {
+                self.fft.fwd(block, scratch);
+                *q = pointwise::mul_assign(block, w);
+                self.fft.inv(block, scratch);
+            }
+            return;
+        }
+        let h = norms.len() / 2;
+        let (wa, wb) = work.split_at_mut(h * m);
+        let (va, vb) = w.split_at(h * m);
+        let (sa, sb) = scratch.split_at_mut(h * s);
+        let (qa, qb) = norms.split_at_mut(h);
+        rayon::join(
+            || self.blocks(wa, va, sa, qa, true),
+            || self.blocks(wb, vb, sb, qb, true),
+        );
+    }
+}
+
+impl Form for Radix4 {
+    /// The FFT's scratch, four times from [`PARALLEL_MIN`] (one region per block, for the
+    /// split product), so the length does not depend on the pool.
+    fn scratch_len(&self) -> usize {
+        let s = self.fft.scratch_len();
+        if 4 * self.m >= PARALLEL_MIN {
+            4 * s
+        } else {
+            s
+        }
+    }
+
+    fn apply(&self, x: &[C], work: &mut [C], dest: Dest<'_>, scratch: &mut [C]) -> f64 {
+        if parallel::splits(4 * self.m) {
+            parallel::on_pool(|| self.run(x, work, dest, scratch, true))
+        } else {
+            self.run(x, work, dest, scratch, false)
+        }
     }
 }
 
@@ -199,29 +254,54 @@ impl Operands<'_> {
     }
 }
 
-/// The input pass: dst_{qM+k'} = t_q(k')·Σ_p c_p(s·i)^{qp} src_{k'+pM} (c_0 = 1).
-fn pass_in(mut io: Operands<'_>, m: usize, side: &Side) {
-    let (d, s) = io.ptrs(4 * m);
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::avx2() {
-        // SAFETY: AVX2 and FMA were detected; d and s address 4m entries each and are equal or
-        // disjoint (borrowed apart); m is a multiple of the tables' block (both powers of two).
-        return unsafe { avx::pass_in(d, s, m, side) };
+/// The ranges of k' a pass runs: all of 0..m serially, or `parallel::chunks` contiguous
+/// ranges of whole twist blocks on the pool when `par`. `f(k0, k1)` must touch only the
+/// entries k' + jM with k' in k0..k1 (j < 4), so that the ranges touch disjoint entries.
+fn split_pass(m: usize, side: &Side, par: bool, f: impl Fn(usize, usize) + Sync) {
+    let unit = 1usize << side.twist[0].shift;
+    if !par {
+        return f(0, m);
     }
-    // SAFETY: as above; each group reads its four entries before it writes them.
-    unsafe { portable::pass_in(d, s, m, side) }
+    let n = parallel::chunks(m, unit);
+    let chunk = m / n;
+    (0..n)
+        .into_par_iter()
+        .for_each(|i| f(i * chunk, (i + 1) * chunk));
+}
+
+/// The input pass: dst_{qM+k'} = t_q(k')·Σ_p c_p(s·i)^{qp} src_{k'+pM} (c_0 = 1).
+fn pass_in(mut io: Operands<'_>, m: usize, side: &Side, par: bool) {
+    let (d, s) = io.ptrs(4 * m);
+    let (d, s) = (Shared(d), Shared(s as *mut C));
+    split_pass(m, side, par, |k0, k1| {
+        let (d, s) = (d.get(), s.get() as *const C);
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::avx2() {
+            // SAFETY: AVX2 and FMA were detected; d and s address 4m entries each and are
+            // equal or disjoint (borrowed apart); m, k0 and k1 are multiples of the tables'
+            // block (powers of two, split_pass); the ranges of concurrent calls touch
+            // disjoint entries k' + jM.
+            return unsafe { avx::pass_in_range(d, s, m, side, k0, k1) };
+        }
+        // SAFETY: as above; each group reads its four entries before it writes them.
+        unsafe { portable::pass_in_range(d, s, m, side, k0, k1) }
+    });
 }
 
 /// The output pass: dst_{k'+pM} (+)= c_p·Σ_q (s·i)^{qp} t_q(k') src_{qM+k'}.
-fn pass_out(mut io: Operands<'_>, m: usize, side: &Side, add: bool) {
+fn pass_out(mut io: Operands<'_>, m: usize, side: &Side, add: bool, par: bool) {
     let (d, s) = io.ptrs(4 * m);
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::avx2() {
+    let (d, s) = (Shared(d), Shared(s as *mut C));
+    split_pass(m, side, par, |k0, k1| {
+        let (d, s) = (d.get(), s.get() as *const C);
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::avx2() {
+            // SAFETY: as in pass_in.
+            return unsafe { avx::pass_out_range(d, s, m, side, add, k0, k1) };
+        }
         // SAFETY: as in pass_in.
-        return unsafe { avx::pass_out(d, s, m, side, add) };
-    }
-    // SAFETY: as in pass_in.
-    unsafe { portable::pass_out(d, s, m, side, add) }
+        unsafe { portable::pass_out_range(d, s, m, side, add, k0, k1) }
+    });
 }
 
 mod portable {
@@ -241,8 +321,21 @@ mod portable {
     }
 
     /// Caller: see [`super::pass_in`].
+    #[cfg(test)]
     pub(super) unsafe fn pass_in(d: *mut C, s: *const C, m: usize, side: &Side) {
-        for k in 0..m {
+        pass_in_range(d, s, m, side, 0, m)
+    }
+
+    /// The input pass for k' in k0..k1. Caller: see [`super::pass_in`].
+    pub(super) unsafe fn pass_in_range(
+        d: *mut C,
+        s: *const C,
+        m: usize,
+        side: &Side,
+        k0: usize,
+        k1: usize,
+    ) {
+        for k in k0..k1 {
             let mut x = [C::new(0.0, 0.0); 4];
             for (p, x) in x.iter_mut().enumerate() {
                 *x = *s.add(k + p * m);
@@ -257,8 +350,22 @@ mod portable {
     }
 
     /// Caller: see [`super::pass_out`].
+    #[cfg(test)]
     pub(super) unsafe fn pass_out(d: *mut C, s: *const C, m: usize, side: &Side, add: bool) {
-        for k in 0..m {
+        pass_out_range(d, s, m, side, add, 0, m)
+    }
+
+    /// The output pass for k' in k0..k1. Caller: see [`super::pass_out`].
+    pub(super) unsafe fn pass_out_range(
+        d: *mut C,
+        s: *const C,
+        m: usize,
+        side: &Side,
+        add: bool,
+        k0: usize,
+        k1: usize,
+    ) {
+        for k in k0..k1 {
             let mut z = [C::new(0.0, 0.0); 4];
             for (q, z) in z.iter_mut().enumerate() {
                 *z = *s.add(k + q * m) * side.twist[q].at(k);
@@ -386,11 +493,26 @@ mod avx {
     }
 
     /// Caller: AVX2+FMA present; see [`super::pass_in`].
+    #[cfg(test)]
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn pass_in(d: *mut C, s: *const C, m: usize, side: &Side) {
+        pass_in_range(d, s, m, side, 0, m)
+    }
+
+    /// The input pass for k' in k0..k1 (multiples of the tables' block). Caller: AVX2+FMA
+    /// present; see [`super::pass_in`].
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn pass_in_range(
+        d: *mut C,
+        s: *const C,
+        m: usize,
+        side: &Side,
+        k0: usize,
+        k1: usize,
+    ) {
         let shift = side.twist[0].shift;
         let c = factors(side);
-        for a in 0..m >> shift {
+        for a in k0 >> shift..k1 >> shift {
             let h = his(side, a);
             for j in (0..1usize << shift).step_by(4) {
                 let k = (a << shift) + j;
@@ -413,11 +535,27 @@ mod avx {
     }
 
     /// Caller: AVX2+FMA present; see [`super::pass_out`].
+    #[cfg(test)]
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn pass_out(d: *mut C, s: *const C, m: usize, side: &Side, add_to: bool) {
+        pass_out_range(d, s, m, side, add_to, 0, m)
+    }
+
+    /// The output pass for k' in k0..k1 (multiples of the tables' block). Caller: AVX2+FMA
+    /// present; see [`super::pass_out`].
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn pass_out_range(
+        d: *mut C,
+        s: *const C,
+        m: usize,
+        side: &Side,
+        add_to: bool,
+        k0: usize,
+        k1: usize,
+    ) {
         let shift = side.twist[0].shift;
         let c = factors(side);
-        for a in 0..m >> shift {
+        for a in k0 >> shift..k1 >> shift {
             let h = his(side, a);
             for j in (0..1usize << shift).step_by(4) {
                 let k = (a << shift) + j;

@@ -122,12 +122,12 @@ fn passes_agree_with_the_portable_loops() {
             }
         }
         let mut c = x.clone();
-        pass_in(Operands::InPlace(&mut c), m, side);
+        pass_in(Operands::InPlace(&mut c), m, side, false);
         close(&c, &b, tol, "pass_in in place");
         let mut c = x.clone();
-        pass_out(Operands::InPlace(&mut c), m, side, false);
+        pass_out(Operands::InPlace(&mut c), m, side, false, false);
         let mut b = vec![C::default(); 4 * m];
-        pass_out(Operands::Separate(&mut b, &x), m, side, false);
+        pass_out(Operands::Separate(&mut b, &x), m, side, false, false);
         close(&c, &b, tol, "pass_out in place");
     }
 }
@@ -171,5 +171,41 @@ fn radix4_matches_the_sums() {
         check_against_sums(len, nx, ny, |w, first, pre, post| {
             Box::new(Radix4::new(w, first, pre.as_ref(), post.as_ref()).unwrap())
         });
+    }
+}
+
+/// The split product (passes in ranges of k', the four pairs two by two) on a pool of two
+/// threads against the serial one: the same bits for every destination (in place, stored,
+/// accumulated, truncated), zero padding, and the same squared norm.
+#[test]
+fn split_products_are_bit_identical_to_serial() {
+    let len = PARALLEL_MIN;
+    let s = Scaling::new(C::from_polar(1.2, 0.3), len, -1.0);
+    let t = Scaling::new(C::from_polar(1.2, 0.3), len, 1.0);
+    let w = data(len, 0.8);
+    let pool = parallel::pool(2);
+    for (pre, post) in [(None, None), (Some(&s), Some(&t))] {
+        let c = Radix4::new(&w, FftDirection::Inverse, pre, post).unwrap();
+        let mut scratch = vec![C::default(); c.scratch_len()];
+        for (nx, ny) in [(len, len), (len - 3, len - 5)] {
+            let x = data(nx, 0.37);
+            let y0 = data(ny, 1.9);
+            let run = |par: bool, dest: usize, scratch: &mut [C]| {
+                let mut work = vec![C::default(); len];
+                let mut y = y0.clone();
+                let d = match dest {
+                    0 => Dest::Work,
+                    1 => Dest::Store(&mut y),
+                    _ => Dest::Add(&mut y),
+                };
+                let q = pool.install(|| c.run(&x, &mut work, d, scratch, par));
+                (q, work, y)
+            };
+            for dest in 0..3 {
+                let a = run(false, dest, &mut scratch);
+                let b = run(true, dest, &mut scratch);
+                assert!(a == b, "{nx} {ny} {dest}");
+            }
+        }
     }
 }
