@@ -1,6 +1,6 @@
 //! Products (single, transposed, adjoint, batched, parallel batches included) allocate
-//! nothing after their first call: counted with a #[global_allocator] (this test binary's
-//! own) on **every** thread, the rayon pool's included. The same allocator's count of live
+//! nothing after their first call (rayon's job queue aside, see `injected`): counted with a
+//! #[global_allocator] (this test binary's own) on **every** thread, the rayon pool's included. The same allocator's count of live
 //! bytes shows that an operator holds O(N) memory. This file holds one test, so no other test
 //! runs beside it while it counts.
 
@@ -99,7 +99,7 @@ fn products_allocate_nothing_after_the_first_call() {
                 op.apply_into(&x, &mut y, Op::Plain).unwrap();
             }
         });
-        assert_eq!(count, 0, "apply_into, N = {n}, λ = {lam}");
+        assert!(count <= injected(n, 10), "apply_into, N = {n}, λ = {lam}: {count}");
         assert_eq!(y, warm);
         // The first transposed product grows the pooled scratch by N (the reversed input).
         op.apply_into(&x, &mut y, Op::Transpose).unwrap();
@@ -108,7 +108,10 @@ fn products_allocate_nothing_after_the_first_call() {
             op.apply_into(&x, &mut y, Op::Adjoint).unwrap();
             op.apply_into(&x, &mut y, Op::Plain).unwrap();
         });
-        assert_eq!(count, 0, "transpose/adjoint/product, N = {n}, λ = {lam}");
+        assert!(
+            count <= injected(n, 3),
+            "transpose/adjoint/product, N = {n}, λ = {lam}: {count}"
+        );
         // A batch of two: on the calling thread up to 2^15 points, on the rayon pool beyond.
         let xb: Vec<C> = x.iter().chain(&x).copied().collect();
         let mut yb = vec![c(0.0, 0.0); 2 * n];
@@ -119,7 +122,10 @@ fn products_allocate_nothing_after_the_first_call() {
             op.apply_with_scratch(&x, &mut y, &mut s, Op::Plain)
                 .unwrap()
         });
-        assert_eq!(count, 0, "apply_with_scratch, N = {n}, λ = {lam}");
+        assert!(
+            count <= injected(n, 1),
+            "apply_with_scratch, N = {n}, λ = {lam}: {count}"
+        );
         assert_eq!(y, warm);
         // scratch_len() is enough for the transposed products and batches too.
         let count = allocations(|| {
@@ -128,9 +134,9 @@ fn products_allocate_nothing_after_the_first_call() {
             op.apply_with_scratch(&xb, &mut yb, &mut s, Op::Transpose)
                 .unwrap()
         });
-        assert_eq!(
-            count, 0,
-            "apply_with_scratch Φᴴ, Φᵀ batch, N = {n}, λ = {lam}"
+        assert!(
+            count <= injected(n, 2),
+            "apply_with_scratch Φᴴ, Φᵀ batch, N = {n}, λ = {lam}: {count}"
         );
     }
     // The benchmarked batch shapes, each split across the pool (≥ 2^15 points per call).
@@ -140,6 +146,19 @@ fn products_allocate_nothing_after_the_first_call() {
         let x: Vec<C> = (0..b * n).map(|k| c((k as f64).cos(), 0.5)).collect();
         let mut y = vec![c(0.0, 0.0); b * n];
         batch_allocates_nothing(&op, &x, &mut y, &format!("{b} × {n}"));
+    }
+}
+
+/// The allocations allowed in `calls` products of size N: none, except rayon's for the
+/// products from 2^17 on, which split over the pool (src/fft/parallel.rs) and so are one job
+/// each injected into rayon's global queue from this thread, which allocates one block of 63
+/// job slots per 63 jobs (see [`batch_allocates_nothing`]): at most one per 63 calls, rounded
+/// up.
+fn injected(n: usize, calls: usize) -> usize {
+    if n >= 1 << 17 {
+        calls.div_ceil(63)
+    } else {
+        0
     }
 }
 
