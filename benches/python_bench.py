@@ -29,7 +29,8 @@ forward FFT, FFTW_MEASURE plans on aligned buffers, no scaling passes: less work
 
 Environment: BENCH_REPEAT (rounds, 7), BENCH_SECONDS (per timed repeat, 0.05), BENCH_WARMUP
 (seconds of calls before timing, 0.3), BENCH_ROUND_WARMUP (seconds of calls before each
-timed repeat, 0.15) and BENCH_MAX_N (skip cases with a longer last axis).
+timed repeat, 0.15), BENCH_MAX_N (skip cases with a longer last axis) and
+BENCH_MAX_THREADS_N (the same for the second table; BENCH_MAX_N when unset, else 2^22).
 """
 
 import os
@@ -234,14 +235,15 @@ def run_threads(n):
 
 
 def threads_table():
+    cases = [n for n in THREAD_CASES if n <= MAX_THREADS_N]
+    if not cases:
+        return
     print("\nOne product on every core: `op @ x` (rayon's pool) against pyFFTW's bare pair; "
           "ratio = median over the rounds of pyFFTW-2 / op @ x (> 1: op @ x faster)\n")
     print("| N | λ | op @ x | pyFFTW pair, 2 threads | pyFFTW pair, 1 thread "
           "| pyFFTW-2/op | pyFFTW-1/op |")
     print("|---|---|---|---|---|---|---|")
-    for n in THREAD_CASES:
-        if n > MAX_THREADS_N:
-            continue
+    for n in cases:
         t = run_threads(n)
         for lam in (1.0, -1.0, 1e-8):
             ours = t[f"op{lam:g}"]
@@ -251,7 +253,9 @@ def threads_table():
                   f"| {ratio(f1, ours)} |", flush=True)
 
 
-MAX_THREADS_N = int(os.environ.get("BENCH_MAX_THREADS_N", str(1 << 22)))
+# The second table's largest N: BENCH_MAX_THREADS_N, else BENCH_MAX_N when set, else 2^22.
+MAX_THREADS_N = int(os.environ.get("BENCH_MAX_THREADS_N",
+                                   os.environ.get("BENCH_MAX_N", str(1 << 22))))
 TABLE = os.environ.get("BENCH_TABLE", "all")
 
 

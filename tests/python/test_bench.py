@@ -30,6 +30,20 @@ def test_python_bench_runs_and_prints_a_row_per_case():
         assert cells[7].endswith("×"), r
 
 
+def test_python_bench_threads_table_prints_a_row_per_lambda():
+    """The second table alone (BENCH_TABLE=threads) at N = 2^20: one row per λ, each with
+    ``op @ x`` timed (pyFFTW's pairs, when installed, were checked against ``op @ x``)."""
+    env = dict(os.environ, BENCH_REPEAT="1", BENCH_SECONDS="0.001", BENCH_WARMUP="0",
+               BENCH_ROUND_WARMUP="0", BENCH_TABLE="threads", BENCH_MAX_THREADS_N=str(1 << 20))
+    res = subprocess.run([sys.executable, str(BENCH)], env=env, capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    rows = [line for line in res.stdout.splitlines() if line.startswith("| ")]
+    cells = [[c.strip() for c in r.strip("|").split("|")] for r in rows[1:]]
+    assert [c[:2] for c in cells] == [["2^20", "1"], ["2^20", "-1"], ["2^20", "1e-08"]]
+    assert all(len(c) == 7 and c[2].endswith("s") for c in cells), rows
+
+
 SIMULATE_BENCH = BENCH.with_name("simulate_bench.py")
 
 
