@@ -110,7 +110,7 @@ fn on_threads(n: usize, lambda: f64, real: bool, threads: usize) -> Box<dyn FnMu
     } else {
         Box::new(product(n, lambda))
     };
-    Box::new(move || pool.install(|| f()))
+    Box::new(move || pool.install(&mut f))
 }
 
 fn floor(n: usize) -> impl FnMut() {
