@@ -99,7 +99,10 @@ fn products_allocate_nothing_after_the_first_call() {
                 op.apply_into(&x, &mut y, Op::Plain).unwrap();
             }
         });
-        assert!(count <= injected(n, 10), "apply_into, N = {n}, λ = {lam}: {count}");
+        assert!(
+            count <= injected(n, 10),
+            "apply_into, N = {n}, λ = {lam}: {count}"
+        );
         assert_eq!(y, warm);
         // The first transposed product grows the pooled scratch by N (the reversed input).
         op.apply_into(&x, &mut y, Op::Transpose).unwrap();
