@@ -9,7 +9,8 @@ pass it to ``T.solve(b, preconditioner=...)``. Formulas (see docs/toeplitz.md):
 * ``optimal(T, lam=1)``: the Frobenius-nearest λ-circulant,
   ``m_d = ((N-d) t_{-d} + d conj(lam) t_{N-d}) / ((N-d) + d |lam|^2)`` (T. Chan's for lam = 1).
 * ``superoptimal(T)``: Tyrtyshnikov's circulant minimising ``||I - C^{-1} T||_F``
-  (O(N² log N), N ≤ 4096).
+  (O(N log N): from T. Chan's circulants of T and of T Tᴴ, the latter by FFT correlations
+  of T's coefficients).
 * ``from_symbol(f, n, lam)``: eigenvalues ``f(θ_l)`` on the λ-grid
   ``θ_l = (2πl - arg lam)/n`` (in [-π, π)), |lam| = 1; lam = -1 avoids θ = 0.
 
@@ -48,7 +49,7 @@ def optimal(T: Any, lam: Any = 1.0) -> Any:
 
 
 def superoptimal(T: Toeplitz) -> LambdaCirculant:
-    """Tyrtyshnikov's superoptimal circulant of ``T`` (N ≤ 4096)."""
+    """Tyrtyshnikov's superoptimal circulant of ``T`` (O(N log N), any N)."""
     return _core._precond_superoptimal(T)
 
 

@@ -10,9 +10,7 @@ use super::convert::{array_of, complex_array, tuple_str, vector_arg};
 use super::pyoperator::{operator_pymethods, PyOperator};
 use super::toeplitz_solve::PrecArg;
 use crate::operator::Op;
-use crate::toeplitz::{
-    piecewise_coefficients, piecewise_rule, symbol_coefficients, symbol_grid, Toeplitz,
-};
+use crate::toeplitz::{piecewise_coefficients, piecewise_rule, symbol_coefficients_of, Toeplitz};
 use num_complex::Complex64;
 use numpy::PyArrayDyn;
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -126,9 +124,11 @@ operator_pymethods!(PyToeplitz, {
         Ok(Self::wrap(t))
     }
 
-    /// T_n(f): t_k = (1/2π)∫ f(θ) e^{-ikθ} dθ, with f called once on a float64 array of θ in
-    /// [-π, π] (returning an array of the same shape); Romberg-extrapolated FFT trapezoid
-    /// sums (see docs/toeplitz.md for the rule and its error). The θ grid is symmetric bit
+    /// T_n(f): t_k = (1/2π)∫ f(θ) e^{-ikθ} dθ, with f called a few times on float64 arrays
+    /// of θ in [-π, π] (returning an array of the same shape each): adaptive
+    /// Romberg-extrapolated FFT trapezoid sums, each level evaluating only its new points
+    /// and stopping once the estimate meets 1e-14·max|t_k| (see docs/toeplitz.md for the
+    /// rule and its error). The θ grid is symmetric bit
     /// for bit (θ and -θ both sampled). Real values give exactly Hermitian coefficients
     /// (t_{-k} = conj(t_k), by real FFTs); real values with f(θ) == f(-θ) at every sample
     /// (an even symbol, compared exactly) give real coefficients, imaginary parts exactly 0
@@ -153,8 +153,22 @@ operator_pymethods!(PyToeplitz, {
         let n = size_arg(n, "n")?;
         let s = match breakpoints.filter(|b| !b.is_empty()) {
             None => {
-                let values = symbol_values(py, f, &symbol_grid(n)?)?;
-                symbol_coefficients(&values, n)?
+                // f is called a few times (level by level); its own exception is re-raised
+                // as is (the Rust error only stops the quadrature).
+                let mut raised = None;
+                let s = symbol_coefficients_of(
+                    |th| {
+                        symbol_values(py, f, th).map_err(|e| {
+                            raised = Some(e);
+                            crate::Error::InvalidArgument("the symbol f raised".into())
+                        })
+                    },
+                    n,
+                );
+                if let Some(e) = raised {
+                    return Err(e);
+                }
+                s?
             }
             Some(b) => {
                 let rule = piecewise_rule(n, &b)?;
@@ -292,7 +306,7 @@ pub(super) fn size_arg(n: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
     usize::try_from(v).map_err(|_| PyValueError::new_err(format!("{what} = {v} is too large")))
 }
 
-/// f called once on the grid (a float64 array), its result read as one complex value per
+/// f called on the grid (a float64 array), its result read as one complex value per
 /// point.
 pub(super) fn symbol_values(
     py: Python<'_>,

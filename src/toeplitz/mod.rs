@@ -56,7 +56,7 @@ pub(crate) use options::GivenInverse;
 pub use options::{ApproximateInverse, Method, Preconditioner, SolveInfo, ToeplitzSolveOptions};
 pub use piecewise::{piecewise_coefficients, piecewise_rule, PiecewiseRule, PIECEWISE_MAX};
 pub(crate) use symbol::{periodic_grid, romberg};
-pub use symbol::{symbol_coefficients, symbol_grid, SymbolCoefficients};
+pub use symbol::{symbol_coefficients, symbol_coefficients_of, symbol_grid, SymbolCoefficients};
 
 type C = Complex64;
 

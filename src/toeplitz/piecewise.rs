@@ -268,6 +268,9 @@ pub fn piecewise_coefficients(rule: &PiecewiseRule, values: &[C]) -> Result<Symb
         column: col,
         row,
         error_estimate: crate::pow2::scalbn(est, shift),
+        levels: 0,
+        transforms: 0,
+        transform_len: 0,
     })
 }
 

@@ -136,7 +136,8 @@ def test_errors():
         lc.Toeplitz.from_symbol(3, 16)
     with pytest.raises(ValueError, match="did not converge"):
         lc.Toeplitz.from_symbol(lambda th: (th >= 0).astype(float), 16)
-    with pytest.raises(ValueError, match="4096"):
+    # The all-ones T (rank one): T. Chan's circulant, the denominators, is singular.
+    with pytest.raises(np.linalg.LinAlgError, match="singular"):
         pc.superoptimal(lc.Toeplitz(np.ones(5000)))
 
 
@@ -150,15 +151,40 @@ def test_from_symbol_closed_forms():
     assert np.max(np.abs(t[1:] - 2 * (-1.0) ** k / k**2)) < 1e-13
     t = lc.Toeplitz.from_symbol(np.abs, n).first_column
     assert np.max(np.abs(t[1:] - ((-1.0) ** k - 1) / (np.pi * k**2))) < 1e-13
-    # Called once, on a float64 array.
+    # Called on float64 arrays, at most once per Romberg level (n small: a level is one
+    # call), on the points of the levels reached only.
     calls = []
 
     def f(th):
-        calls.append(th.dtype)
+        calls.append((th.dtype, th.size))
         return th**2
 
     lc.Toeplitz.from_symbol(f, 10)
-    assert calls == [np.float64]
+    assert all(d == np.float64 for d, _ in calls) and 2 <= len(calls) <= 5
+
+
+@pytest.mark.parametrize("n", [10, 5000, 2**18])
+def test_from_symbol_analytic_symbol_stops_at_the_first_level(n):
+    # 2 + cos θ: the trapezoid rule on the coarsest grid (M_0 = the power of two ≥
+    # max(4n, 1024), 2n beyond 2^16) is exact to rounding, so the rule stops after one
+    # refinement: f on the M_0 + 1 points of level 0 and the M_0 new ones of level 1 (two
+    # FFTs of length M_0), against 16·M_0 + 1 points on one call before.
+    m0 = max(n * (2 if n > 2**16 else 4), 1024)
+    m0 = 1 << (m0 - 1).bit_length()
+    sizes = []
+
+    def f(th):
+        sizes.append(th.size)
+        return 2 + np.cos(th)
+
+    T = lc.Toeplitz.from_symbol(f, n)
+    assert sum(sizes) == 2 * m0 + 1
+    want = np.zeros(n)
+    want[0] = 2.0
+    want[1:2] = 0.5
+    # The FFT sums' rounding, ~ε·log M·max|f| (3e-16 measured).
+    assert np.max(np.abs(T.first_column - want)) < 1e-14
+    assert T.is_real
 
 
 def phi_dense(m, lam):
@@ -183,6 +209,29 @@ def test_preconditioner_formulas(lam):
     S = pc.strang(T, lam).to_dense()
     mask = np.abs(np.subtract.outer(np.arange(n), np.arange(n))) < n / 2
     np.testing.assert_allclose(S[mask], D[mask], atol=1e-14)
+
+
+@pytest.mark.parametrize("n", [1, 7, 256, 1500])
+def test_superoptimal_against_dense(n):
+    # σ_l = ‖Tᴴw_l‖²/conj(w_lᴴTw_l) for the unit Fourier vectors w_l = (z_l^j)/√N,
+    # z_l = e^{−2πil/N} (the crate's convention), from the dense T by numpy's FFTs along
+    # its columns; the circulant's first row is IDFT(σ). A dominant diagonal keeps
+    # T. Chan's circulant well conditioned; 1e-12 relative to max|m|: both sides compute
+    # s_l to ~ε·log N·max s.
+    rng = np.random.default_rng(n)
+    c = rng.normal(size=n) + 1j * rng.normal(size=n)
+    r = rng.normal(size=n) + 1j * rng.normal(size=n)
+    c[0] = r[0] = n + 0.5j
+    D = sl.toeplitz(c, r)
+    # ‖Tᴴw_l‖² = (1/N)·Σ_k |Σ_j conj(D_jk) e^{−2πijl/N}|² (column FFTs of conj(D)).
+    num = np.sum(np.abs(np.fft.fft(D.conj(), axis=0)) ** 2, axis=1) / n
+    # w_lᴴ D w_l = Σ_k ifft(D, axis=0)[l, k]·e^{−2πikl/N}.
+    E = np.exp(-2j * np.pi * np.outer(np.arange(n), np.arange(n)) / n)
+    den = np.sum(np.fft.ifft(D, axis=0) * E, axis=1)
+    sigma = num / den.conj()
+    want = np.fft.ifft(sigma)
+    got = pc.superoptimal(lc.Toeplitz(c, r)).first_row
+    assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
 
 
 def test_superoptimal_and_hpd():
