@@ -364,6 +364,11 @@ where
     let mut pending: Vec<f64> = Vec::new();
     let mut idx: Vec<usize> = Vec::new();
     let mut levels = 0;
+    // The plans are held for the whole rule (the cache may evict a long plan between blocks,
+    // and planning 2^22 points again per block cost more than its transform).
+    let mut real_plan = None;
+    let mut complex_plan = None;
+    let mut scratch: Vec<C> = Vec::new();
     for l in 0..=LEVELS {
         let blocks = b.level(l);
         for group in blocks.chunks(per_call) {
@@ -428,9 +433,10 @@ where
                     real_out.clear();
                     real_out.resize(b.len / 2 + 1, C::new(0.0, 0.0));
                     // The buffers have the plan's lengths, realfft's only error.
-                    let status = crate::fft::real_plans(b.len)
-                        .fwd
-                        .process(&mut real_in, &mut real_out);
+                    let plan = real_plan.get_or_insert_with(|| crate::fft::real_plans(b.len).fwd);
+                    scratch.resize(plan.get_scratch_len(), C::new(0.0, 0.0));
+                    let status =
+                        plan.process_with_scratch(&mut real_in, &mut real_out, &mut scratch);
                     debug_assert!(status.is_ok(), "{status:?}");
                     let y = |k: usize| {
                         if k <= b.len / 2 {
@@ -448,7 +454,10 @@ where
                 } else {
                     cbuf.clear();
                     cbuf.extend((0..b.len).map(g));
-                    crate::fft::plan(b.len, FftDirection::Forward).process(&mut cbuf);
+                    let plan = complex_plan
+                        .get_or_insert_with(|| crate::fft::plan(b.len, FftDirection::Forward));
+                    scratch.resize(plan.get_inplace_scratch_len(), C::new(0.0, 0.0));
+                    plan.process_with_scratch(&mut cbuf, &mut scratch);
                     let mut m = 0;
                     for k in 0..n {
                         let w = tw.get(m);
