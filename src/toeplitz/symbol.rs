@@ -23,7 +23,8 @@
 //! (M_l = 2^l·M_0): the difference alone fell below the true error where both are at the
 //! rounding level (θ⁴ + 1 at n = 64: error 3.6e-15, difference 2.8e-17), never where the
 //! truncation dominates. A symbol analytic and periodic (2 + cos θ) stops at level 1: f on
-//! 2M_0 + 1 points, two FFTs of length M_0. The kinks at 0 and ±π that the expansion above
+//! 2M_0 + 1 points, FFTs of 2M_0 points in all (two blocks of M_0, or of 2^20 each when
+//! M_0 is larger: at n = 2^20 four FFTs of length n). The kinks at 0 and ±π that the expansion above
 //! allows need the extrapolation, not a finer grid: at n = 2^20, θ⁴ + 1, |θ|³ + 0.01,
 //! 2 + cos θ + |θ| and θ² stop at level 3 (measured in numpy against the closed forms:
 //! errors 1.8e-15, 8.9e-16, 8.3e-17, 2.2e-16 absolute, as with all four levels), at n = 4096
@@ -901,8 +902,9 @@ mod tests {
         }
     }
 
-    /// An analytic periodic symbol stops after one refinement: two FFTs of length M_0 (two
-    /// blocks of length 2^20 each at n = 2^20, M_0 = 2^21), i.e. two FFTs of length 2n.
+    /// An analytic periodic symbol stops after one refinement: FFTs of 2M_0 points in all
+    /// (two of length M_0; at n = 2^20, M_0 = 2^21, four blocks of 2^20), the work of two FFTs
+    /// of length 2n.
     /// Against the closed form 2 + cos θ: t_0 = 2, t_{±1} = 1/2, the rest 0, to 1e-15
     /// (the FFT sums' rounding, ~ε·log M·max|f|). A kink at ±π (θ²) needs more levels but at
     /// most four.
