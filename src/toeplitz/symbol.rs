@@ -359,10 +359,12 @@ where
     // Samples scaled by 2^−shift when the largest lies outside 2^±256 (module docs).
     let mut top: Option<i32> = None;
     let mut shift = 0;
-    let mut real_in: Vec<f64> = Vec::new();
-    let mut real_out: Vec<C> = Vec::new();
+    // The block buffers, allocated fallibly once (the complex one when first needed).
+    let what = "the quadrature's FFT buffers";
+    let mut real_in: Vec<f64> = try_with_capacity(what, "", b.len)?;
+    let mut real_out: Vec<C> = try_with_capacity(what, "", b.len / 2 + 1)?;
     let mut cbuf: Vec<C> = Vec::new();
-    let mut pending: Vec<f64> = Vec::new();
+    let mut pending: Vec<f64> = try_with_capacity(what, "", b.len)?;
     let mut idx: Vec<usize> = Vec::new();
     let mut levels = 0;
     // The plans are held for the whole rule (the cache may evict a long plan between blocks,
@@ -435,9 +437,13 @@ where
                     real_out.resize(b.len / 2 + 1, C::new(0.0, 0.0));
                     // The buffers have the plan's lengths, realfft's only error.
                     let plan = real_plan.get_or_insert_with(|| crate::fft::real_plans(b.len).fwd);
-                    scratch.resize(plan.get_scratch_len(), C::new(0.0, 0.0));
-                    let status =
-                        plan.process_with_scratch(&mut real_in, &mut real_out, &mut scratch);
+                    let need = plan.get_scratch_len();
+                    grow(&mut scratch, need)?;
+                    let status = plan.process_with_scratch(
+                        &mut real_in,
+                        &mut real_out,
+                        &mut scratch[..need],
+                    );
                     debug_assert!(status.is_ok(), "{status:?}");
                     let y = |k: usize| {
                         if k <= b.len / 2 {
@@ -454,11 +460,14 @@ where
                     }
                 } else {
                     cbuf.clear();
+                    grow(&mut cbuf, b.len)?;
+                    cbuf.clear();
                     cbuf.extend((0..b.len).map(g));
                     let plan = complex_plan
                         .get_or_insert_with(|| crate::fft::plan(b.len, FftDirection::Forward));
-                    scratch.resize(plan.get_inplace_scratch_len(), C::new(0.0, 0.0));
-                    plan.process_with_scratch(&mut cbuf, &mut scratch);
+                    let need = plan.get_inplace_scratch_len();
+                    grow(&mut scratch, need)?;
+                    plan.process_with_scratch(&mut cbuf, &mut scratch[..need]);
                     let mut m = 0;
                     for k in 0..n {
                         let w = tw.get(m);
@@ -558,6 +567,20 @@ where
         transforms: ffts,
         transform_len: b.len,
     })
+}
+
+/// `v` with at least `len` values (zeros appended), allocated fallibly.
+fn grow(v: &mut Vec<C>, len: usize) -> Result<()> {
+    if v.len() < len {
+        v.try_reserve_exact(len - v.len())
+            .map_err(|_| Error::TooLarge {
+                what: "the quadrature's FFT buffers",
+                bytes: crate::alloc::bytes_of::<C>(len as u128),
+                hint: "",
+            })?;
+        v.resize(len, C::new(0.0, 0.0));
+    }
+    Ok(())
 }
 
 /// (m + p) mod M for m < M, p < M.
