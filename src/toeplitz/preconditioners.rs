@@ -266,24 +266,22 @@ fn gram_diagonal(col: &[C], row: &[C]) -> Result<Vec<f64>> {
         ft[n - 1 - k] = r;
         fa[n - 1 - k] = r * k as f64;
     }
+    // One plan of length len serves both directions (the inverse as conj∘FFT∘conj): a plan
+    // of 3N points may not fit the plan cache beside the others, and planning it is a large
+    // part of the cost.
     let fwd = crate::fft::plan(len, FftDirection::Forward);
-    let bwd = crate::fft::plan(len, FftDirection::Inverse);
-    let mut scratch = crate::alloc::try_filled(
-        what,
-        "",
-        fwd.get_inplace_scratch_len()
-            .max(bwd.get_inplace_scratch_len()),
-        zero,
-    )?;
+    let mut scratch = crate::alloc::try_filled(what, "", fwd.get_inplace_scratch_len(), zero)?;
     fwd.process_with_scratch(&mut ft, &mut scratch);
     fwd.process_with_scratch(&mut fa, &mut scratch);
     let nf = n as f64;
+    // conj(|T̂|² + i·2Re(Â·conj(T̂))/N), transformed forward and conjugated back below.
     for (x, y) in ft.iter_mut().zip(&fa) {
-        *x = C::new(x.norm_sqr(), 2.0 * (y * x.conj()).re / nf);
+        *x = C::new(x.norm_sqr(), -2.0 * (y * x.conj()).re / nf);
     }
     drop(fa);
-    bwd.process_with_scratch(&mut ft, &mut scratch);
+    fwd.process_with_scratch(&mut ft, &mut scratch);
     drop(scratch);
+    ft.iter_mut().for_each(|z| *z = z.conj());
     let inv = 1.0 / len as f64;
     // a_d, d = 0…N−1, from y(d) and y(−d) = y[len − d].
     let a = |d: usize| {
