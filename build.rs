@@ -2,6 +2,9 @@
 //! built for; `src/python/operator.rs` reads `Py_GIL_DISABLED` (a free-threaded build).
 
 fn main() {
+    // Without a rerun directive cargo reruns the script, and so rebuilds the library, when
+    // any file of the package changes (a test, a bench, a doc page).
+    println!("cargo:rerun-if-changed=build.rs");
     #[cfg(feature = "python")]
     pyo3_build_config::use_pyo3_cfgs();
 }
