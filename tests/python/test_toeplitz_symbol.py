@@ -1,0 +1,95 @@
+"""Toeplitz.from_symbol: the adaptive rule against closed forms, the number of points it
+evaluates, and the exact real/Hermitian structure of real and even symbols."""
+
+import numpy as np
+import pytest
+
+import lambdacirc as lc
+
+
+def theta4(th):
+    return th**4 + 1
+
+
+def test_from_symbol_closed_forms():
+    n = 200
+    k = np.arange(1, n)
+    t = lc.Toeplitz.from_symbol(theta4, n).first_column
+    assert abs(t[0] - (np.pi**4 / 5 + 1)) < 1e-13
+    assert np.max(np.abs(t[1:] - (-1.0) ** k * (4 * np.pi**2 / k**2 - 24 / k**4))) < 1e-13
+    t = lc.Toeplitz.from_symbol(lambda th: th**2, n).first_column
+    assert np.max(np.abs(t[1:] - 2 * (-1.0) ** k / k**2)) < 1e-13
+    t = lc.Toeplitz.from_symbol(np.abs, n).first_column
+    assert np.max(np.abs(t[1:] - ((-1.0) ** k - 1) / (np.pi * k**2))) < 1e-13
+    # Called on float64 arrays, at most once per Romberg level (n small: a level is one
+    # call), on the points of the levels reached only.
+    calls = []
+
+    def f(th):
+        calls.append((th.dtype, th.size))
+        return th**2
+
+    lc.Toeplitz.from_symbol(f, 10)
+    assert all(d == np.float64 for d, _ in calls) and 2 <= len(calls) <= 5
+
+
+@pytest.mark.parametrize("n", [10, 5000, 2**18])
+def test_from_symbol_analytic_symbol_stops_at_the_first_level(n):
+    # 2 + cos θ: the trapezoid rule on the coarsest grid (M_0 = the power of two ≥
+    # max(4n, 1024), 2n beyond 2^16) is exact to rounding, so the rule stops after one
+    # refinement: f on the M_0 + 1 points of level 0 and the M_0 new ones of level 1 (two
+    # FFTs of length M_0), against 16·M_0 + 1 points on one call before.
+    m0 = max(n * (2 if n > 2**16 else 4), 1024)
+    m0 = 1 << (m0 - 1).bit_length()
+    sizes = []
+
+    def f(th):
+        sizes.append(th.size)
+        return 2 + np.cos(th)
+
+    T = lc.Toeplitz.from_symbol(f, n)
+    assert sum(sizes) == 2 * m0 + 1
+    want = np.zeros(n)
+    want[0] = 2.0
+    want[1:2] = 0.5
+    # The FFT sums' rounding, ~ε·log M·max|f| (3e-16 measured).
+    assert np.max(np.abs(T.first_column - want)) < 1e-14
+    assert T.is_real
+
+
+EVEN_SYMBOLS = [
+    theta4,
+    lambda th: np.abs(th) ** 3 + 0.01,
+    lambda th: 2 + np.cos(th) + np.abs(th),
+    lambda th: th**2,
+    lambda th: 1 - np.cos(th),
+]
+
+
+@pytest.mark.parametrize("f", EVEN_SYMBOLS)
+def test_from_symbol_of_even_symbols_is_real(f):
+    n = 200
+    T = lc.Toeplitz.from_symbol(f, n)
+    assert T.is_real
+    # Imaginary parts exactly 0 and t_{-k} = t_k exactly (cosine sums), not merely small.
+    assert np.all(T.first_column.imag == 0) and np.all(T.first_row.imag == 0)
+    assert not np.signbit(T.first_column.imag).any() and not np.signbit(T.first_row.imag).any()
+    np.testing.assert_array_equal(T.first_column, T.first_row)
+    # The coefficients against scipy.integrate.quad of (1/π)∫_0^π f(θ)cos(kθ)dθ, k < 6.
+    from scipy.integrate import quad
+
+    for k in range(6):
+        want = quad(lambda th: f(th) * np.cos(k * th), 0, np.pi, epsabs=1e-13, limit=200)[0] / np.pi
+        assert abs(T.first_column[k].real - want) < 1e-12, k
+    # Real data takes the real path: T @ x is float64.
+    assert (T @ np.ones(n)).dtype == np.float64
+
+
+def test_from_symbol_real_but_not_even_is_hermitian():
+    n = 100
+    T = lc.Toeplitz.from_symbol(lambda th: th + th**2, n)
+    assert not T.is_real
+    np.testing.assert_array_equal(T.first_row, np.conj(T.first_column))
+    k = np.arange(1, n)
+    want = 2 * (-1.0) ** k / k**2 + 1j * (-1.0) ** k / k
+    assert np.max(np.abs(T.first_column[1:] - want)) < 1e-13
