@@ -1,0 +1,51 @@
+"""The gallery's examples (examples/plot_*.py) run and each makes a figure: every example
+asserts what it shows (a predicted formation against the simulation, iteration counts against
+the guides' tables, closed forms), so running it is its test. Each runs in this process, as
+sphinx-gallery runs it, with matplotlib's Agg backend; its figures are closed afterwards."""
+
+import pathlib
+import runpy
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+EXAMPLES = sorted((ROOT / "examples").glob("plot_*.py"))
+
+# The examples the gallery must hold: a missing or renamed one fails test_the_gallery_is_complete.
+EXPECTED = {
+    "plot_centroid.py",
+    "plot_darboux.py",
+    "plot_dask_sweep.py",
+    "plot_paradiag_heat.py",
+    "plot_phase_map.py",
+    "plot_pursuit_polygon.py",
+    "plot_toeplitz_pcg.py",
+}
+
+
+def test_the_gallery_is_complete():
+    missing = EXPECTED - {p.name for p in EXAMPLES}
+    assert not missing, f"the gallery lacks {sorted(missing)}"
+
+
+@pytest.fixture
+def pyplot():
+    """matplotlib's pyplot on the Agg backend, with no figure open before the test and none
+    left after it."""
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+    yield plt
+    plt.close("all")
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_example_runs_and_draws(path, pyplot, capsys):
+    if path.name == "plot_dask_sweep.py":
+        pytest.importorskip("distributed", reason="dask.distributed is not installed")
+    runpy.run_path(str(path), run_name="__main__")
+    assert pyplot.get_fignums(), f"{path.name} made no figure"
+    # each example states what it checked
+    assert capsys.readouterr().out.strip(), f"{path.name} printed nothing"
