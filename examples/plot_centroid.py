@@ -3,9 +3,10 @@ The paper's centroid-gathering evolutions
 =========================================
 
 Each agent moves towards a weighted centroid of the swarm: it keeps a fraction α of its own
-position and takes β_F = (1 − α)/(N − 1) of every other agent's, except that the agents
-"behind" it in the cyclic order are weighted by λ·β_F. The update is P(t+1) = Φ P(t) with
-Φ the λ-circulant of first row (α, β_F, …, β_F) (:func:`lambdacirc.presets.centroid_gathering`).
+position and takes :math:`\beta_F = (1 - \alpha)/(N - 1)` of every other agent's, except that
+the agents "behind" it in the cyclic order are weighted by :math:`\lambda\beta_F`. The update
+is :math:`P(t+1) = \Phi P(t)` with Φ the λ-circulant of first row
+:math:`(\alpha, \beta_F, \dots, \beta_F)` (:func:`lambdacirc.presets.centroid_gathering`).
 
 With λ = 1 every agent sees the true centroid, and the swarm shrinks onto it *keeping its
 shape*; λ ≠ 1 breaks the symmetry and the swarm settles into a formation decided by the
@@ -34,9 +35,9 @@ for case, row, _ in results:
 
 # %%
 # The spectrum says why: the eigenvalues of the closed form
-# μ_l = α − β_F + β_F(λ − 1)/(z_l − 1), in the order of
+# :math:`\mu_l = \alpha - \beta_F + \beta_F(\lambda - 1)/(z_l - 1)`, in the order of
 # :meth:`lambdacirc.LambdaCirculant.eigenvalues`, match those computed from the first row;
-# the largest |μ_l| is the predicted rate.
+# the largest :math:`|\mu_l|` is the predicted rate.
 for case, row, _ in results[1:]:
     op = lc.presets.centroid_gathering(N, ALPHA, case["lam"])
     mu = op.eigenvalues()
@@ -48,8 +49,9 @@ print("eigenvalues: the closed form holds, and max |μ_l| is the predicted rate"
 # %%
 # λ = 1: the shape is kept
 # ------------------------
-# Φ = (α − β_F)·I + β_F·(all ones), so P(t) − centroid = (α − β_F)^t·(P(0) − centroid):
-# every step is the initial polygon scaled by α − β_F = −0.05 about the centroid. Computing
+# :math:`\Phi = (\alpha - \beta_F) I + \beta_F \mathbf{1}\mathbf{1}^T`, so
+# :math:`P(t) - c = (\alpha - \beta_F)^t (P(0) - c)` with c the centroid: every step is the
+# initial polygon scaled by :math:`\alpha - \beta_F = -0.05` about the centroid. Computing
 # P(t) − centroid from P(t) would cancel to nothing within a few steps; the deviation is
 # exact from the modes instead (mode 0 is the centroid, so keep modes 1 … N−1).
 p0 = results[0][2]["traj"][0]

@@ -5,21 +5,23 @@ The paper's Darboux evolutions
 Seven agents in the plane each move to the midpoint between themselves and the next agent,
 and the last agent's neighbour is the first one multiplied by λ: P(t+1) = Φ P(t) with Φ the
 λ-circulant of first row (1/2, 1/2, 0, …, 0) (generalised Darboux, or discrete cyclic
-pursuit). Its eigenvalues are μ_l = (1 + z_l)/2 with z_l = γ·e^{−2πil/N} and γ = λ^(1/N) the
-principal root, and the mode of largest |μ_l| decides the shape the swarm settles into.
+pursuit). Its eigenvalues are :math:`\mu_l = (1 + z_l)/2` with :math:`z_l = \gamma e^{-2\pi i l/N}`
+and :math:`\gamma = \lambda^{1/N}` the principal root, and the mode of largest :math:`|\mu_l|`
+decides the shape the swarm settles into.
 
 This example runs the seven Darboux cases of the paper's figures with the functions behind
 ``lambdacirc figures``: :func:`lambdacirc.figures.compute` predicts each case's formation
 from the spectrum and measures it on the simulated trajectory. It checks that prediction
-and simulation agree for every λ, and that the predicted rate is the closed form |μ_0|.
+and simulation agree for every λ, and that the predicted rate is the closed form
+:math:`|\mu_0|`.
 """
 
 # %%
 # The seven cases
 # ---------------
 # :func:`lambdacirc.figures.paper_cases` lists the paper's 14 runs; the first seven are the
-# Darboux ones (λ = 1, 0.1, −1, ±i and e^{iπ/4}/2, e^{i5π/4}/2), 100 iterations each from
-# one random polygon of N = 7 agents.
+# Darboux ones (λ = 1, 0.1, −1, ±i, :math:`e^{i\pi/4}/2` and :math:`e^{i5\pi/4}/2`), 100
+# iterations each from one random polygon of N = 7 agents.
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -41,9 +43,9 @@ for case, row, _ in results:
 # %%
 # The rate from the closed form
 # -----------------------------
-# Away from λ = 1 the dominant mode is l = 0, whose eigenvalue is (1 + γ)/2 with the
-# principal root γ = λ^(1/7) (arg λ in (−π, π]); at λ = −1 modes 0 and 1 tie. The rate
-# the simulation measured is |μ_0| to rounding.
+# Away from λ = 1 the dominant mode is l = 0, whose eigenvalue is :math:`(1 + \gamma)/2` with
+# the principal root :math:`\gamma = \lambda^{1/7}` (arg λ in (−π, π]); at λ = −1 modes 0 and 1
+# tie. The rate the simulation measured is :math:`|\mu_0|` to rounding.
 for case, row, _ in results[1:]:
     gamma = case["lam"] ** (1 / N)  # Python's power is the principal root
     closed_form = abs(1 + gamma) / 2
@@ -55,9 +57,9 @@ print("the rate of every λ ≠ 1 is |1 + λ^(1/7)|/2")
 # λ = i: a regular polygon
 # ------------------------
 # The figure of the paper (and of ``lambdacirc figures``): the initial polygon and the first
-# step, the whole evolution, and the last steps rescaled by the rate |μ_0|^t, which shows
+# step, the whole evolution, and the last steps rescaled by the rate :math:`|\mu_0|^t`, which shows
 # the limiting shape — here a regular polygon traced as an arc, because the single dominant
-# mode k ↦ z_0^k places the agents on a circle, one angle apart.
+# mode :math:`k \mapsto z_0^k` places the agents on a circle, one angle apart.
 case, row, extras = next(r for r in results if r[0]["lam_text"] == "i")
 fig = plot.three_panel(extras["traj"], title="Generalised Darboux, λ = i, N = 7",
                        shapes=extras["shapes"], reference=extras["reference"],

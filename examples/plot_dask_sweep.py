@@ -10,10 +10,11 @@ process pool or on a Dask cluster, with results equal bit for bit to the serial 
 Here the cluster is a local one inside this process (one worker, one thread: enough to show
 the mechanism at no cost); to use a real cluster, pass its scheduler's address to
 ``distributed.Client("tcp://host:8786")`` instead. The sweep is Darboux with N = 64 agents
-on the unit circle λ = e^{iφ}, where the closed form is simple: the dominant eigenvalue is
-μ_0 = (1 + γ)/2 with γ = e^{iφ/N}, so the rate is cos(φ/2N) and the rotation per step
-φ/2N, and the next mode is l = ±1, so the gap — the ratio by which the shape's error shrinks
-per step — is cos((2π − |φ|)/2N)/cos(φ/2N). The example checks the cluster's results against the serial sweep and against that
+on the unit circle :math:`\lambda = e^{i\varphi}`, where the closed form is simple: the
+dominant eigenvalue is :math:`\mu_0 = (1 + \gamma)/2` with :math:`\gamma = e^{i\varphi/N}`, so
+the rate is :math:`\cos(\varphi/2N)` and the rotation per step :math:`\varphi/2N`, and the next
+mode is l = ±1, so the gap — the ratio by which the shape's error shrinks per step — is
+:math:`\cos((2\pi - |\varphi|)/2N)/\cos(\varphi/2N)`. The example checks the cluster's results against the serial sweep and against that
 closed form.
 """
 

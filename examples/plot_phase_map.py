@@ -12,7 +12,7 @@ crosses 1 (outside it the swarm grows without bound), the stars are the λ of th
 figures.
 
 The example checks the grid three ways: the main rate at every point against the closed
-form max_l |1 + z_l|/2, a sample of points against :func:`lambdacirc.asymptotics` one λ at
+form :math:`\max_l |1 + z_l|/2`, a sample of points against :func:`lambdacirc.asymptotics` one λ at
 a time, and the formations along the real axis and the unit circle against what the
 spectrum predicts there.
 """
@@ -37,8 +37,9 @@ print(dict(zip(values.tolist(), counts.tolist())))
 # %%
 # The main rate against its closed form
 # -------------------------------------
-# The eigenvalues of the Darboux operator are μ_l = (1 + z_l)/2 with z_l = γ·e^{−2πil/N}
-# and γ = λ^(1/N) the principal root, so the main rate is max_l |1 + z_l|/2.
+# The eigenvalues of the Darboux operator are :math:`\mu_l = (1 + z_l)/2` with
+# :math:`z_l = \gamma e^{-2\pi i l/N}` and :math:`\gamma = \lambda^{1/N}` the principal root, so
+# the main rate is :math:`\max_l |1 + z_l|/2`.
 gamma = np.where(lam != 0, lam, 1) ** (1 / N)  # numpy's power is the principal root too
 z = gamma[..., None] * np.exp(-2j * np.pi * np.arange(N) / N)
 closed = np.abs(1 + z).max(axis=-1) / 2
@@ -68,7 +69,7 @@ print("40 sampled grid points agree with lc.asymptotics")
 # negative real axis two modes tie: an ellipse that spirals in or out (an ellipse exactly at
 # λ = −1, where it keeps its size). The grid points on the unit circle (±i, ±0.6 ± 0.8i,
 # ±0.8 ± 0.6i: on it to rounding) give a regular polygon, the dominant mode having
-# |z_0| = 1; everywhere else one complex mode dominates: a spiral.
+# :math:`|z_0| = 1`; everywhere else one complex mode dominates: a spiral.
 row0 = labels[np.argmin(np.abs(im)), :]
 for x, label in zip(re, row0):
     expected = (None if x == 0 else "ellipse" if abs(x) == 1 else

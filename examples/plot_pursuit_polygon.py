@@ -3,12 +3,13 @@ A pursuit polygon
 =================
 
 Six agents in continuous-time cyclic pursuit: each one heads for the next, its velocity
-turned by a fixed angle θ, dP_k/dt = e^{iθ}(P_{k+1} − P_k)
-(:func:`lambdacirc.presets.cyclic_pursuit`). The eigenvalues are μ_l = e^{iθ}(z_l − 1), and
+turned by a fixed angle θ, :math:`dP_k/dt = e^{i\theta}(P_{k+1} - P_k)`
+(:func:`lambdacirc.presets.cyclic_pursuit`). The eigenvalues are
+:math:`\mu_l = e^{i\theta}(z_l - 1)`, and
 in continuous time the mode with the largest real part wins.
 
 Without a turn (θ = 0) the agents meet at their centroid. Turned by exactly θ = π/N, mode
-l = 1 has μ_1 = −2i·sin(π/N), on the imaginary axis: the swarm settles into a regular
+l = 1 has :math:`\mu_1 = -2i\sin(\pi/N)`, on the imaginary axis: the swarm settles into a regular
 hexagon of fixed size that turns about the centroid forever. A larger turn makes it spiral
 outwards. The example checks the predicted eigenvalue, the three verdicts of
 :func:`lambdacirc.asymptotics`, and the hexagon's radius and angular speed on the simulated
@@ -39,10 +40,11 @@ for name, theta in angles.items():
 # %%
 # The hexagon that turns forever
 # ------------------------------
-# At θ = π/N the centroid (mode 0, μ_0 = 0) stays put and mode 1 has |e^{μ_1 t}| = 1, so
-# after the other modes have died out (they decay at least like e^{−0.87 t} here) every
+# At θ = π/N the centroid (mode 0, :math:`\mu_0 = 0`) stays put and mode 1 has
+# :math:`|e^{\mu_1 t}| = 1`, so after the other modes have died out (they decay at least like
+# :math:`e^{-0.87 t}` here) every
 # agent is at the mode-1 radius from the centroid and the hexagon turns at angular speed
-# |μ_1| = 2 sin(π/6) = 1.
+# :math:`|\mu_1| = 2\sin(\pi/6) = 1`.
 theta = np.pi / N
 op = lc.presets.cyclic_pursuit(N, 1.0, theta)
 mu1 = op.eigenvalues()[1]

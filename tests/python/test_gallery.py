@@ -1,15 +1,20 @@
 """The gallery's examples (examples/plot_*.py) run and each makes a figure: every example
 asserts what it shows (a predicted formation against the simulation, iteration counts against
 the guides' tables, closed forms), so running it is its test. Each runs in this process, as
-sphinx-gallery runs it, with matplotlib's Agg backend; its figures are closed afterwards."""
+sphinx-gallery runs it, with matplotlib's Agg backend; its figures are closed afterwards.
+The Python blocks of the getting-started pages (docs/getting-started/*.md) run too, each
+page's blocks in order in one namespace, as a reader would type them."""
 
 import pathlib
+import re
 import runpy
 
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples").glob("plot_*.py"))
+GETTING_STARTED = [ROOT / "docs" / "getting-started" / f"{name}.md"
+                   for name in ("index", "swarm", "paradiag", "toeplitz")]
 
 # The examples the gallery must hold: a missing or renamed one fails test_the_gallery_is_complete.
 EXPECTED = {
@@ -49,3 +54,13 @@ def test_example_runs_and_draws(path, pyplot, capsys):
     assert pyplot.get_fignums(), f"{path.name} made no figure"
     # each example states what it checked
     assert capsys.readouterr().out.strip(), f"{path.name} printed nothing"
+
+
+@pytest.mark.parametrize("page", GETTING_STARTED, ids=lambda p: p.name)
+def test_getting_started_code_runs(page, pyplot, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # a page may save a figure
+    blocks = re.findall(r"```python\n(.*?)```", page.read_text(encoding="utf-8"), re.S)
+    assert blocks, f"{page.name} has its examples"
+    namespace = {}
+    for code in blocks:
+        exec(compile(code, str(page), "exec"), namespace)
