@@ -16,15 +16,16 @@ EXAMPLES = sorted((ROOT / "examples").glob("plot_*.py"))
 GETTING_STARTED = [ROOT / "docs" / "getting-started" / f"{name}.md"
                    for name in ("index", "swarm", "paradiag", "toeplitz")]
 
-# The examples the gallery must hold: a missing or renamed one fails test_the_gallery_is_complete.
+# The examples the gallery must hold (numbered: the gallery shows them in file-name order); a
+# missing or renamed one fails test_the_gallery_is_complete.
 EXPECTED = {
-    "plot_centroid.py",
-    "plot_darboux.py",
-    "plot_dask_sweep.py",
-    "plot_paradiag_heat.py",
-    "plot_phase_map.py",
-    "plot_pursuit_polygon.py",
-    "plot_toeplitz_pcg.py",
+    "plot_01_darboux.py",
+    "plot_02_centroid.py",
+    "plot_03_phase_map.py",
+    "plot_04_pursuit_polygon.py",
+    "plot_05_paradiag_heat.py",
+    "plot_06_toeplitz_pcg.py",
+    "plot_07_dask_sweep.py",
 }
 
 
@@ -48,7 +49,7 @@ def pyplot():
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs_and_draws(path, pyplot, capsys):
-    if path.name == "plot_dask_sweep.py":
+    if "dask" in path.name:
         pytest.importorskip("distributed", reason="dask.distributed is not installed")
     runpy.run_path(str(path), run_name="__main__")
     assert pyplot.get_fignums(), f"{path.name} made no figure"

@@ -61,24 +61,28 @@ def iterations(name, preconditioner, n):
         preconditioner = lc.preconditioners.from_symbol(f, n, -1)
     elif preconditioner == "none":
         preconditioner = None
-    result = T.solve(np.ones(n), preconditioner=preconditioner, method="cg", rtol=1e-7,
-                     maxiter=20 * n + 100, full_output=True)
+    result = T.solve(np.ones(n), preconditioner=preconditioner, method="cg",
+                     rtol=1e-7, maxiter=20 * n + 100, full_output=True)
     return result.iterations
 
 
 counts = {key: [iterations(*key, n) for n in SIZES] for key in GUIDE}
-print(f"{'symbol':>16} {'preconditioner':>15}  " + " ".join(f"{n:>5}" for n in SIZES))
+print(f"{'symbol':>16} {'preconditioner':>15} "
+      + "".join(f"{n:>6}" for n in SIZES))
 for (name, prec), row in counts.items():
-    print(f"{name:>16} {prec:>15}  " + " ".join(f"{k:>5}" for k in row))
+    print(f"{name:>16} {prec:>15} " + "".join(f"{k:>6}" for k in row))
     expected = GUIDE[name, prec]
     if prec == "none":
-        # Hundreds of CG steps without a preconditioner: rounding, which differs between the
-        # FFT kernels of different CPUs, changes the Krylov basis and the count by a few.
-        assert all(abs(k - e) <= max(1, e // 100) for k, e in zip(row, expected)), row
+        # Hundreds of CG steps without a preconditioner: rounding, which
+        # differs between the FFT kernels of different CPUs, changes the
+        # Krylov basis and the count by a few.
+        assert all(abs(k - e) <= max(1, e // 100)
+                   for k, e in zip(row, expected)), row
     else:
         # A few steps, each cutting the residual by 10–50×: the count is exact.
         assert row == expected, (name, prec, row)
-print("every count is the guide's (the long unpreconditioned runs to within 1 %)")
+print("every count is the guide's "
+      "(the long unpreconditioned runs to within 1 %)")
 
 # %%
 # Bounded with a preconditioner, growing without: from n = 256 to 1024 no preconditioned
@@ -89,8 +93,9 @@ for (name, prec), row in counts.items():
         assert row[-1] <= row[3] + 1, (name, prec, row)
 for name in ("θ²", "1 − cos θ"):
     row = counts[name, "none"]
-    assert all(1.9 <= b / a <= 2.2 for a, b in zip(row[2:], row[3:])), (name, row)
-print("preconditioned: bounded in n; unpreconditioned on θ², 1 − cos θ: doubling with n")
+    assert all(1.9 <= b / a <= 2.2 for a, b in zip(row[2:], row[3:])), row
+print("preconditioned: bounded in n; "
+      "unpreconditioned on θ², 1 − cos θ: doubling with n")
 
 # %%
 # The plot
@@ -99,9 +104,9 @@ fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
 styles = {"none": "--", "strang": "-", "optimal": "-.", "skew-circulant": "-"}
 colours = dict(zip(SYMBOLS, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
 for (name, prec), row in counts.items():
-    ax = axes[0] if name in ("θ⁴ + 1", "|θ|³ + 0.01", "2 + cos θ + |θ|") else axes[1]
-    ax.loglog(SIZES, row, styles[prec], marker="o", markersize=4, color=colours[name],
-              label=f"{name}, {prec}")
+    ax = axes[1] if name in ("θ²", "1 − cos θ") else axes[0]
+    ax.loglog(SIZES, row, styles[prec], marker="o", markersize=4,
+              color=colours[name], label=f"{name}, {prec}")
 axes[0].set_title("positive symbols: circulant preconditioners")
 axes[1].set_title("a zero at θ = 0: the symbol's skew-circulant")
 for ax in axes:

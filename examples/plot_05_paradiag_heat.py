@@ -29,13 +29,14 @@ import lambdacirc as lc
 n_x, n_t = 127, 64
 h, dt = 1 / (n_x + 1), 1 / n_t
 x = np.arange(1, n_x + 1) * h
-A = (sp.diags([-np.ones(n_x - 1), 2 * np.ones(n_x), -np.ones(n_x - 1)], [-1, 0, 1])
+ones = np.ones(n_x)
+A = (sp.diags([-ones[1:], 2 * ones, -ones[1:]], [-1, 0, 1])
      / h**2).tocsc()                      # the 3-point −u_xx
 u0 = x * (1 - x)
 
 res = lc.paradiag.integrate(None, A, u0, 1.0, n_t, alpha=1e-4, rtol=1e-12)
-print(f"{res.iterations} GMRES iterations, relative residual {res.residual:.1e}, "
-      f"U of shape {res.U.shape} (row n is u(t_(n+1)))")
+print(f"{res.iterations} GMRES iterations, relative residual "
+      f"{res.residual:.1e}, U of shape {res.U.shape} (row n: u(t_(n+1)))")
 
 # %%
 # Against sequential time stepping: (I + ΔtA) u_(n+1) = u_n, 64 sparse solves in a row.
@@ -49,7 +50,8 @@ for n in range(n_t):
     U[n] = u = step.solve(u)
 error = np.abs(res.U - U).max() / np.abs(U).max()
 assert res.converged and error <= 1e-10
-print(f"all at once against one step after the other: {error:.1e} (max norm, relative)")
+print(f"all at once against one step after the other: {error:.1e} "
+      "(max norm, relative)")
 
 fig, ax = plt.subplots(figsize=(6.4, 4))
 for n in (0, 7, 15, 31, 63):
@@ -77,13 +79,14 @@ for alpha in alphas:
                               method="stationary")
     gmres_its.append(g.iterations)
     contraction.append(s.residuals[1] / s.residuals[0])
-    print(f"α = {alpha:.0e}: GMRES {g.iterations} iterations, stationary {s.iterations} "
-          f"steps, first-step contraction {contraction[-1]:.1e}")
+    print(f"α = {alpha:.0e}: GMRES {g.iterations} iterations, stationary "
+          f"{s.iterations} steps, first-step contraction "
+          f"{contraction[-1]:.1e}")
 its = dict(zip(alphas, gmres_its))
 guide_table = {1e-1: 2, 1e-2: 2, 1e-4: 3, 1e-8: 3}
 assert all(its[a] == k for a, k in guide_table.items()), its
 q = np.array(contraction)
-rho = q[:4] / alphas[:4]                  # q ≈ ρα while the round-off is negligible
+rho = q[:4] / alphas[:4]          # q ≈ ρα while the round-off is negligible
 assert np.ptp(rho) <= 0.01 * rho.mean()
 best = alphas[np.argmin(q)]
 assert q[alphas == 1e-5][0] < min(q[alphas == 1e-3][0], q[alphas == 1e-7][0])
@@ -91,16 +94,19 @@ print(f"q(α) = {rho.mean():.3e}·α for α ≥ 1e-3; smallest at α = {best:.0e
 
 fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
 ax1.semilogx(alphas, gmres_its, "o-", label="GMRES iterations")
-ax1.semilogx(list(guide_table), list(guide_table.values()), "s", mfc="none", markersize=10,
-             color="tab:red", label="the guide's table")
+ax1.semilogx(list(guide_table), list(guide_table.values()), "s",
+             mfc="none", markersize=10, color="tab:red",
+             label="the guide's table")
 ax1.set_ylim(0, 5)
 ax1.set_xlabel("α")
 ax1.set_ylabel("iterations to rtol 1e-10")
 ax1.legend()
 ax1.invert_xaxis()
 ax2.loglog(alphas, q, "o-", label="measured ‖r₁‖ / ‖r₀‖")
-ax2.loglog(alphas, rho.mean() * alphas, ":", color="gray", label=f"{rho.mean():.3g}·α")
-ax2.loglog(alphas, q[-1] * alphas[-1] / alphas, "--", color="gray", label="∝ 1/α (round-off)")
+ax2.loglog(alphas, rho.mean() * alphas, ":", color="gray",
+           label=f"{rho.mean():.3g}·α")
+ax2.loglog(alphas, q[-1] * alphas[-1] / alphas, "--", color="gray",
+           label="∝ 1/α (round-off)")
 ax2.set_ylim(1e-11, 1)
 ax2.set_xlabel("α")
 ax2.set_ylabel("stationary iteration, first step: ‖r₁‖ / ‖r₀‖")

@@ -1,4 +1,4 @@
-"""
+r"""
 A pursuit polygon
 =================
 
@@ -29,12 +29,14 @@ N = 6
 rng = np.random.default_rng(3)
 p0 = rng.standard_normal(N) + 1j * rng.standard_normal(N)
 angles = {"θ = 0": 0.0, "θ = π/N": np.pi / N, "θ = 1.2π/N": 1.2 * np.pi / N}
-expected = {"θ = 0": ("point", "converges"), "θ = π/N": ("regular_polygon", "bounded"),
+expected = {"θ = 0": ("point", "converges"),
+            "θ = π/N": ("regular_polygon", "bounded"),
             "θ = 1.2π/N": ("regular_polygon", "diverges")}
 for name, theta in angles.items():
-    a = lc.asymptotics(lc.presets.cyclic_pursuit(N, 1.0, theta), p0, time="continuous")
-    print(f"{name:>11}: {a.formation}, {a.convergence}, dominant modes {a.dominant_modes}, "
-          f"growth rate {a.rate:+.3g}")
+    op = lc.presets.cyclic_pursuit(N, 1.0, theta)
+    a = lc.asymptotics(op, p0, time="continuous")
+    print(f"{name:>11}: {a.formation}, {a.convergence}, dominant modes "
+          f"{a.dominant_modes}, growth rate {a.rate:+.3g}")
     assert (a.formation, a.convergence) == expected[name], name
 
 # %%
@@ -53,9 +55,11 @@ dt, steps = 0.05, 400                       # t = 0 … 20
 traj = lc.trajectory(op, p0, steps=steps, time="continuous", dt=dt)
 centroid = p0.mean()
 assert np.allclose(traj.mean(axis=1), centroid, rtol=0, atol=1e-13)
-radius = np.abs(lc.evolve_modes(op, p0, 0.0, keep=[1], time="continuous"))  # all equal
+# the mode-1 part of P(0): every agent at the same distance from 0
+radius = np.abs(lc.evolve_modes(op, p0, 0.0, keep=[1], time="continuous"))
 offset = traj[-1] - centroid
-assert np.allclose(np.abs(offset), radius[0], rtol=1e-6)  # e^{−0.87·20} ≈ 3e-8 left over
+# what is left of the other modes at t = 20: e^{−0.87·20} ≈ 3e-8
+assert np.allclose(np.abs(offset), radius[0], rtol=1e-6)
 turn = np.angle((traj[-1] - centroid) / (traj[-2] - centroid))
 assert np.allclose(turn, mu1.imag * dt, rtol=1e-6)
 label, _ = lc.classify(offset)
@@ -69,10 +73,12 @@ print(f"at t = 20 every agent is {radius[0]:.6f} from the centroid, turning "
 fig, axes = plt.subplots(1, 3, figsize=(12, 4.2))
 for ax, (name, theta) in zip(axes, angles.items()):
     t_end = 20.0 if theta <= np.pi / N else 8.0
-    path = lc.trajectory(lc.presets.cyclic_pursuit(N, 1.0, theta), p0, steps=400,
-                         time="continuous", dt=t_end / 400)
+    op = lc.presets.cyclic_pursuit(N, 1.0, theta)
+    path = lc.trajectory(op, p0, steps=400, time="continuous",
+                         dt=t_end / 400)
     plot.plot_trajectory(path, ax=ax)
-    plot.plot_configuration(path[-1], ax=ax, color="black", linewidth=1.0, markersize=3)
+    plot.plot_configuration(path[-1], ax=ax, color="black", linewidth=1.0,
+                            markersize=3)
     ax.set_title(f"{name}, t = 0 … {t_end:g}", fontsize=10)
     ax.set_xlabel("x = Re P")
     ax.set_ylabel("y = Im P")

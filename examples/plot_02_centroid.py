@@ -1,4 +1,4 @@
-"""
+r"""
 The paper's centroid-gathering evolutions
 =========================================
 
@@ -25,12 +25,14 @@ import lambdacirc as lc
 from lambdacirc import figures, plot
 
 N, ALPHA = 7, 0.1
-cases = [c for c in figures.paper_cases(alpha=ALPHA) if c["preset"] == "centroid_gathering"]
+cases = [c for c in figures.paper_cases(alpha=ALPHA)
+         if c["preset"] == "centroid_gathering"]
 results = figures.compute(cases, n=N, seed=0)
 for case, row, _ in results:
-    pred = row["predicted"]
-    print(f"λ = {case['lam_text']:>14}: {pred['formation']:>15} at rate {pred['compared_rate']:.6f}"
-          f" (observed {row['observed']['formation']} at {row['observed']['rate']:.6f})")
+    pred, obs = row["predicted"], row["observed"]
+    print(f"λ = {case['lam_text']:>14}: {pred['formation']:>15} at rate "
+          f"{pred['compared_rate']:.6f} (observed {obs['formation']} at "
+          f"{obs['rate']:.6f})")
     assert row["agree"], case["name"]
 
 # %%
@@ -41,10 +43,11 @@ for case, row, _ in results:
 for case, row, _ in results[1:]:
     op = lc.presets.centroid_gathering(N, ALPHA, case["lam"])
     mu = op.eigenvalues()
-    closed = lc.presets.eigenvalues_closed_form("centroid_gathering", N, case["lam"], alpha=ALPHA)
+    closed = lc.presets.eigenvalues_closed_form(
+        "centroid_gathering", N, case["lam"], alpha=ALPHA)
     assert np.allclose(mu, closed, rtol=0, atol=1e-14)
     assert abs(np.abs(mu).max() - row["predicted"]["compared_rate"]) <= 1e-15
-print("eigenvalues: the closed form holds, and max |μ_l| is the predicted rate")
+print("the closed form holds, and max |μ_l| is the predicted rate")
 
 # %%
 # λ = 1: the shape is kept
@@ -61,12 +64,14 @@ for t in (1, 10, 100):
     deviation = lc.evolve_modes(op, p0, t, keep=range(1, N))
     expected = (ALPHA - beta) ** t * (p0 - p0.mean())
     assert np.allclose(deviation, expected, rtol=1e-12, atol=0), t
-print(f"P(t) − centroid = ({ALPHA - beta:g})^t (P(0) − centroid) for t = 1, 10, 100")
+print(f"P(t) − centroid = ({ALPHA - beta:g})^t (P(0) − centroid), "
+      "t = 1, 10, 100")
 
 case, row, extras = results[0]
-fig = plot.three_panel(extras["traj"], title="Centroid gathering, α = 0.1, λ = 1, N = 7",
-                       shapes=extras["shapes"], reference=extras["reference"],
-                       formation=extras["formation"], rate=extras["rate"])
+fig = plot.three_panel(
+    extras["traj"], title="Centroid gathering, α = 0.1, λ = 1, N = 7",
+    shapes=extras["shapes"], reference=extras["reference"],
+    formation=extras["formation"], rate=extras["rate"])
 
 # %%
 # λ = −1: an ellipse
@@ -77,6 +82,7 @@ fig = plot.three_panel(extras["traj"], title="Centroid gathering, α = 0.1, λ =
 case, row, extras = next(r for r in results if r[0]["lam_text"] == "-1")
 assert row["predicted"]["dominant_modes"] == [0, 1]
 assert row["observed"]["formation"] == "ellipse"
-fig = plot.three_panel(extras["traj"], title="Centroid gathering, α = 0.1, λ = −1, N = 7",
-                       shapes=extras["shapes"], reference=extras["reference"],
-                       formation=extras["formation"], rate=extras["rate"])
+fig = plot.three_panel(
+    extras["traj"], title="Centroid gathering, α = 0.1, λ = −1, N = 7",
+    shapes=extras["shapes"], reference=extras["reference"],
+    formation=extras["formation"], rate=extras["rate"])

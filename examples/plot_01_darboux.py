@@ -1,4 +1,4 @@
-"""
+r"""
 The paper's Darboux evolutions
 ==============================
 
@@ -25,7 +25,6 @@ and simulation agree for every λ, and that the predicted rate is the closed for
 import matplotlib.pyplot as plt
 import numpy as np
 
-import lambdacirc as lc
 from lambdacirc import figures, plot
 from lambdacirc.shapes import formation_order
 
@@ -33,11 +32,12 @@ N = 7
 cases = [c for c in figures.paper_cases() if c["preset"] == "darboux"]
 results = figures.compute(cases, n=N, seed=0)
 
-print(f"{'λ':>14}  {'predicted':>16}  {'observed':>16}  {'rate |μ|':>9}  agree")
+print(f"{'λ':>14} {'predicted':>15} {'observed':>15} {'rate |μ|':>9} agree")
 for case, row, _ in results:
     pred, obs = row["predicted"], row["observed"]
-    print(f"{case['lam_text']:>14}  {pred['formation']:>16}  {obs['formation']:>16}  "
-          f"{pred['compared_rate']:9.6f}  {row['agree']}")
+    print(f"{case['lam_text']:>14} {pred['formation']:>15} "
+          f"{obs['formation']:>15} {pred['compared_rate']:9.6f} "
+          f"{row['agree']}")
     assert row["agree"], case["name"]
 
 # %%
@@ -49,8 +49,9 @@ for case, row, _ in results:
 for case, row, _ in results[1:]:
     gamma = case["lam"] ** (1 / N)  # Python's power is the principal root
     closed_form = abs(1 + gamma) / 2
-    assert abs(row["predicted"]["compared_rate"] - closed_form) <= 1e-14, case["name"]
-    assert abs(row["observed"]["rate"] - closed_form) <= 1e-3 * closed_form, case["name"]
+    predicted, observed = row["predicted"], row["observed"]
+    assert abs(predicted["compared_rate"] - closed_form) <= 1e-14
+    assert abs(observed["rate"] - closed_form) <= 1e-3 * closed_form
 print("the rate of every λ ≠ 1 is |1 + λ^(1/7)|/2")
 
 # %%
@@ -61,9 +62,10 @@ print("the rate of every λ ≠ 1 is |1 + λ^(1/7)|/2")
 # the limiting shape — here a regular polygon traced as an arc, because the single dominant
 # mode :math:`k \mapsto z_0^k` places the agents on a circle, one angle apart.
 case, row, extras = next(r for r in results if r[0]["lam_text"] == "i")
-fig = plot.three_panel(extras["traj"], title="Generalised Darboux, λ = i, N = 7",
-                       shapes=extras["shapes"], reference=extras["reference"],
-                       formation=extras["formation"], rate=extras["rate"])
+fig = plot.three_panel(
+    extras["traj"], title="Generalised Darboux, λ = i, N = 7",
+    shapes=extras["shapes"], reference=extras["reference"],
+    formation=extras["formation"], rate=extras["rate"])
 assert row["observed"]["formation"] == "regular_polygon"
 
 # %%
@@ -71,11 +73,13 @@ assert row["observed"]["formation"] == "regular_polygon"
 # -------------------
 # The last step of each case, rescaled: the shape the swarm keeps (for λ = 1, the shape of
 # its arrival at the centroid, P(t) − limit).
-fig, axes = plt.subplots(1, len(results), figsize=(14, 2.6))
-for ax, (case, row, extras) in zip(axes, results):
+fig, axes = plt.subplots(2, 4, figsize=(10, 5.6))
+axes[-1, -1].set_axis_off()               # seven cases, eight places
+for ax, (case, row, extras) in zip(axes.flat, results):
     last = extras["shapes"][-1]
     order, closed = formation_order(last, extras["formation"])
-    plot.plot_configuration(last[order], ax=ax, closed=closed, color="tab:green")
+    plot.plot_configuration(last[order], ax=ax, closed=closed,
+                            color="tab:green")
     ax.plot(last[0].real, last[0].imag, "s", color="black", markersize=4)
     shape = row["predicted"]["formation"].replace("_", " ")
     ax.set_title(rf"$\lambda = {case['lam_tex']}$" + f"\n{shape}", fontsize=9)

@@ -1,4 +1,4 @@
-"""
+r"""
 The λ-plane phase map
 =====================
 
@@ -31,7 +31,8 @@ data = phase_map.compute("darboux", N, 0.1, -1.5, 1.5, -1.5, 1.5, (61, 61))
 re, im = np.array(data["re"]), np.array(data["im"])
 lam = re[None, :] + 1j * im[:, None]  # row i is im[i], column j is re[j]
 labels = np.array(data["labels"], dtype=object)
-values, counts = np.unique(labels[labels != None].astype(str), return_counts=True)  # noqa: E711
+named = labels[labels != None].astype(str)  # noqa: E711 (None at λ = 0)
+values, counts = np.unique(named, return_counts=True)
 print(dict(zip(values.tolist(), counts.tolist())))
 
 # %%
@@ -40,13 +41,14 @@ print(dict(zip(values.tolist(), counts.tolist())))
 # The eigenvalues of the Darboux operator are :math:`\mu_l = (1 + z_l)/2` with
 # :math:`z_l = \gamma e^{-2\pi i l/N}` and :math:`\gamma = \lambda^{1/N}` the principal root, so
 # the main rate is :math:`\max_l |1 + z_l|/2`.
-gamma = np.where(lam != 0, lam, 1) ** (1 / N)  # numpy's power is the principal root too
+# numpy's power is the principal root too
+gamma = np.where(lam != 0, lam, 1) ** (1 / N)
 z = gamma[..., None] * np.exp(-2j * np.pi * np.arange(N) / N)
 closed = np.abs(1 + z).max(axis=-1) / 2
 main = np.asarray(data["main_rate"])
 defined = lam != 0
 assert np.allclose(main[defined], closed[defined], rtol=1e-14, atol=0)
-print(f"main rate = max_l |1 + z_l|/2 at all {defined.sum()} points with λ ≠ 0")
+print(f"main rate = max_l |1 + z_l|/2 at all {defined.sum()} λ ≠ 0")
 
 # %%
 # The grid against one λ at a time
@@ -79,9 +81,11 @@ off_axis = lam.imag != 0
 on_circle = off_axis & (np.abs(np.abs(lam) - 1) <= 1e-15)
 assert on_circle.sum() == 10 and set(labels[on_circle]) == {"regular_polygon"}
 assert set(labels[off_axis & ~on_circle]) == {"spiral"}
-print(f"real axis, unit circle ({on_circle.sum()} grid points) and the rest: as predicted")
+print(f"real axis, unit circle ({on_circle.sum()} grid points) and the "
+      "rest: as predicted")
 
 # %%
 # The map
 # -------
-fig = plot.phase_map(data, shade=phase_map.shade(data["rate"]), marks=figures.FIGURE_LAMBDAS)
+fig = plot.phase_map(data, shade=phase_map.shade(data["rate"]),
+                     marks=figures.FIGURE_LAMBDAS)

@@ -1,4 +1,4 @@
-"""
+r"""
 A parameter sweep on a Dask cluster
 ===================================
 
@@ -30,7 +30,7 @@ import lambdacirc as lc
 N = 64
 phi = np.linspace(-np.pi, np.pi, 4001)[1:]     # arg λ in (−π, π]
 lams = np.exp(1j * phi)
-lams[phi == 0] = 1.0                           # exactly 1, where the swarm gathers
+lams[phi == 0] = 1.0              # exactly 1, where the swarm gathers
 
 client = distributed.Client(processes=False, n_workers=1, threads_per_worker=1,
                             dashboard_address=None)
@@ -47,7 +47,8 @@ print(f"{len(lams)} values of λ in 8 chunks; fields: {', '.join(on_cluster)}")
 serial = lc.sweep("darboux", lams, n=N)
 for key, value in serial.items():
     other = on_cluster[key]
-    assert value.dtype == other.dtype and value.tobytes() == other.tobytes(), key
+    assert value.dtype == other.dtype, key
+    assert value.tobytes() == other.tobytes(), key
 print("the cluster's arrays are the serial sweep's, byte for byte")
 
 # %%
@@ -57,8 +58,9 @@ print("the cluster's arrays are the serial sweep's, byte for byte")
 # shape) the dominant mode is l = 0: rate cos(φ/2N), rotation φ/2N, and a regular polygon,
 # except at λ = −1, where modes 0 and 1 tie and the agents lie on an ellipse.
 away = phi != 0
-assert np.allclose(on_cluster["rate"][away], np.cos(phi[away] / (2 * N)), rtol=0, atol=1e-15)
-assert np.allclose(on_cluster["rotation"][away], phi[away] / (2 * N), rtol=0, atol=1e-15)
+rate, rotation = on_cluster["rate"], on_cluster["rotation"]
+assert np.allclose(rate[away], np.cos(phi[away] / (2 * N)), rtol=0, atol=1e-15)
+assert np.allclose(rotation[away], phi[away] / (2 * N), rtol=0, atol=1e-15)
 gap = np.cos((2 * np.pi - np.abs(phi)) / (2 * N)) / np.cos(phi / (2 * N))
 single = away & (phi != np.pi)                 # at λ = −1 modes 0 and 1 tie
 assert np.allclose(on_cluster["gap"][single], gap[single], rtol=0, atol=1e-15)
@@ -66,15 +68,18 @@ formation = on_cluster["formation"]
 at_minus_one = phi == np.pi
 assert formation[at_minus_one][0] == "ellipse"
 assert set(formation[away & ~at_minus_one]) == {"regular_polygon"}
-assert on_cluster["has_arrival"][~away].all() and not on_cluster["has_arrival"][away].any()
-print("rate, rotation and gap as the closed form on the whole circle; regular polygons but at ±1")
+arrival = on_cluster["has_arrival"]
+assert arrival[~away].all() and not arrival[away].any()
+print("rate, rotation and gap as the closed form on the whole circle; "
+      "regular polygons except at ±1")
 
 # %%
 # The plot
 # --------
 fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
-ax1.semilogy(phi[away], 1 - on_cluster["rate"][away], label="sweep on the cluster")
-ax1.semilogy(phi[away][::200], 1 - np.cos(phi[away][::200] / (2 * N)), "o", mfc="none",
+ax1.semilogy(phi[away], 1 - rate[away], label="sweep on the cluster")
+every = phi[away][::200]
+ax1.semilogy(every, 1 - np.cos(every / (2 * N)), "o", mfc="none",
              label="1 − cos(φ/2N)")
 ax1.set_xlabel("φ = arg λ")
 ax1.set_ylabel("1 − rate (how fast the polygon shrinks)")
@@ -83,6 +88,8 @@ settle = np.log(1e-8) / np.log(on_cluster["gap"][single])
 ax2.semilogy(phi[single], settle)
 ax2.set_xlabel("φ = arg λ")
 ax2.set_ylabel("steps until the shape is within 1e-8")
-ax2.set_title("log(1e-8) / log(gap): slowest where modes 0 and 1 nearly tie", fontsize=10)
-fig.suptitle(f"Darboux, N = {N}, λ on the unit circle: {len(lams)} values on a Dask cluster")
+ax2.set_title("log(1e-8) / log(gap): slowest where modes 0 and 1 nearly tie",
+              fontsize=10)
+fig.suptitle(f"Darboux, N = {N}, λ on the unit circle: {len(lams)} values "
+             "on a Dask cluster")
 fig.tight_layout()
