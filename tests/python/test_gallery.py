@@ -5,6 +5,7 @@ sphinx-gallery runs it, with matplotlib's Agg backend; its figures are closed af
 The Python blocks of the getting-started pages (docs/getting-started/*.md) run too, each
 page's blocks in order in one namespace, as a reader would type them."""
 
+import ast
 import pathlib
 import re
 import runpy
@@ -32,6 +33,17 @@ EXPECTED = {
 def test_the_gallery_is_complete():
     missing = EXPECTED - {p.name for p in EXAMPLES}
     assert not missing, f"the gallery lacks {sorted(missing)}"
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_example_has_a_title_and_cells(path):
+    # sphinx-gallery's format: the module docstring opens with the gallery title, underlined
+    # with "=" to its length, and the code is cut into cells by "# %%" lines
+    source = path.read_text(encoding="utf-8")
+    lines = (ast.get_docstring(ast.parse(source), clean=True) or "").splitlines()
+    assert len(lines) >= 3 and lines[0].strip(), f"{path.name} has no title"
+    assert lines[1] == "=" * len(lines[0]), f"{path.name}: the title's underline"
+    assert source.count("\n# %%") >= 2, f"{path.name} has no cells"
 
 
 @pytest.fixture
