@@ -86,3 +86,4 @@ for ax, (case, row, extras) in zip(axes.flat, results):
     ax.set_xticks([])
     ax.set_yticks([])
 fig.tight_layout()
+# sphinx_gallery_thumbnail_number = 2

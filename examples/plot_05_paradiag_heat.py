@@ -114,3 +114,4 @@ ax2.legend()
 ax2.invert_xaxis()
 fig.suptitle("ParaDiag for the heat equation: the choice of α")
 fig.tight_layout()
+# sphinx_gallery_thumbnail_number = 2
