@@ -8,14 +8,15 @@ it cuts the λ into chunks and submits them to that executor, so the same call r
 process pool or on a Dask cluster, with results equal bit for bit to the serial ones.
 
 Here the cluster is a local one inside this process (one worker, one thread: enough to show
-the mechanism at no cost); to use a real cluster, pass its scheduler's address to
-``distributed.Client("tcp://host:8786")`` instead. The sweep is Darboux with N = 64 agents
-on the unit circle :math:`\lambda = e^{i\varphi}`, where the closed form is simple: the
-dominant eigenvalue is :math:`\mu_0 = (1 + \gamma)/2` with :math:`\gamma = e^{i\varphi/N}`, so
-the rate is :math:`\cos(\varphi/2N)` and the rotation per step :math:`\varphi/2N`, and the next
-mode is l = ±1, so the gap — the ratio by which the shape's error shrinks per step — is
-:math:`\cos((2\pi - |\varphi|)/2N)/\cos(\varphi/2N)`. The example checks the cluster's results against the serial sweep and against that
-closed form.
+the mechanism at no cost); to use a real cluster, connect to its scheduler with
+``distributed.Client("tcp://host:8786")`` instead of starting the local one. The sweep is
+Darboux with N = 64 agents on the unit circle :math:`\lambda = e^{i\varphi}`, where the
+closed form is simple: the dominant eigenvalue is :math:`\mu_0 = (1 + \gamma)/2` with
+:math:`\gamma = e^{i\varphi/N}`, so the rate is :math:`\cos(\varphi/2N)` and the rotation
+per step :math:`\varphi/2N`, and the next mode is l = ±1, so the gap — the ratio by which the
+shape's error shrinks per step — is :math:`\cos((2\pi - |\varphi|)/2N)/\cos(\varphi/2N)`.
+The example checks the cluster's results against the serial sweep and against that closed
+form.
 """
 
 # %%
@@ -32,13 +33,16 @@ phi = np.linspace(-np.pi, np.pi, 4001)[1:]     # arg λ in (−π, π]
 lams = np.exp(1j * phi)
 lams[phi == 0] = 1.0              # exactly 1, where the swarm gathers
 
-client = distributed.Client(processes=False, n_workers=1, threads_per_worker=1,
-                            dashboard_address=None)
-try:
-    on_cluster = lc.sweep("darboux", lams, n=N, executor=client.get_executor(),
+# in this process, one worker of one thread; the scheduler's web page on
+# any free port (so that another cluster on this machine is no conflict)
+cluster = distributed.LocalCluster(processes=False, n_workers=1,
+                                   threads_per_worker=1,
+                                   dashboard_address=":0")
+with cluster, distributed.Client(cluster) as client:
+    on_cluster = lc.sweep("darboux", lams, n=N,
+                          executor=client.get_executor(),
                           chunksize=500)       # 8 tasks
-finally:
-    client.close()
+assert cluster.status.name == "closed"
 print(f"{len(lams)} values of λ in 8 chunks; fields: {', '.join(on_cluster)}")
 
 # %%
