@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import os
 import pathlib
+import sys
 
 import lambdacirc
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+# The site's own extensions (docs/_ext: one job per file).
+sys.path.insert(0, str(ROOT / "docs" / "_ext"))
 
 project = "lambdacirc"
 author = "the lambdacirc developers"
@@ -23,11 +26,12 @@ extensions = [
     "sphinx_gallery.gen_gallery",
     "sphinxarg.ext",
     "sphinx_copybutton",
+    "plain_bars",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-exclude_patterns = ["_build", "**.ipynb_checkpoints", "auto_examples/*.md5"]
+exclude_patterns = ["_build", "_ext", "**.ipynb_checkpoints", "auto_examples/*.md5"]
 
 # Every reference to the package's own names must resolve (warnings are errors).
 nitpicky = True
@@ -35,6 +39,21 @@ nitpicky = True
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
 # GitHub's heading anchors, so that links written for GitHub (page.md#anchor) resolve here.
 myst_heading_anchors = 4
+
+# Classes list their members through autodoc's :members: (each with its own entry), not
+# numpydoc's autosummary tables (which would need generated stub pages).
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_xref_param_type = False
+autodoc_member_order = "bysource"
+autodoc_default_options = {"undoc-members": False}
+# The names the reference cannot link to: other projects' (no intersphinx inventory is
+# available offline), shown as plain text.
+nitpick_ignore_regex = [
+    ("py:class", r"(numpy|np|npt|scipy|concurrent|matplotlib|collections|typing|enum|pathlib)\..*"),
+    # The package's type aliases (lambdacirc._typing), stated in api/conventions.
+    ("py:class", r"(Array|ArrayLike|CArray|RArray|PArray|Number)"),
+]
 
 sphinx_gallery_conf = {
     "examples_dirs": str(ROOT / "examples"),
@@ -53,5 +72,7 @@ html_theme_options = {
     "show_toc_level": 2,
 }
 html_static_path: list[str] = []
+# The theme's colour mode when the reader has chosen none (empty, its script logs an error).
+html_context = {"default_mode": "auto"}
 
 os.environ.setdefault("MPLBACKEND", "Agg")

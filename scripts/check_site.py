@@ -87,12 +87,24 @@ def _is_external(ref: str) -> bool:
     return ref.startswith("//") or bool(urllib.parse.urlsplit(ref).scheme)
 
 
-def broken_links(root: Path) -> list[tuple[str, str, str]]:
+def _under(rel: str, dirs: tuple[str, ...]) -> bool:
+    return any(rel.startswith(d.rstrip("/") + "/") for d in dirs)
+
+
+def pages(root: Path) -> list[Path]:
+    """The site's HTML pages (not the theme's templates under _static/)."""
+    return [p for p in sorted(root.rglob("*.html"))
+            if not _under(p.relative_to(root).as_posix(), ("_static",))]
+
+
+def broken_links(root: Path, foreign: tuple[str, ...] = ()) -> list[tuple[str, str, str]]:
     """(page, reference, reason) for every relative reference of every HTML page under `root`
-    that does not resolve: no such file, or no element with that anchor's id."""
+    that does not resolve: no such file, or no element with that anchor's id. Pages under a
+    `foreign` directory (another tool's tree, such as rustdoc's, whose anchors its scripts
+    make) have their files checked, not their anchors."""
     root = root.resolve()
     bad = []
-    for page in sorted(root.rglob("*.html")):
+    for page in pages(root):
         rel = page.relative_to(root).as_posix()
         for ref in _parse(page).refs:
             if not ref or _is_external(ref):
@@ -106,9 +118,12 @@ def broken_links(root: Path) -> list[tuple[str, str, str]]:
                 bad.append((rel, ref, "points outside the site"))
             elif not target.is_file():
                 bad.append((rel, ref, "no such file"))
-            elif parts.fragment and target.suffix == ".html":
+            elif (parts.fragment and target.suffix == ".html"
+                  and not _under(target.relative_to(root).as_posix(), foreign)):
+                # The browser matches the fragment as written, then percent-decoded.
                 anchor = urllib.parse.unquote(parts.fragment)
-                if anchor not in _parse(target).ids:
+                ids = _parse(target).ids
+                if parts.fragment not in ids and anchor not in ids:
                     bad.append((rel, ref, f"no anchor #{anchor} in {target.relative_to(root)}"))
     return bad
 
@@ -348,10 +363,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("site", type=Path)
     ap.add_argument("pages", nargs="+", help="pages to open in the browser (relative paths)")
     ap.add_argument("--screenshots", type=Path)
+    ap.add_argument("--foreign", action="append", default=[],
+                    help="a directory of another tool's pages: their files checked, not anchors")
     args = ap.parse_args(argv)
     root = args.site.resolve()
-    n_pages = sum(1 for _ in root.rglob("*.html"))
-    links = broken_links(root)
+    n_pages = len(pages(root))
+    links = broken_links(root, tuple(args.foreign))
     for page, ref, reason in links:
         print(f"{page}: broken link {ref!r}: {reason}")
     missing = [p for p in args.pages if not (root / p).is_file()]

@@ -426,7 +426,7 @@ NO_FORMATION = len(FORMATION_COLOURS)
 def phase_map_codes(labels):
     """The integer image :func:`phase_map` draws from a phase-map grid's ``labels`` (rows of
     formation names or None): each name's index in :data:`FORMATION_COLOURS`,
-    :data:`NO_FORMATION` for None or a name without a colour."""
+    ``len(FORMATION_COLOURS)`` for None or a name without a colour."""
     index = {name: k for k, name in enumerate(FORMATION_COLOURS)}
     return np.array([[index.get(lab, NO_FORMATION) for lab in row] for row in labels],
                     dtype=np.intp)

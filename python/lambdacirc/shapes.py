@@ -116,13 +116,14 @@ def formation_order(points, formation=None):
     0…N−1 and ``closed`` whether the path returns to its start.
 
     ``formation`` (a label of ``lc.classify``, e.g. the predicted one of
-    ``lc.asymptotics``) names the shape when it is known: a spiral (:data:`SPIRALS`) is
-    followed along its arm (index order, open: closing it would draw a chord across the
+    ``lc.asymptotics``) names the shape when it is known: a spiral (``"spiral"``,
+    ``"elliptic_spiral"``) is followed along its arm (index order, open: closing it would draw a chord across the
     spiral); "collinear" along its line, open. Otherwise, and for every closed formation
     (ellipse, regular polygon, irregular), the points are taken by angle about their
     centroid: agents in index order can jump across an ellipse (its agents come in the order
     k·l mod N of the dominant modes), the polygon by angle never crosses itself. Points
-    collinear within :data:`COLLINEAR_RTOL` are taken along their line whatever the label.
+    whose spread across their principal axis is at most 1e-3 of that along it
+    (``COLLINEAR_RTOL``) are taken along their line whatever the label.
     """
     z = np.asarray(points, dtype=complex).ravel()
     if z.size < 3:

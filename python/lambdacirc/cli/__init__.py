@@ -2,12 +2,14 @@
 
 Subcommands
 -----------
+=========  ===========================================================================
 figures    every figure of Oggier & Bruckstein's paper + summary.md / summary.json (prediction
            from the spectrum vs what the simulation shows); exit 1 if one case disagrees
 simulate   one run of a preset or a custom first row; writes .png/.svg/.pdf (three panels),
            .gif (animation), .csv (step,agent,x,y) or .npz (t, positions)
 spectrum   eigenvalues, dominant modes and the asymptotic summary (text or --json)
 phase-map  limiting formation over a grid of complex λ, shaded by the rate
+=========  ===========================================================================
 
 This package is the command line only, one job per module: the argument types (``_types``),
 the memory budget (``_budget``), the parser (``_parser``), the exit status (``_exit``), what
@@ -21,11 +23,11 @@ Positions are complex numbers x + iy. Plotting needs matplotlib
 Errors and exit status
 ----------------------
 Every argument is checked by its argparse ``type=`` (integers and finite numbers in range,
-``--lam``/``--row`` by :func:`lambdacirc._parse.parse_complex`, output paths writable with a supported extension),
+``--lam``/``--row`` by ``lambdacirc._parse.parse_complex``, output paths writable with a supported extension),
 and how the arguments combine is checked before any work (mutually exclusive options by
 argparse); both are usage errors (exit 2, the message names the argument and its value). So is
 a run whose arrays would not fit: the bytes it holds (trajectory, figure points, GIF frames,
-operator) are computed from the arguments and compared with :func:`lambdacirc.cli._budget.memory_budget` (physical
+operator) are computed from the arguments and compared with ``lambdacirc.cli._budget.memory_budget`` (physical
 memory, or ``ulimit -v`` when smaller). A run whose positions leave the double range (the core
 refuses the trajectory) is a usage error too, reported before anything is written, with the
 steps that fit. ``main`` is the one place that reports errors raised during a run:
@@ -41,7 +43,7 @@ steps that fit. ``main`` is the one place that reports errors raised during a ru
 
 A progress bar (tqdm: elapsed and remaining time, as wide as the terminal less one column)
 covers the computation and the drawing on stderr; when stderr is not a terminal, a plain line
-at each tenth of a long run takes its place (:mod:`lambdacirc._progress`); ``--quiet`` silences
+at each tenth of a long run takes its place (``lambdacirc._progress``); ``--quiet`` silences
 both. Every command that writes files ends with one line per file on stdout, e.g.
 ``wrote run.gif (1001 frames, 320x320)``, whatever stderr is.
 """
