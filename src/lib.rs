@@ -44,6 +44,11 @@
 //! The Python bindings (module `lambdacirc._core`, behind the `python` feature) are a thin
 //! layer over these modules.
 //!
+//! These pages are also part of the project's documentation site (`bash scripts/docs.sh`
+//! builds it into `target/docs/html`, with this crate's pages in `rust/`): from there, the
+//! [user guide, the Python API reference and the gallery](../../index.html) (the link
+//! resolves in that site, not on docs.rs).
+//!
 //! ```
 //! use lambdacirc::{Complex64, LambdaCirculant, Op};
 //! // Generalised Darboux polygon evolution / discrete cyclic pursuit, N = 5, λ = i.
