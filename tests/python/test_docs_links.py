@@ -90,3 +90,18 @@ def test_the_checker_finds_broken_links(tmp_path):
         ("#nowhere", "no heading with anchor #nowhere in page.md"),
         ("img/none.png", "no such file"),
     ]
+
+
+@pytest.mark.parametrize("page", sorted((ROOT / "docs").glob("*.md")), ids=lambda p: p.name)
+def test_guide_links_stay_inside_docs(page):
+    # The documentation site is built from docs/ alone (scripts/docs.sh): a link out of it
+    # (../tests/…) would be a broken or downloaded file there. Name such files as code paths.
+    docs = (ROOT / "docs").resolve()
+    outside = []
+    for target in LINK.findall(prose(page.read_text(encoding="utf-8"))):
+        if re.match(r"^[a-z][a-z0-9+.-]*:", target, re.I):
+            continue
+        path_part = target.partition("#")[0]
+        if path_part and not (page.parent / path_part).resolve().is_relative_to(docs):
+            outside.append(target)
+    assert outside == []
