@@ -5,8 +5,9 @@
 #           then cargo test (unit, integration, the allocation-counting binaries, each bench
 #           routine once, the doc tests with the README's Rust example);
 #   Python: the sdist and the manylinux2014 wheel built and checked (scripts/wheel.sh), that
-#           wheel installed into a fresh virtual environment, then the type checks and pytest
-#           side by side.
+#           wheel installed into a fresh virtual environment, then the type checks, pytest
+#           and the documentation site (scripts/docs.sh --check, in that environment) side
+#           by side.
 #
 # Why side by side: pytest, the type checks and the wheel's final codegen-units = 1 crate use
 # one core each; the Rust compiles fill the other (docs/performance.md, "The test loop").
@@ -20,6 +21,10 @@ VENV=${LAMBDACIRC_TEST_VENV:-.venv-test}
 LOGS=target/test-logs
 mkdir -p "$LOGS"
 RUST_LOG=$LOGS/rust.log
+# Files that say a step of another job is done (the site's build waits for them).
+RUSTDOC_DONE=$LOGS/cargo-doc.done
+CHROMIUM_DONE=$LOGS/chromium.done
+rm -f "$RUSTDOC_DONE" "$CHROMIUM_DONE"
 
 step() {
     printf '== [%dm%02ds] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"
@@ -27,6 +32,8 @@ step() {
 
 # The Rust track (its output in $RUST_LOG; fd 3 is the terminal, where its steps are shown).
 rust_track() {
+    # Whatever happens, the site's build stops waiting for cargo doc when this track ends.
+    trap 'touch "$RUSTDOC_DONE"' EXIT
     rstep() {
         step "rust: $*"
         step "rust: $*" >&3
@@ -36,6 +43,7 @@ rust_track() {
     # One pass over every target with the bindings on: no code is compiled only without them.
     cargo clippy --all-targets --features python -- -D warnings
     RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
+    touch "$RUSTDOC_DONE"
     rstep "cargo test (optimised, profile test-release: the accuracy tests sweep N up to 1e5)"
     cargo test --profile test-release --all-targets
     cargo test --profile test-release --doc
@@ -43,13 +51,27 @@ rust_track() {
 }
 
 exec 3>&1
+# The site's reader check needs Chromium: Debian's package when it is missing (as root), in
+# the background from the start, so that its download overlaps the builds.
+if [ -x "${CHROMIUM:-/usr/bin/chromium}" ]; then
+    touch "$CHROMIUM_DONE"
+elif [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    step "chromium is missing: apt-get install chromium, in the background ($LOGS/chromium.log)"
+    { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium
+    } >"$LOGS/chromium.log" 2>&1 </dev/null; touch "$CHROMIUM_DONE" &
+else
+    step "chromium is missing and cannot be installed here (not root): the site's check will fail"
+    touch "$CHROMIUM_DONE"
+fi
 # Its own process group (set -m), so that a failure of the Python track stops it whole.
 set -m
 rust_track >"$RUST_LOG" 2>&1 </dev/null &
 RUST_PID=$!
 set +m
 RUST_STATUS=
-trap '[ -n "$RUST_STATUS" ] || kill -- -"$RUST_PID" 2>/dev/null || true' EXIT
+DOCS_PID=
+trap '[ -n "$RUST_STATUS" ] || kill -- -"$RUST_PID" 2>/dev/null || true
+      [ -z "$DOCS_PID" ] || kill -- -"$DOCS_PID" 2>/dev/null || true' EXIT
 
 # rust_status [wait]: sets RUST_STATUS once the Rust track has ended (waits for it with
 # "wait"); a failure prints its log and ends the run.
@@ -79,7 +101,7 @@ rm -rf "$VENV"
 WHEEL=$(ls target/dist/lambdacirc-*.whl)
 # --no-compile: the bytecode of the modules a test imports is written when it is first
 # imported; compiling every installed module up front costs 14 s of CPU.
-"$VENV/bin/python" -m pip install --quiet --no-compile -c scripts/constraints.txt "$WHEEL[test]"
+"$VENV/bin/python" -m pip install --quiet --no-compile -c scripts/constraints.txt "$WHEEL[test,docs]"
 "$VENV/bin/python" scripts/check_install.py Cargo.toml
 rust_status
 
@@ -89,6 +111,18 @@ TYPES_LOG=$LOGS/typecheck.log
 step "python: type checks (stubtest, mypy --strict, basedpyright) and pytest, side by side"
 PYTHON="$VENV/bin/python" bash scripts/typecheck.sh >"$TYPES_LOG" 2>&1 </dev/null &
 TYPES_PID=$!
+# The documentation site beside them, in the test environment (the wheel and the docs extra
+# are there: no second build); the crate docs come from the Rust track's cargo doc (no second
+# cargo for the build lock), the browser from the install above. Its output in $DOCS_LOG.
+DOCS_LOG=$LOGS/docs.log
+step "python: the documentation site (scripts/docs.sh --check), beside them"
+set -m   # its own process group, stopped whole if the run ends early
+LAMBDACIRC_DOCS_PYTHON="$VENV/bin/python" LAMBDACIRC_DOCS_RUSTDOC_READY="$RUSTDOC_DONE" \
+    LAMBDACIRC_DOCS_CHROMIUM_READY="$CHROMIUM_DONE" \
+    /usr/bin/time -f "docs: %e s wall, %U s user, %S s system (CPU, the browser's included)" \
+    bash scripts/docs.sh --check >"$DOCS_LOG" 2>&1 </dev/null &
+DOCS_PID=$!
+set +m
 PYTEST_STATUS=0
 # numpy's BLAS on one thread: the Rust track and the type checks keep the other core busy, so
 # BLAS worker threads would only spin (test_nonlinear.py: 16.6 → 11.8 s of CPU).
@@ -100,6 +134,12 @@ wait "$TYPES_PID" || TYPES_STATUS=$?
 step "python: the type checks' log"
 cat "$TYPES_LOG"
 [ "$TYPES_STATUS" = 0 ] || { step "the type checks failed (exit $TYPES_STATUS; their log above)"; exit 1; }
+DOCS_STATUS=0
+wait "$DOCS_PID" || DOCS_STATUS=$?
+step "python: the documentation site's log"
+cat "$DOCS_LOG"
+DOCS_PID=
+[ "$DOCS_STATUS" = 0 ] || { step "the documentation site failed (exit $DOCS_STATUS; its log above)"; exit 1; }
 [ "$PYTEST_STATUS" = 0 ] || { step "pytest failed (exit $PYTEST_STATUS)"; exit 1; }
 
 step "python: done; waiting for the Rust track"
