@@ -27,6 +27,7 @@ extensions = [
     "sphinxarg.ext",
     "sphinx_copybutton",
     "plain_bars",
+    "stub_signatures",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
@@ -46,13 +47,18 @@ numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 autodoc_member_order = "bysource"
+# The package's type aliases (lambdacirc._typing) by name, not expanded.
+autodoc_type_aliases = {n: n for n in ("ArrayLike", "CArray", "RArray", "PArray", "Number",
+                                       "TimeKind", "Convergence", "FormationName")}
 autodoc_default_options = {"undoc-members": False}
 # The names the reference cannot link to: other projects' (no intersphinx inventory is
 # available offline), shown as plain text.
 nitpick_ignore_regex = [
-    ("py:class", r"(numpy|np|npt|scipy|concurrent|matplotlib|collections|typing|enum|pathlib)\..*"),
-    # The package's type aliases (lambdacirc._typing), stated in api/conventions.
-    ("py:class", r"(Array|ArrayLike|CArray|RArray|PArray|Number)"),
+    ("py:class", r"(numpy|np|npt|cf|scipy|concurrent|matplotlib|collections|typing|enum|pathlib)\..*"),
+    # What trajectory_iter returns: an iterator of configurations, not importable by itself.
+    ("py:class", r"TrajectoryIter"),
+    # typing's names as the stubs write them (Optional[...], Sequence[...]).
+    ("py:class", r"(Any|Optional|Union|Sequence|Literal|Callable|Iterator|Iterable|Mapping)"),
 ]
 
 sphinx_gallery_conf = {

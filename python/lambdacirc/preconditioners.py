@@ -25,6 +25,8 @@ for any finite lam (T is scaled by a power of two, t/lam is divided without form
 and optimal's |lam|² is scaled by 4^-k); an entry that overflows raises ValueError naming lam.
 """
 
+from __future__ import annotations
+
 from typing import Any, Sequence, Union, cast
 
 from . import _core

@@ -10,6 +10,8 @@
 z_l = γ·exp(−2πil/N), γ the principal N-th root of λ.
 """
 
+from __future__ import annotations
+
 from typing import Literal
 
 from ._core import centroid_gathering, centroid_gathering_weights, cyclic_pursuit, darboux
