@@ -69,6 +69,10 @@ sphinx_gallery_conf = {
     "remove_config_comments": True,
     "matplotlib_animations": False,
     "within_subsection_order": "FileNameSortKey",
+    # The examples' code links the names it uses to this reference (the local build's own
+    # inventory: no network).
+    "doc_module": ("lambdacirc",),
+    "reference_url": {"lambdacirc": None},
 }
 
 html_theme = "pydata_sphinx_theme"
@@ -76,6 +80,8 @@ html_title = f"lambdacirc {release}"
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
+    # The guide's titles are long: the header shows the first few, the rest under "More".
+    "header_links_before_dropdown": 3,
 }
 html_static_path: list[str] = []
 # The theme's colour mode when the reader has chosen none (empty, its script logs an error).
