@@ -34,6 +34,9 @@ source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
 exclude_patterns = ["_build", "_ext", "**.ipynb_checkpoints", "auto_examples/*.md5"]
 
+# Text as written: "--json" stays two hyphens (docutils would make it an en dash).
+smartquotes = False
+
 # Every reference to the package's own names must resolve (warnings are errors).
 nitpicky = True
 
