@@ -346,6 +346,27 @@ pub(crate) fn asymptotics(
 }
 
 /// Label a configuration: returns (formation, fit dict).
+///
+/// The first test that passes names it: a point, collinear (σ₂/σ₁ ≤ rtol), a regular polygon
+/// or a spiral (Q_{k+1} = aQ_k + b fits, |a| = 1 or not), an ellipse, an elliptic spiral,
+/// otherwise irregular. The label is scale invariant (Q and 2^k·Q get the same label and fit).
+///
+/// Parameters
+/// ----------
+/// points : array_like of complex, shape (N,)
+///     One configuration, finite, N ≥ 1.
+/// rtol : float
+///     The relative tolerance of every fit (finite, ≥ 0).
+///
+/// Returns
+/// -------
+/// formation : FormationName
+///     "point", "collinear", "regular_polygon", "ellipse", "spiral", "elliptic_spiral" or
+///     "irregular".
+/// fit : dict
+///     The fits behind the label: ``center``, ``spread``, ``collinearity``, ``ratio``,
+///     ``ratio_residual``, ``affine_trace``, ``affine_residual``, ``spiral_recurrence``,
+///     ``spiral_residual``.
 #[pyfunction]
 #[pyo3(signature = (points, rtol = 1e-6))]
 pub(crate) fn classify<'py>(

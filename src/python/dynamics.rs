@@ -36,6 +36,24 @@ fn per_row<'py>(
 }
 
 /// P(t): Φ^t p0 (discrete, integer t) or exp(tΦ) p0 (continuous), along the last axis of p0.
+///
+/// One evolution costs O(N log N) whatever t (no time stepping).
+///
+/// Parameters
+/// ----------
+/// op : LambdaCirculant
+///     Φ, N×N.
+/// p0 : array_like of complex, shape (..., N)
+///     The initial configuration, or a batch of them as rows (B, N).
+/// t : int or float
+///     The time: an integer ≥ 0 for ``time="discrete"``, any finite real for "continuous".
+/// time : {"discrete", "continuous"}
+///     P(t+1) = ΦP(t) or dP/dt = ΦP(t).
+///
+/// Returns
+/// -------
+/// ndarray of complex128, shape of p0
+///     P(t), row by row.
 #[pyfunction]
 #[pyo3(signature = (op, p0, t, time = "discrete"))]
 pub(crate) fn evolve<'py>(
@@ -54,6 +72,20 @@ pub(crate) fn evolve<'py>(
 }
 
 /// Modal coordinates P̃ = T⁻¹P along the last axis (λ ≠ 0).
+///
+/// T = D F is the eigenvector matrix of Φ (D = diag(γ^k), F the unitary DFT), so entry l of
+/// P̃ is the weight of mode l, in the order of ``op.eigenvalues()``; ``from_modes`` inverts it.
+///
+/// Parameters
+/// ----------
+/// op : LambdaCirculant
+///     Φ (λ ≠ 0: λ = 0 has no eigenvector basis).
+/// p : array_like of complex, shape (..., N)
+///     Configurations as rows.
+///
+/// Returns
+/// -------
+/// ndarray of complex128, shape of p
 #[pyfunction]
 pub(crate) fn modes<'py>(
     py: Python<'py>,
@@ -65,6 +97,19 @@ pub(crate) fn modes<'py>(
 }
 
 /// The configuration P = T·P̃ of modal coordinates along the last axis (λ ≠ 0).
+///
+/// The inverse of ``modes``: T = D F, D = diag(γ^k), F the unitary DFT.
+///
+/// Parameters
+/// ----------
+/// op : LambdaCirculant
+///     Φ (λ ≠ 0).
+/// pt : array_like of complex, shape (..., N)
+///     Modal coordinates as rows, mode l at index l.
+///
+/// Returns
+/// -------
+/// ndarray of complex128, shape of pt
 #[pyfunction]
 pub(crate) fn from_modes<'py>(
     py: Python<'py>,
@@ -76,6 +121,25 @@ pub(crate) fn from_modes<'py>(
 }
 
 /// P(t) restricted to the given modes (modal route; λ ≠ 0).
+///
+/// The part of ``evolve(op, p0, t, time)`` that the modes ``keep`` carry: p0's modal
+/// coordinates outside ``keep`` are set to 0 before evolving.
+///
+/// Parameters
+/// ----------
+/// op : LambdaCirculant
+///     Φ (λ ≠ 0).
+/// p0 : array_like of complex, shape (..., N)
+///     Initial configurations as rows.
+/// t : int or float
+///     The time (an integer ≥ 0 for "discrete").
+/// keep : sequence of int
+///     Mode numbers in 0…N−1, as ``op.eigenvalues()`` orders them.
+/// time : {"discrete", "continuous"}
+///
+/// Returns
+/// -------
+/// ndarray of complex128, shape of p0
 #[pyfunction]
 #[pyo3(signature = (op, p0, t, keep, time = "discrete"))]
 pub(crate) fn evolve_modes<'py>(
@@ -118,6 +182,30 @@ fn steps_arg(s: &Bound<'_, PyAny>) -> PyResult<usize> {
 }
 
 /// Trajectory as an array of shape (T+1, N) (or (T+1, B, N) for p0 of shape (B, N)).
+///
+/// Give exactly one of ``steps`` (P(0), P(dt), …, P(steps·dt)) or ``times`` (P at each of
+/// them). A trajectory too large to hold raises MemoryError naming ``trajectory_iter`` (one
+/// configuration at a time) and ``evolve`` (any t directly).
+///
+/// Parameters
+/// ----------
+/// op : LambdaCirculant
+///     Φ, N×N.
+/// p0 : array_like of complex, shape (N,) or (B, N)
+///     The initial configuration, or B of them as rows.
+/// steps : int, optional
+///     The number of steps T ≥ 0.
+/// times : sequence of float, optional
+///     The times (integers for "discrete").
+/// time : {"discrete", "continuous"}
+///     P(t+1) = ΦP(t) or dP/dt = ΦP(t).
+/// dt : float
+///     The step of a continuous trajectory (finite, > 0).
+///
+/// Returns
+/// -------
+/// ndarray of complex128, shape (T+1, N) or (T+1, B, N)
+///     Row t is the configuration at step t.
 #[pyfunction]
 #[pyo3(signature = (op, p0, steps = None, times = None, time = "discrete", dt = 1.0))]
 pub(crate) fn trajectory<'py>(
@@ -212,8 +300,28 @@ impl PyTrajectoryIter {
     }
 }
 
-/// trajectory_iter(op, p0, steps, time="discrete", dt=1.0): P(0…steps) for p0 of shape (N,),
-/// one configuration at a time.
+/// trajectory_iter(op, p0, steps, time="discrete", dt=1.0)
+///
+/// P(0), P(dt), …, P(steps·dt) for p0 of shape (N,), one configuration at a time: the
+/// streaming form of ``trajectory`` (memory O(N) whatever ``steps``).
+///
+/// Parameters
+/// ----------
+/// op : LambdaCirculant
+///     Φ, N×N.
+/// p0 : array_like of complex, shape (N,)
+///     The initial configuration.
+/// steps : int
+///     The number of steps ≥ 0 (up to 2^64 − 1).
+/// time : {"discrete", "continuous"}
+/// dt : float
+///     The step of a continuous trajectory (finite, > 0).
+///
+/// Returns
+/// -------
+/// TrajectoryIter
+///     ``for p in it`` yields steps + 1 complex arrays of shape (N,); a position that leaves
+///     the double range raises ValueError at that step.
 #[pyfunction]
 #[pyo3(signature = (op, p0, steps, time = "discrete", dt = 1.0))]
 pub(crate) fn trajectory_iter(
@@ -254,7 +362,20 @@ pub(crate) fn trajectory_iter(
     })
 }
 
-/// Φ1 = 1 (discrete) or Φ1 = 0 (continuous).
+/// Whether the dynamics commute with translations: Φ1 = 1 (discrete) or Φ1 = 0 (continuous).
+///
+/// Then Φ(aP + c1) = aΦP + c1 (discrete; likewise for the flow): a swarm moved, rotated or
+/// scaled as a whole evolves moved, rotated or scaled the same way (similarity invariance).
+///
+/// Parameters
+/// ----------
+/// op : LambdaCirculant
+///     Φ.
+/// time : {"discrete", "continuous"}
+///
+/// Returns
+/// -------
+/// bool
 #[pyfunction]
 #[pyo3(signature = (op, time = "discrete"))]
 pub(crate) fn is_similarity_invariant(op: &Bound<'_, PyAny>, time: &str) -> PyResult<bool> {
@@ -262,6 +383,22 @@ pub(crate) fn is_similarity_invariant(op: &Bound<'_, PyAny>, time: &str) -> PyRe
 }
 
 /// P(t) = B1 + Φ^t(P(0) − B1) (or with exp(tΦ)): evolution about a stationary beacon.
+///
+/// Parameters
+/// ----------
+/// op : LambdaCirculant
+///     Φ.
+/// p0 : array_like of complex, shape (..., N)
+///     Initial configurations as rows.
+/// beacon : complex
+///     The beacon's position B.
+/// t : int or float
+///     The time (an integer ≥ 0 for "discrete").
+/// time : {"discrete", "continuous"}
+///
+/// Returns
+/// -------
+/// ndarray of complex128, shape of p0
 #[pyfunction]
 #[pyo3(signature = (op, p0, beacon, t, time = "discrete"))]
 pub(crate) fn evolve_about_beacon<'py>(
@@ -280,6 +417,22 @@ pub(crate) fn evolve_about_beacon<'py>(
 }
 
 /// P(0…T) for P(t+1) = ΦP(t) + (I − Φ)1·B(t), B the given path of length T: shape (T+1, N).
+///
+/// A swarm following a moving beacon (discrete time).
+///
+/// Parameters
+/// ----------
+/// op : LambdaCirculant
+///     Φ, N×N.
+/// p0 : array_like of complex, shape (N,)
+///     The initial configuration.
+/// path : array_like of complex, shape (T,)
+///     The beacon's position B(t) at each step.
+///
+/// Returns
+/// -------
+/// ndarray of complex128, shape (T+1, N)
+///     Row t is P(t).
 #[pyfunction]
 pub(crate) fn beacon_trajectory<'py>(
     py: Python<'py>,

@@ -19,6 +19,20 @@ fn wrap(
 }
 
 /// Generalised Darboux evolution / discrete cyclic pursuit: m = (1/2, 1/2, 0, …, 0).
+///
+/// P_k(t+1) = ½(P_k + P_{k+1}), with λ on the wrap-around (agent N−1 uses λP_0); the
+/// eigenvalues are μ_l = ½(1 + z_l).
+///
+/// Parameters
+/// ----------
+/// n : int
+///     The number of agents N ≥ 2.
+/// lam : complex
+///     λ, the factor of the wrap-around.
+///
+/// Returns
+/// -------
+/// LambdaCirculant
 #[pyfunction]
 #[pyo3(signature = (n, lam = C::new(1.0, 0.0)), text_signature = "(n, lam=1.0)")]
 pub(crate) fn darboux(py: Python<'_>, n: usize, lam: C) -> PyResult<PyLambdaCirculant> {
@@ -26,6 +40,22 @@ pub(crate) fn darboux(py: Python<'_>, n: usize, lam: C) -> PyResult<PyLambdaCirc
 }
 
 /// Centroid gathering m = (α, β_F, …, β_F), β_F = (1−α)/(N−1), λ = β_B/β_F.
+///
+/// P_k(t+1) = αP_k + β_F Σ_{l>k} P_l + β_B Σ_{l<k} P_l with the paper's normalisation
+/// β_F = (1−α)/(N−1), β_B = λβ_F.
+///
+/// Parameters
+/// ----------
+/// n : int
+///     The number of agents N ≥ 2.
+/// alpha : float
+///     α, the weight an agent keeps on itself.
+/// lam : complex
+///     λ = β_B/β_F, the factor of the agents behind.
+///
+/// Returns
+/// -------
+/// LambdaCirculant
 #[pyfunction]
 #[pyo3(signature = (n, alpha, lam = C::new(1.0, 0.0)), text_signature = "(n, alpha, lam=1.0)")]
 pub(crate) fn centroid_gathering(
@@ -38,6 +68,19 @@ pub(crate) fn centroid_gathering(
 }
 
 /// Centroid gathering with free weights α, β_F, β_B (λ = β_B/β_F).
+///
+/// m = (α, β_F, …, β_F) and λ = β_B/β_F: P_k(t+1) = αP_k + β_F Σ_{l>k} P_l + β_B Σ_{l<k} P_l.
+///
+/// Parameters
+/// ----------
+/// n : int
+///     The number of agents N ≥ 2.
+/// alpha, beta_f, beta_b : complex
+///     α (on itself), β_F (on each agent ahead, ≠ 0) and β_B (on each agent behind).
+///
+/// Returns
+/// -------
+/// LambdaCirculant
 #[pyfunction]
 pub(crate) fn centroid_gathering_weights(
     py: Python<'_>,
@@ -52,6 +95,22 @@ pub(crate) fn centroid_gathering_weights(
 }
 
 /// Continuous rotated cyclic pursuit dP_k/dt = e^{i·rotation}(P_{k+1} − P_k), λ on the wrap.
+///
+/// Agent N−1 pursues λP_0; the eigenvalues are μ_l = e^{iθ}(z_l − 1), θ = ``rotation``. Use it
+/// with ``time="continuous"``.
+///
+/// Parameters
+/// ----------
+/// n : int
+///     The number of agents N ≥ 2.
+/// lam : complex
+///     λ, the factor of the wrap-around.
+/// rotation : float
+///     θ, the angle (radians) each agent turns its pursuit direction by.
+///
+/// Returns
+/// -------
+/// LambdaCirculant
 #[pyfunction]
 #[pyo3(signature = (n, lam = C::new(1.0, 0.0), rotation = 0.0), text_signature = "(n, lam=1.0, rotation=0.0)")]
 pub(crate) fn cyclic_pursuit(
