@@ -9,7 +9,8 @@
 # The environment: LAMBDACIRC_DOCS_PYTHON names an interpreter whose environment already has
 # lambdacirc with its `docs` extra (scripts/test.sh passes its test environment's), else
 # LAMBDACIRC_DOCS_VENV (default .venv-docs) is created or reused and lambdacirc[docs] built
-# and installed there (compiles the Rust core, about 5 minutes), every package at the version
+# and installed there (compiles the Rust core, about 5 minutes; again only when src/, python/,
+# Cargo.toml, Cargo.lock or pyproject.toml changed since), every package at the version
 # scripts/constraints.txt pins. PYTHON picks the interpreter for it (default python3; Sphinx 9
 # needs >= 3.11).
 #
@@ -54,12 +55,21 @@ else
         step "virtual environment $VENV"
         "${PYTHON:-python3}" -m venv "$VENV"
     fi
-    step "lambdacirc[docs] into $VENV (compiles the Rust core; output in $VENV/build.log)"
-    "$DPY" -m pip install --quiet --upgrade pip
-    if ! "$DPY" -m pip install ".[docs]" >"$VENV/build.log" 2>&1; then
-        tail -n 40 "$VENV/build.log" >&2
-        echo "scripts/docs.sh: installing lambdacirc[docs] failed (log: $VENV/build.log)" >&2
-        exit 1
+    # (Re)installed when the package's sources changed since the last install: the pages
+    # show the installed docstrings.
+    STAMP=$VENV/.lambdacirc-installed
+    if [ ! -f "$STAMP" ] || [ -n "$(find src python Cargo.toml Cargo.lock pyproject.toml \
+            -newer "$STAMP" -print -quit)" ]; then
+        step "lambdacirc[docs] into $VENV (compiles the Rust core; output in $VENV/build.log)"
+        "$DPY" -m pip install --quiet --upgrade pip
+        if ! "$DPY" -m pip install ".[docs]" >"$VENV/build.log" 2>&1; then
+            tail -n 40 "$VENV/build.log" >&2
+            echo "scripts/docs.sh: installing lambdacirc[docs] failed (log: $VENV/build.log)" >&2
+            exit 1
+        fi
+        touch "$STAMP"
+    else
+        step "reusing $VENV (lambdacirc installed from the current sources)"
     fi
 fi
 "$DPY" -c 'import sys; sys.exit(sys.version_info < (3, 11))' ||
