@@ -299,9 +299,29 @@ pub(crate) fn _asymptotics_from_state(state: &Bound<'_, PyAny>) -> PyResult<PyAs
 
 /// The long-run formation: asymptotics(op, p0=None, time="discrete", tie_rtol=None).
 ///
-/// Modes tie when their rates differ by at most tie_rtol·max|μ|; the default is the
-/// eigenvalues' error bound 4ε·max(1, log₂N). The GIL is released while it runs. A str in
-/// p0's place is a TypeError (p0 comes before time, as in evolve(op, p0, t, time)).
+/// The dominant modes of the swarm P(t) = Φ^t p0 (or e^{tΦ} p0) — those of largest |μ_l|
+/// (discrete) or Re μ_l (continuous) among the modes p0 excites — give the formation P(t)
+/// tends to, its rate and whether it converges, from the N eigenvalues alone (no
+/// simulation). Modes tie when their rates differ by at most tie_rtol·max|μ|; the default is
+/// the eigenvalues' error bound 4ε·max(1, log₂N). The GIL is released while it runs. A str
+/// in p0's place is a TypeError (p0 comes before time, as in evolve(op, p0, t, time)).
+///
+/// Parameters
+/// ----------
+/// op : LambdaCirculant
+///     Φ, N×N.
+/// p0 : array_like of complex, shape (N,), optional
+///     The initial configuration; None for the modes of Φ alone (every mode present).
+/// time : {"discrete", "continuous"}
+///     P(t+1) = ΦP(t) or dP/dt = ΦP(t).
+/// tie_rtol : float, optional
+///     The relative tolerance under which two rates tie (finite, ≥ 0).
+///
+/// Returns
+/// -------
+/// Asymptotics
+///     The dominant and next modes, the rate, the convergence, the formation and its fit,
+///     and, for a non-zero limit point, the limit and the arrival towards it.
 #[pyfunction]
 #[pyo3(
     signature = (op, p0 = None, time = None, tie_rtol = None),

@@ -47,6 +47,20 @@ impl PyPlanar {
     }
 
     /// P(t) for p0 (N,) complex positions x + iy.
+    ///
+    /// x(t) = A^t x(0), y(t) = B^t y(0) (or the flows e^{tA}, e^{tB}), returned as x + iy.
+    ///
+    /// Parameters
+    /// ----------
+    /// p0 : array_like of complex, shape (N,)
+    ///     The initial positions x + iy.
+    /// t : int or float
+    ///     The time (an integer ≥ 0 for "discrete").
+    /// time : {"discrete", "continuous"}
+    ///
+    /// Returns
+    /// -------
+    /// ndarray of complex128, shape (N,)
     #[pyo3(signature = (p0, t, time = "discrete"))]
     fn evolve<'py>(
         &self,
@@ -95,6 +109,22 @@ impl PyPlanar {
     }
 
     /// dict(formation, rate_x, rate_y, configuration, fit).
+    ///
+    /// The long-run behaviour of each coordinate (``rate_x``, ``rate_y``: as
+    /// ``Asymptotics.rate`` of A and of B for p0's x and y), and the formation and fit of the
+    /// limiting configuration they make together.
+    ///
+    /// Parameters
+    /// ----------
+    /// p0 : array_like of complex, shape (N,)
+    ///     The initial positions x + iy.
+    /// time : {"discrete", "continuous"}
+    ///
+    /// Returns
+    /// -------
+    /// dict
+    ///     ``formation`` (a label as ``classify`` gives), ``rate_x``, ``rate_y``,
+    ///     ``configuration`` (the normalised limiting configuration, shape (N,)) and ``fit``.
     #[pyo3(signature = (p0, time = "discrete"))]
     fn asymptotics<'py>(
         &self,
