@@ -22,6 +22,9 @@ extensions = [
     "myst_parser",
     "sphinx.ext.autodoc",
     "sphinx.ext.mathjax",
+    # MathJax from the site itself (copied into _static/mathjax), not from a CDN: the pages
+    # render offline, and the reader's check allows no other host.
+    "sphinx-mathjax-offline",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
     "sphinxarg.ext",
