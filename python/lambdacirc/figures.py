@@ -126,7 +126,7 @@ def check_case(op, p0, iterations, settle=1e-8, last=10, max_steps=MAX_STEPS):
     Returns ``(row, extras)``: ``row`` is the JSON-able summary, ``extras`` holds the arrays
     of the figure: ``traj`` (the paper's iterations), ``limit`` (the fixed limit or None),
     ``deviations`` (the last 5 D(t) by modal evolution, or None), ``shapes`` (panel 3: those
-    steps divided by ``rate``^t, :func:`lambdacirc.shapes.last_shapes`), ``rate`` (the
+    steps divided by ``rate**t``, :func:`lambdacirc.shapes.last_shapes`), ``rate`` (the
     compared rate |μ_dominant|, of the arrival when there is one), ``reference`` (what D is taken
     about: "limit point" or "origin") and ``formation`` (the predicted formation compared).
     """

@@ -199,7 +199,7 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
        limiting shape when known), its agent 0 marked. Without ``shapes``,
        panel 3 shows ``last_shapes(traj, limit, last, deviations, rate)``: the last ``last``
        steps of P(t) − limit (``limit`` a number or N positions, default the origin; or the
-       accurately computed ``deviations``), divided by ``rate``^(t−T) and one common factor
+       accurately computed ``deviations``), divided by ``rate**(t−T)`` and one common factor
        when ``rate`` (|μ_dominant| of ``lc.asymptotics``) is given, else each by its own RMS
        spread. Legend: the last step, the steps before, agent 0, the reference point.
 

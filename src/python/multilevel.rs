@@ -32,10 +32,13 @@ type C = Complex64;
 /// lams : sequence of d complex
 ///     The factor λ_l of each level (finite; 0 allowed).
 ///
+/// Notes
+/// -----
 /// Vectors are flat (N,) in C order (``x.reshape(levels)`` is the grid); ``op @ x`` for x of
 /// shape (N,) or (..., N, K) follows numpy's matmul, ``op.apply(X)`` maps the rows of X of
-/// shape (..., N) or the grids of X of shape (..., n_1, …, n_d) (the result of X's shape). ``eigenvalues()`` has shape ``levels``, each level in the 1-D mode order. Results
-/// are float64 for a real operator (``is_real``) with real data, else complex128.
+/// shape (..., N) or the grids of X of shape (..., n_1, …, n_d) (the result of X's shape).
+/// ``eigenvalues()`` has shape ``levels``, each level in the 1-D mode order. Results are
+/// float64 for a real operator (``is_real``) with real data, else complex128.
 ///
 /// Examples
 /// --------

@@ -40,6 +40,8 @@ type C = Complex64;
 /// shape : sequence of d ≥ 1 positive int
 ///     (n_1, …, n_d).
 ///
+/// Notes
+/// -----
 /// Vectors are flat (N,) in C order; ``T @ x`` for x of shape (N,) or (..., N, K) follows
 /// numpy's matmul, ``T.apply(X)`` maps the rows of X of shape (..., N) or (..., n_1, …, n_d).
 /// ``from_symbol(f, shape)`` is T_n(f), ``solve`` PCG/GMRES with a multilevel circulant

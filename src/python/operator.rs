@@ -32,6 +32,8 @@ type C = Complex64;
 /// lam : complex, default 1.0
 ///     The factor λ of the wrapped entries (finite; 0 allowed).
 ///
+/// Notes
+/// -----
 /// Conventions: the eigenvalues are μ_l = Σ_k m_k (γ ω^{−l})^k with γ = λ^(1/N) (the
 /// principal root) and ω = e^{2πi/N} (``eigenvalues()``, l = 0…N−1, the paper's order);
 /// ``from_first_column`` builds the column convention Φᵀ (the α-circulant of

@@ -26,6 +26,8 @@ type C = Complex64;
 /// x_op, y_op : LambdaCirculant
 ///     The real operators of the x and y coordinates.
 ///
+/// Notes
+/// -----
 /// Methods: ``evolve(p0, t, time='discrete')`` (P(t)), ``trajectory(p0, steps=None,
 /// times=None, time='discrete', dt=1.0)`` (every P(t), shape (T+1, N)) and
 /// ``asymptotics(p0, time='discrete')`` (a dict: the formation, the rate of each coordinate,

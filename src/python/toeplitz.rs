@@ -35,6 +35,8 @@ type C = Complex64;
 /// r : array_like of complex, shape (N,), optional
 ///     The first row; default conj(c).
 ///
+/// Notes
+/// -----
 /// Operators: ``T @ x`` is Tx (x of shape (N,), or (..., N, K): each column), ``x @ T`` is
 /// xᵀT; ``.T`` and ``.H`` are the transpose and adjoint Toeplitz matrices;
 /// ``np.asarray(T)`` is the dense matrix. Instances are immutable and pickle.
