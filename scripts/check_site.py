@@ -5,7 +5,9 @@
 Two checks, and the exit status is 1 when either finds a problem:
 
 * Every HTML page under SITE_DIR (not only the PAGEs): each relative ``href`` / ``src`` must
-  name a file of the tree, and each ``#anchor`` an ``id`` (or ``<a name>``) of its target page.
+  name a file of the tree, and each ``#anchor`` an ``id`` (or ``<a name>``) of its target page;
+  and no page's text may show reStructuredText markup left unrendered (a double backquote or
+  a ``:role:`` outside code, as a malformed docstring leaves it).
 * Each PAGE (a path relative to SITE_DIR), served over http://127.0.0.1 by Python's
   http.server (the theme's scripts fail on file:// URLs) and opened in headless Chromium,
   driven through its DevTools protocol on a pipe (``--remote-debugging-pipe``: no port, no
@@ -26,6 +28,7 @@ import html.parser
 import http.server
 import json
 import os
+import re
 import select
 import subprocess
 import sys
@@ -57,15 +60,33 @@ QUIET_S = 0.5
 # --- static check: every relative link and anchor of every page resolves ---------------------
 
 
+# Text that only unrendered reStructuredText leaves on a page.
+UNRENDERED = re.compile(r"``|:(?:func|class|meth|mod|data|attr|obj|doc|ref):`")
+# Elements whose text is code, not prose.
+CODE_TAGS = {"script", "style", "pre", "code", "kbd", "samp", "textarea"}
+
+
 class _Refs(html.parser.HTMLParser):
-    """The resources a page names and the anchors it defines."""
+    """The resources a page names, the anchors it defines and its prose text."""
 
     def __init__(self) -> None:
         super().__init__(convert_charrefs=True)
         self.refs: list[str] = []
         self.ids: set[str] = set()
+        self.text: list[str] = []
+        self._code_depth = 0
+
+    def handle_endtag(self, tag: str) -> None:
+        if tag in CODE_TAGS and self._code_depth:
+            self._code_depth -= 1
+
+    def handle_data(self, data: str) -> None:
+        if not self._code_depth:
+            self.text.append(data)
 
     def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        if tag in CODE_TAGS:
+            self._code_depth += 1
         for name, value in attrs:
             if value is None:
                 continue
@@ -125,6 +146,22 @@ def broken_links(root: Path, foreign: tuple[str, ...] = ()) -> list[tuple[str, s
                 ids = _parse(target).ids
                 if parts.fragment not in ids and anchor not in ids:
                     bad.append((rel, ref, f"no anchor #{anchor} in {target.relative_to(root)}"))
+    return bad
+
+
+def unrendered_markup(root: Path, foreign: tuple[str, ...] = ()) -> list[tuple[str, str]]:
+    """(page, excerpt) for each piece of unrendered reStructuredText in the prose of a page
+    under `root` (not in code; pages under a `foreign` directory are another tool's)."""
+    root = root.resolve()
+    bad = []
+    for page in pages(root):
+        rel = page.relative_to(root).as_posix()
+        if _under(rel, foreign):
+            continue
+        text = "".join(_parse(page).text)
+        for m in UNRENDERED.finditer(text):
+            excerpt = " ".join(text[max(0, m.start() - 30):m.end() + 30].split())
+            bad.append((rel, excerpt))
     return bad
 
 
@@ -371,6 +408,9 @@ def main(argv: list[str] | None = None) -> int:
     links = broken_links(root, tuple(args.foreign))
     for page, ref, reason in links:
         print(f"{page}: broken link {ref!r}: {reason}")
+    markup = unrendered_markup(root, tuple(args.foreign))
+    for page, excerpt in markup:
+        print(f"{page}: unrendered markup: {excerpt!r}")
     missing = [p for p in args.pages if not (root / p).is_file()]
     for p in missing:
         print(f"{p}: no such page to open")
@@ -380,8 +420,8 @@ def main(argv: list[str] | None = None) -> int:
     for page, problem in seen:
         print(f"{page}: {problem}")
     print(f"check_site: {n_pages} pages' links checked, {len(args.pages)} opened in Chromium; "
-          f"{len(links) + len(missing) + len(seen)} problems")
-    return 1 if links or missing or seen else 0
+          f"{len(links) + len(markup) + len(missing) + len(seen)} problems")
+    return 1 if links or markup or missing or seen else 0
 
 
 if __name__ == "__main__":

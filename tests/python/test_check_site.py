@@ -1,7 +1,7 @@
 """scripts/check_site.py, the documentation site's reader check, finds what it is there to
 find: on a tiny synthetic site, a broken link, a missing anchor, a missing image, a JavaScript
 exception, a console error, a request to another host and a page with no text are each
-reported, and a clean page is not."""
+reported, and so is reStructuredText left unrendered in a page's prose; a clean page is not."""
 
 import importlib.util
 import os
@@ -49,6 +49,10 @@ PAGES = {
     "remote.html": '<html><body><p>text</p><script src="https://cdn.example.org/x.js"></script>'
                    "</body></html>",
     "empty.html": "<html><body><nav>navigation only</nav><article>  </article></body></html>",
+    # Unrendered reStructuredText in prose is reported; the same text as code is not.
+    "markup.html": "<html><body><p>see ``eigenvalues()`` and :func:`evolve`</p>"
+                   "<pre>``kept``</pre><code>:func:`kept`</code><script>'``'</script>"
+                   "</body></html>",
 }
 
 
@@ -60,6 +64,13 @@ def site(tmp_path_factory):
         (root / rel).write_text(text, encoding="utf-8")
     (root / "ok.png").write_bytes(_png())
     return root
+
+
+def test_unrendered_markup_in_prose_is_found(site):
+    found = check_site.unrendered_markup(site)
+    # Both backquote pairs and the role, in the prose only (nothing of the code's "kept").
+    assert [page for page, _ in found] == ["markup.html"] * 3
+    assert all("kept" not in excerpt and "eigenvalues" in excerpt for _, excerpt in found)
 
 
 def test_every_broken_reference_of_every_page_is_found(site):
