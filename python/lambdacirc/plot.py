@@ -199,7 +199,7 @@ def three_panel(traj, title=None, limit=None, last=5, deviations=None, panel_tit
        limiting shape when known), its agent 0 marked. Without ``shapes``,
        panel 3 shows ``last_shapes(traj, limit, last, deviations, rate)``: the last ``last``
        steps of P(t) − limit (``limit`` a number or N positions, default the origin; or the
-       accurately computed ``deviations``), divided by ``rate``^(t−T) and one common factor
+       accurately computed ``deviations``), divided by ``rate**(t−T)`` and one common factor
        when ``rate`` (|μ_dominant| of ``lc.asymptotics``) is given, else each by its own RMS
        spread. Legend: the last step, the steps before, agent 0, the reference point.
 
@@ -426,7 +426,7 @@ NO_FORMATION = len(FORMATION_COLOURS)
 def phase_map_codes(labels):
     """The integer image :func:`phase_map` draws from a phase-map grid's ``labels`` (rows of
     formation names or None): each name's index in :data:`FORMATION_COLOURS`,
-    :data:`NO_FORMATION` for None or a name without a colour."""
+    ``len(FORMATION_COLOURS)`` for None or a name without a colour."""
     index = {name: k for k, name in enumerate(FORMATION_COLOURS)}
     return np.array([[index.get(lab, NO_FORMATION) for lab in row] for row in labels],
                     dtype=np.intp)

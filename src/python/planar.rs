@@ -26,6 +26,8 @@ type C = Complex64;
 /// x_op, y_op : LambdaCirculant
 ///     The real operators of the x and y coordinates.
 ///
+/// Notes
+/// -----
 /// Methods: ``evolve(p0, t, time='discrete')`` (P(t)), ``trajectory(p0, steps=None,
 /// times=None, time='discrete', dt=1.0)`` (every P(t), shape (T+1, N)) and
 /// ``asymptotics(p0, time='discrete')`` (a dict: the formation, the rate of each coordinate,
@@ -47,6 +49,20 @@ impl PyPlanar {
     }
 
     /// P(t) for p0 (N,) complex positions x + iy.
+    ///
+    /// x(t) = A^t x(0), y(t) = B^t y(0) (or the flows e^{tA}, e^{tB}), returned as x + iy.
+    ///
+    /// Parameters
+    /// ----------
+    /// p0 : array_like of complex, shape (N,)
+    ///     The initial positions x + iy.
+    /// t : int or float
+    ///     The time (an integer ≥ 0 for "discrete").
+    /// time : {"discrete", "continuous"}
+    ///
+    /// Returns
+    /// -------
+    /// ndarray of complex128, shape (N,)
     #[pyo3(signature = (p0, t, time = "discrete"))]
     fn evolve<'py>(
         &self,
@@ -95,6 +111,22 @@ impl PyPlanar {
     }
 
     /// dict(formation, rate_x, rate_y, configuration, fit).
+    ///
+    /// The long-run behaviour of each coordinate (``rate_x``, ``rate_y``: as
+    /// ``Asymptotics.rate`` of A and of B for p0's x and y), and the formation and fit of the
+    /// limiting configuration they make together.
+    ///
+    /// Parameters
+    /// ----------
+    /// p0 : array_like of complex, shape (N,)
+    ///     The initial positions x + iy.
+    /// time : {"discrete", "continuous"}
+    ///
+    /// Returns
+    /// -------
+    /// dict
+    ///     ``formation`` (a label as ``classify`` gives), ``rate_x``, ``rate_y``,
+    ///     ``configuration`` (the normalised limiting configuration, shape (N,)) and ``fit``.
     #[pyo3(signature = (p0, time = "discrete"))]
     fn asymptotics<'py>(
         &self,
