@@ -57,8 +57,12 @@ if [ -x "${CHROMIUM:-/usr/bin/chromium}" ]; then
     touch "$CHROMIUM_DONE"
 elif [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
     step "chromium is missing: apt-get install chromium, in the background ($LOGS/chromium.log)"
-    { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium
-    } >"$LOGS/chromium.log" 2>&1 </dev/null; touch "$CHROMIUM_DONE" &
+    # The whole group in the background (a bare `cmd; touch &` backgrounds the touch only).
+    {
+        { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium
+        } >"$LOGS/chromium.log" 2>&1 </dev/null
+        touch "$CHROMIUM_DONE"
+    } &
 else
     step "chromium is missing and cannot be installed here (not root): the site's check will fail"
     touch "$CHROMIUM_DONE"
