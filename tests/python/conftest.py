@@ -27,7 +27,7 @@ def dask_client():
     distributed = pytest.importorskip(
         "distributed", reason="dask.distributed is not installed (the test extras install it)")
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                       dashboard_address=None)
+                                       dashboard_address=":0")  # a free port (None still takes 8787)
     client = distributed.Client(cluster)
     yield client
     client.close()

@@ -323,7 +323,7 @@ def _local_cluster(processes, n_workers=1):
     distributed = pytest.importorskip(
         "distributed", reason="dask.distributed is not installed (the test extras install it)")
     cluster = distributed.LocalCluster(n_workers=n_workers, threads_per_worker=1,
-                                       processes=processes, dashboard_address=None)
+                                       processes=processes, dashboard_address=":0")
     return cluster, distributed.Client(cluster)
 
 
