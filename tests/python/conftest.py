@@ -26,8 +26,9 @@ def dask_client():
     that use it are skipped when dask.distributed is not installed."""
     distributed = pytest.importorskip(
         "distributed", reason="dask.distributed is not installed (the test extras install it)")
+    # The dashboard on a free port (dashboard_address=None still takes 8787).
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0")  # a free port (None still takes 8787)
+                                       dashboard_address=":0")
     client = distributed.Client(cluster)
     yield client
     client.close()
