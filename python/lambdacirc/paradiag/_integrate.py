@@ -190,26 +190,86 @@ def integrate(M: Optional[Matrix], A: Matrix, u0: npt.ArrayLike, t_end: float, n
               check: bool = True, solver: Optional[Solver] = None,
               executor: Optional[cf.Executor] = None,
               chunksize: Optional[int] = None) -> IntegrateResult:
-    """Integrate M u' + A u = f(t), u(t0) = u0, over n_steps steps of Δt = (t_end − t0)/n_steps
-    of ``scheme``, all steps at once: K U = F solved by GMRES (or the stationary iteration)
-    with the ParaDiag preconditioner P_α (E's α-circulant completion).
+    """Integrate M u' + A u = f(t), u(t0) = u0, all time steps at once (ParaDiag).
 
-    ``M``, ``A``: N_x × N_x, each scipy.sparse, a dense 2-D array or a 1-D diagonal (an
-    operator already diagonalised); ``M=None`` is the identity. ``u0``: (N_x,). ``f``: a
-    callable f(t) → (N_x,), or None (f = 0). ``scheme``: "backward-euler", "crank-nicolson"
-    (f averaged at the step ends), "bdf2" (the first step one backward-Euler step, eliminated
-    before the all-at-once solve), "radau-iia" (stages 1–5), "gauss" (1–5) or "lobatto-iiic"
-    (2–5). ``alpha``, ``method``, ``rtol``, ``atol``, ``maxiter``, ``restart``, ``check``,
-    ``executor`` as for :func:`solve`; ``chunksize``: the stage systems per chunk on the
-    executor for the s-stage schemes (the one-stage schemes use the preconditioner's
-    default). ``solver(c, rhs)``: the solution of (c[0]·M + c[1]·A) y = rhs for every
-    shifted system (complex c of shape (2,), rhs of shape (N_x,)), in place of the
-    factorisations.
+    The n_steps steps of Δt = (t_end − t0)/n_steps of ``scheme`` form one linear system
+    K U = F, solved by GMRES (or the stationary iteration) preconditioned by P_α, the system
+    with the time shift E replaced by its α-circulant completion: a scaled FFT along time
+    leaves independent shifted spatial systems, one per time mode (and stage). The
+    formulas, the accuracy and the iteration counts are in the ParaDiag guide.
 
-    Returns an :class:`IntegrateResult`: ``U`` (n_steps, N_x) = u(t_1) … u(t_N), ``t``,
-    ``stages`` (n_steps, s, N_x) for the s-stage schemes, and the solve's ``iterations``,
-    ``residual``, ``converged``. Not converged within maxiter: numpy.linalg.LinAlgError unless
-    ``check=False`` (then ``converged=False``).
+    Parameters
+    ----------
+    M : sparse matrix, 2-D array, 1-D array or None
+        The mass matrix, N_x × N_x: scipy.sparse, dense, or a 1-D diagonal (an operator
+        already diagonalised). None is the identity.
+    A : sparse matrix, 2-D array or 1-D array
+        The stiffness matrix, N_x × N_x, in the same forms as ``M``.
+    u0 : array_like, shape (N_x,)
+        The initial value u(t0), finite.
+    t_end : float
+        The final time, greater than ``t0``.
+    n_steps : int
+        The number of time steps N_t ≥ 1.
+    f : callable, optional
+        The forcing f(t) → array of shape (N_x,); None (the default) is f = 0. It is called
+        at the times the scheme needs: the step ends t_0 … t_N for the one-stage schemes
+        (Crank–Nicolson averages each step's two), the stage times t_n + c_iΔt for the
+        collocation schemes.
+    scheme : str, default "backward-euler"
+        "backward-euler", "crank-nicolson", "bdf2" (its first step one backward-Euler step,
+        eliminated before the all-at-once solve), "radau-iia" (stages 1–5), "gauss" (1–5) or
+        "lobatto-iiic" (2–5).
+    stages : int, optional
+        The number of stages s of "radau-iia", "gauss" and "lobatto-iiic" (required for
+        them, not given for the others).
+    t0 : float, default 0.0
+        The initial time.
+    alpha : complex, default 1e-4
+        The preconditioner's α, finite and nonzero (P_α⁻¹K = I + O(|α|), while the time
+        transform's round-off grows like ε/|α|: small but not too small).
+    method : {"gmres", "stationary"}, default "gmres"
+        GMRES on K with M = P_α⁻¹, or the stationary iteration U ← U + P_α⁻¹(F − KU).
+    rtol, atol : float, default 1e-10 and 0.0
+        The request ‖F − KU‖ ≤ max(rtol·‖F‖, atol) on the true residual.
+    maxiter, restart : int, optional
+        As for :func:`solve` (GMRES: at most ``maxiter`` cycles, default 10, of at most
+        ``restart`` Arnoldi steps, default 20; stationary: at most ``maxiter`` steps,
+        default 50).
+    check : bool, default True
+        Raise when the solve did not converge; False returns the unconverged result.
+    solver : callable, optional
+        ``solver(c, rhs)`` → the solution y of (c[0]·M + c[1]·A) y = rhs for each shifted
+        system (c complex of shape (2,), rhs of shape (N_x,)), used in place of the
+        factorisations.
+    executor : concurrent.futures.Executor, optional
+        Where the shifted systems are solved (a thread or process pool, a Dask client's
+        executor); None solves them in this process.
+    chunksize : int, optional
+        The stage systems per chunk on the executor for the s-stage schemes (the one-stage
+        schemes use the preconditioner's default).
+
+    Returns
+    -------
+    IntegrateResult
+        ``U`` of shape (n_steps, N_x), row n the value u(t_(n+1)); ``t`` (the times
+        t_1 … t_N); ``stages`` (n_steps, s, N_x) for the s-stage schemes, else None; the
+        solve's ``iterations``, ``residual`` (the true relative residual) and
+        ``converged``. float64 for real M, A, u0, f and α, else complex128.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        The solve did not converge within ``maxiter`` (with ``check=True``); the message
+        names the iterations and the residual reached.
+    ValueError, TypeError
+        A bad argument, named in the message (shapes, a non-finite value, t_end ≤ t0, an
+        unknown scheme or a stage count it does not have).
+
+    See Also
+    --------
+    solve : the all-at-once solve of a system given by its terms.
+    integrate_nonlinear : the same schemes for M u' = F(t, u).
     """
     sch = choice(Scheme, scheme, "scheme")
     s = _scheme_stages(sch, stages)

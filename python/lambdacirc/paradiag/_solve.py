@@ -150,39 +150,83 @@ def solve(columns: Sequence[npt.ArrayLike], matrices: Sequence[Matrix], rhs: npt
           executor: Optional[cf.Executor] = None) -> ParadiagResult:
     """Solve K U = F, K = Σ_j B_j ⊗ A_j, all at once with the ParaDiag preconditioner P_α.
 
-    ``method="gmres"``: scipy.sparse.linalg.gmres on K with M = P_α⁻¹ (left preconditioned;
-    scipy stops its inner loop on the preconditioned residual and accepts on the true one,
-    ‖F − KU‖ ≤ max(rtol·‖F‖, atol)); ``maxiter`` and ``restart`` are scipy's: at most
-    ``maxiter`` cycles (default 10) of at most ``restart`` Arnoldi steps (default 20), each
-    cycle its own scipy call from the previous U: a cycle that ends on scipy's preconditioned
-    estimate, or on a breakdown, without the true residual meeting the request is followed by
-    the next. ``method="stationary"``: U ← U +
-    P_α⁻¹(F − K U) until ‖F − KU‖ ≤ max(rtol·‖F‖, atol) (default maxiter 50).
+    B_j is the N_t × N_t lower-triangular Toeplitz matrix with first column c_j (the time
+    coefficients of a time-stepping scheme), A_j an N_x × N_x spatial matrix; P_α replaces
+    each B_j by its α-circulant completion (the column convention, α in the upper-right
+    corner), which a scaled FFT along time diagonalises into N_t shifted spatial systems.
 
-    ``alpha``: the preconditioner's α (default 1e-4). ``M``: a built :class:`Preconditioner`
-    of the same grid and number of terms, used instead of building one from ``alpha`` (so its
-    factorisations serve many solves; giving both ``alpha`` and ``M``, or ``M`` with
-    ``adaptive``, is a ValueError). As scipy's ``M``, it approximates K⁻¹ (it is P_α⁻¹).
+    Parameters
+    ----------
+    columns : sequence of array_like, each of shape (N_t,)
+        The first columns c_j of the time matrices B_j.
+    matrices : sequence of sparse matrices, 2-D arrays or 1-D arrays
+        The spatial matrices A_j, N_x × N_x (scipy.sparse, dense, or a 1-D diagonal), one
+        per column.
+    rhs : array_like, shape (N_t, N_x) or (N_t·N_x,)
+        F, time-major (row n the right side of step n).
+    alpha : complex, optional
+        The preconditioner's α, finite and nonzero (default 1e-4 when ``M`` is not given).
+    M : Preconditioner, optional
+        A built :class:`Preconditioner` of the same grid and number of terms, used instead
+        of building one from ``alpha`` (its factorisations then serve many solves). As
+        scipy's ``M`` it approximates K⁻¹: it is P_α⁻¹. Not with ``alpha``, ``adaptive``,
+        ``solver`` or ``executor`` (a ValueError).
+    method : {"gmres", "stationary"}, default "gmres"
+        "gmres": scipy.sparse.linalg.gmres on K with M = P_α⁻¹ (left preconditioned; scipy
+        stops its inner loop on the preconditioned residual, and the result is accepted on
+        the true one). "stationary": U ← U + P_α⁻¹(F − KU).
+    rtol, atol : float, default 1e-10 and 0.0
+        The request ‖F − KU‖ ≤ max(rtol·‖F‖, atol) on the true residual of the returned U.
+    maxiter : int, optional
+        GMRES: at most ``maxiter`` cycles (default 10), each its own scipy call from the
+        previous U; a cycle that ends on scipy's preconditioned estimate, or on a breakdown,
+        without the true residual meeting the request is followed by the next. Stationary:
+        at most ``maxiter`` steps (default 50).
+    restart : int, optional
+        GMRES: at most ``restart`` Arnoldi steps per cycle (default 20), as scipy's.
+    x0 : array_like, optional
+        The initial guess, of the shape of ``rhs`` (default 0).
+    adaptive : bool or "alpha", default False
+        True or "alpha" (stationary only): a new α each step, balancing the contraction ρ|α|
+        of a step against the relative inexactness γ/|α| of P_α⁻¹ (γ = N_t·3ε): step 0
+        takes ``alpha``, step k |α_k| = min(|alpha|, max(1e-12, sqrt(γ/ρ))) with
+        ρ = (q − γ/|α_(k−1)|)/|α_(k−1)| from the observed q = ‖r_k‖/‖r_(k−1)‖ (α kept when
+        q ≥ 1/2 or ρ ≤ 0), with alpha's phase; a step with a new α factorises its shifted
+        systems again.
+    check : bool, default True
+        Raise when the solve did not converge; False returns the result with
+        ``converged=False``.
+    solver : callable, optional
+        ``solver(d, rhs)`` → the solution y of (Σ_j d[j]·A_j) y = rhs for each shifted
+        system (d complex, one coefficient per term, for the A_j as passed; rhs of shape
+        (N_x,)), in place of the factorisations; passed to the :class:`Preconditioner`.
+    executor : concurrent.futures.Executor, optional
+        Where the shifted systems are solved; passed to the :class:`Preconditioner`.
 
-    ``adaptive=True`` (or ``"alpha"``, stationary only): a new α each step, balancing the
-    contraction ρ|α| of a step against the relative inexactness γ/|α| of P_α⁻¹ in the
-    residual-correction form iterated here (γ = N_t·3ε): step 0 takes ``alpha``, step k
-    |α_k| = min(|alpha|, max(1e-12, sqrt(γ/ρ))) with ρ = (q − γ/|α_{k−1}|)/|α_{k−1}| from the
-    observed q = ‖r_k‖/‖r_{k−1}‖ (α kept when q ≥ 1/2 or ρ ≤ 0), alpha's phase; a step with a
-    new α factorises its shifted systems again.
+    Returns
+    -------
+    ParadiagResult
+        ``x`` (also ``U``): the solution, shape (N_t, N_x); ``converged``, ``iterations``,
+        ``residual`` (the final true relative residual), ``residuals`` (the history),
+        ``alphas`` and ``method``. float64 for real c_j, A_j, F, α (and x0, M), else
+        complex128.
 
-    Not converged within maxiter: ``numpy.linalg.LinAlgError`` (with the iteration count and
-    the residual reached) unless ``check=False``, which returns the result with
-    ``converged=False``. ``solver``/``executor`` go to the Preconditioner.
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        Not converged within ``maxiter`` (with ``check=True``; the message names the
+        iterations and the residual reached), or a solution that underflows below the
+        normal range.
+    ValueError, TypeError
+        A bad argument, named in the message; a solution that overflows double precision.
 
-    Scaling: the problem is solved scaled by powers of two (exact), K by 2^−E with its largest
-    term c_j·A_j about 1 and F by its own power, and U scaled back, so F and A_j anywhere in
-    the double range are solved as at scale 1; ``residual`` is the true relative residual of
-    the returned U, computed in the scaled problem (no overflow or underflow), and a NaN/inf
-    residual is never converged. A solution outside the double range raises ValueError
-    (overflow) or LinAlgError (underflow below the normal range; ``check=False`` returns it
-    unconverged). A ``solver`` is called with the shift coefficients of the given columns and
-    solves with its own A_j (the scaling is undone around it).
+    Notes
+    -----
+    The problem is solved scaled by powers of two (exact): K by 2^−E with its largest term
+    c_j·A_j about 1 and F by its own power, and U scaled back, so F and A_j anywhere in the
+    double range are solved as at scale 1. ``residual`` is computed in the scaled problem (no
+    overflow or underflow), and a NaN or infinite residual is never converged. A ``solver``
+    is handed the shifted systems of the given problem (the scaling is undone around it).
     """
     how = choice(Method, method, "method")
     method = how.value
