@@ -136,12 +136,55 @@ impl Axes {
                 fft: plans[a].as_ref(),
                 outer: &self.dims[..a],
                 extent: &extent[..a],
+                then: None,
             };
-            if self.workers > 1 && scratch.len() >= self.scratch * self.workers {
-                pass.parallel(buf, scratch, self.scratch, self.workers);
-            } else {
-                pass.run(buf, 0, buf.len() / (pass.len * inner), scratch);
-            }
+            self.run_pass(&pass, buf, scratch);
+        }
+    }
+
+    /// buf ← IDFT(spec ⊙ DFT(buf)) (both unnormalised; `spec` of length
+    /// [`len`](Self::len), C order): the forward passes along the axes d−1 … 1, then along
+    /// axis 0 the forward FFTs, the product and the inverse FFTs on the same gathered rows,
+    /// then the inverse passes along 1 … d−1. The same operations in the same order as
+    /// `transform`, a product and `transform` back (bit-identical), with one gather and
+    /// scatter of the strided axis 0 instead of two and no separate pass for the product.
+    pub(crate) fn convolve(&self, buf: &mut [C], spec: &[C], scratch: &mut [C]) {
+        debug_assert!(buf.len() == self.len() && spec.len() == self.len());
+        let d = self.dims.len();
+        for a in (0..d).rev() {
+            let pass = Pass {
+                len: self.dims[a],
+                inner: self.dims[a + 1..].iter().product(),
+                fft: self.fwd[a].as_ref(),
+                outer: &self.dims[..a],
+                extent: &self.dims[..a],
+                then: (a == 0).then(|| Then {
+                    spec,
+                    inv: self.inv[0].as_ref(),
+                }),
+            };
+            self.run_pass(&pass, buf, scratch);
+        }
+        for a in 1..d {
+            let pass = Pass {
+                len: self.dims[a],
+                inner: self.dims[a + 1..].iter().product(),
+                fft: self.inv[a].as_ref(),
+                outer: &self.dims[..a],
+                extent: &self.dims[..a],
+                then: None,
+            };
+            self.run_pass(&pass, buf, scratch);
+        }
+    }
+
+    /// One pass, on the rayon pool when the array is large enough (and the scratch has a
+    /// region per worker).
+    fn run_pass(&self, pass: &Pass<'_>, buf: &mut [C], scratch: &mut [C]) {
+        if self.workers > 1 && scratch.len() >= self.scratch * self.workers {
+            pass.parallel(buf, scratch, self.scratch, self.workers);
+        } else {
+            pass.run(buf, 0, buf.len() / (pass.len * pass.inner), scratch);
         }
     }
 }
@@ -154,6 +197,17 @@ struct Pass<'a> {
     fft: &'a dyn Fft<f64>,
     outer: &'a [usize],
     extent: &'a [usize],
+    /// After the FFTs, the product with a spectrum and the inverse FFTs along the same axis,
+    /// on the same gathered rows (see [`Axes::convolve`]).
+    then: Option<Then<'a>>,
+}
+
+/// The second half of a fused pass: the spectrum (the whole array's, C order) and the
+/// inverse plan of the axis.
+#[derive(Clone, Copy)]
+struct Then<'a> {
+    spec: &'a [C],
+    inv: &'a dyn Fft<f64>,
 }
 
 impl Pass<'_> {
@@ -172,7 +226,7 @@ impl Pass<'_> {
     /// `first`), serially with `scratch`.
     fn run(&self, buf: &mut [C], first: usize, last: usize, scratch: &mut [C]) {
         let (len, inner) = (self.len, self.inner);
-        if len == 1 {
+        if len == 1 && self.then.is_none() {
             return;
         }
         let (tmp, fs) = scratch.split_at_mut(gather_len(len, inner));
@@ -180,29 +234,39 @@ impl Pass<'_> {
             if !self.active(o) {
                 continue;
             }
+            let base = o * len * inner;
             if inner == 1 {
                 self.fft.process_with_scratch(block, fs);
+                self.finish(block, base, 1, 0, fs);
                 continue;
             }
             let mut c0 = 0;
             while c0 < inner {
                 let w = BLOCK.min(inner - c0);
-                for r in 0..len {
-                    let row = &block[r * inner + c0..r * inner + c0 + w];
-                    for (c, v) in row.iter().enumerate() {
-                        tmp[c * len + r] = *v;
-                    }
-                }
-                self.fft.process_with_scratch(&mut tmp[..w * len], fs);
-                for r in 0..len {
-                    let row = &mut block[r * inner + c0..r * inner + c0 + w];
-                    for (c, v) in row.iter_mut().enumerate() {
-                        *v = tmp[c * len + r];
-                    }
-                }
+                let tile = &mut tmp[..w * len];
+                gather(block, tile, len, inner, c0);
+                self.fft.process_with_scratch(tile, fs);
+                self.finish(tile, base, inner, c0, fs);
+                scatter(tile, block, len, inner, c0);
                 c0 += w;
             }
         }
+    }
+
+    /// The second half of a fused pass on gathered rows (tile[c·len + r] the value at row r,
+    /// column c0 + c of the block at `base`): the product with the spectrum there and the
+    /// inverse FFTs; nothing for a plain pass.
+    fn finish(&self, tile: &mut [C], base: usize, inner: usize, c0: usize, fs: &mut [C]) {
+        let Some(then) = self.then else {
+            return;
+        };
+        let len = self.len;
+        for (c, row) in tile.chunks_exact_mut(len).enumerate() {
+            for (r, v) in row.iter_mut().enumerate() {
+                *v *= then.spec[base + r * inner + c0 + c];
+            }
+        }
+        then.inv.process_with_scratch(tile, fs);
     }
 
     /// The pass split over `workers` tasks of the rayon pool, task i with region i (of
@@ -212,7 +276,7 @@ impl Pass<'_> {
     /// serial pass does.
     fn parallel(&self, buf: &mut [C], scratch: &mut [C], per: usize, workers: usize) {
         let (len, inner) = (self.len, self.inner);
-        if len == 1 {
+        if len == 1 && self.then.is_none() {
             return;
         }
         let blocks = buf.len() / (len * inner);
@@ -257,25 +321,16 @@ impl Pass<'_> {
                         let mut c0 = c_lo;
                         while c0 < c_hi {
                             let w = BLOCK.min(c_hi - c0);
-                            for r in 0..len {
-                                for c in 0..w {
-                                    // SAFETY: base + r·inner + c0 + c < total (c0 + c < inner,
-                                    // r < len, o < blocks); this task alone touches columns
-                                    // [c_lo, c_hi) of every block, and `buf` is borrowed
-                                    // mutably for the whole scope.
-                                    tmp[c * len + r] =
-                                        unsafe { *p.0.add(base + r * inner + c0 + c) };
-                                }
-                            }
-                            self.fft.process_with_scratch(&mut tmp[..w * len], fs);
-                            for r in 0..len {
-                                for c in 0..w {
-                                    // SAFETY: as for the gather above.
-                                    unsafe {
-                                        *p.0.add(base + r * inner + c0 + c) = tmp[c * len + r]
-                                    };
-                                }
-                            }
+                            let tile = &mut tmp[..w * len];
+                            // SAFETY: every value read and written is base + r·inner + c0 + c
+                            // < total (c0 + c < inner, r < len, o < blocks); this task alone
+                            // touches columns [c_lo, c_hi) of every block, and `buf` is
+                            // borrowed mutably for the whole scope.
+                            unsafe { gather_raw(p.0.add(base), tile, len, inner, c0) };
+                            self.fft.process_with_scratch(tile, fs);
+                            self.finish(tile, base, inner, c0, fs);
+                            // SAFETY: as for the gather.
+                            unsafe { scatter_raw(tile, p.0.add(base), len, inner, c0) };
                             c0 += w;
                         }
                     }
@@ -283,6 +338,75 @@ impl Pass<'_> {
                 });
             }
         });
+    }
+}
+
+/// Rows gathered or scattered together: each access of the tile then moves four
+/// consecutive values of a column (a cache line), not one.
+const ROWS: usize = 4;
+
+/// The columns c0 … c0 + w − 1 (w = tile.len()/len) of a block of `len` rows of `inner`
+/// values into `tile`, column after column (tile[c·len + r] = block[r·inner + c0 + c]).
+fn gather(block: &[C], tile: &mut [C], len: usize, inner: usize, c0: usize) {
+    let w = tile.len() / len;
+    assert!(w * len == tile.len() && c0 + w <= inner && block.len() >= len * inner);
+    // SAFETY: the reads stay below len·inner ≤ block.len() (asserted).
+    unsafe { gather_raw(block.as_ptr(), tile, len, inner, c0) }
+}
+
+/// The inverse of [`gather`]: the tile's columns back into the block.
+fn scatter(tile: &[C], block: &mut [C], len: usize, inner: usize, c0: usize) {
+    let w = tile.len() / len;
+    assert!(w * len == tile.len() && c0 + w <= inner && block.len() >= len * inner);
+    // SAFETY: the writes stay below len·inner ≤ block.len() (asserted).
+    unsafe { scatter_raw(tile, block.as_mut_ptr(), len, inner, c0) }
+}
+
+/// [`gather`] from a block at `src`, `ROWS` rows at a time.
+///
+/// # Safety
+/// src + r·inner + c0 + c must be valid for reads for r < len and c < tile.len()/len, and
+/// not written meanwhile.
+unsafe fn gather_raw(src: *const C, tile: &mut [C], len: usize, inner: usize, c0: usize) {
+    let w = tile.len() / len;
+    let full = len - len % ROWS;
+    for r in (0..full).step_by(ROWS) {
+        for c in 0..w {
+            let at = src.add(r * inner + c0 + c);
+            let t = &mut tile[c * len + r..c * len + r + ROWS];
+            for (i, v) in t.iter_mut().enumerate() {
+                *v = *at.add(i * inner);
+            }
+        }
+    }
+    for r in full..len {
+        for c in 0..w {
+            tile[c * len + r] = *src.add(r * inner + c0 + c);
+        }
+    }
+}
+
+/// [`scatter`] into a block at `dst`, `ROWS` rows at a time.
+///
+/// # Safety
+/// dst + r·inner + c0 + c must be valid for writes for r < len and c < tile.len()/len, and
+/// not accessed otherwise meanwhile.
+unsafe fn scatter_raw(tile: &[C], dst: *mut C, len: usize, inner: usize, c0: usize) {
+    let w = tile.len() / len;
+    let full = len - len % ROWS;
+    for r in (0..full).step_by(ROWS) {
+        for c in 0..w {
+            let at = dst.add(r * inner + c0 + c);
+            let t = &tile[c * len + r..c * len + r + ROWS];
+            for (i, v) in t.iter().enumerate() {
+                *at.add(i * inner) = *v;
+            }
+        }
+    }
+    for r in full..len {
+        for c in 0..w {
+            *dst.add(r * inner + c0 + c) = tile[c * len + r];
+        }
     }
 }
 
@@ -315,6 +439,43 @@ mod tests {
             let mut s1 = vec![C::new(0.0, 0.0); axes.scratch];
             axes.transform(&mut ser, true, &mut s1);
             assert!(par == ser, "{dims:?}");
+        }
+    }
+
+    /// The fused convolution equals the forward transform, the product and the inverse
+    /// transform bit for bit (the same operations in the same order), serial and split over
+    /// the pool: a strided axis wider than one block and not a multiple of the gathered
+    /// rows (300 columns, 5 and 97 rows), a length-1 axis 0 (the product alone on that
+    /// axis), one long axis (the contiguous case) and one of length 1.
+    #[test]
+    fn convolve_equals_transform_product_transform() {
+        for dims in [
+            vec![256usize, 300],
+            vec![5, 96, 80],
+            vec![97, 43],
+            vec![1, 1 << 15],
+            vec![4096, 9],
+            vec![1 << 15],
+            vec![1],
+        ] {
+            let n: usize = dims.iter().product();
+            let x: Vec<C> = (0..n)
+                .map(|k| C::new((k as f64 * 0.37).sin(), (k as f64 * 0.11).cos()))
+                .collect();
+            let spec: Vec<C> = (0..n)
+                .map(|k| C::new((k as f64 * 0.23).cos(), (k as f64 * 0.71).sin()))
+                .collect();
+            let axes = Axes::new(&dims);
+            for scratch_len in [axes.scratch_len(), axes.scratch] {
+                let mut s = vec![C::new(0.0, 0.0); scratch_len];
+                let mut want = x.clone();
+                axes.transform(&mut want, true, &mut s);
+                want.iter_mut().zip(&spec).for_each(|(w, v)| *w *= v);
+                axes.transform(&mut want, false, &mut s);
+                let mut got = x.clone();
+                axes.convolve(&mut got, &spec, &mut s);
+                assert!(got == want, "{dims:?}, scratch {scratch_len}");
+            }
         }
     }
 

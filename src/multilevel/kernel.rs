@@ -294,8 +294,14 @@ impl Kernel {
         let n = self.n;
         let reverse = op != Op::Plain;
         let conj = op == Op::Adjoint;
-        work.fill(C::new(0.0, 0.0));
         let dims: Vec<usize> = self.levels.iter().map(|l| l.len).collect();
+        // The rows below fill every value of an unpadded grid; a padded one (a Toeplitz
+        // embedding) needs its other values zero.
+        if dims != self.shape {
+            work.fill(C::new(0.0, 0.0));
+        }
+        // x's rows as they are (no reversal, conjugation, power of two or factor): copied.
+        let plain_in = !reverse && !conj && t == 0;
         let wst = strides(&dims);
         let d = self.shape.len();
         let last = self.shape[d - 1];
@@ -311,6 +317,11 @@ impl Kernel {
                 }
             }
             let dst = &mut work[base..base + last];
+            if plain_in && last_dinv.is_none() && f == C::new(1.0, 0.0) {
+                dst.copy_from_slice(&x[row * last..(row + 1) * last]);
+                row += 1;
+                return;
+            }
             for (k, w) in dst.iter_mut().enumerate() {
                 let flat = row * last + k;
                 let mut v = if reverse { x[n - 1 - flat] } else { x[flat] };
@@ -330,10 +341,16 @@ impl Kernel {
         });
         // x fills the indices below n_l of every level, and y is read from them: the padded
         // levels' other rows are skipped (zero in, discarded out).
-        self.axes.transform_pruned(work, true, fs, &self.shape);
-        work.iter_mut().zip(&self.spec).for_each(|(w, s)| *w *= s);
-        self.axes.transform_pruned(work, false, fs, &self.shape);
+        if dims == self.shape {
+            // Unpadded: the product fused into the last forward pass (bit-identical).
+            self.axes.convolve(work, &self.spec, fs);
+        } else {
+            self.axes.transform_pruned(work, true, fs, &self.shape);
+            work.iter_mut().zip(&self.spec).for_each(|(w, s)| *w *= s);
+            self.axes.transform_pruned(work, false, fs, &self.shape);
+        }
         let back = self.exp + t;
+        let plain_out = !reverse && !conj;
         let last_d = self.levels[d - 1].scaling.as_ref().map(|s| &s.0);
         let mut row = 0usize;
         each_row(outer_shape, |idx| {
@@ -345,6 +362,18 @@ impl Kernel {
                 }
             }
             let src = &work[base..base + last];
+            if plain_out && last_d.is_none() && f == C::new(1.0, 0.0) {
+                let out = &mut y[row * last..(row + 1) * last];
+                if back == 0 {
+                    out.copy_from_slice(src);
+                } else {
+                    out.iter_mut()
+                        .zip(src)
+                        .for_each(|(v, w)| *v = scalbn_c(*w, back));
+                }
+                row += 1;
+                return;
+            }
             for (k, w) in src.iter().enumerate() {
                 let mut g = f;
                 if let Some(dl) = last_d {
