@@ -317,31 +317,75 @@ def integrate_nonlinear(M: Optional[Matrix], F: RightSide, jacobian: JacobianFn,
                         jacobian_average: str = "time", windows: int = 1,
                         executor: Optional[cf.Executor] = None,
                         check: bool = True) -> NonlinearResult:
-    """Integrate M u' = F(t, u), u(t0) = u0, over n_steps steps of Δt = (t_end − t0)/n_steps
-    of ``scheme`` ("backward-euler"; "radau-iia" or "gauss" with ``stages`` 1–5,
-    "lobatto-iiic" with 2–5; the step values u_{n+1} = R(∞)u_n + (bᵀQ⁻¹ ⊗ I)Y_n, the last
-    stage for the stiffly accurate Radau IIA and Lobatto IIIC), all steps of each
-    window at once (ParaDiag II).
+    """Integrate M u' = F(t, u), u(t0) = u0, all steps of each window at once (ParaDiag II).
 
-    Each window's all-at-once nonlinear residual R(Y) (docs/paradiag.md, "Nonlinear
+    Each window's all-at-once nonlinear residual R(Y) (the ParaDiag guide, "Nonlinear
     problems") is solved by Newton–GMRES: the exact Jacobian's action (from ``jacobian`` at
-    every stage value) in GMRES, preconditioned by P_α(J̄), integrate's ParaDiag
-    preconditioner with A = −J̄. ``jacobian_average``: "time", J̄ = (1/(N_t·s))·Σ ∂F/∂u over
-    the window's steps and stages at the current iterate (rebuilt every outer iteration), or
-    "initial", J̄ = ∂F/∂u(t_w, u_w) at the window's start (built once per window).
-    The initial guess: the window's starting value at every step and stage. Converged when
-    the TRUE residual ‖R(Y_k)‖ ≤ newton_rtol·‖R(Y_0)‖ (2-norm, relative to the initial
-    guess's residual). ``inner_rtol``: the inner GMRES's relative tolerance (None: 1e-4).
-    ``windows``: the n_steps split into this many consecutive windows (sizes differing by at
-    most one), each started from the previous window's last value.
+    every stage value) in GMRES, preconditioned by P_α(J̄), :func:`integrate`'s ParaDiag
+    preconditioner with A = −J̄ for an averaged Jacobian J̄. The initial guess is the window's
+    starting value at every step and stage; the step values are
+    u_(n+1) = R(∞)u_n + (bᵀQ⁻¹ ⊗ I)Y_n (the last stage for the stiffly accurate Radau IIA and
+    Lobatto IIIC).
 
-    ``M``: N_x × N_x (sparse, dense, 1-D diagonal) or None (identity). ``F(t, u)`` → (N_x,)
-    and ``jacobian(t, u)`` → ∂F/∂u, N_x × N_x sparse/dense or a 1-D diagonal; real problems
-    only. ``alpha`` (real), ``executor`` as for :func:`integrate`.
+    Parameters
+    ----------
+    M : sparse matrix, 2-D array, 1-D array or None
+        The mass matrix, N_x × N_x (scipy.sparse, dense, or a 1-D diagonal); None is the
+        identity.
+    F : callable
+        ``F(t, u)`` → the right side, an array of shape (N_x,) (real problems only).
+    jacobian : callable
+        ``jacobian(t, u)`` → ∂F/∂u at (t, u): N_x × N_x, sparse, dense or a 1-D diagonal.
+    u0 : array_like, shape (N_x,)
+        The initial value u(t0), real and finite.
+    t_end : float
+        The final time, greater than ``t0``.
+    n_steps : int
+        The number of time steps N_t ≥ 1, of Δt = (t_end − t0)/n_steps.
+    scheme : str, default "backward-euler"
+        "backward-euler", "radau-iia" or "gauss" (``stages`` 1–5) or "lobatto-iiic" (2–5).
+    stages : int, optional
+        The number of stages s of the collocation schemes (required for them).
+    t0 : float, default 0.0
+        The initial time.
+    alpha : float, default 1e-4
+        The preconditioner's α (real, nonzero), as for :func:`integrate`.
+    newton_rtol : float, default 1e-10
+        Converged when the true residual ‖R(Y_k)‖ ≤ newton_rtol·‖R(Y_0)‖ (2-norm, relative
+        to the initial guess's residual), in every window.
+    max_newton : int, default 50
+        The most outer (Newton) iterations per window.
+    inner_rtol : float, optional
+        The inner GMRES's relative tolerance (None: 1e-4).
+    jacobian_average : {"time", "initial"}, default "time"
+        "time": J̄ = (1/(N_t·s))·Σ ∂F/∂u over the window's steps and stages at the current
+        iterate (rebuilt every outer iteration); "initial": J̄ = ∂F/∂u(t_w, u_w) at the
+        window's start (built once per window).
+    windows : int, default 1
+        The n_steps split into this many consecutive windows (sizes differing by at most
+        one), each started from the previous window's last value.
+    executor : concurrent.futures.Executor, optional
+        Where the shifted systems are solved, as for :func:`integrate`.
+    check : bool, default True
+        Raise when a window did not converge; False returns the result with
+        ``converged=False`` (later windows start from the unconverged value).
 
-    Returns a :class:`NonlinearResult`. Not converged within max_newton (or diverged):
-    numpy.linalg.LinAlgError naming the window and outer iteration, unless ``check=False``
-    (then ``converged=False``; later windows start from the unconverged value).
+    Returns
+    -------
+    NonlinearResult
+        ``U`` (also ``x``) of shape (n_steps, N_x), row n the value u(t_(n+1)); ``t``;
+        ``stages`` (n_steps, s, N_x); the outer ``iterations`` over all windows, the inner
+        ``linear_iterations``, the outer ``residuals`` of every window and
+        ``window_iterations`` (to split them), ``residual`` (the largest final relative
+        residual of a window) and ``converged``.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        A window did not converge within ``max_newton`` (or diverged), with ``check=True``;
+        the message names the window and the outer iteration.
+    ValueError, TypeError
+        A bad argument, named in the message.
     """
     sch = choice(Scheme, scheme, "scheme")
     if sch not in SCHEMES:
