@@ -129,16 +129,7 @@ impl Axes {
             (0..d).collect()
         };
         for a in order {
-            let inner: usize = self.dims[a + 1..].iter().product();
-            let pass = Pass {
-                len: self.dims[a],
-                inner,
-                fft: plans[a].as_ref(),
-                outer: &self.dims[..a],
-                extent: &extent[..a],
-                then: None,
-            };
-            self.run_pass(&pass, buf, scratch);
+            self.run_pass(a, plans[a].as_ref(), extent, None, buf, scratch);
         }
     }
 
@@ -150,37 +141,39 @@ impl Axes {
     /// scatter of the strided axis 0 instead of two and no separate pass for the product.
     pub(crate) fn convolve(&self, buf: &mut [C], spec: &[C], scratch: &mut [C]) {
         debug_assert!(buf.len() == self.len() && spec.len() == self.len());
-        let d = self.dims.len();
+        let (d, all) = (self.dims.len(), &self.dims[..]);
         for a in (0..d).rev() {
-            let pass = Pass {
-                len: self.dims[a],
-                inner: self.dims[a + 1..].iter().product(),
-                fft: self.fwd[a].as_ref(),
-                outer: &self.dims[..a],
-                extent: &self.dims[..a],
-                then: (a == 0).then(|| Then {
-                    spec,
-                    inv: self.inv[0].as_ref(),
-                }),
-            };
-            self.run_pass(&pass, buf, scratch);
+            let then = (a == 0).then(|| Then {
+                spec,
+                inv: self.inv[0].as_ref(),
+            });
+            self.run_pass(a, self.fwd[a].as_ref(), all, then, buf, scratch);
         }
         for a in 1..d {
-            let pass = Pass {
-                len: self.dims[a],
-                inner: self.dims[a + 1..].iter().product(),
-                fft: self.inv[a].as_ref(),
-                outer: &self.dims[..a],
-                extent: &self.dims[..a],
-                then: None,
-            };
-            self.run_pass(&pass, buf, scratch);
+            self.run_pass(a, self.inv[a].as_ref(), all, None, buf, scratch);
         }
     }
 
-    /// One pass, on the rayon pool when the array is large enough (and the scratch has a
+    /// The pass of `fft` along axis a (the earlier levels' positions inside `extent`, then
+    /// `then`), on the rayon pool when the array is large enough (and the scratch has a
     /// region per worker).
-    fn run_pass(&self, pass: &Pass<'_>, buf: &mut [C], scratch: &mut [C]) {
+    fn run_pass(
+        &self,
+        a: usize,
+        fft: &dyn Fft<f64>,
+        extent: &[usize],
+        then: Option<Then<'_>>,
+        buf: &mut [C],
+        scratch: &mut [C],
+    ) {
+        let pass = Pass {
+            len: self.dims[a],
+            inner: self.dims[a + 1..].iter().product(),
+            fft,
+            outer: &self.dims[..a],
+            extent: &extent[..a],
+            then,
+        };
         if self.workers > 1 && scratch.len() >= self.scratch * self.workers {
             pass.parallel(buf, scratch, self.scratch, self.workers);
         } else {
