@@ -9,6 +9,7 @@ fixed-seed inputs, and the calls under test.
   ``reference.dense_apply`` and ``reference.ref_solve``.
 - ``rng_for(*key)``: a numpy Generator with a fixed seed, different for every parameter
   combination; ``wellcond_row``: a first row whose Φ has κ_∞ ≤ 3 for its λ.
+- ``theta4``: the symbol θ⁴ + 1 of the Toeplitz tests (the PCG table's first row).
 - ``SINGULAR_CASES``: exactly singular operators (for solve, inv and negative powers);
   ``assert_msg``: an error message matches every pattern.
 
@@ -140,3 +141,8 @@ def assert_msg(excinfo, *patterns):
     msg = str(excinfo.value)
     for p in patterns:
         assert re.search(p, msg), f"message {msg!r} does not match {p!r}"
+
+
+def theta4(th):
+    """The symbol θ⁴ + 1 (smooth on [−π, 0] and [0, π], kinked at ±π periodically)."""
+    return th**4 + 1

@@ -8,6 +8,7 @@ import pytest
 import scipy.linalg as sl
 
 import lambdacirc as lc
+from cases import theta4
 from lambdacirc import preconditioners as pc
 
 rng = np.random.default_rng(21)
@@ -19,10 +20,6 @@ def crand(*shape):
 
 def rel(a, b):
     return np.linalg.norm(a - b) / np.linalg.norm(b)
-
-
-def theta4(th):
-    return th**4 + 1
 
 
 @pytest.mark.parametrize("n", [1, 2, 5, 16, 33, 100])

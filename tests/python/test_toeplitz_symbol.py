@@ -5,10 +5,7 @@ import numpy as np
 import pytest
 
 import lambdacirc as lc
-
-
-def theta4(th):
-    return th**4 + 1
+from cases import theta4
 
 
 def test_from_symbol_closed_forms():
