@@ -121,10 +121,12 @@ TYPES_PID=$!
 DOCS_LOG=$LOGS/docs.log
 step "python: the documentation site (scripts/docs.sh --check), beside them"
 set -m   # its own process group, stopped whole if the run ends early
-LAMBDACIRC_DOCS_PYTHON="$VENV/bin/python" LAMBDACIRC_DOCS_RUSTDOC_READY="$RUSTDOC_DONE" \
-    LAMBDACIRC_DOCS_CHROMIUM_READY="$CHROMIUM_DONE" \
-    /usr/bin/time -f "docs: %e s wall, %U s user, %S s system (CPU, the browser's included)" \
-    bash scripts/docs.sh --check >"$DOCS_LOG" 2>&1 </dev/null &
+# bash's own `time` (no /usr/bin/time needed): its line ends the log.
+(
+    TIMEFORMAT="docs: %R s wall, %U s user, %S s system (CPU, the browser's included)"
+    time LAMBDACIRC_DOCS_PYTHON="$VENV/bin/python" LAMBDACIRC_DOCS_RUSTDOC_READY="$RUSTDOC_DONE" \
+        LAMBDACIRC_DOCS_CHROMIUM_READY="$CHROMIUM_DONE" bash scripts/docs.sh --check
+) >"$DOCS_LOG" 2>&1 </dev/null &
 DOCS_PID=$!
 set +m
 PYTEST_STATUS=0
