@@ -134,6 +134,7 @@ fn main() {
                 .unwrap(),
         );
         for (n_t, n_x) in [(256usize, 16384usize), (1024, 4096), (64, 65536)] {
+            let n_x = run.columns(n_t, n_x);
             let n = n_t * n_x;
             for (reuse, how) in [(true, "solve_into"), (false, "solve (new result)")] {
                 let p = pool.clone();
@@ -147,8 +148,9 @@ fn main() {
             }
         }
         // The s-stage P_α⁻¹ against backward Euler's at the same (N_t, N_x).
-        let (n_t, n_x) = (256usize, 4096usize);
+        let n_t = 256usize;
         for s in 1..=5 {
+            let n_x = run.columns(n_t * s, 4096);
             let p = pool.clone();
             run.row(
                 format!("Radau IIA s = {s}, ({n_t}, {n_x}), {threads} thread(s)"),

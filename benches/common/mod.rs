@@ -109,15 +109,34 @@ pub fn us(t: f64) -> String {
     }
 }
 
+/// The most values a row may have in test mode: rows above it are skipped there.
+///
+/// Rule: under `cargo test` a bench only shows that each routine runs, and every code path
+/// of the library is taken from 2^18 values (the largest threshold, `SUM_FOUR_STEP_MIN`, is
+/// 2^18; one product splits over threads from 2^17): the set-up and planning of the rows at
+/// 2^20 and 2^22 cost 20 s of the test command's CPU for nothing more.
+pub const TEST_MAX_VALUES: usize = 1 << 18;
+
 /// How this run was invoked: `cargo bench` passes `--bench` (measure); `cargo test
-/// --all-targets` runs the binary without it, and then each pair is only called once, as
-/// criterion does in that mode. A further argument filters the rows by substring.
+/// --all-targets` runs the binary without it, and then each pair with at most
+/// [`TEST_MAX_VALUES`] values is only called once, as criterion does in that mode. A further
+/// argument filters the rows by substring.
 pub struct Run {
     pub measure: bool,
     pub filter: Option<String>,
 }
 
 impl Run {
+    /// `n_x`, or in test mode the largest `n_x / 2^k` with `n_t · n_x / 2^k` ≤
+    /// [`TEST_MAX_VALUES`] (at least 1): the spatial extent of an (N_t, N_x) row, so that a
+    /// bench of large arrays still runs its routines once under `cargo test`.
+    pub fn columns(&self, n_t: usize, mut n_x: usize) -> usize {
+        while !self.measure && n_x > 1 && n_t * n_x > TEST_MAX_VALUES {
+            n_x /= 2;
+        }
+        n_x
+    }
+
     /// From the command line; prints the table's header (`what` names the first column,
     /// `bench` the bench's name for the test-mode note).
     pub fn from_args(what: &str, bench: &str) -> Self {
@@ -138,7 +157,7 @@ impl Run {
     }
 
     /// One row: `make` builds the timed call and its baseline (only for rows the filter
-    /// keeps); `n` values per call.
+    /// keeps, and in test mode only when `n` ≤ [`TEST_MAX_VALUES`]); `n` values per call.
     pub fn row<A: FnMut(), B: FnMut()>(
         &self,
         name: String,
@@ -152,6 +171,10 @@ impl Run {
             .as_ref()
             .is_some_and(|f| !name.contains(f.as_str()))
         {
+            return;
+        }
+        if !self.measure && n > TEST_MAX_VALUES {
+            println!("{name}: skipped in test mode ({n} values > {TEST_MAX_VALUES})");
             return;
         }
         let (mut a, mut b) = make();

@@ -8,9 +8,9 @@ the complex path on the same data.
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 import lambdacirc as lc
-import reference
 
 RNG = np.random.default_rng(21)
 LAMS = [1.0, -1.0, 0.5, 3.0, -7.0, 0.0, 1e-12, 1e12, -1e12, 1e-6]
@@ -18,8 +18,11 @@ SIZES = [1, 2, 5, 16, 17, 33, 64, 100, 128, 135, 257, 300, 4096]
 
 
 def dense(m, lam):
-    """The real λ-circulant as a real matrix (reference.dense's entries, real)."""
-    return reference.dense(m, lam).real
+    """The real λ-circulant as a real matrix: reference.dense's Toeplitz form built in float64
+    (the same entries: the real parts of its complex products are these real products), so
+    the N = 4096 cases build 128 MiB instead of a complex matrix and its copy."""
+    m = np.asarray(m, dtype=np.float64)
+    return scipy.linalg.toeplitz(np.concatenate((m[:1], lam * m[:0:-1])), m)
 
 
 def err(got, want):

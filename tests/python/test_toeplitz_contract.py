@@ -195,8 +195,11 @@ def test_gmres_stagnation_returns():
 ALLOC = r"""
 import resource, sys
 import numpy as np, lambdacirc as lc
-n = int(sys.argv[1]); which = sys.argv[2]
-resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
+n = int(sys.argv[1]); which = sys.argv[2]; headroom = int(sys.argv[3]) << 20
+# The limit is the interpreter's own address space (numpy and lambdacirc imported) plus the
+# headroom, so that the allocations of the call itself are what meets it.
+size = int(open("/proc/self/status").read().split("VmSize:")[1].split()[0]) * 1024
+resource.setrlimit(resource.RLIMIT_AS, (size + headroom, size + headroom))
 try:
     if which == "toeplitz":
         lc.Toeplitz.from_symbol(lambda th: np.cos(th) + 2, n)
@@ -208,19 +211,24 @@ except MemoryError as e:
 """
 
 
-@pytest.mark.parametrize("n", [2**23, 2**40])
+@pytest.mark.parametrize(
+    "n, headroom_mib",
+    # n = 2^23 needs more than 1 GiB (its grids, the operator's tables and FFT plans), so
+    # either headroom runs out in a different allocation; n = 2^40's grid is 8.8e12 bytes.
+    [(2**23, 64), (2**23, 1024), (2**40, 4096)],
+)
 @pytest.mark.parametrize("which", ["toeplitz", "preconditioner"])
-def test_from_symbol_too_large_is_memory_error(n, which):
-    # Under a 4 GiB address-space limit: n = 2^23 needs a 2 GiB grid plus its FFTs (the old
-    # code raised PanicException: PyObject pointer is null), n = 2^40 was SIGABRT (an 8.8e12
-    # byte grid of the preconditioner).
+def test_from_symbol_too_large_is_memory_error(n, headroom_mib, which):
+    # A subprocess: a failed allocation that is not checked aborts the process.
     p = subprocess.run(
-        [sys.executable, "-c", ALLOC, str(n), which], capture_output=True, text=True, timeout=120
+        [sys.executable, "-c", ALLOC, str(n), which, str(headroom_mib)],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert p.returncode == 0, p.stderr[-2000:]
-    assert p.stdout.startswith("MemoryError") or p.stdout.startswith("ok"), p.stdout
+    assert p.stdout.startswith("MemoryError"), p.stdout
     if n == 2**40:
-        assert p.stdout.startswith("MemoryError")
         assert "bytes" in p.stdout
 
 
