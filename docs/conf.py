@@ -61,8 +61,6 @@ autodoc_default_options = {"undoc-members": False}
 # available offline), shown as plain text.
 nitpick_ignore_regex = [
     ("py:class", r"(numpy|np|npt|cf|scipy|concurrent|matplotlib|collections|typing|enum|pathlib)\..*"),
-    # What trajectory_iter returns: an iterator of configurations, not importable by itself.
-    ("py:class", r"TrajectoryIter"),
     # typing's names as the stubs write them (Optional[...], Sequence[...]).
     ("py:class", r"(Any|Optional|Union|Sequence|Literal|Callable|Iterator|Iterable|Mapping)"),
 ]

@@ -46,6 +46,7 @@ from ._core import (
     MultilevelCirculant,
     MultilevelToeplitz,
     PlanarSystem,
+    TrajectoryIter,
     asymptotics,
     beacon_trajectory,
     classify,
@@ -91,6 +92,7 @@ __all__ = [
     "Toeplitz",
     "trajectory",
     "trajectory_iter",
+    "TrajectoryIter",
 ]
 
 
