@@ -12,12 +12,17 @@
 //! (the cross terms M_a^{−2i}M_b^{−2j} are powers of 2^{−2s} too), so the 1-D Romberg table
 //! ([`crate::toeplitz::romberg`]) over s = 0…L removes the terms j = 1…L. M_{0,l} is the
 //! power of two ≥ max(4n_l, 32); L is the largest of 4, 3, 2, 1 whose finest tensor grid
-//! has at most [`GRID_BUDGET`] cells, Π 2^L·M_{0,l} ≤ 2^24 (f is evaluated on its
-//! Π(2^L·M_{0,l} + 1) points). With
-//! L = 4 (2-D up to n_l = 64 per level) the error is at the rounding level for the symbols
-//! of `docs/multilevel.md`; a smaller L is detected by the estimate
-//! max|R^{(L)} − R^{(L−1)}|: above 1e-10·max|f̂| it is an error (a larger shape needs the
-//! coefficients given directly).
+//! has at most [`GRID_BUDGET`] cells, Π 2^L·M_{0,l} ≤ 2^24.
+//!
+//! The levels come one at a time: f is evaluated on the whole tensor grid of level s = 1
+//! (level 0 is its every other point), then of s = 2, … (each grid holds the coarser ones,
+//! so a level's evaluation repeats a 2^−d share of the points), and refinement stops at the
+//! first s whose estimate max|R^{(s)} − R^{(s−1)}| (the last Romberg row's two best entries)
+//! is at most 1e-15·max|f̂|, or at s = L. A trigonometric polynomial or a smooth periodic
+//! symbol stops at s = 1, a kinked one after a few levels; with L = 4 (2-D up to n_l = 64
+//! per level) the error is at the rounding level for the symbols of `docs/multilevel.md`.
+//! An estimate above 1e-10·max|f̂| after level L is an error (a larger shape, fewer levels
+//! within the budget, needs the coefficients given directly).
 //!
 //! # Real and even symbols
 //! Real samples give exactly Hermitian coefficients (t\[−d\] = conj(t\[d\]): the two computed
@@ -44,6 +49,10 @@ const LEVELS: usize = 4;
 
 /// An estimated error above this times max|f̂| is an error.
 const REL_TOL: f64 = 1e-10;
+
+/// Refinement stops at the first level whose estimate is at most this times max|f̂| (the
+/// 1-D rule's target).
+const TARGET: f64 = 1e-15;
 
 /// The grids of the multilevel symbol rule for one shape (module docs).
 #[derive(Debug, Clone)]
@@ -85,34 +94,50 @@ impl MultilevelSymbolRule {
         })
     }
 
-    /// The grid of each level: θ_j = 2π(j − M_l/2)/M_l, j = 0…M_l (−π and π included, the
-    /// grid symmetric bit for bit). f is sampled on their tensor product, in C order.
+    /// The finest grid of each level: θ_j = 2π(j − M_l/2)/M_l, j = 0…M_l (−π and π
+    /// included, the grid symmetric bit for bit), M_l = M_{0,l}·2^L; the values that
+    /// [`coefficients`](Self::coefficients) takes are f on their tensor product, in C order.
     pub fn grids(&self) -> Result<Vec<Vec<f64>>> {
-        self.finest
-            .iter()
-            .map(|&m| crate::toeplitz::periodic_grid(m))
+        self.level_grids(self.levels)
+    }
+
+    /// The grid of each level at Romberg level s ≤ L (M_{0,l}·2^s intervals), as
+    /// [`grids`](Self::grids) for s = L.
+    fn level_grids(&self, s: usize) -> Result<Vec<Vec<f64>>> {
+        self.intervals(s)
+            .into_iter()
+            .map(crate::toeplitz::periodic_grid)
             .collect()
     }
 
-    /// The tensor grid's shape (M_l + 1 per level).
+    /// M_{0,l}·2^s per level.
+    fn intervals(&self, s: usize) -> Vec<usize> {
+        self.finest
+            .iter()
+            .map(|&m| m >> (self.levels - s))
+            .collect()
+    }
+
+    /// The finest tensor grid's shape (M_l + 1 per level).
     #[must_use]
     pub fn grid_shape(&self) -> Vec<usize> {
         self.finest.iter().map(|&m| m + 1).collect()
     }
 
-    /// The Romberg levels L used (module docs).
+    /// The most Romberg levels L (module docs).
     #[must_use]
     pub fn romberg_levels(&self) -> usize {
         self.levels
     }
 
     /// The coefficients (in [`MultilevelToeplitz`]'s layout, T\[j,k\] = f̂(j − k)) and the
-    /// error estimate from f's `values` on the tensor grid (C order).
+    /// error estimate from f's `values` on the finest tensor grid ([`grids`](Self::grids),
+    /// C order); the levels the rule reaches are read from them (module docs).
     ///
     /// Errors: [`Error::LengthMismatch`] for a wrong number of values, [`Error::NonFinite`],
     /// [`Error::InvalidArgument`] when the estimate exceeds 1e-10·max|f̂|,
     /// [`Error::Overflow`] when a coefficient overflows, [`Error::TooLarge`].
-    pub fn coefficients(&self, mut values: Vec<C>) -> Result<(Vec<C>, f64)> {
+    pub fn coefficients(&self, values: Vec<C>) -> Result<(Vec<C>, f64)> {
         let gshape = self.grid_shape();
         let len: usize = gshape.iter().product();
         if values.len() != len {
@@ -121,39 +146,121 @@ impl MultilevelSymbolRule {
                 actual: values.len(),
             });
         }
-        check_finite("the symbol's values", &values)?;
-        let real = values.iter().all(|z| z.im == 0.0);
-        // The grid is symmetric, so θ → −θ is the flat reversal of the C-order samples.
-        let even = real && (0..len / 2).all(|i| values[i].re == values[len - 1 - i].re);
-        // Samples beyond 2^±256 scaled by a power of two (exact), as the 1-D rule does.
-        let shift = match max_exponent(&values) {
-            Some(e) if !(-256..=256).contains(&e) => e,
-            _ => 0,
-        };
-        scale_pow2(&mut values, -shift);
-        let mut g = periodic(values, &gshape)?;
-        let cshape: Vec<usize> = self.shape.iter().map(|&n| 2 * n - 1).collect();
-        let mut levels = Vec::with_capacity(self.levels + 1);
-        for s in 0..=self.levels {
+        let mut values = Some(values);
+        let (t, est, _) = self.adaptive(|s, _| {
             let step = 1usize << (self.levels - s);
-            let dims: Vec<usize> = self.finest.iter().map(|&m| m / step).collect();
-            let mut buf = if step == 1 {
-                std::mem::take(&mut g)
-            } else {
-                subsample(&g, &self.finest, step, &dims)?
+            match values.take_if(|_| step == 1) {
+                Some(v) => Ok(v),
+                None => {
+                    let v = values.as_deref().unwrap_or_default();
+                    let dims: Vec<usize> = self.intervals(s).iter().map(|m| m + 1).collect();
+                    subsample(v, &gshape, step, &dims)
+                }
+            }
+        })?;
+        Ok((t, est))
+    }
+
+    /// The coefficients and the error estimate with f evaluated level by level: `f`
+    /// receives each level's grid (as [`grids`](Self::grids) gives the finest) and returns
+    /// its values on their tensor product in C order; it is called once per level the rule
+    /// reaches, from the second (module docs).
+    ///
+    /// Errors: those of [`coefficients`](Self::coefficients) and f's own.
+    pub fn coefficients_of<F>(&self, mut f: F) -> Result<(Vec<C>, f64)>
+    where
+        F: FnMut(&[Vec<f64>]) -> Result<Vec<C>>,
+    {
+        let (t, est, _) = self.adaptive(|s, expected| {
+            let v = f(&self.level_grids(s)?)?;
+            if v.len() != expected {
+                return Err(Error::LengthMismatch {
+                    expected,
+                    actual: v.len(),
+                });
+            }
+            Ok(v)
+        })?;
+        Ok((t, est))
+    }
+
+    /// The adaptive rule (module docs): `eval(s, len)` gives f's `len` values on the closed
+    /// tensor grid of level s ≥ 1. Returns the coefficients, the estimate and the last level.
+    fn adaptive(
+        &self,
+        mut eval: impl FnMut(usize, usize) -> Result<Vec<C>>,
+    ) -> Result<(Vec<C>, f64, usize)> {
+        let cshape: Vec<usize> = self.shape.iter().map(|&n| 2 * n - 1).collect();
+        // Each level's trapezoid sums with the power of two its samples were scaled by.
+        let mut levels: Vec<(Vec<C>, i32)> = Vec::with_capacity(self.levels + 1);
+        let (mut real, mut even) = (true, true);
+        for s in 1..=self.levels {
+            let gshape: Vec<usize> = self.intervals(s).iter().map(|m| m + 1).collect();
+            let len: usize = gshape.iter().product();
+            let mut values = eval(s, len)?;
+            check_finite("the symbol's values", &values)?;
+            let r = values.iter().all(|z| z.im == 0.0);
+            // The grid is symmetric, so θ → −θ is the flat reversal of the C-order samples.
+            even &= r && (0..len / 2).all(|i| values[i].re == values[len - 1 - i].re);
+            real &= r;
+            // Samples beyond 2^±256 scaled by a power of two (exact), as the 1-D rule does.
+            let shift = match max_exponent(&values) {
+                Some(e) if !(-256..=256).contains(&e) => e,
+                _ => 0,
             };
-            let axes = Axes::new(&dims);
-            let mut scratch = try_filled(
-                "the quadrature's FFT scratch",
-                "",
-                axes.scratch_len(),
-                C::new(0.0, 0.0),
-            )?;
-            axes.transform(&mut buf, true, &mut scratch);
-            levels.push(extract(&buf, &dims, &self.shape, &cshape)?);
+            scale_pow2(&mut values, -shift);
+            let g = periodic(values, &gshape)?;
+            let dims = self.intervals(s);
+            if s == 1 {
+                let coarse = self.intervals(0);
+                let g0 = subsample(&g, &dims, 2, &coarse)?;
+                levels.push((self.trapezoid(g0, &coarse, &cshape)?, shift));
+            }
+            levels.push((self.trapezoid(g, &dims, &cshape)?, shift));
+            // One scale for the table: the largest, the others' sums scaled down to it.
+            let top = levels.iter().map(|l| l.1).max().unwrap_or(0);
+            let mut table = Vec::with_capacity(levels.len());
+            for (sums, sh) in &levels {
+                let mut v = try_with_capacity("the symbol's Fourier coefficients", "", sums.len())?;
+                v.extend_from_slice(sums);
+                scale_pow2(&mut v, sh - top);
+                table.push(v);
+            }
+            let (best, est) = crate::toeplitz::romberg(table);
+            let big = best.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            if est <= TARGET * big || s == self.levels {
+                return self.finish(best, est, big, top, real, even, s);
+            }
         }
-        let (mut best, est) = crate::toeplitz::romberg(levels);
-        let big = best.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        unreachable!("the loop returns at s = L ≥ 1")
+    }
+
+    /// The trapezoid sums of one level: the d-dimensional DFT of its periodic samples g
+    /// (shape `dims`), the coefficients extracted (shape `cshape`).
+    fn trapezoid(&self, mut g: Vec<C>, dims: &[usize], cshape: &[usize]) -> Result<Vec<C>> {
+        let axes = Axes::new(dims);
+        let mut scratch = try_filled(
+            "the quadrature's FFT scratch",
+            "",
+            axes.scratch_len(),
+            C::new(0.0, 0.0),
+        )?;
+        axes.transform(&mut g, true, &mut scratch);
+        extract(&g, dims, &self.shape, cshape)
+    }
+
+    /// The extrapolated coefficients checked, symmetrised and scaled back by 2^shift.
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &self,
+        mut best: Vec<C>,
+        est: f64,
+        big: f64,
+        shift: i32,
+        real: bool,
+        even: bool,
+        level: usize,
+    ) -> Result<(Vec<C>, f64, usize)> {
         if est > REL_TOL * big {
             return Err(Error::InvalidArgument(format!(
                 "from_symbol: the quadrature of the symbol's Fourier coefficients did not \
@@ -163,8 +270,8 @@ impl MultilevelSymbolRule {
                  fewer levels within the grid budget: give the coefficients directly",
                 scalbn(est, shift),
                 scalbn(big, shift),
-                self.levels,
-                gshape
+                level,
+                self.grid_shape()
             )));
         }
         let n = best.len();
@@ -185,7 +292,7 @@ impl MultilevelSymbolRule {
                 what: "the symbol's Fourier coefficients",
             });
         }
-        Ok((best, scalbn(est, shift)))
+        Ok((best, scalbn(est, shift), level))
     }
 }
 
@@ -217,7 +324,8 @@ fn periodic(mut v: Vec<C>, gshape: &[usize]) -> Result<Vec<C>> {
     Ok(v)
 }
 
-/// Every `step`-th sample of g (shape `full`) along every level: shape `dims`.
+/// Every `step`-th sample of g (shape `full`) along every level: shape `dims` (periodic
+/// grids, dims = full/step, or closed ones, dims = (full − 1)/step + 1).
 fn subsample(g: &[C], full: &[usize], step: usize, dims: &[usize]) -> Result<Vec<C>> {
     let st = strides(full);
     let total: usize = dims.iter().product();
@@ -251,8 +359,10 @@ fn extract(buf: &[C], dims: &[usize], shape: &[usize], cshape: &[usize]) -> Resu
 impl MultilevelToeplitz {
     /// T_n(f) of `shape`: T\[j,k\] = f̂(j − k), the d-dimensional Fourier coefficients of f
     /// by the tensor trapezoid rule with Romberg extrapolation (module docs of the rule and
-    /// its error). `f` receives the grid of each level ([`MultilevelSymbolRule::grids`]) and
-    /// returns its values on their tensor product in C order.
+    /// its error). `f` receives the grid of each level (as [`MultilevelSymbolRule::grids`]
+    /// gives the finest) and returns its values on their tensor product in C order; it is
+    /// called once per Romberg level the rule reaches
+    /// ([`MultilevelSymbolRule::coefficients_of`]).
     ///
     /// ```
     /// use lambdacirc::multilevel::MultilevelToeplitz;
@@ -277,14 +387,13 @@ impl MultilevelToeplitz {
     /// ```
     ///
     /// Errors: those of [`MultilevelSymbolRule::new`] and
-    /// [`MultilevelSymbolRule::coefficients`], and f's own.
+    /// [`MultilevelSymbolRule::coefficients_of`], and f's own.
     pub fn from_symbol<F>(f: F, shape: Vec<usize>) -> Result<Self>
     where
-        F: FnOnce(&[Vec<f64>]) -> Result<Vec<C>>,
+        F: FnMut(&[Vec<f64>]) -> Result<Vec<C>>,
     {
         let rule = MultilevelSymbolRule::new(&shape)?;
-        let values = f(&rule.grids()?)?;
-        let (t, _) = rule.coefficients(values)?;
+        let (t, _) = rule.coefficients_of(f)?;
         Self::new(t, shape)
     }
 }
@@ -329,6 +438,46 @@ mod tests {
                 assert!((got - want).norm() <= 1e-13 * big, "{d1} {d2}: {got}");
             }
         }
+    }
+
+    /// f on the tensor product of two grids, in C order.
+    fn tensor(g: &[Vec<f64>], f: impl Fn(f64, f64) -> f64) -> Vec<C> {
+        g[0].iter()
+            .flat_map(|&a| g[1].iter().map(move |&b| (a, b)))
+            .map(|(a, b)| C::new(f(a, b), 0.0))
+            .collect()
+    }
+
+    /// The levels come one at a time: the 5-point Laplacian's symbol (a trigonometric
+    /// polynomial: every level's sums are exact, so the first estimate is at rounding) is
+    /// evaluated once, on the level-1 grid; θ_1² + θ_2² (kinks at ±π) needs finer ones.
+    /// Given the finest grid's values, `coefficients` reads the same levels and gives the
+    /// same bits.
+    #[test]
+    fn levels_come_one_at_a_time() {
+        let rule = MultilevelSymbolRule::new(&[9, 12]).unwrap();
+        assert_eq!(rule.romberg_levels(), 4);
+        let lap = |a: f64, b: f64| 4.0 - 2.0 * a.cos() - 2.0 * b.cos();
+        let squares = |a: f64, b: f64| a * a + b * b + 0.01;
+        let mut used = Vec::new();
+        for f in [&lap as &dyn Fn(f64, f64) -> f64, &squares] {
+            let mut calls = Vec::new();
+            let (t, est) = rule
+                .coefficients_of(|g: &[Vec<f64>]| {
+                    calls.push((g[0].len(), g[1].len()));
+                    Ok(tensor(g, f))
+                })
+                .unwrap();
+            let (given, est_given) = rule
+                .coefficients(tensor(&rule.grids().unwrap(), f))
+                .unwrap();
+            assert!(given == t && est_given == est);
+            used.push(calls);
+        }
+        // M_{0,l} = 64 for both levels (4·12 → 64), so level s has 64·2^s + 1 points.
+        assert_eq!(used[0], [(129, 129)]);
+        assert!(used[1].len() > 1 && used[1].len() <= 4, "{:?}", used[1]);
+        assert_eq!(used[1][..2], [(129, 129), (257, 257)]);
     }
 
     /// The sign convention T[j,k] = f̂(j − k): f = e^{iθ_1} puts 1 at offset (−1, 0) of t

@@ -217,14 +217,17 @@ operator_pymethods!(PyMultilevelToeplitz, {
     }
 
     /// T_n(f) of ``shape``: ``T[j, k] = f̂(j − k)`` (as ``Toeplitz.from_symbol`` for d = 1),
-    /// f̂(k) = (2π)^{−d}∫ f(θ)e^{−ik·θ} dθ over [−π, π]^d. f is called once as
+    /// f̂(k) = (2π)^{−d}∫ f(θ)e^{−ik·θ} dθ over [−π, π]^d. f is called as
     /// ``f(theta_1, …, theta_d)`` with level l's angles along axis l (arrays of shape
     /// (M_l + 1, 1, …), (1, M_l + 1, …), …: numpy broadcasting makes the tensor grid) and
-    /// returns values broadcastable to it. The rule: the tensor trapezoid rule with Romberg
-    /// extrapolation (kinks on the planes θ_l ∈ {0, ±π} allowed), f sampled on at most 2^24
-    /// points (256 MiB); a quadrature whose error estimate exceeds 1e-10·max|f̂| is a
-    /// ValueError, a shape whose grid exceeds the budget a MemoryError. Real values give
-    /// Hermitian coefficients, real values even in θ (compared exactly) real ones.
+    /// returns values broadcastable to it, once per Romberg level the rule reaches (each
+    /// grid twice as fine per level as the one before; a smooth periodic symbol needs one
+    /// call). The rule: the tensor trapezoid rule with Romberg extrapolation (kinks on the
+    /// planes θ_l ∈ {0, ±π} allowed), stopping at the first level whose estimate is
+    /// 1e-15·max|f̂|, f sampled on at most 2^24 points (256 MiB) per call; a quadrature
+    /// whose error estimate exceeds 1e-10·max|f̂| is a ValueError, a shape whose grid exceeds
+    /// the budget a MemoryError. Real values give Hermitian coefficients, real values even in
+    /// θ (compared exactly) real ones.
     #[staticmethod]
     #[pyo3(signature = (f, shape), text_signature = "(f, shape)")]
     fn from_symbol(
@@ -234,9 +237,19 @@ operator_pymethods!(PyMultilevelToeplitz, {
     ) -> PyResult<Self> {
         let shape = shape_arg(shape)?;
         let rule = MultilevelSymbolRule::new(&shape)?;
-        let values = symbol_values_nd(py, f, &rule.grids()?)?;
-        let (t, _) = rule.coefficients(values)?;
-        Ok(Self::wrap(MultilevelToeplitz::new(t, shape)?))
+        // f is called once per Romberg level; its own exception is re-raised as is (the
+        // Rust error only stops the quadrature).
+        let mut raised = None;
+        let t = rule.coefficients_of(|grids| {
+            symbol_values_nd(py, f, grids).map_err(|e| {
+                raised = Some(e);
+                crate::Error::InvalidArgument("the symbol f raised".into())
+            })
+        });
+        if let Some(e) = raised {
+            return Err(e);
+        }
+        Ok(Self::wrap(MultilevelToeplitz::new(t?.0, shape)?))
     }
 
     /// (n_1, …, n_d).

@@ -202,6 +202,31 @@ def gauss_1d(a: float, k: int) -> float:
         return float(v / (2 * mpmath.pi))
 
 
+def test_from_symbol_calls_f_once_per_level():
+    # The levels come one at a time, each grid twice as fine per level (M_{0,l} = 64 at
+    # n_l = 16): the Laplacian's symbol (a trigonometric polynomial, exact on every grid)
+    # stops at the first estimate, one call on the level-1 grid; θ_1² + θ_2² (kinks at ±π)
+    # needs more levels and still meets its closed form.
+    f = symbols()
+    for name, want in [("laplace", [129]), ("square", [129, 257])]:
+        calls = []
+
+        def g(a, b, name=name, calls=calls):
+            calls.append((a.shape[0], b.shape[1]))
+            return f[name](a, b)
+
+        T = lc.MultilevelToeplitz.from_symbol(g, (16, 16))
+        assert [c[0] for c in calls[: len(want)]] == want, calls
+        assert all(c[0] == c[1] for c in calls)
+        if name == "laplace":
+            assert len(calls) == 1
+            assert T.coefficients[15, 15] == pytest.approx(4.01, abs=1e-13)
+        else:
+            assert 2 <= len(calls) <= 4, calls
+            assert T.coefficients[15, 15] == pytest.approx(2 * np.pi**2 / 3 + 0.01, abs=1e-13 * 6.6)
+            assert T.coefficients[16, 15] == pytest.approx(-2.0, abs=1e-13 * 6.6)
+
+
 def test_from_symbol_coefficients():
     # ≤ 1e-13·max|t| against closed forms and an independent (mpmath) quadrature.
     shape = (6, 9)
