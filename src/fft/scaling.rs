@@ -78,7 +78,7 @@ impl Scaling {
     }
 
     /// y = s ⊙ y.
-    pub(super) fn mul_assign(&self, y: &mut [C]) {
+    pub(crate) fn mul_assign(&self, y: &mut [C]) {
         pointwise::mul_powers_assign(y, &self.table)
     }
 

@@ -56,15 +56,31 @@ impl Circulant {
             &scaled
         };
         let mu_k = spectrum::eigenvalues_of(r, lambda);
-        let kernel = Kernel::new(r, lambda, &mu_k, method)?;
-        let this = Self {
-            n: row.len(),
+        Ok((Self::from_kernel_data(r, exp, lambda, &mu_k, method)?, mu_k))
+    }
+
+    /// [`new`](Self::new) with Φ's eigenvalues `mu` (finite, of `row`'s length) given
+    /// instead of computed by an FFT; the kernel takes 2^−exp·μ (a copy only when exp ≠ 0).
+    pub(crate) fn with_eigenvalues(row: &[C], mu: &[C], lambda: C, method: Method) -> Result<Self> {
+        let exp = spectrum::scale_exponent(row, lambda);
+        if exp == 0 {
+            return Self::from_kernel_data(row, 0, lambda, mu, method);
+        }
+        let mut mu_k = try_with_capacity("the operator's eigenvalues", "", mu.len())?;
+        mu_k.extend_from_slice(mu);
+        crate::pow2::scale_pow2(&mut mu_k, -exp);
+        Self::from_kernel_data(&spectrum::scaled_row(row, exp), exp, lambda, &mu_k, method)
+    }
+
+    /// The kernels from the scaled row 2^−exp·m and its eigenvalues `mu_k`.
+    fn from_kernel_data(r: &[C], exp: i32, lambda: C, mu_k: &[C], method: Method) -> Result<Self> {
+        Ok(Self {
+            n: r.len(),
             exp,
-            kernel,
+            kernel: Kernel::new(r, lambda, mu_k, method)?,
             real_kernel: OnceLock::new(),
             scratch: ScratchCache::new(),
-        };
-        Ok((this, mu_k))
+        })
     }
 
     /// The binary exponent the kernels are scaled by.

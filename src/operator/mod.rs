@@ -193,6 +193,38 @@ impl LambdaCirculant {
     /// # Ok::<(), lambdacirc::Error>(())
     /// ```
     pub fn new(first_row: Vec<C>, lambda: C) -> Result<Self> {
+        Self::build(first_row, None, lambda)
+    }
+
+    /// The λ-circulant with first row `first_row` whose eigenvalues `eigenvalues` (in the
+    /// order of [`eigenvalues`](Self::eigenvalues)) the caller has already: as
+    /// [`new`](Self::new), but the kernel takes them as given instead of computing them by
+    /// an FFT, and [`eigenvalues`](Self::eigenvalues) returns them as given. For a caller
+    /// that made the row as the inverse FFT of the spectrum (a preconditioner given by its
+    /// eigenvalues); the two must agree to rounding (a few ε·log₂N·max|μ|), which is the
+    /// caller's to ensure.
+    ///
+    /// Errors: those of [`new`](Self::new), [`Error::InvalidArgument`] when the lengths
+    /// differ, [`Error::NonFinite`] for NaN/∞ among the eigenvalues.
+    pub(crate) fn with_eigenvalues(
+        first_row: Vec<C>,
+        eigenvalues: Vec<C>,
+        lambda: C,
+    ) -> Result<Self> {
+        if eigenvalues.len() != first_row.len() {
+            return Err(Error::InvalidArgument(format!(
+                "{} eigenvalues for a first row of length {}",
+                eigenvalues.len(),
+                first_row.len()
+            )));
+        }
+        check_finite("eigenvalues", &eigenvalues)?;
+        Self::build(first_row, Some(eigenvalues), lambda)
+    }
+
+    /// [`new`](Self::new), or [`with_eigenvalues`](Self::with_eigenvalues) when `given` holds
+    /// the (checked) eigenvalues.
+    fn build(first_row: Vec<C>, given: Option<Vec<C>>, lambda: C) -> Result<Self> {
         if first_row.is_empty() {
             return Err(Error::Empty);
         }
@@ -203,14 +235,16 @@ impl LambdaCirculant {
         preflight(n, method)?;
         let gamma = spectrum::principal_root(lambda, n);
         // The kernels are built from 2^−exp·m (see "Range").
-        let (product, mu_k) = Circulant::new(&first_row, lambda, method)?;
-        let exp = product.exp();
-        let mu = if exp == 0 {
-            mu_k
-        } else {
-            let mut mu = mu_k;
-            scale_pow2(&mut mu, exp);
-            mu
+        let (product, mu) = match given {
+            Some(mu) => (
+                Circulant::with_eigenvalues(&first_row, &mu, lambda, method)?,
+                mu,
+            ),
+            None => {
+                let (product, mut mu_k) = Circulant::new(&first_row, lambda, method)?;
+                scale_pow2(&mut mu_k, product.exp());
+                (product, mu_k)
+            }
         };
         let real = lambda.im == 0.0 && first_row.iter().all(|m| m.im == 0.0);
         Ok(Self {

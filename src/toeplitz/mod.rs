@@ -48,6 +48,7 @@ mod options;
 mod piecewise;
 pub mod preconditioners;
 mod solve;
+mod superoptimal;
 mod symbol;
 mod triangular;
 

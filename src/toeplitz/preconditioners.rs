@@ -24,10 +24,9 @@
 //!   definite T it is Hermitian positive definite.
 //! * [`superoptimal`] (λ = 1, Tyrtyshnikov): the circulant C minimising ‖I − C⁻¹T‖_F,
 //!   with eigenvalues σ_l = ‖Tᴴw_l‖² / conj(w_lᴴTw_l) (the row-wise least-squares solution
-//!   of that problem), i.e. s(T) = c(TTᴴ)·c(Tᴴ)⁻¹ (R. Chan, Jin & Yeung; Tismenetsky). ‖Tᴴw_l‖² for all l
-//!   are the eigenvalues of T. Chan's circulant c(TTᴴ), whose first row holds the wrapped
-//!   diagonal sums of TTᴴ: correlations of T's coefficients, two FFTs of length ≥ 3N − 1 and
-//!   one inverse (`gram_diagonal`), so O(N log N) in all.
+//!   of that problem), i.e. s(T) = c(TTᴴ)·c(Tᴴ)⁻¹ (R. Chan, Jin & Yeung; Tismenetsky).
+//!   ‖Tᴴw_l‖² for all l from T's split into a circulant and a skew-circulant part, five FFTs
+//!   of length N (`src/toeplitz/superoptimal.rs`), so O(N log N) in all.
 //! * [`from_symbol`] (|λ| = 1): the λ-circulant with eigenvalues μ_l = f(θ_l) on the λ-grid
 //!   (θ_l taken in [−π, π) by subtracting 2π).
 //!
@@ -45,6 +44,8 @@ use crate::pow2::{exponent, max_exponent, scalbn, scalbn_c, scale_pow2};
 use crate::scale::{cdiv, max_part};
 use num_complex::Complex64;
 use rustfft::FftDirection;
+
+pub use super::superoptimal::superoptimal;
 
 type C = Complex64;
 
@@ -199,107 +200,6 @@ pub(crate) fn optimal_row(t: &Toeplitz, lambda: C) -> Result<Vec<C>> {
     unscaled(m, s, lambda)
 }
 
-/// Tyrtyshnikov's superoptimal circulant of T (λ = 1; see the module docs), in
-/// O(N log N).
-///
-/// Errors: [`Error::Singular`] when T. Chan's circulant (whose eigenvalues are the
-/// denominators) or the result is singular; [`Error::TooLarge`] when the FFT buffers of
-/// length ≥ 3N cannot be allocated; [`Error::InvalidArgument`] when the result overflows.
-pub fn superoptimal(t: &Toeplitz) -> Result<LambdaCirculant> {
-    let n = t.n();
-    // T. Chan's eigenvalues δ_l = DFT(m)_l of its first row (the denominators).
-    let mut delta = optimal_row(t, C::new(1.0, 0.0))?;
-    crate::fft::plan(n, FftDirection::Forward).process(&mut delta);
-    check_nonsingular(&delta)?;
-    // With T scaled by 2^−e (exact), s_l scales by 4^−e and δ_l by 2^−e, so σ_l by 2^−e.
-    let (col, row, e) = scaled_entries(t)?;
-    let s = gram_diagonal(&col, &row)?;
-    let inv = 1.0 / n as f64;
-    // σ_l = (s_l/N)/conj(δ_l); the first row is m = IDFT(σ)/N (m(z_l) = DFT(m)_l = σ_l).
-    let mut m = delta;
-    m.iter_mut()
-        .zip(&s)
-        .for_each(|(d, sl)| *d = C::new(sl * inv, 0.0) / scalbn_c(*d, -e).conj());
-    crate::fft::plan(n, FftDirection::Inverse).process(&mut m);
-    m.iter_mut().for_each(|z| *z *= inv);
-    nonsingular(LambdaCirculant::new(
-        unscaled(m, e, C::new(1.0, 0.0))?,
-        C::new(1.0, 0.0),
-    )?)
-}
-
-/// The shortest FFT length 2^k or 3·2^k that is ≥ m.
-fn fft_len(m: usize) -> usize {
-    let p = m.next_power_of_two();
-    let t = 3 * m.div_ceil(3).next_power_of_two();
-    p.min(t)
-}
-
-/// s_l = N·‖Tᴴw_l‖² = w̃_lᴴ(TTᴴ)w̃_l (w̃_l = (z_l^j)_j, unnormalised), l = 0…N−1, for T
-/// with first column `col` and first row `row`, by FFTs.
-///
-/// The rule: s_l = Σ_d a_d e^{2πidl/N} with a_d = Σ_{j−k=d} (TTᴴ)_{jk} the diagonal sums of
-/// TTᴴ, so s = N·IDFT_N(b), b_r = a_r + a_{r−N} (the wrapped sums; a_{−d} = conj(a_d)).
-/// Counting the (j, k, m) with j − m = u, k − m = v (u − v = d) gives the weight
-/// N − max(0, u, v) + min(0, u, v) = N − |d|/2 − (|u| + |v|)/2, so
-/// a_d = (N − |d|/2)·c(t, t)_d − (c(a, t)_d + c(t, a)_d)/2 with a_u = |u|·t_u and the
-/// correlations c(x, y)_d = Σ_v x_{v+d}·conj(y_v) (u, v = −(N−1)…N−1). Both come from the
-/// spectra T̂ and Â (FFTs of length ≥ 3N − 1, so that lags 0…N−1 do not alias): c(t, t)
-/// and c(a, t) + c(t, a) have the real spectra |T̂|² and 2·Re(Â·conj(T̂)), so one inverse FFT
-/// of |T̂|² + i·2Re(Â·conj(T̂))/N gives y = c(t, t) + i·c_s/N, separated by their Hermitian
-/// symmetry (x(−d) = conj(x(d))). The 1/N keeps both parts of one size (without it the
-/// error grew like N·ε: 1.8e-13 at N = 1000). Checked in numpy against the column FFTs
-/// Σ_k |DFT(conj(T e_k))_l|²: ≤ 8.4e-16 relative to max s (N ≤ 1000, complex T).
-fn gram_diagonal(col: &[C], row: &[C]) -> Result<Vec<f64>> {
-    let n = col.len();
-    let what = "the superoptimal preconditioner's FFT buffers";
-    let len = fft_len(crate::alloc::checked_len::<C>(what, "", 3, n)? - 1);
-    let zero = C::new(0.0, 0.0);
-    let mut ft = crate::alloc::try_filled(what, "", len, zero)?;
-    let mut fa = crate::alloc::try_filled(what, "", len, zero)?;
-    // t_u at index u + N − 1 in both (the offset cancels in the correlations).
-    for (k, &c) in col.iter().enumerate() {
-        ft[n - 1 + k] = c;
-        fa[n - 1 + k] = c * k as f64;
-    }
-    for (k, &r) in row.iter().enumerate().skip(1) {
-        ft[n - 1 - k] = r;
-        fa[n - 1 - k] = r * k as f64;
-    }
-    // One plan of length len serves both directions (the inverse as conj∘FFT∘conj): a plan
-    // of 3N points may not fit the plan cache beside the others, and planning it is a large
-    // part of the cost.
-    let fwd = crate::fft::plan(len, FftDirection::Forward);
-    let mut scratch = crate::alloc::try_filled(what, "", fwd.get_inplace_scratch_len(), zero)?;
-    fwd.process_with_scratch(&mut ft, &mut scratch);
-    fwd.process_with_scratch(&mut fa, &mut scratch);
-    let nf = n as f64;
-    // conj(|T̂|² + i·2Re(Â·conj(T̂))/N), transformed forward and conjugated back below.
-    for (x, y) in ft.iter_mut().zip(&fa) {
-        *x = C::new(x.norm_sqr(), -2.0 * (y * x.conj()).re / nf);
-    }
-    drop(fa);
-    fwd.process_with_scratch(&mut ft, &mut scratch);
-    drop(scratch);
-    ft.iter_mut().for_each(|z| *z = z.conj());
-    let inv = 1.0 / len as f64;
-    // a_d, d = 0…N−1, from y(d) and y(−d) = y[len − d].
-    let a = |d: usize| {
-        let (y, ym) = (ft[d], ft[(len - d) % len].conj());
-        let ctt = (y + ym) * 0.5;
-        let cs = (y - ym) * C::new(0.0, -0.5 * nf);
-        (ctt * (nf - d as f64 * 0.5) - cs * 0.5) * inv
-    };
-    let mut b = try_with_capacity(what, "", n)?;
-    b.push(a(0));
-    b.extend((1..n).map(|r| a(r) + a(n - r).conj()));
-    drop(ft);
-    crate::fft::plan(n, FftDirection::Inverse).process(&mut b);
-    // s_l ≥ 0 (a sum of squares); a negative rounding residue is 0 (then the result is
-    // singular and reported so).
-    Ok(b.iter().map(|z| z.re.max(0.0)).collect())
-}
-
 /// The λ-grid θ_l = (2πl − arg λ)/N of the module docs, each in [−π, π); [`Error::TooLarge`]
 /// when its N values cannot be allocated (checked before any is written).
 pub fn lambda_grid(n: usize, lambda: C) -> Result<Vec<f64>> {
@@ -371,10 +271,11 @@ pub(crate) fn row_from_eigenvalues(mu: Vec<C>, lambda: C) -> Vec<C> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn toeplitz(n: usize, seed: u64) -> Toeplitz {
+    /// A random complex T (entries in [−1/2, 1/2)² from the seed).
+    pub(crate) fn toeplitz(n: usize, seed: u64) -> Toeplitz {
         let mut s = seed;
         let mut next = || {
             s = s
@@ -420,102 +321,6 @@ mod tests {
                         }
                     }
                 }
-            }
-        }
-    }
-
-    /// superoptimal: ‖I − C⁻¹T‖_F grows under perturbations of C's row.
-    #[test]
-    fn superoptimal_minimises() {
-        let n = 9;
-        let mut t = toeplitz(n, 3);
-        // Diagonally dominant, so the circulants are far from singular.
-        let mut c = t.first_column().to_vec();
-        c[0] = C::new(4.0, 0.0);
-        t = Toeplitz::new(c, t.first_row().to_vec()).unwrap();
-        let td = t.to_dense().unwrap();
-        let obj = |p: &LambdaCirculant| {
-            let inv = p.to_dense().try_inverse().unwrap();
-            frob(&(nalgebra::DMatrix::identity(n, n) - inv * &td))
-        };
-        let p = superoptimal(&t).unwrap();
-        let base = obj(&p);
-        for k in 0..12 {
-            let mut row = p.first_row().to_vec();
-            row[k % n] += C::from_polar(1e-5, 0.3 * k as f64);
-            assert!(obj(&LambdaCirculant::new(row, C::new(1.0, 0.0)).unwrap()) > base);
-        }
-    }
-
-    /// The superoptimal circulant by the O(N² log N) column FFTs (the reference):
-    /// s_l = Σ_k |DFT(conj(column k of T))_l|², σ_l = (s_l/N)/conj(δ_l), δ T. Chan's
-    /// eigenvalues.
-    fn superoptimal_by_columns(t: &Toeplitz) -> LambdaCirculant {
-        let n = t.n();
-        let chan = optimal(t, C::new(1.0, 0.0)).unwrap();
-        let fwd = crate::fft::plan(n, FftDirection::Forward);
-        let mut s = vec![0.0f64; n];
-        let mut buf = vec![C::new(0.0, 0.0); n];
-        for k in 0..n {
-            for (j, b) in buf.iter_mut().enumerate() {
-                *b = if j >= k {
-                    t.first_column()[j - k]
-                } else {
-                    t.first_row()[k - j]
-                }
-                .conj();
-            }
-            fwd.process(&mut buf);
-            s.iter_mut().zip(&buf).for_each(|(a, b)| *a += b.norm_sqr());
-        }
-        let inv = 1.0 / n as f64;
-        let mut m: Vec<C> = s
-            .iter()
-            .zip(chan.eigenvalues())
-            .map(|(sl, dl)| C::new(sl * inv, 0.0) / dl.conj())
-            .collect();
-        crate::fft::plan(n, FftDirection::Inverse).process(&mut m);
-        m.iter_mut().for_each(|z| *z *= inv);
-        LambdaCirculant::new(m, C::new(1.0, 0.0)).unwrap()
-    }
-
-    /// The FFT correlations give the column-FFT result: random complex T with a dominant
-    /// diagonal (so the circulants are well conditioned), N from 1 to 4096 (powers of two and
-    /// not), and T scaled by 2^±600 (the scaling is exact). Tolerance 1e-13 relative to
-    /// max|m|: both compute s_l to a few ε·log N relative to max s (4e-16 measured in numpy).
-    #[test]
-    fn superoptimal_matches_the_column_ffts() {
-        let mut seed = 7u64;
-        let mut rnd = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        for n in [1usize, 2, 3, 5, 17, 64, 100, 1000, 1023, 4096] {
-            let mut col: Vec<C> = (0..n).map(|_| C::new(rnd(), rnd())).collect();
-            let mut row: Vec<C> = (0..n).map(|_| C::new(rnd(), rnd())).collect();
-            col[0] = C::new(n as f64, 0.5);
-            row[0] = col[0];
-            let t = Toeplitz::new(col.clone(), row.clone()).unwrap();
-            let want = superoptimal_by_columns(&t);
-            let big = want
-                .first_row()
-                .iter()
-                .map(|z| z.norm())
-                .fold(0.0, f64::max);
-            // The reference squares the entries (overflow or underflow at 2^±600): the scaled
-            // T against the unscaled reference scaled back.
-            for scale in [1.0, 2f64.powi(600), 2f64.powi(-600)] {
-                let sc = |v: &[C]| v.iter().map(|z| z * scale).collect::<Vec<C>>();
-                let got = superoptimal(&Toeplitz::new(sc(&col), sc(&row)).unwrap()).unwrap();
-                let e = got
-                    .first_row()
-                    .iter()
-                    .zip(want.first_row())
-                    .map(|(x, y)| (x / scale - y).norm())
-                    .fold(0.0, f64::max);
-                assert!(e <= 1e-13 * big, "n={n} scale={scale:e} err={:e}", e / big);
             }
         }
     }
@@ -576,9 +381,5 @@ mod tests {
             strang(&t, C::new(0.0, 0.0)),
             Err(Error::InvalidArgument(_))
         ));
-        // The all-ones T of any size: T. Chan's circulant is singular (rank one).
-        let ones =
-            Toeplitz::new(vec![C::new(1.0, 0.0); 5000], vec![C::new(1.0, 0.0); 5000]).unwrap();
-        assert!(matches!(superoptimal(&ones), Err(Error::Singular { .. })));
     }
 }
