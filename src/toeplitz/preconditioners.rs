@@ -40,7 +40,7 @@ use super::Toeplitz;
 use crate::alloc::try_with_capacity;
 use crate::error::{Error, Result};
 use crate::operator::LambdaCirculant;
-use crate::pow2::{exponent, max_exponent, scalbn, scalbn_c, scale_pow2};
+use crate::pow2::{exponent, max_exponent, pow2, scalbn, scalbn_c, scale_pow2};
 use crate::scale::{cdiv, max_part};
 use num_complex::Complex64;
 use rustfft::FftDirection;
@@ -57,18 +57,40 @@ fn nonsingular(p: LambdaCirculant) -> Result<LambdaCirculant> {
 
 /// `Err(Singular)` if some |μ_l| ≤ N·ε·max|μ| (or every μ_l is 0), for the eigenvalues μ of a
 /// preconditioner.
+///
+/// One pass over |μ_l|² (no square root) when max|μ|² lies in [2^−900, 2^900], where no
+/// |μ_l|² overflows and one that underflows is far below the tolerance (N·ε·max|μ| ≥
+/// 2^−502); the moduli otherwise. Comparing squares decides as the moduli do but for a tie
+/// within a rounding of the tolerance.
 pub(crate) fn check_nonsingular(mu: &[C]) -> Result<()> {
     let n = mu.len();
-    let big = mu.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    let (mode, small) =
+    let tol_of = |big: f64| n as f64 * f64::EPSILON * big;
+    let (big2, mode2, small2) =
         mu.iter()
-            .map(|z| z.norm())
             .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |a, (l, v)| if v < a.1 { (l, v) } else { a },
-            );
-    let tol = n as f64 * f64::EPSILON * big;
+            .fold((0.0f64, 0, f64::INFINITY), |(big, mode, small), (l, z)| {
+                let v = z.norm_sqr();
+                let (mode, small) = if v < small { (l, v) } else { (mode, small) };
+                (big.max(v), mode, small)
+            });
+    let (mode, small, big) = if (pow2(-900)..=pow2(900)).contains(&big2) {
+        if small2 > tol_of(1.0).powi(2) * big2 {
+            return Ok(());
+        }
+        (mode2, mu[mode2].norm(), big2.sqrt())
+    } else {
+        let big = mu.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let (mode, small) =
+            mu.iter()
+                .map(|z| z.norm())
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |a, (l, v)| if v < a.1 { (l, v) } else { a },
+                );
+        (mode, small, big)
+    };
+    let tol = tol_of(big);
     if small <= tol || big == 0.0 {
         return Err(Error::Singular {
             mode,

@@ -44,7 +44,7 @@ use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{Error, Result};
 use crate::fft::Scaling;
 use crate::operator::LambdaCirculant;
-use crate::pow2::{max_exponent, scalbn_c, scale_pow2};
+use crate::pow2::{max_exponent, pow2, scalbn_c, scale_pow2};
 use crate::scale::cdiv;
 use num_complex::Complex64;
 use rustfft::FftDirection;
@@ -64,10 +64,13 @@ pub fn superoptimal(t: &Toeplitz) -> Result<LambdaCirculant> {
         .chain(max_exponent(row))
         .max()
         .unwrap_or(0);
-    // t_{−d} and t_{N−d} (d ≥ 1) scaled by 2^−e.
-    let above = |d: usize| scalbn_c(row[d], -e);
-    let below = |d: usize| scalbn_c(col[n - d], -e);
-    let nf = n as f64;
+    // t_{−d} and t_{N−d} (d ≥ 1) scaled by 2^−e: one product by 2^−e where that is a
+    // double (rounded once, as scalbn).
+    let f = (-1022..=1023).contains(&-e).then(|| pow2(-e));
+    let sc = |z: C| f.map_or_else(|| scalbn_c(z, -e), |f| z * f);
+    let above = |d: usize| sc(row[d]);
+    let below = |d: usize| sc(col[n - d]);
+    let (nf, inv) = (n as f64, 1.0 / n as f64);
     let what = "the superoptimal preconditioner's buffers";
     let fwd = crate::fft::plan(n, FftDirection::Forward);
     let mut scratch = try_filled(what, "", fwd.get_inplace_scratch_len(), C::new(0.0, 0.0))?;
@@ -75,7 +78,7 @@ pub fn superoptimal(t: &Toeplitz) -> Result<LambdaCirculant> {
     // δ: T. Chan's eigenvalues (the denominators).
     let mut delta = try_with_capacity(what, "", n)?;
     delta.push(above(0));
-    delta.extend((1..n).map(|d| (above(d) * (nf - d as f64) + below(d) * d as f64) / nf));
+    delta.extend((1..n).map(|d| (above(d) * (nf - d as f64) + below(d) * d as f64) * inv));
     fft(&mut delta);
     check_nonsingular(&delta)?;
     // b and β = DFT((N − 2d)/N·b_d).
@@ -86,7 +89,7 @@ pub fn superoptimal(t: &Toeplitz) -> Result<LambdaCirculant> {
             (above(d) - below(d)) * 0.5
         }
     };
-    let weight = |d: usize| (nf - 2.0 * d as f64) / nf;
+    let weight = |d: usize| (nf - 2.0 * d as f64) * inv;
     let mut beta = try_with_capacity(what, "", n)?;
     beta.extend((0..n).map(|d| b(d) * weight(d)));
     fft(&mut beta);
@@ -101,7 +104,7 @@ pub fn superoptimal(t: &Toeplitz) -> Result<LambdaCirculant> {
     fft(&mut rho);
     gamma.mul_assign(&mut rho);
     for (d, z) in rho.iter_mut().enumerate() {
-        *z = z.conj() * (weight(d) / nf);
+        *z = z.conj() * (weight(d) * inv);
     }
     fft(&mut rho);
     // σ_l = (|δ_l|² + max(ρ_l − |β_l|², 0))/conj(δ_l) into β; conj(σ) into ρ for the row
@@ -115,7 +118,7 @@ pub fn superoptimal(t: &Toeplitz) -> Result<LambdaCirculant> {
     fft(&mut rho);
     drop(scratch);
     let (mut sigma, mut m) = (beta, rho);
-    m.iter_mut().for_each(|z| *z = z.conj() / nf);
+    m.iter_mut().for_each(|z| *z = z.conj() * inv);
     scale_pow2(&mut sigma, e);
     scale_pow2(&mut m, e);
     let finite = |v: &[C]| v.iter().all(|z| z.re.is_finite() && z.im.is_finite());
@@ -134,9 +137,9 @@ pub fn superoptimal(t: &Toeplitz) -> Result<LambdaCirculant> {
 /// |μ_l| ≤ N·ε·max|μ|, else the errors of [`LambdaCirculant::with_eigenvalues`] (lengths
 /// that differ, non-finite entries).
 pub(crate) fn from_spectrum(m: Vec<C>, mu: Vec<C>) -> Result<LambdaCirculant> {
-    crate::error::check_finite("the eigenvalues", &mu)?;
-    check_nonsingular(&mu)?;
-    LambdaCirculant::with_eigenvalues(m, mu, C::new(1.0, 0.0))
+    let p = LambdaCirculant::with_eigenvalues(m, mu, C::new(1.0, 0.0))?;
+    check_nonsingular(p.eigenvalues())?;
+    Ok(p)
 }
 
 #[cfg(test)]
