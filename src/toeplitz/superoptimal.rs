@@ -210,10 +210,11 @@ mod tests {
     /// diagonal (so the circulants are well conditioned), N from 1 to 4096 (powers of two,
     /// odd, prime and not 7-smooth: 17, 1023 = 3·11·31), and T scaled by 2^±600 (the scaling
     /// is exact). Tolerance 1e-13 relative to max|m|: both compute ‖Tᴴw_l‖² to a few ε·log N
-    /// relative to its maximum (8e-16 measured in numpy), and σ_l divides by δ_l with
-    /// |δ_l| ≥ N − √N·‖t‖_∞·… (the dominant diagonal), so σ carries that relative error.
-    /// The eigenvalues the result holds (given, not recomputed) are checked against its row's
-    /// DFT to the same bound.
+    /// relative to its maximum (8e-16 measured in numpy), and δ_l stays near t_0 = N (the
+    /// dominant diagonal), so σ_l = ‖Tᴴw_l‖²/conj(δ_l) keeps that relative error (2.3e-16
+    /// measured on the row). The eigenvalues the result holds (given, not recomputed from
+    /// its row) against the reference's (its row's DFT), relative to their maximum: the same
+    /// bound (6.1e-15 measured, the reference's FFT included).
     #[test]
     fn superoptimal_matches_the_column_ffts() {
         let mut seed = 7u64;
@@ -258,8 +259,9 @@ mod tests {
     /// ‖Tᴴw_l‖² = |δ_l|² + ρ_l − |β_l|² against the dense TTᴴ: w_lᴴ(TTᴴ)w_l, w_l the unit
     /// Fourier vector, recovered from the result as σ_l·conj(δ_l) (δ from the dense
     /// w_lᴴTw_l), for even, odd, prime and not-7-smooth N. T has t_0 = N, so |δ_l| ≥ N/2 and
-    /// the division by δ_l amplifies nothing. Tolerance 1e-12 relative to max_l ‖Tᴴw_l‖²: the
-    /// dense sums carry about N²·ε (2e-12 bound at N = 97, measured far below).
+    /// the division by δ_l amplifies nothing. Tolerance 1e-13 relative to max_l ‖Tᴴw_l‖²: the
+    /// rounding of the dense sums grows like N·ε for random signs (2.2e-14 at N = 97;
+    /// 1.6e-15 measured).
     #[test]
     fn split_identity_matches_the_dense_gram() {
         for n in [2usize, 3, 7, 11, 13, 22, 97] {
@@ -291,7 +293,7 @@ mod tests {
             for (l, (gram, delta)) in dense.iter().enumerate() {
                 let got = (p.eigenvalues()[l] * delta.conj()).re;
                 assert!(
-                    (got - gram).abs() <= 1e-12 * big,
+                    (got - gram).abs() <= 1e-13 * big,
                     "n={n} l={l}: {got} against {gram}"
                 );
             }
