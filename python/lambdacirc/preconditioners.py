@@ -86,7 +86,8 @@ def superoptimal(T: Toeplitz) -> LambdaCirculant:
     """Tyrtyshnikov's superoptimal circulant of ``T`` (O(N log N), any N).
 
     The circulant C minimising ``||I - C^{-1} T||_F``, from T. Chan's circulants of T and of
-    T Tᴴ (the latter by FFT correlations of T's coefficients).
+    T Tᴴ (the latter from T's split into a circulant and a skew-circulant part, by FFTs of
+    length N).
 
     Parameters
     ----------
