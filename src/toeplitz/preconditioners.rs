@@ -380,6 +380,33 @@ pub(crate) mod tests {
         }
     }
 
+    /// check_nonsingular decides at |μ_l| = N·ε·max|μ| on both of its paths: the squares (max|μ|
+    /// near 1) and the moduli (max|μ| = 2^±600, whose squares over- or underflow); a spectrum
+    /// of zeros is singular at mode 0.
+    #[test]
+    fn nonsingular_threshold_on_both_paths() {
+        let n = 64;
+        let tol = n as f64 * f64::EPSILON;
+        for scale in [1.0, 2f64.powi(600), 2f64.powi(-600)] {
+            let mut mu: Vec<C> = (0..n)
+                .map(|l| C::from_polar(scale * (1.0 + l as f64 / n as f64), l as f64))
+                .collect();
+            let big = scale * (2.0 - 1.0 / n as f64);
+            assert!(check_nonsingular(&mu).is_ok());
+            mu[9] = C::new(0.0, 1.01 * tol * big);
+            assert!(check_nonsingular(&mu).is_ok(), "scale={scale:e}");
+            mu[9] = C::new(0.99 * tol * big, 0.0);
+            assert!(
+                matches!(check_nonsingular(&mu), Err(Error::Singular { mode: 9, .. })),
+                "scale={scale:e}"
+            );
+        }
+        assert!(matches!(
+            check_nonsingular(&[C::new(0.0, 0.0); 3]),
+            Err(Error::Singular { mode: 0, .. })
+        ));
+    }
+
     #[test]
     fn singular_and_invalid() {
         // θ² vanishes at θ_0 = 0 of the λ = 1 grid; λ = −1 avoids it.
