@@ -162,7 +162,7 @@ def test_preconditioner_formulas(lam):
     np.testing.assert_allclose(S[mask], D[mask], atol=1e-14)
 
 
-@pytest.mark.parametrize("n", [1, 7, 256, 1500])
+@pytest.mark.parametrize("n", [1, 7, 256, 1009, 1500])
 def test_superoptimal_against_dense(n):
     # σ_l = ‖Tᴴw_l‖²/conj(w_lᴴTw_l) for the unit Fourier vectors w_l = (z_l^j)/√N,
     # z_l = e^{−2πil/N} (the crate's convention), from the dense T by numpy's FFTs along
@@ -181,8 +181,16 @@ def test_superoptimal_against_dense(n):
     den = np.sum(np.fft.ifft(D, axis=0) * E, axis=1)
     sigma = num / den.conj()
     want = np.fft.ifft(sigma)
-    got = pc.superoptimal(lc.Toeplitz(c, r)).first_row
+    P = pc.superoptimal(lc.Toeplitz(c, r))
+    got = P.first_row
     assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
+    # The operator holds σ as computed (not its row's DFT again) and its products are the
+    # dense circulant's: the same bound, relative to max|σ| and to ‖C‖·‖x‖.
+    assert np.max(np.abs(P.eigenvalues() - sigma)) <= 1e-12 * np.max(np.abs(sigma))
+    x = rng.normal(size=n) + 1j * rng.normal(size=n)
+    Cd = sl.circulant(want).T  # the row convention: first row `want`
+    y = Cd @ x
+    assert np.linalg.norm(P @ x - y) <= 1e-12 * np.linalg.norm(Cd, 2) * np.linalg.norm(x)
 
 
 def test_superoptimal_and_hpd():
