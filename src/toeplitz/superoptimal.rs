@@ -301,11 +301,25 @@ mod tests {
     }
 
     #[test]
-    fn singular() {
+    fn singular_and_overflow() {
         // The all-ones T of any size: T. Chan's circulant is singular (rank one).
         let ones =
             Toeplitz::new(vec![C::new(1.0, 0.0); 5000], vec![C::new(1.0, 0.0); 5000]).unwrap();
         assert!(matches!(superoptimal(&ones), Err(Error::Singular { .. })));
+        // N = 2, a = 1e300: T. Chan's row (a, (t_1 + t_{−1})/2) = (a, a(1 − 1e-10)), so
+        // δ_1 = 1e-10·a (nonsingular) while ‖Tᴴw_1‖² = ‖(a − t_1, t_{−1} − a)‖²/2 ≈ a²/4:
+        // σ_1 ≈ 2.5e309 overflows, an InvalidArgument (not ∞ in the operator, not NonFinite).
+        let a = 1e300;
+        let t = Toeplitz::new(
+            vec![C::new(a, 0.0), C::new(0.5 * a, 0.0)],
+            vec![C::new(a, 0.0), C::new(1.5 * a - 2e-10 * a, 0.0)],
+        )
+        .unwrap();
+        assert!(
+            matches!(superoptimal(&t), Err(Error::InvalidArgument(_))),
+            "{:?}",
+            superoptimal(&t).map(|p| p.eigenvalues().to_vec())
+        );
     }
 
     /// from_spectrum: the operator holds the given eigenvalues and the row; its errors for a
