@@ -7,6 +7,7 @@
 //! per worker), each worker with its own region of the caller's scratch: the FFTs are
 //! independent, so the result is bit-identical to the serial pass.
 
+use super::columns::{gather, gather_raw, scatter, scatter_raw};
 use crate::fft::plan;
 use num_complex::Complex64;
 use rustfft::{Fft, FftDirection};
@@ -19,7 +20,7 @@ const BLOCK: usize = 16;
 
 /// Arrays of at least this many values run each pass on the rayon pool (2^15: below it the
 /// hand-off costs more than a share of the pass).
-const PARALLEL_MIN: usize = 1 << 15;
+pub(super) const PARALLEL_MIN: usize = 1 << 15;
 
 /// The gather buffer of a pass of length `len` along the axis of stride `inner`: BLOCK
 /// columns at most, none for the contiguous axis.
@@ -28,6 +29,27 @@ fn gather_len(len: usize, inner: usize) -> usize {
         0
     } else {
         BLOCK.min(inner) * len
+    }
+}
+
+/// A function of a row of the contiguous last axis: its index (C order over the earlier
+/// axes) and its values.
+pub(crate) type RowFn<'a> = &'a (dyn Fn(usize, &mut [C]) + Sync);
+
+/// What a convolution does with each row of the contiguous last axis besides its FFTs:
+/// `load` fills it before its first FFT, `store` finishes it after its last inverse FFT,
+/// each in the pass that already holds the row (on the worker that transforms it).
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Rows<'a> {
+    /// Fills row r (its values before are unspecified).
+    pub(crate) load: Option<RowFn<'a>>,
+    /// Finishes row r (its values are the convolution's).
+    pub(crate) store: Option<RowFn<'a>>,
+}
+
+impl Rows<'_> {
+    fn is_empty(&self) -> bool {
+        self.load.is_none() && self.store.is_none()
     }
 }
 
@@ -129,7 +151,8 @@ impl Axes {
             (0..d).collect()
         };
         for a in order {
-            self.run_pass(a, plans[a].as_ref(), extent, None, buf, scratch);
+            let rows = Rows::default();
+            self.run_pass(a, plans[a].as_ref(), extent, None, rows, buf, scratch);
         }
     }
 
@@ -139,30 +162,46 @@ impl Axes {
     /// then the inverse passes along 1 … d−1. The same operations in the same order as
     /// `transform`, a product and `transform` back (bit-identical), with one gather and
     /// scatter of the strided axis 0 instead of two and no separate pass for the product.
-    pub(crate) fn convolve(&self, buf: &mut [C], spec: &[C], scratch: &mut [C]) {
+    /// `rows.load` fills each row of the last axis in the first pass (so buf's values before
+    /// are then unspecified), `rows.store` finishes each in the last.
+    pub(crate) fn convolve(&self, buf: &mut [C], spec: &[C], scratch: &mut [C], rows: Rows<'_>) {
         debug_assert!(buf.len() == self.len() && spec.len() == self.len());
         let (d, all) = (self.dims.len(), &self.dims[..]);
+        // The first pass is along the last axis d − 1; the last is the inverse one along it,
+        // or for d = 1 the fused pass itself.
+        let first = Rows {
+            load: rows.load,
+            store: if d == 1 { rows.store } else { None },
+        };
+        let last = Rows {
+            load: None,
+            store: rows.store,
+        };
         for a in (0..d).rev() {
             let then = (a == 0).then(|| Then {
                 spec,
                 inv: self.inv[0].as_ref(),
             });
-            self.run_pass(a, self.fwd[a].as_ref(), all, then, buf, scratch);
+            let hooks = if a == d - 1 { first } else { Rows::default() };
+            self.run_pass(a, self.fwd[a].as_ref(), all, then, hooks, buf, scratch);
         }
         for a in 1..d {
-            self.run_pass(a, self.inv[a].as_ref(), all, None, buf, scratch);
+            let hooks = if a == d - 1 { last } else { Rows::default() };
+            self.run_pass(a, self.inv[a].as_ref(), all, None, hooks, buf, scratch);
         }
     }
 
     /// The pass of `fft` along axis a (the earlier levels' positions inside `extent`, then
-    /// `then`), on the rayon pool when the array is large enough (and the scratch has a
-    /// region per worker).
+    /// `then`; `rows` only along the last axis), on the rayon pool when the array is large
+    /// enough (and the scratch has a region per worker).
+    #[allow(clippy::too_many_arguments)]
     fn run_pass(
         &self,
         a: usize,
         fft: &dyn Fft<f64>,
         extent: &[usize],
         then: Option<Then<'_>>,
+        rows: Rows<'_>,
         buf: &mut [C],
         scratch: &mut [C],
     ) {
@@ -173,7 +212,9 @@ impl Axes {
             outer: &self.dims[..a],
             extent: &extent[..a],
             then,
+            rows,
         };
+        debug_assert!(rows.is_empty() || pass.inner == 1);
         if self.workers > 1 && scratch.len() >= self.scratch * self.workers {
             pass.parallel(buf, scratch, self.scratch, self.workers);
         } else {
@@ -193,6 +234,8 @@ struct Pass<'a> {
     /// After the FFTs, the product with a spectrum and the inverse FFTs along the same axis,
     /// on the same gathered rows (see [`Axes::convolve`]).
     then: Option<Then<'a>>,
+    /// Along the contiguous axis, the load before and the store after each row's FFTs.
+    rows: Rows<'a>,
 }
 
 /// The second half of a fused pass: the spectrum (the whole array's, C order) and the
@@ -219,7 +262,7 @@ impl Pass<'_> {
     /// `first`), serially with `scratch`.
     fn run(&self, buf: &mut [C], first: usize, last: usize, scratch: &mut [C]) {
         let (len, inner) = (self.len, self.inner);
-        if len == 1 && self.then.is_none() {
+        if len == 1 && self.then.is_none() && self.rows.is_empty() {
             return;
         }
         let (tmp, fs) = scratch.split_at_mut(gather_len(len, inner));
@@ -229,8 +272,14 @@ impl Pass<'_> {
             }
             let base = o * len * inner;
             if inner == 1 {
+                if let Some(load) = self.rows.load {
+                    load(o, block);
+                }
                 self.fft.process_with_scratch(block, fs);
                 self.finish(block, base, 1, 0, fs);
+                if let Some(store) = self.rows.store {
+                    store(o, block);
+                }
                 continue;
             }
             let mut c0 = 0;
@@ -269,7 +318,7 @@ impl Pass<'_> {
     /// serial pass does.
     fn parallel(&self, buf: &mut [C], scratch: &mut [C], per: usize, workers: usize) {
         let (len, inner) = (self.len, self.inner);
-        if len == 1 && self.then.is_none() {
+        if len == 1 && self.then.is_none() && self.rows.is_empty() {
             return;
         }
         let blocks = buf.len() / (len * inner);
@@ -331,75 +380,6 @@ impl Pass<'_> {
                 });
             }
         });
-    }
-}
-
-/// Rows gathered or scattered together: each access of the tile then moves four
-/// consecutive values of a column (a cache line), not one.
-const ROWS: usize = 4;
-
-/// The columns c0 … c0 + w − 1 (w = tile.len()/len) of a block of `len` rows of `inner`
-/// values into `tile`, column after column (tile[c·len + r] = block[r·inner + c0 + c]).
-fn gather(block: &[C], tile: &mut [C], len: usize, inner: usize, c0: usize) {
-    let w = tile.len() / len;
-    assert!(w * len == tile.len() && c0 + w <= inner && block.len() >= len * inner);
-    // SAFETY: the reads stay below len·inner ≤ block.len() (asserted).
-    unsafe { gather_raw(block.as_ptr(), tile, len, inner, c0) }
-}
-
-/// The inverse of [`gather`]: the tile's columns back into the block.
-fn scatter(tile: &[C], block: &mut [C], len: usize, inner: usize, c0: usize) {
-    let w = tile.len() / len;
-    assert!(w * len == tile.len() && c0 + w <= inner && block.len() >= len * inner);
-    // SAFETY: the writes stay below len·inner ≤ block.len() (asserted).
-    unsafe { scatter_raw(tile, block.as_mut_ptr(), len, inner, c0) }
-}
-
-/// [`gather`] from a block at `src`, `ROWS` rows at a time.
-///
-/// # Safety
-/// src + r·inner + c0 + c must be valid for reads for r < len and c < tile.len()/len, and
-/// not written meanwhile.
-unsafe fn gather_raw(src: *const C, tile: &mut [C], len: usize, inner: usize, c0: usize) {
-    let w = tile.len() / len;
-    let full = len - len % ROWS;
-    for r in (0..full).step_by(ROWS) {
-        for c in 0..w {
-            let at = src.add(r * inner + c0 + c);
-            let t = &mut tile[c * len + r..c * len + r + ROWS];
-            for (i, v) in t.iter_mut().enumerate() {
-                *v = *at.add(i * inner);
-            }
-        }
-    }
-    for r in full..len {
-        for c in 0..w {
-            tile[c * len + r] = *src.add(r * inner + c0 + c);
-        }
-    }
-}
-
-/// [`scatter`] into a block at `dst`, `ROWS` rows at a time.
-///
-/// # Safety
-/// dst + r·inner + c0 + c must be valid for writes for r < len and c < tile.len()/len, and
-/// not accessed otherwise meanwhile.
-unsafe fn scatter_raw(tile: &[C], dst: *mut C, len: usize, inner: usize, c0: usize) {
-    let w = tile.len() / len;
-    let full = len - len % ROWS;
-    for r in (0..full).step_by(ROWS) {
-        for c in 0..w {
-            let at = dst.add(r * inner + c0 + c);
-            let t = &tile[c * len + r..c * len + r + ROWS];
-            for (i, v) in t.iter().enumerate() {
-                *at.add(i * inner) = *v;
-            }
-        }
-    }
-    for r in full..len {
-        for c in 0..w {
-            *dst.add(r * inner + c0 + c) = tile[c * len + r];
-        }
     }
 }
 
@@ -466,7 +446,7 @@ mod tests {
                 want.iter_mut().zip(&spec).for_each(|(w, v)| *w *= v);
                 axes.transform(&mut want, false, &mut s);
                 let mut got = x.clone();
-                axes.convolve(&mut got, &spec, &mut s);
+                axes.convolve(&mut got, &spec, &mut s, Rows::default());
                 assert!(got == want, "{dims:?}, scratch {scratch_len}");
             }
         }

@@ -30,21 +30,16 @@
 //! copy-in pass, and the product scaled back in the copy-out pass (each exact but for
 //! overflow or the subnormals).
 
-use super::fftn::Axes;
+use super::copies::{Copies, Scan};
+use super::fftn::{Axes, Rows};
 use super::shape::{check_batch, for_each_index, strides};
 use crate::alloc::{checked_len, try_filled};
 use crate::error::{Error, Result};
 use crate::operator::Op;
-use crate::pow2::{ilogb, scalbn_c};
 use crate::scalar::{Pair, Scalar};
 use num_complex::Complex64;
 
 type C = Complex64;
-
-/// Inputs whose largest part has a binary exponent outside [−INPUT_EXP, INPUT_EXP) are scaled
-/// into range first: inside it, no intermediate of a product (the entries held within
-/// 2^±256, sums of ≤ 2^60 terms) comes near f64::MAX or the subnormals.
-const INPUT_EXP: i32 = 400;
 
 /// One level of the kernel.
 #[derive(Clone)]
@@ -88,6 +83,16 @@ impl Level {
     pub(crate) fn is_scaled(&self) -> bool {
         self.scaling.is_some()
     }
+
+    /// n_l.
+    pub(super) fn n(&self) -> usize {
+        self.n
+    }
+
+    /// (D_l, D_l⁻¹) = (γ^k, γ^−k), k < n_l, on a scaled level.
+    pub(super) fn tables(&self) -> Option<(&[C], &[C])> {
+        self.scaling.as_ref().map(|(d, di)| (&d[..], &di[..]))
+    }
 }
 
 /// The product kernel (module docs).
@@ -101,6 +106,8 @@ pub(crate) struct Kernel {
     spec: Vec<C>,
     /// The kernel holds 2^−exp·A.
     exp: i32,
+    /// Whether a level is padded (the transform array is larger than x).
+    padded: bool,
 }
 
 impl Kernel {
@@ -167,6 +174,7 @@ impl Kernel {
         let shape: Vec<usize> = levels.iter().map(|l| l.n).collect();
         Self {
             n: shape.iter().product(),
+            padded: levels.iter().any(|l| l.len != l.n),
             shape,
             levels,
             axes,
@@ -203,9 +211,14 @@ impl Kernel {
         Ok(Self::with_spectrum(levels, 0, axes, spec))
     }
 
-    /// The scratch one product needs (the transform array and the FFTs' scratch).
+    /// The scratch one product needs: the FFTs' scratch, and the transform array when a
+    /// level is padded (otherwise the product is transformed in y).
     pub(crate) fn scratch_len(&self) -> usize {
-        self.spec.len() + self.axes.scratch_len()
+        if self.padded {
+            self.spec.len() + self.axes.scratch_len()
+        } else {
+            self.axes.scratch_len()
+        }
     }
 
     /// The levels.
@@ -218,11 +231,19 @@ impl Kernel {
     pub(crate) fn apply(&self, x: &[C], y: &mut [C], scratch: &mut [C], op: Op) -> Result<()> {
         let n = self.n;
         check_batch(n, x.len(), y.len(), scratch.len(), self.scratch_len())?;
-        let input_exp = input_exponent(x)?;
-        let (work, fs) = scratch[..self.scratch_len()].split_at_mut(self.spec.len());
-        for (xi, yi) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)) {
-            // Each vector of a batch gets the batch's scaling (exact; only extreme inputs).
-            self.apply_one(xi, yi, work, fs, op, input_exp);
+        let scratch = &mut scratch[..self.scratch_len()];
+        for (i, (xi, yi)) in x.chunks_exact(n).zip(y.chunks_exact_mut(n)).enumerate() {
+            // x is scanned as the first pass reads it; a vector out of range (scaled by a
+            // power of two, exact) is transformed again, NaN/∞ reported by its index in x.
+            let scan = Scan::new();
+            self.product(xi, yi, scratch, op, 0, Some(&scan));
+            let t = scan.exponent().map_err(|k| Error::NonFinite {
+                what: "x",
+                index: i * n + k,
+            })?;
+            if t != 0 {
+                self.product(xi, yi, scratch, op, t, None);
+            }
         }
         Ok(())
     }
@@ -288,113 +309,60 @@ impl Kernel {
         Ok(())
     }
 
-    /// One product (module docs): x·2^−t copied in (reversed and conjugated for Aᵀ, Aᴴ:
-    /// A is persymmetric, Aᵀ = JAJ), transformed, multiplied, transformed back, copied out.
-    fn apply_one(&self, x: &[C], y: &mut [C], work: &mut [C], fs: &mut [C], op: Op, t: i32) {
-        let n = self.n;
-        let reverse = op != Op::Plain;
-        let conj = op == Op::Adjoint;
-        let dims: Vec<usize> = self.levels.iter().map(|l| l.len).collect();
-        // The rows below fill every value of an unpadded grid; a padded one (a Toeplitz
-        // embedding) needs its other values zero.
-        if dims != self.shape {
-            work.fill(C::new(0.0, 0.0));
+    /// One product (module docs) with x·2^−t, x's rows scanned into `scan` if given: copied
+    /// in (reversed and conjugated for Aᵀ, Aᴴ: A is persymmetric, Aᵀ = JAJ), transformed,
+    /// multiplied, transformed back, copied out. Unpadded, y is the transform array and
+    /// the copies run in the first and last passes ([`Copies`]).
+    fn product(
+        &self,
+        x: &[C],
+        y: &mut [C],
+        scratch: &mut [C],
+        op: Op,
+        t: i32,
+        scan: Option<&Scan>,
+    ) {
+        let copies = Copies::new(&self.levels, x, op, (t, self.exp + t), scan);
+        if !self.padded {
+            let load = |r: usize, row: &mut [C]| copies.load(r, row);
+            let store = |r: usize, row: &mut [C]| copies.store(r, row);
+            let rows = Rows {
+                load: Some(&load),
+                store: Some(&store),
+            };
+            self.axes.convolve(y, &self.spec, scratch, rows);
+            copies.finish(y);
+            return;
         }
-        // x's rows as they are (no reversal, conjugation, power of two or factor): copied.
-        let plain_in = !reverse && !conj && t == 0;
+        let (work, fs) = scratch.split_at_mut(self.spec.len());
+        // A padded grid (a Toeplitz embedding) needs its values outside x's zero.
+        work.fill(C::new(0.0, 0.0));
+        let dims: Vec<usize> = self.levels.iter().map(|l| l.len).collect();
         let wst = strides(&dims);
         let d = self.shape.len();
         let last = self.shape[d - 1];
         let outer_shape = &self.shape[..d - 1];
-        let last_dinv = self.levels[d - 1].scaling.as_ref().map(|s| &s.1);
+        let base = |idx: &[usize]| -> usize { idx.iter().zip(&wst).map(|(i, s)| i * s).sum() };
         let mut row = 0usize;
         each_row(outer_shape, |idx| {
-            let base: usize = idx.iter().zip(&wst).map(|(i, s)| i * s).sum();
-            let mut f = C::new(1.0, 0.0);
-            for (l, &i) in idx.iter().enumerate() {
-                if let Some((_, dinv)) = &self.levels[l].scaling {
-                    f *= dinv[i];
-                }
-            }
-            let dst = &mut work[base..base + last];
-            if plain_in && last_dinv.is_none() && f == C::new(1.0, 0.0) {
-                dst.copy_from_slice(&x[row * last..(row + 1) * last]);
-                row += 1;
-                return;
-            }
-            for (k, w) in dst.iter_mut().enumerate() {
-                let flat = row * last + k;
-                let mut v = if reverse { x[n - 1 - flat] } else { x[flat] };
-                if conj {
-                    v = v.conj();
-                }
-                if t != 0 {
-                    v = scalbn_c(v, -t);
-                }
-                let mut g = f;
-                if let Some(di) = last_dinv {
-                    g *= di[k];
-                }
-                *w = v * g;
-            }
+            let b = base(idx);
+            copies.load(row, &mut work[b..b + last]);
             row += 1;
         });
         // x fills the indices below n_l of every level, and y is read from them: the padded
         // levels' other rows are skipped (zero in, discarded out).
-        if dims == self.shape {
-            // Unpadded: the product fused into the last forward pass (bit-identical).
-            self.axes.convolve(work, &self.spec, fs);
-        } else {
-            self.axes.transform_pruned(work, true, fs, &self.shape);
-            work.iter_mut().zip(&self.spec).for_each(|(w, s)| *w *= s);
-            self.axes.transform_pruned(work, false, fs, &self.shape);
-        }
-        let back = self.exp + t;
-        let plain_out = !reverse && !conj;
-        let last_d = self.levels[d - 1].scaling.as_ref().map(|s| &s.0);
+        self.axes.transform_pruned(work, true, fs, &self.shape);
+        work.iter_mut().zip(&self.spec).for_each(|(w, s)| *w *= s);
+        self.axes.transform_pruned(work, false, fs, &self.shape);
         let mut row = 0usize;
         each_row(outer_shape, |idx| {
-            let base: usize = idx.iter().zip(&wst).map(|(i, s)| i * s).sum();
-            let mut f = C::new(1.0, 0.0);
-            for (l, &i) in idx.iter().enumerate() {
-                if let Some((dl, _)) = &self.levels[l].scaling {
-                    f *= dl[i];
-                }
-            }
-            let src = &work[base..base + last];
-            if plain_out && last_d.is_none() && f == C::new(1.0, 0.0) {
-                let out = &mut y[row * last..(row + 1) * last];
-                if back == 0 {
-                    out.copy_from_slice(src);
-                } else {
-                    out.iter_mut()
-                        .zip(src)
-                        .for_each(|(v, w)| *v = scalbn_c(*w, back));
-                }
-                row += 1;
-                return;
-            }
-            for (k, w) in src.iter().enumerate() {
-                let mut g = f;
-                if let Some(dl) = last_d {
-                    g *= dl[k];
-                }
-                let mut v = *w * g;
-                if back != 0 {
-                    v = scalbn_c(v, back);
-                }
-                if conj {
-                    v = v.conj();
-                }
-                let flat = row * last + k;
-                if reverse {
-                    y[n - 1 - flat] = v;
-                } else {
-                    y[flat] = v;
-                }
-            }
+            let b = base(idx);
+            let out = &mut y[row * last..(row + 1) * last];
+            out.copy_from_slice(&work[b..b + last]);
+            copies.store(row, out);
             row += 1;
         });
+        copies.finish(y);
     }
 }
 
@@ -408,27 +376,123 @@ fn each_row(outer: &[usize], mut f: impl FnMut(&[usize])) {
     }
 }
 
-/// The power of two t by which x is scaled for a product (0 unless its largest part lies
-/// outside [2^−INPUT_EXP, 2^INPUT_EXP)); [`Error::NonFinite`] with the index of the first
-/// NaN/∞.
-fn input_exponent(x: &[C]) -> Result<i32> {
-    let mut big = 0.0f64;
-    for (i, z) in x.iter().enumerate() {
-        if !(z.re.is_finite() && z.im.is_finite()) {
-            return Err(Error::NonFinite {
-                what: "x",
-                index: i,
-            });
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pow2::scalbn_c;
+
+    fn vector(n: usize, a: f64, b: f64) -> Vec<C> {
+        (0..n)
+            .map(|k| C::new((k as f64 * a).sin(), (k as f64 * b).cos()))
+            .collect()
+    }
+
+    /// An all-scaled kernel of `shape` with factors `lams` (built in the current pool: its
+    /// passes split over that pool's threads).
+    fn kernel(shape: &[usize], lams: &[C]) -> Kernel {
+        let levels: Vec<Level> = shape
+            .iter()
+            .zip(lams)
+            .map(|(&n, &l)| Level::scaled(n, l))
+            .collect();
+        let entry = |d: &[isize]| {
+            let s: isize = d
+                .iter()
+                .enumerate()
+                .map(|(l, &v)| v * (l as isize + 3))
+                .sum();
+            C::new((s as f64 * 0.29).cos(), (s as f64 * 0.17).sin())
+        };
+        Kernel::new(levels, 0, entry).unwrap()
+    }
+
+    /// Products of the unpadded kernel, whose copies run in the first and last FFT passes
+    /// with y as the transform array, equal the separate copy loops around the full
+    /// transforms (the padded route, forced) bit for bit: the same operations on the same
+    /// values. Every op; scaled levels with factors ≠ 1 and = 1 (the plain copies); a batch
+    /// whose second vector lies out of range (scaled by 2^−700, transformed again); an odd
+    /// length (the middle value of the reversal); serial (built in a one-thread pool) and
+    /// split over the pool.
+    #[test]
+    fn copies_in_the_passes_equal_the_separate_copies() {
+        let (one, skew, rot) = (C::new(1.0, 0.0), C::new(-1.0, 0.0), C::from_polar(1.0, 0.3));
+        let serial = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let cases: [(Vec<usize>, Vec<C>); 5] = [
+            (vec![64, 600], vec![skew, rot]),
+            (vec![64, 600], vec![one, one]),
+            (vec![3, 5, 7], vec![rot, one, skew]),
+            (vec![33, 1025], vec![one, rot]),
+            (vec![1 << 15], vec![rot]),
+        ];
+        for (shape, lams) in cases {
+            for split in [false, true] {
+                let fused = if split {
+                    kernel(&shape, &lams)
+                } else {
+                    serial.install(|| kernel(&shape, &lams))
+                };
+                let mut loops = fused.clone();
+                loops.padded = true;
+                let n = fused.n;
+                let mut x = vector(2 * n, 0.37, 0.11);
+                x[n..].iter_mut().for_each(|z| *z = scalbn_c(*z, 700));
+                for op in [Op::Plain, Op::Transpose, Op::Adjoint] {
+                    let mut got = vec![C::new(0.0, 0.0); 2 * n];
+                    let mut s = vec![C::new(0.0, 0.0); fused.scratch_len()];
+                    fused.apply(&x, &mut got, &mut s, op).unwrap();
+                    let mut want = vec![C::new(0.0, 0.0); 2 * n];
+                    let mut s = vec![C::new(0.0, 0.0); loops.scratch_len()];
+                    loops.apply(&x, &mut want, &mut s, op).unwrap();
+                    assert!(got == want, "{shape:?} {lams:?} {op:?} split {split}");
+                    assert!(got.iter().all(|z| z.re.is_finite() && z.im.is_finite()));
+                }
+            }
         }
-        big = big.max(z.re.abs()).max(z.im.abs());
     }
-    if big == 0.0 {
-        return Ok(0);
+
+    /// The first NaN/∞ of x is reported by its index in the batch, whichever worker's rows
+    /// hold it: two in the second vector, in rows the two halves of the pass transform, and
+    /// an ∞ later; reversed for Aᵀ (the rows read in the other order).
+    #[test]
+    fn first_non_finite_index_from_the_split_scan() {
+        let k = kernel(&[256, 300], &[C::new(1.0, 0.0), C::new(-1.0, 0.0)]);
+        let n = k.n;
+        let mut x = vector(2 * n, 0.37, 0.11);
+        let (first, second) = (n + 300 * 20 + 7, n + 300 * 200 + 1);
+        x[first].im = f64::NAN;
+        x[second].re = f64::NAN;
+        x[second + 5].re = f64::INFINITY;
+        let mut y = vec![C::new(0.0, 0.0); 2 * n];
+        let mut s = vec![C::new(0.0, 0.0); k.scratch_len()];
+        for op in [Op::Plain, Op::Transpose] {
+            let e = k.apply(&x, &mut y, &mut s, op).unwrap_err();
+            assert_eq!(
+                e,
+                Error::NonFinite {
+                    what: "x",
+                    index: first
+                },
+                "{op:?}"
+            );
+        }
     }
-    let e = ilogb(big);
-    Ok(if (-INPUT_EXP..INPUT_EXP).contains(&e) {
-        0
-    } else {
-        e
-    })
+
+    /// An unpadded kernel's scratch is the FFTs' alone (y is its transform array); a padded
+    /// one's also holds the transform array.
+    #[test]
+    fn unpadded_products_need_no_transform_array() {
+        let k = kernel(&[64, 40], &[C::new(1.0, 0.0); 2]);
+        assert_eq!(k.scratch_len(), k.axes.scratch_len());
+        let padded = Kernel::new(
+            vec![Level::padded(64), Level::scaled(40, C::new(1.0, 0.0))],
+            0,
+            |_| C::new(1.0, 0.0),
+        )
+        .unwrap();
+        assert_eq!(padded.spec.len(), 128 * 40);
+        assert_eq!(padded.scratch_len(), 128 * 40 + padded.axes.scratch_len());
+    }
 }

@@ -16,6 +16,8 @@
 
 mod algebra;
 mod circulant;
+mod columns;
+mod copies;
 mod fftn;
 mod kernel;
 mod linop;
