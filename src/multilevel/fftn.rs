@@ -8,6 +8,7 @@
 //! independent, so the result is bit-identical to the serial pass.
 
 use super::columns::{gather, gather_raw, scatter, scatter_raw};
+use crate::alloc::try_with_capacity;
 use crate::fft::plan;
 use num_complex::Complex64;
 use rustfft::{Fft, FftDirection};
@@ -156,8 +157,21 @@ impl Axes {
         }
     }
 
+    /// The spectrum `spec` (C order, length [`len`](Self::len)) in the layout
+    /// [`convolve`](Self::convolve) takes: axis 0 last (t[c·n_0 + r] = spec[r·rest + c],
+    /// rest = len/n_0), so that the fused pass reads the values of its gathered columns
+    /// contiguously. [`Error::TooLarge`](crate::Error::TooLarge) when the copy cannot be
+    /// allocated.
+    pub(crate) fn convolve_layout(&self, spec: &[C]) -> crate::Result<Vec<C>> {
+        let n0 = self.dims[0];
+        let rest = spec.len() / n0;
+        let mut t = try_with_capacity::<C>("the product's spectrum", "", spec.len())?;
+        t.extend((0..spec.len()).map(|k| spec[(k % n0) * rest + k / n0]));
+        Ok(t)
+    }
+
     /// buf ← IDFT(spec ⊙ DFT(buf)) (both unnormalised; `spec` of length
-    /// [`len`](Self::len), C order): the forward passes along the axes d−1 … 1, then along
+    /// [`len`](Self::len) in the layout of [`convolve_layout`](Self::convolve_layout)): the forward passes along the axes d−1 … 1, then along
     /// axis 0 the forward FFTs, the product and the inverse FFTs on the same gathered rows,
     /// then the inverse passes along 1 … d−1. The same operations in the same order as
     /// `transform`, a product and `transform` back (bit-identical), with one gather and
@@ -276,7 +290,7 @@ impl Pass<'_> {
                     load(o, block);
                 }
                 self.fft.process_with_scratch(block, fs);
-                self.finish(block, base, 1, 0, fs);
+                self.finish(block, base, 0, fs);
                 if let Some(store) = self.rows.store {
                     store(o, block);
                 }
@@ -288,7 +302,7 @@ impl Pass<'_> {
                 let tile = &mut tmp[..w * len];
                 gather(block, tile, len, inner, c0);
                 self.fft.process_with_scratch(tile, fs);
-                self.finish(tile, base, inner, c0, fs);
+                self.finish(tile, base, c0, fs);
                 scatter(tile, block, len, inner, c0);
                 c0 += w;
             }
@@ -296,17 +310,17 @@ impl Pass<'_> {
     }
 
     /// The second half of a fused pass on gathered rows (tile[c·len + r] the value at row r,
-    /// column c0 + c of the block at `base`): the product with the spectrum there and the
-    /// inverse FFTs; nothing for a plain pass.
-    fn finish(&self, tile: &mut [C], base: usize, inner: usize, c0: usize, fs: &mut [C]) {
+    /// column c0 + c of the block at `base`): the product with the spectrum there (held
+    /// axis 0 last, so column c0 + c's values are contiguous) and the inverse FFTs; nothing
+    /// for a plain pass.
+    fn finish(&self, tile: &mut [C], base: usize, c0: usize, fs: &mut [C]) {
         let Some(then) = self.then else {
             return;
         };
         let len = self.len;
         for (c, row) in tile.chunks_exact_mut(len).enumerate() {
-            for (r, v) in row.iter_mut().enumerate() {
-                *v *= then.spec[base + r * inner + c0 + c];
-            }
+            let spec = &then.spec[base + (c0 + c) * len..][..len];
+            row.iter_mut().zip(spec).for_each(|(v, s)| *v *= s);
         }
         then.inv.process_with_scratch(tile, fs);
     }
@@ -370,7 +384,7 @@ impl Pass<'_> {
                             // borrowed mutably for the whole scope.
                             unsafe { gather_raw(p.0.add(base), tile, len, inner, c0) };
                             self.fft.process_with_scratch(tile, fs);
-                            self.finish(tile, base, inner, c0, fs);
+                            self.finish(tile, base, c0, fs);
                             // SAFETY: as for the gather.
                             unsafe { scatter_raw(tile, p.0.add(base), len, inner, c0) };
                             c0 += w;
@@ -446,7 +460,8 @@ mod tests {
                 want.iter_mut().zip(&spec).for_each(|(w, v)| *w *= v);
                 axes.transform(&mut want, false, &mut s);
                 let mut got = x.clone();
-                axes.convolve(&mut got, &spec, &mut s, Rows::default());
+                let layout = axes.convolve_layout(&spec).unwrap();
+                axes.convolve(&mut got, &layout, &mut s, Rows::default());
                 assert!(got == want, "{dims:?}, scratch {scratch_len}");
             }
         }

@@ -166,21 +166,28 @@ impl Kernel {
         axes.transform(&mut h, true, &mut s);
         let scale = 1.0 / h.len() as f64;
         h.iter_mut().for_each(|z| *z *= scale);
-        Ok(Self::with_spectrum(levels, exp, axes, h))
+        Self::with_spectrum(levels, exp, axes, h)
     }
 
     /// The kernel multiplying by `spec` (already divided by Π len_l) between the transforms.
-    fn with_spectrum(levels: Vec<Level>, exp: i32, axes: Axes, spec: Vec<C>) -> Self {
+    /// Unpadded, it is held in the layout of [`Axes::convolve`].
+    fn with_spectrum(levels: Vec<Level>, exp: i32, axes: Axes, spec: Vec<C>) -> Result<Self> {
         let shape: Vec<usize> = levels.iter().map(|l| l.n).collect();
-        Self {
+        let padded = levels.iter().any(|l| l.len != l.n);
+        let spec = if padded {
+            spec
+        } else {
+            axes.convolve_layout(&spec)?
+        };
+        Ok(Self {
             n: shape.iter().product(),
-            padded: levels.iter().any(|l| l.len != l.n),
+            padded,
             shape,
             levels,
             axes,
             spec,
             exp,
-        }
+        })
     }
 
     /// The all-scaled kernel V·diag(w)·V⁻¹ with V = ⊗ D_l F_l the eigenvectors of the
@@ -208,7 +215,7 @@ impl Kernel {
             spec[flat] = w[src] * scale;
         });
         let axes = Axes::new(shape);
-        Ok(Self::with_spectrum(levels, 0, axes, spec))
+        Self::with_spectrum(levels, 0, axes, spec)
     }
 
     /// The scratch one product needs: the FFTs' scratch, and the transform array when a
@@ -436,6 +443,15 @@ mod tests {
                 };
                 let mut loops = fused.clone();
                 loops.padded = true;
+                // The spectrum back in C order (convolve_layout's inverse).
+                let rest = fused.n / shape[0];
+                let mut spec = fused.spec.clone();
+                if shape[0] > 1 && rest > 1 {
+                    for (k, v) in spec.iter_mut().enumerate() {
+                        *v = fused.spec[(k % rest) * shape[0] + k / rest];
+                    }
+                }
+                loops.spec = spec;
                 let n = fused.n;
                 let mut x = vector(2 * n, 0.37, 0.11);
                 x[n..].iter_mut().for_each(|z| *z = scalbn_c(*z, 700));
