@@ -16,6 +16,9 @@ type C = Complex64;
 
 const ONE: C = C::new(1.0, 0.0);
 
+/// A scaled level's (D_l, D_l⁻¹) = (γ^k, γ^−k), k < n_l.
+type Tables<'a> = (&'a [C], &'a [C]);
+
 /// Inputs whose largest part has a binary exponent outside [−INPUT_EXP, INPUT_EXP) are scaled
 /// into range first: inside it, no intermediate of a product (the entries held within
 /// 2^±256, sums of ≤ 2^60 terms) comes near f64::MAX or the subnormals.
@@ -32,9 +35,9 @@ pub(super) struct Copies<'a> {
     rows: usize,
     /// For each level before the last: n_l, its stride in the row index, its (D_l, D_l⁻¹)
     /// when scaled.
-    outer: Vec<(usize, usize, Option<(&'a [C], &'a [C])>)>,
+    outer: Vec<(usize, usize, Option<Tables<'a>>)>,
     /// The last level's (D, D⁻¹) when scaled.
-    last_tables: Option<(&'a [C], &'a [C])>,
+    last_tables: Option<Tables<'a>>,
     reverse: bool,
     conj: bool,
     /// x is scaled by 2^−t on the way in.
