@@ -5,7 +5,9 @@
 //! reads and writes runs of [`BLOCK`] adjacent values. Arrays of at least [`PARALLEL_MIN`]
 //! values split each pass over the rayon pool (rows, or column blocks, in contiguous shares
 //! per worker), each worker with its own region of the caller's scratch: the FFTs are
-//! independent, so the result is bit-identical to the serial pass.
+//! independent, so the result is bit-identical to the serial pass. A convolution
+//! ([`Axes::convolve`]) also runs the caller's copy-in and copy-out of each row of the last
+//! axis ([`Rows`]) in its first and last passes, so no part of a product is serial.
 
 use super::columns::{gather, gather_raw, scatter, scatter_raw};
 use crate::alloc::try_with_capacity;

@@ -28,7 +28,8 @@
 //! The kernel holds 2^−exp·A (exp chosen by the caller from the entries' exponents); an
 //! input whose largest part lies outside [2^−400, 2^400) is scaled by a power of two in the
 //! copy-in pass, and the product scaled back in the copy-out pass (each exact but for
-//! overflow or the subnormals).
+//! overflow or the subnormals). x's range and finiteness are read as the copy-in reads it;
+//! an input out of range is then transformed again, scaled (`copies.rs`).
 
 use super::copies::{Copies, Scan};
 use super::fftn::{Axes, Rows};
