@@ -51,6 +51,8 @@ pub(crate) struct Level {
     len: usize,
     /// (γ^k, γ^−k), k < n_l, on a scaled level; `None` on a padded one.
     scaling: Option<(Vec<C>, Vec<C>)>,
+    /// Whether every γ^±k is exactly 1 (λ = 1).
+    unit: bool,
 }
 
 impl Level {
@@ -58,10 +60,13 @@ impl Level {
     pub(crate) fn scaled(n: usize, lambda: C) -> Self {
         let d = crate::spectrum::root_powers(lambda, n, 1.0);
         let dinv = crate::spectrum::root_powers(lambda, n, -1.0);
+        let one = C::new(1.0, 0.0);
+        let unit = d.iter().chain(&dinv).all(|&z| z == one);
         Self {
             n,
             len: n,
             scaling: Some((d, dinv)),
+            unit,
         }
     }
 
@@ -77,6 +82,7 @@ impl Level {
             n,
             len,
             scaling: None,
+            unit: false,
         }
     }
 
@@ -90,9 +96,14 @@ impl Level {
         self.n
     }
 
-    /// (D_l, D_l⁻¹) = (γ^k, γ^−k), k < n_l, on a scaled level.
+    /// (D_l, D_l⁻¹) = (γ^k, γ^−k), k < n_l, on a scaled level whose D_l is not the
+    /// identity: the copies multiply by these alone (skipping a factor 1 changes no value,
+    /// at most the sign of a zero).
     pub(super) fn tables(&self) -> Option<(&[C], &[C])> {
-        self.scaling.as_ref().map(|(d, di)| (&d[..], &di[..]))
+        match &self.scaling {
+            Some((d, di)) if !self.unit => Some((&d[..], &di[..])),
+            _ => None,
+        }
     }
 }
 
@@ -495,6 +506,16 @@ mod tests {
                 "{op:?}"
             );
         }
+    }
+
+    /// A level with λ = 1 (D = I exactly) gives the copies no factor to multiply by; λ = −1,
+    /// e^{0.3i} and a padded level as before (tables, tables, none).
+    #[test]
+    fn unit_levels_have_no_tables() {
+        assert!(Level::scaled(1024, C::new(1.0, 0.0)).tables().is_none());
+        assert!(Level::scaled(1024, C::new(-1.0, 0.0)).tables().is_some());
+        assert!(Level::scaled(7, C::from_polar(1.0, 0.3)).tables().is_some());
+        assert!(Level::padded(7).tables().is_none());
     }
 
     /// An unpadded kernel's scratch is the FFTs' alone (y is its transform array); a padded
