@@ -5,8 +5,6 @@
 use crate::alloc::{try_filled, try_with_capacity};
 use crate::direct::Taps;
 use crate::error::{Error, Result};
-// The fft root re-exports these after the fft helper's split; until then they live in
-// `fft::product`.
 use crate::fft::{
     is_smooth, next_smooth, plan, tfhe_uses_avx512, unordered_min_for, Dest, Scaling,
     SpectralProduct,
