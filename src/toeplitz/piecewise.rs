@@ -269,6 +269,7 @@ pub fn piecewise_coefficients(rule: &PiecewiseRule, values: &[C]) -> Result<Symb
         row,
         error_estimate: crate::pow2::scalbn(est, shift),
         levels: 0,
+        endpoint_corrected: false,
         transforms: 0,
         transform_len: 0,
     })

@@ -87,6 +87,7 @@ use num_complex::Complex64;
 use rustfft::FftDirection;
 
 mod blocks;
+mod endpoint;
 mod quadrature;
 
 use quadrature::quadrature;
@@ -119,6 +120,9 @@ pub struct SymbolCoefficients {
     pub error_estimate: f64,
     /// Romberg levels used above the coarsest grid (0 when the rule has none).
     pub levels: usize,
+    /// Whether the coefficients are the endpoint-corrected rule's (level 1's grid, kinks at
+    /// 0 and ±π) rather than Romberg's.
+    pub endpoint_corrected: bool,
     /// FFTs computed, each of length [`SymbolCoefficients::transform_len`] (0 for rules
     /// without FFTs).
     pub transforms: usize,

@@ -3,6 +3,7 @@
 //! (the module docs of `symbol`).
 
 use super::blocks::{Blocks, Twiddles};
+use super::endpoint::{estimates, EndSamples};
 use super::*;
 /// The adaptive rule (module docs): `sample(j)` returns f at the symmetric-grid indices j of
 /// one call. Level 0 (the coarsest grid) first; each further level adds the odd points of
@@ -60,6 +61,9 @@ where
     let mut pending: Vec<f64> = try_with_capacity(what, "", b.len)?;
     let mut idx: Vec<usize> = Vec::new();
     let mut levels = 0;
+    // The samples next to 0 and ±π, and the endpoint-corrected coefficients once accepted.
+    let mut ends = EndSamples::new(b.m);
+    let mut corrected = None;
     // The plans are held for the whole rule (the cache may evict a long plan between blocks,
     // and planning 2^22 points again per block cost more than its transform).
     let mut real_plan = None;
@@ -79,6 +83,7 @@ where
                 b.indices(p, &mut idx);
             }
             let values = sample(&idx)?;
+            ends.record(&idx, &values);
             if let Some(e) = max_exponent(&values) {
                 let e = top.map_or(e, |t| t.max(e));
                 top = Some(e);
@@ -177,6 +182,15 @@ where
         let inv = 1.0 / (m0 << l) as f64;
         let mut last = 0.0f64;
         let width = acc.len();
+        // Level 0's trapezoid sums, which the update below overwrites, for the corrected
+        // rule at level 1.
+        let coarse = if l == 1 {
+            let mut c = try_with_capacity("the symbol's quadrature", "", width)?;
+            c.extend_from_slice(&row[0]);
+            Some(c)
+        } else {
+            None
+        };
         row.push(crate::alloc::try_filled(
             "the symbol's quadrature",
             "",
@@ -206,8 +220,23 @@ where
         if l > 0 && last <= TARGET * big {
             break;
         }
+        if let Some(coarse) = coarse {
+            // Romberg has not converged at level 1: the endpoint-corrected rule on the
+            // grids of levels 0 and 1, accepted when the two agree to TARGET.
+            let (fine, diff) = estimates(&coarse, &row[0], n, m0, &ends, shift)?;
+            let big = fine.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            if diff <= TARGET * big {
+                est = diff.max(f64::EPSILON * ((2 * m0).trailing_zeros() as f64) * big);
+                corrected = Some(fine);
+                break;
+            }
+        }
     }
-    let mut best = row.pop().unwrap_or_default();
+    let endpoint_corrected = corrected.is_some();
+    let mut best = match corrected {
+        Some(c) => c,
+        None => row.pop().unwrap_or_default(),
+    };
     drop(row);
     let big = best.iter().map(|z| z.norm()).fold(0.0, f64::max);
     if est > REL_TOL * big {
@@ -257,6 +286,7 @@ where
         row,
         error_estimate: est,
         levels,
+        endpoint_corrected,
         transforms: ffts,
         transform_len: b.len,
     })

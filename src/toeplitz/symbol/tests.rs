@@ -254,14 +254,15 @@ fn blocks_cover_the_finest_grid() {
 /// (two of length M_0; at n = 2^20, M_0 = 2^21, four blocks of 2^20), the work of two FFTs
 /// of length 2n.
 /// Against the closed form 2 + cos θ: t_0 = 2, t_{±1} = 1/2, the rest 0, to 1e-15
-/// (the FFT sums' rounding, ~ε·log M·max|f|). A kink at ±π (θ²) needs more levels but at
-/// most four.
+/// (the FFT sums' rounding, ~ε·log M·max|f|), by Romberg (the corrected rule is not
+/// consulted). A kink at ±π (θ²) takes the endpoint-corrected rule, also at level 1.
 #[test]
 fn analytic_symbol_stops_at_level_one() {
     for n in [1usize, 100, 5000, 1 << 20] {
         let s = coeffs(|x| 2.0 + x.cos(), n);
         let m0 = coarsest(n);
         assert_eq!(s.levels, 1, "n={n}");
+        assert!(!s.endpoint_corrected, "n={n}");
         assert_eq!(s.transforms * s.transform_len, 2 * m0, "n={n}");
         assert!(
             s.transforms * s.transform_len <= 10 * 2 * n.max(512),
@@ -275,7 +276,7 @@ fn analytic_symbol_stops_at_level_one() {
         assert!(s.error_estimate < 25.0 * f64::EPSILON * 2.0);
     }
     let s = coeffs(|x| x * x, 4096);
-    assert!(s.levels > 1 && s.levels <= LEVELS);
+    assert!(s.levels == 1 && s.endpoint_corrected);
 }
 
 /// The estimate of the level returned exceeds the true error (the closed forms of the

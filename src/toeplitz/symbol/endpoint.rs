@@ -1,0 +1,222 @@
+//! The endpoint-corrected trapezoid rule for symbols smooth on [−π, 0] and [0, π] (the
+//! module docs of `symbol`, "Kinks at 0 and ±π: the endpoint-corrected rule").
+
+use super::{C, LEVELS};
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
+/// Below this |θ| the end weights β_j(θ) come from their Taylor series (degree
+/// [`DEGREE`]), above it from the closed forms, whose 1/θ⁴ cancels catastrophically near
+/// 0. At θ = 1 both are within 7e-16 of the exact weights (mpmath), the series' truncation
+/// being ~1e-20 there.
+pub(super) const SERIES_BELOW: f64 = 1.0;
+
+/// The degree of the Taylor series of β_j.
+const DEGREE: usize = 25;
+
+/// θ⁴·β_j(θ) = Σ_m e^{imθ}·p_{jm}(θ): for each j the pairs (m, p_{jm}'s coefficients of
+/// θ⁰…θ³ as (re, im)). β_j is the weight of f_j beyond the trapezoid's for the piecewise
+/// cubic interpolant (see [`end_weights`]).
+const P: [&[(i32, [(f64, f64); 4])]; 4] = [
+    &[
+        (-2, [(-0.5, 0.0), (0.0, 0.0), (-1.0 / 12.0, 0.0), (0.0, 0.0)]),
+        (-1, [(2.0, 0.0), (0.0, 0.0), (1.0 / 3.0, 0.0), (0.0, 0.0)]),
+        (0, [(-4.0, 0.0), (0.0, -2.0), (4.0 / 3.0, 0.0), (0.0, 1.0)]),
+        (1, [(2.0, 0.0), (0.0, 0.0), (1.0 / 3.0, 0.0), (0.0, 0.0)]),
+        (2, [(0.5, 0.0), (0.0, 0.0), (1.0 / 12.0, 0.0), (0.0, 0.0)]),
+    ],
+    &[
+        (-1, [(-1.0, 0.0), (0.0, 0.0), (-1.0 / 6.0, 0.0), (0.0, 0.0)]),
+        (0, [(7.0, 0.0), (0.0, 5.0), (-7.0 / 3.0, 0.0), (0.0, 0.0)]),
+        (1, [(-6.0, 0.0), (0.0, 0.0), (-1.0, 0.0), (0.0, 0.0)]),
+    ],
+    &[
+        (0, [(-4.0, 0.0), (0.0, -4.0), (4.0 / 3.0, 0.0), (0.0, 0.0)]),
+        (1, [(4.0, 0.0), (0.0, 0.0), (2.0 / 3.0, 0.0), (0.0, 0.0)]),
+    ],
+    &[
+        (0, [(1.0, 0.0), (0.0, 1.0), (-1.0 / 3.0, 0.0), (0.0, 0.0)]),
+        (1, [(-1.0, 0.0), (0.0, 0.0), (-1.0 / 6.0, 0.0), (0.0, 0.0)]),
+    ],
+];
+
+/// The main term's factor W(θ) = ∫ψ(s)e^{iθs} ds of the cubic interpolation kernel ψ:
+/// (1 + θ²/6)·(sin(θ/2)/(θ/2))⁴ (= (6 + θ²)(3 − 4cos θ + cos 2θ)/(3θ⁴), written without
+/// the cancellation; within 3e-16 of mpmath for |θ| ≤ π).
+pub(super) fn main_weight(theta: f64) -> f64 {
+    let x = 0.5 * theta;
+    let sinc = if x == 0.0 { 1.0 } else { x.sin() / x };
+    let s2 = sinc * sinc;
+    (1.0 + theta * theta / 6.0) * s2 * s2
+}
+
+/// The Taylor coefficients of β_j, degree 0…[`DEGREE`]: the coefficient of θ^{d+4} in
+/// Σ_m e^{imθ}p_{jm}(θ), Σ_{m,r} p_{jmr}·(im)^{d+4−r}/(d+4−r)!.
+fn series() -> &'static [[C; DEGREE + 1]; 4] {
+    static TABLE: OnceLock<[[C; DEGREE + 1]; 4]> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = [[C::new(0.0, 0.0); DEGREE + 1]; 4];
+        for (j, terms) in P.iter().enumerate() {
+            for (d, c) in t[j].iter_mut().enumerate() {
+                for &(m, p) in terms.iter() {
+                    for (r, &(re, im)) in p.iter().enumerate() {
+                        let q = d + 4 - r;
+                        // (im)^q / q!, term by term.
+                        let mut x = C::new(1.0, 0.0);
+                        for i in 1..=q {
+                            x *= C::new(0.0, f64::from(m) / i as f64);
+                        }
+                        *c += C::new(re, im) * x;
+                    }
+                }
+            }
+        }
+        t
+    })
+}
+
+/// β_j(θ), j = 0…3: the weight of f_j (f_0 at the end of a piece, f_j j steps inside)
+/// beyond the trapezoid's in ∫ I(s)e^{iθs} ds over a piece of unit steps, I the piecewise
+/// cubic interpolant (cubic through the four nearest nodes, one-sided in the end
+/// interval): that integral is W(θ)·Σ'_j f_j e^{ijθ} + Σ_{j<4} β_j(θ)f_j + the same at the
+/// other end (module docs). β_j(−θ) = conj(β_j(θ)).
+pub(super) fn end_weights(theta: f64) -> [C; 4] {
+    let mut out = [C::new(0.0, 0.0); 4];
+    if theta.abs() < SERIES_BELOW {
+        for (o, c) in out.iter_mut().zip(series()) {
+            // β_j = A(θ²) + iθ·B(θ²): even coefficients real, odd ones imaginary.
+            *o = c.iter().rev().fold(C::new(0.0, 0.0), |acc, &c| acc * theta + c);
+        }
+        return out;
+    }
+    let e1 = C::from_polar(1.0, theta);
+    let e2 = e1 * e1;
+    let powers = [e2.conj(), e1.conj(), C::new(1.0, 0.0), e1, e2];
+    let t4 = theta.powi(4);
+    for (o, terms) in out.iter_mut().zip(P) {
+        let mut s = C::new(0.0, 0.0);
+        for &(m, p) in terms {
+            let poly = p
+                .iter()
+                .rev()
+                .fold(C::new(0.0, 0.0), |acc, &(re, im)| acc * theta + C::new(re, im));
+            s += powers[(m + 2) as usize] * poly;
+        }
+        *o = s / t4;
+    }
+    out
+}
+
+/// The samples next to the breakpoints that the corrections read: on the grids of
+/// levels 0 and 1, f at 0, ±h, ±2h, ±3h and at ∓π ± jh, j = 0…3 (h the level's step).
+pub(super) struct EndSamples {
+    /// Points of the finest grid (symmetric indices 0…m).
+    m: usize,
+    /// (symmetric index, raw sample) as they arrive.
+    kept: Vec<(usize, C)>,
+}
+
+/// f at the points j steps from the breakpoints on one level's grid, j = 0…3, scaled as
+/// the trapezoid sums are.
+pub(super) struct LevelEnds {
+    /// f(jh).
+    zero_right: [C; 4],
+    /// f(−jh).
+    zero_left: [C; 4],
+    /// f(−π + jh).
+    minus_pi: [C; 4],
+    /// f(π − jh).
+    plus_pi: [C; 4],
+}
+
+impl EndSamples {
+    pub(super) fn new(m: usize) -> Self {
+        EndSamples {
+            m,
+            kept: Vec::new(),
+        }
+    }
+
+    /// Keeps, of one call's samples, those at the points the corrections of levels 0 and 1
+    /// read (multiples of level 1's step within 3 level-0 steps of 0 and ±π; a scan of the
+    /// call's indices).
+    pub(super) fn record(&mut self, idx: &[usize], values: &[C]) {
+        let stride = 1usize << (LEVELS - 1);
+        let reach = 3usize << LEVELS;
+        let (m, half) = (self.m, self.m / 2);
+        for (&i, &v) in idx.iter().zip(values) {
+            if i % stride == 0 && (i <= reach || i >= m - reach || i.abs_diff(half) <= reach) {
+                self.kept.push((i, v));
+            }
+        }
+    }
+
+    fn get(&self, i: usize) -> C {
+        // Every kept index arrives exactly once; a missing one would be a bug in the blocks.
+        self.kept
+            .iter()
+            .find(|(j, _)| *j == i)
+            .map_or(C::new(f64::NAN, f64::NAN), |(_, v)| *v)
+    }
+
+    /// The samples level l's corrections read, each scaled by `scale` (2^−shift).
+    pub(super) fn level(&self, l: usize, scale: impl Fn(C) -> C) -> LevelEnds {
+        let step = 1usize << (LEVELS - l);
+        let (m, half) = (self.m, self.m / 2);
+        let at = |i: usize| scale(self.get(i));
+        LevelEnds {
+            zero_right: std::array::from_fn(|j| at(half + j * step)),
+            zero_left: std::array::from_fn(|j| at(half - j * step)),
+            minus_pi: std::array::from_fn(|j| at(j * step)),
+            plus_pi: std::array::from_fn(|j| at(m - j * step)),
+        }
+    }
+}
+
+/// The corrected estimate of t_k on the grid of `m_l` intervals (module docs): from the
+/// trapezoid sum R(k), W(kh)·R(k) + (1/M)·Σ_j [β_j(−kh)f(jh) + β_j(kh)f(−jh)
+/// + (−1)^k(β_j(−kh)f(−π + jh) + β_j(kh)f(π − jh))], h = 2π/M.
+pub(super) fn corrected(k: i64, trap: C, m_l: usize, ends: &LevelEnds) -> C {
+    let theta = 2.0 * PI * k as f64 / m_l as f64;
+    let b = end_weights(theta);
+    let mut zero = C::new(0.0, 0.0);
+    let mut pi = C::new(0.0, 0.0);
+    for j in 0..4 {
+        zero += b[j].conj() * ends.zero_right[j] + b[j] * ends.zero_left[j];
+        pi += b[j].conj() * ends.minus_pi[j] + b[j] * ends.plus_pi[j];
+    }
+    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+    trap * main_weight(theta) + (zero + pi * sign) / m_l as f64
+}
+
+/// The corrected estimates of levels 0 and 1 from their trapezoid sums (`coarse`, `fine`:
+/// t_0…t_{n−1}, then t_{−1}…t_{−(n−1)} when complex) and the samples at the breakpoints
+/// (scaled by 2^−shift): level 1's estimates and max_k of their difference from level 0's.
+pub(super) fn estimates(
+    coarse: &[C],
+    fine: &[C],
+    n: usize,
+    m0: usize,
+    ends: &EndSamples,
+    shift: i32,
+) -> crate::error::Result<(Vec<C>, f64)> {
+    let scale = |z: C| {
+        if shift == 0 {
+            z
+        } else {
+            crate::pow2::scalbn_c(z, -shift)
+        }
+    };
+    let (e0, e1) = (ends.level(0, scale), ends.level(1, scale));
+    let mut out = crate::alloc::try_with_capacity("the symbol's quadrature", "", fine.len())?;
+    let mut diff = 0.0f64;
+    for (s, (&c, &f)) in coarse.iter().zip(fine).enumerate() {
+        // Slot s < n holds t_s, slot s ≥ n holds t_{−(s−n+1)}.
+        let k = if s < n { s as i64 } else { -((s - n + 1) as i64) };
+        let a = corrected(k, c, m0, &e0);
+        let z = corrected(k, f, 2 * m0, &e1);
+        diff = diff.max((z - a).norm());
+        out.push(z);
+    }
+    Ok((out, diff))
+}
