@@ -4,7 +4,11 @@ one measurement cannot inherit another's heap). Accuracy: max_k |t_k − exact| 
 closed forms (checked against scipy.integrate.quad), relative to max|t_k|; the number of
 calls of f and the points it was evaluated on.
 
-    python benches/symbol_bench.py [--n 1048576] [--reps 3]
+    python benches/symbol_bench.py [--n 1048576] [--reps 3] [--python OTHER_PYTHON ...]
+
+--python (repeatable) adds interpreters with another build of lambdacirc installed: the
+subprocesses of all of them run interleaved (rep by rep), one row per interpreter, so the
+builds are compared in the same run on the same load.
 """
 
 import argparse
@@ -83,22 +87,28 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=2**20)
     ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--python", action="append", default=[],
+                    help="another interpreter to compare (repeatable)")
     args = ap.parse_args()
+    pythons = [sys.executable] + args.python
     print(f"Toeplitz.from_symbol, n = {args.n}: the minimum time of {args.reps} subprocesses, "
           "the peak RSS of the process (its RSS after importing numpy and lambdacirc in "
           "parentheses)\n")
-    print("| f | time (s) | peak RSS (MiB) | max error / max|t| | calls of f | points | real |")
-    print("|---|---|---|---|---|---|---|")
+    print("| f | python | time (s) | peak RSS (MiB) | max error / max|t| | calls of f | points "
+          "| real |")
+    print("|---|---|---|---|---|---|---|---|")
     for name in NAMES:
-        runs = []
+        runs = {py: [] for py in pythons}
         for _ in range(args.reps):
-            p = subprocess.run([sys.executable, "-c", CHILD, name, str(args.n)],
-                               capture_output=True, text=True, check=True)
-            runs.append(json.loads(p.stdout))
-        r = min(runs, key=lambda r: r["time"])
-        peak = max(r["peak_mib"] for r in runs)
-        print(f"| {name} | {r['time']:.3f} | {peak:.0f} ({r['base_mib']:.0f}) | {r['err']:.1e} "
-              f"| {r['calls']} | {r['points']} | {r['real']} |")
+            for py in pythons:
+                p = subprocess.run([py, "-c", CHILD, name, str(args.n)],
+                                   capture_output=True, text=True, check=True)
+                runs[py].append(json.loads(p.stdout))
+        for py in pythons:
+            r = min(runs[py], key=lambda r: r["time"])
+            peak = max(r["peak_mib"] for r in runs[py])
+            print(f"| {name} | {py} | {r['time']:.3f} | {peak:.0f} ({r['base_mib']:.0f}) "
+                  f"| {r['err']:.1e} | {r['calls']} | {r['points']} | {r['real']} |")
 
 
 if __name__ == "__main__":

@@ -7,12 +7,12 @@ use std::sync::OnceLock;
 
 /// Below this |θ| the end weights β_j(θ) come from their Taylor series (degree
 /// [`DEGREE`]), above it from the closed forms, whose 1/θ⁴ cancels catastrophically near
-/// 0. At θ = 1 both are within 7e-16 of the exact weights (mpmath), the series' truncation
-/// being ~1e-20 there.
-pub(super) const SERIES_BELOW: f64 = 1.0;
+/// 0 (rounding ~ε·10/θ⁴: 6e-16 at θ = 1.0001). At the switch both are within 1.5e-16 of
+/// the exact weights (mpmath), the series' truncation below 1e-17 there.
+pub(super) const SERIES_BELOW: f64 = 1.5;
 
 /// The degree of the Taylor series of β_j.
-const DEGREE: usize = 25;
+const DEGREE: usize = 31;
 
 /// θ⁴·β_j(θ) = Σ_m e^{imθ}·p_{jm}(θ): for each j the pairs (m, p_{jm}'s coefficients of
 /// θ⁰…θ³ as (re, im)). β_j is the weight of f_j beyond the trapezoid's for the piecewise

@@ -18,21 +18,53 @@
 //! trapezoid sum is the previous one plus theirs (no sample is taken twice). After each
 //! level the Romberg table gains a row T_{l,0…l}; refinement stops at the first l ≥ 1 whose
 //! difference max_k |T_{l,l} − T_{l,l−1}| (the new row's two best entries) is at most
-//! 1e-15·max|t_k|, else after level 4, and T_{l,l} is returned. The error estimate is that
-//! difference, but never less than the FFT sums' own rounding, ε·log₂(M_l)·max|t_k|
+//! 1e-15·max|t_k|, else after level 4, and T_{l,l} is returned — unless, at level 1, the
+//! endpoint-corrected rule below is accepted. The error estimate is that difference, but
+//! never less than the FFT sums' own rounding, ε·log₂(M_l)·max|t_k|
 //! (M_l = 2^l·M_0): the difference alone fell below the true error where both are at the
 //! rounding level (θ⁴ + 1 at n = 64: error 3.6e-15, difference 2.8e-17), never where the
-//! truncation dominates. A symbol analytic and periodic (2 + cos θ) stops at level 1: f on
-//! 2M_0 + 1 points, FFTs of 2M_0 points in all (two blocks of M_0, or of 2^20 each when
-//! M_0 is larger: at n = 2^20 four FFTs of length n). The kinks at 0 and ±π that the expansion above
-//! allows need the extrapolation, not a finer grid: at n = 2^20, θ⁴ + 1, |θ|³ + 0.01,
-//! 2 + cos θ + |θ| and θ² stop at level 3 (measured in numpy against the closed forms:
-//! errors 1.8e-15, 8.9e-16, 8.3e-17, 2.2e-16 absolute, as with all four levels), at n = 4096
-//! after level 4. The estimate exceeds the true error in all tested cases (θ⁴ + 1, θ², |θ|,
+//! truncation dominates. A symbol analytic and periodic (2 + cos θ) stops at level 1 by
+//! Romberg: f on 2M_0 + 1 points, FFTs of 2M_0 points in all (two blocks of M_0, or of 2^20
+//! each when M_0 is larger: at n = 2^20 four FFTs of length n).
+//!
+//! # Kinks at 0 and ±π: the endpoint-corrected rule
+//! At a kink the Euler–Maclaurin terms c_j(k)M^{−2j} grow like (k/M)^{2j}, so for k near n
+//! Romberg needs levels 3–4 (16 blocks of 2^20 points at n = 2^20). Instead, when Romberg
+//! has not converged at level 1, the samples of levels 0 and 1 (no new calls of f) give
+//! the integral of the piecewise cubic interpolant I of f on [−π, 0] and on [0, π]
+//! (cubic through the four nearest nodes, one-sided in each piece's end intervals; the
+//! Filon-type DFT integral, as Numerical Recipes §13.9's `dftint`, derived here afresh):
+//! with h = 2π/M and θ = kh,
+//!
+//! t_k ≈ W(θ)·R_M(k) + (1/M)·Σ_{j=0}^{3} [β_j(−θ)f(jh) + β_j(θ)f(−jh)
+//!        + (−1)^k(β_j(−θ)f(−π + jh) + β_j(θ)f(π − jh))],
+//!
+//! W(θ) = ∫ψ(s)e^{iθs} ds = (1 + θ²/6)·(sin(θ/2)/(θ/2))⁴ for the interpolation kernel ψ,
+//! β_j(θ) the weight of the sample j steps inside a piece beyond W times the trapezoid's
+//! (θ⁴β_j = Σ_m e^{imθ}p_{jm}(θ), p_{jm} of degree ≤ 3: `endpoint::P`; β_j(−θ) =
+//! conj β_j(θ); at θ = 0 the cubic end corrections −1/6, 7/24, −1/6, 1/24). The 1/θ⁴ cancels
+//! catastrophically near 0 (at θ = 1e-6 the closed forms lose everything), so β_j comes from
+//! its Taylor series of degree 31 for |θ| < 1.5 (truncation < 1e-17 at 1.5), the closed
+//! forms above (rounding ~ε·10/θ⁴ ≤ 2e-16 there); W, written with sin(θ/2), has no
+//! cancellation. W and β_j match mpmath's quadrature of the cubic pieces to 1e-15 for |θ| ≤ π (test
+//! `end_weights_match_high_precision`). The rule is exact for f cubic on each piece, and
+//! its error is O(h⁴·max|f⁗|) uniformly in k (the interpolant's), k ≤ n − 1 giving θ < π
+//! on the level-0 grid (M_0 ≥ 2n). Both grids' estimates are formed; level 1's is accepted
+//! when they agree to 1e-15·max|t_k|, and that difference (at least the rounding floor) is
+//! the error estimate, the error of the finer being ~1/16 of it once h⁴ dominates. At
+//! n = 2^20, θ⁴ + 1, |θ|³ + 0.01, 2 + cos θ + |θ| and θ² are accepted at level 1 (four
+//! FFTs of 2^20, f on 4.2e6 points; errors against the closed forms ≤ 1.3e-16·max|t_k|, at
+//! k = n − 1 too), and from n ≈ 4096 up; at n = 64 (h = 2π/1024) the h⁴ term of θ⁴ + 1 is
+//! above the target and Romberg continues. Symbols that are not smooth on the two pieces
+//! (a kink or a jump elsewhere, a jump at 0) make the two estimates disagree and continue
+//! with Romberg's levels 2–4 exactly as before.
+//!
+//! The estimate exceeds the true error in all tested cases (θ⁴ + 1, θ², |θ|,
 //! |θ|³ + 0.01, 2 + cos θ + |θ|, 1 − cos θ, 2 + cos θ against their closed forms, n from 1 to
 //! 2^20, every level). A jump (at 0, or anywhere off ±π) converges like O(M^{−1}), which the
-//! estimate shows: above 1e-10·max|t| after level 4 it is an error. A kink away from 0 and
-//! ±π converges like O(M^{−2}) and is **not** reliably detected: such symbols get
+//! estimate shows: above 1e-10·max|t| after level 4 it is an error. A kink at a grid point
+//! away from 0 and ±π (|θ − π/2|) converges by Romberg as those at 0; a kink between grid
+//! points converges like O(M^{−2}) and is **not** reliably detected: such symbols get
 //! coefficients with that error (give it as a breakpoint: `piecewise`).
 //!
 //! # Blocks: bounded memory
@@ -255,5 +287,7 @@ impl Toeplitz {
     }
 }
 
+#[cfg(test)]
+mod endpoint_tests;
 #[cfg(test)]
 mod tests;

@@ -45,10 +45,10 @@ fn closed_forms() {
     }
 }
 
-type F = fn(f64) -> f64;
+pub(super) type F = fn(f64) -> f64;
 
 /// The five symbols of the PCG table and their closed-form coefficients t_k (k ≥ 0).
-fn pcg_table_symbols() -> [(F, F); 5] {
+pub(super) fn pcg_table_symbols() -> [(F, F); 5] {
     [
         (
             |x| x.powi(4) + 1.0,
