@@ -13,6 +13,7 @@ pub(super) const SERIES_BELOW: f64 = 1.5;
 
 /// The degree of the Taylor series of β_j.
 const DEGREE: usize = 31;
+const _: () = assert!(DEGREE % 2 == 1, "the series is evaluated in pairs (even, odd)");
 
 /// θ⁴·β_j(θ) = Σ_m e^{imθ}·p_{jm}(θ): for each j the pairs (m, p_{jm}'s coefficients of
 /// θ⁰…θ³ as (re, im)). β_j is the weight of f_j beyond the trapezoid's for the piecewise
@@ -51,13 +52,16 @@ pub(super) fn main_weight(theta: f64) -> f64 {
 }
 
 /// The Taylor coefficients of β_j, degree 0…[`DEGREE`]: the coefficient of θ^{d+4} in
-/// Σ_m e^{imθ}p_{jm}(θ), Σ_{m,r} p_{jmr}·(im)^{d+4−r}/(d+4−r)!.
-fn series() -> &'static [[C; DEGREE + 1]; 4] {
-    static TABLE: OnceLock<[[C; DEGREE + 1]; 4]> = OnceLock::new();
+/// Σ_m e^{imθ}p_{jm}(θ), Σ_{m,r} p_{jmr}·(im)^{d+4−r}/(d+4−r)!. Since β_j(−θ) =
+/// conj(β_j(θ)), the even ones are real and the odd ones imaginary: kept as real numbers
+/// (the real part for even d, the imaginary part for odd d).
+fn series() -> &'static [[f64; DEGREE + 1]; 4] {
+    static TABLE: OnceLock<[[f64; DEGREE + 1]; 4]> = OnceLock::new();
     TABLE.get_or_init(|| {
-        let mut t = [[C::new(0.0, 0.0); DEGREE + 1]; 4];
+        let mut t = [[0.0; DEGREE + 1]; 4];
         for (j, terms) in P.iter().enumerate() {
             for (d, c) in t[j].iter_mut().enumerate() {
+                let mut sum = C::new(0.0, 0.0);
                 for &(m, p) in terms.iter() {
                     for (r, &(re, im)) in p.iter().enumerate() {
                         let q = d + 4 - r;
@@ -66,9 +70,10 @@ fn series() -> &'static [[C; DEGREE + 1]; 4] {
                         for i in 1..=q {
                             x *= C::new(0.0, f64::from(m) / i as f64);
                         }
-                        *c += C::new(re, im) * x;
+                        sum += C::new(re, im) * x;
                     }
                 }
+                *c = if d % 2 == 0 { sum.re } else { sum.im };
             }
         }
         t
@@ -83,9 +88,15 @@ fn series() -> &'static [[C; DEGREE + 1]; 4] {
 pub(super) fn end_weights(theta: f64) -> [C; 4] {
     let mut out = [C::new(0.0, 0.0); 4];
     if theta.abs() < SERIES_BELOW {
+        let t2 = theta * theta;
         for (o, c) in out.iter_mut().zip(series()) {
-            // β_j = A(θ²) + iθ·B(θ²): even coefficients real, odd ones imaginary.
-            *o = c.iter().rev().fold(C::new(0.0, 0.0), |acc, &c| acc * theta + c);
+            // β_j = A(θ²) + iθ·B(θ²), A from the even coefficients, B from the odd ones.
+            let (mut a, mut b) = (0.0, 0.0);
+            for pair in c.chunks_exact(2).rev() {
+                a = a * t2 + pair[0];
+                b = b * t2 + pair[1];
+            }
+            *o = C::new(a, theta * b);
         }
         return out;
     }
