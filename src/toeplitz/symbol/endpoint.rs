@@ -1,6 +1,7 @@
 //! The endpoint-corrected trapezoid rule for symbols smooth on [−π, 0] and [0, π] (the
 //! module docs of `symbol`, "Kinks at 0 and ±π: the endpoint-corrected rule").
 
+use super::blocks::Twiddles;
 use super::{C, LEVELS};
 use std::f64::consts::PI;
 use std::sync::OnceLock;
@@ -86,6 +87,12 @@ fn series() -> &'static [[f64; DEGREE + 1]; 4] {
 /// interval): that integral is W(θ)·Σ'_j f_j e^{ijθ} + Σ_{j<4} β_j(θ)f_j + the same at the
 /// other end (module docs). β_j(−θ) = conj(β_j(θ)).
 pub(super) fn end_weights(theta: f64) -> [C; 4] {
+    end_weights_at(theta, || C::from_polar(1.0, theta))
+}
+
+/// [`end_weights`] with e^{iθ} from `phase` (called only for the closed forms, |θ| ≥
+/// [`SERIES_BELOW`]: there a phase a few ε off moves β_j by ~ε·10/θ⁴ ≤ 2ε).
+fn end_weights_at(theta: f64, phase: impl FnOnce() -> C) -> [C; 4] {
     let mut out = [C::new(0.0, 0.0); 4];
     if theta.abs() < SERIES_BELOW {
         let t2 = theta * theta;
@@ -100,7 +107,7 @@ pub(super) fn end_weights(theta: f64) -> [C; 4] {
         }
         return out;
     }
-    let e1 = C::from_polar(1.0, theta);
+    let e1 = phase();
     let e2 = e1 * e1;
     let powers = [e2.conj(), e1.conj(), C::new(1.0, 0.0), e1, e2];
     let t4 = theta.powi(4);
@@ -187,9 +194,19 @@ impl EndSamples {
 /// The corrected estimate of t_k on the grid of `m_l` intervals (module docs): from the
 /// trapezoid sum R(k), W(kh)·R(k) + (1/M)·Σ_j [β_j(−kh)f(jh) + β_j(kh)f(−jh)
 /// + (−1)^k(β_j(−kh)f(−π + jh) + β_j(kh)f(π − jh))], h = 2π/M.
-pub(super) fn corrected(k: i64, trap: C, m_l: usize, ends: &LevelEnds) -> C {
+/// `tw` the twiddles of the finest grid (of `finest` points), for e^{iθ}.
+fn corrected(k: i64, trap: C, m_l: usize, ends: &LevelEnds, tw: &Twiddles, finest: usize) -> C {
     let theta = 2.0 * PI * k as f64 / m_l as f64;
-    let b = end_weights(theta);
+    let b = end_weights_at(theta, || {
+        // e^{iθ} = conj(e^{−2πi·k(M/M_l)/M}), the index taken mod M.
+        let step = (k.unsigned_abs() as usize) * (finest / m_l) % finest;
+        let w = tw.get(step);
+        if k >= 0 {
+            w.conj()
+        } else {
+            w
+        }
+    });
     let mut zero = C::new(0.0, 0.0);
     let mut pi = C::new(0.0, 0.0);
     for j in 0..4 {
@@ -210,6 +227,7 @@ pub(super) fn estimates(
     m0: usize,
     ends: &EndSamples,
     shift: i32,
+    tw: &Twiddles,
 ) -> crate::error::Result<(Vec<C>, f64)> {
     let scale = |z: C| {
         if shift == 0 {
@@ -220,14 +238,15 @@ pub(super) fn estimates(
     };
     let (e0, e1) = (ends.level(0, scale), ends.level(1, scale));
     let mut out = crate::alloc::try_with_capacity("the symbol's quadrature", "", fine.len())?;
-    let mut diff = 0.0f64;
+    let mut diff2 = 0.0f64;
     for (s, (&c, &f)) in coarse.iter().zip(fine).enumerate() {
         // Slot s < n holds t_s, slot s ≥ n holds t_{−(s−n+1)}.
         let k = if s < n { s as i64 } else { -((s - n + 1) as i64) };
-        let a = corrected(k, c, m0, &e0);
-        let z = corrected(k, f, 2 * m0, &e1);
-        diff = diff.max((z - a).norm());
+        let a = corrected(k, c, m0, &e0, tw, ends.m);
+        let z = corrected(k, f, 2 * m0, &e1, tw, ends.m);
+        // Squares (no hypot per k): the maximum is the same.
+        diff2 = diff2.max((z - a).norm_sqr());
         out.push(z);
     }
-    Ok((out, diff))
+    Ok((out, diff2.sqrt()))
 }

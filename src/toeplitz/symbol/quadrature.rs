@@ -206,14 +206,16 @@ where
                 let before = carry;
                 carry = (carry * w - old) / (w - 1.0);
                 if j == l {
-                    // |T_{l,l} − T_{l,l−1}|: the last row's two best entries.
-                    last = last.max((carry - before).norm());
+                    // |T_{l,l} − T_{l,l−1}|²: the last row's two best entries (squares:
+                    // no hypot per k, the same maximum).
+                    last = last.max((carry - before).norm_sqr());
                 }
             }
             row[l][k] = carry;
         }
         levels = l;
-        let big = row[l].iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let last = last.sqrt();
+        let big = row[l].iter().map(|z| z.norm_sqr()).fold(0.0, f64::max).sqrt();
         // The FFT sums' own rounding, ε·log₂M·max|t_k|: the estimate never claims less.
         let floor = f64::EPSILON * ((m0 << l).trailing_zeros() as f64) * big;
         est = last.max(floor);
@@ -223,8 +225,8 @@ where
         if let Some(coarse) = coarse {
             // Romberg has not converged at level 1: the endpoint-corrected rule on the
             // grids of levels 0 and 1, accepted when the two agree to TARGET.
-            let (fine, diff) = estimates(&coarse, &row[0], n, m0, &ends, shift)?;
-            let big = fine.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            let (fine, diff) = estimates(&coarse, &row[0], n, m0, &ends, shift, &tw)?;
+            let big = fine.iter().map(|z| z.norm_sqr()).fold(0.0, f64::max).sqrt();
             if diff <= TARGET * big {
                 est = diff.max(f64::EPSILON * ((2 * m0).trailing_zeros() as f64) * big);
                 corrected = Some(fine);
