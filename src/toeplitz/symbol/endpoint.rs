@@ -86,13 +86,8 @@ fn series() -> &'static [[f64; DEGREE + 1]; 4] {
 /// cubic interpolant (cubic through the four nearest nodes, one-sided in the end
 /// interval): that integral is W(θ)·Σ'_j f_j e^{ijθ} + Σ_{j<4} β_j(θ)f_j + the same at the
 /// other end (module docs). β_j(−θ) = conj(β_j(θ)).
+/// (The rule itself uses them folded with the samples: `Folded`.)
 pub(super) fn end_weights(theta: f64) -> [C; 4] {
-    end_weights_at(theta, || C::from_polar(1.0, theta))
-}
-
-/// [`end_weights`] with e^{iθ} from `phase` (called only for the closed forms, |θ| ≥
-/// [`SERIES_BELOW`]: there a phase a few ε off moves β_j by ~ε·10/θ⁴ ≤ 2ε).
-fn end_weights_at(theta: f64, phase: impl FnOnce() -> C) -> [C; 4] {
     let mut out = [C::new(0.0, 0.0); 4];
     if theta.abs() < SERIES_BELOW {
         let t2 = theta * theta;
@@ -107,7 +102,7 @@ fn end_weights_at(theta: f64, phase: impl FnOnce() -> C) -> [C; 4] {
         }
         return out;
     }
-    let e1 = phase();
+    let e1 = C::from_polar(1.0, theta);
     let e2 = e1 * e1;
     let powers = [e2.conj(), e1.conj(), C::new(1.0, 0.0), e1, e2];
     let t4 = theta.powi(4);
@@ -191,30 +186,96 @@ impl EndSamples {
     }
 }
 
-/// The corrected estimate of t_k on the grid of `m_l` intervals (module docs): from the
-/// trapezoid sum R(k), W(kh)·R(k) + (1/M)·Σ_j [β_j(−kh)f(jh) + β_j(kh)f(−jh)
-/// + (−1)^k(β_j(−kh)f(−π + jh) + β_j(kh)f(π − jh))], h = 2π/M.
-/// `tw` the twiddles of the finest grid (of `finest` points), for e^{iθ}.
-fn corrected(k: i64, trap: C, m_l: usize, ends: &LevelEnds, tw: &Twiddles, finest: usize) -> C {
-    let theta = 2.0 * PI * k as f64 / m_l as f64;
-    let b = end_weights_at(theta, || {
-        // e^{iθ} = conj(e^{−2πi·k(M/M_l)/M}), the index taken mod M.
-        let step = (k.unsigned_abs() as usize) * (finest / m_l) % finest;
-        let w = tw.get(step);
-        if k >= 0 {
-            w.conj()
-        } else {
-            w
+/// The correction Σ_j [β_j(−θ)A_j + β_j(θ)B_j] of one level and one parity of k, the
+/// samples folded into the weights' coefficients once (module docs): with A_j = f(jh) +
+/// (−1)^k f(−π + jh) and B_j = f(−jh) + (−1)^k f(π − jh), β_j = a_j(θ²) + iθc_j(θ²) gives
+/// U(θ²) + iθV(θ²), U = Σ_j a_j(A_j + B_j), V = Σ_j c_j(B_j − A_j) (the series), and the
+/// closed forms give θ^{−4}Σ_m e^{imθ}R_m(θ), R_m = Σ_j p_{jm}B_j + conj(p_{j,−m})A_j.
+struct Folded {
+    u: [C; (DEGREE + 1) / 2],
+    v: [C; (DEGREE + 1) / 2],
+    /// R_m's coefficients of θ⁰…θ³, m = −2…2.
+    r: [[C; 4]; 5],
+}
+
+impl Folded {
+    fn new(a: [C; 4], b: [C; 4]) -> Self {
+        let zero = C::new(0.0, 0.0);
+        let (mut u, mut v) = ([zero; (DEGREE + 1) / 2], [zero; (DEGREE + 1) / 2]);
+        for (j, c) in series().iter().enumerate() {
+            for (i, pair) in c.chunks_exact(2).enumerate() {
+                u[i] += (a[j] + b[j]) * pair[0];
+                v[i] += (b[j] - a[j]) * pair[1];
+            }
         }
-    });
-    let mut zero = C::new(0.0, 0.0);
-    let mut pi = C::new(0.0, 0.0);
-    for j in 0..4 {
-        zero += b[j].conj() * ends.zero_right[j] + b[j] * ends.zero_left[j];
-        pi += b[j].conj() * ends.minus_pi[j] + b[j] * ends.plus_pi[j];
+        let mut r = [[zero; 4]; 5];
+        for (j, terms) in P.iter().enumerate() {
+            for &(m, p) in terms.iter() {
+                for (deg, &(re, im)) in p.iter().enumerate() {
+                    r[(m + 2) as usize][deg] += C::new(re, im) * b[j];
+                    r[(2 - m) as usize][deg] += C::new(re, -im) * a[j];
+                }
+            }
+        }
+        Folded { u, v, r }
     }
-    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-    trap * main_weight(theta) + (zero + pi * sign) / m_l as f64
+
+    /// The correction at θ, e^{iθ} from `phase` (closed forms only).
+    fn at(&self, theta: f64, phase: impl FnOnce() -> C) -> C {
+        if theta.abs() < SERIES_BELOW {
+            let t2 = theta * theta;
+            let horner = |c: &[C]| c.iter().rev().fold(C::new(0.0, 0.0), |acc, &c| acc * t2 + c);
+            return horner(&self.u) + C::new(0.0, theta) * horner(&self.v);
+        }
+        let e1 = phase();
+        let e2 = e1 * e1;
+        let powers = [e2.conj(), e1.conj(), C::new(1.0, 0.0), e1, e2];
+        let mut s = C::new(0.0, 0.0);
+        for (e, r) in powers.iter().zip(&self.r) {
+            s += e * r.iter().rev().fold(C::new(0.0, 0.0), |acc, &c| acc * theta + c);
+        }
+        s / theta.powi(4)
+    }
+}
+
+/// One level's corrections, for even and odd k.
+struct LevelRule {
+    m_l: usize,
+    parity: [Folded; 2],
+}
+
+impl LevelRule {
+    fn new(e: &LevelEnds, m_l: usize) -> Self {
+        let fold = |sign: f64| {
+            Folded::new(
+                std::array::from_fn(|j| e.zero_right[j] + e.minus_pi[j] * sign),
+                std::array::from_fn(|j| e.zero_left[j] + e.plus_pi[j] * sign),
+            )
+        };
+        LevelRule {
+            m_l,
+            parity: [fold(1.0), fold(-1.0)],
+        }
+    }
+
+    /// The corrected estimate of t_k on the grid of M = `m_l` intervals (module docs): from
+    /// the trapezoid sum R(k), W(kh)·R(k) + (1/M)·Σ_j [β_j(−kh)f(jh) + β_j(kh)f(−jh)
+    /// + (−1)^k(β_j(−kh)f(−π + jh) + β_j(kh)f(π − jh))], h = 2π/M; `tw` the twiddles of
+    /// the finest grid (of `finest` points), for e^{iθ}.
+    fn corrected(&self, k: i64, trap: C, tw: &Twiddles, finest: usize) -> C {
+        let theta = 2.0 * PI * k as f64 / self.m_l as f64;
+        let c = self.parity[(k & 1) as usize].at(theta, || {
+            // e^{iθ} = conj(e^{−2πi·k(M/M_l)/M}), the index taken mod M.
+            let step = (k.unsigned_abs() as usize) * (finest / self.m_l) % finest;
+            let w = tw.get(step);
+            if k >= 0 {
+                w.conj()
+            } else {
+                w
+            }
+        });
+        trap * main_weight(theta) + c / self.m_l as f64
+    }
 }
 
 /// The corrected estimates of levels 0 and 1 from their trapezoid sums (`coarse`, `fine`:
@@ -236,17 +297,35 @@ pub(super) fn estimates(
             crate::pow2::scalbn_c(z, -shift)
         }
     };
-    let (e0, e1) = (ends.level(0, scale), ends.level(1, scale));
+    let e0 = LevelRule::new(&ends.level(0, scale), m0);
+    let e1 = LevelRule::new(&ends.level(1, scale), 2 * m0);
     let mut out = crate::alloc::try_with_capacity("the symbol's quadrature", "", fine.len())?;
     let mut diff2 = 0.0f64;
     for (s, (&c, &f)) in coarse.iter().zip(fine).enumerate() {
         // Slot s < n holds t_s, slot s ≥ n holds t_{−(s−n+1)}.
         let k = if s < n { s as i64 } else { -((s - n + 1) as i64) };
-        let a = corrected(k, c, m0, &e0, tw, ends.m);
-        let z = corrected(k, f, 2 * m0, &e1, tw, ends.m);
+        let a = e0.corrected(k, c, tw, ends.m);
+        let z = e1.corrected(k, f, tw, ends.m);
         // Squares (no hypot per k): the maximum is the same.
         diff2 = diff2.max((z - a).norm_sqr());
         out.push(z);
     }
     Ok((out, diff2.sqrt()))
+}
+
+/// The folded corrections equal Σ_j [β_j(−θ)A_j + β_j(θ)B_j] from [`end_weights`] (both
+/// branches, both signs of θ; the closed forms' phase a few ε off moves them by ~ε·10/θ⁴).
+#[cfg(test)]
+pub(super) fn folded_matches_weights() -> f64 {
+    let a: [C; 4] = std::array::from_fn(|j| C::new(1.0 + j as f64, 0.5 - j as f64));
+    let b: [C; 4] = std::array::from_fn(|j| C::new(-0.3 * j as f64, 2.0 + j as f64));
+    let f = Folded::new(a, b);
+    let mut worst = 0.0f64;
+    for theta in [1e-7, 0.4, -1.2, 1.499, 1.5, 2.3, -3.1] {
+        let w = end_weights(theta);
+        let direct: C = (0..4).map(|j| w[j].conj() * a[j] + w[j] * b[j]).sum();
+        let folded = f.at(theta, || C::from_polar(1.0, theta));
+        worst = worst.max((folded - direct).norm());
+    }
+    worst
 }

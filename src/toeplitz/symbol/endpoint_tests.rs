@@ -1,7 +1,7 @@
 //! The endpoint-corrected rule: its weights against high precision, the symbols that take
 //! it, and a kink elsewhere that must not.
 
-use super::endpoint::{end_weights, main_weight, SERIES_BELOW};
+use super::endpoint::{end_weights, folded_matches_weights, main_weight, SERIES_BELOW};
 use super::tests::pcg_table_symbols;
 use super::*;
 use std::f64::consts::PI;
@@ -36,6 +36,10 @@ fn end_weights_match_high_precision() {
             assert!(e < 1e-15, "θ={theta} j={j} err={e:e}");
         }
     }
+    // The rule's form, the samples folded into the weights' coefficients, is the same sum
+    // (sample combinations of size ≤ 7: 1e-14).
+    let e = folded_matches_weights();
+    assert!(e < 1e-14, "folded {e:e}");
     // The series and the closed forms meet at the switch.
     let (below, above) = (
         end_weights(SERIES_BELOW.next_down()),
