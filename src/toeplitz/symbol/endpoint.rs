@@ -12,16 +12,25 @@ use std::sync::OnceLock;
 /// the exact weights (mpmath), the series' truncation below 1e-17 there.
 pub(super) const SERIES_BELOW: f64 = 1.5;
 
+/// Pairs of Taylor coefficients of β_j (even, odd degree): the series has degree
+/// [`DEGREE`] = 31.
+const PAIRS: usize = 16;
+
 /// The degree of the Taylor series of β_j.
-const DEGREE: usize = 31;
-const _: () = assert!(DEGREE % 2 == 1, "the series is evaluated in pairs (even, odd)");
+const DEGREE: usize = 2 * PAIRS - 1;
+
+/// A cubic's coefficients of θ⁰…θ³ as (re, im).
+type Poly = [(f64, f64); 4];
 
 /// θ⁴·β_j(θ) = Σ_m e^{imθ}·p_{jm}(θ): for each j the pairs (m, p_{jm}'s coefficients of
 /// θ⁰…θ³ as (re, im)). β_j is the weight of f_j beyond the trapezoid's for the piecewise
-/// cubic interpolant (see [`end_weights`]).
-const P: [&[(i32, [(f64, f64); 4])]; 4] = [
+/// cubic interpolant (module docs).
+const P: [&[(i32, Poly)]; 4] = [
     &[
-        (-2, [(-0.5, 0.0), (0.0, 0.0), (-1.0 / 12.0, 0.0), (0.0, 0.0)]),
+        (
+            -2,
+            [(-0.5, 0.0), (0.0, 0.0), (-1.0 / 12.0, 0.0), (0.0, 0.0)],
+        ),
         (-1, [(2.0, 0.0), (0.0, 0.0), (1.0 / 3.0, 0.0), (0.0, 0.0)]),
         (0, [(-4.0, 0.0), (0.0, -2.0), (4.0 / 3.0, 0.0), (0.0, 1.0)]),
         (1, [(2.0, 0.0), (0.0, 0.0), (1.0 / 3.0, 0.0), (0.0, 0.0)]),
@@ -87,6 +96,7 @@ fn series() -> &'static [[f64; DEGREE + 1]; 4] {
 /// interval): that integral is W(θ)·Σ'_j f_j e^{ijθ} + Σ_{j<4} β_j(θ)f_j + the same at the
 /// other end (module docs). β_j(−θ) = conj(β_j(θ)).
 /// (The rule itself uses them folded with the samples: `Folded`.)
+#[cfg(test)]
 pub(super) fn end_weights(theta: f64) -> [C; 4] {
     let mut out = [C::new(0.0, 0.0); 4];
     if theta.abs() < SERIES_BELOW {
@@ -109,10 +119,9 @@ pub(super) fn end_weights(theta: f64) -> [C; 4] {
     for (o, terms) in out.iter_mut().zip(P) {
         let mut s = C::new(0.0, 0.0);
         for &(m, p) in terms {
-            let poly = p
-                .iter()
-                .rev()
-                .fold(C::new(0.0, 0.0), |acc, &(re, im)| acc * theta + C::new(re, im));
+            let poly = p.iter().rev().fold(C::new(0.0, 0.0), |acc, &(re, im)| {
+                acc * theta + C::new(re, im)
+            });
             s += powers[(m + 2) as usize] * poly;
         }
         *o = s / t4;
@@ -192,8 +201,8 @@ impl EndSamples {
 /// U(θ²) + iθV(θ²), U = Σ_j a_j(A_j + B_j), V = Σ_j c_j(B_j − A_j) (the series), and the
 /// closed forms give θ^{−4}Σ_m e^{imθ}R_m(θ), R_m = Σ_j p_{jm}B_j + conj(p_{j,−m})A_j.
 struct Folded {
-    u: [C; (DEGREE + 1) / 2],
-    v: [C; (DEGREE + 1) / 2],
+    u: [C; PAIRS],
+    v: [C; PAIRS],
     /// R_m's coefficients of θ⁰…θ³, m = −2…2.
     r: [[C; 4]; 5],
 }
@@ -201,7 +210,7 @@ struct Folded {
 impl Folded {
     fn new(a: [C; 4], b: [C; 4]) -> Self {
         let zero = C::new(0.0, 0.0);
-        let (mut u, mut v) = ([zero; (DEGREE + 1) / 2], [zero; (DEGREE + 1) / 2]);
+        let (mut u, mut v) = ([zero; PAIRS], [zero; PAIRS]);
         for (j, c) in series().iter().enumerate() {
             for (i, pair) in c.chunks_exact(2).enumerate() {
                 u[i] += (a[j] + b[j]) * pair[0];
@@ -224,7 +233,11 @@ impl Folded {
     fn at(&self, theta: f64, phase: impl FnOnce() -> C) -> C {
         if theta.abs() < SERIES_BELOW {
             let t2 = theta * theta;
-            let horner = |c: &[C]| c.iter().rev().fold(C::new(0.0, 0.0), |acc, &c| acc * t2 + c);
+            let horner = |c: &[C]| {
+                c.iter()
+                    .rev()
+                    .fold(C::new(0.0, 0.0), |acc, &c| acc * t2 + c)
+            };
             return horner(&self.u) + C::new(0.0, theta) * horner(&self.v);
         }
         let e1 = phase();
@@ -232,7 +245,10 @@ impl Folded {
         let powers = [e2.conj(), e1.conj(), C::new(1.0, 0.0), e1, e2];
         let mut s = C::new(0.0, 0.0);
         for (e, r) in powers.iter().zip(&self.r) {
-            s += e * r.iter().rev().fold(C::new(0.0, 0.0), |acc, &c| acc * theta + c);
+            s += e * r
+                .iter()
+                .rev()
+                .fold(C::new(0.0, 0.0), |acc, &c| acc * theta + c);
         }
         s / theta.powi(4)
     }
@@ -259,9 +275,9 @@ impl LevelRule {
     }
 
     /// The corrected estimate of t_k on the grid of M = `m_l` intervals (module docs): from
-    /// the trapezoid sum R(k), W(kh)·R(k) + (1/M)·Σ_j [β_j(−kh)f(jh) + β_j(kh)f(−jh)
-    /// + (−1)^k(β_j(−kh)f(−π + jh) + β_j(kh)f(π − jh))], h = 2π/M; `tw` the twiddles of
-    /// the finest grid (of `finest` points), for e^{iθ}.
+    /// the trapezoid sum R(k), W(kh)·R(k) plus 1/M times Σ_j [β_j(−kh)f(jh) + β_j(kh)f(−jh)]
+    /// and (−1)^k·Σ_j [β_j(−kh)f(−π + jh) + β_j(kh)f(π − jh)], h = 2π/M; `tw` the twiddles
+    /// of the finest grid (of `finest` points), for e^{iθ}.
     fn corrected(&self, k: i64, trap: C, tw: &Twiddles, finest: usize) -> C {
         let theta = 2.0 * PI * k as f64 / self.m_l as f64;
         let c = self.parity[(k & 1) as usize].at(theta, || {
@@ -303,7 +319,11 @@ pub(super) fn estimates(
     let mut diff2 = 0.0f64;
     for (s, (&c, &f)) in coarse.iter().zip(fine).enumerate() {
         // Slot s < n holds t_s, slot s ≥ n holds t_{−(s−n+1)}.
-        let k = if s < n { s as i64 } else { -((s - n + 1) as i64) };
+        let k = if s < n {
+            s as i64
+        } else {
+            -((s - n + 1) as i64)
+        };
         let a = e0.corrected(k, c, tw, ends.m);
         let z = e1.corrected(k, f, tw, ends.m);
         // Squares (no hypot per k): the maximum is the same.

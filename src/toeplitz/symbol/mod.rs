@@ -36,8 +36,10 @@
 //! Filon-type DFT integral, as Numerical Recipes §13.9's `dftint`, derived here afresh):
 //! with h = 2π/M and θ = kh,
 //!
+//! ```text
 //! t_k ≈ W(θ)·R_M(k) + (1/M)·Σ_{j=0}^{3} [β_j(−θ)f(jh) + β_j(θ)f(−jh)
-//!        + (−1)^k(β_j(−θ)f(−π + jh) + β_j(θ)f(π − jh))],
+//!                          + (−1)^k(β_j(−θ)f(−π + jh) + β_j(θ)f(π − jh))],
+//! ```
 //!
 //! W(θ) = ∫ψ(s)e^{iθs} ds = (1 + θ²/6)·(sin(θ/2)/(θ/2))⁴ for the interpolation kernel ψ,
 //! β_j(θ) the weight of the sample j steps inside a piece beyond W times the trapezoid's

@@ -215,7 +215,11 @@ where
         }
         levels = l;
         let last = last.sqrt();
-        let big = row[l].iter().map(|z| z.norm_sqr()).fold(0.0, f64::max).sqrt();
+        let big = row[l]
+            .iter()
+            .map(|z| z.norm_sqr())
+            .fold(0.0, f64::max)
+            .sqrt();
         // The FFT sums' own rounding, ε·log₂M·max|t_k|: the estimate never claims less.
         let floor = f64::EPSILON * ((m0 << l).trailing_zeros() as f64) * big;
         est = last.max(floor);
