@@ -432,7 +432,8 @@ class Toeplitz:
     @staticmethod
     def from_symbol(f: Any, n: int, *, breakpoints: Optional[Sequence[float]] = None) -> "Toeplitz":
         """T_n(f), t_k = (1/2π)∫ f(θ) e^{-ikθ} dθ, f called a few times (level by level of
-        an adaptive Romberg rule, on the new points only) on float64 arrays of θ.
+        an adaptive Romberg rule, on the new points only; kinks at 0 and ±π by the
+        endpoint-corrected rule on the first two levels) on float64 arrays of θ.
 
         ``breakpoints``: points of (-π, π] where f is not smooth besides 0 and ±π; then
         composite Gauss–Legendre on each piece (n ≤ 4096) instead of the grid rule."""

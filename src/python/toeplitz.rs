@@ -129,8 +129,9 @@ operator_pymethods!(PyToeplitz, {
     /// T_n(f): t_k = (1/2π)∫ f(θ) e^{-ikθ} dθ, with f called a few times on float64 arrays
     /// of θ in [-π, π] (returning an array of the same shape each): adaptive
     /// Romberg-extrapolated FFT trapezoid sums, each level evaluating only its new points
-    /// and stopping once the last Romberg row agrees to 1e-15·max|t_k| (see
-    /// docs/toeplitz.md for the rule and its error). The θ grid is symmetric bit for bit
+    /// and stopping once the last Romberg row agrees to 1e-15·max|t_k|, or, for kinks at 0
+    /// and ±π, once the endpoint-corrected rule agrees on the first two levels (see
+    /// docs/toeplitz.md for the rules and their error). The θ grid is symmetric bit for bit
     /// (θ and -θ both sampled). Real values give exactly Hermitian coefficients
     /// (t_{-k} = conj(t_k), by real FFTs); real values with f(θ) == f(-θ) at every sample
     /// (an even symbol, compared exactly) give real coefficients, imaginary parts exactly 0
