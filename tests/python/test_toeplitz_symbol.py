@@ -54,6 +54,55 @@ def test_from_symbol_analytic_symbol_stops_at_the_first_level(n):
     assert T.is_real
 
 
+def _kinked_exact(name, n):
+    # Closed forms (by parts; checked against mpmath): θ⁴ + 1: π⁴/5 + 1,
+    # (−1)^k(4π²/k² − 24/k⁴); |θ|³ + 0.01: π³/4 + 0.01, (3π²(−1)^k/k² + 6(1 − (−1)^k)/k⁴)/π;
+    # 2 + cos θ + |θ|: 2 + π/2, [k = 1]/2 + ((−1)^k − 1)/(πk²); θ²: π²/3, 2(−1)^k/k².
+    k = np.arange(n, dtype=float)
+    s = (-1.0) ** k
+    kk = np.where(k == 0, 1.0, k)
+    pi = np.pi
+    t = {
+        "theta4": s * (4 * pi**2 / kk**2 - 24 / kk**4),
+        "abs3": (3 * pi**2 * s / kk**2 + 6 * (1 - s) / kk**4) / pi,
+        "cos_abs": 0.5 * (k == 1) + (s - 1) / (pi * kk**2),
+        "sq": 2 * s / kk**2,
+    }[name]
+    t[0] = {"theta4": pi**4 / 5 + 1, "abs3": pi**3 / 4 + 0.01, "cos_abs": 2 + pi / 2,
+            "sq": pi**2 / 3}[name]
+    return t
+
+
+KINKED = {
+    "theta4": theta4,
+    "abs3": lambda th: np.abs(th) ** 3 + 0.01,
+    "cos_abs": lambda th: 2 + np.cos(th) + np.abs(th),
+    "sq": lambda th: th**2,
+}
+
+
+@pytest.mark.parametrize("name", sorted(KINKED))
+@pytest.mark.parametrize("n", [4096, 2**17])
+def test_from_symbol_kinks_at_zero_and_pi_stop_at_the_first_level(name, n):
+    # Kinks at 0 or ±π: the endpoint-corrected rule (the piecewise cubic interpolant on
+    # [−π, 0] and [0, π]) on the grids of levels 0 and 1, so f on 2·M_0 + 1 points as for
+    # an analytic symbol (Romberg needed levels 3–4: 8·M_0 + 1 or 16·M_0 + 1 points).
+    # Tolerance 1e-15·max|t| (the rule's TARGET; measured ≤ 1.7e-16·max|t|), every k.
+    m0 = max(n * (2 if n > 2**16 else 4), 1024)
+    m0 = 1 << (m0 - 1).bit_length()
+    sizes = []
+
+    def f(th):
+        sizes.append(th.size)
+        return KINKED[name](th)
+
+    T = lc.Toeplitz.from_symbol(f, n)
+    assert sum(sizes) == 2 * m0 + 1
+    want = _kinked_exact(name, n)
+    assert np.max(np.abs(T.first_column - want)) <= 1e-15 * np.max(np.abs(want))
+    assert T.is_real
+
+
 EVEN_SYMBOLS = [
     theta4,
     lambda th: np.abs(th) ** 3 + 0.01,
