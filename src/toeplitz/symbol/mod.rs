@@ -56,8 +56,8 @@
 //! the error estimate, the error of the finer being ~1/16 of it once h⁴ dominates. At
 //! n = 2^20, θ⁴ + 1, |θ|³ + 0.01, 2 + cos θ + |θ| and θ² are accepted at level 1 (four
 //! FFTs of 2^20, f on 4.2e6 points; errors against the closed forms ≤ 1.3e-16·max|t_k|, at
-//! k = n − 1 too), and from n = 4096 up (tested); at n = 64 (h = 2π/1024) the h⁴ term of θ⁴ + 1 is
-//! above the target and Romberg continues. Symbols that are not smooth on the two pieces
+//! k = n − 1 too), and from n = 4096 up (tested); at n = 64 (h = 2π/1024) the h⁴ term of
+//! θ⁴ + 1 is above the target and Romberg continues. Symbols that are not smooth on the two pieces
 //! (a kink or a jump elsewhere, a jump at 0) make the two estimates disagree and continue
 //! with Romberg's levels 2–4 exactly as before.
 //!
