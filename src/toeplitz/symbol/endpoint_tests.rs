@@ -188,3 +188,42 @@ fn kink_elsewhere_falls_back_to_romberg() {
         }
     }
 }
+
+/// Complex samples take the corrected rule on both signs of k: f = |θ|³ + 0.01 + iθ (kink
+/// at 0, θ jumps at ±π — the corrections read f(−π) and f(π) apart). Closed forms: the
+/// |θ|³ + 0.01 ones (even) plus i·t_k(θ), t_k(θ) = i(−1)^k/k, so −(−1)^k/k at k and
+/// (−1)^k/k at −k. Tolerance TARGET·max|t_k|, as for the real symbols.
+#[test]
+fn complex_kinked_symbol_takes_the_corrected_rule() {
+    let (_, even) = pcg_table_symbols()[1];
+    for n in [4096usize, 1 << 17] {
+        let s = symbol_coefficients_of(
+            |th: &[f64]| {
+                Ok(th
+                    .iter()
+                    .map(|&x| C::new(x.abs().powi(3) + 0.01, x))
+                    .collect())
+            },
+            n,
+        )
+        .unwrap();
+        assert!(s.endpoint_corrected && s.levels == 1, "n={n}");
+        let odd = |k: usize| {
+            if k == 0 {
+                0.0
+            } else {
+                (-1f64).powi(k as i32) / k as f64
+            }
+        };
+        let big = even(0.0);
+        let mut err = 0.0f64;
+        for k in 0..n {
+            let e = even(k as f64);
+            err = err
+                .max((s.column[k] - C::new(e - odd(k), 0.0)).norm())
+                .max((s.row[k] - C::new(e + odd(k), 0.0)).norm());
+        }
+        assert!(err <= TARGET * big, "n={n} err={err:e}");
+        assert!(err <= s.error_estimate, "n={n}");
+    }
+}
