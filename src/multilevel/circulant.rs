@@ -391,9 +391,7 @@ fn eigenvalues(ms: &[C], shape: &[usize], lambdas: &[C], s: i32) -> Result<Vec<C
         }
         buf[flat] = v;
     });
-    let axes = super::fftn::Axes::new(shape);
-    let mut sc = try_filled("the FFT scratch", "", axes.scratch_len(), C::new(0.0, 0.0))?;
-    axes.transform(&mut buf, true, &mut sc);
+    super::fftn::Axes::new(shape).transform_once(&mut buf, true)?;
     if s != 0 {
         buf.iter_mut().for_each(|z| *z = scalbn_c(*z, s));
     }

@@ -10,7 +10,8 @@
 //! axis ([`Rows`]) in its first and last passes, so no part of a product is serial.
 
 use super::columns::{gather, gather_raw, scatter, scatter_raw};
-use crate::alloc::try_with_capacity;
+use crate::alloc::{try_filled, try_with_capacity};
+use crate::error::Result;
 use crate::fft::plan;
 use num_complex::Complex64;
 use rustfft::{Fft, FftDirection};
@@ -129,6 +130,17 @@ impl Axes {
     /// forward (e^{−2πi jk/n} along each axis) or inverse (e^{+2πi jk/n}).
     pub(crate) fn transform(&self, buf: &mut [C], forward: bool, scratch: &mut [C]) {
         self.transform_pruned(buf, forward, scratch, &self.dims);
+    }
+
+    /// [`transform`](Self::transform) with its own scratch, allocated (checked) for this one
+    /// call: for set-up code (spectra, first rows, quadrature sums), not for products, whose
+    /// callers hold their scratch.
+    ///
+    /// Errors: [`crate::Error::TooLarge`] when the scratch cannot be allocated.
+    pub(crate) fn transform_once(&self, buf: &mut [C], forward: bool) -> Result<()> {
+        let mut scratch = try_filled("the FFT scratch", "", self.scratch_len(), C::new(0.0, 0.0))?;
+        self.transform(buf, forward, &mut scratch);
+        Ok(())
     }
 
     /// As [`transform`](Self::transform) where only the indices below `extent[l]` on every

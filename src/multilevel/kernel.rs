@@ -174,8 +174,7 @@ impl Kernel {
     fn from_array(levels: Vec<Level>, exp: i32, mut h: Vec<C>) -> Result<Self> {
         let dims: Vec<usize> = levels.iter().map(|l| l.len).collect();
         let axes = Axes::new(&dims);
-        let mut s = try_filled("the FFT scratch", "", axes.scratch_len(), C::new(0.0, 0.0))?;
-        axes.transform(&mut h, true, &mut s);
+        axes.transform_once(&mut h, true)?;
         let scale = 1.0 / h.len() as f64;
         h.iter_mut().for_each(|z| *z *= scale);
         Self::with_spectrum(levels, exp, axes, h)

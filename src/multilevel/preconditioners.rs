@@ -207,14 +207,7 @@ pub fn from_symbol(mu: Vec<C>, shape: &[usize], lambdas: &[C]) -> Result<Multile
     check_finite("the symbol's values", &mu)?;
     crate::toeplitz::preconditioners::check_nonsingular(&mu)?;
     let mut m = mu;
-    let axes = super::fftn::Axes::new(shape);
-    let mut scratch = try_filled(
-        "the inverse transform's scratch",
-        "",
-        axes.scratch_len(),
-        C::new(0.0, 0.0),
-    )?;
-    axes.transform(&mut m, false, &mut scratch);
+    super::fftn::Axes::new(shape).transform_once(&mut m, false)?;
     let inv = 1.0 / n as f64;
     // γ_l^{−j_l} from its exact phase (no powers: their rounding grows with j_l).
     for_each_index(shape, |flat, j| {

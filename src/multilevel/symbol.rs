@@ -33,7 +33,7 @@
 use super::fftn::Axes;
 use super::shape::{checked_size, strides};
 use super::toeplitz::MultilevelToeplitz;
-use crate::alloc::{bytes_of, try_filled, try_with_capacity};
+use crate::alloc::{bytes_of, try_with_capacity};
 use crate::error::{check_finite, Error, Result};
 use crate::pow2::{max_exponent, scalbn, scale_pow2};
 use num_complex::Complex64;
@@ -194,7 +194,8 @@ impl MultilevelSymbolRule {
         // Each level's trapezoid sums with the power of two its samples were scaled by.
         let mut levels: Vec<(Vec<C>, i32)> = Vec::with_capacity(self.levels + 1);
         let (mut real, mut even) = (true, true);
-        for s in 1..=self.levels {
+        let mut s = 1;
+        loop {
             let gshape: Vec<usize> = self.intervals(s).iter().map(|m| m + 1).collect();
             let len: usize = gshape.iter().product();
             let mut values = eval(s, len)?;
@@ -228,24 +229,17 @@ impl MultilevelSymbolRule {
             }
             let (best, est) = crate::toeplitz::romberg(table);
             let big = best.iter().map(|z| z.norm()).fold(0.0, f64::max);
-            if est <= TARGET * big || s == self.levels {
+            if est <= TARGET * big || s >= self.levels {
                 return self.finish(best, est, big, top, real, even, s);
             }
+            s += 1;
         }
-        unreachable!("the loop returns at s = L ≥ 1")
     }
 
     /// The trapezoid sums of one level: the d-dimensional DFT of its periodic samples g
     /// (shape `dims`), the coefficients extracted (shape `cshape`).
     fn trapezoid(&self, mut g: Vec<C>, dims: &[usize], cshape: &[usize]) -> Result<Vec<C>> {
-        let axes = Axes::new(dims);
-        let mut scratch = try_filled(
-            "the quadrature's FFT scratch",
-            "",
-            axes.scratch_len(),
-            C::new(0.0, 0.0),
-        )?;
-        axes.transform(&mut g, true, &mut scratch);
+        Axes::new(dims).transform_once(&mut g, true)?;
         extract(&g, dims, &self.shape, cshape)
     }
 

@@ -50,3 +50,28 @@ pub(crate) fn with_hint(e: Error, what: &str, hint: &'static str) -> Error {
         e => e,
     }
 }
+
+/// A Python callable's exception inside a core routine that calls it (a symbol f sampled
+/// level by level): [`keep`](Self::keep) turns the callback's `PyResult` into the core's
+/// `Result`, stopping the routine on an exception; [`finish`](Self::finish) re-raises that
+/// exception as is, or maps the routine's own error.
+#[derive(Default)]
+pub(crate) struct Raised(Option<PyErr>);
+
+impl Raised {
+    /// The callback's value, or its exception kept and a core error that stops the routine.
+    pub(crate) fn keep<T>(&mut self, r: PyResult<T>) -> Result<T, Error> {
+        r.map_err(|e| {
+            self.0 = Some(e);
+            Error::InvalidArgument("the Python callback raised".into())
+        })
+    }
+
+    /// The routine's result, the callback's exception first.
+    pub(crate) fn finish<T>(self, r: Result<T, Error>) -> PyResult<T> {
+        match self.0 {
+            Some(e) => Err(e),
+            None => Ok(r?),
+        }
+    }
+}

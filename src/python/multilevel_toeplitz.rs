@@ -7,6 +7,7 @@
 use super::args::short_str;
 use super::choices::{MultilevelMethodArg, PrecName};
 use super::convert::{complex_array, f64_array_of, new_array, tuple_str, vector_arg};
+use super::errors::Raised;
 use super::multilevel::PyMultilevelCirculant;
 use super::pyoperator::{operator_pymethods, PyOperator};
 use super::toeplitz_solve::{check_atol_and_m, finish, ColumnOutcome, PrecArg, ResultFlags};
@@ -237,19 +238,11 @@ operator_pymethods!(PyMultilevelToeplitz, {
     ) -> PyResult<Self> {
         let shape = shape_arg(shape)?;
         let rule = MultilevelSymbolRule::new(&shape)?;
-        // f is called once per Romberg level; its own exception is re-raised as is (the
-        // Rust error only stops the quadrature).
-        let mut raised = None;
-        let t = rule.coefficients_of(|grids| {
-            symbol_values_nd(py, f, grids).map_err(|e| {
-                raised = Some(e);
-                crate::Error::InvalidArgument("the symbol f raised".into())
-            })
-        });
-        if let Some(e) = raised {
-            return Err(e);
-        }
-        Ok(Self::wrap(MultilevelToeplitz::new(t?.0, shape)?))
+        // f is called once per Romberg level; its own exception is re-raised as is.
+        let mut raised = Raised::default();
+        let t = rule.coefficients_of(|grids| raised.keep(symbol_values_nd(py, f, grids)));
+        let (t, _) = raised.finish(t)?;
+        Ok(Self::wrap(MultilevelToeplitz::new(t, shape)?))
     }
 
     /// (n_1, …, n_d).

@@ -7,6 +7,7 @@
 use super::args::short_str;
 use super::choices::MethodArg;
 use super::convert::{array_of, complex_array, tuple_str, vector_arg};
+use super::errors::Raised;
 use super::pyoperator::{operator_pymethods, PyOperator};
 use super::toeplitz_solve::PrecArg;
 use crate::operator::Op;
@@ -157,21 +158,10 @@ operator_pymethods!(PyToeplitz, {
         let s = match breakpoints.filter(|b| !b.is_empty()) {
             None => {
                 // f is called a few times (level by level); its own exception is re-raised
-                // as is (the Rust error only stops the quadrature).
-                let mut raised = None;
-                let s = symbol_coefficients_of(
-                    |th| {
-                        symbol_values(py, f, th).map_err(|e| {
-                            raised = Some(e);
-                            crate::Error::InvalidArgument("the symbol f raised".into())
-                        })
-                    },
-                    n,
-                );
-                if let Some(e) = raised {
-                    return Err(e);
-                }
-                s?
+                // as is.
+                let mut raised = Raised::default();
+                let s = symbol_coefficients_of(|th| raised.keep(symbol_values(py, f, th)), n);
+                raised.finish(s)?
             }
             Some(b) => {
                 let rule = piecewise_rule(n, &b)?;

@@ -143,15 +143,20 @@ pub(crate) fn strang_row(t: &Toeplitz, lambda: C) -> Result<Vec<C>> {
     unscaled(m, s, lambda)
 }
 
-/// T's first column and row scaled by 2^−s (s the binary exponent of the largest part, 0 for
-/// T = 0; exact), and s.
+/// The binary exponent of T's largest part (0 for T = 0): the preconditioners scale T's
+/// entries by its power of two.
+pub(super) fn entries_exponent(t: &Toeplitz) -> i32 {
+    max_exponent(t.first_column())
+        .into_iter()
+        .chain(max_exponent(t.first_row()))
+        .max()
+        .unwrap_or(0)
+}
+
+/// T's first column and row scaled by 2^−s (s = [`entries_exponent`]; exact), and s.
 fn scaled_entries(t: &Toeplitz) -> Result<(Vec<C>, Vec<C>, i32)> {
     let (col, row) = (t.first_column(), t.first_row());
-    let s = max_exponent(col)
-        .into_iter()
-        .chain(max_exponent(row))
-        .max()
-        .unwrap_or(0);
+    let s = entries_exponent(t);
     let scale = |v: &[C]| -> Result<Vec<C>> {
         let mut w = try_with_capacity("the preconditioner's first row", "", v.len())?;
         w.extend_from_slice(v);

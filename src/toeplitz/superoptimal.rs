@@ -38,13 +38,13 @@
 //! scale by 2^−e and ‖Tᴴw_l‖² by 4^−e; σ and m are scaled back at the end, an overflow there
 //! an [`Error::InvalidArgument`].
 
-use super::preconditioners::check_nonsingular;
+use super::preconditioners::{check_nonsingular, entries_exponent};
 use super::Toeplitz;
 use crate::alloc::{try_filled, try_with_capacity};
 use crate::error::{Error, Result};
 use crate::fft::Scaling;
 use crate::operator::LambdaCirculant;
-use crate::pow2::{max_exponent, pow2, scalbn_c, scale_pow2};
+use crate::pow2::{pow2, scalbn_c, scale_pow2};
 use crate::scale::cdiv;
 use num_complex::Complex64;
 use rustfft::FftDirection;
@@ -59,11 +59,7 @@ type C = Complex64;
 pub fn superoptimal(t: &Toeplitz) -> Result<LambdaCirculant> {
     let n = t.n();
     let (col, row) = (t.first_column(), t.first_row());
-    let e = max_exponent(col)
-        .into_iter()
-        .chain(max_exponent(row))
-        .max()
-        .unwrap_or(0);
+    let e = entries_exponent(t);
     // t_{−d} and t_{N−d} (d ≥ 1) scaled by 2^−e: one product by 2^−e where that is a
     // double (rounded once, as scalbn).
     let f = (-1022..=1023).contains(&-e).then(|| pow2(-e));

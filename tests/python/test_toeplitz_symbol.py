@@ -139,3 +139,27 @@ def test_from_symbol_real_but_not_even_is_hermitian():
     k = np.arange(1, n)
     want = 2 * (-1.0) ** k / k**2 + 1j * (-1.0) ** k / k
     assert np.max(np.abs(T.first_column[1:] - want)) < 1e-13
+
+
+class _SymbolFailure(Exception):
+    pass
+
+
+@pytest.mark.parametrize("build", [
+    lambda f: lc.Toeplitz.from_symbol(lambda th: f(th ** 2 + 1.0), 64),
+    lambda f: lc.MultilevelToeplitz.from_symbol(lambda a, b: f(a ** 2 + b ** 2 + 0.01), (8, 8)),
+])
+def test_the_symbols_own_exception_is_raised_as_is(build):
+    # f is called level by level; an exception at its second call (inside the quadrature,
+    # after a level was computed) reaches the caller unchanged, not as a ValueError.
+    calls = []
+
+    def f(v):
+        calls.append(v.size)
+        if len(calls) == 2:
+            raise _SymbolFailure("at the second call")
+        return v
+
+    with pytest.raises(_SymbolFailure, match="at the second call"):
+        build(f)
+    assert len(calls) == 2
