@@ -79,11 +79,12 @@ for (name, prec), row in counts.items():
         assert all(abs(k - e) <= max(1, e // 100)
                    for k, e in zip(row, expected)), row
     else:
-        # A few steps, each cutting the residual by 10–50×: the count moves by at most
-        # one, when its last step ends near the tolerance (|θ|³ + 0.01 with Strang at
-        # n = 512: 1.17e-7 after 6 steps; the guide, "PCG iteration counts").
-        assert all(abs(k - e) <= 1 for k, e in zip(row, expected)), row
-print("every count is the guide's to within one step "
+        # A few steps, each cutting the residual by 10–50×: the count is exact for one
+        # build on one kind of CPU (where the last step ends near the tolerance, as for
+        # |θ|³ + 0.01 with Strang at n = 512, other rounding can move it by one: the
+        # guide, "PCG iteration counts").
+        assert row == expected, (name, prec, row)
+print("every count is the guide's "
       "(the long unpreconditioned runs to within 1 %)")
 
 # %%
